@@ -1,0 +1,21 @@
+# Source me (bash): puts the project's venv, the minimal `ros2` front end and the colcon
+# workspace on this shell.   source env.sh
+_tail_ilc_root="$(cd "$(dirname "${BASH_SOURCE[0]:-$0}")" && pwd)"
+if [[ ! -f "$_tail_ilc_root/install/setup.bash" || ! -x "$_tail_ilc_root/.venv/bin/python" ]]; then
+  echo "env.sh: workspace not set up yet; run 'make setup' in $_tail_ilc_root" >&2
+  unset _tail_ilc_root
+  return 1 2>/dev/null || exit 1
+fi
+# shellcheck disable=SC1091
+source "$_tail_ilc_root/.venv/bin/activate"
+# Pitfall 3: install/setup.bash does not put the venv on AMENT_PREFIX_PATH, but the
+# wheel packages are registered in the venv's ament index.
+case ":${AMENT_PREFIX_PATH:-}:" in
+  *":$VIRTUAL_ENV:"*) ;;
+  *) export AMENT_PREFIX_PATH="$VIRTUAL_ENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}" ;;
+esac
+# shellcheck disable=SC1091
+source "$_tail_ilc_root/install/setup.bash"
+export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+export TAIL_ILC_ROOT="$_tail_ilc_root"
+unset _tail_ilc_root

@@ -1,0 +1,24 @@
+cmake_minimum_required(VERSION 3.16)
+project(tail_ilc_msgs)
+
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+find_package(std_msgs REQUIRED)
+find_package(action_msgs REQUIRED)
+
+rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/MotionProfile.msg"
+  "msg/Trajectory.msg"
+  "msg/FeedforwardSignal.msg"
+  "msg/AxisResult.msg"
+  "msg/TrialResult.msg"
+  "srv/GenerateTrajectory.srv"
+  "srv/GetTrajectorySet.srv"
+  "srv/RunTrial.srv"
+  "srv/GetFeedforward.srv"
+  "action/LearnFeedforward.action"
+  DEPENDENCIES std_msgs action_msgs
+)
+
+ament_export_dependencies(rosidl_default_runtime)
+ament_package()

@@ -1,0 +1,8 @@
+# A feedforward signal for one axis, sample-aligned with the Trajectory it was made for.
+
+std_msgs/Header header   # stamp: when it was computed
+string trajectory_id     # id of the Trajectory it belongs to
+string axis              # one of x y z rx ry rz
+float64 sample_time      # sampling period [s]
+float64[] force          # feedforward force [N] (x, y, z) or torque [N m] (rx, ry, rz)
+string policy            # ilc, tail_ilc, nn_ilc, mass, or a sum such as mass+tail_ilc

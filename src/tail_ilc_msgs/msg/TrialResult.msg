@@ -1,0 +1,12 @@
+# The outcome of one trial of the closed loop, all axes.
+
+std_msgs/Header header   # stamp: when the trial finished
+string trajectory_id     # id of the reference trajectory (of the first moving axis)
+uint32 trial             # trial index, 0 = first trial
+string policy            # feedforward policy used (ilc, tail_ilc, nn_ilc, mass, none, ...)
+AxisResult[] axes        # one entry per simulated axis
+
+# Added fields (not in the first interface contract):
+float64 sample_time      # sampling period [s]
+float64 constant_velocity_start  # scanning window used for the metrics [s]
+float64 constant_velocity_end    # [s]
