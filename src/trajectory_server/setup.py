@@ -1,0 +1,23 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "trajectory_server"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/config", glob("config/*.yaml")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="TAIL-ILC testbed developers",
+    maintainer_email="tail-ilc@example.org",
+    description="4th-order setpoint trajectories and the TAIL-ILC trajectory class",
+    license="Apache-2.0",
+    entry_points={"console_scripts": ["server = trajectory_server.server_node:main"]},
+)

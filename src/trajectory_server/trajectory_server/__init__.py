@@ -1,0 +1,1 @@
+"""Setpoint trajectories: the 4th-order profile core, the trajectory class, the node."""

@@ -1,0 +1,130 @@
+"""``ros2 run trajectory_server server``: setpoint trajectories over ROS 2.
+
+Services ``~/generate`` (GenerateTrajectory) and ``~/get_set`` (GetTrajectorySet); every
+trajectory handed out is also published on ``~/setpoints`` (Trajectory). The node only
+turns requests into calls of ``generate_trajectory`` and ``TrajectoryClass``.
+"""
+from __future__ import annotations
+
+import rclpy
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
+
+from tail_ilc_common.conversions import profile_from_msg, profile_to_msg, trajectory_to_msg
+from tail_ilc_common.params import ParamSpec, declare_parameters, package_config
+from tail_ilc_msgs.msg import Trajectory as TrajectoryMsg
+from tail_ilc_msgs.srv import GenerateTrajectory, GetTrajectorySet
+from trajectory_server.fourth_order import ProfileError
+from trajectory_server.generate import generate_trajectory
+from trajectory_server.trajectory_class import TrajectoryClass
+
+PARAMS = {
+    "default_duration": ParamSpec("trajectory length [s] when a request says 0", 1e-3, 3600.0),
+    "default_sample_time": ParamSpec("sampling period [s] when a request says 0", 1e-7, 1.0),
+    "max_samples": ParamSpec("cap on the samples of one trajectory", 2, 10**9),
+    "max_signals_per_request": ParamSpec("cap on count for get_set with_signals", 1, 10000),
+    "class_config": ParamSpec("trajectory class YAML; '' = the package's "
+                              "config/trajectory_class.yaml", read_only=True),
+    "publish_setpoints": ParamSpec("publish every handed-out trajectory on ~/setpoints"),
+    "setpoints_depth": ParamSpec("QoS depth of ~/setpoints (reliable, volatile)", 1, 1000,
+                                 read_only=True),
+}
+
+
+class TrajectoryServer(Node):
+    def __init__(self) -> None:
+        super().__init__("trajectory_server")
+        params = declare_parameters(self, "trajectory_server", "server.yaml", PARAMS)
+        class_path = params["class_config"] or str(
+            package_config("trajectory_server", "trajectory_class.yaml"))
+        self.trajectory_class = TrajectoryClass.from_yaml(class_path)
+        self.trajectory_class.validate()
+        qos = QoSProfile(depth=params["setpoints_depth"],
+                         reliability=QoSReliabilityPolicy.RELIABLE,
+                         durability=QoSDurabilityPolicy.VOLATILE)
+        self.setpoints = self.create_publisher(TrajectoryMsg, "~/setpoints", qos)
+        self.create_service(GenerateTrajectory, "~/generate", self.on_generate)
+        self.create_service(GetTrajectorySet, "~/get_set", self.on_get_set)
+        sizes = ", ".join(f"{name} {len(self.trajectory_class.members(name))}"
+                          for name in self.trajectory_class.set_names)
+        self.get_logger().info(f"trajectory class {class_path}: {sizes}; serving")
+
+    def param(self, name: str):
+        return self.get_parameter(name).value
+
+    def publish(self, msg: TrajectoryMsg) -> None:
+        if self.param("publish_setpoints"):
+            self.setpoints.publish(msg)
+
+    def on_generate(self, request, response):
+        duration = request.duration or self.param("default_duration")
+        sample_time = request.sample_time or self.param("default_sample_time")
+        try:
+            traj = generate_trajectory(
+                profile_from_msg(request.profile), axis=request.axis or "x",
+                duration=duration, sample_time=sample_time, start_time=request.start_time,
+                max_samples=self.param("max_samples"),
+                trajectory_id=f"gen-{self.get_clock().now().nanoseconds:x}")
+        except ProfileError as exc:
+            response.success, response.message = False, str(exc)
+            self.get_logger().warning(f"generate refused: {exc}")
+            return response
+        response.trajectory = trajectory_to_msg(traj, self.get_clock().now().to_msg())
+        response.success, response.message = True, "ok"
+        self.publish(response.trajectory)
+        return response
+
+    def on_get_set(self, request, response):
+        try:
+            members = self.trajectory_class.members(request.name)
+        except KeyError as exc:
+            response.success, response.message = False, f"name: {exc.args[0]}"
+            return response
+        response.total = len(members)
+        if request.offset >= len(members):
+            response.success = False
+            response.message = (f"offset {request.offset} is past the end of set "
+                                f"{request.name!r} (total {len(members)})")
+            return response
+        count = request.count or len(members) - request.offset
+        cap = self.param("max_signals_per_request")
+        if request.with_signals and count > cap:
+            response.success = False
+            response.message = (f"count {count} exceeds max_signals_per_request {cap} when "
+                                "with_signals is true; page with offset/count")
+            return response
+        page = members[request.offset:request.offset + count]
+        response.ids = [m.id for m in page]
+        response.profiles = [profile_to_msg(m.profile) for m in page]
+        if request.with_signals:
+            stamp = self.get_clock().now().to_msg()
+            response.trajectories = [trajectory_to_msg(self.trajectory_class.trajectory(m), stamp)
+                                     for m in page]
+            for msg in response.trajectories:
+                self.publish(msg)
+        response.success, response.message = True, "ok"
+        return response
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = TrajectoryServer()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ValueError, ProfileError, OSError, ParameterException) as exc:
+        print(f"trajectory_server: cannot start: {exc}", flush=True)
+        return 1
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

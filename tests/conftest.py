@@ -1,0 +1,92 @@
+"""Shared fixtures: an isolated ROS domain per test session, rclpy contexts, and nodes
+started with ``ros2 run`` that are stopped (and checked for leftovers) afterwards."""
+from __future__ import annotations
+
+import fcntl
+import os
+import signal
+import time
+import uuid
+from pathlib import Path
+
+import pytest
+import rclpy
+from ros_testing import TOKEN_VAR, RosProcess, new_context, processes_with_token
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _claim_domain() -> tuple[int, object]:
+    """The first ROS_DOMAIN_ID in 100..199 no other test session on this machine holds."""
+    for domain in range(100, 200):
+        lock = open(f"/tmp/tail_ilc_ros_domain_{domain}.lock", "w")
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            return domain, lock
+        except BlockingIOError:
+            lock.close()
+    raise RuntimeError("no free ROS_DOMAIN_ID in 100..199")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def ros_domain_id():
+    """This session's own ROS_DOMAIN_ID (inherited by every node it starts) and a token
+    that marks its processes; at the end no process carrying the token may be left."""
+    domain, lock = _claim_domain()
+    token = uuid.uuid4().hex
+    os.environ["ROS_DOMAIN_ID"] = str(domain)
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    os.environ[TOKEN_VAR] = token
+    yield domain
+    leftovers = processes_with_token(token)
+    for pid in leftovers:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    lock.close()
+    assert not leftovers, f"processes left behind by the tests: {leftovers}"
+
+
+@pytest.fixture(scope="session")
+def ros_context(ros_domain_id):
+    """An rclpy context in the session's domain."""
+    context = new_context(ros_domain_id)
+    yield context
+    rclpy.try_shutdown(context=context)
+
+
+@pytest.fixture
+def ros_node(ros_context, request):
+    """A fresh rclpy node for one test (destroyed afterwards)."""
+    name = "test_" + "".join(c if c.isalnum() else "_" for c in request.node.name)[:50]
+    node = rclpy.create_node(name, context=ros_context)
+    yield node
+    node.destroy_node()
+
+
+@pytest.fixture
+def ros2_run(tmp_path):
+    """Factory: ``ros2_run(pkg, exe, *args)`` starts a node with ``ros2 run``; every node
+    still running at the end of the test is stopped with SIGINT and must exit 0."""
+    started: list[RosProcess] = []
+
+    def start(package: str, executable: str, *args: str, env: dict | None = None) -> RosProcess:
+        log = tmp_path / f"{package}_{executable}_{len(started)}.log"
+        proc = RosProcess(package, executable, list(args), log, env)
+        started.append(proc)
+        return proc
+
+    yield start
+    failures = []
+    for proc in started:
+        if proc.alive():
+            try:
+                code = proc.stop()
+            except AssertionError as exc:
+                failures.append(str(exc))
+                continue
+            if code != 0:
+                failures.append(f"{proc.cmd} exited {code}:\n{proc.output()}")
+    time.sleep(0.1)
+    assert not failures, "\n".join(failures)

@@ -1,0 +1,67 @@
+"""The minimal ``ros2`` front end: resolution as ros2run, clear errors, signal forwarding."""
+import os
+import shutil
+import signal
+import subprocess
+import time
+
+from ros_testing import processes_with_token
+
+
+def ros2(*args, timeout=30):
+    return subprocess.run(["ros2", *args], capture_output=True, text=True, timeout=timeout)
+
+
+def test_front_end_is_on_path_and_says_what_it_is():
+    path = shutil.which("ros2")
+    assert path and path.endswith(".venv/bin/ros2")
+    out = ros2("--help")
+    assert out.returncode == 0 and "NOT ros2cli" in out.stdout and "run" in out.stdout
+    out = ros2("topic", "list")
+    assert out.returncode == 2 and "implements only 'ros2 run'" in out.stderr
+
+
+def test_unknown_package_and_executable_are_clear_errors():
+    out = ros2("run", "nope", "nope")
+    assert out.returncode == 1 and "Package 'nope' not found" in out.stderr
+    out = ros2("run", "trajectory_server", "nope")
+    assert out.returncode == 1
+    assert "No executable found: 'nope'" in out.stderr and "server" in out.stderr
+
+
+def test_resolution_matches_ros2run(tmp_path):
+    # A prefix of our own: the ament index marker plus lib/PKG/EXE, a dot folder that
+    # must be skipped, and a non-executable file of the same name elsewhere.
+    prefix = tmp_path / "prefix"
+    (prefix / "share/ament_index/resource_index/packages").mkdir(parents=True)
+    (prefix / "share/ament_index/resource_index/packages/fakepkg").touch()
+    exe = prefix / "lib/fakepkg/sub/hello"
+    exe.parent.mkdir(parents=True)
+    exe.write_text("#!/bin/sh\necho hello \"$@\"\n")
+    exe.chmod(0o755)
+    hidden = prefix / "lib/fakepkg/.hidden/hello"
+    hidden.parent.mkdir(parents=True)
+    hidden.write_text("#!/bin/sh\necho hidden\n")
+    hidden.chmod(0o755)
+    env = {**os.environ, "AMENT_PREFIX_PATH": f"{prefix}:{os.environ['AMENT_PREFIX_PATH']}"}
+    out = subprocess.run(["ros2", "run", "fakepkg", "hello", "--ros-args", "-p", "a:=1"],
+                         capture_output=True, text=True, env=env, timeout=30)
+    assert out.returncode == 0 and out.stdout.strip() == "hello --ros-args -p a:=1"
+    twin = prefix / "lib/fakepkg/hello"
+    twin.write_text("#!/bin/sh\necho twin\n")
+    twin.chmod(0o755)
+    out = subprocess.run(["ros2", "run", "fakepkg", "hello"], capture_output=True, text=True,
+                         env=env, timeout=30)
+    assert out.returncode == 1 and "Multiple executables found" in out.stderr
+
+
+def test_sigterm_and_sigint_reach_the_node(ros2_run, ros_domain_id):
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        proc = ros2_run("trajectory_server", "server")
+        deadline = time.monotonic() + 20
+        while "serving" not in proc.output() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert "serving" in proc.output(), proc.output()
+        token = os.environ["TAIL_ILC_TEST_TOKEN"]
+        assert len(processes_with_token(token)) >= 2  # the front end and the node
+        assert proc.stop(sig) == 0, proc.output()
