@@ -2,7 +2,6 @@
 started with ``ros2 run`` that are stopped (and checked for leftovers) afterwards."""
 from __future__ import annotations
 
-import fcntl
 import os
 import signal
 import time
@@ -11,28 +10,18 @@ from pathlib import Path
 
 import pytest
 import rclpy
-from ros_testing import TOKEN_VAR, RosProcess, new_context, processes_with_token
+from ros_testing import TOKEN_VAR, new_context, processes_with_token
+
+from tail_ilc_common.node_process import NodeProcess, claim_domain_id
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _claim_domain() -> tuple[int, object]:
-    """The first ROS_DOMAIN_ID in 100..199 no other test session on this machine holds."""
-    for domain in range(100, 200):
-        lock = open(f"/tmp/tail_ilc_ros_domain_{domain}.lock", "w")
-        try:
-            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            return domain, lock
-        except BlockingIOError:
-            lock.close()
-    raise RuntimeError("no free ROS_DOMAIN_ID in 100..199")
 
 
 @pytest.fixture(scope="session", autouse=True)
 def ros_domain_id():
     """This session's own ROS_DOMAIN_ID (inherited by every node it starts) and a token
     that marks its processes; at the end no process carrying the token may be left."""
-    domain, lock = _claim_domain()
+    domain, lock = claim_domain_id()
     token = uuid.uuid4().hex
     os.environ["ROS_DOMAIN_ID"] = str(domain)
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -69,11 +58,11 @@ def ros_node(ros_context, request):
 def ros2_run(tmp_path):
     """Factory: ``ros2_run(pkg, exe, *args)`` starts a node with ``ros2 run``; every node
     still running at the end of the test is stopped with SIGINT and must exit 0."""
-    started: list[RosProcess] = []
+    started: list[NodeProcess] = []
 
-    def start(package: str, executable: str, *args: str, env: dict | None = None) -> RosProcess:
+    def start(package: str, executable: str, *args: str, env: dict | None = None) -> NodeProcess:
         log = tmp_path / f"{package}_{executable}_{len(started)}.log"
-        proc = RosProcess(package, executable, list(args), log, env)
+        proc = NodeProcess(package, executable, list(args), log, env)
         started.append(proc)
         return proc
 
@@ -83,7 +72,7 @@ def ros2_run(tmp_path):
         if proc.alive():
             try:
                 code = proc.stop()
-            except AssertionError as exc:
+            except TimeoutError as exc:
                 failures.append(str(exc))
                 continue
             if code != 0:

@@ -1,0 +1,87 @@
+"""Benchmark of trajectory generation and of the /trajectory_server/generate round trip.
+
+    python bench/trajectories.py      (after `source env.sh`; or `make bench`)
+
+Targets (issue 2): one 20833-sample trajectory < 5 ms, the 660-trajectory class < 5 s,
+service round trip p99 < 20 ms over 200 calls.
+"""
+from __future__ import annotations
+
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import rclpy
+from benchlib import report, summary_ms, timings
+from tail_ilc_common.node_process import NodeProcess, claim_domain_id
+from tail_ilc_common.params import package_config
+from tail_ilc_common.service_call import call_service
+from tail_ilc_common.trajectory import MotionProfile
+from tail_ilc_msgs.msg import MotionProfile as MotionProfileMsg
+from tail_ilc_msgs.srv import GenerateTrajectory
+from trajectory_server.generate import generate_trajectory
+from trajectory_server.trajectory_class import TrajectoryClass
+
+PROFILE = MotionProfile(0.2, 0.3, 7.5, 250.0, 2e4)
+
+
+def bench_core() -> dict:
+    one = timings(lambda: generate_trajectory(PROFILE, start_time=0.1), repeat=100)
+    tc = TrajectoryClass.from_yaml(package_config("trajectory_server", "trajectory_class.yaml"))
+    members = tc.members("all")
+    t0 = time.perf_counter()
+    for member in members:
+        tc.trajectory(member)
+    whole = time.perf_counter() - t0
+    return {"one_trajectory": summary_ms(one), "class_660_s": whole, "class_size": len(members)}
+
+
+def bench_service(calls: int = 200) -> dict:
+    domain, lock = claim_domain_id()
+    os.environ["ROS_DOMAIN_ID"] = str(domain)
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    log = Path(tempfile.mkdtemp()) / "trajectory_server.log"
+    server = NodeProcess("trajectory_server", "server",
+                         ["--ros-args", "-p", "publish_setpoints:=false"], log)
+    context = rclpy.context.Context()
+    rclpy.init(context=context, domain_id=domain)
+    node = rclpy.create_node("bench_trajectories", context=context)
+    try:
+        client = node.create_client(GenerateTrajectory, "/trajectory_server/generate")
+        request = GenerateTrajectory.Request(profile=MotionProfileMsg(
+            displacement=PROFILE.displacement, max_velocity=PROFILE.max_velocity,
+            max_acceleration=PROFILE.max_acceleration, max_jerk=PROFILE.max_jerk,
+            max_snap=PROFILE.max_snap), start_time=0.1)
+
+        def once():
+            response = call_service(node, client, request, timeout=20.0)
+            assert response.success and len(response.trajectory.position) == 20833
+
+        rtt = timings(once, repeat=calls, warmup=5)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        code = server.stop()
+        lock.close()
+    assert code == 0, server.output()
+    return {"generate_round_trip": summary_ms(rtt)}
+
+
+def main() -> None:
+    results = {**bench_core(), **bench_service()}
+    one, rtt = results["one_trajectory"], results["generate_round_trip"]
+    rows = [
+        ("one 20833-sample trajectory (median)", f"{one['median_ms']:.2f} ms", "< 5 ms",
+         "yes" if one["median_ms"] < 5 else "NO"),
+        ("whole 660-trajectory class", f"{results['class_660_s']:.2f} s", "< 5 s",
+         "yes" if results["class_660_s"] < 5 else "NO"),
+        ("generate round trip median", f"{rtt['median_ms']:.2f} ms", "", ""),
+        ("generate round trip p99 (200 calls)", f"{rtt['p99_ms']:.2f} ms", "< 20 ms",
+         "yes" if rtt["p99_ms"] < 20 else "NO"),
+    ]
+    report("trajectories", results, rows)
+
+
+if __name__ == "__main__":
+    main()

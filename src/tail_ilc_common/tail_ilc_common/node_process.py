@@ -1,0 +1,79 @@
+"""Nodes started with ``ros2 run`` as subprocesses, and ROS domains claimed for a run.
+
+Used by the tests, the benchmarks and the demo orchestration: each starts its nodes in
+a ROS_DOMAIN_ID of its own and stops them with SIGINT, checking they exit cleanly.
+"""
+from __future__ import annotations
+
+import fcntl
+import os
+import signal
+import subprocess
+from pathlib import Path
+from typing import IO
+
+
+def claim_domain_id(first: int = 100, last: int = 199) -> tuple[int, IO]:
+    """A ROS_DOMAIN_ID in first..last that no other run on this machine holds.
+
+    Returns the id and the open lock file; the claim lasts while the file stays open.
+    """
+    for domain in range(first, last + 1):
+        lock = open(f"/tmp/tail_ilc_ros_domain_{domain}.lock", "w")
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            return domain, lock
+        except BlockingIOError:
+            lock.close()
+    raise RuntimeError(f"no free ROS_DOMAIN_ID in {first}..{last}")
+
+
+class NodeProcess:
+    """``ros2 run PKG EXE ARGS...`` in a new session; output goes to ``log_path``."""
+
+    def __init__(self, package: str, executable: str, args: list[str] | tuple = (),
+                 log_path: str | Path = os.devnull, env: dict[str, str] | None = None):
+        self.cmd = ["ros2", "run", package, executable, *args]
+        self.log_path = Path(log_path)
+        self._log = open(self.log_path, "wb")
+        self.proc = subprocess.Popen(self.cmd, stdout=self._log, stderr=subprocess.STDOUT,
+                                     stdin=subprocess.DEVNULL, start_new_session=True,
+                                     env={**os.environ, **(env or {})})
+
+    @property
+    def pid(self) -> int:
+        return self.proc.pid
+
+    def output(self) -> str:
+        self._log.flush()
+        if str(self.log_path) == os.devnull:
+            return ""
+        return self.log_path.read_text(errors="replace")
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def stop(self, sig: int = signal.SIGINT, timeout: float = 15.0) -> int:
+        """Send ``sig`` to the ros2 front end, wait, return the exit code.
+
+        Raises TimeoutError (after SIGKILL) when the node does not exit in time.
+        """
+        if self.proc.poll() is None:
+            self.proc.send_signal(sig)
+            try:
+                self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.kill()
+                raise TimeoutError(f"{self.cmd} did not exit within {timeout} s of "
+                                   f"{signal.Signals(sig).name}:\n{self.output()}") from None
+        self._log.close()
+        return self.proc.returncode
+
+    def kill(self) -> None:
+        """SIGKILL the front end; the node follows (it gets SIGTERM when its parent dies)."""
+        try:
+            os.killpg(self.proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        self.proc.wait(10)
+        self._log.close()

@@ -1,0 +1,28 @@
+"""Service calls with a deadline, from outside any executor callback."""
+from __future__ import annotations
+
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+
+
+class ServiceTimeout(TimeoutError):
+    """The service was not available, or did not answer, in time."""
+
+
+def call_service(node: Node, client, request, timeout: float = 10.0):
+    """``client.call_async(request)`` spun on a private executor until answered or
+    ``timeout`` [s] passes (then ServiceTimeout). Never call from a callback."""
+    if not client.wait_for_service(timeout_sec=timeout):
+        raise ServiceTimeout(f"service {client.srv_name} not available within {timeout} s")
+    future = client.call_async(request)
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+    try:
+        executor.spin_until_future_complete(future, timeout_sec=timeout)
+    finally:
+        executor.remove_node(node)
+        executor.shutdown()
+    if not future.done():
+        client.remove_pending_request(future)
+        raise ServiceTimeout(f"service {client.srv_name} did not answer within {timeout} s")
+    return future.result()
