@@ -1,9 +1,12 @@
 # Source me (bash): puts the project's venv, the minimal `ros2` front end and the colcon
 # workspace on this shell.   source env.sh
+# colcon's and venv's scripts read unset variables: relax `set -u` while sourcing.
+case $- in *u*) _tail_ilc_nounset=1; set +u ;; *) _tail_ilc_nounset= ;; esac
 _tail_ilc_root="$(cd "$(dirname "${BASH_SOURCE[0]:-$0}")" && pwd)"
 if [[ ! -f "$_tail_ilc_root/install/setup.bash" || ! -x "$_tail_ilc_root/.venv/bin/python" ]]; then
   echo "env.sh: workspace not set up yet; run 'make setup' in $_tail_ilc_root" >&2
   unset _tail_ilc_root
+  [[ -n "$_tail_ilc_nounset" ]] && set -u
   return 1 2>/dev/null || exit 1
 fi
 # shellcheck disable=SC1091
@@ -19,3 +22,5 @@ source "$_tail_ilc_root/install/setup.bash"
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
 export TAIL_ILC_ROOT="$_tail_ilc_root"
 unset _tail_ilc_root
+[[ -n "$_tail_ilc_nounset" ]] && set -u
+unset _tail_ilc_nounset

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import rclpy
 from benchlib import report, summary_ms, timings
+
 from tail_ilc_common.node_process import NodeProcess, claim_domain_id
 from tail_ilc_common.params import package_config
 from tail_ilc_common.service_call import call_service
