@@ -12,9 +12,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
 from ament_index_python.packages import get_package_share_directory
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+
+from tail_ilc_common.config import load_defaults
 
 
 @dataclass(frozen=True)
@@ -30,18 +31,6 @@ class ParamSpec:
 def package_config(package: str, filename: str) -> Path:
     """Path of ``config/<filename>`` in the installed share folder of ``package``."""
     return Path(get_package_share_directory(package)) / "config" / filename
-
-
-def load_defaults(path: Path) -> dict[str, Any]:
-    """The ``ros__parameters`` of the single node section of a params file."""
-    with open(path, encoding="utf-8") as stream:
-        data = yaml.safe_load(stream)
-    if not isinstance(data, dict) or len(data) != 1:
-        raise ValueError(f"{path}: expected one node section with ros__parameters")
-    (section,) = data.values()
-    if not isinstance(section, dict) or "ros__parameters" not in section:
-        raise ValueError(f"{path}: the node section has no ros__parameters")
-    return dict(section["ros__parameters"])
 
 
 def _descriptor(name: str, default: Any, spec: ParamSpec) -> ParameterDescriptor:

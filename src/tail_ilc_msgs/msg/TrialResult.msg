@@ -10,3 +10,5 @@ AxisResult[] axes        # one entry per simulated axis
 float64 sample_time      # sampling period [s]
 float64 constant_velocity_start  # scanning window used for the metrics [s]
 float64 constant_velocity_end    # [s]
+int64 noise_seed         # the sensor-noise seed the trial used
+float64 compute_time     # wall time of the simulation [s]

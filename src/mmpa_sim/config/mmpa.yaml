@@ -1,0 +1,38 @@
+# The moving-magnet planar actuator (MMPA) and its feedback controller: defaults of
+# `ros2 run mmpa_sim sim` (override with --ros-args -p name:=value). No published
+# parameter set of the TU/e MMPA exists; these are values typical of precision planar
+# stages. DOF order everywhere: x y z rx ry rz (m, rad; N, N m).
+mmpa_sim:
+  ros__parameters:
+    sample_time: 0.00012            # [s], 8.33 kHz
+    delay_samples: 1                # computation delay [samples]
+    # --- nominal rigid body (what the engineer knows) ---
+    mass: 8.0                       # [kg]
+    plate_size: [0.24, 0.24, 0.03]  # mover plate length x width x height [m] -> inertias
+    negative_stiffness: [0.0, 0.0, 20000.0, 60.0, 60.0, 0.0]  # [N/m | N m/rad]; > 0 = unstable
+    # --- what the true plant has on top (the gap ILC learns) ---
+    mass_error: 0.03                # true mass / nominal - 1
+    inertia_error: 0.04             # true inertia / nominal - 1
+    damping: [2.0, 2.0, 2.0, 0.02, 0.02, 0.02]  # eddy-current damping [N s/m | N m s/rad]
+    mode_frequencies: [720.0, 1150.0]            # internal flexible modes [Hz]
+    mode_damping: [0.008, 0.005]                 # relative damping [-]
+    # Modal participation per mode and DOF: actuation into the mode (input) and the
+    # mode seen by the sensors (output); output * input < 0 = non-collocated.
+    mode_input: [0.30, 0.15, 0.50, 0.40, 0.40, 0.05,
+                 0.10, 0.25, 0.05, 0.05, 0.05, 0.50]
+    mode_output: [-0.60, -0.40, -0.80, -0.80, -0.80, -0.10,
+                  -0.30, -0.60, -0.10, -0.10, -0.10, -0.80]
+    commutation_eps: 0.005          # force gain 1 + eps cos(2 pi x / pitch) (x; y twin) [-]
+    magnet_pitch: 0.025             # magnet pitch tau [m]
+    force_to_torque_lever: 0.0005   # Fx -> Ty and Fy -> -Tx lever arm [m]
+    noise_rms: [3.0e-10, 3.0e-10, 3.0e-10, 2.0e-9, 2.0e-9, 2.0e-9]  # sensor noise [m | rad]
+    seed: 1                         # noise seed: trial n of a node uses (seed, n)
+    # --- feedback: rigid-body decoupling + PID with 2nd-order lowpass per DOF ---
+    crossover: [100.0, 100.0, 80.0, 80.0, 80.0, 80.0]  # target bandwidth [Hz]
+    integrator_ratio: 10.0          # crossover / integrator corner [-]
+    derivative_ratio: 3.0           # crossover / derivative (lead) corner [-]
+    lowpass_ratio: 5.0              # lowpass corner / crossover [-]
+    lowpass_damping: 0.5            # lowpass relative damping [-]
+    # --- the node ---
+    divergence_limit: 0.001         # a trial whose |error| exceeds this is stopped [m | rad]
+    max_samples: 200000             # cap on the samples of one trial

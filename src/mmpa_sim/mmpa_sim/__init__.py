@@ -1,0 +1,1 @@
+"""The MMPA simulator: plant, feedback controller, closed-loop trials, and the node."""

@@ -1,0 +1,139 @@
+"""All numbers of the MMPA and its controller, in one validated dataclass.
+
+The defaults live in ``config/mmpa.yaml`` (a ROS params file); ``load_parameters``
+reads them without ROS, the node declares them as ROS parameters.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+import numpy as np
+
+from tail_ilc_common.config import load_defaults
+from tail_ilc_common.trajectory import AXES
+
+N_DOF = len(AXES)
+
+
+@dataclass(frozen=True)
+class MMPAParameters:
+    sample_time: float
+    delay_samples: int
+    mass: float
+    plate_size: tuple[float, ...]
+    negative_stiffness: tuple[float, ...]
+    mass_error: float
+    inertia_error: float
+    damping: tuple[float, ...]
+    mode_frequencies: tuple[float, ...]
+    mode_damping: tuple[float, ...]
+    mode_input: tuple[float, ...]
+    mode_output: tuple[float, ...]
+    commutation_eps: float
+    magnet_pitch: float
+    force_to_torque_lever: float
+    noise_rms: tuple[float, ...]
+    seed: int
+    crossover: tuple[float, ...]
+    integrator_ratio: float
+    derivative_ratio: float
+    lowpass_ratio: float
+    lowpass_damping: float
+    divergence_limit: float
+    max_samples: int
+
+    @classmethod
+    def from_mapping(cls, values: dict) -> MMPAParameters:
+        """Build from a name -> value mapping (lists become tuples); then validate."""
+        names = {f.name for f in fields(cls)}
+        unknown, missing = sorted(set(values) - names), sorted(names - set(values))
+        if unknown or missing:
+            raise ValueError(f"MMPA parameters: unknown {unknown}, missing {missing}")
+        params = cls(**{k: tuple(float(x) for x in v) if isinstance(v, (list, tuple)) else v
+                        for k, v in values.items()})
+        params.validate()
+        return params
+
+    def replace(self, **changes) -> MMPAParameters:
+        """A copy with some fields changed (validated)."""
+        values = {f.name: getattr(self, f.name) for f in fields(self)}
+        values.update(changes)
+        return MMPAParameters.from_mapping(values)
+
+    @property
+    def n_modes(self) -> int:
+        return len(self.mode_frequencies)
+
+    def nominal_inertia(self) -> np.ndarray:
+        """Nominal mass and inertias per DOF [kg | kg m^2] of a uniform plate."""
+        a, b, h = self.plate_size
+        m = self.mass
+        return np.array([m, m, m, m * (b**2 + h**2) / 12, m * (a**2 + h**2) / 12,
+                         m * (a**2 + b**2) / 12])
+
+    def true_inertia(self) -> np.ndarray:
+        scale = np.array([1 + self.mass_error] * 3 + [1 + self.inertia_error] * 3)
+        return self.nominal_inertia() * scale
+
+    def validate(self) -> None:
+        def check(name: str, ok: bool, limit: str) -> None:
+            if not ok:
+                raise ValueError(f"parameter {name} = {getattr(self, name)!r}: must be {limit}")
+
+        def finite(values) -> bool:
+            return all(math.isfinite(float(v)) for v in np.ravel(values))
+
+        check("sample_time", finite([self.sample_time]) and 0 < self.sample_time < 0.1,
+              "in (0, 0.1) s")
+        check("delay_samples", 0 <= int(self.delay_samples) <= 10, "an integer in 0..10")
+        check("mass", finite([self.mass]) and self.mass > 0, "> 0 kg")
+        check("plate_size", len(self.plate_size) == 3 and finite(self.plate_size)
+              and min(self.plate_size) > 0, "3 sizes > 0 m")
+        for name in ("negative_stiffness", "damping", "noise_rms", "crossover"):
+            values = getattr(self, name)
+            check(name, len(values) == N_DOF and finite(values), f"{N_DOF} finite values")
+        check("damping", min(self.damping) >= 0, ">= 0")
+        check("noise_rms", min(self.noise_rms) >= 0, ">= 0")
+        check("crossover", min(self.crossover) > 0
+              and max(self.crossover) < 0.2 / self.sample_time, "> 0 and < 0.2 / sample_time Hz")
+        check("mass_error", finite([self.mass_error]) and -0.5 < self.mass_error < 0.5,
+              "in (-0.5, 0.5)")
+        check("inertia_error", finite([self.inertia_error]) and -0.5 < self.inertia_error < 0.5,
+              "in (-0.5, 0.5)")
+        nm = self.n_modes
+        check("mode_frequencies", finite(self.mode_frequencies) and all(
+            0 < f < 0.5 / self.sample_time for f in self.mode_frequencies), "in (0, Nyquist) Hz")
+        check("mode_damping", len(self.mode_damping) == nm and finite(self.mode_damping)
+              and all(0 < z < 1 for z in self.mode_damping), "one value in (0, 1) per mode")
+        for name in ("mode_input", "mode_output"):
+            check(name, len(getattr(self, name)) == N_DOF * nm and finite(getattr(self, name)),
+                  f"{N_DOF} values per mode ({N_DOF * nm})")
+        check("commutation_eps", finite([self.commutation_eps])
+              and 0 <= self.commutation_eps < 0.2, "in [0, 0.2)")
+        check("magnet_pitch", finite([self.magnet_pitch]) and self.magnet_pitch > 0, "> 0 m")
+        check("force_to_torque_lever", finite([self.force_to_torque_lever])
+              and abs(self.force_to_torque_lever) < 0.1, "|.| < 0.1 m")
+        for name in ("integrator_ratio", "derivative_ratio", "lowpass_ratio"):
+            check(name, finite([getattr(self, name)]) and getattr(self, name) > 1, "> 1")
+        check("lowpass_damping", 0 < self.lowpass_damping < 2, "in (0, 2)")
+        check("divergence_limit", finite([self.divergence_limit]) and self.divergence_limit > 0,
+              "> 0")
+        check("max_samples", int(self.max_samples) >= 2, ">= 2")
+
+
+def default_config_path() -> Path:
+    """config/mmpa.yaml of the installed package (or of the source tree)."""
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        return Path(get_package_share_directory("mmpa_sim")) / "config" / "mmpa.yaml"
+    except (ImportError, LookupError, ValueError):
+        return Path(__file__).resolve().parents[1] / "config" / "mmpa.yaml"
+
+
+def load_parameters(path: str | Path | None = None, **overrides) -> MMPAParameters:
+    """The parameters of a params file (default: config/mmpa.yaml), with overrides."""
+    values = load_defaults(Path(path) if path else default_config_path())
+    values.update(overrides)
+    return MMPAParameters.from_mapping(values)

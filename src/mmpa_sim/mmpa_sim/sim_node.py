@@ -1,0 +1,156 @@
+"""``ros2 run mmpa_sim sim``: the MMPA closed loop, trial by trial, over ROS 2.
+
+Service ``~/run_trial`` (RunTrial); every result is published on ``~/trials``
+(TrialResult). Several instances run side by side under other names
+(``--ros-args -r __node:=sim2``) or namespaces. The node only turns messages into
+calls of ``ClosedLoopSimulator`` and back.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import rclpy
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, QoSReliabilityPolicy
+
+from mmpa_sim.closed_loop import ClosedLoopSimulator, TrialSignals
+from mmpa_sim.frequency_response import nominal_margins, true_margins
+from mmpa_sim.parameters import MMPAParameters
+from mmpa_sim.trial_request import TrialInputError, TrialInputs, parse_trial_request
+from tail_ilc_common.conversions import to_float64_array
+from tail_ilc_common.metrics import error_metrics
+from tail_ilc_common.params import ParamSpec, declare_parameters
+from tail_ilc_common.trajectory import AXES, constant_velocity_mask
+from tail_ilc_msgs.msg import AxisResult, TrialResult
+from tail_ilc_msgs.srv import RunTrial
+
+RO = {"read_only": True}
+PARAMS = {
+    "sample_time": ParamSpec("sample time Ts [s]", 1e-6, 0.1, **RO),
+    "delay_samples": ParamSpec("computation delay [samples]", 0, 10, **RO),
+    "mass": ParamSpec("nominal mover mass [kg]", 0.01, 1000.0, **RO),
+    "plate_size": ParamSpec("mover plate length, width, height [m] (inertias)", **RO),
+    "negative_stiffness": ParamSpec("levitation negative stiffness per DOF [N/m | N m/rad]",
+                                    **RO),
+    "mass_error": ParamSpec("true mass / nominal - 1", -0.5, 0.5, **RO),
+    "inertia_error": ParamSpec("true inertia / nominal - 1", -0.5, 0.5, **RO),
+    "damping": ParamSpec("viscous (eddy-current) damping per DOF [N s/m | N m s/rad]", **RO),
+    "mode_frequencies": ParamSpec("flexible-mode frequencies [Hz]", **RO),
+    "mode_damping": ParamSpec("flexible-mode relative damping", **RO),
+    "mode_input": ParamSpec("modal participation of the actuation, 6 per mode", **RO),
+    "mode_output": ParamSpec("modal participation in the sensors, 6 per mode", **RO),
+    "commutation_eps": ParamSpec("commutation force-gain error amplitude", 0.0, 0.2, **RO),
+    "magnet_pitch": ParamSpec("magnet pitch of the commutation error [m]", 1e-4, 1.0, **RO),
+    "force_to_torque_lever": ParamSpec("Fx->Ty, Fy->-Tx lever arm [m]", -0.1, 0.1, **RO),
+    "noise_rms": ParamSpec("sensor noise rms per DOF [m | rad]", **RO),
+    "seed": ParamSpec("noise seed; trial n of this node uses (seed, n)", 0, 2**62, **RO),
+    "crossover": ParamSpec("feedback bandwidth per DOF [Hz]", **RO),
+    "integrator_ratio": ParamSpec("crossover / integrator corner", 1.0, 1e3, **RO),
+    "derivative_ratio": ParamSpec("crossover / lead corner", 1.0, 1e3, **RO),
+    "lowpass_ratio": ParamSpec("lowpass corner / crossover", 1.0, 1e3, **RO),
+    "lowpass_damping": ParamSpec("lowpass relative damping", 0.01, 2.0, **RO),
+    "divergence_limit": ParamSpec("|error| that stops a trial as diverged [m | rad]",
+                                  1e-9, 10.0, **RO),
+    "max_samples": ParamSpec("cap on the samples of one trial", 2, 10**8),
+}
+
+
+def axis_result(dof: int, signals: TrialSignals, window: np.ndarray) -> AxisResult:
+    m = error_metrics(signals.error[dof], window)
+    return AxisResult(
+        axis=AXES[dof], error=to_float64_array(signals.error[dof]),
+        feedforward=to_float64_array(signals.feedforward[dof]),
+        feedback=to_float64_array(signals.feedback[dof]),
+        peak_error_constant_velocity=m.peak_error_constant_velocity,
+        rms_error_constant_velocity=m.rms_error_constant_velocity, peak_error=m.peak_error,
+        measured_position=to_float64_array(signals.measured[dof]),
+        total_force=to_float64_array(signals.total[dof]))
+
+
+class SimNode(Node):
+    def __init__(self) -> None:
+        super().__init__("mmpa_sim")
+        values = declare_parameters(self, "mmpa_sim", "mmpa.yaml", PARAMS)
+        self.params = MMPAParameters.from_mapping(values)
+        self.sim = ClosedLoopSimulator(self.params)
+        for name, margins in (("nominal", nominal_margins(self.params)),
+                              ("true", true_margins(self.params))):
+            for axis, m in zip(AXES, margins, strict=True):
+                self.get_logger().info(
+                    f"{name} loop {axis}: crossover {m.crossover_hz:.1f} Hz, phase margin "
+                    f"{m.phase_margin_deg:.1f} deg, modulus margin {m.modulus_margin:.2f}")
+        self.trials_run = 0
+        qos = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE)
+        self.results = self.create_publisher(TrialResult, "~/trials", qos)
+        self.create_service(RunTrial, "~/run_trial", self.on_run_trial)
+        self.sim.run(np.zeros((6, 64)))  # compile (or load) the kernel before serving
+        self.get_logger().info(f"closed loop stable; serving {self.get_fully_qualified_name()}"
+                               "/run_trial")
+
+    def on_run_trial(self, request, response):
+        try:
+            inputs: TrialInputs = parse_trial_request(
+                request, self.params.sample_time, self.get_parameter("max_samples").value)
+        except TrialInputError as exc:
+            response.success, response.message = False, str(exc)
+            self.get_logger().warning(f"trial refused: {exc}")
+            return response
+        seed = request.noise_seed if request.noise_seed >= 0 else self._next_seed()
+        started = time.perf_counter()
+        signals = self.sim.run(inputs.reference, inputs.feedforward,
+                               np.random.SeedSequence(seed))
+        elapsed = time.perf_counter() - started
+        self.trials_run += 1
+        if signals.diverged_at is not None:
+            k = signals.diverged_at
+            dof = int(np.argmax(np.abs(signals.error[:, k])))
+            response.success = False
+            response.message = (
+                f"trial diverged: |error| of axis {AXES[dof]} exceeded divergence_limit "
+                f"{self.params.divergence_limit} at t = {k * self.params.sample_time:.4f} s "
+                f"(sample {k}); trial stopped")
+            self.get_logger().warning(response.message)
+            return response
+        n = inputs.reference.shape[1]
+        window = constant_velocity_mask(n, self.params.sample_time, *inputs.window)
+        dofs = range(6) if request.all_axes else inputs.moving
+        result = TrialResult(
+            trajectory_id=inputs.trajectory_id, trial=request.trial, policy=request.policy,
+            axes=[axis_result(d, signals, window) for d in dofs],
+            sample_time=self.params.sample_time, constant_velocity_start=inputs.window[0],
+            constant_velocity_end=inputs.window[1], noise_seed=seed, compute_time=elapsed)
+        result.header.stamp = self.get_clock().now().to_msg()
+        response.result = result
+        response.success, response.message = True, "ok"
+        self.results.publish(result)
+        return response
+
+    def _next_seed(self) -> int:
+        """Seed of this node's n-th trial: a hash of (seed, n), reproducible per node."""
+        seq = np.random.SeedSequence([int(self.params.seed), self.trials_run])
+        return int(seq.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = SimNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ValueError, ParameterException) as exc:
+        print(f"mmpa_sim: cannot start: {exc}", flush=True)
+        return 1
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

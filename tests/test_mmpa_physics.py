@@ -1,0 +1,157 @@
+"""mmpa_sim core: the physics of the plant and loop, the trial simulator (no ROS)."""
+import numpy as np
+import pytest
+from conftest import ROOT
+from mmpa_sim.closed_loop import ClosedLoopSimulator
+from mmpa_sim.controller import design_controller
+from mmpa_sim.feedforward import mass_feedforward
+from mmpa_sim.frequency_response import nominal_frf, nominal_margins, true_frf, true_margins
+from mmpa_sim.parameters import load_parameters
+from mmpa_sim.plant import actuation_coupling, true_plant
+from mmpa_sim.stability import UnstableLoopError
+
+from tail_ilc_common.metrics import error_metrics
+from trajectory_server.trajectory_class import TrajectoryClass
+
+PARAMS = load_parameters(ROOT / "src/mmpa_sim/config/mmpa.yaml")
+NO_GAP = {"commutation_eps": 0.0, "mass_error": 0.0, "inertia_error": 0.0,
+          "damping": (0.0,) * 6, "mode_input": (0.0,) * 12, "force_to_torque_lever": 0.0}
+
+
+@pytest.fixture(scope="module")
+def traj():
+    tc = TrajectoryClass.from_yaml(ROOT / "src/trajectory_server/config/trajectory_class.yaml")
+    return tc.trajectory("train-0100")
+
+
+def x_trial(params, traj, feedforward=True, seed=0):
+    sim = ClosedLoopSimulator(params)
+    r = np.zeros((6, traj.n_samples))
+    r[0] = traj.position
+    f = np.zeros_like(r)
+    if feedforward:
+        f[0] = mass_feedforward(params, 0, traj.acceleration, traj.jerk, traj.snap)
+    signals = sim.run(r, f, seed)
+    return signals, error_metrics(signals.error[0], traj.constant_velocity_mask())
+
+
+def test_rigid_body_is_a_double_integrator_at_low_frequency():
+    freqs = np.linspace(5.0, 30.0, 26)
+    frf = true_frf(PARAMS, freqs)
+    m_true = PARAMS.true_inertia()
+    w = 2 * np.pi * freqs
+    for dof in (0, 1, 5):  # in-plane DOFs: no levitation stiffness
+        ratio = frf["P"][:, dof, dof] * (-(w**2) * m_true[dof])
+        assert np.allclose(np.abs(ratio), 1.0, atol=0.01), (dof, np.abs(ratio))
+    nominal = nominal_frf(PARAMS, freqs).P[0] * (-(w**2) * PARAMS.nominal_inertia()[0])
+    assert np.allclose(np.abs(nominal), 1.0, atol=2e-3)
+    # The levitated z is unstable open loop: a real pole in the right half plane.
+    poles = np.linalg.eigvals(true_plant(PARAMS).A)
+    assert np.max(poles.real) > 2 * np.pi * 3
+    assert actuation_coupling(PARAMS)[4, 0] == PARAMS.force_to_torque_lever
+
+
+@pytest.mark.parametrize("dof,modes", [(0, (0, 1)), (2, (0,)), (5, (1,))])
+def test_modes_appear_at_their_frequencies_in_the_true_frf(dof, modes):
+    for j in modes:
+        f_mode = PARAMS.mode_frequencies[j]
+        freqs = np.linspace(0.8 * f_mode, 1.2 * f_mode, 4001)
+        # |P| times w^2: flat for the rigid body, a resonance peak at the mode.
+        shaped = np.abs(true_frf(PARAMS, freqs)["P"][:, dof, dof]) * freqs**2
+        f_peak = freqs[np.argmax(shaped)]
+        assert abs(f_peak - f_mode) < 0.01 * f_mode, (f_mode, f_peak)
+        assert shaped.max() > 1.5 * np.median(shaped)  # a resonance, not a ripple
+
+
+def test_closed_loop_stable_with_margins_and_bad_designs_refused():
+    for m in nominal_margins(PARAMS)[:2]:
+        assert m.crossover_hz == pytest.approx(100.0, rel=0.01)
+        assert m.phase_margin_deg > 35 and m.modulus_margin > 0.5
+    for m in true_margins(PARAMS):
+        assert m.phase_margin_deg > 30 and m.modulus_margin > 0.5
+    with pytest.raises(UnstableLoopError, match="unstable"):
+        ClosedLoopSimulator(PARAMS.replace(crossover=(600.0,) * 6))
+    with pytest.raises(UnstableLoopError):  # z closed below its levitation pole
+        ClosedLoopSimulator(PARAMS.replace(crossover=(100.0, 100.0, 3.0, 80.0, 80.0, 80.0)))
+    with pytest.raises(ValueError, match="mass"):
+        PARAMS.replace(mass=-1.0)
+    with pytest.raises(ValueError, match="mode_input"):
+        PARAMS.replace(mode_input=(0.1,) * 5)
+
+
+def test_noise_rms_as_set_and_seeded():
+    sim = ClosedLoopSimulator(PARAMS)
+    noise = sim.noise(200_000, 7)
+    assert np.std(noise, axis=1) == pytest.approx(np.array(PARAMS.noise_rms), rel=0.01)
+    a = sim.run(np.zeros((6, 20833)), None, 3)
+    b = sim.run(np.zeros((6, 20833)), None, 3)
+    c = sim.run(np.zeros((6, 20833)), None, 4)
+    assert np.array_equal(a.error, b.error) and not np.array_equal(a.error, c.error)
+    # Above the bandwidth S ~ 1, so the measured error of a still stage is the noise.
+    assert np.std(a.error[0]) == pytest.approx(PARAMS.noise_rms[0], rel=0.1)
+
+
+def test_mass_feedforward_gains_10x_and_leaves_what_ilc_must_learn(traj):
+    _, none = x_trial(PARAMS, traj, feedforward=False)
+    _, mass = x_trial(PARAMS, traj)
+    assert none.peak_error_constant_velocity > 10 * mass.peak_error_constant_velocity
+    # Without the gap between the true plant and the nominal one (modes, commutation,
+    # mass error, damping, coupling), mass feedforward leaves only the noise.
+    _, ideal = x_trial(PARAMS.replace(**NO_GAP), traj)
+    assert mass.peak_error_constant_velocity > 50 * ideal.peak_error_constant_velocity
+    assert ideal.peak_error_constant_velocity < 5 * PARAMS.noise_rms[0] * 4
+    # Each part of the gap matters on its own: in x, or (coupling) in ry.
+    for name in ("commutation_eps", "mass_error", "damping", "mode_input"):
+        _, without = x_trial(PARAMS.replace(**{name: NO_GAP[name]}), traj)
+        assert without.peak_error_constant_velocity != pytest.approx(
+            mass.peak_error_constant_velocity, rel=1e-3), name
+    coupled, _ = x_trial(PARAMS, traj)
+    decoupled, _ = x_trial(PARAMS.replace(force_to_torque_lever=0.0), traj)
+    ry = 4
+    assert np.max(np.abs(coupled.error[ry])) > 10 * np.max(np.abs(decoupled.error[ry]))
+
+
+def test_commutation_acts_in_the_loop_at_the_true_position(traj):
+    """The kernel against a plain-Python loop, commutation evaluated at the state."""
+    params = PARAMS.replace(commutation_eps=0.01)
+    sim = ClosedLoopSimulator(params)
+    n = 3000
+    r = np.zeros((6, n))
+    r[0] = traj.position[800:800 + n] - traj.position[800]
+    f = np.zeros_like(r)
+    f[0] = 5.0 * np.sin(np.linspace(0, 20, n))
+    noise = sim.noise(n, 11)
+    got = sim.run(r, f, 11)
+    A, B, C = sim.plant.A, sim.plant.B, sim.plant.C
+    ctrl = design_controller(params)
+    x = np.zeros(A.shape[0])
+    xc = np.zeros((6, ctrl.A.shape[1]))
+    u_prev = np.zeros(6)
+    err = np.zeros((6, n))
+    for k in range(n):
+        e = r[:, k] - (C @ x + noise[:, k])
+        u = np.array([ctrl.C[i] @ xc[i] + ctrl.D[i] * e[i] for i in range(6)]) + f[:, k]
+        xc = np.array([ctrl.A[i] @ xc[i] + ctrl.B[i] * e[i] for i in range(6)])
+        gain = np.ones(6)
+        gain[0] += 0.01 * np.cos(2 * np.pi * x[0] / params.magnet_pitch)
+        gain[1] += 0.01 * np.cos(2 * np.pi * x[1] / params.magnet_pitch)
+        x = A @ x + B @ (gain * u_prev)
+        u_prev = u
+        err[:, k] = e
+    assert np.allclose(got.error, err, rtol=0, atol=1e-15)
+    flat = ClosedLoopSimulator(PARAMS.replace(commutation_eps=0.0)).run(r, f, 11)
+    assert np.max(np.abs(flat.error[0] - got.error[0])) > 1e-9
+
+
+def test_batches_match_single_trials_and_divergence_stops(traj):
+    sim = ClosedLoopSimulator(PARAMS)
+    r = np.zeros((3, 6, traj.n_samples))
+    r[:, 0] = traj.position
+    r[2, 0] *= 0.5
+    batch = sim.run_batch(r, None, [1, 2, 3])
+    for b in range(3):
+        assert np.array_equal(batch[b].error, sim.run(r[b], None, b + 1).error)
+    wild = np.zeros((6, traj.n_samples))
+    wild[0, 5000:] = 1e5  # 100 kN step: the mover runs away
+    out = sim.run(r[0], wild, 0)
+    assert out.diverged_at is not None and 5000 <= out.diverged_at < traj.n_samples
