@@ -145,9 +145,12 @@ class ClosedLoopSimulator:
         if len(seeds) != batch:
             raise ValueError(f"{len(seeds)} seeds for {batch} trials")
         noise = np.stack([self.noise(n, s) for s in seeds])
-        out = [np.zeros_like(references) for _ in range(4)]
+        out = [np.empty_like(references) for _ in range(4)]
         diverged = np.full(batch, -1, dtype=np.int64)
         _batch_kernel(*self._args(), references, ff, noise, *out, diverged)
+        for b in np.nonzero(diverged >= 0)[0]:  # a stopped trial: nothing after the stop
+            for signals in out:
+                signals[b, :, diverged[b] + 1:] = 0.0
         return [TrialSignals(out[0][b], out[1][b], out[2][b], out[3][b], ff[b],
                              None if diverged[b] < 0 else int(diverged[b]))
                 for b in range(batch)]

@@ -1,0 +1,121 @@
+"""Benchmark of the MMPA closed-loop simulator and of /mmpa_sim/run_trial.
+
+    python bench/sim.py      (after `source env.sh`; or `make bench`)
+
+Targets (issue 3): one 6-DOF 2.5 s trial (20833 samples) under 25 ms on one core,
+i.e. 100x faster than real time; the batch-of-64 throughput; the service round trip;
+peak memory of the node.
+"""
+from __future__ import annotations
+
+import os
+import resource
+import tempfile
+import time
+from pathlib import Path
+
+import numba
+import numpy as np
+import rclpy
+from benchlib import report, summary_ms, timings
+from mmpa_sim.closed_loop import ClosedLoopSimulator
+from mmpa_sim.feedforward import mass_feedforward
+from mmpa_sim.parameters import load_parameters
+
+from tail_ilc_common.conversions import to_float64_array, trajectory_to_msg
+from tail_ilc_common.node_process import NodeProcess, claim_domain_id
+from tail_ilc_common.service_call import call_service
+from tail_ilc_common.trajectory import MotionProfile
+from tail_ilc_msgs.msg import FeedforwardSignal
+from tail_ilc_msgs.srv import RunTrial
+from trajectory_server.generate import generate_trajectory
+
+TRAJ = generate_trajectory(MotionProfile(0.2, 0.3, 7.5, 250.0, 2e4), start_time=0.1)
+
+
+def node_pid(front_end_pid: int) -> int:
+    """The node process: the child of the ros2 front end."""
+    children = Path(f"/proc/{front_end_pid}/task/{front_end_pid}/children").read_text().split()
+    return int(children[0])
+
+
+def peak_rss_mb(pid: int) -> float:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) / 1024
+    return float("nan")
+
+
+def bench_core(params) -> dict:
+    sim = ClosedLoopSimulator(params)
+    r = np.zeros((6, TRAJ.n_samples))
+    r[0] = TRAJ.position
+    f = np.zeros_like(r)
+    f[0] = mass_feedforward(params, 0, TRAJ.acceleration, TRAJ.jerk, TRAJ.snap)
+    numba.set_num_threads(1)
+    one = timings(lambda: sim.run(r, f, 0), repeat=20)
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    batch = np.repeat(r[None], 64, axis=0)
+    ff = np.repeat(f[None], 64, axis=0)
+    sim.run_batch(batch[:2], ff[:2], [0, 1])
+    t0 = time.perf_counter()
+    sim.run_batch(batch, ff, range(64))
+    wall = time.perf_counter() - t0
+    return {"one_trial": summary_ms(one), "real_time_factor": 2.5 / min(one),
+            "batch64_s": wall, "batch64_trials_per_s": 64 / wall,
+            "batch_threads": numba.config.NUMBA_NUM_THREADS,
+            "bench_process_peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+
+
+def bench_service(params, calls: int = 100) -> dict:
+    domain, lock = claim_domain_id()
+    os.environ["ROS_DOMAIN_ID"] = str(domain)
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    server = NodeProcess("mmpa_sim", "sim", [], Path(tempfile.mkdtemp()) / "sim.log")
+    context = rclpy.context.Context()
+    rclpy.init(context=context, domain_id=domain)
+    node = rclpy.create_node("bench_sim", context=context)
+    try:
+        client = node.create_client(RunTrial, "/mmpa_sim/run_trial")
+        if not client.wait_for_service(timeout_sec=60):
+            raise RuntimeError("sim did not come up:\n" + server.output())
+        force = mass_feedforward(params, 0, TRAJ.acceleration, TRAJ.jerk, TRAJ.snap)
+        request = RunTrial.Request(references=[trajectory_to_msg(TRAJ)], feedforward=[
+            FeedforwardSignal(axis="x", sample_time=TRAJ.sample_time,
+                              force=to_float64_array(force))])
+
+        def once():
+            response = call_service(node, client, request, timeout=30.0)
+            assert response.success, response.message
+
+        rtt = timings(once, repeat=calls, warmup=3)
+        rss = peak_rss_mb(node_pid(server.pid))
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        code = server.stop()
+        lock.close()
+    assert code == 0, server.output()
+    return {"run_trial_round_trip": summary_ms(rtt), "sim_node_peak_rss_mb": rss}
+
+
+def main() -> None:
+    params = load_parameters()
+    results = {**bench_core(params), **bench_service(params)}
+    one, rtt = results["one_trial"], results["run_trial_round_trip"]
+    rows = [
+        ("one 6-DOF 20833-sample trial (median of 20, 1 thread)", f"{one['median_ms']:.1f} ms",
+         "< 25 ms", "yes" if one["median_ms"] < 25 else "NO"),
+        ("real-time factor (2.5 s / best trial)", f"{results['real_time_factor']:.0f}x",
+         ">= 100x", "yes" if results["real_time_factor"] >= 100 else "NO"),
+        (f"batch of 64 trials ({results['batch_threads']} threads)",
+         f"{results['batch64_trials_per_s']:.0f} trials/s", "", ""),
+        ("/mmpa_sim/run_trial round trip median", f"{rtt['median_ms']:.1f} ms", "", ""),
+        ("/mmpa_sim/run_trial round trip p99", f"{rtt['p99_ms']:.1f} ms", "", ""),
+        ("sim node peak memory", f"{results['sim_node_peak_rss_mb']:.0f} MB", "", ""),
+    ]
+    report("sim", results, rows)
+
+
+if __name__ == "__main__":
+    main()

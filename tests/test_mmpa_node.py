@@ -1,0 +1,163 @@
+"""``ros2 run mmpa_sim sim`` over DDS: a full 20833-sample trial, every bad input (the
+node keeps serving), a diverging trial, two sim nodes in parallel, a refused design."""
+import math
+
+import numpy as np
+import pytest
+from conftest import ROOT
+from mmpa_sim.feedforward import mass_feedforward
+from mmpa_sim.parameters import load_parameters
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile, QoSReliabilityPolicy
+from ros_testing import call, spin_until
+
+from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_to_msg
+from tail_ilc_common.trajectory import MotionProfile
+from tail_ilc_msgs.msg import FeedforwardSignal, TrialResult
+from tail_ilc_msgs.srv import RunTrial
+from trajectory_server.generate import generate_trajectory
+
+PARAMS = load_parameters(ROOT / "src/mmpa_sim/config/mmpa.yaml")
+TRAJ = generate_trajectory(MotionProfile(0.2, 0.3, 7.5, 250.0, 2e4), start_time=0.1,
+                           trajectory_id="t-node")
+
+
+def wait_ready(proc, node, client, timeout=60.0):
+    if not client.wait_for_service(timeout_sec=timeout):
+        pytest.fail(f"{proc.cmd} did not come up:\n{proc.output()}")
+
+
+def trial_request(traj=TRAJ, axis="x", ff=True, **fields):
+    ref = trajectory_to_msg(traj)
+    ref.axis = axis
+    req = RunTrial.Request(references=[ref], trial=fields.pop("trial", 0),
+                           policy="mass" if ff else "none", noise_seed=5)
+    if ff:
+        force = mass_feedforward(PARAMS, 0, traj.acceleration, traj.jerk, traj.snap)
+        req.feedforward = [FeedforwardSignal(axis=axis, sample_time=traj.sample_time,
+                                             force=to_float64_array(force), policy="mass")]
+    for name, value in fields.items():
+        setattr(req, name, value)
+    return req
+
+
+@pytest.fixture
+def sim(ros2_run, ros_node):
+    proc = ros2_run("mmpa_sim", "sim", "--ros-args", "-p", "max_samples:=30000")
+    client = ros_node.create_client(RunTrial, "/mmpa_sim/run_trial")
+    wait_ready(proc, ros_node, client)
+    return proc, client
+
+
+def test_full_trial_round_trip_and_published_result(sim, ros_node):
+    proc, client = sim
+    published = []
+    ros_node.create_subscription(TrialResult, "/mmpa_sim/trials", published.append,
+                                 QoSProfile(depth=5, reliability=QoSReliabilityPolicy.RELIABLE))
+    spin_until(ros_node, lambda: ros_node.count_publishers("/mmpa_sim/trials") > 0)
+    res = call(ros_node, client, trial_request(trial=4), timeout=30)
+    assert res.success, res.message
+    result = res.result
+    assert result.trajectory_id == "t-node" and result.trial == 4 and result.policy == "mass"
+    assert [a.axis for a in result.axes] == ["x"] and result.noise_seed == 5
+    x = result.axes[0]
+    error = from_float64_field(x.error)
+    assert len(error) == 20833 and len(x.measured_position) == 20833
+    window = TRAJ.constant_velocity_mask()
+    assert x.peak_error_constant_velocity == pytest.approx(np.max(np.abs(error[window])))
+    assert 1e-9 < x.peak_error_constant_velocity < 5e-6 and x.peak_error >= x.peak_error_constant_velocity
+    total = from_float64_field(x.total_force)
+    assert np.allclose(total, from_float64_field(x.feedback) + from_float64_field(x.feedforward))
+    assert spin_until(ros_node, lambda: len(published) >= 1)
+    assert published[0].axes[0].peak_error == x.peak_error
+    # Same seed, same trial: deterministic. all_axes: six results.
+    again = call(ros_node, client, trial_request(trial=4, all_axes=True), timeout=30)
+    assert [a.axis for a in again.result.axes] == ["x", "y", "z", "rx", "ry", "rz"]
+    assert again.result.axes[0].peak_error == x.peak_error
+    assert proc.stop() == 0, proc.output()
+
+
+def _bad_requests():
+    short = generate_trajectory(MotionProfile(0.05, 0.3, 7.5, 250.0, 2e4), duration=1.0)
+    other_ts = generate_trajectory(MotionProfile(0.05, 0.3, 7.5, 250.0, 2e4), duration=2.5,
+                                   sample_time=100e-6)
+    long = generate_trajectory(MotionProfile(0.05, 0.3, 7.5, 250.0, 2e4), duration=4.8)
+    cases = []
+    req = trial_request()
+    req.references.append(trajectory_to_msg(short))
+    req.references[1].axis = "y"
+    cases.append((req, "references[1].position: 8333 samples"))
+    req = trial_request()
+    req.references.append(trajectory_to_msg(TRAJ))
+    req.references[1].axis = "y"
+    req.references[1].sample_time = 1e-4
+    cases.append((req, "references[1].sample_time"))
+    cases.append((trial_request(other_ts, ff=False), "references[0].sample_time"))
+    req = trial_request()
+    pos = from_float64_field(req.references[0].position)
+    pos[100] = math.nan
+    req.references[0].position = to_float64_array(pos)
+    cases.append((req, "references[0].position: non-finite"))
+    cases.append((trial_request(axis="w", ff=False), "references[0].axis"))
+    req = trial_request()
+    req.references.append(trajectory_to_msg(TRAJ))
+    cases.append((req, "appears twice"))
+    req = trial_request()
+    req.feedforward[0].force = to_float64_array(np.zeros(100))
+    cases.append((req, "feedforward[0].force: 100 samples"))
+    req = trial_request()
+    req.feedforward[0].axis = "y"
+    cases.append((req, "feedforward[0].axis"))
+    req = trial_request()
+    force = from_float64_field(req.feedforward[0].force)
+    force[7] = math.inf
+    req.feedforward[0].force = to_float64_array(force)
+    cases.append((req, "feedforward[0].force: non-finite"))
+    cases.append((trial_request(long, ff=False), "max_samples = 30000"))
+    cases.append((RunTrial.Request(), "references: at least one"))
+    req = trial_request()
+    req.references[0].constant_velocity_end = -1.0
+    cases.append((req, "constant_velocity_start/end"))
+    req = trial_request()
+    req.feedforward[0].force = to_float64_array(np.full(20833, 5e4))
+    cases.append((req, "trial diverged"))
+    return cases
+
+
+def test_every_bad_input_is_refused_and_the_node_keeps_serving(sim, ros_node):
+    proc, client = sim
+    for req, needle in _bad_requests():
+        res = call(ros_node, client, req, timeout=30)
+        assert not res.success and needle in res.message, (needle, res.message)
+        assert proc.alive()
+    res = call(ros_node, client, trial_request(), timeout=30)
+    assert res.success, res.message
+    assert proc.stop() == 0, proc.output()
+
+
+def test_two_sim_nodes_serve_in_parallel(ros2_run, ros_node):
+    procs = [ros2_run("mmpa_sim", "sim"), ros2_run("mmpa_sim", "sim", "--ros-args", "-r",
+                                                   "__node:=mmpa_sim_2")]
+    clients = [ros_node.create_client(RunTrial, "/mmpa_sim/run_trial"),
+               ros_node.create_client(RunTrial, "/mmpa_sim_2/run_trial")]
+    for proc, client in zip(procs, clients, strict=True):
+        wait_ready(proc, ros_node, client)
+    futures = [c.call_async(trial_request(trial=i)) for i, c in enumerate(clients)]
+    executor = SingleThreadedExecutor(context=ros_node.context)
+    executor.add_node(ros_node)
+    for future in futures:
+        executor.spin_until_future_complete(future, timeout_sec=30)
+    executor.remove_node(ros_node)
+    executor.shutdown()
+    results = [f.result() for f in futures]
+    assert all(r is not None and r.success for r in results)
+    assert results[0].result.axes[0].peak_error == results[1].result.axes[0].peak_error
+    for proc in procs:
+        assert proc.stop() == 0, proc.output()
+
+
+def test_an_unstable_design_is_refused_at_start(ros2_run):
+    proc = ros2_run("mmpa_sim", "sim", "--ros-args", "-p",
+                    "crossover:=[100.0, 100.0, 3.0, 80.0, 80.0, 80.0]")
+    assert proc.proc.wait(60) == 1
+    assert "cannot start" in proc.output() and "unstable" in proc.output()
