@@ -65,7 +65,8 @@ def test_full_trial_round_trip_and_published_result(sim, ros_node):
     assert len(error) == 20833 and len(x.measured_position) == 20833
     window = TRAJ.constant_velocity_mask()
     assert x.peak_error_constant_velocity == pytest.approx(np.max(np.abs(error[window])))
-    assert 1e-9 < x.peak_error_constant_velocity < 5e-6 and x.peak_error >= x.peak_error_constant_velocity
+    assert 1e-9 < x.peak_error_constant_velocity < 5e-6
+    assert x.peak_error >= x.peak_error_constant_velocity
     total = from_float64_field(x.total_force)
     assert np.allclose(total, from_float64_field(x.feedback) + from_float64_field(x.feedforward))
     assert spin_until(ros_node, lambda: len(published) >= 1)
