@@ -4,6 +4,7 @@ import pytest
 from conftest import ROOT
 from mmpa_sim.closed_loop import ClosedLoopSimulator
 from mmpa_sim.controller import design_controller
+from mmpa_sim.error_budget import MODEL_GAP, peak_cv_error, without_gap
 from mmpa_sim.feedforward import mass_feedforward
 from mmpa_sim.frequency_response import nominal_frf, nominal_margins, true_frf, true_margins
 from mmpa_sim.parameters import load_parameters
@@ -14,8 +15,6 @@ from tail_ilc_common.metrics import error_metrics
 from trajectory_server.trajectory_class import TrajectoryClass
 
 PARAMS = load_parameters(ROOT / "src/mmpa_sim/config/mmpa.yaml")
-NO_GAP = {"commutation_eps": 0.0, "mass_error": 0.0, "inertia_error": 0.0,
-          "damping": (0.0,) * 6, "mode_input": (0.0,) * 12, "force_to_torque_lever": 0.0}
 
 
 @pytest.fixture(scope="module")
@@ -92,21 +91,20 @@ def test_noise_rms_as_set_and_seeded():
 
 
 def test_mass_feedforward_gains_10x_and_leaves_what_ilc_must_learn(traj):
-    _, none = x_trial(PARAMS, traj, feedforward=False)
-    _, mass = x_trial(PARAMS, traj)
-    assert none.peak_error_constant_velocity > 10 * mass.peak_error_constant_velocity
+    none = peak_cv_error(PARAMS, traj, feedforward=False)
+    mass = peak_cv_error(PARAMS, traj, feedforward=True)
+    assert none > 10 * mass
     # Without the gap between the true plant and the nominal one (modes, commutation,
     # mass error, damping, coupling), mass feedforward leaves only the noise.
-    _, ideal = x_trial(PARAMS.replace(**NO_GAP), traj)
-    assert mass.peak_error_constant_velocity > 50 * ideal.peak_error_constant_velocity
-    assert ideal.peak_error_constant_velocity < 5 * PARAMS.noise_rms[0] * 4
+    ideal = peak_cv_error(without_gap(PARAMS, MODEL_GAP), traj, feedforward=True)
+    assert mass > 50 * ideal
+    assert ideal < 5 * PARAMS.noise_rms[0]
     # Each part of the gap matters on its own: in x, or (coupling) in ry.
     for name in ("commutation_eps", "mass_error", "damping", "mode_input"):
-        _, without = x_trial(PARAMS.replace(**{name: NO_GAP[name]}), traj)
-        assert without.peak_error_constant_velocity != pytest.approx(
-            mass.peak_error_constant_velocity, rel=1e-3), name
+        without = peak_cv_error(without_gap(PARAMS, [name]), traj, feedforward=True)
+        assert without != pytest.approx(mass, rel=1e-3), name
     coupled, _ = x_trial(PARAMS, traj)
-    decoupled, _ = x_trial(PARAMS.replace(force_to_torque_lever=0.0), traj)
+    decoupled, _ = x_trial(without_gap(PARAMS, ["force_to_torque_lever"]), traj)
     ry = 4
     assert np.max(np.abs(coupled.error[ry])) > 10 * np.max(np.abs(decoupled.error[ry]))
 

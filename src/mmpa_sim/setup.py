@@ -22,5 +22,6 @@ setup(
     entry_points={"console_scripts": [
         "sim = mmpa_sim.sim_node:main",
         "bode = mmpa_sim.bode:main",
+        "budget = mmpa_sim.error_budget:main",
     ]},
 )
