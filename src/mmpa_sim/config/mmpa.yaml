@@ -26,7 +26,7 @@ mmpa_sim:
     magnet_pitch: 0.025             # magnet pitch tau [m]
     force_to_torque_lever: 0.0005   # Fx -> Ty and Fy -> -Tx lever arm [m]
     noise_rms: [3.0e-10, 3.0e-10, 3.0e-10, 2.0e-9, 2.0e-9, 2.0e-9]  # sensor noise [m | rad]
-    seed: 1                         # noise seed: trial n of a node uses (seed, n)
+    seed: 1                         # noise seed: trial n of a node uses (seed, node name, n)
     # --- feedback: rigid-body decoupling + PID with 2nd-order lowpass per DOF ---
     crossover: [100.0, 100.0, 80.0, 80.0, 80.0, 80.0]  # target bandwidth [Hz]
     integrator_ratio: 10.0          # crossover / integrator corner [-]

@@ -8,6 +8,7 @@ calls of ``ClosedLoopSimulator`` and back.
 from __future__ import annotations
 
 import time
+import zlib
 
 import numpy as np
 import rclpy
@@ -46,7 +47,7 @@ PARAMS = {
     "magnet_pitch": ParamSpec("magnet pitch of the commutation error [m]", 1e-4, 1.0, **RO),
     "force_to_torque_lever": ParamSpec("Fx->Ty, Fy->-Tx lever arm [m]", -0.1, 0.1, **RO),
     "noise_rms": ParamSpec("sensor noise rms per DOF [m | rad]", **RO),
-    "seed": ParamSpec("noise seed; trial n of this node uses (seed, n)", 0, 2**62, **RO),
+    "seed": ParamSpec("noise seed; trial n of this node uses (seed, node name, n)", 0, 2**62, **RO),
     "crossover": ParamSpec("feedback bandwidth per DOF [Hz]", **RO),
     "integrator_ratio": ParamSpec("crossover / integrator corner", 1.0, 1e3, **RO),
     "derivative_ratio": ParamSpec("crossover / lead corner", 1.0, 1e3, **RO),
@@ -129,8 +130,10 @@ class SimNode(Node):
         return response
 
     def _next_seed(self) -> int:
-        """Seed of this node's n-th trial: a hash of (seed, n), reproducible per node."""
-        seq = np.random.SeedSequence([int(self.params.seed), self.trials_run])
+        """Seed of this node's n-th trial: a hash of (seed, node name, n), reproducible per
+        node and different between nodes."""
+        name = zlib.crc32(self.get_fully_qualified_name().encode())
+        seq = np.random.SeedSequence([int(self.params.seed), name, self.trials_run])
         return int(seq.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))
 
 

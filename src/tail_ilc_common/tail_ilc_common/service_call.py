@@ -26,3 +26,19 @@ def call_service(node: Node, client, request, timeout: float = 10.0):
         client.remove_pending_request(future)
         raise ServiceTimeout(f"service {client.srv_name} did not answer within {timeout} s")
     return future.result()
+
+
+def call_from_thread(client, request, timeout: float = 10.0):
+    """A service call from a worker thread while an executor spins the node elsewhere;
+    ServiceTimeout when the service is missing or does not answer in ``timeout`` [s]."""
+    import threading
+
+    if not client.service_is_ready() and not client.wait_for_service(timeout_sec=timeout):
+        raise ServiceTimeout(f"service {client.srv_name} not available within {timeout} s")
+    done = threading.Event()
+    future = client.call_async(request)
+    future.add_done_callback(lambda _f: done.set())
+    if not done.wait(timeout):
+        client.remove_pending_request(future)
+        raise ServiceTimeout(f"service {client.srv_name} did not answer within {timeout} s")
+    return future.result()

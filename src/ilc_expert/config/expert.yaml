@@ -1,0 +1,15 @@
+# Defaults of `ros2 run ilc_expert expert` and `ros2 run ilc_expert build_dataset`
+# (override with --ros-args -p name:=value).
+ilc_expert:
+  ros__parameters:
+    sim_nodes: ""            # comma-separated sim names (mmpa_sim,mmpa_sim_2); "" = every RunTrial service found
+    mmpa_config: ""          # plant/controller params file the ILC designs from; "" = mmpa_sim's config/mmpa.yaml
+    mode: correction         # correction: learn on top of mass feedforward; total: learn the whole feedforward
+    q_cutoff_hz: 300.0       # robustness filter Q cutoff [Hz] (below the first |1 - J L| = 1 crossing)
+    q_order: 4               # Butterworth order of Q (zero phase: effective order 2N)
+    learning_gain: 1.0       # alpha in f_{k+1} = Q (f_k + alpha L e_k)
+    pad_samples: 4096        # edge padding of the FFT filtering [samples]
+    patience: 2              # trials without improvement > tolerance before stopping
+    force: false             # run even when the convergence certificate is >= 1
+    trial_timeout: 30.0      # [s] a sim that does not answer within this is taken as gone
+    sim_wait: 5.0            # [s] a goal waits this long for a free sim

@@ -1,0 +1,225 @@
+"""``ros2 run ilc_expert build_dataset --set train``: the expert dataset of a set.
+
+Learns every trajectory of the set (from trajectory_server) by ILC, one worker per sim
+node (all RunTrial services found, or --sims), with a progress bar; each finished
+trajectory is written at once, so an interrupted build resumes where it stopped (a
+rerun skips what is done). A sim that disappears is waited for (--sim-wait); its
+trajectory goes back to the queue and is learned from scratch by the next free sim.
+"""
+from __future__ import annotations
+
+import argparse
+import queue
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import rclpy
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.executors import MultiThreadedExecutor
+from rclpy.utilities import remove_ros_args
+from tqdm import tqdm
+
+from ilc_expert.learning import CertificateError, Learner
+from ilc_expert.settings import PARAMS, ilc_settings, model_parameters, sim_names
+from ilc_expert.sim_client import SimPool, SimTrialRunner, SimUnavailable
+from tail_ilc_common.conversions import trajectory_from_msg
+from tail_ilc_common.dataset import SIGNALS, ExpertDatasetWriter, ExpertRecord
+from tail_ilc_common.params import declare_parameters
+from tail_ilc_common.service_call import ServiceTimeout, call_from_thread
+from tail_ilc_common.trajectory import AXES
+from tail_ilc_msgs.srv import GetTrajectorySet
+
+
+def parse_args(argv: list[str]) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog="ros2 run ilc_expert build_dataset",
+                                     description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--set", default="train", help="train | test | all (default train)")
+    parser.add_argument("--output", default=None, help="dataset directory "
+                        "(default datasets/expert-<set>)")
+    parser.add_argument("--offset", type=int, default=0, help="first member of the set")
+    parser.add_argument("--count", type=int, default=0, help="members to learn (0 = all)")
+    parser.add_argument("--sims", default=None, help="comma-separated sim names "
+                        "(default: the sim_nodes parameter, or every RunTrial service)")
+    parser.add_argument("--max-trials", type=int, default=12)
+    parser.add_argument("--tolerance", type=float, default=1e-10, help="[m]")
+    parser.add_argument("--sim-wait", type=float, default=60.0,
+                        help="seconds to wait for a sim to come (back) before giving up")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    args = parser.parse_args(argv)
+    if args.max_trials < 1:
+        parser.error(f"--max-trials {args.max_trials} must be >= 1")
+    if not np.isfinite(args.tolerance) or args.tolerance < 0:
+        parser.error(f"--tolerance {args.tolerance} must be finite and >= 0")
+    if args.offset < 0 or args.count < 0:
+        parser.error("--offset and --count must be >= 0")
+    return args
+
+
+class DatasetBuilder:
+    def __init__(self, node, args, values):
+        self.node, self.args, self.values = node, args, values
+        self.params = model_parameters(values)
+        self.settings = ilc_settings(values)
+        self.pool = SimPool(node, args.sims.split(",") if args.sims else sim_names(values),
+                            MutuallyExclusiveCallbackGroup())
+        self.sets = node.create_client(GetTrajectorySet, "/trajectory_server/get_set",
+                                       callback_group=MutuallyExclusiveCallbackGroup())
+        self.failed: dict[str, str] = {}
+
+    def members(self) -> tuple[list[str], int]:
+        """Ids of the requested slice of the set and the index of the first."""
+        res = call_from_thread(self.sets, GetTrajectorySet.Request(name=self.args.set), 30.0)
+        if not res.success:
+            raise ValueError(f"trajectory_server: {res.message}")
+        stop = res.total if not self.args.count else min(res.total,
+                                                          self.args.offset + self.args.count)
+        if self.args.offset >= res.total:
+            raise ValueError(f"--offset {self.args.offset} is past the end of set "
+                             f"{self.args.set!r} (total {res.total})")
+        return list(res.ids[self.args.offset:stop]), self.args.offset
+
+    def fetch(self, index: int):
+        res = call_from_thread(self.sets, GetTrajectorySet.Request(
+            name=self.args.set, offset=index, count=1, with_signals=True), 30.0)
+        if not res.success:
+            raise ValueError(f"trajectory_server: {res.message}")
+        return res.trajectories[0]
+
+    def learn_one(self, sim: str, msg) -> ExpertRecord:
+        traj = trajectory_from_msg(msg)
+        dof = AXES.index(traj.axis)
+        learner = Learner(self.params, {dof: traj}, self.settings, self.values["mode"],
+                          force=self.values["force"])
+        runner = SimTrialRunner(self.pool.client(sim), [msg], "ilc", self.values["trial_timeout"])
+        result = learner.learn(runner, self.args.max_trials, self.args.tolerance,
+                               self.values["patience"])
+        if result.failed:
+            last = result.message
+            if "did not answer" in last or "not available" in last:
+                raise SimUnavailable(last)
+            raise RuntimeError(last)
+        return ExpertRecord(
+            id=traj.id, axis=traj.axis, profile=traj.profile.as_tuple(),
+            constant_velocity_window=(traj.constant_velocity_start, traj.constant_velocity_end),
+            signals={k: getattr(traj, k) for k in SIGNALS}, learned=result.learned[dof],
+            applied=result.applied[dof], error=result.error[dof],
+            peak_history=np.array([h[dof] for h in result.history]), trials=result.trials,
+            best_trial=result.best_trial, converged=result.converged,
+            certificate=result.certificates[dof].value)
+
+    def worker(self, todo: queue.Queue, writer: ExpertDatasetWriter, bar, stop: threading.Event):
+        while not stop.is_set():
+            sim = self.pool.acquire(self.args.sim_wait)
+            if sim is None:
+                return  # no sim came (back) in time
+            try:
+                try:
+                    traj_id, index = todo.get_nowait()
+                except queue.Empty:
+                    return
+                try:
+                    record = self.learn_one(sim, self.fetch(index))
+                except (SimUnavailable, ServiceTimeout) as exc:
+                    todo.put((traj_id, index))  # back to the queue, learned from scratch
+                    bar.write(f"[build_dataset] {sim} lost during {traj_id} ({exc}); "
+                              "requeued")
+                    self.wait_back(sim, stop)
+                    continue
+                except (RuntimeError, ValueError, CertificateError) as exc:
+                    self.failed[traj_id] = str(exc)
+                    bar.write(f"[build_dataset] {traj_id} failed: {exc}")
+                    bar.update(1)
+                    continue
+                writer.write(record)
+                bar.set_postfix_str(f"{traj_id} on {sim.strip('/').split('/')[0]}: "
+                                    f"{record.trials} trials, "
+                                    f"{record.final_peak_error * 1e9:.2f} nm")
+                bar.update(1)
+            finally:
+                self.pool.release(sim)
+
+    def wait_back(self, sim: str, stop: threading.Event) -> None:
+        """Keep a lost sim out of the pool until its service is back (or --sim-wait)."""
+        client = self.pool.client(sim)
+        deadline = time.monotonic() + self.args.sim_wait
+        while not stop.is_set() and time.monotonic() < deadline:
+            if client.wait_for_service(timeout_sec=1.0):
+                return
+
+    def run(self) -> int:
+        ids, first = self.members()
+        output = Path(self.args.output or f"datasets/expert-{self.args.set}")
+        writer = ExpertDatasetWriter(output, {
+            "set": self.args.set, "mode": self.values["mode"],
+            "q_cutoff_hz": self.settings.q_cutoff_hz, "q_order": self.settings.q_order,
+            "learning_gain": self.settings.learning_gain, "max_trials": self.args.max_trials,
+            "tolerance": self.args.tolerance, "sample_time": self.params.sample_time})
+        done = writer.done_ids()
+        todo: queue.Queue = queue.Queue()
+        for i, traj_id in enumerate(ids):
+            if traj_id not in done:
+                todo.put((traj_id, first + i))
+        skipped = len(ids) - todo.qsize()
+        deadline = time.monotonic() + self.args.sim_wait
+        while not self.pool.names() and time.monotonic() < deadline:
+            time.sleep(0.2)
+        sims = self.pool.names()
+        if not sims:
+            print("[build_dataset] no sim found (start `ros2 run mmpa_sim sim`)", flush=True)
+            return 2
+        print(f"[build_dataset] {output}: {len(ids)} trajectories of {self.args.set!r}, "
+              f"{skipped} already done, {todo.qsize()} to learn on {len(sims)} sim(s): "
+              f"{', '.join(sims)}", flush=True)
+        stop = threading.Event()
+        with tqdm(total=todo.qsize(), desc="learning", unit="traj", file=sys.stderr,
+                  disable=self.args.no_progress) as bar:
+            workers = [threading.Thread(target=self.worker, args=(todo, writer, bar, stop),
+                                        daemon=True) for _ in sims]
+            for w in workers:
+                w.start()
+            try:
+                for w in workers:
+                    while w.is_alive():
+                        w.join(0.2)
+            except KeyboardInterrupt:
+                stop.set()
+                print("\n[build_dataset] interrupted; rerun to resume", flush=True)
+                return 130
+        left = todo.qsize()
+        print(f"[build_dataset] learned {len(writer.done_ids()) - skipped} now, "
+              f"{len(writer.done_ids())} in {output}; {len(self.failed)} failed, {left} left",
+              flush=True)
+        if left:
+            print("[build_dataset] sims gone: rerun to resume", flush=True)
+        return 0 if not left and not self.failed else 1
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv if argv is None else argv
+    args = parse_args(remove_ros_args(argv)[1:])
+    rclpy.init(args=argv)
+    node = rclpy.create_node("ilc_expert_dataset")
+    executor = MultiThreadedExecutor(num_threads=8)
+    executor.add_node(node)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
+    try:
+        values = declare_parameters(node, "ilc_expert", "expert.yaml", PARAMS)
+        return DatasetBuilder(node, args, values).run()
+    except (ValueError, ServiceTimeout, OSError) as exc:
+        print(f"[build_dataset] error: {exc}", flush=True)
+        return 1
+    except KeyboardInterrupt:
+        return 130
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,137 @@
+"""``ros2 run ilc_expert expert``: the expert ILC as the action ``~/learn``
+(LearnFeedforward), with per-trial feedback, cancellable; trials run on the sims
+through their ``run_trial`` services (several goals run at once on several sims)."""
+from __future__ import annotations
+
+import math
+
+import rclpy
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+
+from ilc_expert.learning import CertificateError, Learner
+from ilc_expert.settings import PARAMS, ilc_settings, model_parameters, sim_names
+from ilc_expert.sim_client import SimPool, SimTrialRunner
+from tail_ilc_common.conversions import to_float64_array, trajectory_from_msg
+from tail_ilc_common.params import declare_parameters
+from tail_ilc_common.trajectory import AXES
+from tail_ilc_msgs.action import LearnFeedforward
+from tail_ilc_msgs.msg import FeedforwardSignal
+
+
+def validate_goal(goal) -> str | None:
+    """What is wrong with a goal, or None."""
+    if not goal.references:
+        return "references: at least one Trajectory is needed"
+    if goal.max_trials < 1:
+        return f"max_trials: {goal.max_trials} must be >= 1"
+    if not (math.isfinite(goal.tolerance) and goal.tolerance >= 0):
+        return f"tolerance: {goal.tolerance!r} must be finite and >= 0 m"
+    for i, ref in enumerate(goal.references):
+        if ref.axis not in AXES:
+            return f"references[{i}].axis: {ref.axis!r} is not one of {' '.join(AXES)}"
+    if len({r.axis for r in goal.references}) != len(goal.references):
+        return "references: an axis appears twice"
+    return None
+
+
+class ExpertNode(Node):
+    def __init__(self) -> None:
+        super().__init__("ilc_expert")
+        self.values = declare_parameters(self, "ilc_expert", "expert.yaml", PARAMS)
+        self.params = model_parameters(self.values)
+        self.pool = SimPool(self, sim_names(self.values), MutuallyExclusiveCallbackGroup())
+        self.action = ActionServer(
+            self, LearnFeedforward, "~/learn", execute_callback=self.execute,
+            goal_callback=lambda _goal: GoalResponse.ACCEPT,
+            cancel_callback=lambda _goal: CancelResponse.ACCEPT,
+            callback_group=ReentrantCallbackGroup())
+        self.get_logger().info(f"serving {self.get_fully_qualified_name()}/learn; sims: "
+                               f"{', '.join(self.pool.names()) or 'discovered per goal'}")
+
+    def value(self, name: str):
+        return self.get_parameter(name).value
+
+    def execute(self, goal_handle):
+        goal = goal_handle.request
+        result = LearnFeedforward.Result()
+        problem = validate_goal(goal)
+        learner = None
+        if problem is None:
+            try:
+                learner = Learner(
+                    self.params,
+                    {AXES.index(r.axis): trajectory_from_msg(r) for r in goal.references},
+                    ilc_settings({n: self.value(n) for n in PARAMS}), self.value("mode"),
+                    force=self.value("force"))
+            except (CertificateError, ValueError) as exc:
+                problem = str(exc)
+        sim = None
+        if problem is None:
+            sim = self.pool.acquire(self.value("sim_wait"))
+            if sim is None:
+                problem = (f"no free sim within sim_wait = {self.value('sim_wait')} s "
+                           f"(known: {', '.join(self.pool.names()) or 'none'})")
+        if problem is not None:
+            result.message = problem
+            self.get_logger().warning(f"goal aborted: {problem}")
+            goal_handle.abort()
+            return result
+        policy = "mass+ilc" if learner.mode == "correction" else "ilc"
+        runner = SimTrialRunner(self.pool.client(sim), list(goal.references), policy,
+                                self.value("trial_timeout"))
+
+        def feedback(k, outcome):
+            goal_handle.publish_feedback(LearnFeedforward.Feedback(
+                trial=k, peak_error_constant_velocity=[
+                    outcome.peak_error_constant_velocity[d] for d in learner.references]))
+
+        try:
+            learned = learner.learn(runner, goal.max_trials, goal.tolerance,
+                                    self.value("patience"), on_trial=feedback,
+                                    should_stop=lambda: goal_handle.is_cancel_requested)
+        finally:
+            self.pool.release(sim)
+        result.converged, result.trials = learned.converged, learned.trials
+        result.message = f"{learned.message} (sim {sim})"
+        ts = goal.references[0].sample_time
+        result.feedforward = [FeedforwardSignal(
+            trajectory_id=goal.references[0].id, axis=AXES[d], sample_time=ts, policy=policy,
+            force=to_float64_array(f)) for d, f in learned.applied.items()]
+        if learned.best_trial in runner.results:
+            result.final = runner.results[learned.best_trial]
+        self.get_logger().info(f"goal {goal.references[0].id}: {result.message}")
+        if goal_handle.is_cancel_requested:
+            goal_handle.canceled()
+        elif learned.failed:
+            goal_handle.abort()
+        else:
+            goal_handle.succeed()
+        return result
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = ExpertNode()
+        executor = MultiThreadedExecutor(num_threads=8)
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ValueError, ParameterException, OSError) as exc:
+        print(f"ilc_expert: cannot start: {exc}", flush=True)
+        return 1
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,151 @@
+"""ILC across trials: run a trial, update the feedforward, stop when the peak error in
+the constant-velocity window no longer improves; keep the best trial.
+
+The trial itself is a callable (``RunTrial``): the node makes it a ROS service call to
+a sim, as it would be to a real stage. Nothing here imports rclpy.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from mmpa_sim.feedforward import mass_feedforward
+from mmpa_sim.parameters import MMPAParameters
+
+from ilc_expert.certificate import Certificate, convergence_certificate
+from ilc_expert.frequency_ilc import FrequencyILC, ILCSettings
+from tail_ilc_common.trajectory import AXES, Trajectory
+
+MODES = ("correction", "total")
+"""correction: the ILC learns a signal on top of mass feedforward (applied = mass + f);
+total: the ILC learns the whole feedforward from zero (applied = f)."""
+
+
+class TrialFailed(RuntimeError):
+    """A trial that could not be run or diverged; the message says why."""
+
+
+class CertificateError(ValueError):
+    """The run is refused: max |Q (1 - J L)| >= 1 for some axis."""
+
+
+@dataclass
+class TrialOutcome:
+    """What the ILC needs from one trial: the error per DOF and its window metric."""
+
+    error: dict[int, np.ndarray]          # measured e per moving DOF [m | rad]
+    peak_error_constant_velocity: dict[int, float]
+
+
+@dataclass
+class LearnResult:
+    learned: dict[int, np.ndarray]        # the learned ILC signal per DOF (best trial)
+    applied: dict[int, np.ndarray]        # what was applied in the best trial
+    error: dict[int, np.ndarray]          # error of the best trial
+    best_trial: int
+    trials: int
+    converged: bool                       # stopped on tolerance (not max_trials / failure)
+    history: list[dict[int, float]]       # peak CV error per trial and DOF
+    certificates: dict[int, Certificate]
+    mode: str
+    message: str
+    failed: bool = False
+
+    @property
+    def best_peak(self) -> float:
+        return max(self.history[self.best_trial].values()) if self.history else math.nan
+
+
+@dataclass
+class Learner:
+    """The ILC of one motion task (one reference per moving DOF)."""
+
+    params: MMPAParameters
+    references: dict[int, Trajectory]
+    settings: ILCSettings = field(default_factory=ILCSettings)
+    mode: str = "correction"
+    force: bool = False
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise ValueError(f"mode {self.mode!r} must be one of {', '.join(MODES)}")
+        if not self.references:
+            raise ValueError("references: at least one is needed")
+        lengths = {t.n_samples for t in self.references.values()}
+        if len(lengths) != 1:
+            raise ValueError(f"references of unequal length {sorted(lengths)}")
+        n = lengths.pop()
+        self.filters = {d: FrequencyILC(self.params, d, n, self.settings) for d in self.references}
+        self.certificates = {d: convergence_certificate(self.params, d, self.settings)
+                             for d in self.references}
+        bad = {AXES[d]: c for d, c in self.certificates.items() if not c.converges}
+        if bad and not self.force:
+            worst = ", ".join(f"{a}: {c.value:.3g} at {c.frequency_hz:.0f} Hz"
+                              for a, c in bad.items())
+            raise CertificateError(
+                f"convergence certificate max|Q(1-JL)| >= 1 ({worst}); lower q_cutoff_hz "
+                f"below the first |1-JL| = 1 crossing "
+                f"({min(c.first_unity_hz for c in bad.values()):.0f} Hz) or force the run")
+        self.base = {d: mass_feedforward(self.params, d, t.acceleration, t.jerk, t.snap)
+                     if self.mode == "correction" else np.zeros(n)
+                     for d, t in self.references.items()}
+
+    def applied(self, learned: dict[int, np.ndarray]) -> dict[int, np.ndarray]:
+        return {d: self.base[d] + learned[d] for d in self.references}
+
+    def learn(self, run_trial: Callable[[dict[int, np.ndarray], int], TrialOutcome],
+              max_trials: int, tolerance: float, patience: int = 2,
+              on_trial: Callable[[int, TrialOutcome], None] | None = None,
+              should_stop: Callable[[], bool] | None = None) -> LearnResult:
+        """Trials k = 0..max_trials-1 with f_{k+1} = Q(f_k + alpha L e_k).
+
+        Stops early when ``patience`` trials in a row improve the best peak
+        constant-velocity error (max over DOFs) by less than ``tolerance`` [m].
+        """
+        if int(max_trials) < 1:
+            raise ValueError(f"max_trials {max_trials!r} must be >= 1")
+        if not (math.isfinite(tolerance) and tolerance >= 0):
+            raise ValueError(f"tolerance {tolerance!r} must be finite and >= 0 m")
+        n = next(iter(self.references.values())).n_samples
+        learned = {d: np.zeros(n) for d in self.references}
+        history: list[dict[int, float]] = []
+        best = None
+        stale = 0
+        message = f"stopped after max_trials = {max_trials}"
+        converged = failed = False
+        for k in range(int(max_trials)):
+            if should_stop is not None and should_stop():
+                message = f"stopped on request after {k} trials"
+                break
+            applied = self.applied(learned)
+            try:
+                outcome = run_trial(applied, k)
+            except TrialFailed as exc:
+                message, failed = f"trial {k} failed: {exc}", True
+                break
+            history.append(dict(outcome.peak_error_constant_velocity))
+            peak = max(outcome.peak_error_constant_velocity.values())
+            if on_trial is not None:
+                on_trial(k, outcome)
+            if best is None or peak < best[0] - tolerance:
+                stale = 0
+            else:
+                stale += 1
+            if best is None or peak < best[0]:
+                best = (peak, k, {d: v.copy() for d, v in learned.items()}, applied,
+                        outcome.error)
+            if stale >= patience:
+                message = (f"converged: {patience} trial(s) improved the peak error by less "
+                           f"than {tolerance:g} m")
+                converged = True
+                break
+            learned = {d: self.filters[d].update(learned[d], outcome.error[d])
+                       for d in self.references}
+        if best is None:
+            return LearnResult({}, {}, {}, -1, len(history), False, history,
+                               self.certificates, self.mode, message, failed=True)
+        _, k_best, f_best, applied_best, error_best = best
+        return LearnResult(f_best, applied_best, error_best, k_best, len(history), converged,
+                           history, self.certificates, self.mode, message, failed)

@@ -1,0 +1,36 @@
+"""The expert's ROS parameters: specs, and their translation into ILC settings."""
+from __future__ import annotations
+
+from mmpa_sim.parameters import MMPAParameters, load_parameters
+
+from ilc_expert.frequency_ilc import ILCSettings
+from tail_ilc_common.params import ParamSpec
+
+PARAMS = {
+    "sim_nodes": ParamSpec("comma-separated sim node names; '' = discover RunTrial services"),
+    "mmpa_config": ParamSpec("plant/controller params file; '' = mmpa_sim's config/mmpa.yaml",
+                             read_only=True),
+    "mode": ParamSpec("correction (on top of mass feedforward) or total"),
+    "q_cutoff_hz": ParamSpec("robustness filter cutoff [Hz]", 1.0, 4000.0),
+    "q_order": ParamSpec("Butterworth order of Q", 1, 12),
+    "learning_gain": ParamSpec("learning gain alpha", 0.01, 1.99),
+    "pad_samples": ParamSpec("FFT edge padding [samples]", 64, 10**6),
+    "patience": ParamSpec("trials without improvement before stopping", 1, 100),
+    "force": ParamSpec("run even when the certificate is >= 1"),
+    "trial_timeout": ParamSpec("seconds before a silent sim counts as gone", 0.1, 3600.0),
+    "sim_wait": ParamSpec("seconds a goal waits for a free sim", 0.0, 3600.0),
+}
+
+
+def ilc_settings(values: dict) -> ILCSettings:
+    return ILCSettings(q_cutoff_hz=float(values["q_cutoff_hz"]), q_order=int(values["q_order"]),
+                       learning_gain=float(values["learning_gain"]),
+                       pad_samples=int(values["pad_samples"]))
+
+
+def model_parameters(values: dict) -> MMPAParameters:
+    return load_parameters(values["mmpa_config"] or None)
+
+
+def sim_names(values: dict) -> list[str]:
+    return [s.strip() for s in str(values["sim_nodes"]).split(",") if s.strip()]

@@ -1,0 +1,106 @@
+"""The ILC's side of the sim: trials as RunTrial service calls, and a pool of sims.
+
+This is how the expert would talk to a real stage: it never calls the plant code.
+"""
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+
+from ilc_expert.learning import TrialFailed, TrialOutcome
+from tail_ilc_common.conversions import from_float64_field, to_float64_array
+from tail_ilc_common.service_call import ServiceTimeout, call_from_thread
+from tail_ilc_common.trajectory import AXES
+from tail_ilc_msgs.msg import FeedforwardSignal
+from tail_ilc_msgs.srv import RunTrial
+
+RUN_TRIAL_TYPE = "tail_ilc_msgs/srv/RunTrial"
+
+
+class SimUnavailable(TrialFailed):
+    """The sim did not answer (gone, restarting, overloaded)."""
+
+
+def discover_sims(node) -> list[str]:
+    """Every service of type RunTrial in the graph (e.g. /mmpa_sim/run_trial)."""
+    return sorted(name for name, types in node.get_service_names_and_types()
+                  if RUN_TRIAL_TYPE in types)
+
+
+def service_name(sim: str) -> str:
+    """'mmpa_sim' or '/ns/sim' -> '/mmpa_sim/run_trial'; a full service name is kept."""
+    sim = sim if sim.startswith("/") else "/" + sim
+    return sim if sim.endswith("/run_trial") else sim.rstrip("/") + "/run_trial"
+
+
+class SimTrialRunner:
+    """Runs the trials of one motion task on one sim; keeps every TrialResult."""
+
+    def __init__(self, client, references, policy: str, timeout: float):
+        self.client, self.references = client, references
+        self.policy, self.timeout = policy, timeout
+        self.results = {}
+
+    def __call__(self, applied: dict[int, np.ndarray], k: int) -> TrialOutcome:
+        ts = self.references[0].sample_time
+        request = RunTrial.Request(
+            references=self.references, trial=k, policy=self.policy, noise_seed=-1,
+            feedforward=[FeedforwardSignal(axis=AXES[d], sample_time=ts, policy=self.policy,
+                                           force=to_float64_array(f))
+                         for d, f in applied.items()])
+        try:
+            response = call_from_thread(self.client, request, self.timeout)
+        except ServiceTimeout as exc:
+            raise SimUnavailable(str(exc)) from exc
+        if not response.success:
+            raise TrialFailed(f"{self.client.srv_name}: {response.message}")
+        self.results[k] = response.result
+        axes = {a.axis: a for a in response.result.axes}
+        dofs = list(applied)
+        return TrialOutcome(
+            error={d: from_float64_field(axes[AXES[d]].error) for d in dofs},
+            peak_error_constant_velocity={d: axes[AXES[d]].peak_error_constant_velocity
+                                          for d in dofs})
+
+
+class SimPool:
+    """The sims a node may use, each lent to one task at a time."""
+
+    def __init__(self, node, names: list[str], callback_group=None):
+        self.node = node
+        self.callback_group = callback_group
+        self.fixed = [service_name(n) for n in names if n]
+        self.clients = {}
+        self.busy: set[str] = set()
+        self.lock = threading.Lock()
+
+    def names(self) -> list[str]:
+        return self.fixed or discover_sims(self.node)
+
+    def client(self, name: str):
+        with self.lock:
+            if name not in self.clients:
+                self.clients[name] = self.node.create_client(
+                    RunTrial, name, callback_group=self.callback_group)
+            return self.clients[name]
+
+    def acquire(self, timeout: float) -> str | None:
+        """A free sim whose service is ready, waiting up to ``timeout`` [s]."""
+        deadline = time.monotonic() + timeout
+        while True:
+            for name in self.names():
+                client = self.client(name)
+                with self.lock:
+                    if name in self.busy or not client.service_is_ready():
+                        continue
+                    self.busy.add(name)
+                    return name
+            if time.monotonic() > deadline:
+                return None
+            time.sleep(0.05)
+
+    def release(self, name: str) -> None:
+        with self.lock:
+            self.busy.discard(name)

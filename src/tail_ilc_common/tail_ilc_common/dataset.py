@@ -1,0 +1,148 @@
+"""The expert dataset: for each trajectory of a set, its reference, the converged ILC
+feedforward, the final error, the number of trials and the convergence certificate.
+
+On disk, one directory per dataset:
+
+    manifest.json          what it is: set, sample time, length, ILC mode and settings
+    trajectories/<id>.npz  one file per learned trajectory, written atomically
+    log.jsonl              one line per trajectory learned (id, trials, peak error, time)
+
+A rerun of the builder skips every id that has its .npz: the build resumes. This module
+is the one place that reads and writes the format (tail_ilc_ff trains from it).
+"""
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+FORMAT = "tail_ilc_expert_dataset"
+VERSION = 1
+SIGNALS = ("position", "velocity", "acceleration", "jerk", "snap")
+
+
+@dataclass
+class ExpertRecord:
+    """One learned trajectory (one axis)."""
+
+    id: str
+    axis: str
+    profile: tuple[float, float, float, float, float]
+    constant_velocity_window: tuple[float, float]   # [s]
+    signals: dict[str, np.ndarray]       # reference position..snap [m..m/s^4]
+    learned: np.ndarray                  # the ILC signal (on top of mass FF in correction mode) [N]
+    applied: np.ndarray                  # the feedforward applied in the best trial [N]
+    error: np.ndarray                    # the error of the best trial [m]
+    peak_history: np.ndarray             # peak constant-velocity error per trial [m]
+    trials: int
+    best_trial: int
+    converged: bool
+    certificate: float                   # max |Q (1 - J L)|
+
+    @property
+    def final_peak_error(self) -> float:
+        return float(self.peak_history[self.best_trial])
+
+
+def _atomic_write(path: Path, write) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as stream:
+            write(stream)
+            stream.flush()
+            os.fsync(stream.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+class ExpertDatasetWriter:
+    """Creates or continues a dataset directory; refuses one made with other settings."""
+
+    def __init__(self, root: str | Path, manifest: dict):
+        self.root = Path(root)
+        self.manifest = {"format": FORMAT, "version": VERSION, **manifest}
+        path = self.root / "manifest.json"
+        if path.exists():
+            existing = json.loads(path.read_text())
+            keys = [k for k in self.manifest if k not in ("created",)]
+            diff = {k: (existing.get(k), self.manifest[k]) for k in keys
+                    if existing.get(k) != self.manifest[k]}
+            if diff:
+                raise ValueError(f"{self.root}: existing dataset made with other settings "
+                                 f"{diff}; choose another --output")
+            self.manifest = existing
+        else:
+            self.manifest.setdefault("created", time.strftime("%Y-%m-%dT%H:%M:%SZ",
+                                                              time.gmtime()))
+            _atomic_write(path, lambda s: s.write(json.dumps(self.manifest, indent=2).encode()))
+
+    def done_ids(self) -> set[str]:
+        return {p.stem for p in (self.root / "trajectories").glob("*.npz")}
+
+    def write(self, record: ExpertRecord) -> None:
+        arrays = {f"ref_{k}": v for k, v in record.signals.items()}
+        arrays.update(learned=record.learned, applied=record.applied, error=record.error,
+                      peak_history=record.peak_history)
+        meta = {"id": record.id, "axis": record.axis, "profile": list(record.profile),
+                "constant_velocity_window": list(record.constant_velocity_window),
+                "trials": record.trials, "best_trial": record.best_trial,
+                "converged": record.converged, "certificate": record.certificate}
+        arrays["meta"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
+        _atomic_write(self.root / "trajectories" / f"{record.id}.npz",
+                      lambda s: np.savez(s, **arrays))
+        line = {"id": record.id, "trials": record.trials,
+                "final_peak_error": record.final_peak_error, "time": time.time()}
+        with open(self.root / "log.jsonl", "a", encoding="utf-8") as log:
+            log.write(json.dumps(line) + "\n")
+
+
+def read_record(path: str | Path) -> ExpertRecord:
+    with np.load(path, allow_pickle=False) as data:
+        meta = json.loads(bytes(data["meta"]).decode())
+        return ExpertRecord(
+            id=meta["id"], axis=meta["axis"], profile=tuple(meta["profile"]),
+            constant_velocity_window=tuple(meta["constant_velocity_window"]),
+            signals={k: data[f"ref_{k}"].copy() for k in SIGNALS},
+            learned=data["learned"].copy(), applied=data["applied"].copy(),
+            error=data["error"].copy(), peak_history=data["peak_history"].copy(),
+            trials=int(meta["trials"]), best_trial=int(meta["best_trial"]),
+            converged=bool(meta["converged"]), certificate=float(meta["certificate"]))
+
+
+@dataclass
+class ExpertDataset:
+    manifest: dict
+    records: list[ExpertRecord]          # sorted by id
+
+    @property
+    def ids(self) -> list[str]:
+        return [r.id for r in self.records]
+
+    def stack(self, name: str) -> np.ndarray:
+        """(n_t, n_d) array of a reference signal (position..snap) or of learned, applied,
+        error over the records."""
+        if name in SIGNALS:
+            return np.stack([r.signals[name] for r in self.records])
+        return np.stack([getattr(r, name) for r in self.records])
+
+
+def load_expert_dataset(root: str | Path) -> ExpertDataset:
+    """Read a dataset directory; a missing or foreign manifest is a clear error."""
+    root = Path(root)
+    path = root / "manifest.json"
+    if not path.exists():
+        raise FileNotFoundError(f"{root}: no manifest.json, not an expert dataset")
+    manifest = json.loads(path.read_text())
+    if manifest.get("format") != FORMAT or manifest.get("version") != VERSION:
+        raise ValueError(f"{root}: format {manifest.get('format')!r} version "
+                         f"{manifest.get('version')!r}, expected {FORMAT!r} {VERSION}")
+    records = [read_record(p) for p in sorted((root / "trajectories").glob("*.npz"))]
+    return ExpertDataset(manifest, records)

@@ -1,0 +1,122 @@
+"""ilc_expert core against the simulator core (no ROS): convergence, the noise floor,
+the certificate, a forced run past the first unmodelled mode, the two modes."""
+import math
+
+import numpy as np
+import pytest
+from conftest import ROOT
+from ilc_expert.certificate import convergence_certificate, convergence_curves
+from ilc_expert.frequency_ilc import FrequencyILC, ILCSettings
+from ilc_expert.learning import CertificateError, Learner, TrialFailed, TrialOutcome
+from mmpa_sim.closed_loop import ClosedLoopSimulator
+from mmpa_sim.parameters import load_parameters
+
+from tail_ilc_common.metrics import error_metrics
+from trajectory_server.trajectory_class import TrajectoryClass
+
+PARAMS = load_parameters(ROOT / "src/mmpa_sim/config/mmpa.yaml")
+SIM = ClosedLoopSimulator(PARAMS)
+PAST_THE_MODE = ILCSettings(q_cutoff_hz=1000.0)  # first mode at 720 Hz
+
+
+@pytest.fixture(scope="module")
+def traj():
+    tc = TrajectoryClass.from_yaml(ROOT / "src/trajectory_server/config/trajectory_class.yaml")
+    return tc.trajectory("train-0321")
+
+
+def runner(traj, seeds=1000):
+    window = traj.constant_velocity_mask()
+
+    def run(applied, k):
+        r = np.zeros((6, traj.n_samples))
+        r[0] = traj.position
+        f = np.zeros_like(r)
+        f[0] = applied[0]
+        s = SIM.run(r, f, seeds + k)
+        if s.diverged_at is not None:
+            raise TrialFailed(f"diverged at sample {s.diverged_at}")
+        m = error_metrics(s.error[0], window)
+        return TrialOutcome({0: s.error[0]}, {0: m.peak_error_constant_velocity})
+    return run
+
+
+def noise_floor(traj, seeds=range(5)) -> float:
+    window = traj.constant_velocity_mask()
+    peaks = [error_metrics(SIM.run(np.zeros((6, traj.n_samples)), None, s).error[0],
+                           window).peak_error_constant_velocity for s in seeds]
+    return float(np.mean(peaks))
+
+
+def test_ilc_converges_monotonically_10x_below_mass_ff_near_the_noise_floor(traj):
+    result = Learner(PARAMS, {0: traj}).learn(runner(traj), max_trials=15, tolerance=1e-10)
+    peaks = [h[0] for h in result.history]
+    mass_only = peaks[0]  # trial 0 of correction mode is mass feedforward alone
+    assert peaks[1] < peaks[0] and peaks[2] < peaks[1], peaks
+    assert result.best_peak < mass_only / 10
+    floor = noise_floor(traj)
+    assert result.best_peak < 3 * floor, (result.best_peak, floor)
+    assert result.converged and result.trials < 15
+    assert result.best_trial == int(np.argmin(peaks))
+    assert np.array_equal(result.applied[0], Learner(PARAMS, {0: traj}).base[0]
+                          + result.learned[0])
+
+
+def test_total_mode_learns_the_whole_feedforward(traj):
+    learner = Learner(PARAMS, {0: traj}, mode="total")
+    assert np.all(learner.base[0] == 0.0)
+    result = learner.learn(runner(traj), max_trials=15, tolerance=1e-10)
+    assert result.best_peak < 3 * noise_floor(traj)
+    # The learned signal is essentially the mass feedforward plus the correction.
+    mass = Learner(PARAMS, {0: traj}).base[0]
+    assert np.corrcoef(result.learned[0], mass)[0, 1] > 0.99
+
+
+def test_certificate_below_one_by_default_above_past_the_mode_and_refused(traj):
+    good = convergence_certificate(PARAMS, 0, ILCSettings())
+    assert good.converges and good.value < 0.2
+    assert 600 < good.first_unity_hz < PARAMS.mode_frequencies[0]
+    bad = convergence_certificate(PARAMS, 0, PAST_THE_MODE)
+    assert bad.value > 1 and abs(bad.frequency_hz - PARAMS.mode_frequencies[0]) < 50
+    curves = convergence_curves(PARAMS, 0, ILCSettings())
+    assert np.all(curves["QJL"] <= good.value + 1e-12)
+    with pytest.raises(CertificateError, match="max\\|Q\\(1-JL\\)\\| >= 1"):
+        Learner(PARAMS, {0: traj}, PAST_THE_MODE)
+
+
+def test_forced_run_past_the_mode_diverges(traj):
+    learner = Learner(PARAMS, {0: traj}, PAST_THE_MODE, force=True)
+    result = learner.learn(runner(traj), max_trials=12, tolerance=0.0, patience=100)
+    peaks = [h[0] for h in result.history]
+    best = min(peaks)
+    assert peaks[-1] > 20 * best, peaks   # the error grows trial after trial
+    assert np.argmin(peaks) < len(peaks) - 4
+
+
+def test_filters_do_not_wrap_around(traj):
+    ilc = FrequencyILC(PARAMS, 0, traj.n_samples)
+    # A signal that ends on a step held to the end: after Q nothing leaks to the start
+    # of the trial (no circular wrap-around), and the held value is kept.
+    step = np.where(np.arange(traj.n_samples) > 20000, 1.0, 0.0)
+    out = ilc.update(step, np.zeros(traj.n_samples))
+    assert np.max(np.abs(out[:15000])) < 1e-9
+    assert out[-1] == pytest.approx(1.0, rel=1e-6)
+
+
+@pytest.mark.parametrize("kwargs,match", [
+    ({"max_trials": 0, "tolerance": 1e-10}, "max_trials"),
+    ({"max_trials": 3, "tolerance": math.nan}, "tolerance"),
+    ({"max_trials": 3, "tolerance": -1.0}, "tolerance"),
+])
+def test_bad_learning_arguments(traj, kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        Learner(PARAMS, {0: traj}).learn(runner(traj), **kwargs)
+
+
+def test_bad_settings_and_modes(traj):
+    with pytest.raises(ValueError, match="q_cutoff_hz"):
+        Learner(PARAMS, {0: traj}, ILCSettings(q_cutoff_hz=5000.0))
+    with pytest.raises(ValueError, match="mode"):
+        Learner(PARAMS, {0: traj}, mode="half")
+    with pytest.raises(ValueError, match="references"):
+        Learner(PARAMS, {})
