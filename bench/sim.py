@@ -33,12 +33,6 @@ from trajectory_server.generate import generate_trajectory
 TRAJ = generate_trajectory(MotionProfile(0.2, 0.3, 7.5, 250.0, 2e4), start_time=0.1)
 
 
-def node_pid(front_end_pid: int) -> int:
-    """The node process: the child of the ros2 front end."""
-    children = Path(f"/proc/{front_end_pid}/task/{front_end_pid}/children").read_text().split()
-    return int(children[0])
-
-
 def peak_rss_mb(pid: int) -> float:
     for line in Path(f"/proc/{pid}/status").read_text().splitlines():
         if line.startswith("VmHWM:"):
@@ -89,7 +83,7 @@ def bench_service(params, calls: int = 100) -> dict:
             assert response.success, response.message
 
         rtt = timings(once, repeat=calls, warmup=3)
-        rss = peak_rss_mb(node_pid(server.pid))
+        rss = peak_rss_mb(server.node_pid())
     finally:
         node.destroy_node()
         rclpy.try_shutdown(context=context)

@@ -11,5 +11,5 @@ ilc_expert:
     pad_samples: 4096        # edge padding of the FFT filtering [samples]
     patience: 2              # trials without improvement > tolerance before stopping
     force: false             # run even when the convergence certificate is >= 1
-    trial_timeout: 30.0      # [s] a sim that does not answer within this is taken as gone
+    trial_timeout: 10.0      # [s] a sim that does not answer within this is taken as gone
     sim_wait: 5.0            # [s] a goal waits this long for a free sim

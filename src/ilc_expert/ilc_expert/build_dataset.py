@@ -69,6 +69,7 @@ class DatasetBuilder:
         self.sets = node.create_client(GetTrajectorySet, "/trajectory_server/get_set",
                                        callback_group=MutuallyExclusiveCallbackGroup())
         self.failed: dict[str, str] = {}
+        self.failing_since: dict[str, float] = {}
 
     def members(self) -> tuple[list[str], int]:
         """Ids of the requested slice of the set and the index of the first."""
@@ -125,15 +126,15 @@ class DatasetBuilder:
                     record = self.learn_one(sim, self.fetch(index))
                 except (SimUnavailable, ServiceTimeout) as exc:
                     todo.put((traj_id, index))  # back to the queue, learned from scratch
-                    bar.write(f"[build_dataset] {sim} lost during {traj_id} ({exc}); "
-                              "requeued")
-                    self.wait_back(sim, stop)
+                    self.sim_lost(sim, bar, f"lost during {traj_id} ({exc}); requeued")
+                    stop.wait(1.0)  # back off before this sim is tried again
                     continue
                 except (RuntimeError, ValueError, CertificateError) as exc:
                     self.failed[traj_id] = str(exc)
                     bar.write(f"[build_dataset] {traj_id} failed: {exc}")
                     bar.update(1)
                     continue
+                self.failing_since.pop(sim, None)
                 writer.write(record)
                 bar.set_postfix_str(f"{traj_id} on {sim.strip('/').split('/')[0]}: "
                                     f"{record.trials} trials, "
@@ -142,13 +143,15 @@ class DatasetBuilder:
             finally:
                 self.pool.release(sim)
 
-    def wait_back(self, sim: str, stop: threading.Event) -> None:
-        """Keep a lost sim out of the pool until its service is back (or --sim-wait)."""
-        client = self.pool.client(sim)
-        deadline = time.monotonic() + self.args.sim_wait
-        while not stop.is_set() and time.monotonic() < deadline:
-            if client.wait_for_service(timeout_sec=1.0):
-                return
+    def sim_lost(self, sim: str, bar, why: str) -> None:
+        """A sim that keeps failing for longer than --sim-wait is retired from this build
+        (a killed node's service can linger in the graph for a while)."""
+        bar.write(f"[build_dataset] {sim} {why}")
+        since = self.failing_since.setdefault(sim, time.monotonic())
+        if time.monotonic() - since > self.args.sim_wait:
+            self.pool.retire(sim)
+            bar.write(f"[build_dataset] {sim} failing for over {self.args.sim_wait} s: "
+                      "retired from this build")
 
     def run(self) -> int:
         ids, first = self.members()

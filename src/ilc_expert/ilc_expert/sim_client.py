@@ -74,10 +74,16 @@ class SimPool:
         self.fixed = [service_name(n) for n in names if n]
         self.clients = {}
         self.busy: set[str] = set()
+        self.retired: set[str] = set()
         self.lock = threading.Lock()
 
     def names(self) -> list[str]:
-        return self.fixed or discover_sims(self.node)
+        return [n for n in self.fixed or discover_sims(self.node) if n not in self.retired]
+
+    def retire(self, name: str) -> None:
+        """Use this sim no more (it kept failing)."""
+        with self.lock:
+            self.retired.add(name)
 
     def client(self, name: str):
         with self.lock:

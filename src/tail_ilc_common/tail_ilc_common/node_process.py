@@ -69,6 +69,26 @@ class NodeProcess:
         self._log.close()
         return self.proc.returncode
 
+    def node_pid(self) -> int | None:
+        """Pid of the node itself: the child of the ros2 front end (None if gone)."""
+        try:
+            path = Path(f"/proc/{self.proc.pid}/task/{self.proc.pid}/children")
+            children = path.read_text().split()
+        except OSError:
+            return None
+        return int(children[0]) if children else None
+
+    def kill_node(self) -> None:
+        """SIGKILL the node itself (a crash, not a shutdown); the front end then exits."""
+        pid = self.node_pid()
+        if pid is not None:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        self.proc.wait(10)
+        self._log.close()
+
     def kill(self) -> None:
         """SIGKILL the front end; the node follows (it gets SIGTERM when its parent dies)."""
         try:
