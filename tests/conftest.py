@@ -79,3 +79,22 @@ def ros2_run(tmp_path):
                 failures.append(f"{proc.cmd} exited {code}:\n{proc.output()}")
     time.sleep(0.1)
     assert not failures, "\n".join(failures)
+
+
+@pytest.fixture(scope="session")
+def small_datasets(tmp_path_factory):
+    """(train, test) expert datasets of a small class (see small_class.py)."""
+    from small_class import build_small_class
+    return build_small_class(tmp_path_factory.mktemp("expert"))
+
+
+@pytest.fixture(scope="session")
+def small_model(small_datasets, tmp_path_factory):
+    """A model trained on the small class with few epochs, and its directory."""
+    from tail_ilc_ff.train_cli import main as train_main
+    out = tmp_path_factory.mktemp("models") / "small"
+    code = train_main(["--dataset", str(small_datasets[0]), "--test-dataset",
+                       str(small_datasets[1]), "--output", str(out), "--epochs", "400",
+                       "--nn-epochs", "8", "--no-progress"])
+    assert code == 0
+    return out

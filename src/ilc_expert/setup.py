@@ -22,5 +22,6 @@ setup(
     entry_points={"console_scripts": [
         "expert = ilc_expert.expert_node:main",
         "build_dataset = ilc_expert.build_dataset:main",
+        "convergence = ilc_expert.convergence_report:main",
     ]},
 )

@@ -1,0 +1,94 @@
+"""Benchmark of the expert: trials to convergence and wall time per trajectory, and the
+whole trajectory class learned through the ROS graph with 1 and with 2 sim nodes.
+
+    python bench/expert.py [--count 660]     (after `source env.sh`; or `make bench`)
+
+Target (issue 4): the 660-trajectory class in under 10 minutes on this 2-core machine
+with 2 sim nodes. The ratio of the two runs is the parallel speed-up.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+from benchlib import report
+
+from tail_ilc_common.dataset import load_expert_dataset
+from tail_ilc_common.node_process import NodeProcess, claim_domain_id
+
+
+def build(n_sims: int, count: int, workdir: Path) -> dict:
+    logs = workdir / f"logs-{n_sims}"
+    logs.mkdir(parents=True)
+    nodes = [NodeProcess("trajectory_server", "server",
+                         ["--ros-args", "-p", "publish_setpoints:=false"], logs / "ts.log")]
+    names = ["mmpa_sim"] + [f"mmpa_sim_{i + 1}" for i in range(1, n_sims)]
+    for name in names:
+        nodes.append(NodeProcess("mmpa_sim", "sim", ["--ros-args", "-r", f"__node:={name}"],
+                                 logs / f"{name}.log"))
+    out = workdir / f"dataset-{n_sims}"
+    try:
+        time.sleep(3.0)  # let the nodes start; build_dataset waits for them anyway
+        t0 = time.perf_counter()
+        res = subprocess.run(["ros2", "run", "ilc_expert", "build_dataset", "--no-progress",
+                              "--set", "all", "--count", str(count), "--output", str(out),
+                              "--sims", ",".join(names)], capture_output=True, text=True)
+        wall = time.perf_counter() - t0
+    finally:
+        for node in nodes:
+            node.stop()
+    if res.returncode != 0:
+        raise RuntimeError(res.stdout + res.stderr)
+    data = load_expert_dataset(out)
+    trials = np.array([r.trials for r in data.records])
+    peaks = np.array([r.final_peak_error for r in data.records])
+    mass = np.array([r.peak_history[0] for r in data.records])
+    times = [json.loads(line)["time"] for line in (out / "log.jsonl").read_text().splitlines()]
+    return {"sims": n_sims, "trajectories": len(data.records), "wall_s": wall,
+            "per_trajectory_s": wall / len(data.records),
+            "trials_mean": float(trials.mean()), "trials_max": int(trials.max()),
+            "final_peak_error_median_m": float(np.median(peaks)),
+            "final_peak_error_max_m": float(peaks.max()),
+            "mass_ff_peak_error_median_m": float(np.median(mass)),
+            "learning_span_s": max(times) - min(times)}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--count", type=int, default=660, help="trajectories of set 'all'")
+    args = parser.parse_args()
+    domain, lock = claim_domain_id()
+    os.environ["ROS_DOMAIN_ID"] = str(domain)
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    with tempfile.TemporaryDirectory() as tmp:
+        one = build(1, args.count, Path(tmp))
+        two = build(2, args.count, Path(tmp))
+    lock.close()
+    results = {"one_sim": one, "two_sims": two, "speed_up": one["wall_s"] / two["wall_s"]}
+    n = two["trajectories"]
+    rows = [
+        ("trials to convergence (mean / max)", f"{two['trials_mean']:.1f} / {two['trials_max']}",
+         "", ""),
+        ("final peak CV error (median / max)", f"{two['final_peak_error_median_m'] * 1e9:.2f} / "
+         f"{two['final_peak_error_max_m'] * 1e9:.2f} nm", "", ""),
+        ("mass feedforward peak CV error (median)",
+         f"{two['mass_ff_peak_error_median_m'] * 1e9:.0f} nm", "", ""),
+        (f"{n} trajectories, 1 sim", f"{one['wall_s']:.0f} s "
+         f"({one['per_trajectory_s'] * 1e3:.0f} ms each)", "", ""),
+        (f"{n} trajectories, 2 sims", f"{two['wall_s']:.0f} s "
+         f"({two['per_trajectory_s'] * 1e3:.0f} ms each)",
+         "< 600 s" if n == 660 else "", ("yes" if two["wall_s"] < 600 else "NO") if n == 660
+         else ""),
+        ("speed-up 2 sims / 1 sim", f"{results['speed_up']:.2f}x", "", ""),
+    ]
+    report("expert", results, rows)
+
+
+if __name__ == "__main__":
+    main()

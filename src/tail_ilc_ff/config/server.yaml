@@ -1,0 +1,6 @@
+# Defaults of `ros2 run tail_ilc_ff server` (override with --ros-args -p name:=value).
+tail_ilc_ff:
+  ros__parameters:
+    model: ""                  # model directory (from `ros2 run tail_ilc_ff train`); "" = none yet
+    default_policy: tail_ilc   # policy when a request leaves it empty
+    publish_feedforward: true  # publish every served signal on ~/feedforward

@@ -1,0 +1,84 @@
+"""The networks of Table I and their training: Adam, minibatches, seeded, with train and
+validation loss curves (mean squared error on standardized targets)."""
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+from torch import nn
+
+
+def mlp(n_in: int, hidden: tuple[int, ...], n_out: int) -> nn.Sequential:
+    """n_in -> hidden... (ReLU) -> n_out, PyTorch default initialization."""
+    layers: list[nn.Module] = []
+    width = n_in
+    for h in hidden:
+        layers += [nn.Linear(width, h), nn.ReLU()]
+        width = h
+    layers.append(nn.Linear(width, n_out))
+    return nn.Sequential(*layers)
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    epochs: int = 5000
+    batch_size: int = 128
+    learning_rate: float = 1e-3
+    seed: int = 0
+
+
+@dataclass
+class TrainLog:
+    train_loss: list[float] = field(default_factory=list)
+    val_loss: list[float] = field(default_factory=list)
+    seconds: float = 0.0
+
+
+def train(net: nn.Module, X: np.ndarray, Y: np.ndarray, config: TrainConfig,
+          X_val: np.ndarray | None = None, Y_val: np.ndarray | None = None,
+          on_epoch: Callable[[int, float, float], None] | None = None,
+          eval_every: int = 1) -> TrainLog:
+    """Minimize mean ||net(X) - Y||^2 with Adam; deterministic for a given seed."""
+    torch.manual_seed(config.seed)
+    gen = torch.Generator().manual_seed(config.seed)
+    Xt = torch.as_tensor(X, dtype=torch.float32)
+    Yt = torch.as_tensor(Y, dtype=torch.float32)
+    has_val = X_val is not None and len(X_val) > 0
+    if has_val:
+        Xv = torch.as_tensor(X_val, dtype=torch.float32)
+        Yv = torch.as_tensor(Y_val, dtype=torch.float32)
+    opt = torch.optim.Adam(net.parameters(), lr=config.learning_rate)
+    log = TrainLog()
+    n = len(Xt)
+    t0 = time.perf_counter()
+    for epoch in range(config.epochs):
+        net.train()
+        perm = torch.randperm(n, generator=gen)
+        total = 0.0
+        for start in range(0, n, config.batch_size):
+            idx = perm[start:start + config.batch_size]
+            opt.zero_grad(set_to_none=True)
+            loss = torch.mean((net(Xt[idx]) - Yt[idx]) ** 2)
+            loss.backward()
+            opt.step()
+            total += float(loss.detach()) * len(idx)
+        log.train_loss.append(total / n)
+        val = float("nan")
+        if has_val and (epoch % eval_every == 0 or epoch == config.epochs - 1):
+            net.eval()
+            with torch.no_grad():
+                val = float(torch.mean((net(Xv) - Yv) ** 2))
+        log.val_loss.append(val)
+        if on_epoch is not None:
+            on_epoch(epoch, log.train_loss[-1], val)
+    log.seconds = time.perf_counter() - t0
+    return log
+
+
+def predict(net: nn.Module, X: np.ndarray) -> np.ndarray:
+    net.eval()
+    with torch.no_grad():
+        return net(torch.as_tensor(X, dtype=torch.float32)).double().numpy()

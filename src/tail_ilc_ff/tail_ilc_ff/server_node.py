@@ -1,0 +1,125 @@
+"""``ros2 run tail_ilc_ff server --ros-args -p model:=models/NAME``: learned feedforward
+for a new reference over ``~/get_feedforward`` (GetFeedforward), every served signal on
+``~/feedforward``. Setting the ``model`` parameter reloads; a model that fails to load
+is refused and the old one kept."""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import rclpy
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, QoSReliabilityPolicy
+
+from tail_ilc_common.conversions import from_float64_field, to_float64_array
+from tail_ilc_common.params import ParamSpec, declare_parameters
+from tail_ilc_ff.model import FeedforwardModel, ModelError, load_model
+from tail_ilc_msgs.msg import FeedforwardSignal
+from tail_ilc_msgs.srv import GetFeedforward
+
+PARAMS = {
+    "model": ParamSpec("model directory; '' = none (requests are refused until set)"),
+    "default_policy": ParamSpec("policy of a request that leaves it empty"),
+    "publish_feedforward": ParamSpec("publish every served signal on ~/feedforward"),
+}
+SIGNALS = ("position", "velocity", "acceleration", "jerk", "snap")
+
+
+def reference_signals(reference, model: FeedforwardModel) -> dict[str, np.ndarray]:
+    """The reference's signals as (1, n) arrays; ValueError naming the field."""
+    n, ts = model.config["n_samples"], model.config["sample_time"]
+    if not abs(reference.sample_time - ts) <= 1e-9 * ts:
+        raise ValueError(f"reference.sample_time: {reference.sample_time!r} s, the model is "
+                         f"trained at {ts} s")
+    out = {}
+    for name in SIGNALS:
+        values = from_float64_field(getattr(reference, name))
+        if len(values) != n:
+            raise ValueError(f"reference.{name}: {len(values)} samples, the model needs {n}")
+        if not np.all(np.isfinite(values)):
+            raise ValueError(f"reference.{name}: non-finite value at sample "
+                             f"{int(np.argmax(~np.isfinite(values)))}")
+        out[name] = values[None]
+    return out
+
+
+class FeedforwardServer(Node):
+    def __init__(self) -> None:
+        super().__init__("tail_ilc_ff")
+        values = declare_parameters(self, "tail_ilc_ff", "server.yaml", PARAMS)
+        self.model: FeedforwardModel | None = None
+        if values["model"]:
+            self.model = load_model(values["model"])
+            self.get_logger().info(f"model {values['model']}: policies "
+                                   f"{', '.join(self.model.policies)}")
+        self.add_on_set_parameters_callback(self.on_parameters)
+        qos = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE)
+        self.signals = self.create_publisher(FeedforwardSignal, "~/feedforward", qos)
+        self.create_service(GetFeedforward, "~/get_feedforward", self.on_request)
+        self.get_logger().info(f"serving {self.get_fully_qualified_name()}/get_feedforward")
+
+    def on_parameters(self, parameters) -> SetParametersResult:
+        for p in parameters:
+            if p.name == "model":
+                try:
+                    model = load_model(p.value) if p.value else None
+                except ModelError as exc:
+                    self.get_logger().error(f"model not reloaded, keeping the old one: {exc}")
+                    return SetParametersResult(successful=False, reason=str(exc))
+                self.model = model
+                self.get_logger().info(f"model reloaded from {p.value!r}")
+        return SetParametersResult(successful=True)
+
+    def on_request(self, request, response):
+        started = time.perf_counter()
+        model = self.model
+        policy = request.policy or self.get_parameter("default_policy").value
+        try:
+            if model is None:
+                raise ValueError("no model loaded: set the parameter model:=<model directory>")
+            signals = reference_signals(request.reference, model)
+            force = model.predict(policy, signals)[0]
+            novelty = float(model.novelty_score(signals)[0])
+        except (ValueError, ModelError) as exc:
+            response.success, response.message = False, str(exc)
+            return response
+        if not np.all(np.isfinite(force)):
+            response.success, response.message = False, "prediction is not finite"
+            return response
+        ff = FeedforwardSignal(trajectory_id=request.reference.id, axis=request.reference.axis,
+                               sample_time=request.reference.sample_time,
+                               force=to_float64_array(force), policy=policy)
+        ff.header.stamp = self.get_clock().now().to_msg()
+        response.feedforward = ff
+        response.novelty, response.in_distribution = novelty, novelty <= 1.0
+        response.success = True
+        response.message = "ok" if novelty <= 1.0 else (
+            f"served, but the reference is unlike the training class (novelty {novelty:.3g} > 1)")
+        response.compute_time = time.perf_counter() - started
+        if self.get_parameter("publish_feedforward").value:
+            self.signals.publish(ff)
+        return response
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = FeedforwardServer()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ValueError, ModelError) as exc:
+        print(f"tail_ilc_ff: cannot start: {exc}", flush=True)
+        return 1
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,56 @@
+"""A small expert dataset, built in seconds with the simulator core and the ILC core:
+36 training trajectories and 8 held-out ones drawn from the class, learned in x."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from ilc_expert.learning import Learner, TrialOutcome
+from mmpa_sim.closed_loop import ClosedLoopSimulator
+from mmpa_sim.parameters import load_parameters
+
+from tail_ilc_common.dataset import SIGNALS, ExpertDatasetWriter, ExpertRecord
+from tail_ilc_common.metrics import error_metrics
+from trajectory_server.trajectory_class import TrajectoryClass
+
+ROOT = Path(__file__).resolve().parents[1]
+CLASS = TrajectoryClass.from_yaml(ROOT / "src/trajectory_server/config/trajectory_class.yaml")
+PARAMS = load_parameters(ROOT / "src/mmpa_sim/config/mmpa.yaml")
+
+
+def learn(sim, traj, seed):
+    window = traj.constant_velocity_mask()
+
+    def run(applied, k):
+        r = np.zeros((6, traj.n_samples))
+        r[0] = traj.position
+        f = np.zeros_like(r)
+        f[0] = applied[0]
+        s = sim.run(r, f, seed * 100 + k)
+        return TrialOutcome({0: s.error[0]},
+                            {0: error_metrics(s.error[0], window).peak_error_constant_velocity})
+
+    learner = Learner(PARAMS, {0: traj})
+    res = learner.learn(run, max_trials=8, tolerance=1e-10)
+    return ExpertRecord(
+        id=traj.id, axis="x", profile=traj.profile.as_tuple(),
+        constant_velocity_window=(traj.constant_velocity_start, traj.constant_velocity_end),
+        signals={k: getattr(traj, k) for k in SIGNALS}, learned=res.learned[0],
+        applied=res.applied[0], error=res.error[0],
+        peak_history=np.array([h[0] for h in res.history]), trials=res.trials,
+        best_trial=res.best_trial, converged=res.converged,
+        certificate=res.certificates[0].value)
+
+
+def build(root: Path, name: str, ids: list[str]) -> Path:
+    sim = ClosedLoopSimulator(PARAMS)
+    writer = ExpertDatasetWriter(root / name, {"set": name, "mode": "correction"})
+    for i, traj_id in enumerate(ids):
+        writer.write(learn(sim, CLASS.trajectory(traj_id), i))
+    return root / name
+
+
+def build_small_class(root: Path) -> tuple[Path, Path]:
+    train_ids = [m.id for m in CLASS.members("train")[::17]][:36]
+    test_ids = [m.id for m in CLASS.members("test")[::5]][:8]
+    return build(root, "train", train_ids), build(root, "test", test_ids)
