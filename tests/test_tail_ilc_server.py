@@ -1,0 +1,128 @@
+"""``ros2 run tail_ilc_ff server`` over DDS: every policy, every bad input, no model,
+reload with a good and a corrupt model, 8 concurrent clients x 100 requests."""
+import math
+import shutil
+
+import numpy as np
+import pytest
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from rclpy.executors import SingleThreadedExecutor
+from ros_testing import call
+from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_to_msg
+from tail_ilc_common.trajectory import MotionProfile
+from tail_ilc_ff.model import load_model
+from tail_ilc_msgs.srv import GetFeedforward
+from trajectory_server.generate import generate_trajectory
+
+from small_class import CLASS
+
+
+@pytest.fixture
+def server(ros2_run, ros_node, small_model):
+    proc = ros2_run("tail_ilc_ff", "server", "--ros-args", "-p", f"model:={small_model}")
+    client = ros_node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
+    if not client.wait_for_service(timeout_sec=60):
+        pytest.fail("server did not come up:\n" + proc.output())
+    return proc, client
+
+
+def request(traj_msg, policy=""):
+    return GetFeedforward.Request(reference=traj_msg, policy=policy)
+
+
+def set_model(node, path):
+    client = node.create_client(SetParameters, "/tail_ilc_ff/set_parameters")
+    value = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=str(path))
+    res = call(node, client, SetParameters.Request(parameters=[Parameter(name="model",
+                                                                         value=value)]))
+    return res.results[0]
+
+
+def test_every_policy_and_novelty(server, ros_node, small_model):
+    proc, client = server
+    model = load_model(small_model)
+    ref = trajectory_to_msg(CLASS.trajectory("test-0010"))
+    for policy in model.policies:
+        res = call(ros_node, client, request(ref, policy))
+        assert res.success, (policy, res.message)
+        force = from_float64_field(res.feedforward.force)
+        signals = {k: from_float64_field(getattr(ref, k))[None] for k in
+                   ("position", "velocity", "acceleration", "jerk", "snap")}
+        assert np.allclose(force, model.predict(policy, signals)[0])
+        assert res.feedforward.policy == policy and 0 < res.compute_time < 1.0
+    res = call(ros_node, client, request(ref))
+    assert res.feedforward.policy == "tail_ilc" and res.in_distribution
+    far = trajectory_to_msg(generate_trajectory(MotionProfile(0.2, 0.3, 7.5, 250.0, 2e4),
+                                                start_time=1.0))
+    res = call(ros_node, client, request(far, "mass+lti_ilc"))
+    assert res.success and not res.in_distribution and res.novelty > 1.0
+    assert "unlike the training class" in res.message
+    assert proc.stop() == 0, proc.output()
+
+
+def test_bad_inputs_reload_and_no_model(server, ros_node, small_model, tmp_path, ros2_run):
+    proc, client = server
+    good = trajectory_to_msg(CLASS.trajectory("test-0001"))
+    short = trajectory_to_msg(generate_trajectory(MotionProfile(0.05, 0.3, 7.5, 250.0, 2e4),
+                                                  duration=1.0))
+    other_ts = trajectory_to_msg(CLASS.trajectory("test-0001"))
+    other_ts.sample_time = 1e-4
+    nan = trajectory_to_msg(CLASS.trajectory("test-0001"))
+    vel = from_float64_field(nan.velocity)
+    vel[3] = math.nan
+    nan.velocity = to_float64_array(vel)
+    cases = [(request(short), "reference.position: 8333 samples"),
+             (request(other_ts), "reference.sample_time"),
+             (request(nan), "reference.velocity: non-finite"),
+             (request(good, "magic"), "policy: unknown 'magic'"),
+             (request(good, "mass+mass+"), "policy: unknown")]
+    for req, needle in cases:
+        res = call(ros_node, client, req)
+        assert not res.success and needle in res.message, (needle, res.message)
+    corrupt = tmp_path / "corrupt"
+    shutil.copytree(small_model, corrupt)
+    (corrupt / "tensors.pt").write_bytes(b"garbage")
+    result = set_model(ros_node, corrupt)
+    assert not result.successful and "checksum" in result.reason
+    assert call(ros_node, client, request(good)).success  # the old model still serves
+    assert set_model(ros_node, small_model).successful
+    assert call(ros_node, client, request(good)).success
+    assert proc.alive() and proc.stop() == 0
+
+    empty = ros2_run("tail_ilc_ff", "server", "--ros-args", "-r", "__node:=ff_empty")
+    client2 = ros_node.create_client(GetFeedforward, "/ff_empty/get_feedforward")
+    assert client2.wait_for_service(timeout_sec=60), empty.output()
+    res = call(ros_node, client2, request(good))
+    assert not res.success and "no model loaded" in res.message
+
+
+def test_eight_concurrent_clients_100_requests_each(server, ros_node):
+    proc, _ = server
+    clients = [ros_node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
+               for _ in range(8)]
+    for c in clients:
+        assert c.wait_for_service(timeout_sec=30)
+    ref = trajectory_to_msg(CLASS.trajectory("test-0003"))
+    executor = SingleThreadedExecutor(context=ros_node.context)
+    executor.add_node(ros_node)
+    done, failed = [0] * 8, []
+    pending = {i: c.call_async(request(ref, "mass+tail_ilc")) for i, c in enumerate(clients)}
+    try:
+        while pending:
+            executor.spin_once(timeout_sec=1.0)
+            for i, fut in list(pending.items()):
+                if fut.done():
+                    res = fut.result()
+                    if res is None or not res.success:
+                        failed.append(res)
+                    done[i] += 1
+                    if done[i] < 100:
+                        pending[i] = clients[i].call_async(request(ref, "mass+tail_ilc"))
+                    else:
+                        del pending[i]
+    finally:
+        executor.remove_node(ros_node)
+        executor.shutdown()
+    assert done == [100] * 8 and not failed
+    assert proc.alive()
