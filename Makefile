@@ -14,7 +14,10 @@ test: setup  ## ruff + the whole pytest suite (sets up first when needed)
 lint: setup  ## ruff only
 	@source env.sh && ruff check src tests bench tools/ros2
 
-bench: setup  ## every benchmark, JSON + table
+datasets: setup  ## expert datasets of the class (train + test) through the ROS graph
+	@bash scripts/build_datasets.sh
+
+bench: setup  ## every benchmark, JSON + table (bench/feedforward.py needs `make datasets`)
 	@source env.sh && for b in bench/*.py; do python "$$b" || exit 1; done
 
 clean:  ## remove build products (keeps the venv)
@@ -23,4 +26,4 @@ clean:  ## remove build products (keeps the venv)
 distclean: clean  ## remove build products and the venv
 	rm -rf .venv
 
-.PHONY: help setup test lint bench clean distclean
+.PHONY: help setup test lint datasets bench clean distclean

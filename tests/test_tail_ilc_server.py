@@ -9,13 +9,13 @@ from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from rclpy.executors import SingleThreadedExecutor
 from ros_testing import call
+from small_class import CLASS
+from tail_ilc_ff.model import load_model
+
 from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_to_msg
 from tail_ilc_common.trajectory import MotionProfile
-from tail_ilc_ff.model import load_model
 from tail_ilc_msgs.srv import GetFeedforward
 from trajectory_server.generate import generate_trajectory
-
-from small_class import CLASS
 
 
 @pytest.fixture

@@ -74,8 +74,12 @@ def train_students(data: ExpertDataset, cfg: TrainingConfig, model_config: dict,
         raise ValueError(f"dataset has {n_t} trajectories; at least 4 are needed")
     rng = np.random.default_rng(cfg.seed)
     order = rng.permutation(n_t)
-    n_val = max(1, int(round(cfg.validation_fraction * n_t)))
+    n_val = int(round(cfg.validation_fraction * n_t))
+    if cfg.validation_fraction > 0:
+        n_val = max(1, n_val)
     val, fit = np.sort(order[:n_val]), np.sort(order[n_val:])
+    # Without held-out trajectories, the choices below fall back to the training fit.
+    sel = val if n_val else fit
     R, F = data.stack("position"), data.stack("learned")
     sig = {k: data.stack(k) for k in SIGNALS}
     dpca_r = DPCA(R[fit].T, max_components=cfg.max_n_l)
@@ -86,7 +90,8 @@ def train_students(data: ExpertDataset, cfg: TrainingConfig, model_config: dict,
     report = {"n_l_r": n_l_r, "n_l_f": n_l_f, "n_fit": len(fit), "n_val": len(val),
               "reconstruction_r": dpca_r.reconstruction_curve(R[fit]).tolist(),
               "reconstruction_f": dpca_f.reconstruction_curve(F[fit]).tolist(),
-              "reconstruction_f_val": dpca_f.reconstruction_curve(F[val]).tolist(),
+              "reconstruction_f_val": (dpca_f.reconstruction_curve(F[val]).tolist()
+                                       if n_val else []),
               "curves": {}, "t_train_s": {}}
     tail_cfg = TrainConfig(cfg.tail_epochs, cfg.tail_batch, cfg.learning_rate, cfg.seed)
 
@@ -103,12 +108,13 @@ def train_students(data: ExpertDataset, cfg: TrainingConfig, model_config: dict,
     if "tail_ilc" in which:
         tail = TailIlc(dpca_r, n_l_r, dpca_f, n_l_f, cfg.tail_hidden)
         log, report["t_train_s"]["tail_ilc"] = _timed(lambda: tail.fit(
-            R[fit], F[fit], tail_cfg, (R[val], F[val]), callback("tail_ilc", cfg.tail_epochs)))
+            R[fit], F[fit], tail_cfg, (R[val], F[val]) if n_val else None,
+            callback("tail_ilc", cfg.tail_epochs)))
         report["curves"]["tail_ilc"] = {"train": log.train_loss, "val": log.val_loss}
         students["tail_ilc"] = tail
     if "tail_ilc_lin" in which:
         students["tail_ilc_lin"] = _train_linear_variant(
-            dpca_r, n_l_r, dpca_f, n_l_f, R, F, fit, val, cfg, tail_cfg, report,
+            dpca_r, n_l_r, dpca_f, n_l_f, R, F, fit, sel, cfg, tail_cfg, report,
             callback("tail_ilc_lin", cfg.tail_epochs))
     if "lti_ilc" in which:
         lti, report["t_train_s"]["lti_ilc"] = _timed(
@@ -119,7 +125,8 @@ def train_students(data: ExpertDataset, cfg: TrainingConfig, model_config: dict,
         nn_cfg = TrainConfig(cfg.nn_epochs, cfg.nn_batch, cfg.learning_rate, cfg.seed)
         log, report["t_train_s"]["nn_ilc"] = _timed(lambda: nn.fit(
             {k: v[fit] for k, v in sig.items()}, F[fit], nn_cfg,
-            ({k: v[val] for k, v in sig.items()}, F[val]), callback("nn_ilc", cfg.nn_epochs)))
+            ({k: v[val] for k, v in sig.items()}, F[val]) if n_val else None,
+            callback("nn_ilc", cfg.nn_epochs)))
         report["curves"]["nn_ilc"] = {"train": log.train_loss, "val": log.val_loss}
         students["nn_ilc"] = nn
 
@@ -152,7 +159,7 @@ def _train_linear_variant(dpca_r, n_l_r, dpca_f, n_l_f, R, F, fit, val, cfg, tai
         if e < best_eta:
             best_alpha, best_eta = alpha, e
     lin.ridge_alpha = best_alpha
-    log = lin.fit(R[fit], F[fit], tail_cfg, (R[val], F[val]),
+    log = lin.fit(R[fit], F[fit], tail_cfg, (R[val], F[val]) if val is not fit else None,
                   on_epoch)
     scores = {}
     for scale in (0.0, 1.0):  # keep the residual MLP only if it helps on held-out data

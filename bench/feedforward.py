@@ -1,0 +1,153 @@
+"""Benchmark of tail_ilc_ff at the paper's scale, from the expert datasets.
+
+    python bench/feedforward.py [--epochs 5000] [--nn-epochs 60]   (or `make bench`)
+
+Needs datasets/expert-train and datasets/expert-test (`make datasets`). Measures:
+T_train of TAIL-ILC at n_l = 618 (the paper's), 5000 epochs, 3 x 800 (target < 5 min;
+the paper took 20 min) with the fraction of this machine's fp32 matmul throughput it
+reaches; T_train of NN-ILC (target < 10 min; paper 2.5 h); T_predict of the full signal
+for every policy (target < 5 ms); the /tail_ilc_ff/get_feedforward round trip for
+20833 samples, median and p99 over 500 calls (target p99 < 15 ms); server memory.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import rclpy
+import torch
+from benchlib import report, summary_ms, timings
+from tail_ilc_ff.model import FeedforwardModel
+from tail_ilc_ff.train_cli import default_config_path
+from tail_ilc_ff.training import TrainingConfig, prediction_times, train_students
+
+from tail_ilc_common.conversions import trajectory_to_msg  # noqa: I001
+from tail_ilc_common.dataset import load_expert_dataset
+from tail_ilc_common.node_process import NodeProcess, claim_domain_id
+from tail_ilc_common.service_call import call_service
+from tail_ilc_common.trajectory import MotionProfile
+from tail_ilc_msgs.srv import GetFeedforward
+from trajectory_server.generate import generate_trajectory
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def matmul_gflops(n: int = 2048, repeat: int = 10) -> float:
+    a, b = torch.randn(n, n), torch.randn(n, n)
+    a @ b
+    t0 = time.perf_counter()
+    for _ in range(repeat):
+        a @ b
+    return 2 * n**3 * repeat / (time.perf_counter() - t0) / 1e9
+
+
+def mlp_train_flops(n_in: int, hidden, n_out: int, samples: int, epochs: int) -> float:
+    """Forward + backward ~ 3 x 2 x weights FLOPs per sample and epoch."""
+    widths = [n_in, *hidden, n_out]
+    weights = sum(a * b for a, b in zip(widths[:-1], widths[1:], strict=True))
+    return 6.0 * weights * samples * epochs
+
+
+def node_peak_rss_mb(proc: NodeProcess) -> float:
+    pid = proc.node_pid()
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) / 1024
+    return float("nan")
+
+
+def bench_service(model_dir: Path, calls: int = 500) -> dict:
+    domain, lock = claim_domain_id()
+    os.environ["ROS_DOMAIN_ID"] = str(domain)
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    server = NodeProcess("tail_ilc_ff", "server", ["--ros-args", "-p", f"model:={model_dir}",
+                                                   "-p", "publish_feedforward:=false"],
+                         Path(tempfile.mkdtemp()) / "ff.log")
+    context = rclpy.context.Context()
+    rclpy.init(context=context, domain_id=domain)
+    node = rclpy.create_node("bench_ff", context=context)
+    ref = trajectory_to_msg(generate_trajectory(MotionProfile(0.2, 0.3, 7.5, 375.0, 3.5e4),
+                                                start_time=0.1))
+    try:
+        client = node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
+        if not client.wait_for_service(timeout_sec=60):
+            raise RuntimeError("server did not come up:\n" + server.output())
+        req = GetFeedforward.Request(reference=ref, policy="mass+tail_ilc")
+
+        def once():
+            res = call_service(node, client, req, timeout=20)
+            assert res.success, res.message
+
+        rss0 = node_peak_rss_mb(server)
+        rtt = timings(once, repeat=calls, warmup=10)
+        rss1 = node_peak_rss_mb(server)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        code = server.stop()
+        lock.close()
+    assert code == 0, server.output()
+    return {"round_trip": summary_ms(rtt), "server_peak_rss_mb_start": rss0,
+            "server_peak_rss_mb_end": rss1}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--epochs", type=int, default=5000)
+    parser.add_argument("--nn-epochs", type=int, default=60)
+    parser.add_argument("--n-l", type=int, default=618)
+    args = parser.parse_args()
+    train = load_expert_dataset(ROOT / "datasets/expert-train")
+    cfg = TrainingConfig.from_yaml(default_config_path(), tail_epochs=args.epochs,
+                                   nn_epochs=args.nn_epochs, n_l=args.n_l,
+                                   validation_fraction=0.0)
+    base = {"mode": train.manifest["mode"], "sample_time": 120e-6,
+            "n_samples": int(train.records[0].learned.shape[0]), "axis": "x", "mass": 8.0,
+            "delay_samples": 1}
+    gflops = matmul_gflops()
+    model, rep = train_students(train, cfg, base, which=("tail_ilc", "lti_ilc", "nn_ilc"))
+    n_l = rep["n_l_r"]
+    tail_flops = mlp_train_flops(n_l, cfg.tail_hidden, rep["n_l_f"], len(train.records),
+                                 cfg.tail_epochs)
+    t_tail, t_nn = rep["t_train_s"]["tail_ilc"], rep["t_train_s"]["nn_ilc"]
+    with tempfile.TemporaryDirectory() as tmp:
+        model: FeedforwardModel
+        model.save(Path(tmp) / "m")
+        service = bench_service(Path(tmp) / "m")
+    predict = prediction_times(model, train)
+    results = {"n_l": n_l, "n_l_f": rep["n_l_f"], "epochs": cfg.tail_epochs,
+               "train_trajectories": len(train.records), "T_train_tail_ilc_s": t_tail,
+               "T_train_nn_ilc_s": t_nn, "nn_epochs": cfg.nn_epochs,
+               "tail_train_tflop": tail_flops / 1e12,
+               "tail_train_gflops_per_s": tail_flops / t_tail / 1e9,
+               "matmul_2048_gflops_per_s": gflops,
+               "fraction_of_matmul_throughput": tail_flops / t_tail / 1e9 / gflops,
+               "T_predict": predict, **service}
+    rows = [
+        (f"T_train TAIL-ILC (n_l {n_l}, {cfg.tail_epochs} epochs, 3x800)", f"{t_tail:.0f} s",
+         "< 300 s", "yes" if t_tail < 300 else "NO"),
+        ("  its throughput / 2048^2 matmul", f"{results['tail_train_gflops_per_s']:.0f} / "
+         f"{gflops:.0f} GFLOP/s ({100 * results['fraction_of_matmul_throughput']:.0f} %)", "",
+         ""),
+        (f"T_train NN-ILC ({cfg.nn_epochs} epochs, batch {cfg.nn_batch})", f"{t_nn:.0f} s",
+         "< 600 s", "yes" if t_nn < 600 else "NO"),
+    ]
+    for name, t in predict.items():
+        ms = t["full_signal_s"] * 1e3
+        rows.append((f"T_predict full signal, {name}", f"{ms:.2f} ms", "< 5 ms",
+                     "yes" if ms < 5 else "NO"))
+    rtt = service["round_trip"]
+    rows += [("get_feedforward round trip median", f"{rtt['median_ms']:.1f} ms", "", ""),
+             ("get_feedforward round trip p99 (500)", f"{rtt['p99_ms']:.1f} ms", "< 15 ms",
+              "yes" if rtt["p99_ms"] < 15 else "NO"),
+             ("server peak memory before / after 500 calls",
+              f"{service['server_peak_rss_mb_start']:.0f} / "
+              f"{service['server_peak_rss_mb_end']:.0f} MB", "", "")]
+    report("feedforward", results, rows)
+
+
+if __name__ == "__main__":
+    main()

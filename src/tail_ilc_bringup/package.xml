@@ -1,0 +1,20 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>tail_ilc_bringup</name>
+  <version>0.1.0</version>
+  <description>Recording every run to rosbag2-compatible MCAP bags, replay, bag info (and the end-to-end study).</description>
+  <maintainer email="tail-ilc@example.org">TAIL-ILC testbed developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>tail_ilc_common</exec_depend>
+  <exec_depend>tail_ilc_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

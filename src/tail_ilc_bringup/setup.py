@@ -1,0 +1,27 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "tail_ilc_bringup"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/config", glob("config/*.yaml")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="TAIL-ILC testbed developers",
+    maintainer_email="tail-ilc@example.org",
+    description="Recording, replay and bag info for the TAIL-ILC testbed",
+    license="Apache-2.0",
+    entry_points={"console_scripts": [
+        "record = tail_ilc_bringup.recorder:main",
+        "replay = tail_ilc_bringup.replayer:main",
+        "info = tail_ilc_bringup.bag_info:main",
+    ]},
+)

@@ -1,0 +1,100 @@
+"""Reading rosbag2 MCAP bags (a bag directory, or a bare .mcap file, by any writer):
+the files, the topics with their types and offered QoS, and the serialized messages in
+time order. A file without a summary (its writer was killed) is read record by record:
+every complete chunk is recovered."""
+from __future__ import annotations
+
+import heapq
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+from mcap.exceptions import McapError
+from mcap.reader import NonSeekingReader, make_reader
+
+
+@dataclass
+class BagMessage:
+    topic: str
+    type: str
+    data: bytes
+    log_time_ns: int
+
+
+@dataclass
+class BagTopic:
+    name: str
+    type: str
+    qos: list[dict]
+    count: int
+
+
+def bag_files(path: str | Path) -> list[Path]:
+    """The .mcap files of a bag directory (metadata.yaml order) or the file itself."""
+    path = Path(path)
+    if path.is_file():
+        return [path]
+    if not path.is_dir():
+        raise FileNotFoundError(f"{path}: no such bag directory or file")
+    meta = path / "metadata.yaml"
+    if meta.exists():
+        info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
+        return [path / p for p in info["relative_file_paths"]]
+    files = sorted(path.glob("*.mcap"))
+    if not files:
+        raise FileNotFoundError(f"{path}: no .mcap file and no metadata.yaml")
+    return files
+
+
+def _records(file: Path) -> Iterator[tuple]:
+    """(schema, channel, message) of one file; streams it when there is no summary."""
+    with open(file, "rb") as stream:
+        try:
+            reader = make_reader(stream)
+            if reader.get_summary() is None:
+                raise McapError("no summary")
+            yield from reader.iter_messages(log_time_order=True)
+            return
+        except (McapError, ValueError, EOFError):
+            pass
+    with open(file, "rb") as stream:
+        reader = NonSeekingReader(stream)
+        try:
+            yield from reader.iter_messages(log_time_order=False)
+        except (McapError, ValueError, EOFError, Exception):  # truncated tail of a killed writer
+            return
+
+
+def _qos(channel) -> list[dict]:
+    text = channel.metadata.get("offered_qos_profiles", "")
+    try:
+        value = yaml.safe_load(text) if text else []
+    except yaml.YAMLError:
+        value = []
+    return value if isinstance(value, list) else []
+
+
+def read_messages(path: str | Path, topics: set[str] | None = None) -> Iterator[BagMessage]:
+    """Every message of the bag in log-time order (files merged)."""
+    def one(file):
+        for schema, channel, message in _records(file):
+            if topics is None or channel.topic in topics:
+                yield (message.log_time, channel.topic, schema.name if schema else "",
+                       message.data)
+    for t, topic, type_name, data in heapq.merge(*(one(f) for f in bag_files(path)),
+                                                  key=lambda r: r[0]):
+        yield BagMessage(topic, type_name, data, t)
+
+
+def read_topics(path: str | Path) -> dict[str, BagTopic]:
+    """Topics of the bag with type, offered QoS and message count (reads every record)."""
+    out: dict[str, BagTopic] = {}
+    for file in bag_files(path):
+        for schema, channel, _ in _records(file):
+            topic = out.get(channel.topic)
+            if topic is None:
+                topic = out[channel.topic] = BagTopic(channel.topic, schema.name if schema
+                                                      else "", _qos(channel), 0)
+            topic.count += 1
+    return out

@@ -1,0 +1,175 @@
+"""rosbag2-compatible bags without rosbag2: a bag directory ``<dir>/<name>_<i>.mcap`` plus
+``metadata.yaml`` (version 9), written with the ``mcap`` library.
+
+MCAP ros2 profile: ``cdr`` messages, ``ros2msg`` schemas with every nested definition,
+channel metadata ``offered_qos_profiles`` (YAML) and ``topic_type_hash`` (RIHS01), the
+``rosbag2`` metadata record (``serialized_metadata``) inside every file, zstd chunk
+compression, and a summary with statistics and chunk indexes. Chunks are written as they
+fill and at least every ``flush_period`` seconds, so a writer killed with SIGKILL leaves
+a file whose complete chunks a reader recovers. Files are split at ``max_file_bytes``.
+"""
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+from mcap.writer import CompressionType, Writer
+
+from tail_ilc_common.ros2msg import message_definition, type_hash
+
+INFINITE = {"sec": 9223372036, "nsec": 854775807}
+
+
+def qos_profile(reliable: bool = True, transient_local: bool = False, depth: int = 10) -> dict:
+    """An offered QoS profile in rosbag2's YAML form (enums as integers)."""
+    return {"history": 1, "depth": depth, "reliability": 1 if reliable else 2,
+            "durability": 1 if transient_local else 2, "deadline": dict(INFINITE),
+            "lifespan": dict(INFINITE), "liveliness": 1,
+            "liveliness_lease_duration": dict(INFINITE),
+            "avoid_ros_namespace_conventions": False}
+
+
+@dataclass
+class TopicInfo:
+    name: str
+    type: str
+    qos: list[dict]
+    count: int = 0
+    hash: str = ""
+
+
+@dataclass
+class FileInfo:
+    path: str
+    start_ns: int = 0
+    end_ns: int = 0
+    count: int = 0
+
+
+@dataclass
+class BagWriter:
+    """Write serialized messages into a rosbag2 bag directory (MCAP storage)."""
+
+    directory: Path
+    chunk_size: int = 1 << 20           # bytes of uncompressed messages per chunk
+    max_file_bytes: int = 0              # split threshold; 0 = one file
+    flush_period: float = 1.0            # [s] a partial chunk is written at least this often
+    topics: dict[str, TopicInfo] = field(default_factory=dict)
+    files: list[FileInfo] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.directory = Path(self.directory)
+        if self.directory.exists() and any(self.directory.iterdir()):
+            raise FileExistsError(f"{self.directory} exists and is not empty")
+        self.directory.mkdir(parents=True, exist_ok=True)
+        probe = self.directory / ".write_test"
+        probe.write_bytes(b"")  # an unwritable directory fails here, at the start
+        probe.unlink()
+        self.name = self.directory.name
+        self._writer = None
+        self._channels: dict[str, int] = {}
+        self._last_flush = time.monotonic()
+        self._open_next()
+
+    # ---- files -------------------------------------------------------------------
+    def _open_next(self) -> None:
+        if self._writer is not None:
+            self._close_file()
+        index = len(self.files)
+        info = FileInfo(f"{self.name}_{index}.mcap")
+        self.files.append(info)
+        self._stream = open(self.directory / info.path, "wb")
+        self._writer = Writer(self._stream, chunk_size=self.chunk_size,
+                              compression=CompressionType.ZSTD)
+        self._writer.start(profile="ros2", library="tail_ilc_bringup bag_writer")
+        self._channels = {}
+        self._schemas: dict[str, int] = {}
+
+    def _close_file(self) -> None:
+        self._writer.add_metadata("rosbag2", {"serialized_metadata": yaml.safe_dump(
+            self.metadata(files=[self.files[-1]]), sort_keys=False)})
+        self._writer.finish()
+        self._stream.flush()
+        os.fsync(self._stream.fileno())
+        self._stream.close()
+        self._writer = None
+
+    def _channel(self, topic: TopicInfo) -> int:
+        if topic.name not in self._channels:
+            if topic.type not in self._schemas:
+                self._schemas[topic.type] = self._writer.register_schema(
+                    name=topic.type, encoding="ros2msg",
+                    data=message_definition(topic.type).encode())
+            self._channels[topic.name] = self._writer.register_channel(
+                topic=topic.name, message_encoding="cdr", schema_id=self._schemas[topic.type],
+                metadata={"offered_qos_profiles": yaml.safe_dump(topic.qos, sort_keys=False),
+                          "topic_type_hash": topic.hash})
+        return self._channels[topic.name]
+
+    # ---- public ------------------------------------------------------------------
+    def add_topic(self, name: str, type_name: str, qos: list[dict] | None = None) -> None:
+        """Declare a topic (its type must be installed: UnknownType otherwise)."""
+        if name not in self.topics:
+            message_definition(type_name)  # fail early for an unknown type
+            self.topics[name] = TopicInfo(name, type_name, qos or [qos_profile()],
+                                          hash=type_hash(type_name))
+
+    def write(self, topic: str, data: bytes, log_time_ns: int) -> None:
+        """Append one serialized (CDR) message received at ``log_time_ns``."""
+        info = self.topics[topic]
+        current = self.files[-1]
+        if (self.max_file_bytes and current.count and
+                self._stream.tell() >= self.max_file_bytes):
+            self._open_next()
+            current = self.files[-1]
+        self._writer.add_message(self._channel(info), log_time=log_time_ns, data=data,
+                                 publish_time=log_time_ns, sequence=info.count)
+        info.count += 1
+        current.count += 1
+        current.start_ns = log_time_ns if current.count == 1 else min(current.start_ns,
+                                                                        log_time_ns)
+        current.end_ns = max(current.end_ns, log_time_ns)
+        if time.monotonic() - self._last_flush >= self.flush_period:
+            self.flush()
+
+    def flush(self) -> None:
+        """Write the chunk in progress to the file (and the OS), so a kill loses nothing."""
+        self._writer.flush()
+        os.fsync(self._stream.fileno())
+        self._last_flush = time.monotonic()
+
+    def close(self) -> Path:
+        """Finish the file (summary, rosbag2 record) and write metadata.yaml."""
+        if self._writer is not None:
+            self._close_file()
+        text = yaml.safe_dump(self.metadata(), sort_keys=False)
+        tmp = self.directory / ".metadata.yaml.tmp"
+        tmp.write_text(text)
+        os.replace(tmp, self.directory / "metadata.yaml")
+        return self.directory
+
+    def metadata(self, files: list[FileInfo] | None = None) -> dict:
+        files = self.files if files is None else files
+        counted = [f for f in files if f.count]
+        start = min((f.start_ns for f in counted), default=0)
+        end = max((f.end_ns for f in counted), default=0)
+        return {"rosbag2_bagfile_information": {
+            "version": 9, "storage_identifier": "mcap",
+            "duration": {"nanoseconds": end - start},
+            "starting_time": {"nanoseconds_since_epoch": start},
+            "message_count": sum(f.count for f in files),
+            "topics_with_message_count": [
+                {"topic_metadata": {"name": t.name, "type": t.type,
+                                    "serialization_format": "cdr",
+                                    "offered_qos_profiles": t.qos,
+                                    "type_description_hash": t.hash},
+                 "message_count": t.count} for t in self.topics.values()],
+            "compression_format": "", "compression_mode": "",
+            "relative_file_paths": [f.path for f in files],
+            "files": [{"path": f.path, "starting_time": {"nanoseconds_since_epoch": f.start_ns},
+                       "duration": {"nanoseconds": f.end_ns - f.start_ns},
+                       "message_count": f.count} for f in files],
+            "custom_data": {}, "ros_distro": "jazzy"}}
