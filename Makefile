@@ -1,4 +1,4 @@
-# TAIL-ILC testbed. The two commands: `make test` and (once the study lands) `make demo`.
+# TAIL-ILC testbed. The two commands: `make demo` (the study) and `make test`.
 SHELL := /bin/bash
 .DEFAULT_GOAL := help
 
@@ -14,6 +14,9 @@ test: setup  ## ruff + the whole pytest suite (sets up first when needed)
 lint: setup  ## ruff only
 	@source env.sh && ruff check src tests bench tools/ros2
 
+demo: setup  ## the whole study through the ROS graph, with report (PRESET=default|paper)
+	@source env.sh && ros2 run tail_ilc_bringup demo --preset $(or $(PRESET),default)
+
 datasets: setup  ## expert datasets of the class (train + test) through the ROS graph
 	@bash scripts/build_datasets.sh
 
@@ -26,4 +29,4 @@ clean:  ## remove build products (keeps the venv)
 distclean: clean  ## remove build products and the venv
 	rm -rf .venv
 
-.PHONY: help setup test lint datasets bench clean distclean
+.PHONY: help setup test lint demo datasets bench clean distclean

@@ -23,5 +23,6 @@ setup(
         "record = tail_ilc_bringup.recorder:main",
         "replay = tail_ilc_bringup.replayer:main",
         "info = tail_ilc_bringup.bag_info:main",
+        "demo = tail_ilc_bringup.demo:main",
     ]},
 )

@@ -42,6 +42,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
                         "(default datasets/expert-<set>)")
     parser.add_argument("--offset", type=int, default=0, help="first member of the set")
     parser.add_argument("--count", type=int, default=0, help="members to learn (0 = all)")
+    parser.add_argument("--stride", type=int, default=1, help="learn every n-th member")
     parser.add_argument("--sims", default=None, help="comma-separated sim names "
                         "(default: the sim_nodes parameter, or every RunTrial service)")
     parser.add_argument("--max-trials", type=int, default=12)
@@ -56,6 +57,8 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         parser.error(f"--tolerance {args.tolerance} must be finite and >= 0")
     if args.offset < 0 or args.count < 0:
         parser.error("--offset and --count must be >= 0")
+    if args.stride < 1:
+        parser.error(f"--stride {args.stride} must be >= 1")
     return args
 
 
@@ -71,8 +74,8 @@ class DatasetBuilder:
         self.failed: dict[str, str] = {}
         self.failing_since: dict[str, float] = {}
 
-    def members(self) -> tuple[list[str], int]:
-        """Ids of the requested slice of the set and the index of the first."""
+    def members(self) -> list[tuple[str, int]]:
+        """(id, index in the set) of the requested members."""
         res = call_from_thread(self.sets, GetTrajectorySet.Request(name=self.args.set), 30.0)
         if not res.success:
             raise ValueError(f"trajectory_server: {res.message}")
@@ -81,7 +84,8 @@ class DatasetBuilder:
         if self.args.offset >= res.total:
             raise ValueError(f"--offset {self.args.offset} is past the end of set "
                              f"{self.args.set!r} (total {res.total})")
-        return list(res.ids[self.args.offset:stop]), self.args.offset
+        indices = list(range(self.args.offset, stop, self.args.stride))
+        return [(res.ids[i], i) for i in indices]
 
     def fetch(self, index: int):
         res = call_from_thread(self.sets, GetTrajectorySet.Request(
@@ -154,7 +158,8 @@ class DatasetBuilder:
                       "retired from this build")
 
     def run(self) -> int:
-        ids, first = self.members()
+        members = self.members()
+        ids = [m[0] for m in members]
         output = Path(self.args.output or f"datasets/expert-{self.args.set}")
         writer = ExpertDatasetWriter(output, {
             "set": self.args.set, "mode": self.values["mode"],
@@ -163,9 +168,9 @@ class DatasetBuilder:
             "tolerance": self.args.tolerance, "sample_time": self.params.sample_time})
         done = writer.done_ids()
         todo: queue.Queue = queue.Queue()
-        for i, traj_id in enumerate(ids):
+        for traj_id, index in members:
             if traj_id not in done:
-                todo.put((traj_id, first + i))
+                todo.put((traj_id, index))
         skipped = len(ids) - todo.qsize()
         deadline = time.monotonic() + self.args.sim_wait
         while not self.pool.names() and time.monotonic() < deadline:

@@ -122,6 +122,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"train: error: {exc}", file=sys.stderr)
         return 2
     metrics = {"T_train_s": report["t_train_s"], "n_l_r": report["n_l_r"],
+               "eval_trajectories": cfg.eval_trajectories,
                "n_l_f": report["n_l_f"],
                "T_predict": prediction_times(model, data),
                "e_train_N": prediction_errors(model, data, cfg.eval_trajectories, cfg.seed + 1),
