@@ -5,17 +5,16 @@ from __future__ import annotations
 
 import math
 
-import rclpy
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 
 from ilc_expert.learning import CertificateError, Learner
 from ilc_expert.settings import PARAMS, ilc_settings, model_parameters, sim_names
 from ilc_expert.sim_client import SimPool, SimTrialRunner
 from tail_ilc_common.conversions import to_float64_array, trajectory_from_msg
+from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import declare_parameters
 from tail_ilc_common.trajectory import AXES
 from tail_ilc_msgs.action import LearnFeedforward
@@ -114,23 +113,8 @@ class ExpertNode(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = ExpertNode()
-        executor = MultiThreadedExecutor(num_threads=8)
-        executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ValueError, ParameterException, OSError) as exc:
-        print(f"ilc_expert: cannot start: {exc}", flush=True)
-        return 1
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node("ilc_expert", ExpertNode,
+                    executor=lambda: MultiThreadedExecutor(num_threads=8), args=args)
 
 
 if __name__ == "__main__":

@@ -11,9 +11,6 @@ import time
 import zlib
 
 import numpy as np
-import rclpy
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
@@ -23,6 +20,7 @@ from mmpa_sim.parameters import MMPAParameters
 from mmpa_sim.trial_request import TrialInputError, TrialInputs, parse_trial_request
 from tail_ilc_common.conversions import to_float64_array
 from tail_ilc_common.metrics import error_metrics
+from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import ParamSpec, declare_parameters
 from tail_ilc_common.trajectory import AXES, constant_velocity_mask
 from tail_ilc_msgs.msg import AxisResult, TrialResult
@@ -138,21 +136,7 @@ class SimNode(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = SimNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ValueError, ParameterException) as exc:
-        print(f"mmpa_sim: cannot start: {exc}", flush=True)
-        return 1
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node("mmpa_sim", SimNode, args=args)
 
 
 if __name__ == "__main__":

@@ -7,13 +7,12 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import rclpy
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
 from tail_ilc_common.conversions import from_float64_field, to_float64_array
+from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import ParamSpec, declare_parameters
 from tail_ilc_ff.model import FeedforwardModel, ModelError, load_model
 from tail_ilc_msgs.msg import FeedforwardSignal
@@ -104,21 +103,7 @@ class FeedforwardServer(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = FeedforwardServer()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ValueError, ModelError) as exc:
-        print(f"tail_ilc_ff: cannot start: {exc}", flush=True)
-        return 1
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node("tail_ilc_ff", FeedforwardServer, startup_errors=(ModelError,), args=args)
 
 
 if __name__ == "__main__":

@@ -6,13 +6,11 @@ turns requests into calls of ``generate_trajectory`` and ``TrajectoryClass``.
 """
 from __future__ import annotations
 
-import rclpy
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
 
 from tail_ilc_common.conversions import profile_from_msg, profile_to_msg, trajectory_to_msg
+from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import ParamSpec, declare_parameters, package_config
 from tail_ilc_msgs.msg import Trajectory as TrajectoryMsg
 from tail_ilc_msgs.srv import GenerateTrajectory, GetTrajectorySet
@@ -109,21 +107,8 @@ class TrajectoryServer(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = TrajectoryServer()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ValueError, ProfileError, OSError, ParameterException) as exc:
-        print(f"trajectory_server: cannot start: {exc}", flush=True)
-        return 1
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node("trajectory_server", TrajectoryServer, startup_errors=(ProfileError,),
+                    args=args)
 
 
 if __name__ == "__main__":
