@@ -60,6 +60,12 @@ def parse_trial_request(request, sample_time: float, max_samples: int) -> TrialI
             reference = np.zeros((N_DOF, n))
         reference[dof] = from_float64_field(ref.position)
         _finite(f"{name}.position", reference[dof])
+        for signal in ("velocity", "acceleration", "jerk", "snap"):
+            values = from_float64_field(getattr(ref, signal))
+            if len(values) not in (0, n):  # the derivatives are optional for the sim
+                raise TrialInputError(f"{name}.{signal}: {len(values)} samples, position "
+                                      f"has {n}")
+            _finite(f"{name}.{signal}", values)
         moving.append(dof)
     first = refs[0]
     window = (float(first.constant_velocity_start), float(first.constant_velocity_end))

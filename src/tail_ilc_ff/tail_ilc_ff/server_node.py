@@ -29,6 +29,9 @@ SIGNALS = ("position", "velocity", "acceleration", "jerk", "snap")
 def reference_signals(reference, model: FeedforwardModel) -> dict[str, np.ndarray]:
     """The reference's signals as (1, n) arrays; ValueError naming the field."""
     n, ts = model.config["n_samples"], model.config["sample_time"]
+    if reference.axis != model.config["axis"]:
+        raise ValueError(f"reference.axis: {reference.axis!r}, the model is trained for axis "
+                         f"{model.config['axis']!r}")
     if not abs(reference.sample_time - ts) <= 1e-9 * ts:
         raise ValueError(f"reference.sample_time: {reference.sample_time!r} s, the model is "
                          f"trained at {ts} s")
