@@ -5,12 +5,12 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from ilc_expert.learning import Learner, TrialOutcome
+from ilc_expert.learning import Learner
+from ilc_expert.offline import core_trial_runner
 from mmpa_sim.closed_loop import ClosedLoopSimulator
 from mmpa_sim.parameters import load_parameters
 
 from tail_ilc_common.dataset import SIGNALS, ExpertDatasetWriter, ExpertRecord
-from tail_ilc_common.metrics import error_metrics
 from trajectory_server.trajectory_class import TrajectoryClass
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -19,19 +19,8 @@ PARAMS = load_parameters(ROOT / "src/mmpa_sim/config/mmpa.yaml")
 
 
 def learn(sim, traj, seed):
-    window = traj.constant_velocity_mask()
-
-    def run(applied, k):
-        r = np.zeros((6, traj.n_samples))
-        r[0] = traj.position
-        f = np.zeros_like(r)
-        f[0] = applied[0]
-        s = sim.run(r, f, seed * 100 + k)
-        return TrialOutcome({0: s.error[0]},
-                            {0: error_metrics(s.error[0], window).peak_error_constant_velocity})
-
     learner = Learner(PARAMS, {0: traj})
-    res = learner.learn(run, max_trials=8, tolerance=1e-10)
+    res = learner.learn(core_trial_runner(sim, traj, seed * 100), max_trials=8, tolerance=1e-10)
     return ExpertRecord(
         id=traj.id, axis="x", profile=traj.profile.as_tuple(),
         constant_velocity_window=(traj.constant_velocity_start, traj.constant_velocity_end),

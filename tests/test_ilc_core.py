@@ -7,7 +7,8 @@ import pytest
 from conftest import ROOT
 from ilc_expert.certificate import convergence_certificate, convergence_curves
 from ilc_expert.frequency_ilc import FrequencyILC, ILCSettings
-from ilc_expert.learning import CertificateError, Learner, TrialFailed, TrialOutcome
+from ilc_expert.learning import CertificateError, Learner
+from ilc_expert.offline import core_trial_runner
 from mmpa_sim.closed_loop import ClosedLoopSimulator
 from mmpa_sim.parameters import load_parameters
 
@@ -26,19 +27,7 @@ def traj():
 
 
 def runner(traj, seeds=1000):
-    window = traj.constant_velocity_mask()
-
-    def run(applied, k):
-        r = np.zeros((6, traj.n_samples))
-        r[0] = traj.position
-        f = np.zeros_like(r)
-        f[0] = applied[0]
-        s = SIM.run(r, f, seeds + k)
-        if s.diverged_at is not None:
-            raise TrialFailed(f"diverged at sample {s.diverged_at}")
-        m = error_metrics(s.error[0], window)
-        return TrialOutcome({0: s.error[0]}, {0: m.peak_error_constant_velocity})
-    return run
+    return core_trial_runner(SIM, traj, seeds)
 
 
 def noise_floor(traj, seeds=range(5)) -> float:

@@ -14,7 +14,8 @@ from mmpa_sim.parameters import load_parameters
 
 from ilc_expert.certificate import convergence_curves
 from ilc_expert.frequency_ilc import ILCSettings
-from ilc_expert.learning import Learner, TrialOutcome
+from ilc_expert.learning import Learner
+from ilc_expert.offline import core_trial_runner
 from tail_ilc_common.metrics import error_metrics
 
 
@@ -28,18 +29,8 @@ def noise_floor(sim: ClosedLoopSimulator, traj, seeds=range(10)) -> float:
 
 def run_ilc(params, traj, settings: ILCSettings, mode: str, max_trials: int):
     sim = ClosedLoopSimulator(params)
-    window = traj.constant_velocity_mask()
-
-    def trial(applied, k):
-        r = np.zeros((6, traj.n_samples))
-        r[0] = traj.position
-        f = np.zeros_like(r)
-        f[0] = applied[0]
-        s = sim.run(r, f, 10_000 + k)
-        return TrialOutcome({0: s.error[0]},
-                            {0: error_metrics(s.error[0], window).peak_error_constant_velocity})
-
     learner = Learner(params, {0: traj}, settings, mode)
+    trial = core_trial_runner(sim, traj, seed_base=10_000)
     return sim, learner, learner.learn(trial, max_trials, tolerance=0.0, patience=max_trials)
 
 
