@@ -1,0 +1,142 @@
+"""Load and a fault under load: 8 concurrent clients against /tail_ilc_ff/get_feedforward
+and 4 against /mmpa_sim/run_trial for --seconds (default 60); then the feedforward server
+is restarted while its clients keep calling: they get clear errors (timeouts) while it
+is down, then answers again.
+
+    python bench/load.py --model models/paper [--seconds 60]
+
+Reports failed calls, latency percentiles per service, and the servers' memory at the
+start and the end of the load (flat = no leak)."""
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import rclpy
+from benchlib import percentile, report
+from rclpy.executors import MultiThreadedExecutor
+
+from tail_ilc_common.conversions import trajectory_to_msg
+from tail_ilc_common.node_process import NodeProcess, claim_domain_id
+from tail_ilc_common.service_call import ServiceTimeout, call_from_thread
+from tail_ilc_common.trajectory import MotionProfile
+from tail_ilc_msgs.srv import GetFeedforward, RunTrial
+from trajectory_server.generate import generate_trajectory
+
+REF = trajectory_to_msg(generate_trajectory(MotionProfile(0.2, 0.3, 7.5, 375.0, 3.5e4),
+                                            start_time=0.1))
+
+
+def rss_mb(proc: NodeProcess) -> float:
+    for line in Path(f"/proc/{proc.node_pid()}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+    return float("nan")
+
+
+def hammer(client, request, stop: threading.Event, out: dict, timeout: float) -> None:
+    while not stop.is_set():
+        t0 = time.perf_counter()
+        try:
+            res = call_from_thread(client, request, timeout)
+            ok = res is not None and res.success
+        except ServiceTimeout:
+            ok = False
+            out["timeouts"] += 1
+        (out["latency"] if ok else out["failed"]).append(time.perf_counter() - t0)
+        out["last_ok" if ok else "last_error"] = time.monotonic()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--model", default="models/paper")
+    parser.add_argument("--seconds", type=float, default=60.0)
+    args = parser.parse_args()
+    domain, lock = claim_domain_id()
+    os.environ["ROS_DOMAIN_ID"] = str(domain)
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    logs = Path(tempfile.mkdtemp())
+    ff_args = ["--ros-args", "-p", f"model:={args.model}", "-p", "publish_feedforward:=false"]
+    ff = NodeProcess("tail_ilc_ff", "server", ff_args, logs / "ff.log")
+    sim = NodeProcess("mmpa_sim", "sim", [], logs / "sim.log")
+    context = rclpy.context.Context()
+    rclpy.init(context=context, domain_id=domain)
+    node = rclpy.create_node("bench_load", context=context)
+    executor = MultiThreadedExecutor(num_threads=6, context=context)
+    executor.add_node(node)
+    threading.Thread(target=executor.spin, daemon=True).start()
+    ff_req = GetFeedforward.Request(reference=REF, policy="mass+nn_ilc")
+    stats = {name: {"latency": [], "failed": [], "timeouts": 0} for name in ("ff", "sim")}
+    try:
+        ff_clients = [node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
+                      for _ in range(8)]
+        sim_clients = [node.create_client(RunTrial, "/mmpa_sim/run_trial") for _ in range(4)]
+        for c in ff_clients + sim_clients:
+            if not c.wait_for_service(timeout_sec=60):
+                raise RuntimeError("servers did not come up:\n" + ff.output() + sim.output())
+        ff_answer = call_from_thread(ff_clients[0], ff_req, 20)
+        sim_req = RunTrial.Request(references=[REF], feedforward=[ff_answer.feedforward])
+        mem0 = {"ff": rss_mb(ff), "sim": rss_mb(sim)}
+        stop = threading.Event()
+        workers = [threading.Thread(target=hammer, args=(c, ff_req, stop, stats["ff"], 5.0))
+                   for c in ff_clients]
+        workers += [threading.Thread(target=hammer, args=(c, sim_req, stop, stats["sim"], 10.0))
+                    for c in sim_clients]
+        for w in workers:
+            w.start()
+        time.sleep(args.seconds)
+        mem1 = {"ff": rss_mb(ff), "sim": rss_mb(sim)}
+        ok_before = len(stats["ff"]["latency"])
+        failed_before = {k: len(v["failed"]) for k, v in stats.items()}
+        # Fault: the feedforward server restarted under load.
+        down_at = time.monotonic()
+        ff.stop()
+        time.sleep(3.0)
+        ff = NodeProcess("tail_ilc_ff", "server", ff_args, logs / "ff2.log")
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and stats["ff"].get("last_ok", 0) < down_at + 3.0:
+            time.sleep(0.1)
+        back_after = stats["ff"].get("last_ok", 0) - down_at
+        time.sleep(2.0)
+        stop.set()
+        for w in workers:
+            w.join(30)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        for proc in (ff, sim):
+            proc.stop()
+        lock.close()
+    results = {"seconds": args.seconds}
+    for name in ("ff", "sim"):
+        lat = stats[name]["latency"]
+        results[name] = {"calls_ok": len(lat), "failed_during_load": failed_before[name],
+                         "median_ms": 1e3 * percentile(lat, 50),
+                         "p95_ms": 1e3 * percentile(lat, 95),
+                         "p99_ms": 1e3 * percentile(lat, 99), "rss_mb_start": mem0[name],
+                         "rss_mb_end": mem1[name]}
+    results["restart"] = {"errors_while_down": len(stats["ff"]["failed"]) - failed_before["ff"],
+                          "answers_again_after_s": back_after,
+                          "ok_calls_before": ok_before}
+    rows = []
+    for name, label in (("ff", "get_feedforward, 8 clients"), ("sim", "run_trial, 4 clients")):
+        r = results[name]
+        rows.append((label, f"{r['calls_ok']} ok, {r['failed_during_load']} failed; "
+                     f"p50/p95/p99 {r['median_ms']:.0f}/{r['p95_ms']:.0f}/{r['p99_ms']:.0f} ms",
+                     "0 failed", "yes" if r["failed_during_load"] == 0 else "NO"))
+        rows.append((f"  {name} server memory start / end", f"{r['rss_mb_start']:.0f} / "
+                     f"{r['rss_mb_end']:.0f} MB", "flat", ""))
+    rs = results["restart"]
+    rows.append(("feedforward server restarted under load",
+                 f"{rs['errors_while_down']} clear errors while down, answers again after "
+                 f"{rs['answers_again_after_s']:.1f} s", "", ""))
+    report("load", results, rows)
+
+
+if __name__ == "__main__":
+    main()
