@@ -84,8 +84,8 @@ class SimNode(Node):
         self.trials_run = 0
         qos = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE)
         self.results = self.create_publisher(TrialResult, "~/trials", qos)
-        self.create_service(RunTrial, "~/run_trial", self.on_run_trial)
         self.sim.run(np.zeros((6, 64)))  # compile (or load) the kernel before serving
+        self.create_service(RunTrial, "~/run_trial", self.on_run_trial)
         self.get_logger().info(f"closed loop stable; serving {self.get_fully_qualified_name()}"
                                "/run_trial")
 

@@ -9,23 +9,27 @@ class ServiceTimeout(TimeoutError):
     """The service was not available, or did not answer, in time."""
 
 
-def call_service(node: Node, client, request, timeout: float = 10.0):
+def call_service(node: Node, client, request, timeout: float = 10.0, retries: int = 1):
     """``client.call_async(request)`` spun on a private executor until answered or
-    ``timeout`` [s] passes (then ServiceTimeout). Never call from a callback."""
+    ``timeout`` [s] passes; then sent again up to ``retries`` times (a response can be
+    lost when the client's response reader matches the server only after the request
+    went out), and ServiceTimeout at the end. Never call from a callback."""
     if not client.wait_for_service(timeout_sec=timeout):
         raise ServiceTimeout(f"service {client.srv_name} not available within {timeout} s")
-    future = client.call_async(request)
     executor = SingleThreadedExecutor(context=node.context)
     executor.add_node(node)
     try:
-        executor.spin_until_future_complete(future, timeout_sec=timeout)
+        for _ in range(retries + 1):
+            future = client.call_async(request)
+            executor.spin_until_future_complete(future, timeout_sec=timeout)
+            if future.done():
+                return future.result()
+            client.remove_pending_request(future)
     finally:
         executor.remove_node(node)
         executor.shutdown()
-    if not future.done():
-        client.remove_pending_request(future)
-        raise ServiceTimeout(f"service {client.srv_name} did not answer within {timeout} s")
-    return future.result()
+    raise ServiceTimeout(f"service {client.srv_name} did not answer within {timeout} s "
+                         f"({retries + 1} attempts)")
 
 
 def call_from_thread(client, request, timeout: float = 10.0):
