@@ -70,6 +70,10 @@ def test_two_goals_learn_in_parallel_on_two_sims_with_feedback(graph, ros_node):
         assert res.status == GoalStatus.STATUS_SUCCEEDED, res.result.message
         r = res.result
         assert r.converged and 2 <= r.trials <= 12
+        # Feedback and result travel on different channels: the last feedback message
+        # may arrive after the result.
+        from ros_testing import spin_until
+        assert spin_until(ros_node, lambda i=i, n=r.trials: len(feedback[i]) >= n, 10)
         assert len(feedback[i]) == r.trials
         peaks = [f.feedback.peak_error_constant_velocity[0] for f in feedback[i]]
         assert peaks[1] < peaks[0] / 10
