@@ -8,22 +8,20 @@ publisher, every message checked in the bag; reading a bag back; bag size per tr
 """
 from __future__ import annotations
 
-import os
 import shutil
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
-import rclpy
-from benchlib import report
+from benchlib import report, ros_session
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 
 from tail_ilc_common.bag_reader import read_messages
 from tail_ilc_common.bag_writer import BagWriter
 from tail_ilc_common.conversions import to_float64_array
-from tail_ilc_common.node_process import NodeProcess, claim_domain_id
+from tail_ilc_common.node_process import NodeProcess
 from tail_ilc_msgs.msg import AxisResult, TrialResult
 
 N_SAMPLES = 20833
@@ -62,35 +60,27 @@ def bench_writer(tmp: Path, n: int = 200) -> dict:
 
 
 def bench_live(tmp: Path, n: int = 300) -> dict:
-    domain, lock = claim_domain_id()
-    os.environ["ROS_DOMAIN_ID"] = str(domain)
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    bag = tmp / "live"
-    rec = NodeProcess("tail_ilc_bringup", "record", ["-o", str(bag), "/bench/trials"],
-                      tmp / "rec.log")
-    context = rclpy.context.Context()
-    rclpy.init(context=context, domain_id=domain)
-    node = rclpy.create_node("bench_bags", context=context)
-    rng = np.random.default_rng(1)
-    msgs = [trial_message(i, rng) for i in range(20)]
-    try:
-        pub = node.create_publisher(TrialResult, "/bench/trials",
-                                    QoSProfile(depth=n, reliability=ReliabilityPolicy.RELIABLE))
-        deadline = time.monotonic() + 30
-        while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
-            time.sleep(0.05)
-        time.sleep(0.5)
-        t0 = time.perf_counter()
-        for i in range(n):
-            msgs[i % 20].trial = i
-            pub.publish(msgs[i % 20])
-        publish_wall = time.perf_counter() - t0
-        time.sleep(3.0)
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
-        code = rec.stop()
-        lock.close()
+    with ros_session("bench_bags") as node:
+        bag = tmp / "live"
+        rec = NodeProcess("tail_ilc_bringup", "record", ["-o", str(bag), "/bench/trials"],
+                          tmp / "rec.log")
+        rng = np.random.default_rng(1)
+        msgs = [trial_message(i, rng) for i in range(20)]
+        try:
+            pub = node.create_publisher(TrialResult, "/bench/trials",
+                                        QoSProfile(depth=n, reliability=ReliabilityPolicy.RELIABLE))
+            deadline = time.monotonic() + 30
+            while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+                time.sleep(0.05)
+            time.sleep(0.5)
+            t0 = time.perf_counter()
+            for i in range(n):
+                msgs[i % 20].trial = i
+                pub.publish(msgs[i % 20])
+            publish_wall = time.perf_counter() - t0
+            time.sleep(3.0)
+        finally:
+            code = rec.stop()
     assert code == 0, rec.output()
     got = [m for m in read_messages(bag)]
     size = len(serialize_message(msgs[0]))

@@ -8,6 +8,7 @@ import platform
 import statistics
 import sys
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -52,3 +53,33 @@ def report(name: str, results: dict, rows: list[tuple[str, str, str, str]]) -> N
     print()
     for row in [("quantity", "measured", "target", "ok")] + rows:
         print("  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)))
+
+
+@contextmanager
+def ros_session(name: str):
+    """A free ROS domain for this benchmark (set in the environment, so the nodes it
+    starts inherit it) and an rclpy node in it; torn down and released afterwards."""
+    import rclpy
+
+    from tail_ilc_common.node_process import claim_domain_id
+
+    domain, lock = claim_domain_id()
+    os.environ["ROS_DOMAIN_ID"] = str(domain)
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    context = rclpy.context.Context()
+    rclpy.init(context=context, domain_id=domain)
+    node = rclpy.create_node(name, context=context)
+    try:
+        yield node
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        lock.close()
+
+
+def node_memory_mb(proc, field: str = "VmHWM") -> float:
+    """A memory figure of a node started with ``ros2 run`` (VmHWM peak, VmRSS now) [MB]."""
+    for line in Path(f"/proc/{proc.node_pid()}/status").read_text().splitlines():
+        if line.startswith(f"{field}:"):
+            return int(line.split()[1]) / 1024
+    return float("nan")

@@ -12,21 +12,19 @@ for every policy (target < 5 ms); the /tail_ilc_ff/get_feedforward round trip fo
 from __future__ import annotations
 
 import argparse
-import os
 import tempfile
 import time
 from pathlib import Path
 
-import rclpy
 import torch
-from benchlib import report, summary_ms, timings
+from benchlib import node_memory_mb, report, ros_session, summary_ms, timings
 from tail_ilc_ff.model import FeedforwardModel
 from tail_ilc_ff.train_cli import default_config_path
 from tail_ilc_ff.training import TrainingConfig, prediction_times, train_students
 
 from tail_ilc_common.conversions import trajectory_to_msg  # noqa: I001
 from tail_ilc_common.dataset import load_expert_dataset
-from tail_ilc_common.node_process import NodeProcess, claim_domain_id
+from tail_ilc_common.node_process import NodeProcess
 from tail_ilc_common.service_call import call_service
 from tail_ilc_common.trajectory import MotionProfile
 from tail_ilc_msgs.srv import GetFeedforward
@@ -51,44 +49,28 @@ def mlp_train_flops(n_in: int, hidden, n_out: int, samples: int, epochs: int) ->
     return 6.0 * weights * samples * epochs
 
 
-def node_peak_rss_mb(proc: NodeProcess) -> float:
-    pid = proc.node_pid()
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith("VmHWM:"):
-            return int(line.split()[1]) / 1024
-    return float("nan")
-
-
 def bench_service(model_dir: Path, calls: int = 500) -> dict:
-    domain, lock = claim_domain_id()
-    os.environ["ROS_DOMAIN_ID"] = str(domain)
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    server = NodeProcess("tail_ilc_ff", "server", ["--ros-args", "-p", f"model:={model_dir}",
-                                                   "-p", "publish_feedforward:=false"],
-                         Path(tempfile.mkdtemp()) / "ff.log")
-    context = rclpy.context.Context()
-    rclpy.init(context=context, domain_id=domain)
-    node = rclpy.create_node("bench_ff", context=context)
-    ref = trajectory_to_msg(generate_trajectory(MotionProfile(0.2, 0.3, 7.5, 375.0, 3.5e4),
-                                                start_time=0.1))
-    try:
-        client = node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
-        if not client.wait_for_service(timeout_sec=60):
-            raise RuntimeError("server did not come up:\n" + server.output())
-        req = GetFeedforward.Request(reference=ref, policy="mass+tail_ilc")
+    with ros_session("bench_ff") as node:
+        server = NodeProcess("tail_ilc_ff", "server", ["--ros-args", "-p", f"model:={model_dir}",
+                                                       "-p", "publish_feedforward:=false"],
+                             Path(tempfile.mkdtemp()) / "ff.log")
+        ref = trajectory_to_msg(generate_trajectory(MotionProfile(0.2, 0.3, 7.5, 375.0, 3.5e4),
+                                                    start_time=0.1))
+        try:
+            client = node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
+            if not client.wait_for_service(timeout_sec=60):
+                raise RuntimeError("server did not come up:\n" + server.output())
+            req = GetFeedforward.Request(reference=ref, policy="mass+tail_ilc")
 
-        def once():
-            res = call_service(node, client, req, timeout=20)
-            assert res.success, res.message
+            def once():
+                res = call_service(node, client, req, timeout=20)
+                assert res.success, res.message
 
-        rss0 = node_peak_rss_mb(server)
-        rtt = timings(once, repeat=calls, warmup=10)
-        rss1 = node_peak_rss_mb(server)
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
-        code = server.stop()
-        lock.close()
+            rss0 = node_memory_mb(server)
+            rtt = timings(once, repeat=calls, warmup=10)
+            rss1 = node_memory_mb(server)
+        finally:
+            code = server.stop()
     assert code == 0, server.output()
     return {"round_trip": summary_ms(rtt), "server_peak_rss_mb_start": rss0,
             "server_peak_rss_mb_end": rss1}

@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 import rclpy
-from benchlib import percentile, report
+from benchlib import node_memory_mb, percentile, report
 from rclpy.executors import MultiThreadedExecutor
 
 from tail_ilc_common.conversions import trajectory_to_msg
@@ -29,13 +29,6 @@ from trajectory_server.generate import generate_trajectory
 
 REF = trajectory_to_msg(generate_trajectory(MotionProfile(0.2, 0.3, 7.5, 375.0, 3.5e4),
                                             start_time=0.1))
-
-
-def rss_mb(proc: NodeProcess) -> float:
-    for line in Path(f"/proc/{proc.node_pid()}/status").read_text().splitlines():
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1]) / 1024
-    return float("nan")
 
 
 def hammer(client, request, stop: threading.Event, out: dict, timeout: float) -> None:
@@ -80,7 +73,7 @@ def main() -> None:
                 raise RuntimeError("servers did not come up:\n" + ff.output() + sim.output())
         ff_answer = call_from_thread(ff_clients[0], ff_req, 20)
         sim_req = RunTrial.Request(references=[REF], feedforward=[ff_answer.feedforward])
-        mem0 = {"ff": rss_mb(ff), "sim": rss_mb(sim)}
+        mem0 = {"ff": node_memory_mb(ff, "VmRSS"), "sim": node_memory_mb(sim, "VmRSS")}
         stop = threading.Event()
         workers = [threading.Thread(target=hammer, args=(c, ff_req, stop, stats["ff"], 5.0))
                    for c in ff_clients]
@@ -89,7 +82,7 @@ def main() -> None:
         for w in workers:
             w.start()
         time.sleep(args.seconds)
-        mem1 = {"ff": rss_mb(ff), "sim": rss_mb(sim)}
+        mem1 = {"ff": node_memory_mb(ff, "VmRSS"), "sim": node_memory_mb(sim, "VmRSS")}
         ok_before = len(stats["ff"]["latency"])
         failed_before = {k: len(v["failed"]) for k, v in stats.items()}
         # Fault: the feedforward server restarted under load.

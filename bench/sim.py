@@ -8,7 +8,6 @@ peak memory of the node.
 """
 from __future__ import annotations
 
-import os
 import resource
 import tempfile
 import time
@@ -16,14 +15,13 @@ from pathlib import Path
 
 import numba
 import numpy as np
-import rclpy
-from benchlib import report, summary_ms, timings
+from benchlib import node_memory_mb, report, ros_session, summary_ms, timings
 from mmpa_sim.closed_loop import ClosedLoopSimulator
 from mmpa_sim.feedforward import mass_feedforward
 from mmpa_sim.parameters import load_parameters
 
 from tail_ilc_common.conversions import to_float64_array, trajectory_to_msg
-from tail_ilc_common.node_process import NodeProcess, claim_domain_id
+from tail_ilc_common.node_process import NodeProcess
 from tail_ilc_common.service_call import call_service
 from tail_ilc_common.trajectory import MotionProfile
 from tail_ilc_msgs.msg import FeedforwardSignal
@@ -31,13 +29,6 @@ from tail_ilc_msgs.srv import RunTrial
 from trajectory_server.generate import generate_trajectory
 
 TRAJ = generate_trajectory(MotionProfile(0.2, 0.3, 7.5, 250.0, 2e4), start_time=0.1)
-
-
-def peak_rss_mb(pid: int) -> float:
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith("VmHWM:"):
-            return int(line.split()[1]) / 1024
-    return float("nan")
 
 
 def bench_core(params) -> dict:
@@ -62,33 +53,25 @@ def bench_core(params) -> dict:
 
 
 def bench_service(params, calls: int = 100) -> dict:
-    domain, lock = claim_domain_id()
-    os.environ["ROS_DOMAIN_ID"] = str(domain)
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    server = NodeProcess("mmpa_sim", "sim", [], Path(tempfile.mkdtemp()) / "sim.log")
-    context = rclpy.context.Context()
-    rclpy.init(context=context, domain_id=domain)
-    node = rclpy.create_node("bench_sim", context=context)
-    try:
-        client = node.create_client(RunTrial, "/mmpa_sim/run_trial")
-        if not client.wait_for_service(timeout_sec=60):
-            raise RuntimeError("sim did not come up:\n" + server.output())
-        force = mass_feedforward(params, 0, TRAJ.acceleration, TRAJ.jerk, TRAJ.snap)
-        request = RunTrial.Request(references=[trajectory_to_msg(TRAJ)], feedforward=[
-            FeedforwardSignal(axis="x", sample_time=TRAJ.sample_time,
-                              force=to_float64_array(force))])
+    with ros_session("bench_sim") as node:
+        server = NodeProcess("mmpa_sim", "sim", [], Path(tempfile.mkdtemp()) / "sim.log")
+        try:
+            client = node.create_client(RunTrial, "/mmpa_sim/run_trial")
+            if not client.wait_for_service(timeout_sec=60):
+                raise RuntimeError("sim did not come up:\n" + server.output())
+            force = mass_feedforward(params, 0, TRAJ.acceleration, TRAJ.jerk, TRAJ.snap)
+            request = RunTrial.Request(references=[trajectory_to_msg(TRAJ)], feedforward=[
+                FeedforwardSignal(axis="x", sample_time=TRAJ.sample_time,
+                                  force=to_float64_array(force))])
 
-        def once():
-            response = call_service(node, client, request, timeout=30.0)
-            assert response.success, response.message
+            def once():
+                response = call_service(node, client, request, timeout=30.0)
+                assert response.success, response.message
 
-        rtt = timings(once, repeat=calls, warmup=3)
-        rss = peak_rss_mb(server.node_pid())
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
-        code = server.stop()
-        lock.close()
+            rtt = timings(once, repeat=calls, warmup=3)
+            rss = node_memory_mb(server)
+        finally:
+            code = server.stop()
     assert code == 0, server.output()
     return {"run_trial_round_trip": summary_ms(rtt), "sim_node_peak_rss_mb": rss}
 

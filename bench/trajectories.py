@@ -7,15 +7,13 @@ service round trip p99 < 20 ms over 200 calls.
 """
 from __future__ import annotations
 
-import os
 import tempfile
 import time
 from pathlib import Path
 
-import rclpy
-from benchlib import report, summary_ms, timings
+from benchlib import report, ros_session, summary_ms, timings
 
-from tail_ilc_common.node_process import NodeProcess, claim_domain_id
+from tail_ilc_common.node_process import NodeProcess
 from tail_ilc_common.params import package_config
 from tail_ilc_common.service_call import call_service
 from tail_ilc_common.trajectory import MotionProfile
@@ -39,34 +37,30 @@ def bench_core() -> dict:
 
 
 def bench_service(calls: int = 200) -> dict:
-    domain, lock = claim_domain_id()
-    os.environ["ROS_DOMAIN_ID"] = str(domain)
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    log = Path(tempfile.mkdtemp()) / "trajectory_server.log"
-    server = NodeProcess("trajectory_server", "server",
-                         ["--ros-args", "-p", "publish_setpoints:=false"], log)
-    context = rclpy.context.Context()
-    rclpy.init(context=context, domain_id=domain)
-    node = rclpy.create_node("bench_trajectories", context=context)
-    try:
-        client = node.create_client(GenerateTrajectory, "/trajectory_server/generate")
-        request = GenerateTrajectory.Request(profile=MotionProfileMsg(
-            displacement=PROFILE.displacement, max_velocity=PROFILE.max_velocity,
-            max_acceleration=PROFILE.max_acceleration, max_jerk=PROFILE.max_jerk,
-            max_snap=PROFILE.max_snap), start_time=0.1)
-
-        def once():
-            response = call_service(node, client, request, timeout=20.0)
-            assert response.success and len(response.trajectory.position) == 20833
-
-        rtt = timings(once, repeat=calls, warmup=5)
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
-        code = server.stop()
-        lock.close()
+    with ros_session("bench_trajectories") as node:
+        log = Path(tempfile.mkdtemp()) / "trajectory_server.log"
+        server = NodeProcess("trajectory_server", "server",
+                             ["--ros-args", "-p", "publish_setpoints:=false"], log)
+        try:
+            rtt = _round_trips(node, calls)
+        finally:
+            code = server.stop()
     assert code == 0, server.output()
     return {"generate_round_trip": summary_ms(rtt)}
+
+
+def _round_trips(node, calls: int) -> list[float]:
+    client = node.create_client(GenerateTrajectory, "/trajectory_server/generate")
+    request = GenerateTrajectory.Request(profile=MotionProfileMsg(
+        displacement=PROFILE.displacement, max_velocity=PROFILE.max_velocity,
+        max_acceleration=PROFILE.max_acceleration, max_jerk=PROFILE.max_jerk,
+        max_snap=PROFILE.max_snap), start_time=0.1)
+
+    def once():
+        response = call_service(node, client, request, timeout=20.0)
+        assert response.success and len(response.trajectory.position) == 20833
+
+    return timings(once, repeat=calls, warmup=5)
 
 
 def main() -> None:
