@@ -18,7 +18,6 @@ from pathlib import Path
 import numpy as np
 import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.executors import MultiThreadedExecutor
 from rclpy.utilities import remove_ros_args
 from tqdm import tqdm
 
@@ -27,6 +26,7 @@ from ilc_expert.settings import PARAMS, ilc_settings, model_parameters, sim_name
 from ilc_expert.sim_client import SimPool, SimTrialRunner, SimUnavailable
 from tail_ilc_common.conversions import trajectory_from_msg
 from tail_ilc_common.dataset import SIGNALS, ExpertDatasetWriter, ExpertRecord
+from tail_ilc_common.node_main import spin_until_done
 from tail_ilc_common.params import declare_parameters
 from tail_ilc_common.service_call import ServiceTimeout, call_from_thread
 from tail_ilc_common.trajectory import AXES
@@ -73,6 +73,7 @@ class DatasetBuilder:
                                        callback_group=MutuallyExclusiveCallbackGroup())
         self.failed: dict[str, str] = {}
         self.failing_since: dict[str, float] = {}
+        self.stop = threading.Event()  # set on SIGINT: workers end after their trajectory
 
     def members(self) -> list[tuple[str, int]]:
         """(id, index in the set) of the requested members."""
@@ -182,21 +183,17 @@ class DatasetBuilder:
         print(f"[build_dataset] {output}: {len(ids)} trajectories of {self.args.set!r}, "
               f"{skipped} already done, {todo.qsize()} to learn on {len(sims)} sim(s): "
               f"{', '.join(sims)}", flush=True)
-        stop = threading.Event()
         with tqdm(total=todo.qsize(), desc="learning", unit="traj", file=sys.stderr,
                   disable=self.args.no_progress) as bar:
-            workers = [threading.Thread(target=self.worker, args=(todo, writer, bar, stop),
-                                        daemon=True) for _ in sims]
+            workers = [threading.Thread(target=self.worker,
+                                        args=(todo, writer, bar, self.stop), daemon=True)
+                       for _ in sims]
             for w in workers:
                 w.start()
-            try:
-                for w in workers:
-                    while w.is_alive():
-                        w.join(0.2)
-            except KeyboardInterrupt:
-                stop.set()
-                print("\n[build_dataset] interrupted; rerun to resume", flush=True)
-                return 130
+            for w in workers:
+                w.join()
+        if self.stop.is_set():
+            return 130
         left = todo.qsize()
         print(f"[build_dataset] learned {len(writer.done_ids()) - skipped} now, "
               f"{len(writer.done_ids())} in {output}; {len(self.failed)} failed, {left} left",
@@ -211,20 +208,21 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(remove_ros_args(argv)[1:])
     rclpy.init(args=argv)
     node = rclpy.create_node("ilc_expert_dataset")
-    executor = MultiThreadedExecutor(num_threads=8)
-    executor.add_node(node)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
-    spinner.start()
+    builder = None
     try:
         values = declare_parameters(node, "ilc_expert", "expert.yaml", PARAMS)
-        return DatasetBuilder(node, args, values).run()
+        builder = DatasetBuilder(node, args, values)
+        return spin_until_done(node, builder.run)
     except (ValueError, ServiceTimeout, OSError) as exc:
         print(f"[build_dataset] error: {exc}", flush=True)
         return 1
     except KeyboardInterrupt:
+        if builder is not None:
+            builder.stop.set()
+        print("\n[build_dataset] interrupted; what is written stays, rerun to resume",
+              flush=True)
         return 130
     finally:
-        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
 

@@ -1,4 +1,4 @@
-"""The ``main()`` of every node: init, build, spin, and a clean exit.
+"""The ``main()`` of every node and command-line client: init, build, spin, clean exit.
 
 SIGINT (KeyboardInterrupt) and SIGTERM (ExternalShutdownException) end the spin with
 exit code 0; an error while building the node (a bad parameter, an unloadable model, an
@@ -6,11 +6,21 @@ unstable design) is printed as ``<name>: cannot start: ...`` with exit code 1.
 """
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
+from typing import TypeVar
 
 import rclpy
 from rclpy.exceptions import ParameterException
-from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import (
+    Executor,
+    ExternalShutdownException,
+    MultiThreadedExecutor,
+    SingleThreadedExecutor,
+)
+from rclpy.task import Future
+
+T = TypeVar("T")
 
 
 def run_node(name: str, make_node: Callable[[], object],
@@ -33,3 +43,35 @@ def run_node(name: str, make_node: Callable[[], object],
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def spin_until_done(node, work: Callable[[], T], num_threads: int = 8) -> T:
+    """Run ``work()`` in a thread while a MultiThreadedExecutor spins ``node`` here.
+
+    For command-line clients whose work calls services from plain threads
+    (``call_from_thread``): the executor spins in the calling (main) thread and is shut
+    down only after its last spin has returned. A background spinner thread still inside
+    rcl's wait when the process exits can abort it ("terminate called without an active
+    exception"). Returns the result of ``work()`` or raises its exception; a SIGINT (or a
+    context shut down by it) raises KeyboardInterrupt while ``work()`` may still run.
+    """
+    executor = MultiThreadedExecutor(num_threads=num_threads, context=node.context)
+    executor.add_node(node)
+    future = Future(executor=executor)
+
+    def target() -> None:
+        try:
+            future.set_result(work())
+        except BaseException as exc:  # handed to the main thread
+            future.set_exception(exc)
+
+    threading.Thread(target=target, name="work", daemon=True).start()
+    try:
+        executor.spin_until_future_complete(future)
+    except ExternalShutdownException:
+        raise KeyboardInterrupt from None
+    finally:
+        executor.shutdown()
+    if not future.done():
+        raise KeyboardInterrupt
+    return future.result()
