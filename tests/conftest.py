@@ -18,11 +18,13 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="session", autouse=True)
-def ros_domain_id():
+def ros_domain_id(tmp_path_factory):
     """This session's own ROS_DOMAIN_ID (inherited by every node it starts) and a token
-    that marks its processes; at the end no process carrying the token may be left."""
+    that marks its processes; at the end no process carrying the token may be left.
+    Bags the nodes record by default go to a session directory, not the repo's bags/."""
     domain, lock = claim_domain_id()
     token = uuid.uuid4().hex
+    os.environ["TAIL_ILC_BAGS"] = str(tmp_path_factory.mktemp("bags"))
     os.environ["ROS_DOMAIN_ID"] = str(domain)
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     os.environ[TOKEN_VAR] = token

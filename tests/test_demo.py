@@ -1,15 +1,18 @@
 """The study end to end (preset smoke): every step through the ROS graph, the report
 with its figures and numbers, the bag, and no process left behind."""
 import json
+import os
 import subprocess
 
 from tail_ilc_common.bag_reader import read_topics
+from tail_ilc_common.dataset import load_expert_dataset
 
 
 def test_demo_smoke_preset_writes_the_report(tmp_path):
+    env = {**os.environ, "TAIL_ILC_BAGS": str(tmp_path / "bags")}
     res = subprocess.run(["ros2", "run", "tail_ilc_bringup", "demo", "--preset", "smoke",
                           "--run", "pytest-smoke"], cwd=tmp_path, capture_output=True,
-                         text=True, timeout=600)
+                         text=True, timeout=600, env=env)
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     run = tmp_path / "reports" / "pytest-smoke"
     report = (run / "report.md").read_text()
@@ -22,5 +25,18 @@ def test_demo_smoke_preset_writes_the_report(tmp_path):
     assert ratios["ilc"]["to_ilc"] == 1.0
     assert ratios["mass+lti_ilc"]["median_m"] < ratios["mass"]["median_m"]
     assert max(numbers["novelty_out_of_class"].values()) > 1.0
-    topics = read_topics(tmp_path / "bags" / "pytest-smoke")
-    assert topics["/tail_ilc_ff/feedforward"].count >= 6 * 9
+    bags = tmp_path / "bags" / "pytest-smoke"
+    served = read_topics(bags / "tail_ilc_ff")["/tail_ilc_ff/served"].count
+    assert served >= 6 * 9  # every test trajectory, every policy
+    # The graph's recorder may miss the first answers (discovery); the server's own bag
+    # may not.
+    assert 0.8 * served <= read_topics(bags / "graph")["/tail_ilc_ff/served"].count <= served
+    # The model was trained from the expert run's bag, which holds the whole dataset.
+    config = json.loads((run / "model" / "model.json").read_text())["config"]
+    assert config["dataset"] == str(bags / "expert-train")
+    assert config["dataset_ids"] == len(load_expert_dataset(run / "datasets" / "train").ids)
+    for name in ("train", "test"):
+        data = load_expert_dataset(run / "datasets" / name)
+        topics = read_topics(bags / f"expert-{name}")
+        assert topics["/ilc_expert/dataset"].count == len(data.records)
+        assert topics["/ilc_expert/trial_metrics"].count == sum(r.trials for r in data.records)

@@ -5,6 +5,11 @@ node (all RunTrial services found, or --sims), with a progress bar; each finishe
 trajectory is written at once, so an interrupted build resumes where it stopped (a
 rerun skips what is done). A sim that disappears is waited for (--sim-wait); its
 trajectory goes back to the queue and is learned from scratch by the next free sim.
+
+The run is recorded into a bag (see tail_ilc_common/dataset_bag.py): the metrics of every
+trial on /ilc_expert/trial_metrics and every learned trajectory on /ilc_expert/dataset,
+published on those topics too. The bag is a dataset of its own
+(``ros2 run tail_ilc_ff train --dataset bags/<run>``).
 """
 from __future__ import annotations
 
@@ -18,6 +23,7 @@ from pathlib import Path
 import numpy as np
 import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.utilities import remove_ros_args
 from tqdm import tqdm
 
@@ -26,10 +32,20 @@ from ilc_expert.settings import PARAMS, ilc_settings, model_parameters, sim_name
 from ilc_expert.sim_client import SimPool, SimTrialRunner, SimUnavailable
 from tail_ilc_common.conversions import trajectory_from_msg
 from tail_ilc_common.dataset import SIGNALS, ExpertDatasetWriter, ExpertRecord
+from tail_ilc_common.dataset_bag import (
+    DATASET_TOPIC,
+    METRICS_TOPIC,
+    TRIALS_TOPIC,
+    record_message,
+    trial_metrics,
+)
 from tail_ilc_common.node_main import spin_until_done
 from tail_ilc_common.params import declare_parameters
+from tail_ilc_common.run_bag import RunBag, default_bag_dir
 from tail_ilc_common.service_call import ServiceTimeout, call_from_thread
 from tail_ilc_common.trajectory import AXES
+from tail_ilc_msgs.msg import ExpertRecord as ExpertRecordMsg
+from tail_ilc_msgs.msg import TrialMetrics, TrialResult
 from tail_ilc_msgs.srv import GetTrajectorySet
 
 
@@ -50,6 +66,13 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     parser.add_argument("--sim-wait", type=float, default=60.0,
                         help="seconds to wait for a sim to come (back) before giving up")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--record", default=None, metavar="BAG",
+                        help="bag of this run (default $TAIL_ILC_BAGS or bags/, then "
+                        "<UTC time>_expert-<set>)")
+    parser.add_argument("--no-record", action="store_true", help="record no bag")
+    parser.add_argument("--record-trials", action="store_true",
+                        help="record every trial with all its signals (default: the metrics "
+                        "of every trial, the signals of each trajectory's best trial)")
     args = parser.parse_args(argv)
     if args.max_trials < 1:
         parser.error(f"--max-trials {args.max_trials} must be >= 1")
@@ -74,6 +97,30 @@ class DatasetBuilder:
         self.failed: dict[str, str] = {}
         self.failing_since: dict[str, float] = {}
         self.stop = threading.Event()  # set on SIGINT: workers end after their trajectory
+        self.bag: RunBag | None = None
+        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        self.pub_metrics = node.create_publisher(TrialMetrics, METRICS_TOPIC, qos)
+        self.pub_records = node.create_publisher(ExpertRecordMsg, DATASET_TOPIC, qos)
+        self.pub_trials = (node.create_publisher(TrialResult, TRIALS_TOPIC, qos)
+                           if args.record_trials else None)
+
+    def on_trial(self, sim: str, result) -> None:
+        """Every trial: its metrics published and recorded (and all of it when asked)."""
+        metrics = trial_metrics(result, sim)
+        self.pub_metrics.publish(metrics)
+        if self.pub_trials is not None:
+            self.pub_trials.publish(result)
+        if self.bag is not None:
+            self.bag.write(METRICS_TOPIC, metrics, depth=100)
+            if self.pub_trials is not None:
+                self.bag.write(TRIALS_TOPIC, result, depth=100)
+
+    def on_record(self, sim: str, record: ExpertRecord, reference, best) -> None:
+        msg = record_message(record, reference, best, self.manifest, sim,
+                             self.node.get_clock().now().to_msg())
+        self.pub_records.publish(msg)
+        if self.bag is not None:
+            self.bag.write(DATASET_TOPIC, msg, depth=100)
 
     def members(self) -> list[tuple[str, int]]:
         """(id, index in the set) of the requested members."""
@@ -95,12 +142,14 @@ class DatasetBuilder:
             raise ValueError(f"trajectory_server: {res.message}")
         return res.trajectories[0]
 
-    def learn_one(self, sim: str, msg) -> ExpertRecord:
+    def learn_one(self, sim: str, msg) -> tuple[ExpertRecord, object]:
+        """The record of one trajectory and the TrialResult of its best trial."""
         traj = trajectory_from_msg(msg)
         dof = AXES.index(traj.axis)
         learner = Learner(self.params, {dof: traj}, self.settings, self.values["mode"],
                           force=self.values["force"])
-        runner = SimTrialRunner(self.pool.client(sim), [msg], "ilc", self.values["trial_timeout"])
+        runner = SimTrialRunner(self.pool.client(sim), [msg], "ilc", self.values["trial_timeout"],
+                                on_result=lambda r: self.on_trial(sim, r))
         result = learner.learn(runner, self.args.max_trials, self.args.tolerance,
                                self.values["patience"])
         if result.failed:
@@ -115,7 +164,7 @@ class DatasetBuilder:
             applied=result.applied[dof], error=result.error[dof],
             peak_history=np.array([h[dof] for h in result.history]), trials=result.trials,
             best_trial=result.best_trial, converged=result.converged,
-            certificate=result.certificates[dof].value)
+            certificate=result.certificates[dof].value), runner.results[result.best_trial]
 
     def worker(self, todo: queue.Queue, writer: ExpertDatasetWriter, bar, stop: threading.Event):
         while not stop.is_set():
@@ -128,7 +177,8 @@ class DatasetBuilder:
                 except queue.Empty:
                     return
                 try:
-                    record = self.learn_one(sim, self.fetch(index))
+                    reference = self.fetch(index)
+                    record, best = self.learn_one(sim, reference)
                 except (SimUnavailable, ServiceTimeout) as exc:
                     todo.put((traj_id, index))  # back to the queue, learned from scratch
                     self.sim_lost(sim, bar, f"lost during {traj_id} ({exc}); requeued")
@@ -141,6 +191,7 @@ class DatasetBuilder:
                     continue
                 self.failing_since.pop(sim, None)
                 writer.write(record)
+                self.on_record(sim, record, reference, best)
                 bar.set_postfix_str(f"{traj_id} on {sim.strip('/').split('/')[0]}: "
                                     f"{record.trials} trials, "
                                     f"{record.final_peak_error * 1e9:.2f} nm")
@@ -167,6 +218,7 @@ class DatasetBuilder:
             "q_cutoff_hz": self.settings.q_cutoff_hz, "q_order": self.settings.q_order,
             "learning_gain": self.settings.learning_gain, "max_trials": self.args.max_trials,
             "tolerance": self.args.tolerance, "sample_time": self.params.sample_time})
+        self.manifest = writer.manifest
         done = writer.done_ids()
         todo: queue.Queue = queue.Queue()
         for traj_id, index in members:
@@ -180,6 +232,9 @@ class DatasetBuilder:
         if not sims:
             print("[build_dataset] no sim found (start `ros2 run mmpa_sim sim`)", flush=True)
             return 2
+        if not self.args.no_record:
+            self.bag = RunBag(self.args.record or default_bag_dir(f"expert-{self.args.set}"))
+            print(f"[build_dataset] recording into {self.bag.directory}", flush=True)
         print(f"[build_dataset] {output}: {len(ids)} trajectories of {self.args.set!r}, "
               f"{skipped} already done, {todo.qsize()} to learn on {len(sims)} sim(s): "
               f"{', '.join(sims)}", flush=True)
@@ -194,6 +249,7 @@ class DatasetBuilder:
                 w.join()
         if self.stop.is_set():
             return 130
+        self.close_bag()
         left = todo.qsize()
         print(f"[build_dataset] learned {len(writer.done_ids()) - skipped} now, "
               f"{len(writer.done_ids())} in {output}; {len(self.failed)} failed, {left} left",
@@ -201,6 +257,13 @@ class DatasetBuilder:
         if left:
             print("[build_dataset] sims gone: rerun to resume", flush=True)
         return 0 if not left and not self.failed else 1
+
+    def close_bag(self) -> None:
+        """Summary and metadata.yaml of the run's bag (also after an interrupt)."""
+        if self.bag is not None and not self.bag.closed:
+            path = self.bag.close()
+            print(f"[build_dataset] recorded {self.bag.message_count()} messages in {path}",
+                  flush=True)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -223,6 +286,8 @@ def main(argv: list[str] | None = None) -> int:
               flush=True)
         return 130
     finally:
+        if builder is not None:
+            builder.close_bag()
         node.destroy_node()
         rclpy.try_shutdown()
 

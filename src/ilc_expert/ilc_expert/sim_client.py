@@ -38,9 +38,10 @@ def service_name(sim: str) -> str:
 class SimTrialRunner:
     """Runs the trials of one motion task on one sim; keeps every TrialResult."""
 
-    def __init__(self, client, references, policy: str, timeout: float):
+    def __init__(self, client, references, policy: str, timeout: float, on_result=None):
         self.client, self.references = client, references
         self.policy, self.timeout = policy, timeout
+        self.on_result = on_result  # called with every TrialResult as it comes
         self.results = {}
 
     def __call__(self, applied: dict[int, np.ndarray], k: int) -> TrialOutcome:
@@ -57,6 +58,8 @@ class SimTrialRunner:
         if not response.success:
             raise TrialFailed(f"{self.client.srv_name}: {response.message}")
         self.results[k] = response.result
+        if self.on_result is not None:
+            self.on_result(response.result)
         axes = {a.axis: a for a in response.result.axes}
         dofs = list(applied)
         return TrialOutcome(

@@ -3,13 +3,15 @@ paper's simulation study through the ROS graph, end to end, with a report.
 
 Starts trajectory_server, the sims, the feedforward server and the recorder with
 ``ros2 run`` in a ROS domain of its own; builds the expert datasets (train, test) with
-``build_dataset``; trains TAIL-ILC, its variants and NN-ILC with ``train``; evaluates
+``build_dataset``, recorded as bags; trains TAIL-ILC, its variants and NN-ILC with
+``train`` from those bags; evaluates
 every policy on train and test trajectories through the sim; writes
 ``reports/<run>/report.md``. Every process it started is stopped at the end, also on
 Ctrl-C or when a step fails."""
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
 import sys
 import time
@@ -24,6 +26,7 @@ from tail_ilc_bringup.report import write_report
 from tail_ilc_common.dataset import load_expert_dataset
 from tail_ilc_common.node_process import NodeProcess, claim_domain_id
 from tail_ilc_common.params import package_config
+from tail_ilc_common.run_bag import BAGS_VAR
 from tail_ilc_common.service_call import call_service
 from tail_ilc_msgs.msg import MotionProfile
 from tail_ilc_msgs.srv import GenerateTrajectory, GetFeedforward, GetTrajectorySet
@@ -76,9 +79,9 @@ def main(argv: list[str] | None = None) -> int:
     run = args.run or time.strftime("demo-%Y%m%dT%H%M%SZ", time.gmtime())
     run_dir = Path("reports") / run
     data_dir = run_dir / "datasets"
+    bag_dir = Path(os.environ.get(BAGS_VAR) or "bags") / run
     (run_dir / "logs").mkdir(parents=True, exist_ok=True)
     domain, lock = claim_domain_id(200, 250)
-    import os
     os.environ["ROS_DOMAIN_ID"] = str(domain)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     t0 = time.monotonic()
@@ -88,8 +91,8 @@ def main(argv: list[str] | None = None) -> int:
     node = rclpy.create_node("tail_ilc_demo", context=context)
     try:
         say(f"run {run}, preset {args.preset}: {preset}; ROS_DOMAIN_ID {domain}")
-        graph.start("tail_ilc_bringup", "record", "-o", f"bags/{run}", "--label", run,
-                    "/tail_ilc_ff/feedforward", "/rosout")
+        graph.start("tail_ilc_bringup", "record", "-o", str(bag_dir / "graph"),
+                    "/tail_ilc_ff/served", "/rosout")
         graph.start("trajectory_server", "server", "--ros-args", "-p",
                     "publish_setpoints:=false")
         sims = ["mmpa_sim"] + [f"mmpa_sim_{i + 1}" for i in range(1, preset["sims"])]
@@ -98,22 +101,26 @@ def main(argv: list[str] | None = None) -> int:
         say("1/4 expert datasets (frequency-domain ILC on the sims)")
         common = ["--sims", ",".join(sims), "--no-progress"]
         step(["ros2", "run", "ilc_expert", "build_dataset", "--set", "train", "--stride",
-              str(preset["train_stride"]), "--output", str(data_dir / "train"), *common])
+              str(preset["train_stride"]), "--output", str(data_dir / "train"),
+              "--record", str(bag_dir / "expert-train"), *common])
         step(["ros2", "run", "ilc_expert", "build_dataset", "--set", "test", "--count",
-              str(preset["test_count"]), "--output", str(data_dir / "test"), *common])
-        say("2/4 training TAIL-ILC, its variants and NN-ILC")
+              str(preset["test_count"]), "--output", str(data_dir / "test"),
+              "--record", str(bag_dir / "expert-test"), *common])
+        train, test = (same_dataset(data_dir / s, bag_dir / f"expert-{s}")
+                       for s in ("train", "test"))
+        say("2/4 training TAIL-ILC, its variants and NN-ILC, from the recorded bags")
         model_dir = run_dir / "model"
-        step(["ros2", "run", "tail_ilc_ff", "train", "--dataset", str(data_dir / "train"),
-              "--test-dataset", str(data_dir / "test"), "--output", str(model_dir),
+        step(["ros2", "run", "tail_ilc_ff", "train", "--dataset", str(bag_dir / "expert-train"),
+              "--test-dataset", str(bag_dir / "expert-test"), "--output", str(model_dir),
               "--epochs", str(preset["tail_epochs"]), "--nn-epochs", str(preset["nn_epochs"]),
               "--no-progress"])
         say("3/4 evaluating every policy through the graph")
-        graph.start("tail_ilc_ff", "server", "--ros-args", "-p", f"model:={model_dir}")
+        graph.start("tail_ilc_ff", "server", "--ros-args", "-p", f"model:={model_dir}",
+                    "-p", f"record_dir:={bag_dir / 'tail_ilc_ff'}")
         ff = node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
         if not ff.wait_for_service(timeout_sec=60):
             raise RuntimeError("the feedforward server did not come up")
-        train = load_expert_dataset(data_dir / "train")
-        test = load_expert_dataset(data_dir / "test")
+        wait_for_subscriber(node, "/tail_ilc_ff/served", 10.0)  # the recorder
         ev = GraphEvaluator(node)
         sets = call_service(node, node.create_client(GetTrajectorySet,
                                                      "/trajectory_server/get_set"),
@@ -141,7 +148,8 @@ def main(argv: list[str] | None = None) -> int:
         notes = [f"preset `{args.preset}`: {describe(preset)}",
                  f"expert datasets: {len(train.records)} train / {len(test.records)} test "
                  f"trajectories ({data_dir})", f"model: {model_dir}",
-                 f"recorded bag: bags/{run}", f"noise floor: {floor * 1e9:.2f} nm",
+                 f"recorded bags: {bag_dir}/ (expert-train, expert-test, tail_ilc_ff, graph)",
+                 f"noise floor: {floor * 1e9:.2f} nm",
                  f"wall time: {(time.monotonic() - t0) / 60:.1f} min"]
         path = write_report(run_dir, model_dir, evaluation, train_ids, test_ids,
                             [r.peak_history for r in train.records], floor, outside, preset,
@@ -159,6 +167,23 @@ def main(argv: list[str] | None = None) -> int:
         rclpy.try_shutdown(context=context)
         graph.stop()
         lock.close()
+
+
+def wait_for_subscriber(node, topic: str, timeout: float) -> None:
+    """Until someone (the recorder) subscribes to ``topic``, plus time to match."""
+    deadline = time.monotonic() + timeout
+    while node.count_subscribers(topic) < 1 and time.monotonic() < deadline:
+        time.sleep(0.1)
+    time.sleep(0.5)
+
+
+def same_dataset(directory: Path, bag: Path):
+    """The dataset as recorded in the bag, checked against the builder's directory."""
+    data, recorded = load_expert_dataset(directory), load_expert_dataset(bag)
+    if data.ids != recorded.ids:
+        raise RuntimeError(f"{bag} holds {len(recorded.ids)} trajectories, {directory} "
+                           f"{len(data.ids)}: the recording is incomplete")
+    return recorded
 
 
 def describe(preset: dict) -> str:

@@ -23,10 +23,7 @@ from rclpy.utilities import remove_ros_args
 
 from tail_ilc_common.bag_writer import BagWriter, qos_profile
 from tail_ilc_common.ros2msg import UnknownType
-
-
-def default_name(label: str) -> str:
-    return time.strftime("%Y%m%dT%H%M%SZ", time.gmtime()) + (f"_{label}" if label else "")
+from tail_ilc_common.run_bag import default_bag_dir
 
 
 class Recorder(Node):
@@ -104,7 +101,7 @@ def parse_args(argv):
     p.add_argument("topics", nargs="*", help="topics to record (or --all)")
     p.add_argument("-a", "--all", action="store_true", help="every topic, also later ones")
     p.add_argument("-o", "--output", default=None, help="bag directory "
-                   "(default bags/<UTC time>_<label>)")
+                   "(default $TAIL_ILC_BAGS or bags/, then <UTC time>_<label>)")
     p.add_argument("--label", default="run", help="label of the default name")
     p.add_argument("--max-file-mb", type=float, default=0.0, help="split files at this size")
     p.add_argument("--chunk-kb", type=int, default=1024, help="MCAP chunk size [KiB]")
@@ -119,7 +116,7 @@ def parse_args(argv):
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv if argv is None else argv
     args = parse_args(remove_ros_args(argv)[1:])
-    out = Path(args.output or Path("bags") / default_name(args.label))
+    out = Path(args.output) if args.output else default_bag_dir(args.label)
     try:
         writer = BagWriter(out, chunk_size=args.chunk_kb * 1024,
                            max_file_bytes=int(args.max_file_mb * 1e6),

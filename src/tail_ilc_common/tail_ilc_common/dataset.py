@@ -8,7 +8,8 @@ On disk, one directory per dataset:
     log.jsonl              one line per trajectory learned (id, trials, peak error, time)
 
 A rerun of the builder skips every id that has its .npz: the build resumes. This module
-is the one place that reads and writes the format (tail_ilc_ff trains from it).
+is the one place that reads and writes the format (tail_ilc_ff trains from it); the
+same dataset recorded as a bag is read by dataset_bag.py.
 """
 from __future__ import annotations
 
@@ -135,11 +136,16 @@ class ExpertDataset:
 
 
 def load_expert_dataset(root: str | Path) -> ExpertDataset:
-    """Read a dataset directory; a missing or foreign manifest is a clear error."""
+    """Read a dataset directory, or the bag of an expert run (see dataset_bag.py); a
+    missing or foreign manifest is a clear error."""
     root = Path(root)
     path = root / "manifest.json"
     if not path.exists():
-        raise FileNotFoundError(f"{root}: no manifest.json, not an expert dataset")
+        from tail_ilc_common.dataset_bag import expert_dataset_from_bag, is_bag
+        if is_bag(root):
+            return expert_dataset_from_bag(root)
+        raise FileNotFoundError(f"{root}: no manifest.json and no bag: not an expert "
+                                "dataset")
     manifest = json.loads(path.read_text())
     if manifest.get("format") != FORMAT or manifest.get("version") != VERSION:
         raise ValueError(f"{root}: format {manifest.get('format')!r} version "

@@ -4,3 +4,6 @@ tail_ilc_ff:
     model: ""                  # model directory (from `ros2 run tail_ilc_ff train`); "" = none yet
     default_policy: tail_ilc   # policy when a request leaves it empty
     publish_feedforward: true  # publish every served signal on ~/feedforward
+    record: true               # record every answered request (~/served) into a bag
+    record_dir: ""             # that bag; "" = $TAIL_ILC_BAGS (default bags/) + <UTC time>_tail_ilc_ff
+    record_signals: false      # also record every served signal (167 KB each; large under load)

@@ -1,7 +1,8 @@
 """``ros2 run tail_ilc_ff server --ros-args -p model:=models/NAME``: learned feedforward
 for a new reference over ``~/get_feedforward`` (GetFeedforward), every served signal on
-``~/feedforward``. Setting the ``model`` parameter reloads; a model that fails to load
-is refused and the old one kept."""
+``~/feedforward``, what was asked and answered on ``~/served`` (FeedforwardServed) and
+into the server's bag (parameter ``record``). Setting the ``model`` parameter reloads; a
+model that fails to load is refused and the old one kept."""
 from __future__ import annotations
 
 import time
@@ -14,14 +15,18 @@ from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 from tail_ilc_common.conversions import from_float64_field, to_float64_array
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import ParamSpec, declare_parameters
+from tail_ilc_common.run_bag import RunBag, default_bag_dir
 from tail_ilc_ff.model import FeedforwardModel, ModelError, load_model
-from tail_ilc_msgs.msg import FeedforwardSignal
+from tail_ilc_msgs.msg import FeedforwardServed, FeedforwardSignal
 from tail_ilc_msgs.srv import GetFeedforward
 
 PARAMS = {
     "model": ParamSpec("model directory; '' = none (requests are refused until set)"),
     "default_policy": ParamSpec("policy of a request that leaves it empty"),
     "publish_feedforward": ParamSpec("publish every served signal on ~/feedforward"),
+    "record": ParamSpec("record every request answered into a bag"),
+    "record_dir": ParamSpec("the bag; '' = $TAIL_ILC_BAGS or bags/, then <UTC>_tail_ilc_ff"),
+    "record_signals": ParamSpec("also record every served signal (large: 167 KB each)"),
 }
 SIGNALS = ("position", "velocity", "acceleration", "jerk", "snap")
 
@@ -59,6 +64,13 @@ class FeedforwardServer(Node):
         self.add_on_set_parameters_callback(self.on_parameters)
         qos = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE)
         self.signals = self.create_publisher(FeedforwardSignal, "~/feedforward", qos)
+        self.served = self.create_publisher(FeedforwardServed, "~/served", qos)
+        self.bag: RunBag | None = None
+        if values["record"]:
+            self.bag = RunBag(values["record_dir"] or default_bag_dir("tail_ilc_ff"))
+            self.create_timer(1.0, self.flush_bag)  # a killed server loses at most 1 s
+            self.get_logger().info(f"recording into {self.bag.directory}")
+        self.record_signals = bool(values["record_signals"])
         self.create_service(GetFeedforward, "~/get_feedforward", self.on_request)
         self.get_logger().info(f"serving {self.get_fully_qualified_name()}/get_feedforward")
 
@@ -76,8 +88,43 @@ class FeedforwardServer(Node):
 
     def on_request(self, request, response):
         started = time.perf_counter()
-        model = self.model
         policy = request.policy or self.get_parameter("default_policy").value
+        response = self.answer(request, response, policy)
+        response.compute_time = time.perf_counter() - started
+        self.log_served(request, response, policy)
+        return response
+
+    def log_served(self, request, response, policy: str) -> None:
+        """What was asked and answered, on ~/served and into the bag."""
+        ref = request.reference
+        served = FeedforwardServed(
+            trajectory_id=ref.id, axis=ref.axis, profile=ref.profile,
+            n_samples=len(ref.position), policy=policy, success=response.success,
+            message=response.message, compute_time=response.compute_time,
+            novelty=response.novelty, in_distribution=response.in_distribution)
+        served.header.stamp = self.get_clock().now().to_msg()
+        self.served.publish(served)
+        if self.bag is None:
+            return
+        topic = self.get_fully_qualified_name()
+        try:
+            self.bag.write(f"{topic}/served", served)
+            if self.record_signals and response.success:
+                self.bag.write(f"{topic}/feedforward", response.feedforward)
+        except OSError as exc:  # disk full, device gone: keep serving, stop recording
+            self.get_logger().error(f"recording stopped, {self.bag.directory}: {exc}")
+            self.bag = None
+
+    def flush_bag(self) -> None:
+        try:
+            if self.bag is not None:
+                self.bag.flush()
+        except OSError as exc:
+            self.get_logger().error(f"recording stopped, {self.bag.directory}: {exc}")
+            self.bag = None
+
+    def answer(self, request, response, policy: str):
+        model = self.model
         try:
             if model is None:
                 raise ValueError("no model loaded: set the parameter model:=<model directory>")
@@ -99,10 +146,15 @@ class FeedforwardServer(Node):
         response.success = True
         response.message = "ok" if novelty <= 1.0 else (
             f"served, but the reference is unlike the training class (novelty {novelty:.3g} > 1)")
-        response.compute_time = time.perf_counter() - started
         if self.get_parameter("publish_feedforward").value:
             self.signals.publish(ff)
         return response
+
+    def destroy_node(self) -> None:
+        if self.bag is not None:
+            path = self.bag.close()
+            self.get_logger().info(f"closed {path}: {self.bag.message_count()} messages")
+        super().destroy_node()
 
 
 def main(args=None) -> int:
