@@ -126,3 +126,33 @@ def test_eight_concurrent_clients_100_requests_each(server, ros_node):
         executor.shutdown()
     assert done == [100] * 8 and not failed
     assert proc.alive()
+
+
+def test_the_server_records_every_request(ros2_run, ros_node, small_model, tmp_path):
+    from rosbags.highlevel import AnyReader
+    bag = tmp_path / "ff_bag"
+    proc = ros2_run("tail_ilc_ff", "server", "--ros-args", "-p", f"model:={small_model}",
+                    "-p", f"record_dir:={bag}", "-p", "record_signals:=true")
+    client = ros_node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
+    assert client.wait_for_service(timeout_sec=60), proc.output()
+    good = [trajectory_to_msg(CLASS.trajectory(f"test-000{i}")) for i in range(3)]
+    answers = [call(ros_node, client, request(ref, "mass+tail_ilc")) for ref in good]
+    bad = call(ros_node, client, request(good[0], "magic"))
+    assert all(a.success for a in answers) and not bad.success
+    assert proc.stop() == 0, proc.output()
+    with AnyReader([bag]) as reader:
+        got: dict[str, list] = {}
+        for conn, _, raw in reader.messages():
+            got.setdefault(conn.topic, []).append(reader.deserialize(raw, conn.msgtype))
+    served = got["/tail_ilc_ff/served"]
+    assert [s.success for s in served] == [True, True, True, False]  # in order, none lost
+    assert [s.trajectory_id for s in served] == ["test-0000", "test-0001", "test-0002",
+                                                 "test-0000"]
+    assert "policy: unknown 'magic'" in served[3].message and served[0].n_samples == 20833
+    assert all(s.compute_time > 0 for s in served[:3])
+    assert [(s.novelty, s.in_distribution) for s in served[:3]] == \
+        [(a.novelty, a.in_distribution) for a in answers]
+    signals = got["/tail_ilc_ff/feedforward"]
+    assert len(signals) == 3
+    for sig, ans in zip(signals, answers, strict=True):
+        assert np.array_equal(sig.force, from_float64_field(ans.feedforward.force))

@@ -98,6 +98,7 @@ class DatasetBuilder:
         self.failing_since: dict[str, float] = {}
         self.stop = threading.Event()  # set on SIGINT: workers end after their trajectory
         self.bag: RunBag | None = None
+        self.record_lock = threading.Lock()
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         self.pub_metrics = node.create_publisher(TrialMetrics, METRICS_TOPIC, qos)
         self.pub_records = node.create_publisher(ExpertRecordMsg, DATASET_TOPIC, qos)
@@ -190,8 +191,11 @@ class DatasetBuilder:
                     bar.update(1)
                     continue
                 self.failing_since.pop(sim, None)
-                writer.write(record)
-                self.on_record(sim, record, reference, best)
+                with self.record_lock:  # the directory and the bag hold the same records
+                    if self.stop.is_set():
+                        return  # interrupted: relearned on the rerun
+                    writer.write(record)
+                    self.on_record(sim, record, reference, best)
                 bar.set_postfix_str(f"{traj_id} on {sim.strip('/').split('/')[0]}: "
                                     f"{record.trials} trials, "
                                     f"{record.final_peak_error * 1e9:.2f} nm")
@@ -260,6 +264,8 @@ class DatasetBuilder:
 
     def close_bag(self) -> None:
         """Summary and metadata.yaml of the run's bag (also after an interrupt)."""
+        with self.record_lock:
+            self.stop.set()  # no record after this one
         if self.bag is not None and not self.bag.closed:
             path = self.bag.close()
             print(f"[build_dataset] recorded {self.bag.message_count()} messages in {path}",

@@ -127,6 +127,11 @@ class ExpertDataset:
     def ids(self) -> list[str]:
         return [r.id for r in self.records]
 
+    def subset(self, ids: list[str]) -> ExpertDataset:
+        """The records with these ids (KeyError for one that is not here)."""
+        by_id = {r.id: r for r in self.records}
+        return ExpertDataset(self.manifest, [by_id[i] for i in sorted(ids)])
+
     def stack(self, name: str) -> np.ndarray:
         """(n_t, n_d) array of a reference signal (position..snap) or of learned, applied,
         error over the records."""

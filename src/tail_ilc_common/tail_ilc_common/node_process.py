@@ -45,7 +45,8 @@ class NodeProcess:
         return self.proc.pid
 
     def output(self) -> str:
-        self._log.flush()
+        if not self._log.closed:
+            self._log.flush()
         if str(self.log_path) == os.devnull:
             return ""
         return self.log_path.read_text(errors="replace")
