@@ -20,6 +20,8 @@ esac
 # shellcheck disable=SC1091
 source "$_tail_ilc_root/install/setup.bash"
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+# Large shared-memory segments for the project's large messages (see the file).
+export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE:-$_tail_ilc_root/src/tail_ilc_bringup/config/fastdds.xml}"
 export TAIL_ILC_ROOT="$_tail_ilc_root"
 unset _tail_ilc_root
 [[ -n "$_tail_ilc_nounset" ]] && set -u

@@ -150,7 +150,7 @@ class DatasetBuilder:
         learner = Learner(self.params, {dof: traj}, self.settings, self.values["mode"],
                           force=self.values["force"])
         runner = SimTrialRunner(self.pool.client(sim), [msg], "ilc", self.values["trial_timeout"],
-                                on_result=lambda r: self.on_trial(sim, r))
+                                on_result=lambda r: self.on_trial(sim, r), cancel=self.stop)
         result = learner.learn(runner, self.args.max_trials, self.args.tolerance,
                                self.values["patience"])
         if result.failed:
@@ -181,6 +181,8 @@ class DatasetBuilder:
                     reference = self.fetch(index)
                     record, best = self.learn_one(sim, reference)
                 except (SimUnavailable, ServiceTimeout) as exc:
+                    if stop.is_set():
+                        return  # interrupted: relearned on the rerun
                     todo.put((traj_id, index))  # back to the queue, learned from scratch
                     self.sim_lost(sim, bar, f"lost during {traj_id} ({exc}); requeued")
                     stop.wait(1.0)  # back off before this sim is tried again
@@ -281,13 +283,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         values = declare_parameters(node, "ilc_expert", "expert.yaml", PARAMS)
         builder = DatasetBuilder(node, args, values)
-        return spin_until_done(node, builder.run)
+        return spin_until_done(node, builder.run, on_interrupt=builder.stop.set)
     except (ValueError, ServiceTimeout, OSError) as exc:
         print(f"[build_dataset] error: {exc}", flush=True)
         return 1
     except KeyboardInterrupt:
-        if builder is not None:
-            builder.stop.set()
         print("\n[build_dataset] interrupted; what is written stays, rerun to resume",
               flush=True)
         return 130

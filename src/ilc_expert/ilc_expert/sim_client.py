@@ -38,10 +38,12 @@ def service_name(sim: str) -> str:
 class SimTrialRunner:
     """Runs the trials of one motion task on one sim; keeps every TrialResult."""
 
-    def __init__(self, client, references, policy: str, timeout: float, on_result=None):
+    def __init__(self, client, references, policy: str, timeout: float, on_result=None,
+                 cancel: threading.Event | None = None):
         self.client, self.references = client, references
         self.policy, self.timeout = policy, timeout
         self.on_result = on_result  # called with every TrialResult as it comes
+        self.cancel = cancel        # set: the process is stopping, give up at once
         self.results = {}
 
     def __call__(self, applied: dict[int, np.ndarray], k: int) -> TrialOutcome:
@@ -52,7 +54,7 @@ class SimTrialRunner:
                                            force=to_float64_array(f))
                          for d, f in applied.items()])
         try:
-            response = call_from_thread(self.client, request, self.timeout)
+            response = call_from_thread(self.client, request, self.timeout, self.cancel)
         except ServiceTimeout as exc:
             raise SimUnavailable(str(exc)) from exc
         if not response.success:

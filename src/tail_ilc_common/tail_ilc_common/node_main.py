@@ -45,15 +45,18 @@ def run_node(name: str, make_node: Callable[[], object],
     return 0
 
 
-def spin_until_done(node, work: Callable[[], T], num_threads: int = 8) -> T:
+def spin_until_done(node, work: Callable[[], T], num_threads: int = 8,
+                    on_interrupt: Callable[[], None] | None = None, grace: float = 5.0) -> T:
     """Run ``work()`` in a thread while a MultiThreadedExecutor spins ``node`` here.
 
     For command-line clients whose work calls services from plain threads
     (``call_from_thread``): the executor spins in the calling (main) thread and is shut
     down only after its last spin has returned. A background spinner thread still inside
     rcl's wait when the process exits can abort it ("terminate called without an active
-    exception"). Returns the result of ``work()`` or raises its exception; a SIGINT (or a
-    context shut down by it) raises KeyboardInterrupt while ``work()`` may still run.
+    exception"). Returns the result of ``work()`` or raises its exception. On SIGINT (or
+    a context shut down by it) ``on_interrupt()`` tells the work to stop, the work gets
+    ``grace`` seconds to return (so that no thread calls into a destroyed node), and
+    KeyboardInterrupt is raised.
     """
     executor = MultiThreadedExecutor(num_threads=num_threads, context=node.context)
     executor.add_node(node)
@@ -65,13 +68,17 @@ def spin_until_done(node, work: Callable[[], T], num_threads: int = 8) -> T:
         except BaseException as exc:  # handed to the main thread
             future.set_exception(exc)
 
-    threading.Thread(target=target, name="work", daemon=True).start()
+    thread = threading.Thread(target=target, name="work", daemon=True)
+    thread.start()
     try:
         executor.spin_until_future_complete(future)
-    except ExternalShutdownException:
-        raise KeyboardInterrupt from None
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
     finally:
         executor.shutdown()
     if not future.done():
+        if on_interrupt is not None:
+            on_interrupt()
+        thread.join(grace)
         raise KeyboardInterrupt
     return future.result()

@@ -1,6 +1,9 @@
 """Service calls with a deadline, from outside any executor callback."""
 from __future__ import annotations
 
+import threading
+import time
+
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
@@ -13,7 +16,11 @@ def call_service(node: Node, client, request, timeout: float = 10.0, retries: in
     """``client.call_async(request)`` spun on a private executor until answered or
     ``timeout`` [s] passes; then sent again up to ``retries`` times (a response can be
     lost when the client's response reader matches the server only after the request
-    went out), and ServiceTimeout at the end. Never call from a callback."""
+    went out), and ServiceTimeout at the end. Never call from a callback.
+
+    Spun with ``spin_once`` until done: rclpy's ``spin_until_future_complete`` adds
+    several milliseconds per call (median 7.6 against 1.8 ms for an 833 kB request with
+    a short answer: measured with bench/feedforward.py)."""
     if not client.wait_for_service(timeout_sec=timeout):
         raise ServiceTimeout(f"service {client.srv_name} not available within {timeout} s")
     executor = SingleThreadedExecutor(context=node.context)
@@ -21,7 +28,9 @@ def call_service(node: Node, client, request, timeout: float = 10.0, retries: in
     try:
         for _ in range(retries + 1):
             future = client.call_async(request)
-            executor.spin_until_future_complete(future, timeout_sec=timeout)
+            deadline = time.monotonic() + timeout
+            while not future.done() and (left := deadline - time.monotonic()) > 0:
+                executor.spin_once(timeout_sec=min(left, 0.5))
             if future.done():
                 return future.result()
             client.remove_pending_request(future)
@@ -32,17 +41,23 @@ def call_service(node: Node, client, request, timeout: float = 10.0, retries: in
                          f"({retries + 1} attempts)")
 
 
-def call_from_thread(client, request, timeout: float = 10.0):
+def call_from_thread(client, request, timeout: float = 10.0,
+                     cancel: threading.Event | None = None):
     """A service call from a worker thread while an executor spins the node elsewhere;
-    ServiceTimeout when the service is missing or does not answer in ``timeout`` [s]."""
-    import threading
-
+    ServiceTimeout when the service is missing or does not answer in ``timeout`` [s], or
+    at once when ``cancel`` is set (the process is stopping)."""
     if not client.service_is_ready() and not client.wait_for_service(timeout_sec=timeout):
         raise ServiceTimeout(f"service {client.srv_name} not available within {timeout} s")
+    if cancel is not None and cancel.is_set():
+        raise ServiceTimeout(f"service {client.srv_name}: call cancelled")
     done = threading.Event()
     future = client.call_async(request)
     future.add_done_callback(lambda _f: done.set())
-    if not done.wait(timeout):
-        client.remove_pending_request(future)
-        raise ServiceTimeout(f"service {client.srv_name} did not answer within {timeout} s")
+    deadline = time.monotonic() + timeout
+    while not done.wait(min(0.05, max(deadline - time.monotonic(), 0.0))):
+        if cancel is not None and cancel.is_set() or time.monotonic() >= deadline:
+            client.remove_pending_request(future)
+            why = "call cancelled" if cancel is not None and cancel.is_set() else \
+                f"did not answer within {timeout} s"
+            raise ServiceTimeout(f"service {client.srv_name} {why}")
     return future.result()

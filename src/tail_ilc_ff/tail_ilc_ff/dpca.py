@@ -34,6 +34,7 @@ class DPCA:
         self.V = V[:, keep]
         self.basis = (H @ self.V) / self.singular_values   # T_D for all kept components
         self.n_components = int(keep.sum())
+        self._encoders: dict = {}
 
     @classmethod
     def from_basis(cls, basis: np.ndarray, singular_values: np.ndarray) -> DPCA:
@@ -43,6 +44,7 @@ class DPCA:
         obj.singular_values = np.asarray(singular_values, dtype=np.float64)
         obj.V = None
         obj.n_components = obj.basis.shape[1]
+        obj._encoders = {}
         return obj
 
     def encoder(self, n_l: int) -> np.ndarray:
@@ -53,14 +55,25 @@ class DPCA:
         """T_D (n_d x n_l)."""
         return self.basis[:, :n_l]
 
-    def encode(self, X: np.ndarray, n_l: int) -> np.ndarray:
-        """Latents of signals X (n_t, n_d) -> (n_t, n_l)."""
-        return np.asarray(X) @ self.basis[:, :n_l]
+    def operator(self, n_l: int, dtype=np.float64) -> np.ndarray:
+        """T_E (n_l x n_d) as a C-contiguous array of ``dtype``, made once and kept:
+        a prediction reads it once, row by row (the projections are memory-bound)."""
+        key = (n_l, np.dtype(dtype).name)
+        if key not in self._encoders:
+            self._encoders[key] = np.ascontiguousarray(self.basis[:, :n_l].T, dtype=dtype)
+        return self._encoders[key]
 
-    def decode(self, Z: np.ndarray) -> np.ndarray:
-        """Signals of latents Z (n_t, n_l) -> (n_t, n_d)."""
+    def encode(self, X: np.ndarray, n_l: int, dtype=np.float64) -> np.ndarray:
+        """Latents r_l = T_E x of signals X (n_t, n_d) -> (n_t, n_l) (eq. 24), computed
+        in ``dtype`` (float32 halves the bytes read; the result is float64)."""
+        T_E = self.operator(n_l, dtype)
+        return (np.asarray(X, dtype=dtype) @ T_E.T).astype(np.float64, copy=False)
+
+    def decode(self, Z: np.ndarray, dtype=np.float64) -> np.ndarray:
+        """Signals T_D z of latents Z (n_t, n_l) -> (n_t, n_d) (eq. 26), in ``dtype``."""
         Z = np.asarray(Z)
-        return Z @ self.basis[:, : Z.shape[-1]].T
+        T_E = self.operator(Z.shape[-1], dtype)
+        return (Z.astype(dtype, copy=False) @ T_E).astype(np.float64, copy=False)
 
     def reconstruction_curve(self, X: np.ndarray) -> np.ndarray:
         """mean_i ||x_i - T_D T_E x_i||_2 for n_l = 0..n_components (eq. 22, first term),

@@ -50,7 +50,7 @@ def train(net: nn.Module, X: np.ndarray, Y: np.ndarray, config: TrainConfig,
     if has_val:
         Xv = torch.as_tensor(X_val, dtype=torch.float32)
         Yv = torch.as_tensor(Y_val, dtype=torch.float32)
-    opt = torch.optim.Adam(net.parameters(), lr=config.learning_rate, foreach=True)
+    opt = torch.optim.Adam(net.parameters(), lr=config.learning_rate, fused=True)
     log = TrainLog()
     n = len(Xt)
     t0 = time.perf_counter()

@@ -62,9 +62,9 @@ class TailIlc:
         self.residual_scale = 1.0
         self.norm_r = self.norm_f = None
 
-    def latents(self, references: np.ndarray) -> np.ndarray:
+    def latents(self, references: np.ndarray, dtype=np.float64) -> np.ndarray:
         """Standardized r_l of references (n_t, n_d)."""
-        return self.norm_r.apply(self.dpca_r.encode(references, self.n_l_r))
+        return self.norm_r.apply(self.dpca_r.encode(references, self.n_l_r, dtype))
 
     def fit(self, references: np.ndarray, feedforward: np.ndarray, config: TrainConfig,
             val: tuple[np.ndarray, np.ndarray] | None = None, on_epoch=None) -> TrainLog:
@@ -83,16 +83,20 @@ class TailIlc:
                 Yv = Yv - apply_ridge(self.W, Xv)
         return train(self.net, X, Y, config, Xv, Yv, on_epoch, eval_every=10)
 
-    def predict_latent(self, references: np.ndarray) -> np.ndarray:
-        X = self.latents(np.atleast_2d(references))
+    def predict_latent(self, references: np.ndarray, dtype=np.float64) -> np.ndarray:
+        X = self.latents(np.atleast_2d(references), dtype)
         Z = predict(self.net, X)
         if self.linear:
             Z = apply_ridge(self.W, X) + self.residual_scale * Z
         return self.norm_f.invert(Z)
 
     def predict(self, references: np.ndarray) -> np.ndarray:
-        """f = T_D,f pi_C(T_E,r r) for references (n_t, n_d) -> (n_t, n_d)."""
-        return self.dpca_f.decode(self.predict_latent(references))
+        """f = T_D,f pi_C(T_E,r r) for references (n_t, n_d) -> (n_t, n_d). The decoder
+        runs in float32 (the net's output is float32 anyway): half the bytes of that
+        memory-bound product, a relative error of about 1e-7. The encoder stays float64:
+        latents of small variance are differences of large sums, and standardizing them
+        would amplify float32 rounding."""
+        return self.dpca_f.decode(self.predict_latent(references), np.float32)
 
     def tensors(self, prefix: str) -> dict[str, torch.Tensor]:
         out = {f"{prefix}.net.{k}": v for k, v in self.net.state_dict().items()}
