@@ -4,7 +4,8 @@ whole trajectory class learned through the ROS graph with 1 and with 2 sim nodes
     python bench/expert.py [--count 660]     (after `source env.sh`; or `make bench`)
 
 Target (issue 4): the 660-trajectory class in under 10 minutes on this 2-core machine
-with 2 sim nodes. The ratio of the two runs is the parallel speed-up.
+with 2 sim nodes. The ratio of the two runs is the parallel speed-up. Each run records
+its bag as every build does (issue 5: the whole class well under 1 GB).
 """
 from __future__ import annotations
 
@@ -33,12 +34,14 @@ def build(n_sims: int, count: int, workdir: Path) -> dict:
         nodes.append(NodeProcess("mmpa_sim", "sim", ["--ros-args", "-r", f"__node:={name}"],
                                  logs / f"{name}.log"))
     out = workdir / f"dataset-{n_sims}"
+    bag = workdir / f"bag-{n_sims}"
     try:
         time.sleep(3.0)  # let the nodes start; build_dataset waits for them anyway
         t0 = time.perf_counter()
         res = subprocess.run(["ros2", "run", "ilc_expert", "build_dataset", "--no-progress",
                               "--set", "all", "--count", str(count), "--output", str(out),
-                              "--sims", ",".join(names)], capture_output=True, text=True)
+                              "--sims", ",".join(names), "--record", str(bag)],
+                             capture_output=True, text=True)
         wall = time.perf_counter() - t0
     finally:
         for node in nodes:
@@ -50,7 +53,9 @@ def build(n_sims: int, count: int, workdir: Path) -> dict:
     peaks = np.array([r.final_peak_error for r in data.records])
     mass = np.array([r.peak_history[0] for r in data.records])
     times = [json.loads(line)["time"] for line in (out / "log.jsonl").read_text().splitlines()]
+    bag_bytes = sum(f.stat().st_size for f in bag.glob("*.mcap"))
     return {"sims": n_sims, "trajectories": len(data.records), "wall_s": wall,
+            "bag_mb": bag_bytes / 1e6, "bag_mb_per_trajectory": bag_bytes / 1e6 / len(data.records),
             "per_trajectory_s": wall / len(data.records),
             "trials_mean": float(trials.mean()), "trials_max": int(trials.max()),
             "final_peak_error_median_m": float(np.median(peaks)),
@@ -86,6 +91,10 @@ def main() -> None:
          "< 600 s" if n == 660 else "", ("yes" if two["wall_s"] < 600 else "NO") if n == 660
          else ""),
         ("speed-up 2 sims / 1 sim", f"{results['speed_up']:.2f}x", "", ""),
+        (f"bag of the {n}-trajectory run (metrics of every trial, best trial's signals)",
+         f"{two['bag_mb']:.0f} MB ({two['bag_mb_per_trajectory']:.2f} MB each)",
+         "< 1000 MB" if n == 660 else "", ("yes" if two["bag_mb"] < 1000 else "NO")
+         if n == 660 else ""),
     ]
     report("expert", results, rows)
 
