@@ -114,6 +114,8 @@ def main() -> None:
         ("  its throughput / 2048^2 matmul", f"{results['tail_train_gflops_per_s']:.0f} / "
          f"{gflops:.0f} GFLOP/s ({100 * results['fraction_of_matmul_throughput']:.0f} %)", "",
          ""),
+        ("  its lower bound at 100 % of that matmul throughput",
+         f"{tail_flops / 1e9 / gflops:.0f} s ({tail_flops / 1e12:.0f} TFLOP)", "", ""),
         (f"T_train NN-ILC ({cfg.nn_epochs} epochs, batch {cfg.nn_batch})", f"{t_nn:.0f} s",
          "< 600 s", "yes" if t_nn < 600 else "NO"),
     ]

@@ -6,7 +6,7 @@ is down, then answers again.
     python bench/load.py --model models/paper [--seconds 60]
 
 Reports failed calls, latency percentiles per service, and the servers' memory at the
-start and the end of the load (flat = no leak)."""
+start and the end of the load with its growth over the second half (flat = no leak)."""
 from __future__ import annotations
 
 import argparse
@@ -16,6 +16,7 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
 import rclpy
 from benchlib import node_memory_mb, percentile, report
 from rclpy.executors import MultiThreadedExecutor
@@ -42,6 +43,16 @@ def hammer(client, request, stop: threading.Event, out: dict, timeout: float) ->
             out["timeouts"] += 1
         (out["latency"] if ok else out["failed"]).append(time.perf_counter() - t0)
         out["last_ok" if ok else "last_error"] = time.monotonic()
+
+
+def growth(memory: list[tuple], name: str) -> float:
+    """Least-squares slope of a server's RSS over the second half of the load [MB/min]
+    (the first half includes warm-up: allocator pools, DDS buffers)."""
+    column = 1 if name == "ff" else 2
+    half = [m for m in memory if m[0] >= memory[-1][0] / 2]
+    t = np.array([m[0] for m in half])
+    rss = np.array([m[column] for m in half])
+    return float(np.polyfit(t, rss, 1)[0] * 60.0) if len(half) > 2 else float("nan")
 
 
 def main() -> None:
@@ -81,7 +92,11 @@ def main() -> None:
                     for c in sim_clients]
         for w in workers:
             w.start()
-        time.sleep(args.seconds)
+        memory = []  # (t [s], ff RSS, sim RSS [MB]) once a second
+        t_start = time.monotonic()
+        while (t := time.monotonic() - t_start) < args.seconds:
+            memory.append((t, node_memory_mb(ff, "VmRSS"), node_memory_mb(sim, "VmRSS")))
+            time.sleep(1.0)
         mem1 = {"ff": node_memory_mb(ff, "VmRSS"), "sim": node_memory_mb(sim, "VmRSS")}
         ok_before = len(stats["ff"]["latency"])
         failed_before = {k: len(v["failed"]) for k, v in stats.items()}
@@ -109,6 +124,7 @@ def main() -> None:
     for name in ("ff", "sim"):
         lat = stats[name]["latency"]
         results[name] = {"calls_ok": len(lat), "failed_during_load": failed_before[name],
+                         "rss_growth_mb_per_min_second_half": growth(memory, name),
                          "median_ms": 1e3 * percentile(lat, 50),
                          "p95_ms": 1e3 * percentile(lat, 95),
                          "p99_ms": 1e3 * percentile(lat, 99), "rss_mb_start": mem0[name],
@@ -122,8 +138,10 @@ def main() -> None:
         rows.append((label, f"{r['calls_ok']} ok, {r['failed_during_load']} failed; "
                      f"p50/p95/p99 {r['median_ms']:.0f}/{r['p95_ms']:.0f}/{r['p99_ms']:.0f} ms",
                      "0 failed", "yes" if r["failed_during_load"] == 0 else "NO"))
-        rows.append((f"  {name} server memory start / end", f"{r['rss_mb_start']:.0f} / "
-                     f"{r['rss_mb_end']:.0f} MB", "flat", ""))
+        slope = r["rss_growth_mb_per_min_second_half"]
+        rows.append((f"  {name} server memory start / end; growth in the 2nd half",
+                     f"{r['rss_mb_start']:.0f} / {r['rss_mb_end']:.0f} MB; {slope:+.1f} MB/min",
+                     "flat (< 5 MB/min)", "yes" if abs(slope) < 5 else "NO"))
     rs = results["restart"]
     rows.append(("feedforward server restarted under load",
                  f"{rs['errors_while_down']} clear errors while down, answers again after "

@@ -2,6 +2,7 @@
 reload with a good and a corrupt model, 8 concurrent clients x 100 requests."""
 import math
 import shutil
+import time
 
 import numpy as np
 import pytest
@@ -156,3 +157,50 @@ def test_the_server_records_every_request(ros2_run, ros_node, small_model, tmp_p
     assert len(signals) == 3
     for sig, ans in zip(signals, answers, strict=True):
         assert np.array_equal(sig.force, from_float64_field(ans.feedforward.force))
+
+
+def test_restarted_under_load_answers_again(ros2_run, ros_node, small_model):
+    """4 clients keep calling while the server is stopped and started again: requests
+    to the stopped server time out (the client's clear error), none is answered wrongly,
+    and the new server answers them all again."""
+    args = ("--ros-args", "-p", f"model:={small_model}", "-p", "record:=false")
+    proc = ros2_run("tail_ilc_ff", "server", *args)
+    clients = [ros_node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
+               for _ in range(4)]
+    assert all(c.wait_for_service(timeout_sec=60) for c in clients), proc.output()
+    req = request(trajectory_to_msg(CLASS.trajectory("test-0003")), "mass+tail_ilc")
+    executor = SingleThreadedExecutor(context=ros_node.context)
+    executor.add_node(ros_node)
+    pending: dict[int, tuple] = {}
+    ok = {"before": 0, "after": 0}
+    timeouts, phase, down_at, back_after = 0, "before", 0.0, None
+    deadline = time.monotonic() + 120
+    try:
+        while time.monotonic() < deadline and ok["after"] < 40:
+            for i, client in enumerate(clients):
+                if i not in pending:
+                    pending[i] = (client.call_async(req), time.monotonic())
+                    continue
+                future, sent = pending[i]
+                if future.done():
+                    res = future.result()
+                    assert res.success, res.message  # never a wrong or broken answer
+                    ok[phase] += 1
+                    if phase == "after" and back_after is None:
+                        back_after = time.monotonic() - down_at
+                    del pending[i]
+                elif time.monotonic() - sent > 2.0:
+                    client.remove_pending_request(future)
+                    timeouts += 1
+                    del pending[i]
+            if phase == "before" and ok["before"] >= 40:
+                assert proc.stop() == 0, proc.output()
+                down_at, phase = time.monotonic(), "after"
+                executor.spin_once(timeout_sec=1.0)  # calls go out while it is down
+                proc = ros2_run("tail_ilc_ff", "server", *args)
+            executor.spin_once(timeout_sec=0.05)
+    finally:
+        executor.remove_node(ros_node)
+        executor.shutdown()
+    assert ok["after"] >= 40, (ok, timeouts, proc.output())
+    assert timeouts >= 1 and back_after is not None and back_after < 30

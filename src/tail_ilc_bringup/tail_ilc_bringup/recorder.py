@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import (
     DurabilityPolicy,
@@ -22,6 +22,7 @@ from rclpy.qos import (
 from rclpy.utilities import remove_ros_args
 
 from tail_ilc_common.bag_writer import BagWriter, qos_profile
+from tail_ilc_common.node_main import init_without_signal_handlers, spin_until_signal
 from tail_ilc_common.ros2msg import UnknownType
 from tail_ilc_common.run_bag import default_bag_dir
 
@@ -124,13 +125,15 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as exc:
         print(f"recorder: cannot record into {out}: {exc}", file=sys.stderr, flush=True)
         return 2
-    rclpy.init(args=argv)
+    init_without_signal_handlers(argv)  # a signal never cuts a message in half
     node = None
     code = 0
     try:
         node = Recorder(writer, args.topics, args.all, args.discovery_period)
         print(f"recording into {out}", flush=True)
-        rclpy.spin(node)
+        spinner = SingleThreadedExecutor()
+        spinner.add_node(node)
+        spin_until_signal(spinner)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except SystemExit as exc:

@@ -1,11 +1,12 @@
 """The ``main()`` of every node and command-line client: init, build, spin, clean exit.
 
-SIGINT (KeyboardInterrupt) and SIGTERM (ExternalShutdownException) end the spin with
-exit code 0; an error while building the node (a bad parameter, an unloadable model, an
-unstable design) is printed as ``<name>: cannot start: ...`` with exit code 1.
+SIGINT and SIGTERM end the spin with exit code 0 after the callback in progress; an
+error while building the node (a bad parameter, an unloadable model, an unstable
+design) is printed as ``<name>: cannot start: ...`` with exit code 1.
 """
 from __future__ import annotations
 
+import signal
 import threading
 from collections.abc import Callable
 from typing import TypeVar
@@ -18,21 +19,43 @@ from rclpy.executors import (
     MultiThreadedExecutor,
     SingleThreadedExecutor,
 )
+from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
 T = TypeVar("T")
 
 
+def init_without_signal_handlers(args=None) -> None:
+    """``rclpy.init`` without rclpy's SIGINT/SIGTERM handlers (see spin_until_signal)."""
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+
+
+def spin_until_signal(spinner: Executor, period: float = 0.2) -> None:
+    """Spin until SIGINT or SIGTERM. The signal only sets a flag: the callback running
+    when it comes (a service answer half sent, a message half written) completes, and the
+    spin ends within ``period`` [s] after it. rclpy's own handlers would shut the context
+    down under that callback and raise KeyboardInterrupt inside it."""
+    stop = threading.Event()
+    handlers = {sig: signal.signal(sig, lambda _s, _f: stop.set())
+                for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        while not stop.is_set() and spinner.context.ok():
+            spinner.spin_once(timeout_sec=period)
+    finally:
+        for sig, handler in handlers.items():
+            signal.signal(sig, handler)
+
+
 def run_node(name: str, make_node: Callable[[], object],
              startup_errors: tuple[type[BaseException], ...] = (),
              executor: Callable[[], Executor] = SingleThreadedExecutor, args=None) -> int:
-    rclpy.init(args=args)
+    init_without_signal_handlers(args)
     node = None
     try:
         node = make_node()
         spinner = executor()
         spinner.add_node(node)
-        spinner.spin()
+        spin_until_signal(spinner)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ValueError, OSError, ParameterException, *startup_errors) as exc:

@@ -16,11 +16,7 @@ def call_service(node: Node, client, request, timeout: float = 10.0, retries: in
     """``client.call_async(request)`` spun on a private executor until answered or
     ``timeout`` [s] passes; then sent again up to ``retries`` times (a response can be
     lost when the client's response reader matches the server only after the request
-    went out), and ServiceTimeout at the end. Never call from a callback.
-
-    Spun with ``spin_once`` until done: rclpy's ``spin_until_future_complete`` adds
-    several milliseconds per call (median 7.6 against 1.8 ms for an 833 kB request with
-    a short answer: measured with bench/feedforward.py)."""
+    went out), and ServiceTimeout at the end. Never call from a callback."""
     if not client.wait_for_service(timeout_sec=timeout):
         raise ServiceTimeout(f"service {client.srv_name} not available within {timeout} s")
     executor = SingleThreadedExecutor(context=node.context)

@@ -7,3 +7,4 @@ tail_ilc_ff:
     record: true               # record every answered request (~/served) into a bag
     record_dir: ""             # that bag; "" = $TAIL_ILC_BAGS (default bags/) + <UTC time>_tail_ilc_ff
     record_signals: false      # also record every served signal (167 KB each; large under load)
+    compute_threads: 1         # BLAS/torch threads; 1 leaves the other cores to the rest of the graph (0 = library default)

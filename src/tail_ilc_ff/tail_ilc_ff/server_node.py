@@ -16,6 +16,7 @@ from tail_ilc_common.conversions import from_float64_field, to_float64_array
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import ParamSpec, declare_parameters
 from tail_ilc_common.run_bag import RunBag, default_bag_dir
+from tail_ilc_common.threads import limit_compute_threads
 from tail_ilc_ff.model import FeedforwardModel, ModelError, load_model
 from tail_ilc_msgs.msg import FeedforwardServed, FeedforwardSignal
 from tail_ilc_msgs.srv import GetFeedforward
@@ -27,6 +28,8 @@ PARAMS = {
     "record": ParamSpec("record every request answered into a bag"),
     "record_dir": ParamSpec("the bag; '' = $TAIL_ILC_BAGS or bags/, then <UTC>_tail_ilc_ff"),
     "record_signals": ParamSpec("also record every served signal (large: 167 KB each)"),
+    "compute_threads": ParamSpec("threads of numpy's BLAS and torch (0 = their default)",
+                                 min=0, max=64, read_only=True),
 }
 SIGNALS = ("position", "velocity", "acceleration", "jerk", "snap")
 
@@ -56,6 +59,7 @@ class FeedforwardServer(Node):
     def __init__(self) -> None:
         super().__init__("tail_ilc_ff")
         values = declare_parameters(self, "tail_ilc_ff", "server.yaml", PARAMS)
+        limit_compute_threads(int(values["compute_threads"]))
         self.model: FeedforwardModel | None = None
         if values["model"]:
             self.model = load_model(values["model"])

@@ -14,6 +14,7 @@ import numpy as np
 import yaml
 
 from tail_ilc_common.dataset import SIGNALS, ExpertDataset
+from tail_ilc_common.threads import compute_threads
 from tail_ilc_ff.dpca import DPCA
 from tail_ilc_ff.lti_ilc import LtiIlc
 from tail_ilc_ff.mlp import TrainConfig
@@ -184,9 +185,15 @@ def prediction_errors(model: FeedforwardModel, data: ExpertDataset, n: int, seed
 
 def prediction_times(model: FeedforwardModel, data: ExpertDataset, repeat: int = 20
                      ) -> dict[str, dict[str, float]]:
-    """T_predict of every policy: the full signal, and per sample (full / n_d)."""
+    """T_predict of every policy: the full signal, and per sample (full / n_d), with one
+    compute thread as the server runs them (compute_threads: 1)."""
     sig = signals_of(data, [0])
     n_d = sig["position"].shape[1]
+    with compute_threads(1):
+        return _prediction_times(model, sig, n_d, repeat)
+
+
+def _prediction_times(model, sig, n_d: int, repeat: int) -> dict[str, dict[str, float]]:
     out = {}
     for name in model.policies:
         model.predict(name, sig)
