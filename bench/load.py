@@ -129,6 +129,7 @@ def main() -> None:
                          "p95_ms": 1e3 * percentile(lat, 95),
                          "p99_ms": 1e3 * percentile(lat, 99), "rss_mb_start": mem0[name],
                          "rss_mb_end": mem1[name]}
+    results["memory_mb"] = [{"t_s": t, "ff": a, "sim": b} for t, a, b in memory]
     results["restart"] = {"errors_while_down": len(stats["ff"]["failed"]) - failed_before["ff"],
                           "answers_again_after_s": back_after,
                           "ok_calls_before": ok_before}

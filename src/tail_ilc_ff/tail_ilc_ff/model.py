@@ -73,6 +73,16 @@ class FeedforwardModel:
                 total = total + self.students[part].predict(np.atleast_2d(signals["position"]))
         return total
 
+    def warm_up(self) -> None:
+        """One prediction of every policy and one novelty on a resting reference: builds
+        the lazily made projection operators (tens of MB) before the first request, so
+        that a served request never pays for them and the memory is flat from the start."""
+        rest = {k: np.zeros((1, int(self.config["n_samples"]))) for k in
+                ("position", "velocity", "acceleration", "jerk", "snap")}
+        for policy in self.policies:
+            self.predict(policy, rest)
+        self.novelty_score(rest)
+
     def novelty_score(self, signals: dict[str, np.ndarray]) -> np.ndarray:
         """Novelty of references (n_t, n_d) per signal; <= 1 means like the training class."""
         return self.novelty.score(self.dpca_r, self.config["n_l_r"], signals["position"],

@@ -63,6 +63,7 @@ class FeedforwardServer(Node):
         self.model: FeedforwardModel | None = None
         if values["model"]:
             self.model = load_model(values["model"])
+            self.model.warm_up()
             self.get_logger().info(f"model {values['model']}: policies "
                                    f"{', '.join(self.model.policies)}")
         self.add_on_set_parameters_callback(self.on_parameters)
@@ -83,7 +84,9 @@ class FeedforwardServer(Node):
             if p.name == "model":
                 try:
                     model = load_model(p.value) if p.value else None
-                except ModelError as exc:
+                    if model is not None:
+                        model.warm_up()
+                except (ModelError, ValueError, RuntimeError) as exc:
                     self.get_logger().error(f"model not reloaded, keeping the old one: {exc}")
                     return SetParametersResult(successful=False, reason=str(exc))
                 self.model = model
@@ -162,7 +165,8 @@ class FeedforwardServer(Node):
 
 
 def main(args=None) -> int:
-    return run_node("tail_ilc_ff", FeedforwardServer, startup_errors=(ModelError,), args=args)
+    return run_node("tail_ilc_ff", FeedforwardServer,
+                    startup_errors=(ModelError, RuntimeError), args=args)
 
 
 if __name__ == "__main__":
