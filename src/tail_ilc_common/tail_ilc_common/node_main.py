@@ -83,7 +83,7 @@ def spin_until_done(node, work: Callable[[], T], num_threads: int = 8,
     """
     executor = MultiThreadedExecutor(num_threads=num_threads, context=node.context)
     executor.add_node(node)
-    future = Future(executor=executor)
+    future = Future()  # no executor: its done callback (wake) runs in the work thread
 
     def target() -> None:
         try:
