@@ -112,3 +112,15 @@ def test_an_interrupted_build_keeps_its_bag(graph, tmp_path, crash):
         assert not (bag / "metadata.yaml").exists()
         assert 3 <= len(recorded.records) <= len(data.records)
         assert_same_dataset(data.subset(recorded.ids), recorded)
+
+
+def test_default_bags_of_runs_started_in_the_same_second_do_not_collide(tmp_path,
+                                                                        monkeypatch):
+    from tail_ilc_common.run_bag import RunBag, default_bag_dir
+    monkeypatch.setenv("TAIL_ILC_BAGS", str(tmp_path))
+    first = RunBag(default_bag_dir("tail_ilc_ff"))
+    second = RunBag(default_bag_dir("tail_ilc_ff"))
+    assert first.directory != second.directory
+    assert first.directory.parent == second.directory.parent == tmp_path
+    for bag in (first, second):
+        assert (bag.close() / "metadata.yaml").exists()

@@ -28,8 +28,14 @@ def default_name(label: str) -> str:
 
 
 def default_bag_dir(label: str) -> Path:
-    """Where a run's bag goes when none is named: ``$TAIL_ILC_BAGS/<UTC time>_<label>``."""
-    return Path(os.environ.get(BAGS_VAR) or "bags") / default_name(label)
+    """Where a run's bag goes when none is named: ``$TAIL_ILC_BAGS/<UTC time>_<label>``,
+    with ``_2``, ``_3``, ... when runs started in the same second."""
+    path = Path(os.environ.get(BAGS_VAR) or "bags") / default_name(label)
+    candidate, n = path, 1
+    while candidate.exists():
+        n += 1
+        candidate = path.with_name(f"{path.name}_{n}")
+    return candidate
 
 
 def type_name(msg) -> str:

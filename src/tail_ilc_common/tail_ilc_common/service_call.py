@@ -24,9 +24,7 @@ def call_service(node: Node, client, request, timeout: float = 10.0, retries: in
     try:
         for _ in range(retries + 1):
             future = client.call_async(request)
-            deadline = time.monotonic() + timeout
-            while not future.done() and (left := deadline - time.monotonic()) > 0:
-                executor.spin_once(timeout_sec=min(left, 0.5))
+            executor.spin_until_future_complete(future, timeout_sec=timeout)
             if future.done():
                 return future.result()
             client.remove_pending_request(future)
