@@ -56,6 +56,9 @@ def graph(ros2_run, ros_node):
     assert spin_until(ros_node, lambda: sum(
         "tail_ilc_msgs/srv/RunTrial" in t for _, t in ros_node.get_service_names_and_types())
         >= 2, 60), "sims did not come up"
+    assert spin_until(ros_node, lambda: all(  # the expert's clients of both sims are up
+        ros_node.count_clients(f"/{s}/run_trial") >= 1 for s in ("mmpa_sim", "mmpa_sim_2")),
+        30), "the expert has no client of both sims"
     return sims, expert, client
 
 

@@ -81,6 +81,8 @@ class SimPool:
         self.busy: set[str] = set()
         self.retired: set[str] = set()
         self.lock = threading.Lock()
+        for name in self.fixed:  # match the named sims now, not when the first task comes
+            self.client(name)
 
     def names(self) -> list[str]:
         return [n for n in self.fixed or discover_sims(self.node) if n not in self.retired]
