@@ -10,7 +10,7 @@ from ilc_expert.offline import core_trial_runner
 from mmpa_sim.closed_loop import ClosedLoopSimulator
 from mmpa_sim.parameters import load_parameters
 
-from tail_ilc_common.dataset import SIGNALS, ExpertDatasetWriter, ExpertRecord
+from tail_ilc_common.dataset import ExpertDatasetWriter, ExpertRecord
 from trajectory_server.trajectory_class import TrajectoryClass
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -21,10 +21,8 @@ PARAMS = load_parameters(ROOT / "src/mmpa_sim/config/mmpa.yaml")
 def learn(sim, traj, seed):
     learner = Learner(PARAMS, {0: traj})
     res = learner.learn(core_trial_runner(sim, traj, seed * 100), max_trials=8, tolerance=1e-10)
-    return ExpertRecord(
-        id=traj.id, axis="x", profile=traj.profile.as_tuple(),
-        constant_velocity_window=(traj.constant_velocity_start, traj.constant_velocity_end),
-        signals={k: getattr(traj, k) for k in SIGNALS}, learned=res.learned[0],
+    return ExpertRecord.for_trajectory(
+        traj, learned=res.learned[0],
         applied=res.applied[0], error=res.error[0],
         peak_history=np.array([h[0] for h in res.history]), trials=res.trials,
         best_trial=res.best_trial, converged=res.converged,

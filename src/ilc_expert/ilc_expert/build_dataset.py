@@ -31,7 +31,7 @@ from ilc_expert.learning import CertificateError, Learner
 from ilc_expert.settings import PARAMS, ilc_settings, model_parameters, sim_names
 from ilc_expert.sim_client import SimPool, SimTrialRunner, SimUnavailable
 from tail_ilc_common.conversions import trajectory_from_msg
-from tail_ilc_common.dataset import SIGNALS, ExpertDatasetWriter, ExpertRecord
+from tail_ilc_common.dataset import ExpertDatasetWriter, ExpertRecord
 from tail_ilc_common.dataset_bag import (
     DATASET_TOPIC,
     METRICS_TOPIC,
@@ -158,10 +158,8 @@ class DatasetBuilder:
             if "did not answer" in last or "not available" in last:
                 raise SimUnavailable(last)
             raise RuntimeError(last)
-        return ExpertRecord(
-            id=traj.id, axis=traj.axis, profile=traj.profile.as_tuple(),
-            constant_velocity_window=(traj.constant_velocity_start, traj.constant_velocity_end),
-            signals={k: getattr(traj, k) for k in SIGNALS}, learned=result.learned[dof],
+        return ExpertRecord.for_trajectory(
+            traj, learned=result.learned[dof],
             applied=result.applied[dof], error=result.error[dof],
             peak_history=np.array([h[dof] for h in result.history]), trials=result.trials,
             best_trial=result.best_trial, converged=result.converged,

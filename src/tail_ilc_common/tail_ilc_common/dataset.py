@@ -45,6 +45,15 @@ class ExpertRecord:
     converged: bool
     certificate: float                   # max |Q (1 - J L)|
 
+    @classmethod
+    def for_trajectory(cls, traj, **results) -> ExpertRecord:
+        """The record of a learned ``traj`` (a tail_ilc_common Trajectory): id, axis,
+        profile, window and signals from it, the learning results as keywords."""
+        return cls(id=traj.id, axis=traj.axis, profile=traj.profile.as_tuple(),
+                   constant_velocity_window=(traj.constant_velocity_start,
+                                             traj.constant_velocity_end),
+                   signals={k: getattr(traj, k) for k in SIGNALS}, **results)
+
     @property
     def final_peak_error(self) -> float:
         return float(self.peak_history[self.best_trial])

@@ -17,8 +17,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from tail_ilc_common.bag_reader import bag_files, read_messages
-from tail_ilc_common.conversions import from_float64_field, to_float64_array
-from tail_ilc_common.dataset import FORMAT, SIGNALS, VERSION, ExpertDataset, ExpertRecord
+from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_from_msg
+from tail_ilc_common.dataset import FORMAT, VERSION, ExpertDataset, ExpertRecord
 from tail_ilc_msgs.msg import ExpertRecord as ExpertRecordMsg
 from tail_ilc_msgs.msg import TrialMetrics, TrialResult
 
@@ -60,15 +60,9 @@ def record_message(record: ExpertRecord, reference, best: TrialResult, manifest:
 
 
 def record_from_message(msg: ExpertRecordMsg) -> ExpertRecord:
-    ref = msg.reference
-    return ExpertRecord(
-        id=ref.id, axis=ref.axis,
-        profile=(ref.profile.displacement, ref.profile.max_velocity,
-                 ref.profile.max_acceleration, ref.profile.max_jerk, ref.profile.max_snap),
-        constant_velocity_window=(ref.constant_velocity_start, ref.constant_velocity_end),
-        signals={k: from_float64_field(getattr(ref, k)) for k in SIGNALS},
-        learned=from_float64_field(msg.learned), applied=from_float64_field(msg.applied),
-        error=from_float64_field(msg.error),
+    return ExpertRecord.for_trajectory(
+        trajectory_from_msg(msg.reference), learned=from_float64_field(msg.learned),
+        applied=from_float64_field(msg.applied), error=from_float64_field(msg.error),
         peak_history=from_float64_field(msg.peak_error_history), trials=int(msg.trials),
         best_trial=int(msg.best_trial), converged=bool(msg.converged),
         certificate=float(msg.certificate))
