@@ -23,7 +23,7 @@ import yaml
 
 from tail_ilc_bringup.evaluate import Evaluation, GraphEvaluator
 from tail_ilc_bringup.report import write_report
-from tail_ilc_common.dataset import load_expert_dataset
+from tail_ilc_common.dataset import dataset_ids, load_expert_dataset
 from tail_ilc_common.node_process import NodeProcess, claim_domain_id
 from tail_ilc_common.params import package_config
 from tail_ilc_common.run_bag import BAGS_VAR
@@ -179,10 +179,10 @@ def wait_for_subscriber(node, topic: str, timeout: float) -> None:
 
 def same_dataset(directory: Path, bag: Path):
     """The dataset as recorded in the bag, checked against the builder's directory."""
-    data, recorded = load_expert_dataset(directory), load_expert_dataset(bag)
-    if data.ids != recorded.ids:
+    recorded, ids = load_expert_dataset(bag), dataset_ids(directory)
+    if recorded.ids != ids:
         raise RuntimeError(f"{bag} holds {len(recorded.ids)} trajectories, {directory} "
-                           f"{len(data.ids)}: the recording is incomplete")
+                           f"{len(ids)}: the recording is incomplete")
     return recorded
 
 

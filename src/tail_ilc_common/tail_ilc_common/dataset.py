@@ -73,6 +73,11 @@ def _atomic_write(path: Path, write) -> None:
         raise
 
 
+def dataset_ids(root: str | Path) -> list[str]:
+    """The ids a dataset directory holds, sorted, without reading the records."""
+    return sorted(p.stem for p in (Path(root) / "trajectories").glob("*.npz"))
+
+
 class ExpertDatasetWriter:
     """Creates or continues a dataset directory; refuses one made with other settings."""
 
@@ -95,7 +100,7 @@ class ExpertDatasetWriter:
             _atomic_write(path, lambda s: s.write(json.dumps(self.manifest, indent=2).encode()))
 
     def done_ids(self) -> set[str]:
-        return {p.stem for p in (self.root / "trajectories").glob("*.npz")}
+        return set(dataset_ids(self.root))
 
     def write(self, record: ExpertRecord) -> None:
         arrays = {f"ref_{k}": v for k, v in record.signals.items()}
