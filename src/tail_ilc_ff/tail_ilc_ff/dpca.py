@@ -65,7 +65,7 @@ class DPCA:
 
     def encode(self, X: np.ndarray, n_l: int, dtype=np.float64) -> np.ndarray:
         """Latents r_l = T_E x of signals X (n_t, n_d) -> (n_t, n_l) (eq. 24), computed
-        in ``dtype`` (float32 halves the bytes read; the result is float64)."""
+        in ``dtype`` (the result is float64)."""
         T_E = self.operator(n_l, dtype)
         return (np.asarray(X, dtype=dtype) @ T_E.T).astype(np.float64, copy=False)
 

@@ -16,6 +16,7 @@ import numpy as np
 import torch
 from mmpa_sim.feedforward import advanced_acceleration
 
+from tail_ilc_common.dataset import SIGNALS
 from tail_ilc_ff.dpca import DPCA
 from tail_ilc_ff.lti_ilc import LtiIlc
 from tail_ilc_ff.nn_ilc import NnIlc
@@ -77,8 +78,7 @@ class FeedforwardModel:
         """One prediction of every policy and one novelty on a resting reference: builds
         the lazily made projection operators (tens of MB) before the first request, so
         that a served request never pays for them and the memory is flat from the start."""
-        rest = {k: np.zeros((1, int(self.config["n_samples"]))) for k in
-                ("position", "velocity", "acceleration", "jerk", "snap")}
+        rest = {k: np.zeros((1, int(self.config["n_samples"]))) for k in SIGNALS}
         for policy in self.policies:
             self.predict(policy, rest)
         self.novelty_score(rest)

@@ -13,6 +13,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
 from tail_ilc_common.conversions import from_float64_field, to_float64_array
+from tail_ilc_common.dataset import SIGNALS
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import ParamSpec, declare_parameters
 from tail_ilc_common.run_bag import RunBag, default_bag_dir
@@ -31,7 +32,6 @@ PARAMS = {
     "compute_threads": ParamSpec("threads of numpy's BLAS and torch (0 = their default)",
                                  min=0, max=64, read_only=True),
 }
-SIGNALS = ("position", "velocity", "acceleration", "jerk", "snap")
 
 
 def reference_signals(reference, model: FeedforwardModel) -> dict[str, np.ndarray]:

@@ -62,9 +62,9 @@ class TailIlc:
         self.residual_scale = 1.0
         self.norm_r = self.norm_f = None
 
-    def latents(self, references: np.ndarray, dtype=np.float64) -> np.ndarray:
+    def latents(self, references: np.ndarray) -> np.ndarray:
         """Standardized r_l of references (n_t, n_d)."""
-        return self.norm_r.apply(self.dpca_r.encode(references, self.n_l_r, dtype))
+        return self.norm_r.apply(self.dpca_r.encode(references, self.n_l_r))
 
     def fit(self, references: np.ndarray, feedforward: np.ndarray, config: TrainConfig,
             val: tuple[np.ndarray, np.ndarray] | None = None, on_epoch=None) -> TrainLog:
@@ -83,8 +83,8 @@ class TailIlc:
                 Yv = Yv - apply_ridge(self.W, Xv)
         return train(self.net, X, Y, config, Xv, Yv, on_epoch, eval_every=10)
 
-    def predict_latent(self, references: np.ndarray, dtype=np.float64) -> np.ndarray:
-        X = self.latents(np.atleast_2d(references), dtype)
+    def predict_latent(self, references: np.ndarray) -> np.ndarray:
+        X = self.latents(np.atleast_2d(references))
         Z = predict(self.net, X)
         if self.linear:
             Z = apply_ridge(self.W, X) + self.residual_scale * Z
