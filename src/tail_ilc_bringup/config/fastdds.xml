@@ -3,9 +3,9 @@
   Fast DDS profile of the testbed (env.sh sets FASTRTPS_DEFAULT_PROFILES_FILE to this
   file unless it is already set). The messages here are large: a GetFeedforward request
   carries an 833 kB Trajectory, a RunTrial answer about 1 MB per axis. Fast DDS's default
-  shared-memory segment (512 kB) cannot hold them, and each such request then takes
-  about 10 ms on this machine; with 32 MB segments it takes 1.5 ms
-  (bench/feedforward.py, round trip). UDPv4 stays for discovery and other hosts.
+  shared-memory segment (512 kB) cannot hold them: an 833 kB request took 10.3 ms
+  (median) with Fast DDS's defaults here and 2.8 ms with this profile, both measured in
+  one run of bench/dds.py. UDPv4 stays for discovery and other hosts.
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>
