@@ -19,9 +19,9 @@ from pathlib import Path
 import numpy as np
 import rclpy
 from benchlib import node_memory_mb, percentile, report
-from rclpy.executors import MultiThreadedExecutor
 
 from tail_ilc_common.conversions import trajectory_to_msg
+from tail_ilc_common.node_main import spin_until_done
 from tail_ilc_common.node_process import NodeProcess, claim_domain_id
 from tail_ilc_common.service_call import ServiceTimeout, call_from_thread
 from tail_ilc_common.trajectory import MotionProfile
@@ -55,6 +55,57 @@ def growth(memory: list[tuple], name: str) -> float:
     return float(np.polyfit(t, rss, 1)[0] * 60.0) if len(half) > 2 else float("nan")
 
 
+def run_load(node, servers: dict, ff_args: list[str], logs: Path, seconds: float,
+             stop: threading.Event, stats: dict) -> dict:
+    """The load, then the restart of the feedforward server under it; runs in a work
+    thread while the main thread spins ``node``. Returns the memory series and the
+    restart's numbers."""
+    ff_req = GetFeedforward.Request(reference=REF, policy="mass+nn_ilc")
+    ff_clients = [node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
+                  for _ in range(8)]
+    sim_clients = [node.create_client(RunTrial, "/mmpa_sim/run_trial") for _ in range(4)]
+    for c in ff_clients + sim_clients:
+        if not c.wait_for_service(timeout_sec=60):
+            raise RuntimeError("servers did not come up:\n"
+                               + "".join(p.output() for p in servers.values()))
+    ff_answer = call_from_thread(ff_clients[0], ff_req, 20)
+    sim_req = RunTrial.Request(references=[REF], feedforward=[ff_answer.feedforward])
+    mem0 = {k: node_memory_mb(p, "VmRSS") for k, p in servers.items()}
+    workers = [threading.Thread(target=hammer, args=(c, ff_req, stop, stats["ff"], 5.0))
+               for c in ff_clients]
+    workers += [threading.Thread(target=hammer, args=(c, sim_req, stop, stats["sim"], 10.0))
+                for c in sim_clients]
+    for w in workers:
+        w.start()
+    try:
+        memory = []  # (t [s], ff RSS, sim RSS [MB]) once a second
+        t_start = time.monotonic()
+        while (t := time.monotonic() - t_start) < seconds and not stop.is_set():
+            memory.append((t, node_memory_mb(servers["ff"], "VmRSS"),
+                           node_memory_mb(servers["sim"], "VmRSS")))
+            time.sleep(1.0)
+        mem1 = {k: node_memory_mb(p, "VmRSS") for k, p in servers.items()}
+        ok_before = len(stats["ff"]["latency"])
+        failed_before = {k: len(v["failed"]) for k, v in stats.items()}
+        # Fault: the feedforward server restarted under load.
+        down_at = time.monotonic()
+        servers["ff"].stop()
+        time.sleep(3.0)
+        servers["ff"] = NodeProcess("tail_ilc_ff", "server", ff_args, logs / "ff2.log")
+        deadline = time.monotonic() + 60
+        while (time.monotonic() < deadline and not stop.is_set()
+               and stats["ff"].get("last_ok", 0) < down_at + 3.0):
+            time.sleep(0.1)
+        back_after = stats["ff"].get("last_ok", 0) - down_at
+        time.sleep(2.0)
+    finally:
+        stop.set()
+        for w in workers:
+            w.join(30)
+    return {"memory": memory, "mem0": mem0, "mem1": mem1, "ok_before": ok_before,
+            "failed_before": failed_before, "back_after": back_after}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--model", default="models/paper")
@@ -65,61 +116,26 @@ def main() -> None:
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     logs = Path(tempfile.mkdtemp())
     ff_args = ["--ros-args", "-p", f"model:={args.model}", "-p", "publish_feedforward:=false"]
-    ff = NodeProcess("tail_ilc_ff", "server", ff_args, logs / "ff.log")
-    sim = NodeProcess("mmpa_sim", "sim", [], logs / "sim.log")
+    servers = {"ff": NodeProcess("tail_ilc_ff", "server", ff_args, logs / "ff.log"),
+               "sim": NodeProcess("mmpa_sim", "sim", [], logs / "sim.log")}
     context = rclpy.context.Context()
     rclpy.init(context=context, domain_id=domain)
     node = rclpy.create_node("bench_load", context=context)
-    executor = MultiThreadedExecutor(num_threads=6, context=context)
-    executor.add_node(node)
-    threading.Thread(target=executor.spin, daemon=True).start()
-    ff_req = GetFeedforward.Request(reference=REF, policy="mass+nn_ilc")
     stats = {name: {"latency": [], "failed": [], "timeouts": 0} for name in ("ff", "sim")}
+    stop = threading.Event()
     try:
-        ff_clients = [node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
-                      for _ in range(8)]
-        sim_clients = [node.create_client(RunTrial, "/mmpa_sim/run_trial") for _ in range(4)]
-        for c in ff_clients + sim_clients:
-            if not c.wait_for_service(timeout_sec=60):
-                raise RuntimeError("servers did not come up:\n" + ff.output() + sim.output())
-        ff_answer = call_from_thread(ff_clients[0], ff_req, 20)
-        sim_req = RunTrial.Request(references=[REF], feedforward=[ff_answer.feedforward])
-        mem0 = {"ff": node_memory_mb(ff, "VmRSS"), "sim": node_memory_mb(sim, "VmRSS")}
-        stop = threading.Event()
-        workers = [threading.Thread(target=hammer, args=(c, ff_req, stop, stats["ff"], 5.0))
-                   for c in ff_clients]
-        workers += [threading.Thread(target=hammer, args=(c, sim_req, stop, stats["sim"], 10.0))
-                    for c in sim_clients]
-        for w in workers:
-            w.start()
-        memory = []  # (t [s], ff RSS, sim RSS [MB]) once a second
-        t_start = time.monotonic()
-        while (t := time.monotonic() - t_start) < args.seconds:
-            memory.append((t, node_memory_mb(ff, "VmRSS"), node_memory_mb(sim, "VmRSS")))
-            time.sleep(1.0)
-        mem1 = {"ff": node_memory_mb(ff, "VmRSS"), "sim": node_memory_mb(sim, "VmRSS")}
-        ok_before = len(stats["ff"]["latency"])
-        failed_before = {k: len(v["failed"]) for k, v in stats.items()}
-        # Fault: the feedforward server restarted under load.
-        down_at = time.monotonic()
-        ff.stop()
-        time.sleep(3.0)
-        ff = NodeProcess("tail_ilc_ff", "server", ff_args, logs / "ff2.log")
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and stats["ff"].get("last_ok", 0) < down_at + 3.0:
-            time.sleep(0.1)
-        back_after = stats["ff"].get("last_ok", 0) - down_at
-        time.sleep(2.0)
-        stop.set()
-        for w in workers:
-            w.join(30)
+        run = spin_until_done(node, lambda: run_load(node, servers, ff_args, logs,
+                                                     args.seconds, stop, stats),
+                              num_threads=6, on_interrupt=stop.set, grace=40.0)
+    except KeyboardInterrupt:
+        raise SystemExit("bench/load.py: interrupted; nothing reported") from None
     finally:
-        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=context)
-        for proc in (ff, sim):
+        for proc in servers.values():
             proc.stop()
         lock.close()
+    memory, failed_before = run["memory"], run["failed_before"]
     results = {"seconds": args.seconds}
     for name in ("ff", "sim"):
         lat = stats[name]["latency"]
@@ -127,12 +143,12 @@ def main() -> None:
                          "rss_growth_mb_per_min_second_half": growth(memory, name),
                          "median_ms": 1e3 * percentile(lat, 50),
                          "p95_ms": 1e3 * percentile(lat, 95),
-                         "p99_ms": 1e3 * percentile(lat, 99), "rss_mb_start": mem0[name],
-                         "rss_mb_end": mem1[name]}
+                         "p99_ms": 1e3 * percentile(lat, 99), "rss_mb_start": run["mem0"][name],
+                         "rss_mb_end": run["mem1"][name]}
     results["memory_mb"] = [{"t_s": t, "ff": a, "sim": b} for t, a, b in memory]
     results["restart"] = {"errors_while_down": len(stats["ff"]["failed"]) - failed_before["ff"],
-                          "answers_again_after_s": back_after,
-                          "ok_calls_before": ok_before}
+                          "answers_again_after_s": run["back_after"],
+                          "ok_calls_before": run["ok_before"]}
     rows = []
     for name, label in (("ff", "get_feedforward, 8 clients"), ("sim", "run_trial, 4 clients")):
         r = results[name]
