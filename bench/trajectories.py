@@ -14,7 +14,6 @@ from pathlib import Path
 from benchlib import report, ros_session, summary_ms, timings
 
 from tail_ilc_common.node_process import NodeProcess
-from tail_ilc_common.params import package_config
 from tail_ilc_common.service_call import call_service
 from tail_ilc_common.trajectory import MotionProfile
 from tail_ilc_msgs.msg import MotionProfile as MotionProfileMsg
@@ -27,7 +26,7 @@ PROFILE = MotionProfile(0.2, 0.3, 7.5, 250.0, 2e4)
 
 def bench_core() -> dict:
     one = timings(lambda: generate_trajectory(PROFILE, start_time=0.1), repeat=100)
-    tc = TrajectoryClass.from_yaml(package_config("trajectory_server", "trajectory_class.yaml"))
+    tc = TrajectoryClass.installed()
     members = tc.members("all")
     t0 = time.perf_counter()
     for member in members:

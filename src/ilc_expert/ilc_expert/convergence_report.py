@@ -35,7 +35,6 @@ def run_ilc(params, traj, settings: ILCSettings, mode: str, max_trials: int):
 
 
 def main(argv: list[str] | None = None) -> int:
-    from tail_ilc_common.params import package_config
     from trajectory_server.trajectory_class import TrajectoryClass
 
     parser = argparse.ArgumentParser(prog="ros2 run ilc_expert convergence", description=__doc__)
@@ -45,7 +44,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--mode", default="correction", choices=("correction", "total"))
     parser.add_argument("-o", "--output", default=None, help="PNG to write")
     args = parser.parse_args(argv if argv is not None else sys.argv[1:])
-    tc = TrajectoryClass.from_yaml(package_config("trajectory_server", "trajectory_class.yaml"))
+    tc = TrajectoryClass.installed()
     try:
         traj = tc.trajectory(args.trajectory)
     except KeyError as exc:

@@ -48,14 +48,13 @@ def budget(params: MMPAParameters, traj) -> list[tuple[str, float]]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from tail_ilc_common.params import package_config
     from trajectory_server.trajectory_class import TrajectoryClass
 
     parser = argparse.ArgumentParser(prog="ros2 run mmpa_sim budget", description=__doc__)
     parser.add_argument("--trajectory", default="train-0100", help="id of a class member")
     parser.add_argument("--config", default=None, help="params file (default config/mmpa.yaml)")
     args = parser.parse_args(argv if argv is not None else sys.argv[1:])
-    tc = TrajectoryClass.from_yaml(package_config("trajectory_server", "trajectory_class.yaml"))
+    tc = TrajectoryClass.installed()
     try:
         traj = tc.trajectory(args.trajectory)
     except KeyError as exc:

@@ -11,7 +11,7 @@ from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
 
 from tail_ilc_common.conversions import profile_from_msg, profile_to_msg, trajectory_to_msg
 from tail_ilc_common.node_main import run_node
-from tail_ilc_common.params import ParamSpec, declare_parameters, package_config
+from tail_ilc_common.params import ParamSpec, declare_parameters
 from tail_ilc_msgs.msg import Trajectory as TrajectoryMsg
 from tail_ilc_msgs.srv import GenerateTrajectory, GetTrajectorySet
 from trajectory_server.fourth_order import ProfileError
@@ -35,9 +35,8 @@ class TrajectoryServer(Node):
     def __init__(self) -> None:
         super().__init__("trajectory_server")
         params = declare_parameters(self, "trajectory_server", "server.yaml", PARAMS)
-        class_path = params["class_config"] or str(
-            package_config("trajectory_server", "trajectory_class.yaml"))
-        self.trajectory_class = TrajectoryClass.from_yaml(class_path)
+        self.trajectory_class = (TrajectoryClass.from_yaml(params["class_config"])
+                                 if params["class_config"] else TrajectoryClass.installed())
         self.trajectory_class.validate()
         qos = QoSProfile(depth=params["setpoints_depth"],
                          reliability=QoSReliabilityPolicy.RELIABLE,
@@ -47,7 +46,7 @@ class TrajectoryServer(Node):
         self.create_service(GetTrajectorySet, "~/get_set", self.on_get_set)
         sizes = ", ".join(f"{name} {len(self.trajectory_class.members(name))}"
                           for name in self.trajectory_class.set_names)
-        self.get_logger().info(f"trajectory class {class_path}: {sizes}; serving")
+        self.get_logger().info(f"trajectory class {self.trajectory_class.source}: {sizes}; serving")
 
     def param(self, name: str):
         return self.get_parameter(name).value

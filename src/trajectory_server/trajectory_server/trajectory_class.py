@@ -30,6 +30,7 @@ class TrajectoryClass:
     """The members of the class and how to sample them."""
 
     def __init__(self, config: dict, source: str = "<dict>"):
+        self.source = source  # where the config came from (a path), for messages
         try:
             self.axis = str(config.get("axis", "x"))
             self.sample_time = float(config["sample_time"])
@@ -60,6 +61,14 @@ class TrajectoryClass:
     def from_yaml(cls, path: str | Path) -> TrajectoryClass:
         with open(path, encoding="utf-8") as stream:
             return cls(yaml.safe_load(stream), source=str(path))
+
+    @classmethod
+    def installed(cls) -> TrajectoryClass:
+        """The class of the installed ``share/trajectory_server/config/trajectory_class.yaml``."""
+        from ament_index_python.packages import get_package_share_directory
+
+        share = Path(get_package_share_directory("trajectory_server"))
+        return cls.from_yaml(share / "config" / "trajectory_class.yaml")
 
     @property
     def set_names(self) -> tuple[str, ...]:
