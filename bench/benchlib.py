@@ -39,11 +39,26 @@ def summary_ms(values: list[float]) -> dict[str, float]:
             "min_ms": 1e3 * min(values), "n": len(values)}
 
 
+def cpu_model() -> str:
+    """CPU model name, family and model number from /proc/cpuinfo (family 23 model 1 is
+    AMD Zen 1: 256-bit AVX2 runs as two 128-bit halves, 16 fp32 FLOP/cycle/core)."""
+    info: dict[str, str] = {}
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            key, _, value = line.partition(":")
+            info.setdefault(key.strip(), value.strip())
+    except OSError:
+        return platform.processor()
+    return (f"{info.get('model name', '?')} (family {info.get('cpu family', '?')}, "
+            f"model {info.get('model', '?')})")
+
+
 def report(name: str, results: dict, rows: list[tuple[str, str, str, str]]) -> None:
     """Print JSON and a table (quantity, measured, target, verdict); save the JSON."""
     doc = {"benchmark": name, "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
            "machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0],
-                       "platform": platform.platform()}, "results": results}
+                       "platform": platform.platform(), "cpu": cpu_model()},
+           "results": results}
     text = json.dumps(doc, indent=2)
     print(text)
     RESULTS.mkdir(exist_ok=True)
