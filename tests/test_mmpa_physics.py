@@ -153,3 +153,20 @@ def test_batches_match_single_trials_and_divergence_stops(traj):
     wild[0, 5000:] = 1e5  # 100 kN step: the mover runs away
     out = sim.run(r[0], wild, 0)
     assert out.diverged_at is not None and 5000 <= out.diverged_at < traj.n_samples
+
+
+def test_compute_threads_limit_the_kernel_pool_and_are_validated():
+    """The sim node's compute_threads reach numba's pool (its OpenMP threads spin after a
+    trial and doubled a trial's CPU time); torch is not imported for it."""
+    import subprocess
+    import sys
+
+    code = ("import sys, numba; from mmpa_sim.closed_loop import ClosedLoopSimulator; "
+            "from tail_ilc_common.threads import limit_compute_threads; "
+            "limit_compute_threads(1); print(numba.get_num_threads(), 'torch' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.split()
+    assert out == ["1", "False"]
+    assert PARAMS.compute_threads == 1
+    with pytest.raises(ValueError, match="compute_threads"):
+        PARAMS.replace(compute_threads=-1)

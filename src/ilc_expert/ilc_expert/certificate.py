@@ -3,6 +3,7 @@ true plant's process sensitivity (mmpa_sim's true FRF, as an FRF measurement wou
 it). Below 1, the ILC converges monotonically in the 2-norm for that plant."""
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -39,10 +40,19 @@ def convergence_curves(params: MMPAParameters, dof: int, settings: ILCSettings,
     return {"freqs_hz": freqs, "one_minus_JL": one_minus, "Q": Q, "QJL": Q * one_minus}
 
 
-@lru_cache(maxsize=64)
+_CERTIFICATE_LOCK = threading.Lock()
+
+
 def convergence_certificate(params: MMPAParameters, dof: int,
                             settings: ILCSettings) -> Certificate:
-    """The certificate of one DOF (cached: it depends on the model and Q, L only)."""
+    """The certificate of one DOF. It depends on the model and Q, L only, so it is
+    computed once (0.5 s) and cached; concurrent callers wait for that one computation."""
+    with _CERTIFICATE_LOCK:
+        return _certificate(params, dof, settings)
+
+
+@lru_cache(maxsize=64)
+def _certificate(params: MMPAParameters, dof: int, settings: ILCSettings) -> Certificate:
     curves = convergence_curves(params, dof, settings)
     k = int(np.argmax(curves["QJL"]))
     above = np.nonzero(curves["one_minus_JL"] >= 1.0)[0]

@@ -36,3 +36,5 @@ mmpa_sim:
     # --- the node ---
     divergence_limit: 0.001         # a trial whose |error| exceeds this is stopped [m | rad]
     max_samples: 200000             # cap on the samples of one trial
+    compute_threads: 1              # threads of the trial kernel and BLAS in the node; 1 leaves
+                                    # the other cores to the graph (0 = library default)

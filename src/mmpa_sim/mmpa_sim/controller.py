@@ -14,6 +14,7 @@ L(z) = P_i(z) C(z) z^-delay has |L| = 1 at f_c.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy import signal
@@ -58,8 +59,12 @@ def nominal_plant_tf(params: MMPAParameters, dof: int) -> tuple[np.ndarray, np.n
     return np.ravel(num), np.ravel(den)
 
 
+@lru_cache(maxsize=16)
 def design_controller(params: MMPAParameters) -> DiscreteController:
-    """The six decoupled PID + lowpass controllers, tuned for their crossovers."""
+    """The six decoupled PID + lowpass controllers, tuned for their crossovers.
+
+    Cached per parameter set (the ILC builds its filters from it for every trajectory):
+    callers share the returned arrays and must not write to them."""
     ts = params.sample_time
     A, B, C, D, nums, dens = [], [], [], [], [], []
     for dof in range(N_DOF):

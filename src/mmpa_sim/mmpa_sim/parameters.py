@@ -43,6 +43,7 @@ class MMPAParameters:
     lowpass_damping: float
     divergence_limit: float
     max_samples: int
+    compute_threads: int
 
     @classmethod
     def from_mapping(cls, values: dict) -> MMPAParameters:
@@ -121,6 +122,7 @@ class MMPAParameters:
         check("divergence_limit", finite([self.divergence_limit]) and self.divergence_limit > 0,
               "> 0")
         check("max_samples", int(self.max_samples) >= 2, ">= 2")
+        check("compute_threads", 0 <= int(self.compute_threads) <= 64, "in 0..64")
 
 
 def default_config_path() -> Path:

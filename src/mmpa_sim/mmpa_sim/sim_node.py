@@ -22,6 +22,7 @@ from tail_ilc_common.conversions import to_float64_array
 from tail_ilc_common.metrics import error_metrics
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import ParamSpec, declare_parameters
+from tail_ilc_common.threads import limit_compute_threads
 from tail_ilc_common.trajectory import AXES, constant_velocity_mask
 from tail_ilc_msgs.msg import AxisResult, TrialResult
 from tail_ilc_msgs.srv import RunTrial
@@ -54,6 +55,8 @@ PARAMS = {
     "divergence_limit": ParamSpec("|error| that stops a trial as diverged [m | rad]",
                                   1e-9, 10.0, **RO),
     "max_samples": ParamSpec("cap on the samples of one trial", 2, 10**8),
+    "compute_threads": ParamSpec("threads of the trial kernel (numba) and BLAS in this node "
+                                 "(0 = library default)", 0, 64, **RO),
 }
 
 
@@ -74,6 +77,7 @@ class SimNode(Node):
         super().__init__("mmpa_sim")
         values = declare_parameters(self, "mmpa_sim", "mmpa.yaml", PARAMS)
         self.params = MMPAParameters.from_mapping(values)
+        limit_compute_threads(self.params.compute_threads)
         self.sim = ClosedLoopSimulator(self.params)
         for name, margins in (("nominal", nominal_margins(self.params)),
                               ("true", true_margins(self.params))):

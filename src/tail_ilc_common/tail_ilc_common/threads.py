@@ -2,25 +2,31 @@
 
 Each node of the graph computes on small inputs (one trajectory), and the graph shares a
 few cores: with the libraries' default of one thread per core in each pool (numpy's
-OpenBLAS, torch's OpenMP), whose threads keep spinning after their work, the nodes take
-cores from each other. ``limit_compute_threads(1)`` keeps a node to one.
+OpenBLAS, torch's OpenMP, numba's OpenMP layer), whose threads keep spinning after their
+work, the nodes take cores from each other (a single 12-ms sim trial costs 21-26 ms of
+CPU with numba's two threads, 12 ms with one). ``limit_compute_threads(1)`` keeps a node to one.
 """
 from __future__ import annotations
 
+import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 
 
 def limit_compute_threads(n: int) -> None:
-    """At most ``n`` threads in every BLAS/OpenMP pool of this process (0 = leave them)."""
+    """At most ``n`` threads in every BLAS/OpenMP pool of this process (0 = leave them):
+    the BLAS libraries loaded (threadpoolctl), and torch's and numba's pools if this
+    process has imported them (neither is imported here)."""
     if n <= 0:
         return
     from threadpoolctl import threadpool_limits
 
     threadpool_limits(limits=n)
-    import torch
-
-    torch.set_num_threads(n)
+    if "torch" in sys.modules:
+        sys.modules["torch"].set_num_threads(n)
+    if "numba" in sys.modules:
+        numba = sys.modules["numba"]
+        numba.set_num_threads(min(n, numba.config.NUMBA_NUM_THREADS))
 
 
 @contextmanager
