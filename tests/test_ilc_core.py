@@ -109,3 +109,24 @@ def test_bad_settings_and_modes(traj):
         Learner(PARAMS, {0: traj}, mode="half")
     with pytest.raises(ValueError, match="references"):
         Learner(PARAMS, {})
+
+
+def test_trial_seeds_depend_on_the_task_and_the_trial_only():
+    """What makes a dataset independent of which sim ran which trajectory."""
+    from ilc_expert.sim_client import SimTrialRunner
+
+    from tail_ilc_common.seeds import derived_seed
+    from tail_ilc_msgs.msg import Trajectory
+
+    def seeds(traj_id, base=0, client=None):
+        runner = SimTrialRunner(client, [Trajectory(id=traj_id)], "ilc", 1.0, noise_seed=base)
+        return [runner.trial_seed(k) for k in range(6)]
+
+    assert seeds("train-0001") == seeds("train-0001", client=object())  # any sim
+    assert len(set(seeds("train-0001"))) == 6                           # per trial
+    assert not set(seeds("train-0001")) & set(seeds("train-0002"))      # per trajectory
+    assert not set(seeds("train-0001")) & set(seeds("train-0001", base=1))
+    assert seeds("train-0001", base=-1) == [-1] * 6                     # the sim chooses
+    assert all(0 <= s < 2**63 for s in seeds("train-0001", base=2**62))
+    with pytest.raises(ValueError, match=">= 0"):
+        derived_seed(-2, "x")

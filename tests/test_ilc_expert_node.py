@@ -1,5 +1,6 @@
 """ilc_expert over DDS: the learn action on two sims, feedback, cancel, bad goals, a sim
-that dies mid-goal; build_dataset with a sim killed mid-build, then a resumed rerun."""
+that dies mid-goal; build_dataset with a sim killed mid-build, then a resumed rerun, whose
+dataset equals an uninterrupted one-sim build."""
 import json
 import math
 import subprocess
@@ -177,3 +178,13 @@ def test_build_dataset_survives_a_killed_sim_and_resumes(ros2_run, tmp_path):
     assert data.stack("learned").shape == (30, 20833)
     peaks = np.array([r.final_peak_error for r in data.records])
     assert np.all(peaks < 5e-9) and all(r.certificate < 1 for r in data.records)
+    # The noise of trial k of a trajectory is seeded by (noise_seed, id, k): learned again
+    # from scratch on one sim, without interruptions, the first trajectories (among them
+    # the one requeued after the kill) come out identical, sample for sample.
+    again = tmp_path / "again"
+    res = build("--set", "train", "--count", "8", "--output", str(again), "--sims", "mmpa_sim")
+    assert res.returncode == 0, res.stdout + res.stderr
+    fresh = load_expert_dataset(again)
+    assert fresh.ids == data.ids[:8]
+    for name in ("learned", "applied", "error"):
+        np.testing.assert_array_equal(fresh.stack(name), data.stack(name)[:8], err_msg=name)

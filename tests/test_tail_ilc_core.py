@@ -92,3 +92,25 @@ def test_corrupt_and_foreign_models_are_refused(small_model, tmp_path):
     model = load_model(small_model)
     with pytest.raises(ModelError, match="policy: unknown"):
         model.predict("magic", {})
+
+
+def test_training_is_deterministic_for_a_seed(small_datasets):
+    """The same seed gives the same nets (whatever torch's global RNG did before), another
+    seed other nets."""
+    import torch
+    from tail_ilc_ff.mlp import TrainConfig
+    from tail_ilc_ff.tail_ilc import TailIlc
+
+    data = load_expert_dataset(small_datasets[0])
+    R, F = data.stack("position"), data.stack("learned")
+    dpca_r, dpca_f = DPCA(R.T), DPCA(F.T)
+
+    def fit(seed):
+        torch.rand(int(torch.randint(1, 100, ()).item()))  # move the global RNG on
+        student = TailIlc(dpca_r, 4, dpca_f, 4, (32, 32))
+        student.fit(R, F, TrainConfig(epochs=20, batch_size=4, learning_rate=1e-3, seed=seed))
+        return student.predict(R)
+
+    a, b, c = fit(0), fit(0), fit(1)
+    np.testing.assert_array_equal(a, b)
+    assert not np.allclose(a, c)

@@ -13,3 +13,5 @@ ilc_expert:
     force: false             # run even when the convergence certificate is >= 1
     trial_timeout: 10.0      # [s] a sim that does not answer within this is taken as gone
     sim_wait: 5.0            # [s] a goal waits this long for a free sim
+    noise_seed: 0            # trial k of trajectory i gets noise seeded by (noise_seed, i, k): the dataset does
+                             # not depend on which sim ran what; -1 = each sim's own noise sequence

@@ -150,7 +150,8 @@ class DatasetBuilder:
         learner = Learner(self.params, {dof: traj}, self.settings, self.values["mode"],
                           force=self.values["force"])
         runner = SimTrialRunner(self.pool.client(sim), [msg], "ilc", self.values["trial_timeout"],
-                                on_result=lambda r: self.on_trial(sim, r), cancel=self.stop)
+                                on_result=lambda r: self.on_trial(sim, r), cancel=self.stop,
+                                noise_seed=self.values["noise_seed"])
         result = learner.learn(runner, self.args.max_trials, self.args.tolerance,
                                self.values["patience"])
         if result.failed:
@@ -221,7 +222,8 @@ class DatasetBuilder:
             "set": self.args.set, "mode": self.values["mode"],
             "q_cutoff_hz": self.settings.q_cutoff_hz, "q_order": self.settings.q_order,
             "learning_gain": self.settings.learning_gain, "max_trials": self.args.max_trials,
-            "tolerance": self.args.tolerance, "sample_time": self.params.sample_time})
+            "tolerance": self.args.tolerance, "sample_time": self.params.sample_time,
+            "noise_seed": self.values["noise_seed"]})
         self.manifest = writer.manifest
         done = writer.done_ids()
         todo: queue.Queue = queue.Queue()

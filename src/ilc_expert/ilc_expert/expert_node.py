@@ -81,7 +81,7 @@ class ExpertNode(Node):
             return result
         policy = "mass+ilc" if learner.mode == "correction" else "ilc"
         runner = SimTrialRunner(self.pool.client(sim), list(goal.references), policy,
-                                self.value("trial_timeout"))
+                                self.value("trial_timeout"), noise_seed=self.value("noise_seed"))
 
         def feedback(k, outcome):
             goal_handle.publish_feedback(LearnFeedforward.Feedback(

@@ -19,6 +19,8 @@ PARAMS = {
     "force": ParamSpec("run even when the certificate is >= 1"),
     "trial_timeout": ParamSpec("seconds before a silent sim counts as gone", 0.1, 3600.0),
     "sim_wait": ParamSpec("seconds a goal waits for a free sim", 0.0, 3600.0),
+    "noise_seed": ParamSpec("base of the trials' sensor-noise seeds, derived per (trajectory, "
+                            "trial); -1 = each sim's own sequence", -1, 2**62),
 }
 
 

@@ -11,6 +11,7 @@ import numpy as np
 
 from ilc_expert.learning import TrialFailed, TrialOutcome
 from tail_ilc_common.conversions import from_float64_field, to_float64_array
+from tail_ilc_common.seeds import derived_seed
 from tail_ilc_common.service_call import ServiceTimeout, call_from_thread
 from tail_ilc_common.trajectory import AXES
 from tail_ilc_msgs.msg import FeedforwardSignal
@@ -39,17 +40,25 @@ class SimTrialRunner:
     """Runs the trials of one motion task on one sim; keeps every TrialResult."""
 
     def __init__(self, client, references, policy: str, timeout: float, on_result=None,
-                 cancel: threading.Event | None = None):
+                 cancel: threading.Event | None = None, noise_seed: int = -1):
         self.client, self.references = client, references
         self.policy, self.timeout = policy, timeout
+        self.noise_seed = noise_seed  # base of the trials' seeds; -1 = the sim's own sequence
+        self.task = "|".join(r.id for r in references)
         self.on_result = on_result  # called with every TrialResult as it comes
         self.cancel = cancel        # set: the process is stopping, give up at once
         self.results = {}
 
+    def trial_seed(self, k: int) -> int:
+        """Noise seed of trial k: from (noise_seed, the references' ids, k), so the result
+        does not depend on which sim runs the task or when (-1: the sim chooses)."""
+        return -1 if self.noise_seed < 0 else derived_seed(self.noise_seed, self.task, k)
+
     def __call__(self, applied: dict[int, np.ndarray], k: int) -> TrialOutcome:
         ts = self.references[0].sample_time
         request = RunTrial.Request(
-            references=self.references, trial=k, policy=self.policy, noise_seed=-1,
+            references=self.references, trial=k, policy=self.policy,
+            noise_seed=self.trial_seed(k),
             feedforward=[FeedforwardSignal(axis=AXES[d], sample_time=ts, policy=self.policy,
                                            force=to_float64_array(f))
                          for d, f in applied.items()])

@@ -8,7 +8,6 @@ calls of ``ClosedLoopSimulator`` and back.
 from __future__ import annotations
 
 import time
-import zlib
 
 import numpy as np
 from rclpy.node import Node
@@ -22,6 +21,7 @@ from tail_ilc_common.conversions import to_float64_array
 from tail_ilc_common.metrics import error_metrics
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import ParamSpec, declare_parameters
+from tail_ilc_common.seeds import derived_seed
 from tail_ilc_common.threads import limit_compute_threads
 from tail_ilc_common.trajectory import AXES, constant_velocity_mask
 from tail_ilc_msgs.msg import AxisResult, TrialResult
@@ -132,11 +132,10 @@ class SimNode(Node):
         return response
 
     def _next_seed(self) -> int:
-        """Seed of this node's n-th trial: a hash of (seed, node name, n), reproducible per
+        """Seed of this node's n-th trial, from (seed, node name, n): reproducible per
         node and different between nodes."""
-        name = zlib.crc32(self.get_fully_qualified_name().encode())
-        seq = np.random.SeedSequence([int(self.params.seed), name, self.trials_run])
-        return int(seq.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))
+        return derived_seed(int(self.params.seed), self.get_fully_qualified_name(),
+                            self.trials_run)
 
 
 def main(args=None) -> int:

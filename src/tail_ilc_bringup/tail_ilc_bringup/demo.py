@@ -23,6 +23,7 @@ import yaml
 
 from tail_ilc_bringup.evaluate import Evaluation, GraphEvaluator
 from tail_ilc_bringup.report import write_report
+from tail_ilc_common.conversions import to_float64_array
 from tail_ilc_common.dataset import dataset_ids, load_expert_dataset
 from tail_ilc_common.node_process import NodeProcess, claim_domain_id
 from tail_ilc_common.params import package_config
@@ -195,9 +196,9 @@ def describe(preset: dict) -> str:
 def noise_floor(ev: GraphEvaluator, evaluation: Evaluation, traj_id: str) -> float:
     """Peak error in the scanning window of a stage held at rest (noise alone)."""
     ref = ev.trajectory("test", int(traj_id.split("-")[1]))
-    from tail_ilc_common.conversions import to_float64_array
     ref.position = to_float64_array(np.zeros(len(ref.position)))
-    peaks = [ev.trial(ref, np.zeros(len(ref.position)), "none")[0] for _ in range(5)]
+    peaks = [ev.trial(ref, np.zeros(len(ref.position)), "none", ev.seed("rest", i))[0]
+             for i in range(5)]
     return float(np.mean(peaks))
 
 

@@ -1,6 +1,10 @@
 """Every policy on a set of trajectories, through the ROS graph: the feedforward from
 ``/tail_ilc_ff/get_feedforward`` (or the expert's own from its dataset), a trial on
-``/mmpa_sim/run_trial``, the peak error in the constant-velocity window."""
+``/mmpa_sim/run_trial``, the peak error in the constant-velocity window.
+
+Every policy on a trajectory sees the same sensor noise (seeded by ``noise_seed`` and the
+trajectory id: common random numbers), so the policies' errors differ by what the
+policies do, not by the draw of the noise, and a rerun reproduces them."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -9,6 +13,7 @@ import numpy as np
 
 from tail_ilc_common.conversions import from_float64_field, to_float64_array
 from tail_ilc_common.dataset import ExpertDataset
+from tail_ilc_common.seeds import derived_seed
 from tail_ilc_common.service_call import call_service
 from tail_ilc_msgs.msg import FeedforwardSignal
 from tail_ilc_msgs.srv import GetFeedforward, GetTrajectorySet, RunTrial
@@ -23,8 +28,9 @@ class Evaluation:
 
 
 class GraphEvaluator:
-    def __init__(self, node, timeout: float = 30.0):
+    def __init__(self, node, timeout: float = 30.0, noise_seed: int = 0):
         self.node, self.timeout = node, timeout
+        self.noise_seed = noise_seed  # -1: the sim's own noise sequence
         self.sets = node.create_client(GetTrajectorySet, "/trajectory_server/get_set")
         self.ff = node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
         self.sim = node.create_client(RunTrial, "/mmpa_sim/run_trial")
@@ -36,8 +42,13 @@ class GraphEvaluator:
             raise RuntimeError(res.message)
         return res.trajectories[0]
 
-    def trial(self, ref, force: np.ndarray, policy: str) -> tuple[float, np.ndarray]:
-        req = RunTrial.Request(references=[ref], policy=policy, feedforward=[
+    def seed(self, *parts: int | str) -> int:
+        """The noise seed of a trial named by ``parts`` (-1 if noise_seed is -1)."""
+        return -1 if self.noise_seed < 0 else derived_seed(self.noise_seed, *parts)
+
+    def trial(self, ref, force: np.ndarray, policy: str,
+              seed: int = -1) -> tuple[float, np.ndarray]:
+        req = RunTrial.Request(references=[ref], policy=policy, noise_seed=seed, feedforward=[
             FeedforwardSignal(axis=ref.axis, sample_time=ref.sample_time, policy=policy,
                               force=to_float64_array(force))])
         res = call_service(self.node, self.sim, req, self.timeout)
@@ -64,7 +75,7 @@ class GraphEvaluator:
                         raise RuntimeError(f"{policy} on {ref.id}: {res.message}")
                     force = from_float64_field(res.feedforward.force)
                     out.novelty[ref.id] = res.novelty
-                peak, error = self.trial(ref, force, policy)
+                peak, error = self.trial(ref, force, policy, self.seed(ref.id))
                 out.peaks.setdefault(policy, {})[ref.id] = peak
                 if ref.id in keep:
                     out.errors.setdefault(policy, {})[ref.id] = error

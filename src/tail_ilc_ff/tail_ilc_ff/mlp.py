@@ -41,8 +41,13 @@ def train(net: nn.Module, X: np.ndarray, Y: np.ndarray, config: TrainConfig,
           X_val: np.ndarray | None = None, Y_val: np.ndarray | None = None,
           on_epoch: Callable[[int, float, float], None] | None = None,
           eval_every: int = 1) -> TrainLog:
-    """Minimize mean ||net(X) - Y||^2 with Adam; deterministic for a given seed."""
+    """Minimize mean ||net(X) - Y||^2 with Adam from a fresh initialization; deterministic
+    for a given seed: the weights are initialized here from it (PyTorch's default
+    initialization), and the minibatches drawn from it."""
     torch.manual_seed(config.seed)
+    for layer in net.modules():
+        if isinstance(layer, nn.Linear):
+            layer.reset_parameters()
     gen = torch.Generator().manual_seed(config.seed)
     Xt = torch.as_tensor(X, dtype=torch.float32)
     Yt = torch.as_tensor(Y, dtype=torch.float32)
