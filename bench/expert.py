@@ -4,8 +4,10 @@ whole trajectory class learned through the ROS graph with 1 and with 2 sim nodes
     python bench/expert.py [--count 660]     (after `source env.sh`; or `make bench`)
 
 Target (issue 4): the 660-trajectory class in under 10 minutes on this 2-core machine
-with 2 sim nodes. The ratio of the two runs is the parallel speed-up. Each run records
-its bag as every build does (issue 5: the whole class well under 1 GB).
+with 2 sim nodes. The ratio of the two runs is the parallel speed-up; the two datasets
+must be identical (the noise of a trial is seeded by its trajectory and index, not by
+the sim that runs it). Each run records its bag as every build does (issue 5: the whole
+class well under 1 GB).
 """
 from __future__ import annotations
 
@@ -24,7 +26,8 @@ from tail_ilc_common.dataset import load_expert_dataset
 from tail_ilc_common.node_process import NodeProcess, claim_domain_id
 
 
-def build(n_sims: int, count: int, workdir: Path) -> dict:
+def build(n_sims: int, count: int, workdir: Path) -> tuple[dict, np.ndarray]:
+    """One build of the class on n_sims sims: its numbers and its learned signals."""
     logs = workdir / f"logs-{n_sims}"
     logs.mkdir(parents=True)
     nodes = [NodeProcess("trajectory_server", "server",
@@ -54,7 +57,7 @@ def build(n_sims: int, count: int, workdir: Path) -> dict:
     mass = np.array([r.peak_history[0] for r in data.records])
     times = [json.loads(line)["time"] for line in (out / "log.jsonl").read_text().splitlines()]
     bag_bytes = sum(f.stat().st_size for f in bag.glob("*.mcap"))
-    return {"sims": n_sims, "trajectories": len(data.records), "wall_s": wall,
+    stats = {"sims": n_sims, "trajectories": len(data.records), "wall_s": wall,
             "bag_mb": bag_bytes / 1e6, "bag_mb_per_trajectory": bag_bytes / 1e6 / len(data.records),
             "per_trajectory_s": wall / len(data.records),
             "trials_mean": float(trials.mean()), "trials_max": int(trials.max()),
@@ -62,6 +65,7 @@ def build(n_sims: int, count: int, workdir: Path) -> dict:
             "final_peak_error_max_m": float(peaks.max()),
             "mass_ff_peak_error_median_m": float(np.median(mass)),
             "learning_span_s": max(times) - min(times)}
+    return stats, data.stack("learned")
 
 
 def main() -> None:
@@ -72,10 +76,13 @@ def main() -> None:
     os.environ["ROS_DOMAIN_ID"] = str(domain)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     with tempfile.TemporaryDirectory() as tmp:
-        one = build(1, args.count, Path(tmp))
-        two = build(2, args.count, Path(tmp))
+        one, learned_one = build(1, args.count, Path(tmp))
+        two, learned_two = build(2, args.count, Path(tmp))
     lock.close()
-    results = {"one_sim": one, "two_sims": two, "speed_up": one["wall_s"] / two["wall_s"]}
+    # The trials' noise is seeded per (trajectory, trial): the two builds must agree.
+    identical = bool(np.array_equal(learned_one, learned_two))
+    results = {"one_sim": one, "two_sims": two, "speed_up": one["wall_s"] / two["wall_s"],
+               "datasets_identical": identical}
     n = two["trajectories"]
     rows = [
         ("trials to convergence (mean / max)", f"{two['trials_mean']:.1f} / {two['trials_max']}",
@@ -91,6 +98,8 @@ def main() -> None:
          "< 600 s" if n == 660 else "", ("yes" if two["wall_s"] < 600 else "NO") if n == 660
          else ""),
         ("speed-up 2 sims / 1 sim", f"{results['speed_up']:.2f}x", "", ""),
+        ("learned signals of the 1-sim and 2-sim builds", "identical" if identical else
+         "DIFFERENT", "identical", "yes" if identical else "NO"),
         (f"bag of the {n}-trajectory run (metrics of every trial, best trial's signals)",
          f"{two['bag_mb']:.0f} MB ({two['bag_mb_per_trajectory']:.2f} MB each)",
          "< 1000 MB" if n == 660 else "", ("yes" if two["bag_mb"] < 1000 else "NO")
