@@ -57,17 +57,25 @@ def graph(ros2_run, ros_node):
     assert spin_until(ros_node, lambda: sum(
         "tail_ilc_msgs/srv/RunTrial" in t for _, t in ros_node.get_service_names_and_types())
         >= 2, 60), "sims did not come up"
-    assert spin_until(ros_node, lambda: all(  # the expert's clients of both sims are up
-        ros_node.count_clients(f"/{s}/run_trial") >= 1 for s in ("mmpa_sim", "mmpa_sim_2")),
-        30), "the expert has no client of both sims"
+    # The expert's clients see both sims: discovery is not symmetric, and under load a
+    # client can see its server a while after the server sees the client.
+    assert spin_until(ros_node, lambda: all(
+        f"sim /{s}/run_trial: ready" in expert.output() for s in ("mmpa_sim", "mmpa_sim_2")),
+        30), "the expert does not see both sims:\n" + expert.output()
     return sims, expert, client
 
 
 def test_two_goals_learn_in_parallel_on_two_sims_with_feedback(graph, ros_node):
     sims, expert, client = graph
     feedback = {0: [], 1: []}
-    handles = [send(ros_node, client, goal_for(tid), lambda m, i=i: feedback[i].append(m))
+    # Both goals go out before either is accepted, so they overlap in the expert and
+    # need a sim each (sent one after the other, a loaded machine can let the first
+    # goal finish before the second arrives, and both then use the same sim).
+    pending = [client.send_goal_async(goal_for(tid), feedback_callback=lambda m, i=i:
+                                      feedback[i].append(m))
                for i, tid in enumerate(["train-0003", "test-0005"])]
+    handles = [spin_future(ros_node, f, 20) for f in pending]
+    assert all(h.accepted for h in handles)
     results = [spin_future(ros_node, h.get_result_async(), 120) for h in handles]
     sims_used = set()
     for i, res in enumerate(results):
@@ -86,7 +94,7 @@ def test_two_goals_learn_in_parallel_on_two_sims_with_feedback(graph, ros_node):
         assert len(r.feedforward) == 1 and len(r.feedforward[0].force) == 20833
         assert r.feedforward[0].policy == "mass+ilc"
         sims_used.add(r.message.split("(sim ")[1])
-    assert len(sims_used) == 2, sims_used
+    assert len(sims_used) == 2, (sims_used, expert.output())
 
 
 def test_cancel_bad_goals_and_a_sim_that_dies(graph, ros_node):

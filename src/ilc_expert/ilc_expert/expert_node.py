@@ -50,6 +50,12 @@ class ExpertNode(Node):
             callback_group=ReentrantCallbackGroup())
         self.get_logger().info(f"serving {self.get_fully_qualified_name()}/learn; sims: "
                                f"{', '.join(self.pool.names()) or 'discovered per goal'}")
+        self.create_timer(0.2, self.log_sim_readiness)
+
+    def log_sim_readiness(self) -> None:
+        """Say when a named sim becomes usable (or stops being so)."""
+        for name, ready in self.pool.readiness_changes():
+            self.get_logger().info(f"sim {name}: {'ready' if ready else 'not available'}")
 
     def value(self, name: str):
         return self.get_parameter(name).value

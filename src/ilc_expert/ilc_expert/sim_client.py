@@ -11,7 +11,7 @@ import numpy as np
 
 from ilc_expert.learning import TrialFailed, TrialOutcome
 from tail_ilc_common.conversions import from_float64_field, to_float64_array
-from tail_ilc_common.seeds import derived_seed
+from tail_ilc_common.seeds import trial_noise_seed
 from tail_ilc_common.service_call import ServiceTimeout, call_from_thread
 from tail_ilc_common.trajectory import AXES
 from tail_ilc_msgs.msg import FeedforwardSignal
@@ -52,7 +52,7 @@ class SimTrialRunner:
     def trial_seed(self, k: int) -> int:
         """Noise seed of trial k: from (noise_seed, the references' ids, k), so the result
         does not depend on which sim runs the task or when (-1: the sim chooses)."""
-        return -1 if self.noise_seed < 0 else derived_seed(self.noise_seed, self.task, k)
+        return trial_noise_seed(self.noise_seed, self.task, k)
 
     def __call__(self, applied: dict[int, np.ndarray], k: int) -> TrialOutcome:
         ts = self.references[0].sample_time
@@ -89,6 +89,7 @@ class SimPool:
         self.clients = {}
         self.busy: set[str] = set()
         self.retired: set[str] = set()
+        self.ready: dict[str, bool] = {}  # named sim -> ready when last looked at
         self.lock = threading.Lock()
         for name in self.fixed:  # match the named sims now, not when the first task comes
             self.client(name)
@@ -126,3 +127,14 @@ class SimPool:
     def release(self, name: str) -> None:
         with self.lock:
             self.busy.discard(name)
+
+    def readiness_changes(self) -> list[tuple[str, bool]]:
+        """The named sims whose service became ready or stopped being ready since the
+        last call (a client sees a server some time after the server sees the client)."""
+        changes = []
+        for name in self.fixed:
+            ready = self.client(name).service_is_ready()
+            before, self.ready[name] = self.ready.get(name), ready
+            if ready != before and (ready or before is not None):  # not "not yet" at start
+                changes.append((name, ready))
+        return changes

@@ -13,7 +13,7 @@ import numpy as np
 
 from tail_ilc_common.conversions import from_float64_field, to_float64_array
 from tail_ilc_common.dataset import ExpertDataset
-from tail_ilc_common.seeds import derived_seed
+from tail_ilc_common.seeds import trial_noise_seed
 from tail_ilc_common.service_call import call_service
 from tail_ilc_msgs.msg import FeedforwardSignal
 from tail_ilc_msgs.srv import GetFeedforward, GetTrajectorySet, RunTrial
@@ -44,7 +44,7 @@ class GraphEvaluator:
 
     def seed(self, *parts: int | str) -> int:
         """The noise seed of a trial named by ``parts`` (-1 if noise_seed is -1)."""
-        return -1 if self.noise_seed < 0 else derived_seed(self.noise_seed, *parts)
+        return trial_noise_seed(self.noise_seed, *parts)
 
     def trial(self, ref, force: np.ndarray, policy: str,
               seed: int = -1) -> tuple[float, np.ndarray]:

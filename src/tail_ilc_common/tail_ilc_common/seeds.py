@@ -19,3 +19,9 @@ def derived_seed(*parts: int | str) -> int:
         raise ValueError(f"seed parts must be >= 0, got {parts!r}")
     state = np.random.SeedSequence(entropy).generate_state(1, dtype=np.uint64)[0]
     return int(state >> np.uint64(1))
+
+
+def trial_noise_seed(base: int, *parts: int | str) -> int:
+    """The ``noise_seed`` of a RunTrial request named by ``parts``: derived from ``base``,
+    or -1 (the sim's own sequence) when ``base`` is negative."""
+    return -1 if base < 0 else derived_seed(base, *parts)
