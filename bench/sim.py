@@ -31,13 +31,26 @@ from trajectory_server.generate import generate_trajectory
 TRAJ = generate_trajectory(MotionProfile(0.2, 0.3, 7.5, 250.0, 2e4), start_time=0.1)
 
 
+def cpu_per_trial_ms(run, threads: int, trials: int = 20, gap_s: float = 0.03) -> float:
+    """Process CPU time per single trial with ``threads`` kernel threads, trials spaced by
+    ``gap_s`` as service calls are: with an OpenMP pool, idle threads spin and count."""
+    numba.set_num_threads(threads)
+    run()
+    c0 = time.process_time()
+    for _ in range(trials):
+        run()
+        time.sleep(gap_s)
+    return 1e3 * (time.process_time() - c0) / trials
+
+
 def bench_core(params) -> dict:
     sim = ClosedLoopSimulator(params)
     r = np.zeros((6, TRAJ.n_samples))
     r[0] = TRAJ.position
     f = np.zeros_like(r)
     f[0] = mass_feedforward(params, 0, TRAJ.acceleration, TRAJ.jerk, TRAJ.snap)
-    numba.set_num_threads(1)
+    cpu_all = cpu_per_trial_ms(lambda: sim.run(r, f, 0), numba.config.NUMBA_NUM_THREADS)
+    cpu_one = cpu_per_trial_ms(lambda: sim.run(r, f, 0), 1)
     one = timings(lambda: sim.run(r, f, 0), repeat=20)
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     batch = np.repeat(r[None], 64, axis=0)
@@ -49,6 +62,7 @@ def bench_core(params) -> dict:
     return {"one_trial": summary_ms(one), "real_time_factor": 2.5 / min(one),
             "batch64_s": wall, "batch64_trials_per_s": 64 / wall,
             "batch_threads": numba.config.NUMBA_NUM_THREADS,
+            "cpu_per_single_trial_ms": {"all_threads": cpu_all, "one_thread": cpu_one},
             "bench_process_peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
 
@@ -85,6 +99,9 @@ def main() -> None:
          "< 25 ms", "yes" if one["median_ms"] < 25 else "NO"),
         ("real-time factor (2.5 s / best trial)", f"{results['real_time_factor']:.0f}x",
          ">= 100x", "yes" if results["real_time_factor"] >= 100 else "NO"),
+        (f"CPU per single trial, {results['batch_threads']} / 1 kernel threads (node: 1)",
+         f"{results['cpu_per_single_trial_ms']['all_threads']:.1f} / "
+         f"{results['cpu_per_single_trial_ms']['one_thread']:.1f} ms", "", ""),
         (f"batch of 64 trials ({results['batch_threads']} threads)",
          f"{results['batch64_trials_per_s']:.0f} trials/s", "", ""),
         ("/mmpa_sim/run_trial round trip median", f"{rtt['median_ms']:.1f} ms", "", ""),

@@ -3,8 +3,9 @@
 Each node of the graph computes on small inputs (one trajectory), and the graph shares a
 few cores: with the libraries' default of one thread per core in each pool (numpy's
 OpenBLAS, torch's OpenMP, numba's OpenMP layer), whose threads keep spinning after their
-work, the nodes take cores from each other (a single 12-ms sim trial costs 21-26 ms of
-CPU with numba's two threads, 12 ms with one). ``limit_compute_threads(1)`` keeps a node to one.
+work, the nodes take cores from each other (a sim trial costs about twice its CPU
+time with numba's two threads: bench/sim.py). ``limit_compute_threads(1)`` keeps a node
+to one.
 """
 from __future__ import annotations
 
