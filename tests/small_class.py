@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from ilc_expert.frequency_ilc import ILCSettings
 from ilc_expert.learning import Learner
 from ilc_expert.offline import core_trial_runner
 from mmpa_sim.closed_loop import ClosedLoopSimulator
@@ -31,7 +32,10 @@ def learn(sim, traj, seed):
 
 def build(root: Path, name: str, ids: list[str]) -> Path:
     sim = ClosedLoopSimulator(PARAMS)
-    writer = ExpertDatasetWriter(root / name, {"set": name, "mode": "correction"})
+    ilc = ILCSettings()
+    writer = ExpertDatasetWriter(root / name, {"set": name, "mode": "correction",
+                                               "q_cutoff_hz": ilc.q_cutoff_hz,
+                                               "q_order": ilc.q_order})
     for i, traj_id in enumerate(ids):
         writer.write(learn(sim, CLASS.trajectory(traj_id), i))
     return root / name

@@ -101,10 +101,18 @@ def test_time_optimal_against_brute_force(p, v, a, j, d):
     assert algo <= timing.move_time <= algo + 15 * TS + 1e-12
 
 
-def test_default_length_is_the_papers():
+def test_the_papers_length_and_the_shortest_duration():
     assert sample_count(2.5, 120e-6) == 20833
-    traj = generate_trajectory(MotionProfile(0.2, 0.3, 7.5, 250.0, 2e4), start_time=0.1)
+    traj = generate_trajectory(MotionProfile(0.2, 0.3, 7.5, 250.0, 2e4), start_time=0.1,
+                               duration=2.5)
     assert traj.n_samples == 20833
+    # duration 0: the start, the move and the settling time at rest, nothing more.
+    for p, start, settle in ((0.2, 0.1, 0.2), (0.8, 0.0, 0.05), (-0.013, 0.3, 0.0)):
+        short = generate_trajectory(MotionProfile(p, 0.3, 7.5, 250.0, 2e4), start_time=start,
+                                    settling_time=settle)
+        rest = short.n_samples - 1 - round(start / TS) - round(short.move_time / TS)
+        assert rest == math.ceil(settle / TS - 1e-9), (p, rest)
+        assert short.position[-1] == p and short.velocity[-1] == 0.0
     assert traj.constant_velocity_end - traj.constant_velocity_start == pytest.approx(
         traj.phase_durations[3])
     cv = traj.constant_velocity_mask()
@@ -125,7 +133,13 @@ def test_default_length_is_the_papers():
     ({"start_time": -0.1}, "start_time"),
     ({"axis": "w"}, "axis"),
     ({"duration": 2000.0}, "max_samples"),
-    ({"profile": MotionProfile(5.0, 0.1, 1, 10, 100)}, "does not fit"),
+    ({"duration": 1.7e308}, "duration"),
+    ({"start_time": 1.7e308}, "start_time"),
+    ({"sample_time": 5e-324}, "sample_time"),
+    ({"profile": MotionProfile(0.2, 0.3, 7.5, 250.0, 5e-324)}, "profile"),
+    ({"profile": MotionProfile(5e-324, 0.3, 7.5, 250.0, 2e4)}, "profile"),
+    ({"profile": MotionProfile(0.2, 1e-300, 7.5, 250.0, 2e4)}, "max_samples"),
+    ({"profile": MotionProfile(5.0, 0.1, 1, 10, 100), "duration": 2.5}, "does not fit"),
 ])
 def test_bad_input_names_the_field(kwargs, field):
     args = {"profile": MotionProfile(0.2, 0.3, 7.5, 250.0, 2e4), **kwargs}

@@ -130,3 +130,19 @@ def test_trial_seeds_depend_on_the_task_and_the_trial_only():
     assert all(0 <= s < 2**63 for s in seeds("train-0001", base=2**62))
     with pytest.raises(ValueError, match=">= 0"):
         derived_seed(-2, "x")
+
+
+def test_the_learned_signal_has_no_edge_transients(traj):
+    """Padding the learning step with its edge value held one noise sample over the pad
+    and Q added it to both ends of f at every trial (f*[0] = -0.31 N on test-0000, 14 mN
+    rms in the first 50 ms against 1 mN inside). Now the ends are as quiet as the rest
+    phase inside the trial."""
+    result = Learner(PARAMS, {0: traj}).learn(runner(traj, 77), max_trials=10,
+                                              tolerance=1e-10)
+    f = result.learned[0]
+    n50 = int(round(0.05 / PARAMS.sample_time))
+    rest = f[n50:int(round(traj.start_time / PARAMS.sample_time))]  # at rest, inside
+    inside = float(np.sqrt(np.mean(rest**2)))
+    for end in (f[:n50], f[-n50:]):
+        assert np.sqrt(np.mean(end**2)) < 1.5 * inside, (np.sqrt(np.mean(end**2)), inside)
+        assert np.max(np.abs(end)) < 6 * inside

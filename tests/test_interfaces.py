@@ -44,7 +44,7 @@ def test_trajectory_and_trial_round_trip_over_dds(ros_context, ros_node):
     import rclpy
 
     traj = generate_trajectory(MotionProfile(0.2, 0.3, 7.5, 250.0, 2e4), start_time=0.1,
-                               trajectory_id="rt")
+                               duration=2.5, trajectory_id="rt")
     assert traj.n_samples == 20833
     sender = rclpy.create_node("round_trip_sender", context=ros_context)
     qos = QoSProfile(depth=5, reliability=QoSReliabilityPolicy.RELIABLE)

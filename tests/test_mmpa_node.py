@@ -19,7 +19,7 @@ from trajectory_server.generate import generate_trajectory
 
 PARAMS = load_parameters(ROOT / "src/mmpa_sim/config/mmpa.yaml")
 TRAJ = generate_trajectory(MotionProfile(0.2, 0.3, 7.5, 250.0, 2e4), start_time=0.1,
-                           trajectory_id="t-node")
+                           duration=2.5, trajectory_id="t-node")
 
 
 def wait_ready(proc, node, client, timeout=60.0):

@@ -9,6 +9,7 @@ ilc_expert:
     q_order: 4               # Butterworth order of Q (zero phase: effective order 2N)
     learning_gain: 1.0       # alpha in f_{k+1} = Q (f_k + alpha L e_k)
     pad_samples: 4096        # edge padding of the FFT filtering [samples]
+    edge_taper_samples: 128  # L e tapered to zero over this at both ends (no edge transients) [samples]
     patience: 2              # trials without improvement > tolerance before stopping
     force: false             # run even when the convergence certificate is >= 1
     trial_timeout: 10.0      # [s] a sim that does not answer within this is taken as gone

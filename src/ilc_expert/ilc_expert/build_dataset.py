@@ -53,7 +53,10 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="ros2 run ilc_expert build_dataset",
                                      description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--set", default="train", help="train | test | all (default train)")
+    parser.add_argument("--set", default="train", help="train | test | all | an evaluation "
+                        "set of the class (random, durations); default train")
+    parser.add_argument("--axis", default="", help="axis to learn the set on (default: the "
+                        "class's axis)")
     parser.add_argument("--output", default=None, help="dataset directory "
                         "(default datasets/expert-<set>)")
     parser.add_argument("--offset", type=int, default=0, help="first member of the set")
@@ -138,7 +141,8 @@ class DatasetBuilder:
 
     def fetch(self, index: int):
         res = call_from_thread(self.sets, GetTrajectorySet.Request(
-            name=self.args.set, offset=index, count=1, with_signals=True), 30.0)
+            name=self.args.set, offset=index, count=1, with_signals=True,
+            axis=self.args.axis), 30.0)
         if not res.success:
             raise ValueError(f"trajectory_server: {res.message}")
         return res.trajectories[0]
@@ -217,10 +221,12 @@ class DatasetBuilder:
     def run(self) -> int:
         members = self.members()
         ids = [m[0] for m in members]
-        output = Path(self.args.output or f"datasets/expert-{self.args.set}")
+        suffix = f"-{self.args.axis}" if self.args.axis else ""
+        output = Path(self.args.output or f"datasets/expert-{self.args.set}{suffix}")
         writer = ExpertDatasetWriter(output, {
-            "set": self.args.set, "mode": self.values["mode"],
+            "set": self.args.set, "axis": self.args.axis or "class", "mode": self.values["mode"],
             "q_cutoff_hz": self.settings.q_cutoff_hz, "q_order": self.settings.q_order,
+            "edge_taper_samples": self.settings.edge_taper_samples,
             "learning_gain": self.settings.learning_gain, "max_trials": self.args.max_trials,
             "tolerance": self.args.tolerance, "sample_time": self.params.sample_time,
             "noise_seed": self.values["noise_seed"]})
@@ -239,7 +245,8 @@ class DatasetBuilder:
             print("[build_dataset] no sim found (start `ros2 run mmpa_sim sim`)", flush=True)
             return 2
         if not self.args.no_record:
-            self.bag = RunBag(self.args.record or default_bag_dir(f"expert-{self.args.set}"))
+            self.bag = RunBag(self.args.record
+                              or default_bag_dir(f"expert-{self.args.set}{suffix}"))
             print(f"[build_dataset] recording into {self.bag.directory}", flush=True)
         print(f"[build_dataset] {output}: {len(ids)} trajectories of {self.args.set!r}, "
               f"{skipped} already done, {todo.qsize()} to learn on {len(sims)} sim(s): "

@@ -10,8 +10,15 @@ a central second difference advanced half a sample (the ZOH's average delay), i.
 nominal P^-1 part is advanced by d + 1/2 samples in total. K e is computed exactly (the
 controller is known) by recursive filtering from rest. Q is the zero-phase square of a
 digital Butterworth lowpass, |B(e^{jw})|^2 = 1 / (1 + (tan(w Ts/2) / tan(w_c Ts/2))^2N),
-i.e. forward-backward filtering, applied on an FFT grid. Signals are padded with their
-edge values to a length >= n + 2 pad before every FFT, so nothing wraps around.
+i.e. forward-backward filtering, applied on an FFT grid. Signals are padded to a length
+>= n + 2 pad before every FFT, so nothing wraps around: f_k with its edge values, the
+error e and the learning step alpha L e with zeros (the stage rests before and after a
+trial: its error there is zero-mean noise). Padding them with their edge values would
+hold one noise sample over the whole pad, and Q (a lowpass: it keeps a constant) would
+add it to both ends of f at every trial, a random walk of noise transients at the edges.
+And L e (noise of ~0.2 N per sample above Q's cutoff) is tapered to zero over its first
+and last ``edge_taper_samples``: cut off abruptly, its high-frequency noise would leak
+through Q into a transient at both ends.
 """
 from __future__ import annotations
 
@@ -20,16 +27,12 @@ from dataclasses import dataclass
 import numpy as np
 from mmpa_sim.controller import design_controller
 from mmpa_sim.parameters import MMPAParameters
-from scipy.fft import irfft, next_fast_len, rfft
 from scipy.signal import lfilter
 
+from tail_ilc_common.signals import ZeroPhaseFilter, q_filter, q_magnitude
 
-def q_magnitude(freqs_hz: np.ndarray, cutoff_hz: float, order: int,
-                sample_time: float) -> np.ndarray:
-    """|B(e^{jw})|^2 of an order-N digital (bilinear) Butterworth lowpass: the zero-phase
-    robustness filter Q of forward-backward filtering."""
-    warp = np.tan(np.pi * np.asarray(freqs_hz, dtype=float) * sample_time)
-    return 1.0 / (1.0 + (warp / np.tan(np.pi * cutoff_hz * sample_time)) ** (2 * order))
+__all__ = ["FrequencyILC", "ILCSettings", "inverse_plant_response",
+           "learning_filter_response", "q_magnitude"]
 
 
 def inverse_plant_response(freqs_hz: np.ndarray, params: MMPAParameters, dof: int) -> np.ndarray:
@@ -57,6 +60,7 @@ class ILCSettings:
     q_order: int = 4               # Butterworth order (Q has order 2N, zero phase)
     learning_gain: float = 1.0     # alpha in (0, 2)
     pad_samples: int = 4096        # edge padding against wrap-around [samples]
+    edge_taper_samples: int = 128  # L e tapered to 0 over this at both ends [samples]
 
     def validate(self, sample_time: float) -> None:
         nyquist = 0.5 / sample_time
@@ -68,6 +72,19 @@ class ILCSettings:
             raise ValueError(f"learning_gain {self.learning_gain!r} must be in (0, 2)")
         if int(self.pad_samples) < 64:
             raise ValueError(f"pad_samples {self.pad_samples!r} must be >= 64")
+        if not 0 <= int(self.edge_taper_samples) <= 10**5:
+            raise ValueError(f"edge_taper_samples {self.edge_taper_samples!r} must be in "
+                             "0..100000")
+
+
+def edge_taper(n: int, m: int) -> np.ndarray:
+    """w: 1 inside, a raised cosine from 0 to 1 over the first and last m samples."""
+    w = np.ones(n)
+    m = min(int(m), n // 2)
+    if m > 0:
+        ramp = 0.5 - 0.5 * np.cos(np.pi * (np.arange(m) + 0.5) / m)
+        w[:m], w[n - m:] = ramp, ramp[::-1]
+    return w
 
 
 class FrequencyILC:
@@ -77,33 +94,24 @@ class FrequencyILC:
                  settings: ILCSettings = ILCSettings()):
         settings.validate(params.sample_time)
         self.params, self.dof, self.n, self.settings = params, dof, n_samples, settings
-        self.pad = int(settings.pad_samples)
-        self.n_fft = next_fast_len(n_samples + 2 * self.pad, real=True)
-        freqs = np.fft.rfftfreq(self.n_fft, params.sample_time)
-        self.Q = q_magnitude(freqs, settings.q_cutoff_hz, settings.q_order, params.sample_time)
-        self.P_inv = inverse_plant_response(freqs, params, dof)
+        pad = int(settings.pad_samples)
+        self.Q = q_filter(settings.q_cutoff_hz, settings.q_order, params.sample_time, pad)
+        self.P_inv = ZeroPhaseFilter(lambda f: inverse_plant_response(f, params, dof),
+                                     params.sample_time, pad)
         controller = design_controller(params)
         self.k_num, self.k_den = controller.num[dof], controller.den[dof]
-
-    def _padded(self, x: np.ndarray) -> np.ndarray:
-        """x in the middle of n_fft samples, held at its edge values on both sides."""
-        out = np.empty(self.n_fft)
-        out[: self.pad] = x[0]
-        out[self.pad: self.pad + self.n] = x
-        out[self.pad + self.n:] = x[-1]
-        return out
-
-    def _filter(self, x: np.ndarray, response: np.ndarray) -> np.ndarray:
-        y = irfft(rfft(self._padded(x)) * response, n=self.n_fft)
-        return y[self.pad: self.pad + self.n]
+        self.taper = edge_taper(n_samples, int(settings.edge_taper_samples))
 
     def learning_step(self, error: np.ndarray) -> np.ndarray:
-        """L e = z^d P_hat^-1 e + K e [N | N m] for a measured error e [m | rad]."""
+        """L e = z^d P_hat^-1 e + K e [N | N m] for a measured error e [m | rad] (e taken
+        as zero outside the trial)."""
         e = np.asarray(error, dtype=float)
-        return self._filter(e, self.P_inv) + lfilter(self.k_num, self.k_den, e)
+        return self.P_inv(e, edges=False) + lfilter(self.k_num, self.k_den, e)
 
     def update(self, feedforward: np.ndarray, error: np.ndarray) -> np.ndarray:
-        """f_{k+1} = Q (f_k + alpha L e_k)."""
-        step = np.asarray(feedforward, dtype=float) + self.settings.learning_gain * \
-            self.learning_step(error)
-        return self._filter(step, self.Q)
+        """f_{k+1} = Q (f_k + alpha w L e_k); f_k padded with its edge values, w L e_k
+        (tapered to zero at both ends) with zeros."""
+        f = np.asarray(feedforward, dtype=float)
+        step = self.Q.padded(f) + self.settings.learning_gain * self.Q.padded(
+            self.taper * self.learning_step(error), edges=False)
+        return self.Q.apply_padded(step, self.n)

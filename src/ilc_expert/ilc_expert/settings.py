@@ -15,6 +15,8 @@ PARAMS = {
     "q_order": ParamSpec("Butterworth order of Q", 1, 12),
     "learning_gain": ParamSpec("learning gain alpha", 0.01, 1.99),
     "pad_samples": ParamSpec("FFT edge padding [samples]", 64, 10**6),
+    "edge_taper_samples": ParamSpec("L e tapered to zero over this at both ends [samples]",
+                                    0, 10**5),
     "patience": ParamSpec("trials without improvement before stopping", 1, 100),
     "force": ParamSpec("run even when the certificate is >= 1"),
     "trial_timeout": ParamSpec("seconds before a silent sim counts as gone", 0.1, 3600.0),
@@ -27,7 +29,8 @@ PARAMS = {
 def ilc_settings(values: dict) -> ILCSettings:
     return ILCSettings(q_cutoff_hz=float(values["q_cutoff_hz"]), q_order=int(values["q_order"]),
                        learning_gain=float(values["learning_gain"]),
-                       pad_samples=int(values["pad_samples"]))
+                       pad_samples=int(values["pad_samples"]),
+                       edge_taper_samples=int(values["edge_taper_samples"]))
 
 
 def model_parameters(values: dict) -> MMPAParameters:

@@ -10,19 +10,15 @@ from __future__ import annotations
 import numpy as np
 
 from mmpa_sim.parameters import MMPAParameters
+from tail_ilc_common.signals import advance
 
 
 def advanced_acceleration(acceleration: np.ndarray, jerk: np.ndarray, snap: np.ndarray,
                           sample_time: float, delay_samples: int) -> np.ndarray:
     """a(t_k + (d + 1/2) Ts): d whole samples ahead, then half a sample by Taylor
     (exact inside a constant-snap segment). The end is held."""
-    d = int(delay_samples)
-
-    def ahead(x: np.ndarray) -> np.ndarray:
-        return np.concatenate([x[d:], np.repeat(x[-1:], d)]) if d else x
-
-    half = 0.5 * sample_time
-    return ahead(acceleration) + ahead(jerk) * half + ahead(snap) * half**2 / 2
+    return advance({"acceleration": acceleration, "jerk": jerk, "snap": snap}, sample_time,
+                   delay_samples)["acceleration"]
 
 
 def mass_feedforward(params: MMPAParameters, dof: int, acceleration: np.ndarray,

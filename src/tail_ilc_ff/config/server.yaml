@@ -2,7 +2,7 @@
 tail_ilc_ff:
   ros__parameters:
     model: ""                  # model directory (from `ros2 run tail_ilc_ff train`); "" = none yet
-    default_policy: tail_ilc   # policy when a request leaves it empty
+    default_policy: ""         # policy when a request leaves it empty; "" = per axis, the whole feedforward training measured best
     publish_feedforward: true  # publish every served signal on ~/feedforward
     record: true               # record every answered request (~/served) into a bag
     record_dir: ""             # that bag; "" = $TAIL_ILC_BAGS (default bags/) + <UTC time>_tail_ilc_ff

@@ -1,4 +1,5 @@
-# Defaults of `ros2 run tail_ilc_ff train` (each can be overridden on the command line).
+# Settings of `ros2 run tail_ilc_ff train` (each can be overridden on the command line);
+# the one place their values live.
 # Table I of the paper: TAIL-ILC n_l -> 3 x 800 -> n_l, NN-ILC 4 -> 3 x 6 -> 1, Adam,
 # lr 1e-3, 5000 epochs, minibatch 128. NN-ILC trains on every sample of every training
 # trajectory (618 x 20833 = 12.9 million samples): minibatches of 128 would make an epoch
@@ -11,10 +12,19 @@ tail_hidden: [800, 800, 800]
 tail_epochs: 5000
 tail_batch: 128
 learning_rate: 0.001
-nn_hidden: [6, 6, 6]
+nn_hidden: [6, 6, 6]              # nn_ilc and nn_ilc_pos
 nn_epochs: 60
 nn_batch: 16384
-ridge_alphas: [1.0e-6, 1.0e-4, 1.0e-2, 1.0]
-validation_fraction: 0.1          # of the training trajectories, held out for the curves
+ridge_alphas: [1.0e-6, 1.0e-4, 1.0e-2, 1.0]   # tail_ilc_lin: chosen on held-out trajectories
+lti_taps: 4096                    # lti_ilc: impulse response kept for lags |m| <= this [samples]
+lti_ridge: 1.0e-9                 # lti_ilc: ridge, relative to the largest bin power
+basis_pitch_range_m: [0.004, 0.2] # basis_ff: candidate pitches of the position dependence [m]
+basis_max_harmonics: 2            # basis_ff: harmonics of the pitch tried on held-out data
+basis_candidates: 3               # basis_ff: periodogram peaks tried on held-out data
+novelty_margin: 3.0               # shape novelty 1 = this x the training residual's percentile
+novelty_percentile: 95.0
+novelty_range_margin: 1.25        # range novelty 1 = this x the training class's largest value
+validation_fraction: 0.1          # of the training trajectories, held out for choices and curves
 eval_trajectories: 10             # e_train, e_test, peak tracking: averaged over this many
-seed: 0
+tracking_seed: 0                  # which trajectories the metrics draw (seed + 1..4 per metric)
+seed: 0                           # split, net initialization, minibatches

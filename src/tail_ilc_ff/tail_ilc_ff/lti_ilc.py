@@ -8,7 +8,9 @@ so zero padding is exact), per FFT bin k
 
     G_v(k) = sum_i F_i(k) conj(V_i(k)) / (sum_i |V_i(k)|^2 + lambda max_k sum_i |V_i(k)|^2),
 
-the least-squares LTI fit (ridge lambda). It generalizes to any reference the expert
+the least-squares LTI fit (ridge lambda). Its impulse response g, kept for lags
+|m| <= ``taps`` (a Tukey taper over the outer half), is the filter: f = g * v, by FFT
+convolution, for a reference of any length. It generalizes to any reference the expert
 never saw, where the latent maps only span the training references.
 """
 from __future__ import annotations
@@ -19,37 +21,48 @@ from scipy.fft import irfft, next_fast_len, rfft
 
 
 class LtiIlc:
-    def __init__(self, pad: int = 4096, ridge: float = 1e-9):
-        self.pad, self.ridge = int(pad), float(ridge)
-        self.G = None
-        self.n = 0
+    n_samples = None  # any length
 
-    def _spectrum(self, X: np.ndarray) -> np.ndarray:
-        X = np.atleast_2d(X)
-        n_fft = next_fast_len(self.n + 2 * self.pad, real=True)
-        padded = np.zeros((X.shape[0], n_fft))
-        padded[:, self.pad:self.pad + self.n] = X
-        return rfft(padded, axis=1)
+    def __init__(self, taps: int = 4096, ridge: float = 1e-9):
+        self.taps, self.ridge = int(taps), float(ridge)
+        self.g = np.zeros(2 * self.taps + 1)   # impulse response at lags -taps..taps
 
     def fit(self, velocity: np.ndarray, feedforward: np.ndarray) -> LtiIlc:
-        self.n = velocity.shape[1]
-        V, F = self._spectrum(velocity), self._spectrum(feedforward)
+        n = velocity.shape[1]
+        n_fft = next_fast_len(n + 2 * self.taps, real=True)
+        V, F = rfft(velocity, n=n_fft, axis=1), rfft(feedforward, n=n_fft, axis=1)
         power = np.sum(np.abs(V) ** 2, axis=0)
-        self.G = np.sum(F * np.conj(V), axis=0) / (power + self.ridge * power.max())
+        G = np.sum(F * np.conj(V), axis=0) / (power + self.ridge * power.max())
+        g = irfft(G, n=n_fft)
+        lags = np.arange(-self.taps, self.taps + 1)
+        outer = np.clip((np.abs(lags) - self.taps / 2) / (self.taps / 2), 0.0, 1.0)
+        self.g = g[lags % n_fft] * (0.5 + 0.5 * np.cos(np.pi * outer))
         return self
 
-    def predict(self, velocity: np.ndarray) -> np.ndarray:
-        V = self._spectrum(velocity)
-        n_fft = next_fast_len(self.n + 2 * self.pad, real=True)
-        return irfft(V * self.G, n=n_fft, axis=1)[:, self.pad:self.pad + self.n]
+    def predict(self, signals: dict[str, np.ndarray]) -> np.ndarray:
+        """f = g * v for velocities (n_t, n) of any length -> (n_t, n) [N]."""
+        v = np.atleast_2d(signals["velocity"])
+        n = v.shape[1]
+        n_fft = next_fast_len(n + 2 * self.taps + 1, real=True)
+        kernel = np.zeros(n_fft)
+        kernel[:self.taps + 1] = self.g[self.taps:]          # lags 0..taps
+        kernel[n_fft - self.taps:] = self.g[:self.taps]      # lags -taps..-1
+        y = irfft(rfft(v, n=n_fft, axis=1) * rfft(kernel), n=n_fft, axis=1)
+        return y[:, :n]
+
+    def spec(self) -> dict:
+        return {"taps": self.taps, "ridge": self.ridge}
+
+    @classmethod
+    def from_spec(cls, spec: dict) -> LtiIlc:
+        return cls(int(spec["taps"]), float(spec["ridge"]))
 
     def tensors(self, prefix: str) -> dict[str, torch.Tensor]:
-        return {f"{prefix}.G_real": torch.as_tensor(self.G.real),
-                f"{prefix}.G_imag": torch.as_tensor(self.G.imag),
-                f"{prefix}.shape": torch.tensor([self.n, self.pad], dtype=torch.int64),
-                f"{prefix}.ridge": torch.tensor([self.ridge], dtype=torch.float64)}
+        return {f"{prefix}.g": torch.as_tensor(self.g)}
 
     def load_tensors(self, tensors: dict[str, torch.Tensor], prefix: str) -> None:
-        self.G = tensors[f"{prefix}.G_real"].numpy() + 1j * tensors[f"{prefix}.G_imag"].numpy()
-        self.n, self.pad = (int(x) for x in tensors[f"{prefix}.shape"])
-        self.ridge = float(tensors[f"{prefix}.ridge"][0])
+        g = tensors[f"{prefix}.g"].numpy()
+        if g.shape != (2 * self.taps + 1,):
+            raise ValueError(f"{prefix}.g: shape {tuple(g.shape)}, expected "
+                             f"({2 * self.taps + 1},)")
+        self.g = g

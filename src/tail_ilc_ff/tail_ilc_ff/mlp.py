@@ -11,6 +11,44 @@ import torch
 from torch import nn
 
 
+@dataclass
+class Standardizer:
+    """z = (x - mean) / std per column (std 0 -> 1), fitted on training data."""
+
+    mean: np.ndarray
+    std: np.ndarray
+
+    @classmethod
+    def fit(cls, X: np.ndarray) -> Standardizer:
+        std = X.std(axis=0)
+        return cls(X.mean(axis=0), np.where(std > 0, std, 1.0))
+
+    def apply(self, X: np.ndarray) -> np.ndarray:
+        return (X - self.mean) / self.std
+
+    def invert(self, Z: np.ndarray) -> np.ndarray:
+        return Z * self.std + self.mean
+
+    def tensors(self, prefix: str) -> dict[str, torch.Tensor]:
+        return {f"{prefix}.mean": torch.as_tensor(self.mean),
+                f"{prefix}.std": torch.as_tensor(self.std)}
+
+    @classmethod
+    def from_tensors(cls, tensors: dict[str, torch.Tensor], prefix: str) -> Standardizer:
+        return cls(tensors[f"{prefix}.mean"].numpy(), tensors[f"{prefix}.std"].numpy())
+
+
+def net_tensors(net: nn.Module, prefix: str) -> dict[str, torch.Tensor]:
+    """The net's parameters under ``<prefix>.<name>``."""
+    return {f"{prefix}.{k}": v for k, v in net.state_dict().items()}
+
+
+def load_net(net: nn.Module, tensors: dict[str, torch.Tensor], prefix: str) -> None:
+    """Load the parameters saved by ``net_tensors`` (strict: every one, nothing else)."""
+    head = f"{prefix}."
+    net.load_state_dict({k[len(head):]: v for k, v in tensors.items() if k.startswith(head)})
+
+
 def mlp(n_in: int, hidden: tuple[int, ...], n_out: int) -> nn.Sequential:
     """n_in -> hidden... (ReLU) -> n_out, PyTorch default initialization."""
     layers: list[nn.Module] = []

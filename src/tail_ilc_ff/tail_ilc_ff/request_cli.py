@@ -1,7 +1,10 @@
 """``ros2 run tail_ilc_ff request --displacement 0.12 --max-velocity 0.3 ... [--run]``:
-a user's request from the shell. Asks trajectory_server for the trajectory, the
-feedforward server for the signal, optionally mmpa_sim for a trial with it, and prints
-the result (CSV and PNG when asked)."""
+a user's request from the shell. Asks trajectory_server for the trajectory (of any
+duration; 0 = the shortest that holds the move), the feedforward server for the signal
+(by default the whole feedforward training measured best), optionally mmpa_sim for a
+trial with it, and prints the result (CSV and PNG when asked). ``--axis x,y`` moves both
+planar axes at once (a diagonal move): one reference and one feedforward per axis, one
+trial."""
 from __future__ import annotations
 
 import argparse
@@ -25,8 +28,11 @@ def parse_args(argv):
     p.add_argument("--max-jerk", type=float, default=375.0, help="[m/s^3]")
     p.add_argument("--max-snap", type=float, default=3.5e4, help="[m/s^4]")
     p.add_argument("--start-time", type=float, default=0.1, help="[s]")
-    p.add_argument("--axis", default="x")
-    p.add_argument("--policy", default="", help="default: the server's default_policy")
+    p.add_argument("--duration", type=float, default=0.0,
+                   help="trial length [s]; 0 = the shortest that holds the move (default)")
+    p.add_argument("--axis", default="x", help="x, y, ... or several at once: x,y")
+    p.add_argument("--policy", default="", help="default: the whole feedforward the "
+                   "training measured best (the server's default_policy)")
     p.add_argument("--run", action="store_true", help="run a trial on /mmpa_sim/run_trial")
     p.add_argument("--csv", default=None, help="write time, reference, feedforward[, error]")
     p.add_argument("--png", default=None, help="plot reference, feedforward[, error]")
@@ -50,66 +56,92 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def request(node, args) -> int:
-    gen = call_service(node, node.create_client(GenerateTrajectory, "/trajectory_server/generate"),
-                       GenerateTrajectory.Request(profile=MotionProfile(
-                           displacement=args.displacement, max_velocity=args.max_velocity,
-                           max_acceleration=args.max_acceleration, max_jerk=args.max_jerk,
-                           max_snap=args.max_snap), axis=args.axis, start_time=args.start_time),
-                       args.timeout)
-    if not gen.success:
-        print(f"trajectory refused: {gen.message}", file=sys.stderr)
+    axes = [a.strip() for a in args.axis.split(",") if a.strip()]
+    if not axes or len(set(axes)) != len(axes):
+        print(f"--axis {args.axis!r}: name each axis once (x, y or x,y)", file=sys.stderr)
         return 2
-    traj = gen.trajectory
-    ff = call_service(node, node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward"),
-                      GetFeedforward.Request(reference=traj, policy=args.policy), args.timeout)
-    if not ff.success:
-        print(f"feedforward refused: {ff.message}", file=sys.stderr)
-        return 2
-    force = from_float64_field(ff.feedforward.force)
-    print(f"trajectory {traj.id}: {len(traj.position)} samples, move {traj.move_time:.3f} s, "
-          f"scan window {traj.constant_velocity_start:.3f}-{traj.constant_velocity_end:.3f} s")
-    print(f"feedforward {ff.feedforward.policy}: peak {np.max(np.abs(force)):.4g} N, computed in "
-          f"{ff.compute_time * 1e3:.2f} ms; novelty {ff.novelty:.3g} "
-          f"({'in' if ff.in_distribution else 'OUT OF'} distribution)")
-    error = None
+    gen_client = node.create_client(GenerateTrajectory, "/trajectory_server/generate")
+    ff_client = node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
+    refs, answers = [], []
+    for axis in axes:
+        gen = call_service(node, gen_client, GenerateTrajectory.Request(
+            profile=MotionProfile(displacement=args.displacement, max_velocity=args.max_velocity,
+                                  max_acceleration=args.max_acceleration,
+                                  max_jerk=args.max_jerk, max_snap=args.max_snap),
+            axis=axis, start_time=args.start_time, duration=args.duration), args.timeout)
+        if not gen.success:
+            print(f"trajectory refused: {gen.message}", file=sys.stderr)
+            return 2
+        traj = gen.trajectory
+        ff = call_service(node, ff_client, GetFeedforward.Request(reference=traj,
+                                                                  policy=args.policy),
+                          args.timeout)
+        if not ff.success:
+            print(f"feedforward refused ({axis}): {ff.message}", file=sys.stderr)
+            return 2
+        force = from_float64_field(ff.feedforward.force)
+        print(f"trajectory {traj.id} ({axis}): {len(traj.position)} samples "
+              f"({len(traj.position) * traj.sample_time:.3f} s), move {traj.move_time:.3f} s, "
+              f"scan window {traj.constant_velocity_start:.3f}-{traj.constant_velocity_end:.3f} s")
+        print(f"feedforward {ff.feedforward.policy} ({axis}): peak {np.max(np.abs(force)):.4g} N, "
+              f"computed in {ff.compute_time * 1e3:.2f} ms; novelty {ff.novelty:.3g} "
+              f"({'in' if ff.in_distribution else 'OUT OF'} distribution)")
+        refs.append(traj)
+        answers.append(ff)
+    errors = None
     if args.run:
+        policy = "+".join(sorted({a.feedforward.policy for a in answers}))
         res = call_service(node, node.create_client(RunTrial, "/mmpa_sim/run_trial"),
-                           RunTrial.Request(references=[traj], feedforward=[ff.feedforward],
-                                            policy=ff.feedforward.policy), args.timeout)
+                           RunTrial.Request(references=refs,
+                                            feedforward=[a.feedforward for a in answers],
+                                            policy=policy), args.timeout)
         if not res.success:
             print(f"trial refused: {res.message}", file=sys.stderr)
             return 2
-        axis = res.result.axes[0]
-        error = from_float64_field(axis.error)
-        print(f"trial: peak error in the scan window {axis.peak_error_constant_velocity:.3e} m, "
-              f"rms {axis.rms_error_constant_velocity:.3e} m, overall peak {axis.peak_error:.3e} m")
-    t = np.arange(len(force)) * traj.sample_time
-    position = from_float64_field(traj.position)
+        errors = {}
+        for axis in res.result.axes:
+            errors[axis.axis] = from_float64_field(axis.error)
+            print(f"trial ({axis.axis}): peak error in the scan window "
+                  f"{axis.peak_error_constant_velocity:.3e} m, rms "
+                  f"{axis.rms_error_constant_velocity:.3e} m, overall peak "
+                  f"{axis.peak_error:.3e} m")
+    traj = refs[0]
+    t = np.arange(len(traj.position)) * traj.sample_time
+    cols, header = [t], ["time_s"]
+    for ref, ans in zip(refs, answers, strict=True):
+        cols += [from_float64_field(ref.position), from_float64_field(ans.feedforward.force)]
+        header += [f"position_{ref.axis}_m", f"feedforward_{ref.axis}_N"]
+        if errors is not None:
+            cols.append(errors[ref.axis])
+            header.append(f"error_{ref.axis}_m")
     if args.csv:
-        cols = [t, position, force] + ([error] if error is not None else [])
-        header = "time_s,position_m,feedforward_N" + (",error_m" if error is not None else "")
-        np.savetxt(args.csv, np.column_stack(cols), delimiter=",", header=header, comments="")
+        np.savetxt(args.csv, np.column_stack(cols), delimiter=",", header=",".join(header),
+                   comments="")
         print(f"wrote {args.csv}")
     if args.png:
-        plot(args.png, t, position, force, error, traj)
+        plot(args.png, t, refs, answers, errors)
         print(f"wrote {args.png}")
     return 0
 
 
-def plot(path, t, position, force, error, traj) -> None:
+def plot(path, t, refs, answers, errors) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    rows = 3 if error is not None else 2
+    rows = 3 if errors is not None else 2
     fig, ax = plt.subplots(rows, 1, figsize=(8, 2.4 * rows), sharex=True)
-    ax[0].plot(t, position)
+    for ref, ans in zip(refs, answers, strict=True):
+        ax[0].plot(t, from_float64_field(ref.position), label=ref.axis)
+        ax[1].plot(t, from_float64_field(ans.feedforward.force),
+                   label=f"{ref.axis}: {ans.feedforward.policy}")
+        if errors is not None:
+            ax[2].plot(t, errors[ref.axis] * 1e9, lw=0.7, label=ref.axis)
     ax[0].set_ylabel("reference [m]")
-    ax[1].plot(t, force)
     ax[1].set_ylabel("feedforward [N]")
-    if error is not None:
-        ax[2].plot(t, error * 1e9, lw=0.7)
-        ax[2].axvspan(traj.constant_velocity_start, traj.constant_velocity_end, alpha=0.15)
+    ax[1].legend(fontsize=7)
+    if errors is not None:
+        ax[2].axvspan(refs[0].constant_velocity_start, refs[0].constant_velocity_end, alpha=0.15)
         ax[2].set_ylabel("error [nm]")
     ax[-1].set_xlabel("time [s]")
     fig.tight_layout()

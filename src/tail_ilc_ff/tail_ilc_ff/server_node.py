@@ -1,8 +1,11 @@
 """``ros2 run tail_ilc_ff server --ros-args -p model:=models/NAME``: learned feedforward
 for a new reference over ``~/get_feedforward`` (GetFeedforward), every served signal on
 ``~/feedforward``, what was asked and answered on ``~/served`` (FeedforwardServed) and
-into the server's bag (parameter ``record``). Setting the ``model`` parameter reloads; a
-model that fails to load is refused and the old one kept."""
+into the server's bag (parameter ``record``). A request on an axis is served by that
+axis's model; with no policy named, by the whole feedforward its training measured best
+(``default_policy`` '' ), and ``feedforward.policy`` says what the signal is. Setting the
+``model`` parameter reloads; a model that fails to load is refused and the old one
+kept."""
 from __future__ import annotations
 
 import time
@@ -18,13 +21,15 @@ from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import ParamSpec, declare_parameters
 from tail_ilc_common.run_bag import RunBag, default_bag_dir
 from tail_ilc_common.threads import limit_compute_threads
-from tail_ilc_ff.model import FeedforwardModel, ModelError, load_model
+from tail_ilc_ff.model import FeedforwardModel, ModelError
+from tail_ilc_ff.model_set import ModelSet, load_models
 from tail_ilc_msgs.msg import FeedforwardServed, FeedforwardSignal
 from tail_ilc_msgs.srv import GetFeedforward
 
 PARAMS = {
     "model": ParamSpec("model directory; '' = none (requests are refused until set)"),
-    "default_policy": ParamSpec("policy of a request that leaves it empty"),
+    "default_policy": ParamSpec("policy of a request that leaves it empty; '' = the whole "
+                                "feedforward training measured best (per axis)"),
     "publish_feedforward": ParamSpec("publish every served signal on ~/feedforward"),
     "record": ParamSpec("record every request answered into a bag"),
     "record_dir": ParamSpec("the bag; '' = $TAIL_ILC_BAGS or bags/, then <UTC>_tail_ilc_ff"),
@@ -36,18 +41,19 @@ PARAMS = {
 
 def reference_signals(reference, model: FeedforwardModel) -> dict[str, np.ndarray]:
     """The reference's signals as (1, n) arrays; ValueError naming the field."""
-    n, ts = model.config["n_samples"], model.config["sample_time"]
-    if reference.axis != model.config["axis"]:
-        raise ValueError(f"reference.axis: {reference.axis!r}, the model is trained for axis "
-                         f"{model.config['axis']!r}")
+    ts = model.config["sample_time"]
     if not abs(reference.sample_time - ts) <= 1e-9 * ts:
         raise ValueError(f"reference.sample_time: {reference.sample_time!r} s, the model is "
                          f"trained at {ts} s")
+    n = len(reference.position)
+    if n < 2:
+        raise ValueError(f"reference.position: {n} samples, at least 2 are needed")
     out = {}
     for name in SIGNALS:
         values = from_float64_field(getattr(reference, name))
         if len(values) != n:
-            raise ValueError(f"reference.{name}: {len(values)} samples, the model needs {n}")
+            raise ValueError(f"reference.{name}: {len(values)} samples, reference.position "
+                             f"has {n}")
         if not np.all(np.isfinite(values)):
             raise ValueError(f"reference.{name}: non-finite value at sample "
                              f"{int(np.argmax(~np.isfinite(values)))}")
@@ -60,12 +66,9 @@ class FeedforwardServer(Node):
         super().__init__("tail_ilc_ff")
         values = declare_parameters(self, "tail_ilc_ff", "server.yaml", PARAMS)
         limit_compute_threads(int(values["compute_threads"]))
-        self.model: FeedforwardModel | None = None
+        self.models: ModelSet | None = None
         if values["model"]:
-            self.model = load_model(values["model"])
-            self.model.warm_up()
-            self.get_logger().info(f"model {values['model']}: policies "
-                                   f"{', '.join(self.model.policies)}")
+            self.models = self.load(values["model"])
         self.add_on_set_parameters_callback(self.on_parameters)
         qos = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE)
         self.signals = self.create_publisher(FeedforwardSignal, "~/feedforward", qos)
@@ -79,17 +82,25 @@ class FeedforwardServer(Node):
         self.create_service(GetFeedforward, "~/get_feedforward", self.on_request)
         self.get_logger().info(f"serving {self.get_fully_qualified_name()}/get_feedforward")
 
+    def load(self, path: str) -> ModelSet:
+        """Load and warm up a model directory; ModelError for anything wrong with it."""
+        models = load_models(path)
+        for model in models.models.values():
+            model.warm_up()
+        for axis, model in models.models.items():
+            self.get_logger().info(f"model {path}, axis {axis}: default {model.default_policy}"
+                                   f"; policies {', '.join(model.policies)}")
+        return models
+
     def on_parameters(self, parameters) -> SetParametersResult:
         for p in parameters:
             if p.name == "model":
                 try:
-                    model = load_model(p.value) if p.value else None
-                    if model is not None:
-                        model.warm_up()
+                    models = self.load(p.value) if p.value else None
                 except (ModelError, ValueError, RuntimeError) as exc:
                     self.get_logger().error(f"model not reloaded, keeping the old one: {exc}")
                     return SetParametersResult(successful=False, reason=str(exc))
-                self.model = model
+                self.models = models
                 self.get_logger().info(f"model reloaded from {p.value!r}")
         return SetParametersResult(successful=True)
 
@@ -98,7 +109,7 @@ class FeedforwardServer(Node):
         policy = request.policy or self.get_parameter("default_policy").value
         response = self.answer(request, response, policy)
         response.compute_time = time.perf_counter() - started
-        self.log_served(request, response, policy)
+        self.log_served(request, response, response.feedforward.policy or policy)
         return response
 
     def log_served(self, request, response, policy: str) -> None:
@@ -131,10 +142,12 @@ class FeedforwardServer(Node):
             self.bag = None
 
     def answer(self, request, response, policy: str):
-        model = self.model
+        models = self.models
         try:
-            if model is None:
+            if models is None:
                 raise ValueError("no model loaded: set the parameter model:=<model directory>")
+            model = models.for_axis(request.reference.axis)
+            policy = model.resolve(policy)
             signals = reference_signals(request.reference, model)
             force = model.predict(policy, signals)[0]
             novelty = float(model.novelty_score(signals)[0])

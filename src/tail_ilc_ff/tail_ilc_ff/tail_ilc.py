@@ -8,33 +8,31 @@ training mean and spread before and after pi_C.
 * ``tail_ilc_lin``: pi_C = a ridge-regression linear map between the latent spaces
   (closed form; exact for the linear part of the plant, where the converged ILC signal
   is a linear operator applied to r, paper eq. 5) plus the same MLP on the residual.
+
+Both map whole signals of the trained length n_d (the paper's main limitation). A
+shorter reference is served by holding it at rest (its last position) up to n_d and
+cutting the prediction back; a longer one is refused (``LengthError``).
 """
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 import numpy as np
 import torch
 
 from tail_ilc_ff.dpca import DPCA
-from tail_ilc_ff.mlp import TrainConfig, TrainLog, mlp, predict, train
+from tail_ilc_ff.mlp import (
+    Standardizer,
+    TrainConfig,
+    TrainLog,
+    load_net,
+    mlp,
+    net_tensors,
+    predict,
+    train,
+)
 
 
-@dataclass
-class Standardizer:
-    mean: np.ndarray
-    std: np.ndarray
-
-    @classmethod
-    def fit(cls, X: np.ndarray) -> Standardizer:
-        std = X.std(axis=0)
-        return cls(X.mean(axis=0), np.where(std > 0, std, 1.0))
-
-    def apply(self, X: np.ndarray) -> np.ndarray:
-        return (X - self.mean) / self.std
-
-    def invert(self, Z: np.ndarray) -> np.ndarray:
-        return Z * self.std + self.mean
+class LengthError(ValueError):
+    """A reference longer than the trained length of a whole-signal student."""
 
 
 def ridge(X: np.ndarray, Y: np.ndarray, alpha: float) -> np.ndarray:
@@ -61,6 +59,23 @@ class TailIlc:
         self.W = np.zeros((n_l_r + 1, n_l_f))
         self.residual_scale = 1.0
         self.norm_r = self.norm_f = None
+
+    @property
+    def n_samples(self) -> int:
+        """The trained length n_d [samples]."""
+        return int(self.dpca_r.basis.shape[0])
+
+    def held_to_length(self, references: np.ndarray) -> np.ndarray:
+        """References (n_t, n <= n_d) held at their last value up to n_d samples."""
+        references = np.atleast_2d(references)
+        n, n_d = references.shape[1], self.n_samples
+        if n > n_d:
+            raise LengthError(f"reference.position: {n} samples, this model's whole-signal "
+                              f"students serve at most their trained length {n_d}")
+        if n == n_d:
+            return references
+        tail = np.repeat(references[:, -1:], n_d - n, axis=1)
+        return np.concatenate([references, tail], axis=1)
 
     def latents(self, references: np.ndarray) -> np.ndarray:
         """Standardized r_l of references (n_t, n_d)."""
@@ -90,30 +105,34 @@ class TailIlc:
             Z = apply_ridge(self.W, X) + self.residual_scale * Z
         return self.norm_f.invert(Z)
 
-    def predict(self, references: np.ndarray) -> np.ndarray:
-        """f = T_D,f pi_C(T_E,r r) for references (n_t, n_d) -> (n_t, n_d). The decoder
-        runs in float32 (the net's output is float32 anyway): half the bytes of that
-        memory-bound product, a relative error of about 1e-7. The encoder stays float64:
-        latents of small variance are differences of large sums, and standardizing them
-        would amplify float32 rounding."""
-        return self.dpca_f.decode(self.predict_latent(references), np.float32)
+    def predict_signals(self, references: np.ndarray) -> np.ndarray:
+        """f = T_D,f pi_C(T_E,r r) for references (n_t, n <= n_d) -> (n_t, n). The
+        decoder runs in float32 (the net's output is float32 anyway): half the bytes of
+        that memory-bound product, a relative error of about 1e-7. The encoder stays
+        float64: latents of small variance are differences of large sums, and
+        standardizing them would amplify float32 rounding."""
+        n = np.atleast_2d(references).shape[1]
+        held = self.held_to_length(references)
+        return self.dpca_f.decode(self.predict_latent(held), np.float32)[:, :n]
+
+    def predict(self, signals: dict[str, np.ndarray]) -> np.ndarray:
+        """The student's interface: feedforward (n_t, n) from the reference signals."""
+        return self.predict_signals(signals["position"])
+
+    def spec(self) -> dict:
+        return {"hidden": list(self.hidden), "linear": self.linear,
+                "ridge_alpha": self.ridge_alpha}
 
     def tensors(self, prefix: str) -> dict[str, torch.Tensor]:
-        out = {f"{prefix}.net.{k}": v for k, v in self.net.state_dict().items()}
-        out[f"{prefix}.W"] = torch.as_tensor(self.W)
-        out[f"{prefix}.residual_scale"] = torch.tensor([self.residual_scale], dtype=torch.float64)
-        for name, norm in (("norm_r", self.norm_r), ("norm_f", self.norm_f)):
-            out[f"{prefix}.{name}.mean"] = torch.as_tensor(norm.mean)
-            out[f"{prefix}.{name}.std"] = torch.as_tensor(norm.std)
-        return out
+        return {**net_tensors(self.net, f"{prefix}.net"), f"{prefix}.W": torch.as_tensor(self.W),
+                f"{prefix}.residual_scale": torch.tensor([self.residual_scale],
+                                                         dtype=torch.float64),
+                **self.norm_r.tensors(f"{prefix}.norm_r"),
+                **self.norm_f.tensors(f"{prefix}.norm_f")}
 
     def load_tensors(self, tensors: dict[str, torch.Tensor], prefix: str) -> None:
-        state = {k[len(prefix) + 5:]: v for k, v in tensors.items()
-                 if k.startswith(f"{prefix}.net.")}
-        self.net.load_state_dict(state)
+        load_net(self.net, tensors, f"{prefix}.net")
         self.W = tensors[f"{prefix}.W"].numpy()
         self.residual_scale = float(tensors[f"{prefix}.residual_scale"][0])
-        self.norm_r = Standardizer(tensors[f"{prefix}.norm_r.mean"].numpy(),
-                                   tensors[f"{prefix}.norm_r.std"].numpy())
-        self.norm_f = Standardizer(tensors[f"{prefix}.norm_f.mean"].numpy(),
-                                   tensors[f"{prefix}.norm_f.std"].numpy())
+        self.norm_r = Standardizer.from_tensors(tensors, f"{prefix}.norm_r")
+        self.norm_f = Standardizer.from_tensors(tensors, f"{prefix}.norm_f")

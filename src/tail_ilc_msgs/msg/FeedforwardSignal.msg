@@ -5,4 +5,4 @@ string trajectory_id     # id of the Trajectory it belongs to
 string axis              # one of x y z rx ry rz
 float64 sample_time      # sampling period [s]
 float64[] force          # feedforward force [N] (x, y, z) or torque [N m] (rx, ry, rz)
-string policy            # ilc, tail_ilc, nn_ilc, mass, or a sum such as mass+tail_ilc
+string policy            # what the force is: ilc, mass, a student (basis_ff, nn_ilc, tail_ilc, ...), or a sum such as mass+basis_ff

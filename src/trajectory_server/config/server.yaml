@@ -1,9 +1,9 @@
 # Defaults of `ros2 run trajectory_server server` (override with --ros-args -p name:=value).
 trajectory_server:
   ros__parameters:
-    default_duration: 2.5            # [s] used when a request says duration = 0
+    settling_time: 0.2               # [s] at rest after the move when a request says duration = 0
     default_sample_time: 0.00012     # [s] used when a request says sample_time = 0
-    max_samples: 10000000            # cap on the length of one trajectory [samples]
+    max_samples: 10000000            # cap on the length of one trajectory [samples] (read-only)
     max_signals_per_request: 64      # cap on count when get_set is asked for signals
     class_config: ""                 # trajectory class file; "" = config/trajectory_class.yaml
     publish_setpoints: true          # publish every handed-out trajectory on ~/setpoints

@@ -17,3 +17,6 @@ grid:                        # linearly spaced, min and max included
 split:
   test_count: 42
   seed: 2303
+evaluation_sets:             # drawn uniformly inside the grid's bounds, off the grid
+  random:    {count: 40, seed: 4101}                          # the class's duration
+  durations: {count: 20, seed: 4102, durations: [1.5, 4.0]}   # other trial lengths [s]

@@ -89,8 +89,11 @@ def continuous_phase_durations(p: float, v: float, a: float, j: float, d: float
 
 
 def phase_timing(displacement: float, max_velocity: float, max_acceleration: float,
-                 max_jerk: float, max_snap: float, sample_time: float) -> PhaseTiming:
-    """Discrete-time phase lengths: each ti rounded up to samples, d lowered to meet p."""
+                 max_jerk: float, max_snap: float, sample_time: float,
+                 max_samples: int = 10**9) -> PhaseTiming:
+    """Discrete-time phase lengths: each ti rounded up to samples, d lowered to meet p.
+    A move longer than ``max_samples`` (or bounds so extreme that the timing is not a
+    finite number) is a ProfileError, before any rounding could overflow."""
     if not math.isfinite(displacement) or displacement == 0.0:
         raise ProfileError(f"profile.displacement must be finite and != 0, got {displacement!r}")
     for name, value in (("profile.max_velocity", max_velocity),
@@ -99,12 +102,25 @@ def phase_timing(displacement: float, max_velocity: float, max_acceleration: flo
                         ("sample_time", sample_time)):
         _require_positive(name, value)
     p = abs(displacement)
-    times = continuous_phase_durations(p, max_velocity, max_acceleration, max_jerk, max_snap)
+    try:
+        times = continuous_phase_durations(p, max_velocity, max_acceleration, max_jerk,
+                                           max_snap)
+    except (ZeroDivisionError, OverflowError, ValueError, np.linalg.LinAlgError) as exc:
+        raise ProfileError(f"profile: bounds {displacement!r}, {max_velocity!r}, "
+                           f"{max_acceleration!r}, {max_jerk!r}, {max_snap!r} give no finite "
+                           f"timing ({exc})") from exc
+    move = 8 * times[0] + 4 * times[1] + 2 * times[2] + times[3]
+    if not all(math.isfinite(t) and t >= 0 for t in times) or move / sample_time > max_samples:
+        raise ProfileError(f"profile: the move takes {move:.6g} s, more than max_samples = "
+                           f"{max_samples} samples of {sample_time:g} s")
     samples = [math.ceil(t / sample_time) for t in times]
     samples[0] = max(samples[0], 1)
     n1, n2, n3, n4 = samples
     t1, t2, t3, t4 = (n * sample_time for n in samples)
     snap = p / (t1 * (t1 + t2) * (2 * t1 + t2 + t3) * (4 * t1 + 2 * t2 + t3 + t4))
+    if not (math.isfinite(snap) and snap > 0):
+        raise ProfileError(f"profile: snap {snap!r} m/s^4 after rounding to samples of "
+                           f"{sample_time:g} s is not a finite positive number")
     return PhaseTiming((n1, n2, n3, n4), sample_time, snap)
 
 

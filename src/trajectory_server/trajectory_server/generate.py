@@ -1,14 +1,34 @@
-"""A whole setpoint Trajectory from a MotionProfile: validation, timing, sampling."""
+"""A whole setpoint Trajectory from a MotionProfile: validation, timing, sampling.
+
+The defaults (sample time, settling time, the sample cap) are those of the server's
+``config/server.yaml``, read from there: one place for each value.
+"""
 from __future__ import annotations
 
 import math
+from functools import lru_cache
+from pathlib import Path
 
+from tail_ilc_common.config import load_defaults
 from tail_ilc_common.trajectory import AXES, MotionProfile, Trajectory
 from trajectory_server.fourth_order import ProfileError, phase_timing, sample_profile
 
-DEFAULT_DURATION = 2.5          # [s], the paper's trial length
-DEFAULT_SAMPLE_TIME = 120e-6    # [s], 8.33 kHz: 2.5 s = 20833 samples
-DEFAULT_MAX_SAMPLES = 10_000_000
+SAMPLE_TIME_RANGE = (1e-7, 1.0)    # [s] accepted sample times
+
+
+def config_path(name: str) -> Path:
+    """config/<name> of the installed package (or of the source tree)."""
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        return Path(get_package_share_directory("trajectory_server")) / "config" / name
+    except (ImportError, LookupError, ValueError):
+        return Path(__file__).resolve().parents[1] / "config" / name
+
+
+@lru_cache(maxsize=1)
+def defaults() -> dict:
+    """The ros__parameters of config/server.yaml."""
+    return load_defaults(config_path("server.yaml"))
 
 
 def sample_count(duration: float, sample_time: float) -> int:
@@ -16,32 +36,48 @@ def sample_count(duration: float, sample_time: float) -> int:
     return int(math.floor(duration / sample_time + 1e-9))
 
 
-def generate_trajectory(profile: MotionProfile, *, axis: str = "x",
-                        duration: float = DEFAULT_DURATION,
-                        sample_time: float = DEFAULT_SAMPLE_TIME, start_time: float = 0.0,
-                        max_samples: int = DEFAULT_MAX_SAMPLES,
+def generate_trajectory(profile: MotionProfile, *, axis: str = "x", duration: float = 0.0,
+                        sample_time: float | None = None, start_time: float = 0.0,
+                        settling_time: float | None = None, max_samples: int | None = None,
                         trajectory_id: str = "") -> Trajectory:
-    """Sample the time-optimal 4th-order profile; raise ProfileError naming the bad field."""
+    """Sample the time-optimal 4th-order profile; raise ProfileError naming the bad field.
+
+    ``duration`` 0 gives the shortest trajectory that holds ``start_time``, the move and
+    ``settling_time`` at rest after it. Every bound is checked before any arithmetic that
+    it could overflow."""
+    d = defaults()
+    sample_time = float(d["default_sample_time"] if sample_time is None else sample_time)
+    settling_time = float(d["settling_time"] if settling_time is None else settling_time)
+    max_samples = int(d["max_samples"] if max_samples is None else max_samples)
     if axis not in AXES:
         raise ProfileError(f"axis must be one of {' '.join(AXES)}, got {axis!r}")
-    if not math.isfinite(sample_time) or sample_time <= 0.0:
-        raise ProfileError(f"sample_time must be finite and > 0 s, got {sample_time!r}")
-    if not math.isfinite(duration) or duration <= 0.0:
-        raise ProfileError(f"duration must be finite and > 0 s, got {duration!r}")
-    if not math.isfinite(start_time) or start_time < 0.0:
-        raise ProfileError(f"start_time must be finite and >= 0 s, got {start_time!r}")
-    n = sample_count(duration, sample_time)
+    lo, hi = SAMPLE_TIME_RANGE
+    if not (math.isfinite(sample_time) and lo <= sample_time <= hi):
+        raise ProfileError(f"sample_time must be within [{lo:g}, {hi:g}] s, got {sample_time!r}")
+    limit = max_samples * sample_time
+    for name, value in (("duration", duration), ("start_time", start_time),
+                        ("settling_time", settling_time)):
+        if not (math.isfinite(value) and 0.0 <= value <= limit):
+            raise ProfileError(f"{name} must be within [0, {limit:.6g}] s (max_samples = "
+                               f"{max_samples} samples of {sample_time:g} s), got {value!r}")
+    timing = phase_timing(*profile.as_tuple(), sample_time, max_samples=max_samples)
+    start_sample = int(round(start_time / sample_time))
+    if duration == 0.0:
+        n = start_sample + timing.move_samples + int(math.ceil(settling_time / sample_time
+                                                                - 1e-9)) + 1
+        what = "start_time + move time + settling_time"
+    else:
+        n = sample_count(duration, sample_time)
+        what = "duration / sample_time"
     if n > max_samples:
-        raise ProfileError(f"duration / sample_time = {n} samples exceeds the limit "
-                           f"max_samples = {max_samples}")
+        raise ProfileError(f"{what} = {n} samples exceeds the limit max_samples = {max_samples}")
     if n < 2:
         raise ProfileError(f"duration {duration} s holds fewer than 2 samples of {sample_time} s")
-    timing = phase_timing(*profile.as_tuple(), sample_time)
-    start_sample = int(round(start_time / sample_time))
     if start_sample + timing.move_samples > n - 1:
         raise ProfileError(
             f"move does not fit in duration: start_time {start_sample * sample_time:.6g} s + "
-            f"move time {timing.move_time:.6g} s > duration {(n - 1) * sample_time:.6g} s")
+            f"move time {timing.move_time:.6g} s > duration {(n - 1) * sample_time:.6g} s "
+            "(duration 0 = the shortest that fits)")
     signals = sample_profile(timing, profile.displacement, n, start_sample)
     n1, n2, n3, n4 = timing.samples
     cv_start = (start_sample + 4 * n1 + 2 * n2 + n3) * sample_time

@@ -12,6 +12,7 @@ from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
 from tail_ilc_common.conversions import profile_from_msg, profile_to_msg, trajectory_to_msg
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import ParamSpec, declare_parameters
+from tail_ilc_common.trajectory import AXES
 from tail_ilc_msgs.msg import Trajectory as TrajectoryMsg
 from tail_ilc_msgs.srv import GenerateTrajectory, GetTrajectorySet
 from trajectory_server.fourth_order import ProfileError
@@ -19,9 +20,10 @@ from trajectory_server.generate import generate_trajectory
 from trajectory_server.trajectory_class import TrajectoryClass
 
 PARAMS = {
-    "default_duration": ParamSpec("trajectory length [s] when a request says 0", 1e-3, 3600.0),
+    "settling_time": ParamSpec("rest after the move [s] when a request's duration is 0 (the "
+                               "shortest trajectory that holds the move)", 0.0, 3600.0),
     "default_sample_time": ParamSpec("sampling period [s] when a request says 0", 1e-7, 1.0),
-    "max_samples": ParamSpec("cap on the samples of one trajectory", 2, 10**9),
+    "max_samples": ParamSpec("cap on the samples of one trajectory", 2, 10**9, read_only=True),
     "max_signals_per_request": ParamSpec("cap on count for get_set with_signals", 1, 10000),
     "class_config": ParamSpec("trajectory class YAML; '' = the package's "
                               "config/trajectory_class.yaml", read_only=True),
@@ -56,12 +58,12 @@ class TrajectoryServer(Node):
             self.setpoints.publish(msg)
 
     def on_generate(self, request, response):
-        duration = request.duration or self.param("default_duration")
         sample_time = request.sample_time or self.param("default_sample_time")
         try:
             traj = generate_trajectory(
                 profile_from_msg(request.profile), axis=request.axis or "x",
-                duration=duration, sample_time=sample_time, start_time=request.start_time,
+                duration=request.duration, sample_time=sample_time,
+                start_time=request.start_time, settling_time=self.param("settling_time"),
                 max_samples=self.param("max_samples"),
                 trajectory_id=f"gen-{self.get_clock().now().nanoseconds:x}")
         except ProfileError as exc:
@@ -92,13 +94,18 @@ class TrajectoryServer(Node):
             response.message = (f"count {count} exceeds max_signals_per_request {cap} when "
                                 "with_signals is true; page with offset/count")
             return response
+        if request.axis and request.axis not in AXES:
+            response.success = False
+            response.message = f"axis: {request.axis!r} is not one of {' '.join(AXES)}"
+            return response
         page = members[request.offset:request.offset + count]
         response.ids = [m.id for m in page]
         response.profiles = [profile_to_msg(m.profile) for m in page]
         if request.with_signals:
             stamp = self.get_clock().now().to_msg()
-            response.trajectories = [trajectory_to_msg(self.trajectory_class.trajectory(m), stamp)
-                                     for m in page]
+            response.trajectories = [
+                trajectory_to_msg(self.trajectory_class.trajectory(m, request.axis or None), stamp)
+                for m in page]
             for msg in response.trajectories:
                 self.publish(msg)
         response.success, response.message = True, "ok"

@@ -1,7 +1,12 @@
-"""The trajectory class: a grid over the 5 profile parameters with a seeded train/test split.
+"""The trajectory class: a grid over the 5 profile parameters with a seeded train/test split,
+and evaluation sets drawn at random inside the grid's bounds (off the grid).
 
 Ids are stable for a given class file: ``train-0000``.. in grid order of the training
-members, ``test-0000``.. likewise; ``all`` lists train then test.
+members, ``test-0000``.. likewise; ``all`` lists train then test; an evaluation set
+``<name>-0000``.. in the order drawn. An evaluation set may give its members other
+trial durations than the class's (``durations``, used in turn); a drawn profile that
+does not fit its duration, or scans for less than ``min_constant_velocity``, is drawn
+again. Any member can be sampled on any axis.
 """
 from __future__ import annotations
 
@@ -24,6 +29,15 @@ SET_NAMES = ("train", "test", "all")
 class ClassMember:
     id: str
     profile: MotionProfile
+    duration: float | None = None   # [s]; None = the class's
+
+
+def _fits(profile: MotionProfile, sample_time: float, duration: float, start_time: float,
+          min_window: float) -> bool:
+    timing = phase_timing(*profile.as_tuple(), sample_time)
+    start = int(round(start_time / sample_time))
+    return (start + timing.move_samples <= sample_count(duration, sample_time) - 1
+            and timing.durations[3] >= min_window - 1e-12)
 
 
 class TrajectoryClass:
@@ -37,11 +51,16 @@ class TrajectoryClass:
             self.duration = float(config["duration"])
             self.start_time = float(config["start_time"])
             self.min_constant_velocity = float(config["min_constant_velocity"])
-            axes = [np.linspace(float(config["grid"][f]["min"]), float(config["grid"][f]["max"]),
-                                int(config["grid"][f]["count"])) for f in GRID_FIELDS]
+            bounds = [(float(config["grid"][f]["min"]), float(config["grid"][f]["max"]))
+                      for f in GRID_FIELDS]
+            axes = [np.linspace(lo, hi, int(config["grid"][f]["count"]))
+                    for (lo, hi), f in zip(bounds, GRID_FIELDS, strict=True)]
             test_count = int(config["split"]["test_count"])
             seed = int(config["split"]["seed"])
-        except (KeyError, TypeError, ValueError) as exc:
+            evaluation = {str(name): (int(e["count"]), int(e["seed"]),
+                                      [float(d) for d in e.get("durations", [self.duration])])
+                          for name, e in (config.get("evaluation_sets") or {}).items()}
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
             raise ValueError(f"{source}: malformed trajectory class ({exc!r})") from exc
         grid = [MotionProfile(*map(float, values)) for values in itertools.product(*axes)]
         if not 0 < test_count < len(grid):
@@ -55,7 +74,29 @@ class TrajectoryClass:
             "test": [ClassMember(f"test-{i:04d}", grid[g]) for i, g in enumerate(test_idx)],
         }
         self._sets["all"] = self._sets["train"] + self._sets["test"]
-        self._by_id = {m.id: m for m in self._sets["all"]}
+        for name, (count, set_seed, durations) in evaluation.items():
+            if name in self._sets or not name.isidentifier():
+                raise ValueError(f"{source}: evaluation set name {name!r} is taken or not a "
+                                 "plain name")
+            self._sets[name] = self._draw(name, count, set_seed, durations, bounds)
+        self._by_id = {m.id: m for members in self._sets.values() for m in members}
+
+    def _draw(self, name: str, count: int, seed: int, durations: list[float],
+              bounds: list[tuple[float, float]]) -> list[ClassMember]:
+        """``count`` profiles uniform inside ``bounds``, durations in turn; each fits."""
+        rng = np.random.default_rng(seed)
+        members: list[ClassMember] = []
+        for _ in range(1000 * max(count, 1)):
+            if len(members) == count:
+                return members
+            duration = durations[len(members) % len(durations)]
+            profile = MotionProfile(*(float(rng.uniform(lo, hi)) for lo, hi in bounds))
+            if _fits(profile, self.sample_time, duration, self.start_time,
+                     self.min_constant_velocity):
+                members.append(ClassMember(f"{name}-{len(members):04d}", profile,
+                                           None if duration == self.duration else duration))
+        raise ValueError(f"{self.source}: evaluation set {name!r}: no {count} profiles inside "
+                         f"the grid's bounds fit durations {durations} s")
 
     @classmethod
     def from_yaml(cls, path: str | Path) -> TrajectoryClass:
@@ -79,27 +120,26 @@ class TrajectoryClass:
             raise KeyError(f"unknown set name {name!r}; known sets: {', '.join(self._sets)}")
         return self._sets[name]
 
-    def trajectory(self, member: ClassMember | str) -> Trajectory:
-        """The sampled trajectory of a member (or of a member id)."""
+    def trajectory(self, member: ClassMember | str, axis: str | None = None) -> Trajectory:
+        """The sampled trajectory of a member (or of a member id), on ``axis`` (default
+        the class's)."""
         if isinstance(member, str):
             if member not in self._by_id:
                 raise KeyError(f"unknown trajectory id {member!r}")
             member = self._by_id[member]
-        return generate_trajectory(member.profile, axis=self.axis, duration=self.duration,
+        return generate_trajectory(member.profile, axis=axis or self.axis,
+                                   duration=member.duration or self.duration,
                                    sample_time=self.sample_time, start_time=self.start_time,
                                    trajectory_id=member.id)
 
     def validate(self) -> None:
         """Raise ProfileError unless every member fits and scans >= min_constant_velocity."""
-        n = sample_count(self.duration, self.sample_time)
-        start = int(round(self.start_time / self.sample_time))
-        for member in self._sets["all"]:
-            timing = phase_timing(*member.profile.as_tuple(), self.sample_time)
-            if start + timing.move_samples > n - 1:
-                raise ProfileError(f"{member.id} {member.profile}: move time "
-                                   f"{timing.move_time:.4f} s does not fit in the trial")
-            window = timing.durations[3]
-            if window < self.min_constant_velocity - 1e-12:
+        for member in self._by_id.values():
+            duration = member.duration or self.duration
+            if not _fits(member.profile, self.sample_time, duration, self.start_time,
+                         self.min_constant_velocity):
+                timing = phase_timing(*member.profile.as_tuple(), self.sample_time)
                 raise ProfileError(
-                    f"{member.id} {member.profile}: constant-velocity window {window:.4f} s "
+                    f"{member.id} {member.profile}: move time {timing.move_time:.4f} s in "
+                    f"{duration} s or constant-velocity window {timing.durations[3]:.4f} s "
                     f"< min_constant_velocity {self.min_constant_velocity} s")

@@ -1,0 +1,208 @@
+"""Every student behind one interface, and the one registry of students.
+
+A student maps reference signals to feedforward::
+
+    predict(signals: {position..snap: (n_t, n)}) -> (n_t, n) [N]
+    n_samples: int | None      # the length it serves at most (None: any length)
+    spec() -> dict             # what ``load`` needs to rebuild it (JSON, in model.json)
+    tensors(prefix) / load_tensors(tensors, prefix)
+
+A ``StudentKind`` says how to train one from the expert dataset (``fit(ctx)``) and how
+to rebuild it from its spec (``load(spec, dpca_r, n_l_r, dpca_f, n_l_f)``). The model,
+the trainer, the report and the demo read ``REGISTRY``; adding a student is a class, a
+kind here and its line in the registry. The order is the training order (nn_ilc_pos
+uses the pitch basis_ff found).
+"""
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+import torch
+
+from tail_ilc_ff.basis_ff import BasisFF, BasisSettings
+from tail_ilc_ff.dpca import DPCA
+from tail_ilc_ff.lti_ilc import LtiIlc
+from tail_ilc_ff.mlp import TrainConfig
+from tail_ilc_ff.nn_ilc import NnIlc
+from tail_ilc_ff.tail_ilc import TailIlc, apply_ridge, ridge
+
+
+class Student(Protocol):
+    n_samples: int | None
+
+    def predict(self, signals: dict[str, np.ndarray]) -> np.ndarray: ...
+    def spec(self) -> dict: ...
+    def tensors(self, prefix: str) -> dict[str, torch.Tensor]: ...
+    def load_tensors(self, tensors: dict[str, torch.Tensor], prefix: str) -> None: ...
+
+
+def eta(F: np.ndarray, F_hat: np.ndarray) -> float:
+    """Paper eq. 16: mean over trajectories of ||f_i - f_hat_i||_2 [N]."""
+    return float(np.mean(np.linalg.norm(np.asarray(F) - np.asarray(F_hat), axis=1)))
+
+
+@dataclass
+class FitContext:
+    """What every student's training may use."""
+
+    cfg: Any                               # TrainingConfig
+    settings: dict                         # model config: sample_time, delay_samples, q_*
+    signals: dict[str, np.ndarray]         # references of every record, (n_t, n_d) each
+    learned: np.ndarray                    # the expert's signals (n_t, n_d) [N]
+    fit: np.ndarray                        # indices the students fit on
+    val: np.ndarray                        # held-out indices (may be empty)
+    dpca_r: DPCA
+    n_l_r: int
+    dpca_f: DPCA
+    n_l_f: int
+    progress: Callable[[str, int], Callable | None] = lambda name, total: None
+    trained: dict = field(default_factory=dict)     # name -> student, so far
+    report: dict = field(default_factory=dict)      # curves, t_train_s, per student
+
+    @property
+    def sel(self) -> np.ndarray:
+        """Where choices are made: held-out trajectories, else the fit set."""
+        return self.val if len(self.val) else self.fit
+
+    def part(self, idx) -> tuple[dict[str, np.ndarray], np.ndarray]:
+        return {k: v[idx] for k, v in self.signals.items()}, self.learned[idx]
+
+    def held_out(self):
+        return self.part(self.val) if len(self.val) else None
+
+    def train_config(self, epochs: int, batch: int) -> TrainConfig:
+        return TrainConfig(epochs, batch, self.cfg.learning_rate, self.cfg.seed)
+
+    def log(self, name: str, seconds: float, curves=None, **extra) -> None:
+        self.report.setdefault("t_train_s", {})[name] = seconds
+        if curves is not None:
+            self.report.setdefault("curves", {})[name] = {"train": curves.train_loss,
+                                                          "val": curves.val_loss}
+        if extra:
+            self.report[name] = extra
+
+
+@dataclass(frozen=True)
+class StudentKind:
+    name: str
+    summary: str
+    fit: Callable[[FitContext], Student]
+    load: Callable[..., Student]       # (spec, dpca_r, n_l_r, dpca_f, n_l_f) -> Student
+
+
+# ---- the students' training ---------------------------------------------------------
+def _fit_tail(ctx: FitContext, name: str = "tail_ilc") -> TailIlc:
+    cfg = ctx.cfg
+    R, F = ctx.signals["position"], ctx.learned
+    tail = TailIlc(ctx.dpca_r, ctx.n_l_r, ctx.dpca_f, ctx.n_l_f, cfg.tail_hidden)
+    t0 = time.perf_counter()
+    log = tail.fit(R[ctx.fit], F[ctx.fit], ctx.train_config(cfg.tail_epochs, cfg.tail_batch),
+                   (R[ctx.val], F[ctx.val]) if len(ctx.val) else None,
+                   ctx.progress(name, cfg.tail_epochs))
+    ctx.log(name, time.perf_counter() - t0, log)
+    return tail
+
+
+def _fit_tail_lin(ctx: FitContext) -> TailIlc:
+    """Ridge map between the latent spaces (alpha chosen on held-out data), then the MLP
+    on its residual, kept only where it lowers the held-out eta."""
+    cfg, name = ctx.cfg, "tail_ilc_lin"
+    R, F, fit, sel = ctx.signals["position"], ctx.learned, ctx.fit, ctx.sel
+    lin = TailIlc(ctx.dpca_r, ctx.n_l_r, ctx.dpca_f, ctx.n_l_f, cfg.tail_hidden, linear=True)
+    t0 = time.perf_counter()
+    rl_fit, fl_fit = ctx.dpca_r.encode(R[fit], ctx.n_l_r), ctx.dpca_f.encode(F[fit], ctx.n_l_f)
+    mean_r, std_r = rl_fit.mean(0), np.where(rl_fit.std(0) > 0, rl_fit.std(0), 1.0)
+    mean_f, std_f = fl_fit.mean(0), np.where(fl_fit.std(0) > 0, fl_fit.std(0), 1.0)
+    Xf, Yf = (rl_fit - mean_r) / std_r, (fl_fit - mean_f) / std_f
+    Xv = (ctx.dpca_r.encode(R[sel], ctx.n_l_r) - mean_r) / std_r
+    scores = {alpha: eta(F[sel], ctx.dpca_f.decode(apply_ridge(ridge(Xf, Yf, alpha), Xv)
+                                                    * std_f + mean_f))
+              for alpha in cfg.ridge_alphas}
+    lin.ridge_alpha = min(scores, key=scores.get)
+    log = lin.fit(R[fit], F[fit], ctx.train_config(cfg.tail_epochs, cfg.tail_batch),
+                  (R[ctx.val], F[ctx.val]) if len(ctx.val) else None,
+                  ctx.progress(name, cfg.tail_epochs))
+    kept = {}
+    for scale in (0.0, 1.0):  # keep the residual MLP only if it helps on held-out data
+        lin.residual_scale = scale
+        kept[scale] = eta(F[sel], lin.predict_signals(R[sel]))
+    lin.residual_scale = min(kept, key=kept.get)
+    ctx.log(name, time.perf_counter() - t0, log, ridge_alpha=lin.ridge_alpha,
+            residual_mlp_kept=lin.residual_scale == 1.0,
+            val_eta_by_residual_scale={str(k): v for k, v in kept.items()})
+    return lin
+
+
+def _fit_lti(ctx: FitContext) -> LtiIlc:
+    t0 = time.perf_counter()
+    lti = LtiIlc(ctx.cfg.lti_taps, ctx.cfg.lti_ridge).fit(ctx.signals["velocity"][ctx.fit],
+                                                          ctx.learned[ctx.fit])
+    ctx.log("lti_ilc", time.perf_counter() - t0)
+    return lti
+
+
+def basis_settings(ctx: FitContext) -> BasisSettings:
+    cfg, s = ctx.cfg, ctx.settings
+    missing = [k for k in ("q_cutoff_hz", "q_order") if s.get(k) is None]
+    if missing:
+        raise ValueError(f"basis_ff: the dataset's manifest has no {', '.join(missing)} "
+                         "(the expert's Q, which the basis signals pass as its signal did)")
+    return BasisSettings(float(s["sample_time"]), int(s["delay_samples"]),
+                         float(s["q_cutoff_hz"]), int(s["q_order"]),
+                         pitch_min_m=float(cfg.basis_pitch_range_m[0]),
+                         pitch_max_m=float(cfg.basis_pitch_range_m[1]),
+                         max_harmonics=int(cfg.basis_max_harmonics),
+                         candidates=int(cfg.basis_candidates))
+
+
+def _fit_basis(ctx: FitContext) -> BasisFF:
+    t0 = time.perf_counter()
+    basis = BasisFF(basis_settings(ctx)).fit(*ctx.part(ctx.fit), ctx.held_out())
+    ctx.log("basis_ff", time.perf_counter() - t0, **basis.report)
+    return basis
+
+
+def _fit_nn(ctx: FitContext, name: str = "nn_ilc", positional: bool = False) -> NnIlc:
+    cfg = ctx.cfg
+    pitch, harmonics = None, 0
+    if positional:
+        basis = ctx.trained.get("basis_ff") or _fit_basis(ctx)
+        found = basis.report.get("candidates") or [{}]
+        pitch = basis.pitch_m or found[0].get("pitch_m")
+        harmonics = max(1, basis.harmonics) if pitch else 0
+    nn = NnIlc(cfg.nn_hidden, pitch, harmonics)
+    t0 = time.perf_counter()
+    log = nn.fit(*ctx.part(ctx.fit), ctx.train_config(cfg.nn_epochs, cfg.nn_batch),
+                 ctx.held_out(), ctx.progress(name, cfg.nn_epochs))
+    ctx.log(name, time.perf_counter() - t0, log)
+    return nn
+
+
+def _load_tail(linear: bool):
+    def load(spec, dpca_r, n_l_r, dpca_f, n_l_f) -> TailIlc:
+        return TailIlc(dpca_r, n_l_r, dpca_f, n_l_f, tuple(spec["hidden"]), linear=linear,
+                       ridge_alpha=float(spec["ridge_alpha"]))
+    return load
+
+
+REGISTRY: dict[str, StudentKind] = {k.name: k for k in (
+    StudentKind("tail_ilc", "TAIL-ILC (paper eq. 10): DPCA encoder, MLP in latent space, "
+                "DPCA decoder", _fit_tail, _load_tail(False)),
+    StudentKind("tail_ilc_lin", "TAIL-ILC with a ridge map between the latent spaces",
+                _fit_tail_lin, _load_tail(True)),
+    StudentKind("lti_ilc", "one non-causal LTI filter of the velocity setpoint",
+                _fit_lti, lambda spec, *_: LtiIlc.from_spec(spec)),
+    StudentKind("basis_ff", "basis functions (v, a, j, s) with position-periodic "
+                "coefficients, pitch found from the data", _fit_basis,
+                lambda spec, *_: BasisFF.from_spec(spec)),
+    StudentKind("nn_ilc", "NN-ILC (the paper's baseline): sample-wise MLP of (p, v, a, j)",
+                _fit_nn, lambda spec, *_: NnIlc.from_spec(spec)),
+    StudentKind("nn_ilc_pos", "NN-ILC given basis_ff's position features as well",
+                lambda ctx: _fit_nn(ctx, "nn_ilc_pos", positional=True),
+                lambda spec, *_: NnIlc.from_spec(spec)),
+)}
+STUDENTS: tuple[str, ...] = tuple(REGISTRY)
