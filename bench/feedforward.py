@@ -5,7 +5,8 @@
 Needs datasets/expert-train and datasets/expert-test (`make datasets`). Measures:
 T_train of TAIL-ILC at n_l = 618 (the paper's), 5000 epochs, 3 x 800 (target < 5 min;
 the paper took 20 min) with the fraction of this machine's fp32 matmul throughput it
-reaches; T_train of NN-ILC (target < 10 min; paper 2.5 h); T_predict of the full signal
+reaches; T_train of NN-ILC (target < 10 min; paper 2.5 h); T_train of basis_ff (target
+< 10 s) with the pitch it found; T_predict of the full signal
 for every policy (target < 5 ms); the /tail_ilc_ff/get_feedforward round trip for
 20833 samples, median and p99 over 500 calls (target p99 < 15 ms); server memory.
 """
@@ -18,15 +19,16 @@ from pathlib import Path
 
 import torch
 from benchlib import node_memory_mb, report, ros_session, summary_ms, timings
-from tail_ilc_ff.model import FeedforwardModel
-from tail_ilc_ff.train_cli import default_config_path
-from tail_ilc_ff.training import TrainingConfig, prediction_times, train_students
 
+from mmpa_sim.parameters import load_parameters
 from tail_ilc_common.conversions import trajectory_to_msg  # noqa: I001
 from tail_ilc_common.dataset import load_expert_dataset
 from tail_ilc_common.node_process import NodeProcess
 from tail_ilc_common.service_call import call_service
 from tail_ilc_common.trajectory import MotionProfile
+from tail_ilc_ff.model_set import save_models
+from tail_ilc_ff.train_cli import default_config_path, model_config
+from tail_ilc_ff.training import TrainingConfig, prediction_times, train_students
 from tail_ilc_msgs.srv import GetFeedforward
 from trajectory_server.generate import generate_trajectory
 
@@ -55,7 +57,7 @@ def bench_service(model_dir: Path, calls: int = 500) -> dict:
                                                        "-p", "publish_feedforward:=false"],
                              Path(tempfile.mkdtemp()) / "ff.log")
         ref = trajectory_to_msg(generate_trajectory(MotionProfile(0.2, 0.3, 7.5, 375.0, 3.5e4),
-                                                    start_time=0.1))
+                                                    start_time=0.1, duration=2.5))
         try:
             client = node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
             if not client.wait_for_service(timeout_sec=60):
@@ -86,28 +88,30 @@ def main() -> None:
     cfg = TrainingConfig.from_yaml(default_config_path(), tail_epochs=args.epochs,
                                    nn_epochs=args.nn_epochs, n_l=args.n_l,
                                    validation_fraction=0.0)
-    base = {"mode": train.manifest["mode"], "sample_time": 120e-6,
-            "n_samples": int(train.records[0].learned.shape[0]), "axis": "x", "mass": 8.0,
-            "delay_samples": 1}
+    base = model_config(train, "x", load_parameters(), "datasets/expert-train")
     gflops = matmul_gflops()
-    model, rep = train_students(train, cfg, base, which=("tail_ilc", "lti_ilc", "nn_ilc"))
+    model, rep = train_students(train, cfg, base,
+                                which=("tail_ilc", "lti_ilc", "basis_ff", "nn_ilc"))
     n_l = rep["n_l_r"]
     tail_flops = mlp_train_flops(n_l, cfg.tail_hidden, rep["n_l_f"], len(train.records),
                                  cfg.tail_epochs)
     t_tail, t_nn = rep["t_train_s"]["tail_ilc"], rep["t_train_s"]["nn_ilc"]
+    t_basis = rep["t_train_s"]["basis_ff"]
+    model.config["default_policy"] = "mass+tail_ilc"
     with tempfile.TemporaryDirectory() as tmp:
-        model: FeedforwardModel
-        model.save(Path(tmp) / "m")
+        save_models(Path(tmp) / "m", {"x": model})
         service = bench_service(Path(tmp) / "m")
     predict = prediction_times(model, train)
     results = {"n_l": n_l, "n_l_f": rep["n_l_f"], "epochs": cfg.tail_epochs,
                "train_trajectories": len(train.records), "T_train_tail_ilc_s": t_tail,
                "T_train_nn_ilc_s": t_nn, "nn_epochs": cfg.nn_epochs,
+               "T_train_basis_ff_s": t_basis, "basis_ff": rep["basis_ff"],
                "tail_train_tflop": tail_flops / 1e12,
                "tail_train_gflops_per_s": tail_flops / t_tail / 1e9,
                "matmul_2048_gflops_per_s": gflops,
                "fraction_of_matmul_throughput": tail_flops / t_tail / 1e9 / gflops,
                "T_predict": predict, **service}
+    pitch = rep["basis_ff"]["pitch_m"]
     rows = [
         (f"T_train TAIL-ILC (n_l {n_l}, {cfg.tail_epochs} epochs, 3x800)", f"{t_tail:.0f} s",
          "< 300 s", "yes" if t_tail < 300 else "NO"),
@@ -118,6 +122,9 @@ def main() -> None:
          f"{tail_flops / 1e9 / gflops:.0f} s ({tail_flops / 1e12:.0f} TFLOP)", "", ""),
         (f"T_train NN-ILC ({cfg.nn_epochs} epochs, batch {cfg.nn_batch})", f"{t_nn:.0f} s",
          "< 600 s", "yes" if t_nn < 600 else "NO"),
+        (f"T_train basis_ff (pitch found: {f'{pitch * 1e3:.3f} mm' if pitch else 'none'}, "
+         f"{rep['basis_ff']['harmonics']} harmonics)", f"{t_basis:.1f} s", "< 10 s",
+         "yes" if t_basis < 10 else "NO"),
     ]
     for name, t in predict.items():
         ms = t["full_signal_s"] * 1e3

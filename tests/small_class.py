@@ -5,12 +5,12 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+
 from ilc_expert.frequency_ilc import ILCSettings
 from ilc_expert.learning import Learner
 from ilc_expert.offline import core_trial_runner
 from mmpa_sim.closed_loop import ClosedLoopSimulator
 from mmpa_sim.parameters import load_parameters
-
 from tail_ilc_common.dataset import ExpertDatasetWriter, ExpertRecord
 from trajectory_server.trajectory_class import TrajectoryClass
 

@@ -25,17 +25,29 @@ def test_demo_smoke_preset_writes_the_report(tmp_path):
     assert ratios["ilc"]["to_ilc"] == 1.0
     assert ratios["mass+lti_ilc"]["median_m"] < ratios["mass"]["median_m"]
     assert max(numbers["novelty_out_of_class"].values()) > 1.0
+    # (a)-(d): the server's default beats mass feedforward in the sim on every held-out
+    # set: the test set, off the grid, other durations, the y axis
+    tracking = numbers["tracking"]
+    assert set(tracking) == {"test", "random", "durations", "test-y"}
+    for key, stats in tracking.items():
+        verdict = stats["default"]
+        assert verdict["policy"].startswith("mass+"), (key, verdict)
+        assert verdict["to_mass"] < 0.1, (key, verdict)
+    assert "(d) y axis" in report and "What the paper's e values measure" in report
+    assert "plant: " in report
     bags = tmp_path / "bags" / "pytest-smoke"
     served = read_topics(bags / "tail_ilc_ff")["/tail_ilc_ff/served"].count
-    assert served >= 6 * 9  # every test trajectory, every policy
+    assert served >= 6 * 8  # every test trajectory: the default and 7 applied policies
     # The graph's recorder may miss the first answers (discovery); the server's own bag
     # may not.
     assert 0.8 * served <= read_topics(bags / "graph")["/tail_ilc_ff/served"].count <= served
     # The model was trained from the expert run's bag, which holds the whole dataset.
-    config = json.loads((run / "model" / "model.json").read_text())["config"]
-    assert config["dataset"] == str(bags / "expert-train")
-    assert config["dataset_ids"] == len(load_expert_dataset(run / "datasets" / "train").ids)
-    for name in ("train", "test"):
+    for axis, name in (("x", "train"), ("y", "train-y")):
+        config = json.loads((run / "model" / axis / "model.json").read_text())["config"]
+        assert str(bags / "expert-train") in config["dataset"].split(",")
+        assert config["dataset_ids"] == len(load_expert_dataset(run / "datasets" / name).ids)
+        assert config["axis"] == axis
+    for name in ("train", "test", "train-y", "test-y", "random", "durations"):
         data = load_expert_dataset(run / "datasets" / name)
         topics = read_topics(bags / f"expert-{name}")
         assert topics["/ilc_expert/dataset"].count == len(data.records)

@@ -5,13 +5,13 @@ import math
 import numpy as np
 import pytest
 from conftest import ROOT
+
 from ilc_expert.certificate import convergence_certificate, convergence_curves
 from ilc_expert.frequency_ilc import FrequencyILC, ILCSettings
 from ilc_expert.learning import CertificateError, Learner
 from ilc_expert.offline import core_trial_runner
 from mmpa_sim.closed_loop import ClosedLoopSimulator
 from mmpa_sim.parameters import load_parameters
-
 from tail_ilc_common.metrics import error_metrics
 from trajectory_server.trajectory_class import TrajectoryClass
 
@@ -114,7 +114,6 @@ def test_bad_settings_and_modes(traj):
 def test_trial_seeds_depend_on_the_task_and_the_trial_only():
     """What makes a dataset independent of which sim ran which trajectory."""
     from ilc_expert.sim_client import SimTrialRunner
-
     from tail_ilc_common.seeds import derived_seed
     from tail_ilc_msgs.msg import Trajectory
 

@@ -5,12 +5,12 @@ import math
 import numpy as np
 import pytest
 from conftest import ROOT
-from mmpa_sim.feedforward import mass_feedforward
-from mmpa_sim.parameters import load_parameters
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 from ros_testing import call, spin_until
 
+from mmpa_sim.feedforward import mass_feedforward
+from mmpa_sim.parameters import load_parameters
 from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_to_msg
 from tail_ilc_common.trajectory import MotionProfile
 from tail_ilc_msgs.msg import FeedforwardSignal, TrialResult

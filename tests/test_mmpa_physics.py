@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 from conftest import ROOT
+
 from mmpa_sim.closed_loop import ClosedLoopSimulator
 from mmpa_sim.controller import design_controller
 from mmpa_sim.error_budget import MODEL_GAP, peak_cv_error, without_gap
@@ -10,7 +11,6 @@ from mmpa_sim.frequency_response import nominal_frf, nominal_margins, true_frf, 
 from mmpa_sim.parameters import load_parameters
 from mmpa_sim.plant import actuation_coupling, true_plant
 from mmpa_sim.stability import UnstableLoopError
-
 from tail_ilc_common.metrics import error_metrics
 from trajectory_server.trajectory_class import TrajectoryClass
 

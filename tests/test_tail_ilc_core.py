@@ -6,12 +6,12 @@ import json
 import numpy as np
 import pytest
 from small_class import CLASS
+
+from tail_ilc_common.dataset import load_expert_dataset
 from tail_ilc_ff.dpca import DPCA
 from tail_ilc_ff.model import ModelError
 from tail_ilc_ff.model_set import load_models
 from tail_ilc_ff.training import eta, signals_of
-
-from tail_ilc_common.dataset import load_expert_dataset
 
 
 def test_dpca_is_the_svd_and_reconstructs_exactly_at_full_rank():
@@ -167,6 +167,7 @@ def test_training_is_deterministic_for_a_seed(small_datasets):
     """The same seed gives the same nets (whatever torch's global RNG did before), another
     seed other nets."""
     import torch
+
     from tail_ilc_ff.mlp import TrainConfig
     from tail_ilc_ff.tail_ilc import TailIlc
 

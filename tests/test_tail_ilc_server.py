@@ -1,5 +1,6 @@
-"""``ros2 run tail_ilc_ff server`` over DDS: every policy, every bad input, no model,
-reload with a good and a corrupt model, 8 concurrent clients x 100 requests."""
+"""``ros2 run tail_ilc_ff server`` over DDS: every policy, the default, other lengths and
+axes, every bad input, no model, reload with a good and a corrupt model, 8 concurrent
+clients x 100 requests."""
 import math
 import shutil
 import time
@@ -11,10 +12,10 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.executors import SingleThreadedExecutor
 from ros_testing import call
 from small_class import CLASS
-from tail_ilc_ff.model import load_model
 
 from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_to_msg
 from tail_ilc_common.trajectory import MotionProfile
+from tail_ilc_ff.model_set import load_models
 from tail_ilc_msgs.srv import GetFeedforward
 from trajectory_server.generate import generate_trajectory
 
@@ -40,6 +41,10 @@ def set_model(node, path):
     return res.results[0]
 
 
+def load_model(path):
+    return load_models(path).for_axis("x")
+
+
 def test_every_policy_and_novelty(server, ros_node, small_model):
     proc, client = server
     model = load_model(small_model)
@@ -50,12 +55,24 @@ def test_every_policy_and_novelty(server, ros_node, small_model):
         force = from_float64_field(res.feedforward.force)
         signals = {k: from_float64_field(getattr(ref, k))[None] for k in
                    ("position", "velocity", "acceleration", "jerk", "snap")}
-        assert np.allclose(force, model.predict(policy, signals)[0])
+        # TAIL-ILC decodes in float32: the sums' order (the server's one BLAS thread,
+        # this process's several) moves the result by ~1e-7 of the signal's scale
+        expected = model.predict(policy, signals)[0]
+        assert np.allclose(force, expected, rtol=1e-6, atol=1e-6 * np.abs(expected).max())
         assert res.feedforward.policy == policy and 0 < res.compute_time < 1.0
-    res = call(ros_node, client, request(ref))
-    assert res.feedforward.policy == "tail_ilc" and res.in_distribution
+    res = call(ros_node, client, request(ref))  # no policy: the whole feedforward
+    assert res.success and res.in_distribution
+    assert res.feedforward.policy == model.default_policy == "mass+basis_ff"
+    # any length: the shortest trial of a new move, and a long one
+    for duration in (0.0, 3.3):
+        other = trajectory_to_msg(generate_trajectory(MotionProfile(0.17, 0.27, 6.0, 400.0,
+                                                                    4e4), start_time=0.1,
+                                                      duration=duration))
+        res = call(ros_node, client, request(other))
+        assert res.success, res.message
+        assert len(res.feedforward.force) == len(other.position)
     far = trajectory_to_msg(generate_trajectory(MotionProfile(0.2, 0.3, 7.5, 250.0, 2e4),
-                                                start_time=1.0))
+                                                start_time=1.0, duration=2.5))
     res = call(ros_node, client, request(far, "mass+lti_ilc"))
     assert res.success and not res.in_distribution and res.novelty > 1.0
     assert "unlike the training class" in res.message
@@ -65,15 +82,20 @@ def test_every_policy_and_novelty(server, ros_node, small_model):
 def test_bad_inputs_reload_and_no_model(server, ros_node, small_model, tmp_path, ros2_run):
     proc, client = server
     good = trajectory_to_msg(CLASS.trajectory("test-0001"))
-    short = trajectory_to_msg(generate_trajectory(MotionProfile(0.05, 0.3, 7.5, 250.0, 2e4),
-                                                  duration=1.0))
+    long = trajectory_to_msg(generate_trajectory(MotionProfile(0.05, 0.3, 7.5, 250.0, 2e4),
+                                                 duration=3.0))
+    y_axis = trajectory_to_msg(CLASS.trajectory("test-0001", "y"))
+    unequal = trajectory_to_msg(CLASS.trajectory("test-0001"))
+    unequal.snap = to_float64_array(from_float64_field(unequal.snap)[:-3])
     other_ts = trajectory_to_msg(CLASS.trajectory("test-0001"))
     other_ts.sample_time = 1e-4
     nan = trajectory_to_msg(CLASS.trajectory("test-0001"))
     vel = from_float64_field(nan.velocity)
     vel[3] = math.nan
     nan.velocity = to_float64_array(vel)
-    cases = [(request(short), "reference.position: 8333 samples"),
+    cases = [(request(long, "mass+tail_ilc"), "at most their trained length 20833"),
+             (request(y_axis), "reference.axis: 'y', this model serves axis x"),
+             (request(unequal), "reference.snap: 20830 samples"),
              (request(other_ts), "reference.sample_time"),
              (request(nan), "reference.velocity: non-finite"),
              (request(good, "magic"), "policy: unknown 'magic'"),
@@ -83,7 +105,7 @@ def test_bad_inputs_reload_and_no_model(server, ros_node, small_model, tmp_path,
         assert not res.success and needle in res.message, (needle, res.message)
     corrupt = tmp_path / "corrupt"
     shutil.copytree(small_model, corrupt)
-    (corrupt / "tensors.pt").write_bytes(b"garbage")
+    (corrupt / "x" / "tensors.pt").write_bytes(b"garbage")
     result = set_model(ros_node, corrupt)
     assert not result.successful and "checksum" in result.reason
     assert call(ros_node, client, request(good)).success  # the old model still serves

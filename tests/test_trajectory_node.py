@@ -37,11 +37,18 @@ def test_services_topic_and_clean_stop(server, ros_node):
     ros_node.create_subscription(Trajectory, "/trajectory_server/setpoints", seen.append,
                                  QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE))
     spin_until(ros_node, lambda: ros_node.count_publishers("/trajectory_server/setpoints") > 0)
-    res = generate(ros_node, gen, start_time=0.1)
+    res = generate(ros_node, gen, start_time=0.1, duration=2.5)
     assert res.success, res.message
     traj = res.trajectory
     pos = from_float64_field(traj.position)
     assert len(pos) == 20833 and traj.sample_time == pytest.approx(120e-6)
+    # duration 0: the shortest trajectory holding the start, the move and 0.2 s at rest
+    short = generate(ros_node, gen, start_time=0.1, profile={"displacement": 0.8})
+    assert short.success, short.message
+    n = len(short.trajectory.position)
+    assert n == round(0.1 / 120e-6) + round(short.trajectory.move_time / 120e-6) + \
+        round(0.2 / 120e-6) + 1
+    assert from_float64_field(short.trajectory.position)[-1] == 0.8
     assert pos[-1] == 0.2 and traj.constant_velocity_end - traj.constant_velocity_start >= 0.2
     assert spin_until(ros_node, lambda: len(seen) >= 1)
     assert seen[0].id == traj.id
@@ -57,6 +64,15 @@ def test_services_topic_and_clean_stop(server, ros_node):
     assert res.success and len(res.trajectories) == 3 and res.total == 660
     assert res.trajectories[2].id == "train-0002"
     assert len(res.trajectories[2].velocity) == 20833
+    res = call(ros_node, get_set, GetTrajectorySet.Request(name="test", count=2, axis="y",
+                                                           with_signals=True))
+    assert res.success and [t.axis for t in res.trajectories] == ["y", "y"]
+    for name, total in (("random", 40), ("durations", 20)):  # the evaluation sets
+        res = call(ros_node, get_set, GetTrajectorySet.Request(name=name, count=2,
+                                                               with_signals=True))
+        assert res.success and res.total == total and res.ids[0] == f"{name}-0000"
+    assert {len(t.position) for t in res.trajectories} == {round(1.5 / 120e-6),
+                                                           round(4.0 / 120e-6)}
     assert proc.stop() == 0, proc.output()
 
 
@@ -66,7 +82,12 @@ BAD_GENERATE = [
     ({"profile": {"max_jerk": math.inf}}, "profile.max_jerk"),
     ({"profile": {"max_snap": 0.0}}, "profile.max_snap"),
     ({"profile": {"displacement": 0.0}}, "profile.displacement"),
-    ({"profile": {"displacement": 3.0}}, "does not fit"),
+    ({"profile": {"displacement": 3.0}, "duration": 2.5}, "does not fit"),
+    ({"sample_time": 5e-324}, "sample_time must be within"),
+    ({"duration": 1.7e308}, "duration must be within"),
+    ({"start_time": 1.7e308}, "start_time must be within"),
+    ({"profile": {"max_snap": 5e-324}}, "profile"),
+    ({"profile": {"displacement": 5e-324}}, "profile"),
     ({"sample_time": -1e-4}, "sample_time"),
     ({"duration": -1.0}, "duration"),
     ({"duration": 1e4}, "max_samples = 10000000"),
@@ -79,6 +100,7 @@ BAD_SET = [
     ({"name": ""}, "unknown set name"),
     ({"name": "test", "offset": 42}, "offset 42 is past the end"),
     ({"name": "train", "count": 100, "with_signals": True}, "max_signals_per_request 64"),
+    ({"name": "train", "axis": "w", "with_signals": True}, "axis: 'w'"),
 ]
 
 

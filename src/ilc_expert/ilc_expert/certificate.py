@@ -8,10 +8,10 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from mmpa_sim.frequency_response import true_frf
-from mmpa_sim.parameters import MMPAParameters
 
 from ilc_expert.frequency_ilc import ILCSettings, learning_filter_response, q_magnitude
+from mmpa_sim.frequency_response import true_frf
+from mmpa_sim.parameters import MMPAParameters
 
 
 @dataclass(frozen=True)

@@ -9,13 +9,13 @@ import argparse
 import sys
 
 import numpy as np
-from mmpa_sim.closed_loop import ClosedLoopSimulator
-from mmpa_sim.parameters import load_parameters
 
 from ilc_expert.certificate import convergence_curves
 from ilc_expert.frequency_ilc import ILCSettings
 from ilc_expert.learning import Learner
 from ilc_expert.offline import core_trial_runner
+from mmpa_sim.closed_loop import ClosedLoopSimulator
+from mmpa_sim.parameters import load_parameters
 from tail_ilc_common.metrics import error_metrics
 
 

@@ -25,10 +25,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from mmpa_sim.controller import design_controller
-from mmpa_sim.parameters import MMPAParameters
 from scipy.signal import lfilter
 
+from mmpa_sim.controller import design_controller
+from mmpa_sim.parameters import MMPAParameters
 from tail_ilc_common.signals import ZeroPhaseFilter, q_filter, q_magnitude
 
 __all__ = ["FrequencyILC", "ILCSettings", "inverse_plant_response",

@@ -11,11 +11,11 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from mmpa_sim.feedforward import mass_feedforward
-from mmpa_sim.parameters import MMPAParameters
 
 from ilc_expert.certificate import Certificate, convergence_certificate
 from ilc_expert.frequency_ilc import FrequencyILC, ILCSettings
+from mmpa_sim.feedforward import mass_feedforward
+from mmpa_sim.parameters import MMPAParameters
 from tail_ilc_common.trajectory import AXES, Trajectory
 
 MODES = ("correction", "total")

@@ -3,9 +3,9 @@ quick studies (the node and build_dataset run the same ILC through the sim's ser
 from __future__ import annotations
 
 import numpy as np
-from mmpa_sim.closed_loop import ClosedLoopSimulator
 
 from ilc_expert.learning import TrialFailed, TrialOutcome
+from mmpa_sim.closed_loop import ClosedLoopSimulator
 from tail_ilc_common.metrics import error_metrics
 from tail_ilc_common.trajectory import Trajectory
 

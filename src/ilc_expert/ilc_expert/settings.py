@@ -1,9 +1,8 @@
 """The expert's ROS parameters: specs, and their translation into ILC settings."""
 from __future__ import annotations
 
-from mmpa_sim.parameters import MMPAParameters, load_parameters
-
 from ilc_expert.frequency_ilc import ILCSettings
+from mmpa_sim.parameters import MMPAParameters, load_parameters
 from tail_ilc_common.params import ParamSpec
 
 PARAMS = {

@@ -135,7 +135,23 @@ def default_config_path() -> Path:
 
 
 def load_parameters(path: str | Path | None = None, **overrides) -> MMPAParameters:
-    """The parameters of a params file (default: config/mmpa.yaml), with overrides."""
-    values = load_defaults(Path(path) if path else default_config_path())
+    """The parameters of config/mmpa.yaml, updated by those of a params file ``path``
+    (its one node section, any name: a plant file may set only what differs), then by
+    ``overrides``; validated."""
+    values = load_defaults(default_config_path())
+    if path:
+        values.update(load_defaults(Path(path)))
     values.update(overrides)
     return MMPAParameters.from_mapping(values)
+
+
+def write_parameters(params: MMPAParameters, path: str | Path, section: str = "/**") -> Path:
+    """A ROS params file of every parameter under ``section`` ("/**": every node, so a
+    sim renamed with __node:=... reads it too)."""
+    import yaml
+
+    values = {f.name: list(v) if isinstance(v := getattr(params, f.name), tuple) else v
+              for f in fields(params)}
+    path = Path(path)
+    path.write_text(yaml.safe_dump({section: {"ros__parameters": values}}, sort_keys=False))
+    return path

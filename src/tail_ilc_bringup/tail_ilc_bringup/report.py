@@ -13,7 +13,8 @@ import numpy as np
 PAPER = {"T_train": ("2.5 h", "20 min"), "T_predict per sample": ("0.005 s", "0.064 s"),
          "T_predict full signal": ("86 s", "0.064 s"), "e_train": ("0.0055 N", "0.0011 N"),
          "e_test": ("0.0013 N", "0.0064 N"), "e_peak tracking": ("1.3e-7 m", "8.3e-8 m")}
-STUDENTS = ("nn_ilc", "tail_ilc", "tail_ilc_lin", "lti_ilc")
+ERROR_MEASURES = {"eta_N": "eta (eq. 16) [N]", "rms_N": "per-sample rms [N]",
+                  "mean_square_N2": "mean square [N^2]"}
 
 
 def _plt():
@@ -24,26 +25,40 @@ def _plt():
 
 
 def table_ii(metrics: dict) -> str:
-    cols = [s for s in STUDENTS if s in metrics["e_train_N"]]
-    head = "| criterion | paper NN-ILC | paper TAIL-ILC | " + " | ".join(cols) + " |"
-    lines = [head, "|---|---|---|" + "---|" * len(cols)]
+    """Table II (paper beside this project's students)."""
+    from tail_ilc_ff.train_cli import table
+    return table(metrics, PAPER)
 
-    def key(s, table):
-        return s if s in table else f"mass+{s}"
 
-    rows = [("T_train", lambda s: f"{metrics['T_train_s'][s]:.1f} s"),
-            ("T_predict per sample",
-             lambda s: f"{metrics['T_predict'][s]['per_sample_s']:.1e} s"),
-            ("T_predict full signal",
-             lambda s: f"{metrics['T_predict'][s]['full_signal_s'] * 1e3:.2f} ms"),
-            ("e_train", lambda s: f"{metrics['e_train_N'][s]:.4g} N"),
-            ("e_test", lambda s: f"{metrics['e_test_N'][s]:.4g} N"),
-            ("e_peak tracking", lambda s: "{:.2e} m".format(
-                metrics["peak_tracking_train_m"][key(s, metrics["peak_tracking_train_m"])]))]
-    for label, fn in rows:
-        nn, tail = PAPER[label]
-        lines.append(f"| {label} | {nn} | {tail} | " + " | ".join(fn(s) for s in cols) + " |")
-    return "\n".join(lines)
+def error_measures(metrics: dict) -> tuple[str, dict]:
+    """e_train and e_test of every student as eta (eq. 16), per-sample rms and mean
+    square; and which of the three the paper's Table II values are: the mean distance in
+    decades between its four values (NN-ILC and TAIL-ILC, train and test) and ours."""
+    sets = [k for k in ("e_train", "e_test") if k in metrics]
+    students = list(metrics["e_train"])
+    lines = ["| measure of f - f_hat | " + " | ".join(students) + " |",
+             "|---|" + "---|" * len(students)]
+    for key, label in ERROR_MEASURES.items():
+        for name in sets:
+            values = [metrics[name][s][key] for s in students]
+            lines.append(f"| {name}: {label} | " + " | ".join(f"{v:.3g}" for v in values)
+                         + " |")
+    decades = {}
+    for key in ERROR_MEASURES:
+        pairs = [(metrics[name][ours][key], float(PAPER[name][col].split()[0]))
+                 for name in sets for col, ours in enumerate(("nn_ilc", "tail_ilc"))
+                 if ours in metrics[name]]
+        if pairs:
+            decades[key] = float(np.mean([abs(np.log10(a / b)) for a, b in pairs]))
+    if not decades:
+        return "\n".join(lines), {}
+    match = min(decades, key=decades.get)
+    text = ("Against the paper's four values (NN-ILC and TAIL-ILC, e_train and e_test), "
+            "the mean distance in decades of this run's nn_ilc and tail_ilc is "
+            + ", ".join(f"{d:.2f} as {ERROR_MEASURES[k]}" for k, d in decades.items())
+            + f": the paper's values are of the size of a {ERROR_MEASURES[match]}"
+            + (" (its \"N\" would be N^2)." if match == "mean_square_N2" else "."))
+    return "\n".join(lines) + "\n\n" + text, {"decades": decades, "paper_match": match}
 
 
 def figure5(path: Path, evaluation, r1: str, r2: str, sample_time: float) -> None:
@@ -51,8 +66,7 @@ def figure5(path: Path, evaluation, r1: str, r2: str, sample_time: float) -> Non
     fig, axes = plt.subplots(1, 2, figsize=(13, 4.2), sharey=True)
     # The applied feedforward of each approach (the students learned the correction on
     # top of mass feedforward): the sums, as in the paper's Figure 5.
-    order = ["mass", "mass+nn_ilc", "mass+tail_ilc", "mass+tail_ilc_lin", "mass+lti_ilc",
-             "ilc"]
+    order = [p for p in evaluation.errors if p != "ilc"] + ["ilc"]
     for ax, traj_id, title in ((axes[0], r1, "r1 (training)"), (axes[1], r2, "r2 (unseen)")):
         start, end = evaluation.windows[traj_id]
         for policy in order:
@@ -127,46 +141,61 @@ def novelty_plot(path: Path, inside: dict[str, float], outside: dict[str, float]
     plt.close(fig)
 
 
-def write_report(run_dir: Path, model_dir: Path, evaluation, train_ids, test_ids,
-                 histories, floor, outside: dict[str, float], preset: dict, notes: list[str],
-                 sample_time: float) -> Path:
-    metrics = json.loads((model_dir / "metrics.json").read_text())
-    recon = model_dir / "reconstruction.png"
+def write_report(run_dir: Path, model_dir: Path, evaluations: dict, histories, floor,
+                 outside: dict[str, float], notes: list[str], sample_time: float) -> Path:
+    """report.md, its figures and numbers.json from the model's metrics and the
+    evaluations (set key -> Evaluation: train, test, random, durations, test-y)."""
+    from tail_ilc_bringup.tracking import markdown, set_stats
+
+    metrics = json.loads((model_dir / "x" / "metrics.json").read_text())
+    recon = model_dir / "x" / "reconstruction.png"
     if recon.exists():
         (run_dir / "reconstruction.png").write_bytes(recon.read_bytes())
-    figure5(run_dir / "figure5.png", evaluation, train_ids[0], test_ids[0], sample_time)
-    ratios = distribution(run_dir / "test_distribution.png", evaluation.peaks, test_ids)
+    train, test = evaluations["train"], evaluations["test"]
+    figure5(run_dir / "figure5.png", _merged(train, test), train.ids[0], test.ids[0],
+            sample_time)
+    ratios = distribution(run_dir / "test_distribution.png", test.peaks, test.ids)
     convergence(run_dir / "ilc_convergence.png", histories, floor)
-    inside = {i: evaluation.novelty[i] for i in test_ids if i in evaluation.novelty}
-    novelty_plot(run_dir / "novelty.png", inside, outside)
-    train_med = {p: float(np.median([v[i] for i in train_ids if i in v]))
-                 for p, v in evaluation.peaks.items()}
-    numbers = {"preset": preset, "table_ii": metrics, "test_ratios": ratios,
-               "train_median_peak_m": train_med, "novelty_test": inside,
+    novelty_plot(run_dir / "novelty.png", dict(test.novelty), outside)
+    stats = {key: set_stats(evaluations[key].peaks, evaluations[key].default)
+             for key in ("test", "random", "durations", "test-y") if key in evaluations}
+    measures_md, measures = error_measures(metrics)
+    numbers = {"table_ii": metrics, "tracking": stats, "test_ratios": ratios,
+               "train_median_peak_m": set_stats(train.peaks, train.default)["policies"],
+               "error_measures": measures, "novelty_test": dict(test.novelty),
                "novelty_out_of_class": outside, "noise_floor_m": floor,
-               "peaks_m": evaluation.peaks}
+               "peaks_m": {k: e.peaks for k, e in evaluations.items()}}
     (run_dir / "numbers.json").write_text(json.dumps(numbers, indent=2))
     lines = ["# TAIL-ILC study report", "", *[f"- {n}" for n in notes], "",
+             "## Tracking: every policy through the sim, against the ILC re-learned on each "
+             "trajectory", "", "Peak error in the scanning window, every policy on a "
+             "trajectory with the same sensor noise. The default is what the feedforward "
+             "server answers when a request names no policy.", "", markdown(stats),
              "## Table II (x axis)", "", "Paper values beside this project's. e_train and "
              "e_test are eta (eq. 16) over "
              f"{metrics.get('eval_trajectories', 10)} random trajectories of each set; "
              "e_peak tracking is the mean peak error in the constant-velocity window of as "
-             "many training trajectories, run through the sim with mass feedforward plus "
-             "the student (correction mode).", "",
-             table_ii(metrics), "", "## Figure 5: tracking error during constant velocity",
-             "", "![figure 5](figure5.png)", "",
-             "## Test set: peak error per policy (median, and ratios)", "",
-             "| policy | median peak error [nm] | / re-learned ILC | / mass feedforward |",
-             "|---|---|---|---|"]
-    for p, r in sorted(ratios.items(), key=lambda kv: kv[1]["median_m"]):
-        lines.append(f"| {p} | {r['median_m'] * 1e9:.2f} | {r['to_ilc']:.2f} | "
-                     f"{r['to_mass']:.3f} |")
-    lines += ["", "![test distribution](test_distribution.png)", "",
-              "## ILC convergence", "", "![convergence](ilc_convergence.png)", "",
-              "## DPCA reconstruction", "", "![reconstruction](reconstruction.png)", "",
-              "## Novelty", "", "Test trajectories (in class) and out-of-class requests; "
-              "above 1 the server flags `in_distribution=false`.", "",
-              "![novelty](novelty.png)", ""]
+             "many trajectories, run through the sim with mass feedforward plus the student "
+             "(correction mode).", "", table_ii(metrics), "",
+             "### What the paper's e values measure", "", measures_md, "",
+             "## Figure 5: tracking error during constant velocity", "",
+             "![figure 5](figure5.png)", "",
+             "## Test set: distribution per policy", "",
+             "![test distribution](test_distribution.png)", "",
+             "## ILC convergence", "", "![convergence](ilc_convergence.png)", "",
+             "## DPCA reconstruction", "", "![reconstruction](reconstruction.png)", "",
+             "## Novelty", "", "Test trajectories (in class) and out-of-class requests; "
+             "above 1 the server flags `in_distribution=false`.", "",
+             "![novelty](novelty.png)", ""]
     path = run_dir / "report.md"
     path.write_text("\n".join(lines))
     return path
+
+
+def _merged(train, test):
+    """One Evaluation with the kept errors and the windows of both (for figure 5)."""
+    from tail_ilc_bringup.evaluate import Evaluation
+    return Evaluation(errors={p: {**train.errors.get(p, {}), **test.errors.get(p, {})}
+                              for p in [*train.errors, *(p for p in test.errors
+                                                         if p not in train.errors)]},
+                      windows={**train.windows, **test.windows})

@@ -15,9 +15,9 @@ import time
 from pathlib import Path
 
 import numpy as np
-from mmpa_sim.parameters import MMPAParameters, load_parameters
 from tqdm import tqdm
 
+from mmpa_sim.parameters import MMPAParameters, load_parameters
 from tail_ilc_common.dataset import ExpertDataset, load_expert_dataset
 from tail_ilc_common.trajectory import AXES
 from tail_ilc_ff.model import FeedforwardModel, ModelError

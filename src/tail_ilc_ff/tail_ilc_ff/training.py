@@ -15,9 +15,9 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+
 from mmpa_sim.closed_loop import ClosedLoopSimulator
 from mmpa_sim.parameters import MMPAParameters
-
 from tail_ilc_common.dataset import SIGNALS, ExpertDataset
 from tail_ilc_common.metrics import error_metrics
 from tail_ilc_common.threads import compute_threads

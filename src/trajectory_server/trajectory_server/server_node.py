@@ -76,6 +76,10 @@ class TrajectoryServer(Node):
         return response
 
     def on_get_set(self, request, response):
+        if request.axis and request.axis not in AXES:
+            response.success = False
+            response.message = f"axis: {request.axis!r} is not one of {' '.join(AXES)}"
+            return response
         try:
             members = self.trajectory_class.members(request.name)
         except KeyError as exc:
@@ -93,10 +97,6 @@ class TrajectoryServer(Node):
             response.success = False
             response.message = (f"count {count} exceeds max_signals_per_request {cap} when "
                                 "with_signals is true; page with offset/count")
-            return response
-        if request.axis and request.axis not in AXES:
-            response.success = False
-            response.message = f"axis: {request.axis!r} is not one of {' '.join(AXES)}"
             return response
         page = members[request.offset:request.offset + count]
         response.ids = [m.id for m in page]
