@@ -91,12 +91,21 @@ def small_datasets(tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
-def small_model(small_datasets, tmp_path_factory):
-    """A model trained on the small class with few epochs, and its directory."""
+def small_datasets_y(tmp_path_factory):
+    """(train, test) expert datasets of the small class on the y axis (fewer training
+    trajectories)."""
+    from small_class import build_small_class
+    return build_small_class(tmp_path_factory.mktemp("expert_y"), "y", every=31)
+
+
+@pytest.fixture(scope="session")
+def small_model(small_datasets, small_datasets_y, tmp_path_factory):
+    """A model of axes x and y trained on the small class with few epochs, its directory."""
     from tail_ilc_ff.train_cli import main as train_main
     out = tmp_path_factory.mktemp("models") / "small"
     code = train_main(["--dataset", str(small_datasets[0]), "--test-dataset",
-                       str(small_datasets[1]), "--output", str(out), "--epochs", "400",
-                       "--nn-epochs", "8", "--no-progress"])
+                       str(small_datasets[1]), "--dataset", str(small_datasets_y[0]),
+                       "--test-dataset", str(small_datasets_y[1]), "--output", str(out),
+                       "--epochs", "400", "--nn-epochs", "8", "--no-progress"])
     assert code == 0
     return out

@@ -84,7 +84,7 @@ def test_bad_inputs_reload_and_no_model(server, ros_node, small_model, tmp_path,
     good = trajectory_to_msg(CLASS.trajectory("test-0001"))
     long = trajectory_to_msg(generate_trajectory(MotionProfile(0.05, 0.3, 7.5, 250.0, 2e4),
                                                  duration=3.0))
-    y_axis = trajectory_to_msg(CLASS.trajectory("test-0001", "y"))
+    z_axis = trajectory_to_msg(CLASS.trajectory("test-0001", "z"))
     unequal = trajectory_to_msg(CLASS.trajectory("test-0001"))
     unequal.snap = to_float64_array(from_float64_field(unequal.snap)[:-3])
     other_ts = trajectory_to_msg(CLASS.trajectory("test-0001"))
@@ -94,7 +94,7 @@ def test_bad_inputs_reload_and_no_model(server, ros_node, small_model, tmp_path,
     vel[3] = math.nan
     nan.velocity = to_float64_array(vel)
     cases = [(request(long, "mass+tail_ilc"), "at most their trained length 20833"),
-             (request(y_axis), "reference.axis: 'y', this model serves axis x"),
+             (request(z_axis), "reference.axis: 'z', this model serves axis x, y"),
              (request(unequal), "reference.snap: 20830 samples"),
              (request(other_ts), "reference.sample_time"),
              (request(nan), "reference.velocity: non-finite"),

@@ -7,23 +7,25 @@ import numpy as np
 from ilc_expert.learning import TrialFailed, TrialOutcome
 from mmpa_sim.closed_loop import ClosedLoopSimulator
 from tail_ilc_common.metrics import error_metrics
-from tail_ilc_common.trajectory import Trajectory
+from tail_ilc_common.trajectory import AXES, Trajectory
 
 
 def core_trial_runner(sim: ClosedLoopSimulator, traj: Trajectory, seed_base: int = 0):
-    """A ``run_trial(applied, k)`` for ``Learner.learn`` on the x axis: trial k of
-    ``traj`` with the applied feedforward, sensor noise seeded with ``seed_base + k``."""
+    """A ``run_trial(applied, k)`` for ``Learner.learn`` on the trajectory's axis: trial
+    k of ``traj`` with the applied feedforward, sensor noise seeded with
+    ``seed_base + k``."""
     window = traj.constant_velocity_mask()
+    dof = AXES.index(traj.axis)
 
     def run(applied: dict[int, np.ndarray], k: int) -> TrialOutcome:
         r = np.zeros((6, traj.n_samples))
-        r[0] = traj.position
+        r[dof] = traj.position
         f = np.zeros_like(r)
-        f[0] = applied[0]
+        f[dof] = applied[dof]
         s = sim.run(r, f, seed_base + k)
         if s.diverged_at is not None:
             raise TrialFailed(f"diverged at sample {s.diverged_at}")
-        peak = error_metrics(s.error[0], window).peak_error_constant_velocity
-        return TrialOutcome({0: s.error[0]}, {0: peak})
+        peak = error_metrics(s.error[dof], window).peak_error_constant_velocity
+        return TrialOutcome({dof: s.error[dof]}, {dof: peak})
 
     return run

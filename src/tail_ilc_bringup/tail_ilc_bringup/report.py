@@ -80,8 +80,9 @@ def figure5(path: Path, evaluation, r1: str, r2: str, sample_time: float) -> Non
                     else policy)
         ax.set_title(f"{title}: {traj_id}")
         ax.set_xlabel("time [s]")
-        ax.grid(True, alpha=0.3)
-    axes[0].set_ylabel("tracking error in the scanning window [nm]")
+        ax.set_yscale("symlog", linthresh=2.0)  # linear within the noise, log beyond
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].set_ylabel("tracking error in the scanning window [nm]\n(symlog, linear below 2)")
     axes[1].legend(fontsize=7, ncol=2)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
