@@ -51,7 +51,7 @@ def mlp_train_flops(n_in: int, hidden, n_out: int, samples: int, epochs: int) ->
     return 6.0 * weights * samples * epochs
 
 
-def bench_service(model_dir: Path, calls: int = 500) -> dict:
+def bench_service(model_dir: Path, policy: str, calls: int = 500) -> dict:
     with ros_session("bench_ff") as node:
         server = NodeProcess("tail_ilc_ff", "server", ["--ros-args", "-p", f"model:={model_dir}",
                                                        "-p", "publish_feedforward:=false"],
@@ -62,7 +62,7 @@ def bench_service(model_dir: Path, calls: int = 500) -> dict:
             client = node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
             if not client.wait_for_service(timeout_sec=60):
                 raise RuntimeError("server did not come up:\n" + server.output())
-            req = GetFeedforward.Request(reference=ref, policy="mass+tail_ilc")
+            req = GetFeedforward.Request(reference=ref, policy=policy)
 
             def once():
                 res = call_service(node, client, req, timeout=20)
@@ -83,61 +83,73 @@ def main() -> None:
     parser.add_argument("--epochs", type=int, default=5000)
     parser.add_argument("--nn-epochs", type=int, default=60)
     parser.add_argument("--n-l", type=int, default=618)
+    parser.add_argument("--students", default="tail_ilc,lti_ilc,basis_ff,nn_ilc",
+                        help="which to train and time (results/feedforward.json for all "
+                        "four, results/feedforward-<students>.json for fewer)")
     args = parser.parse_args()
+    which = tuple(args.students.split(","))
     train = load_expert_dataset(ROOT / "datasets/expert-train")
     cfg = TrainingConfig.from_yaml(default_config_path(), tail_epochs=args.epochs,
                                    nn_epochs=args.nn_epochs, n_l=args.n_l,
                                    validation_fraction=0.0)
     base = model_config(train, "x", load_parameters(), "datasets/expert-train")
     gflops = matmul_gflops()
-    model, rep = train_students(train, cfg, base,
-                                which=("tail_ilc", "lti_ilc", "basis_ff", "nn_ilc"))
-    n_l = rep["n_l_r"]
-    tail_flops = mlp_train_flops(n_l, cfg.tail_hidden, rep["n_l_f"], len(train.records),
-                                 cfg.tail_epochs)
-    t_tail, t_nn = rep["t_train_s"]["tail_ilc"], rep["t_train_s"]["nn_ilc"]
-    t_basis = rep["t_train_s"]["basis_ff"]
-    model.config["default_policy"] = "mass+tail_ilc"
+    model, rep = train_students(train, cfg, base, which=which)
+    n_l, t_train = rep["n_l_r"], rep["t_train_s"]
+    served = "mass+tail_ilc" if "tail_ilc" in which else f"mass+{which[0]}"
+    model.config["default_policy"] = served
     with tempfile.TemporaryDirectory() as tmp:
         save_models(Path(tmp) / "m", {"x": model})
-        service = bench_service(Path(tmp) / "m")
+        service = bench_service(Path(tmp) / "m", served)
     predict = prediction_times(model, train)
-    results = {"n_l": n_l, "n_l_f": rep["n_l_f"], "epochs": cfg.tail_epochs,
-               "train_trajectories": len(train.records), "T_train_tail_ilc_s": t_tail,
-               "T_train_nn_ilc_s": t_nn, "nn_epochs": cfg.nn_epochs,
-               "T_train_basis_ff_s": t_basis, "basis_ff": rep["basis_ff"],
-               "tail_train_tflop": tail_flops / 1e12,
-               "tail_train_gflops_per_s": tail_flops / t_tail / 1e9,
-               "matmul_2048_gflops_per_s": gflops,
-               "fraction_of_matmul_throughput": tail_flops / t_tail / 1e9 / gflops,
-               "T_predict": predict, **service}
-    pitch = rep["basis_ff"]["pitch_m"]
-    rows = [
-        (f"T_train TAIL-ILC (n_l {n_l}, {cfg.tail_epochs} epochs, 3x800)", f"{t_tail:.0f} s",
-         "< 300 s", "yes" if t_tail < 300 else "NO"),
-        ("  its throughput / 2048^2 matmul", f"{results['tail_train_gflops_per_s']:.0f} / "
-         f"{gflops:.0f} GFLOP/s ({100 * results['fraction_of_matmul_throughput']:.0f} %)", "",
-         ""),
-        ("  its lower bound at 100 % of that matmul throughput",
-         f"{tail_flops / 1e9 / gflops:.0f} s ({tail_flops / 1e12:.0f} TFLOP)", "", ""),
-        (f"T_train NN-ILC ({cfg.nn_epochs} epochs, batch {cfg.nn_batch})", f"{t_nn:.0f} s",
-         "< 600 s", "yes" if t_nn < 600 else "NO"),
-        (f"T_train basis_ff (pitch found: {f'{pitch * 1e3:.3f} mm' if pitch else 'none'}, "
-         f"{rep['basis_ff']['harmonics']} harmonics)", f"{t_basis:.1f} s", "< 10 s",
-         "yes" if t_basis < 10 else "NO"),
-    ]
+    results = {"students": list(which), "n_l": n_l, "n_l_f": rep["n_l_f"],
+               "epochs": cfg.tail_epochs, "nn_epochs": cfg.nn_epochs,
+               "train_trajectories": len(train.records), "T_predict": predict,
+               "served_policy": served, **service,
+               **{f"T_train_{k}_s": v for k, v in t_train.items()}}
+    rows = []
+    if "tail_ilc" in which:
+        t_tail = t_train["tail_ilc"]
+        tail_flops = mlp_train_flops(n_l, cfg.tail_hidden, rep["n_l_f"], len(train.records),
+                                     cfg.tail_epochs)
+        results.update(tail_train_tflop=tail_flops / 1e12,
+                       tail_train_gflops_per_s=tail_flops / t_tail / 1e9,
+                       matmul_2048_gflops_per_s=gflops,
+                       fraction_of_matmul_throughput=tail_flops / t_tail / 1e9 / gflops)
+        rows += [
+            (f"T_train TAIL-ILC (n_l {n_l}, {cfg.tail_epochs} epochs, 3x800)",
+             f"{t_tail:.0f} s", "< 300 s", "yes" if t_tail < 300 else "NO"),
+            ("  its throughput / 2048^2 matmul", f"{results['tail_train_gflops_per_s']:.0f} / "
+             f"{gflops:.0f} GFLOP/s ({100 * results['fraction_of_matmul_throughput']:.0f} %)",
+             "", ""),
+            ("  its lower bound at 100 % of that matmul throughput",
+             f"{tail_flops / 1e9 / gflops:.0f} s ({tail_flops / 1e12:.0f} TFLOP)", "", "")]
+    if "nn_ilc" in which:
+        rows.append((f"T_train NN-ILC ({cfg.nn_epochs} epochs, batch {cfg.nn_batch})",
+                     f"{t_train['nn_ilc']:.0f} s", "< 600 s",
+                     "yes" if t_train["nn_ilc"] < 600 else "NO"))
+    if "basis_ff" in which:
+        basis = rep["basis_ff"]
+        results["basis_ff"] = basis
+        pitch = f"{basis['pitch_m'] * 1e3:.3f} mm" if basis["pitch_m"] else "none"
+        rows.append((f"T_train basis_ff (pitch found: {pitch}, {basis['harmonics']} "
+                     f"harmonics, {basis['fit_samples']} samples)",
+                     f"{t_train['basis_ff']:.1f} s", "< 10 s",
+                     "yes" if t_train["basis_ff"] < 10 else "NO"))
     for name, t in predict.items():
         ms = t["full_signal_s"] * 1e3
         rows.append((f"T_predict full signal, {name}", f"{ms:.2f} ms", "< 5 ms",
                      "yes" if ms < 5 else "NO"))
     rtt = service["round_trip"]
-    rows += [("get_feedforward round trip median", f"{rtt['median_ms']:.1f} ms", "", ""),
+    rows += [(f"get_feedforward round trip median ({served})", f"{rtt['median_ms']:.1f} ms",
+              "", ""),
              ("get_feedforward round trip p99 (500)", f"{rtt['p99_ms']:.1f} ms", "< 15 ms",
               "yes" if rtt["p99_ms"] < 15 else "NO"),
              ("server peak memory before / after 500 calls",
               f"{service['server_peak_rss_mb_start']:.0f} / "
               f"{service['server_peak_rss_mb_end']:.0f} MB", "", "")]
-    report("feedforward", results, rows)
+    full = set(which) == {"tail_ilc", "lti_ilc", "basis_ff", "nn_ilc"}
+    report("feedforward" if full else f"feedforward-{'-'.join(which)}", results, rows)
 
 
 if __name__ == "__main__":
