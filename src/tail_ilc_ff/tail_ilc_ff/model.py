@@ -136,9 +136,49 @@ class FeedforwardModel:
             (directory / "metrics.json").write_text(json.dumps(self.metrics, indent=2))
 
 
+def check_config(c) -> dict:
+    """The config of a model.json, each field of the type and range it must have
+    (ValueError naming it): a hand-edited or foreign file is refused, never half-used."""
+    import math
+
+    from tail_ilc_common.trajectory import AXES
+
+    if not isinstance(c, dict):
+        raise ValueError(f"config: a mapping, got {type(c).__name__}")
+
+    def need(name, ok, what):
+        if name not in c or not ok(c[name]):
+            raise ValueError(f"config.{name}: {c.get(name)!r}, must be {what}")
+
+    def number(lo, hi, integer=False):
+        def ok(v):
+            if isinstance(v, bool) or not isinstance(v, int if integer else (int, float)):
+                return False
+            return math.isfinite(v) and lo <= v <= hi
+        return ok
+
+    need("axis", lambda v: v in AXES, f"one of {' '.join(AXES)}")
+    need("mode", lambda v: v in ("correction", "total"), "correction or total")
+    need("sample_time", number(1e-7, 1.0), "a number in [1e-7, 1] s")
+    need("n_samples", number(2, 10**8, integer=True), "an integer in [2, 1e8]")
+    need("mass", number(1e-6, 1e6), "a number in [1e-6, 1e6] kg (or kg m^2)")
+    need("delay_samples", number(0, 10, integer=True), "an integer in 0..10")
+    for name in ("n_l_r", "n_l_f"):
+        need(name, number(1, 10**6, integer=True), "an integer >= 1")
+    need("students", lambda v: isinstance(v, list) and all(x in REGISTRY for x in v),
+         f"a list of {', '.join(REGISTRY)}")
+    need("student_specs", lambda v: isinstance(v, dict) and all(
+        isinstance(v.get(x), dict) for x in c["students"]), "a spec per student")
+    return c
+
+
 def read_model(directory: str | Path) -> FeedforwardModel:
     """Load a model directory; anything missing, corrupt or foreign is a ModelError."""
     directory = Path(directory)
+    for name in ("model.json", "tensors.pt"):  # a FIFO or device would block the reader
+        if not (directory / name).is_file():
+            raise ModelError(f"{directory}: no regular file {name} (cannot read model.json "
+                             "and its tensors)")
     try:
         doc = json.loads((directory / "model.json").read_text())
     except (OSError, ValueError) as exc:
@@ -157,13 +197,11 @@ def read_model(directory: str | Path) -> FeedforwardModel:
     except Exception as exc:  # torch raises many types for corrupt files
         raise ModelError(f"{path}: cannot load tensors ({exc})") from exc
     try:
-        c = doc["config"]
+        c = check_config(doc.get("config"))
         dpca_r = DPCA.from_basis(tensors["dpca_r.basis"].numpy(), tensors["dpca_r.sv"].numpy())
         dpca_f = DPCA.from_basis(tensors["dpca_f.basis"].numpy(), tensors["dpca_f.sv"].numpy())
         students = {}
         for name in c["students"]:
-            if name not in REGISTRY:
-                raise ValueError(f"unknown student {name!r}")
             student = REGISTRY[name].load(c["student_specs"][name], dpca_r, c["n_l_r"],
                                           dpca_f, c["n_l_f"])
             student.load_tensors(tensors, name)

@@ -47,6 +47,8 @@ def load_models(directory: str | Path) -> ModelSet:
         model = read_model(directory)
         return ModelSet({model.config["axis"]: model})
     try:
+        if not (directory / INDEX).is_file():  # a FIFO or device would block the reader
+            raise OSError(f"no regular file {INDEX}")
         index = json.loads((directory / INDEX).read_text())
         axes = list(index["axes"])
     except (OSError, ValueError, KeyError, TypeError) as exc:
