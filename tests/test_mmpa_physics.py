@@ -170,3 +170,31 @@ def test_compute_threads_limit_the_kernel_pool_and_are_validated():
     assert PARAMS.compute_threads == 1
     with pytest.raises(ValueError, match="compute_threads"):
         PARAMS.replace(compute_threads=-1)
+
+
+def test_controller_is_python_control_and_the_notch_buys_margin_at_the_mode():
+    """The controller is the Tustin PID + lowpass of python-control, |L| = 1 at the
+    crossover; the 720 Hz mode leaves little gain margin in x (|L| 0.86), a notch there
+    (configured, off by default) lifts it above 15 dB for a few degrees of phase."""
+    import control as ct
+
+    from mmpa_sim.controller import controller_tf, delay, evaluate, nominal_plant_discrete
+    from mmpa_sim.frequency_response import margin_grid, mode_gain, true_loops
+
+    K = design_controller(PARAMS).loops[0]
+    assert isinstance(K, ct.TransferFunction) and K.dt == PARAMS.sample_time
+    loop = nominal_plant_discrete(PARAMS, 0) * delay(PARAMS) * K
+    assert abs(complex(evaluate(loop, PARAMS.crossover[0], PARAMS.sample_time))) == \
+        pytest.approx(1.0, rel=1e-9)
+    freqs = margin_grid(PARAMS)
+    plain = mode_gain(true_loops(PARAMS, freqs)[0], freqs, 720.0)
+    notched = PARAMS.replace(notch=True)
+    with_notch = mode_gain(true_loops(notched, freqs)[0], freqs, 720.0)
+    assert 0.7 < plain < 1.0 and with_notch < plain / 5
+    m0, m1 = true_margins(PARAMS)[0], true_margins(notched)[0]
+    assert m0.phase_margin_deg - 6 < m1.phase_margin_deg < m0.phase_margin_deg
+    assert len(controller_tf(notched, 0).den[0][0]) == len(K.den[0][0]) + 2
+    # the notched controller closes the loop and simulates
+    sim = ClosedLoopSimulator(notched)
+    assert sim.controller.A.shape == (6, 5, 5)
+    assert np.all(np.isfinite(sim.run(np.zeros((6, 2000)), None, 1).error))

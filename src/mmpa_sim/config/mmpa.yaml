@@ -33,6 +33,10 @@ mmpa_sim:
     derivative_ratio: 3.0           # crossover / derivative (lead) corner [-]
     lowpass_ratio: 5.0              # lowpass corner / crossover [-]
     lowpass_damping: 0.5            # lowpass relative damping [-]
+    notch: false                    # notches at notch_frequencies in every DOF's controller
+    notch_frequencies: [720.0]      # [Hz] the flexible modes to notch (from an FRF measurement)
+    notch_depth: 0.1                # |N| at the notch frequency [-] (0.1 = -20 dB)
+    notch_width: 0.2                # relative damping of the notch's poles [-] (its width)
     # --- the node ---
     divergence_limit: 0.001         # a trial whose |error| exceeds this is stopped [m | rad]
     max_samples: 200000             # cap on the samples of one trial

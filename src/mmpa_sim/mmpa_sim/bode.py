@@ -9,9 +9,11 @@ import numpy as np
 
 from mmpa_sim.frequency_response import (
     margin_grid,
+    mode_gain,
     nominal_frf,
     nominal_margins,
     true_frf,
+    true_loops,
     true_margins,
 )
 from mmpa_sim.parameters import load_parameters
@@ -39,6 +41,29 @@ def model_table(params) -> str:
     lines.append(f"Flexible modes: {modes}; commutation error ε = {params.commutation_eps:g} "
                  f"at pitch {params.magnet_pitch * 1e3:g} mm; delay {params.delay_samples} "
                  f"sample(s) of {params.sample_time * 1e6:g} µs.")
+    return "\n".join(lines)
+
+
+def notch_table(params) -> str:
+    """The true loops' margins without and with the notches of ``notch_frequencies``,
+    and 1 / max |L| near each flexible mode (the gain margin the mode leaves)."""
+    freqs = margin_grid(params)
+    modes = list(params.mode_frequencies)
+    lines = ["| DOF | controller | crossover [Hz] | phase margin [deg] | modulus margin | "
+             "gain margin above crossover | " + " | ".join(f"margin at the {f:.0f} Hz mode"
+                                                           for f in modes) + " |",
+             "|---|---|---|---|---|---|" + "---|" * len(modes)]
+    for label, variant in (("no notch", params.replace(notch=False)),
+                           (f"notch at {', '.join(f'{f:g}' for f in params.notch_frequencies)}"
+                            f" Hz (depth {params.notch_depth:g}, width "
+                            f"{params.notch_width:g})", params.replace(notch=True))):
+        loops = true_loops(variant, freqs)
+        for i, m in enumerate(true_margins(variant)[:2]):
+            gains = [20 * np.log10(1 / mode_gain(loops[i], freqs, f)) for f in modes]
+            lines.append(f"| {AXES[i]} | {label} | {m.crossover_hz:.1f} | "
+                         f"{m.phase_margin_deg:.1f} | {m.modulus_margin:.2f} | "
+                         f"{20 * np.log10(m.gain_margin):.1f} dB | "
+                         + " | ".join(f"{g:.1f} dB" for g in gains) + " |")
     return "\n".join(lines)
 
 
@@ -91,6 +116,9 @@ def main(argv: list[str] | None = None) -> int:
     params = load_parameters(args.config)
     plot(params, axes, args.output)
     print(model_table(params))
+    print("\nThe true plant's loops without and with the notch (`notch` in config/mmpa.yaml, "
+          f"now {'on' if params.notch else 'off'}):\n")
+    print(notch_table(params))
     print(f"\nwrote {args.output}")
     return 0
 

@@ -23,7 +23,7 @@ import numpy as np
 
 from mmpa_sim.controller import DiscreteController, design_controller
 from mmpa_sim.parameters import N_DOF, MMPAParameters
-from mmpa_sim.plant import StateSpace, true_plant
+from mmpa_sim.plant import true_plant_discrete
 from mmpa_sim.stability import check_closed_loop_stable
 
 
@@ -109,7 +109,7 @@ class ClosedLoopSimulator:
     def __init__(self, params: MMPAParameters):
         self.params = params
         self.controller: DiscreteController = design_controller(params)
-        self.plant: StateSpace = true_plant(params).discretize(params.sample_time)
+        self.plant = true_plant_discrete(params)   # python-control StateSpace, dt = Ts
         check_closed_loop_stable(self.plant, self.controller, params.delay_samples)
         self._noise_rms = np.array(params.noise_rms)
 
@@ -120,7 +120,8 @@ class ClosedLoopSimulator:
 
     def _args(self):
         p, c = self.plant, self.controller
-        return (p.A, p.B, p.C, c.A, c.B, c.C, c.D, int(self.params.delay_samples),
+        return (np.ascontiguousarray(p.A), np.ascontiguousarray(p.B),
+                np.ascontiguousarray(p.C), c.A, c.B, c.C, c.D, int(self.params.delay_samples),
                 float(self.params.commutation_eps), float(self.params.magnet_pitch),
                 float(self.params.divergence_limit))
 

@@ -1,4 +1,5 @@
-"""Frequency responses of the loop, for the ILC filters and for convergence checks.
+"""Frequency responses of the loop, for the ILC filters and for convergence checks, and
+the loops' margins (python-control).
 
 With u = K e + f applied after d samples of delay, e = S r - J f where
 
@@ -6,17 +7,21 @@ With u = K e + f applied after d samples of delay, e = S r - J f where
 
 ``nominal_frf`` gives them per DOF from the nominal rigid body (what the ILC designer
 knows); ``true_frf`` gives the MIMO ones of the true plant (modes, coupling, mass
-error) for robust-convergence certificates. Also the margins of each loop.
+error) for robust-convergence certificates. ``loop_margins`` reads the margins of a
+loop's response with ``control.stability_margins`` (on its FRD over a dense grid, as one
+would from a measured FRF).
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
+import control as ct
 import numpy as np
 
-from mmpa_sim.controller import design_controller, nominal_plant_tf
+from mmpa_sim.controller import delay, design_controller, evaluate, nominal_plant_discrete
 from mmpa_sim.parameters import N_DOF, MMPAParameters
-from mmpa_sim.plant import true_plant
+from mmpa_sim.plant import true_plant_discrete
 
 
 def unit_circle(freqs_hz: np.ndarray, sample_time: float) -> np.ndarray:
@@ -41,53 +46,57 @@ class LoopFRF:
 
 def nominal_frf(params: MMPAParameters, freqs_hz: np.ndarray) -> LoopFRF:
     """S, J of the nominal rigid body under the designed controller, per DOF."""
-    z = unit_circle(freqs_hz, params.sample_time)
-    K = design_controller(params).frequency_response(z)
-    P = np.array([np.polyval(n, z) / np.polyval(d, z)
-                  for n, d in (nominal_plant_tf(params, i) for i in range(N_DOF))])
-    delay = np.broadcast_to(z ** (-params.delay_samples), P.shape)
-    S = 1.0 / (1.0 + P * delay * K)
-    return LoopFRF(np.asarray(freqs_hz, float), P, K, delay, S, S * P * delay)
+    ts = params.sample_time
+    K = design_controller(params).frequency_response(unit_circle(freqs_hz, ts))
+    P = np.array([evaluate(nominal_plant_discrete(params, i), freqs_hz, ts)
+                  for i in range(N_DOF)])
+    z_d = np.broadcast_to(evaluate(delay(params), freqs_hz, ts), P.shape)
+    S = 1.0 / (1.0 + P * z_d * K)
+    return LoopFRF(np.asarray(freqs_hz, float), P, K, z_d, S, S * P * z_d)
 
 
 def true_frf(params: MMPAParameters, freqs_hz: np.ndarray) -> dict[str, np.ndarray]:
     """MIMO P, S, J of the true plant, shape (n_freq, 6, 6); J = (I + P z^-d K)^-1 P z^-d."""
-    z = unit_circle(freqs_hz, params.sample_time)
-    P = true_plant(params).discretize(params.sample_time).frequency_response(z)
-    K = design_controller(params).frequency_response(z)   # (6, nf)
-    delay = z ** (-params.delay_samples)
-    eye = np.eye(N_DOF)
-    S = np.empty_like(P)
-    J = np.empty_like(P)
-    for k in range(len(z)):
-        Pd = P[k] * delay[k]
-        S[k] = np.linalg.inv(eye + Pd @ np.diag(K[:, k]))
-        J[k] = S[k] @ Pd
-    return {"freqs_hz": np.asarray(freqs_hz, float), "P": P, "S": S, "J": J}
+    ts = params.sample_time
+    P = np.moveaxis(evaluate(true_plant_discrete(params), freqs_hz, ts), -1, 0)
+    K = design_controller(params).frequency_response(unit_circle(freqs_hz, ts))  # (6, nf)
+    Pd = P * evaluate(delay(params), freqs_hz, ts)[:, None, None]
+    S = np.linalg.inv(np.eye(N_DOF) + Pd * K.T[:, None, :])
+    return {"freqs_hz": np.asarray(freqs_hz, float), "P": P, "S": S, "J": S @ Pd}
 
 
 @dataclass(frozen=True)
 class Margins:
-    crossover_hz: float        # first frequency where |L| falls through 1
+    crossover_hz: float        # gain crossover: the first frequency where |L| falls through 1
     phase_margin_deg: float
-    modulus_margin: float      # 1 / max |S|  (distance of L to -1)
+    modulus_margin: float      # 1 / max |S|: the distance of L to -1
+    gain_margin: float         # above the crossover: 1 / |L| where the phase is -180 deg
     peak_sensitivity_db: float
 
 
 def loop_margins(loop: np.ndarray, freqs_hz: np.ndarray) -> Margins:
-    """Margins of one SISO loop from its frequency response on a dense grid."""
-    mag = np.abs(loop)
-    idx = np.nonzero((mag[:-1] >= 1.0) & (mag[1:] < 1.0))[0]
-    if len(idx) == 0:
-        return Margins(float("nan"), float("nan"), float(np.min(np.abs(1 + loop))),
-                       float(20 * np.log10(np.max(1 / np.abs(1 + loop)))))
-    k = idx[0]
-    frac = (0.0 - np.log(mag[k])) / (np.log(mag[k + 1]) - np.log(mag[k]))
-    fc = float(np.exp(np.log(freqs_hz[k]) + frac * (np.log(freqs_hz[k + 1]) - np.log(freqs_hz[k]))))
-    phase = np.angle(loop[k] + frac * (loop[k + 1] - loop[k]), deg=True)
-    pm = float((phase % 360.0) - 180.0)
-    ms = float(np.max(1 / np.abs(1 + loop)))
-    return Margins(fc, pm, 1.0 / ms, float(20 * np.log10(ms)))
+    """Margins of one SISO loop from its frequency response on a dense grid, by
+    ``control.stability_margins`` on the FRD (every crossing, then the ones that count)."""
+    omega = 2 * np.pi * np.asarray(freqs_hz, float)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # python-control warns about FRD interpolation
+        gm, pm, sm, wpc, wgc, _ = ct.stability_margins(ct.frd(loop, omega), returnall=True)
+    gm, pm, sm = np.atleast_1d(gm), np.atleast_1d(pm), np.atleast_1d(sm)
+    wpc, wgc = np.atleast_1d(wpc), np.atleast_1d(wgc)
+    fc = float(wgc[0] / (2 * np.pi)) if len(wgc) else float("nan")
+    upper = [g for g, w in zip(gm, wpc, strict=True) if len(wgc) and w > wgc[0]]
+    ms = 1.0 / float(np.min(sm)) if len(sm) else float("nan")
+    return Margins(fc, float(pm[0]) if len(pm) else float("nan"),
+                   float(np.min(sm)) if len(sm) else float("nan"),
+                   float(min(upper)) if upper else float("inf"), float(20 * np.log10(ms)))
+
+
+def mode_gain(loop: np.ndarray, freqs_hz: np.ndarray, mode_hz: float,
+              span: float = 0.15) -> float:
+    """max |L| within +-span of a mode's frequency: 1 / it is the gain margin the mode
+    leaves (no phase crossing needed; a non-collocated mode can take any phase)."""
+    near = np.abs(np.asarray(freqs_hz) / mode_hz - 1.0) <= span
+    return float(np.max(np.abs(loop[near]))) if np.any(near) else float("nan")
 
 
 def margin_grid(params: MMPAParameters, n: int = 4000) -> np.ndarray:
@@ -101,10 +110,17 @@ def nominal_margins(params: MMPAParameters) -> list[Margins]:
     return [loop_margins(frf.loop[i], freqs) for i in range(N_DOF)]
 
 
+def true_loops(params: MMPAParameters, freqs_hz: np.ndarray) -> np.ndarray:
+    """The true plant's diagonal loops P_ii z^-d K_i, shape (6, n_freq)."""
+    ts = params.sample_time
+    P = evaluate(true_plant_discrete(params), freqs_hz, ts)
+    K = design_controller(params).frequency_response(unit_circle(freqs_hz, ts))
+    z_d = evaluate(delay(params), freqs_hz, ts)
+    return np.array([P[i, i] * z_d * K[i] for i in range(N_DOF)])
+
+
 def true_margins(params: MMPAParameters) -> list[Margins]:
     """Per-DOF margins of the true plant's diagonal loops P_ii z^-d K_i."""
     freqs = margin_grid(params)
-    frf = true_frf(params, freqs)
-    K = design_controller(params).frequency_response(unit_circle(freqs, params.sample_time))
-    delay = unit_circle(freqs, params.sample_time) ** (-params.delay_samples)
-    return [loop_margins(frf["P"][:, i, i] * delay * K[i], freqs) for i in range(N_DOF)]
+    loops = true_loops(params, freqs)
+    return [loop_margins(loops[i], freqs) for i in range(N_DOF)]

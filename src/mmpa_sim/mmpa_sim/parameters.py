@@ -41,6 +41,10 @@ class MMPAParameters:
     derivative_ratio: float
     lowpass_ratio: float
     lowpass_damping: float
+    notch: bool
+    notch_frequencies: tuple[float, ...]
+    notch_depth: float
+    notch_width: float
     divergence_limit: float
     max_samples: int
     compute_threads: int
@@ -119,6 +123,15 @@ class MMPAParameters:
         for name in ("integrator_ratio", "derivative_ratio", "lowpass_ratio"):
             check(name, finite([getattr(self, name)]) and getattr(self, name) > 1, "> 1")
         check("lowpass_damping", 0 < self.lowpass_damping < 2, "in (0, 2)")
+        check("notch", isinstance(self.notch, bool), "true or false")
+        check("notch_frequencies", len(self.notch_frequencies) >= 1
+              and finite(self.notch_frequencies) and all(
+                  0 < f < 0.5 / self.sample_time for f in self.notch_frequencies),
+              "one or more frequencies in (0, Nyquist) Hz")
+        check("notch_depth", finite([self.notch_depth]) and 0 <= self.notch_depth < 1,
+              "in [0, 1)")
+        check("notch_width", finite([self.notch_width]) and 0 < self.notch_width < 2,
+              "in (0, 2)")
         check("divergence_limit", finite([self.divergence_limit]) and self.divergence_limit > 0,
               "> 0")
         check("max_samples", int(self.max_samples) >= 2, ">= 2")

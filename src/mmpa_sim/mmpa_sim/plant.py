@@ -1,4 +1,4 @@
-"""The MMPA mover as a linear state-space model: the true plant and the nominal one.
+"""The MMPA mover as linear models (python-control): the true plant and the nominal one.
 
 Generalized coordinates q = (x, y, z, rx, ry, rz) [m, rad]; actuation w [N, N m]
 (after the commutation gain, which the trial simulator applies). Per DOF i
@@ -10,40 +10,17 @@ Generalized coordinates q = (x, y, z, rx, ry, rz) [m, rad]; actuation w [N, N m]
 Gamma = I + force-to-torque cross-coupling (Fx -> Ty, Fy -> -Tx through a lever arm).
 The nominal model is the rigid body alone with nominal inertias and no damping, modes
 or coupling: what an engineer would have to design the controller and the ILC filters.
+Discrete-time versions are python-control's zero-order-hold ``sample_system`` (exact
+for the piecewise-constant force a digital controller applies).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from functools import lru_cache
 
+import control as ct
 import numpy as np
-from scipy.linalg import expm
 
 from mmpa_sim.parameters import N_DOF, MMPAParameters
-
-
-@dataclass(frozen=True)
-class StateSpace:
-    """Continuous x' = A x + B w, y = C x (no feedthrough)."""
-
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-
-    def discretize(self, sample_time: float) -> StateSpace:
-        """Zero-order-hold equivalent (exact for piecewise-constant w)."""
-        n, m = self.B.shape
-        big = np.zeros((n + m, n + m))
-        big[:n, :n], big[:n, n:] = self.A, self.B
-        phi = expm(big * sample_time)
-        return StateSpace(phi[:n, :n], phi[:n, n:], self.C.copy())
-
-    def frequency_response(self, z: np.ndarray) -> np.ndarray:
-        """C (z I - A)^-1 B at each complex point of ``z`` (discrete: z = e^{j w Ts})."""
-        n = self.A.shape[0]
-        out = np.empty((len(z), self.C.shape[0], self.B.shape[1]), dtype=complex)
-        for k, zk in enumerate(z):
-            out[k] = self.C @ np.linalg.solve(zk * np.eye(n) - self.A, self.B)
-        return out
 
 
 def actuation_coupling(params: MMPAParameters) -> np.ndarray:
@@ -55,8 +32,9 @@ def actuation_coupling(params: MMPAParameters) -> np.ndarray:
     return gamma
 
 
-def true_plant(params: MMPAParameters) -> StateSpace:
-    """The true mover: rigid body with mass error, damping, levitation, modes, coupling."""
+def true_plant(params: MMPAParameters) -> ct.StateSpace:
+    """The true mover (continuous, 6 inputs w, 6 outputs y): rigid body with mass error,
+    damping, levitation, modes, coupling."""
     nm = params.n_modes
     inertia = params.true_inertia()
     gamma = actuation_coupling(params)
@@ -82,16 +60,18 @@ def true_plant(params: MMPAParameters) -> StateSpace:
     C = np.zeros((N_DOF, n))
     C[:, iq] = np.eye(N_DOF)
     C[:, ie] = phi_out.T
-    return StateSpace(A, B, C)
+    return ct.ss(A, B, C, np.zeros((N_DOF, N_DOF)))
 
 
-def nominal_plant(params: MMPAParameters) -> StateSpace:
-    """The nominal rigid body: nominal inertias, the known levitation stiffness, no more."""
-    inertia = params.nominal_inertia()
-    k_neg = np.array(params.negative_stiffness)
-    A = np.zeros((2 * N_DOF, 2 * N_DOF))
-    A[:N_DOF, N_DOF:] = np.eye(N_DOF)
-    A[N_DOF:, :N_DOF] = np.diag(k_neg / inertia)
-    B = np.vstack([np.zeros((N_DOF, N_DOF)), np.diag(1 / inertia)])
-    C = np.hstack([np.eye(N_DOF), np.zeros((N_DOF, N_DOF))])
-    return StateSpace(A, B, C)
+@lru_cache(maxsize=16)
+def true_plant_discrete(params: MMPAParameters) -> ct.StateSpace:
+    """The true plant's zero-order-hold equivalent at the sample time (cached per
+    parameter set: callers must not write to its matrices)."""
+    return ct.sample_system(true_plant(params), params.sample_time, method="zoh")
+
+
+def nominal_plant(params: MMPAParameters, dof: int) -> ct.TransferFunction:
+    """The nominal rigid body of one DOF, 1 / (M_i s^2 - k_i): nominal inertia and the
+    known levitation stiffness, no more."""
+    inertia = params.nominal_inertia()[dof]
+    return ct.tf([1.0], [inertia, 0.0, -params.negative_stiffness[dof]])
