@@ -46,15 +46,62 @@ def trial(i):
         peak_error=float(i))])
 
 
+QOS_POLICIES = {"history": {"keep_last", "keep_all", "system_default", "unknown"},
+                "reliability": {"reliable", "best_effort", "system_default", "best_available",
+                                "unknown"},
+                "durability": {"volatile", "transient_local", "system_default",
+                               "best_available", "unknown"},
+                "liveliness": {"automatic", "manual_by_topic", "system_default",
+                               "best_available", "unknown"}}
+
+
+def check_bag_metadata(doc: dict) -> None:
+    """BagMetadata with the field names and types rosbag2_storage's YAML decoder reads
+    (rosbag2_storage/yaml.hpp, qos.cpp; version 9: QoS policies as rmw's strings)."""
+    def nanos(node, key):
+        assert isinstance(node[key], int) and node[key] >= 0, (key, node)
+
+    assert doc["version"] == 9 and doc["storage_identifier"] == "mcap"
+    nanos(doc["duration"], "nanoseconds")
+    nanos(doc["starting_time"], "nanoseconds_since_epoch")
+    assert isinstance(doc["message_count"], int)
+    for t in doc["topics_with_message_count"]:
+        meta = t["topic_metadata"]
+        assert all(isinstance(meta[k], str) for k in ("name", "type", "serialization_format",
+                                                      "type_description_hash"))
+        assert isinstance(t["message_count"], int) and meta["serialization_format"] == "cdr"
+        for qos in meta["offered_qos_profiles"]:
+            for policy, allowed in QOS_POLICIES.items():
+                assert qos[policy] in allowed, (policy, qos[policy])
+            assert isinstance(qos["depth"], int)
+            assert isinstance(qos["avoid_ros_namespace_conventions"], bool)
+            for d in ("deadline", "lifespan", "liveliness_lease_duration"):
+                assert set(qos[d]) == {"sec", "nsec"} and all(
+                    isinstance(v, int) for v in qos[d].values())
+    assert isinstance(doc["compression_format"], str)
+    assert isinstance(doc["compression_mode"], str)
+    assert all(isinstance(p, str) for p in doc["relative_file_paths"])
+    for f in doc["files"]:
+        assert isinstance(f["path"], str) and isinstance(f["message_count"], int)
+        nanos(f["starting_time"], "nanoseconds_since_epoch")
+        nanos(f["duration"], "nanoseconds")
+    assert isinstance(doc["custom_data"], dict) and doc["ros_distro"] == "jazzy"
+
+
 def test_record_a_live_graph_and_read_it_back_independently(ros2_run, ros_node, tmp_path):
+    from rclpy.duration import Duration
     bag = tmp_path / "live"
     rec = ros2_run("tail_ilc_bringup", "record", "-o", str(bag), "/chatter", "/trials",
-                   "/ff", "/late")
+                   "/ff", "/late", "/silent")
+    short_lived = QoSProfile(depth=7, reliability=ReliabilityPolicy.RELIABLE,
+                             lifespan=Duration(seconds=10))
+    silent = ros_node.create_publisher(String, "/silent", short_lived)  # never publishes
     pubs = {"/chatter": ros_node.create_publisher(String, "/chatter", QOS),
             "/trials": ros_node.create_publisher(TrialResult, "/trials", QOS),
             "/ff": ros_node.create_publisher(FeedforwardSignal, "/ff", QOS)}
-    wait_recording(rec, pubs)
+    wait_recording(rec, [*pubs, "/silent"])
     assert spin_until(ros_node, lambda: all(p.get_subscription_count() for p in pubs.values()))
+    assert silent.get_subscription_count() >= 0
     for i in range(12):
         pubs["/chatter"].publish(String(data=f"hello {i}"))
         pubs["/trials"].publish(trial(i))
@@ -69,22 +116,25 @@ def test_record_a_live_graph_and_read_it_back_independently(ros2_run, ros_node, 
     assert rec.stop() == 0, rec.output()
 
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
-    for key in ("version", "storage_identifier", "duration", "starting_time", "message_count",
-                "topics_with_message_count", "compression_format", "compression_mode",
-                "relative_file_paths", "files", "custom_data", "ros_distro"):
-        assert key in meta, key
-    assert meta["version"] == 9 and meta["storage_identifier"] == "mcap"
+    check_bag_metadata(meta)
     assert meta["message_count"] == 37 and meta["files"][0]["path"] == "live_0.mcap"
     topic_meta = {t["topic_metadata"]["name"]: t for t in meta["topics_with_message_count"]}
     assert topic_meta["/trials"]["message_count"] == 12
     assert isinstance(topic_meta["/trials"]["topic_metadata"]["offered_qos_profiles"], list)
     assert topic_meta["/trials"]["topic_metadata"]["type_description_hash"] == \
         type_hash("tail_ilc_msgs/msg/TrialResult")
+    # the recorder keeps each publisher's QoS as discovery reports it, as rosbag2 does:
+    # the lifespan it offers (10 s), history and depth as DDS discovery conveys them
+    # (not at all: unknown, 0)
+    (offered,) = topic_meta["/silent"]["topic_metadata"]["offered_qos_profiles"]
+    assert offered["lifespan"] == {"sec": 10, "nsec": 0} and offered["reliability"] == "reliable"
+    assert (offered["history"], offered["depth"]) == ("unknown", 0)
+    assert topic_meta["/silent"]["message_count"] == 0
 
     with open(bag / "live_0.mcap", "rb") as stream:
         reader = make_reader(stream)
         summary = reader.get_summary()
-        assert {c.topic for c in summary.channels.values()} == {"/chatter", "/trials", "/ff",
+        assert {c.topic for c in summary.channels.values()} >= {"/chatter", "/trials", "/ff",
                                                                 "/late"}
         assert {s.name for s in summary.schemas.values()} == {
             "std_msgs/msg/String", "tail_ilc_msgs/msg/TrialResult",
@@ -93,7 +143,21 @@ def test_record_a_live_graph_and_read_it_back_independently(ros2_run, ros_node, 
         assert all(c.compression == "zstd" for c in summary.chunk_indexes)
         assert all(c.metadata["topic_type_hash"].startswith("RIHS01_")
                    for c in summary.channels.values())
-        assert [m.name for m in reader.iter_metadata()] == ["rosbag2"]
+        (record,) = list(reader.iter_metadata())
+        assert record.name == "rosbag2"
+        # rosbag2_storage_mcap decodes it at the top level (ros2 bag info / play / reindex)
+        in_file = yaml.safe_load(record.metadata["serialized_metadata"])
+        check_bag_metadata(in_file)
+        assert in_file["message_count"] == 37
+        # publish time: the publisher's source timestamp, before the receipt
+        stamps = [(m.publish_time, m.log_time) for _, _, m in reader.iter_messages()]
+        assert all(0 < p <= t for p, t in stamps) and any(p < t for p, t in stamps)
+
+    from tail_ilc_bringup.bag_info import info
+    text = info(str(bag))
+    assert "Messages:          37" in text and "Topic: /silent" in text
+    start = in_file["starting_time"]["nanoseconds_since_epoch"]
+    assert f"({start // 10**9}.{start % 10**9:09d})" in text  # exact, not float64
 
     with AnyReader([bag], default_typestore=TYPESTORE) as rd:
         got = {}

@@ -10,11 +10,18 @@ from pathlib import Path
 
 from mcap.reader import make_reader
 
-from tail_ilc_common.bag_reader import bag_files, read_messages, read_topics
+from tail_ilc_common.bag_reader import bag_files, file_summary, read_topics
+
+
+def seconds(ns: int) -> str:
+    """Integer nanoseconds as seconds with all nine decimals (no float rounding)."""
+    sign = "-" if ns < 0 else ""
+    return f"{sign}{abs(ns) // 10**9}.{abs(ns) % 10**9:09d}"
 
 
 def stamp(ns: int) -> str:
-    return time.strftime("%b %d %Y %H:%M:%S", time.gmtime(ns / 1e9)) + f".{ns % 10**9:09d}"
+    return time.strftime("%b %d %Y %H:%M:%S", time.gmtime(ns // 10**9)) + \
+        f".{ns % 10**9:09d}"
 
 
 def compression(file: Path) -> str:
@@ -28,23 +35,30 @@ def compression(file: Path) -> str:
 
 
 def info(path: str) -> str:
+    """``ros2 bag info``'s view of a bag: exact integer times and counts from the
+    files' summaries, every topic (also one with no message)."""
     files = bag_files(path)
+    summaries = [file_summary(f) for f in files]
     topics = read_topics(path)
-    times = [m.log_time_ns for m in read_messages(path)]
-    start, end = (min(times), max(times)) if times else (0, 0)
+    counted = [s for s in summaries if s.message_count]
+    start = min((s.start_ns for s in counted), default=0)
+    end = max((s.end_ns for s in counted), default=0)
     size = sum(f.stat().st_size for f in files)
     lines = [f"Files:             {', '.join(f.name for f in files)}",
              f"Bag size:          {size / 2**20:.1f} MiB",
              "Storage id:        mcap",
-             f"Duration:          {(end - start) / 1e9:.6f}s",
-             f"Start:             {stamp(start)} ({start / 1e9:.9f})",
-             f"End:               {stamp(end)} ({end / 1e9:.9f})",
-             f"Messages:          {len(times)}",
+             f"Duration:          {seconds(end - start)}s",
+             f"Start:             {stamp(start)} ({seconds(start)})",
+             f"End:               {stamp(end)} ({seconds(end)})",
+             f"Messages:          {sum(s.message_count for s in summaries)}",
              f"Compression:       {compression(files[0])}",
-             "Topic information:"]
+             f"Topic information: {len(topics)} topics"]
     for t in sorted(topics.values(), key=lambda t: t.name):
         lines.append(f"  Topic: {t.name} | Type: {t.type} | Count: {t.count} | "
                      "Serialization Format: cdr")
+    if not all(s.from_summary for s in summaries):
+        lines.append("(a file has no summary, its writer was killed: counted record by "
+                     "record)")
     return "\n".join(lines)
 
 

@@ -6,6 +6,7 @@ every --flush-period seconds, so a SIGKILL loses at most that much."""
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 import time
 from pathlib import Path
@@ -54,12 +55,8 @@ class Recorder(Node):
             latched = all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
                           for p in pubs)
             try:
-                self.writer.add_topic(name, type_name, [
-                    qos_profile(reliable=p.qos_profile.reliability ==
-                                ReliabilityPolicy.RELIABLE,
-                                transient_local=p.qos_profile.durability ==
-                                DurabilityPolicy.TRANSIENT_LOCAL,
-                                depth=p.qos_profile.depth) for p in pubs])
+                self.writer.add_topic(name, type_name, [offered_qos(p.qos_profile)
+                                                        for p in pubs])
                 msg_type = message_class(type_name)
             except (UnknownType, ImportError, AttributeError) as exc:
                 self.get_logger().warning(f"not recording {name} ({type_name}): {exc}")
@@ -70,16 +67,17 @@ class Recorder(Node):
                              else ReliabilityPolicy.BEST_EFFORT,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
                              else DurabilityPolicy.VOLATILE)
-            self.subs[name] = self.create_subscription(
-                msg_type, name, lambda data, topic=name: self.on_message(topic, data), qos,
-                raw=True)
+            self.subs[name] = self.create_subscription(  # with MessageInfo: two arguments
+                msg_type, name, functools.partial(self.on_message, name), qos, raw=True)
             self.get_logger().info(f"recording {name} ({type_name})")
 
-    def on_message(self, topic: str, data: bytes) -> None:
+    def on_message(self, topic: str, data: bytes, info: dict) -> None:
+        """A serialized message and its MessageInfo (the publisher's source timestamp
+        becomes the bag's publish time, the receipt its log time, as rosbag2 does)."""
         if self.failure is not None:
             return
         try:
-            self.writer.write(topic, data, time.time_ns())
+            self.writer.write(topic, data, time.time_ns(), info.get("source_timestamp") or None)
         except OSError as exc:  # disk full, device gone: stop cleanly, say why
             self.failure = exc
             raise SystemExit(f"recorder: cannot write to {self.writer.directory}: {exc}") \
@@ -88,6 +86,21 @@ class Recorder(Node):
     def flush(self) -> None:
         if self.failure is None:
             self.writer.flush()
+
+
+def offered_qos(profile) -> dict:
+    """A discovered publisher's QoS (rclpy QoSProfile) as it offered it, in rosbag2's
+    YAML form: history, depth, reliability, durability, deadline, lifespan,
+    liveliness and its lease duration, all kept."""
+    def name(policy) -> str:
+        return policy.name.lower()
+
+    return qos_profile(
+        name(profile.reliability), name(profile.durability), profile.depth,
+        history=name(profile.history), liveliness=name(profile.liveliness),
+        deadline_ns=profile.deadline.nanoseconds, lifespan_ns=profile.lifespan.nanoseconds,
+        lease_ns=profile.liveliness_lease_duration.nanoseconds,
+        avoid_ros_namespace_conventions=profile.avoid_ros_namespace_conventions)
 
 
 def message_class(type_name: str):

@@ -87,14 +87,57 @@ def read_messages(path: str | Path, topics: set[str] | None = None) -> Iterator[
         yield BagMessage(topic, type_name, data, t)
 
 
+@dataclass
+class FileSummary:
+    """What a file's summary says (or, without one, a scan of its records finds)."""
+
+    topics: dict[str, BagTopic]      # every channel, also those with no message
+    message_count: int
+    start_ns: int                    # first message's log time (0 if none)
+    end_ns: int                      # last message's log time
+    from_summary: bool
+
+
+def file_summary(file: Path) -> FileSummary:
+    """The channels, message counts and time span of one MCAP file, exact integers:
+    from its summary (statistics, channels, schemas) when it has one, by reading every
+    record otherwise (a killed writer's file)."""
+    with open(file, "rb") as stream:
+        try:
+            summary = make_reader(stream).get_summary()
+        except (McapError, ValueError, EOFError):
+            summary = None
+    if summary is not None and summary.statistics is not None:
+        stats = summary.statistics
+        topics = {}
+        for cid, channel in summary.channels.items():
+            schema = summary.schemas.get(channel.schema_id)
+            topics[channel.topic] = BagTopic(channel.topic, schema.name if schema else "",
+                                             _qos(channel),
+                                             int(stats.channel_message_counts.get(cid, 0)))
+        count = int(stats.message_count)
+        return FileSummary(topics, count, int(stats.message_start_time) if count else 0,
+                           int(stats.message_end_time) if count else 0, True)
+    topics, times = {}, []
+    for schema, channel, message in _records(file):
+        topic = topics.get(channel.topic)
+        if topic is None:
+            topic = topics[channel.topic] = BagTopic(channel.topic, schema.name if schema
+                                                     else "", _qos(channel), 0)
+        topic.count += 1
+        times.append(int(message.log_time))
+    return FileSummary(topics, len(times), min(times, default=0), max(times, default=0),
+                       False)
+
+
 def read_topics(path: str | Path) -> dict[str, BagTopic]:
-    """Topics of the bag with type, offered QoS and message count (reads every record)."""
+    """Topics of the bag with type, offered QoS and message count (from the files'
+    summaries; every channel, also one without messages)."""
     out: dict[str, BagTopic] = {}
     for file in bag_files(path):
-        for schema, channel, _ in _records(file):
-            topic = out.get(channel.topic)
-            if topic is None:
-                topic = out[channel.topic] = BagTopic(channel.topic, schema.name if schema
-                                                      else "", _qos(channel), 0)
-            topic.count += 1
+        for name, t in file_summary(file).topics.items():
+            if name in out:
+                out[name].count += t.count
+            else:
+                out[name] = BagTopic(t.name, t.type, t.qos, t.count)
     return out

@@ -20,16 +20,27 @@ from mcap.writer import CompressionType, Writer
 
 from tail_ilc_common.ros2msg import message_definition, type_hash
 
-INFINITE = {"sec": 9223372036, "nsec": 854775807}
+INFINITE_NS = 9223372036854775807   # RMW_DURATION_INFINITE
 
 
-def qos_profile(reliable: bool = True, transient_local: bool = False, depth: int = 10) -> dict:
-    """An offered QoS profile in rosbag2's YAML form (enums as integers)."""
-    return {"history": 1, "depth": depth, "reliability": 1 if reliable else 2,
-            "durability": 1 if transient_local else 2, "deadline": dict(INFINITE),
-            "lifespan": dict(INFINITE), "liveliness": 1,
-            "liveliness_lease_duration": dict(INFINITE),
-            "avoid_ros_namespace_conventions": False}
+def duration(ns: int) -> dict:
+    """A QoS duration in rosbag2's YAML form: {sec, nsec}."""
+    return {"sec": int(ns) // 10**9, "nsec": int(ns) % 10**9}
+
+
+def qos_profile(reliability: str = "reliable", durability: str = "volatile", depth: int = 10,
+                *, history: str = "keep_last", liveliness: str = "automatic",
+                deadline_ns: int = INFINITE_NS, lifespan_ns: int = INFINITE_NS,
+                lease_ns: int = INFINITE_NS, avoid_ros_namespace_conventions: bool = False
+                ) -> dict:
+    """An offered QoS profile as rosbag2 (metadata version 9, Jazzy) writes it: the
+    policies as rmw's strings (keep_last, reliable / best_effort, volatile /
+    transient_local, automatic), durations as {sec, nsec}."""
+    return {"history": history, "depth": int(depth), "reliability": reliability,
+            "durability": durability,
+            "deadline": duration(deadline_ns), "lifespan": duration(lifespan_ns),
+            "liveliness": liveliness, "liveliness_lease_duration": duration(lease_ns),
+            "avoid_ros_namespace_conventions": bool(avoid_ros_namespace_conventions)}
 
 
 @dataclass
@@ -87,10 +98,15 @@ class BagWriter:
         self._writer.start(profile="ros2", library="tail_ilc_bringup bag_writer")
         self._channels = {}
         self._schemas: dict[str, int] = {}
+        for topic in self.topics.values():  # a split file lists every topic, as the first
+            self._channel(topic)
 
     def _close_file(self) -> None:
+        # rosbag2_storage_mcap decodes this record as BagMetadata at its top level
+        # (version, storage_identifier, ...), not under rosbag2_bagfile_information
         self._writer.add_metadata("rosbag2", {"serialized_metadata": yaml.safe_dump(
-            self.metadata(files=[self.files[-1]]), sort_keys=False)})
+            self.metadata(files=[self.files[-1]])["rosbag2_bagfile_information"],
+            sort_keys=False)})
         self._writer.finish()
         self._stream.flush()
         os.fsync(self._stream.fileno())
@@ -116,9 +132,12 @@ class BagWriter:
             message_definition(type_name)  # fail early for an unknown type
             self.topics[name] = TopicInfo(name, type_name, qos or [qos_profile()],
                                           hash=type_hash(type_name))
+            self._channel(self.topics[name])  # listed in the file before its first message
 
-    def write(self, topic: str, data: bytes, log_time_ns: int) -> None:
-        """Append one serialized (CDR) message received at ``log_time_ns``."""
+    def write(self, topic: str, data: bytes, log_time_ns: int,
+              publish_time_ns: int | None = None) -> None:
+        """Append one serialized (CDR) message received at ``log_time_ns`` and sent at
+        ``publish_time_ns`` (the publisher's source timestamp; default the receipt)."""
         info = self.topics[topic]
         current = self.files[-1]
         if (self.max_file_bytes and current.count and
@@ -126,7 +145,8 @@ class BagWriter:
             self._open_next()
             current = self.files[-1]
         self._writer.add_message(self._channel(info), log_time=log_time_ns, data=data,
-                                 publish_time=log_time_ns, sequence=info.count)
+                                 publish_time=log_time_ns if publish_time_ns is None
+                                 else publish_time_ns, sequence=info.count)
         info.count += 1
         current.count += 1
         current.start_ns = log_time_ns if current.count == 1 else min(current.start_ns,

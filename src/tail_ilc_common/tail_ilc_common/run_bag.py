@@ -62,7 +62,8 @@ class RunBag:
                 return
             if topic not in self.writer.topics:
                 self.writer.add_topic(topic, type_name(msg),
-                                      [qos_profile(reliable=reliable, depth=depth)])
+                                      [qos_profile("reliable" if reliable else "best_effort",
+                                                   depth=depth)])
             self.writer.write(topic, data, time.time_ns())
 
     def flush(self) -> None:
