@@ -10,7 +10,7 @@ from action_msgs.msg import GoalStatus
 from rclpy.action import ActionClient
 from ros_testing import call
 from small_class import CLASS
-from test_ilc_expert_node import send, spin_future
+from test_ilc_expert_node import spin_future
 
 from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_to_msg
 from tail_ilc_msgs.action import LearnFeedforward
@@ -128,9 +128,11 @@ def test_two_hundred_malformed_requests(graph, ros_node):
     bad_axis.axis = "w"
     goals += [LearnFeedforward.Goal(references=[bad_axis], max_trials=2),
               LearnFeedforward.Goal(references=[good, good], max_trials=2)]
-    for goal in goals:
-        res = spin_future(ros_node, send(ros_node, action, goal).get_result_async(), 60)
-        assert res.status == GoalStatus.STATUS_ABORTED and res.result.message
+    for goal in goals:  # rejected when malformed, else aborted with the reason
+        handle = spin_future(ros_node, action.send_goal_async(goal), 20)
+        if handle.accepted:
+            res = spin_future(ros_node, handle.get_result_async(), 60)
+            assert res.status == GoalStatus.STATUS_ABORTED and res.result.message
         answered += 1
     assert answered >= 200, answered
     for name, proc in procs.items():

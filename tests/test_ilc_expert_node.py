@@ -12,6 +12,7 @@ from action_msgs.msg import GoalStatus
 from conftest import ROOT
 from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
+from ros_testing import spin_until
 
 from tail_ilc_common.conversions import trajectory_to_msg
 from tail_ilc_common.dataset import load_expert_dataset
@@ -102,23 +103,25 @@ def test_cancel_bad_goals_and_a_sim_that_dies(graph, ros_node):
     seen = []
     handle = send(ros_node, client, goal_for("train-0010", max_trials=200, tolerance=0.0),
                   lambda m: seen.append(m))
-    from ros_testing import spin_until
     assert spin_until(ros_node, lambda: len(seen) >= 2, 30)
     spin_future(ros_node, handle.cancel_goal_async(), 20)
     res = spin_future(ros_node, handle.get_result_async(), 60)
     assert res.status == GoalStatus.STATUS_CANCELED
     assert 2 <= res.result.trials < 200
 
+    # malformed goals are rejected when sent, the reason in the expert's log
+    for goal, needle in [(LearnFeedforward.Goal(max_trials=3), "references: at least one"),
+                         (goal_for("train-0011", max_trials=0), "max_trials"),
+                         (goal_for("train-0011", tolerance=math.nan), "tolerance")]:
+        handle = spin_future(ros_node, client.send_goal_async(goal), 20)
+        assert not handle.accepted
+        assert spin_until(ros_node, lambda needle=needle: f"goal rejected: {needle}"
+                          in expert.output(), 10), expert.output()[-2000:]
+    # one the sim refuses is accepted, then aborted with the reason
     bad_ts = goal_for("train-0011")
     bad_ts.references[0].sample_time = 1e-4
-    cases = [(LearnFeedforward.Goal(max_trials=3), "references: at least one"),
-             (goal_for("train-0011", max_trials=0), "max_trials"),
-             (goal_for("train-0011", tolerance=math.nan), "tolerance"),
-             (bad_ts, "sample_time")]
-    for goal, needle in cases:
-        res = spin_future(ros_node, send(ros_node, client, goal).get_result_async(), 60)
-        assert res.status == GoalStatus.STATUS_ABORTED and needle in res.result.message, \
-            (needle, res.result.message)
+    res = spin_future(ros_node, send(ros_node, client, bad_ts).get_result_async(), 60)
+    assert res.status == GoalStatus.STATUS_ABORTED and "sample_time" in res.result.message
 
     # Both sims die while a goal runs: the goal aborts with a message, the expert lives.
     seen.clear()

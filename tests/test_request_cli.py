@@ -52,3 +52,39 @@ def test_default_request_of_any_length_and_a_diagonal_move(graph, tmp_path):
     header = csv.read_text().splitlines()[0]
     assert header == ("time_s,position_x_m,feedforward_x_N,error_x_m,position_y_m,"
                       "feedforward_y_N,error_y_m")
+
+
+def test_the_graph_in_a_namespace(ros2_run, ros_node, small_model, tmp_path):
+    """Every node and the request CLI under /stage1: the clients' relative names resolve
+    there (no absolute /mmpa_sim/... left), the server records its topics under their
+    resolved names, and a parameter file in the shipped layout (/**) reaches a renamed
+    node."""
+    from rosbags.highlevel import AnyReader
+
+    from tail_ilc_msgs.srv import GetFeedforward
+    ns = ["--ros-args", "-r", "__ns:=/stage1"]
+    bag = tmp_path / "ff_ns"
+    params = tmp_path / "sim.yaml"
+    params.write_text('"/**":\n  ros__parameters:\n    max_samples: 123456\n')
+    procs = [ros2_run("trajectory_server", "server", *ns),
+             ros2_run("mmpa_sim", "sim", *ns, "-r", "__node:=sim_b", "--params-file",
+                      str(params), "-r", "sim_b/run_trial:=mmpa_sim/run_trial"),
+             ros2_run("tail_ilc_ff", "server", *ns, "-p", f"model:={small_model}", "-p",
+                      f"record_dir:={bag}")]
+    client = ros_node.create_client(GetFeedforward, "/stage1/tail_ilc_ff/get_feedforward")
+    assert client.wait_for_service(timeout_sec=60), [p.output() for p in procs]
+    from ros_testing import spin_until
+    assert spin_until(ros_node, lambda: "/stage1/mmpa_sim/run_trial" in dict(
+        ros_node.get_service_names_and_types()), 30)
+    out = request("--displacement", "0.2", "--run", *ns)
+    assert "feedforward mass+basis_ff (x)" in out and peaks(out)["x"] < 5e-9, out
+    long = request("--displacement", "0.2", "--duration", "14", *ns)  # 116666 samples
+    assert "116666 samples" in long
+    res = subprocess.run(["ros2", "run", "tail_ilc_ff", "request", "--displacement", "0.2",
+                          "--duration", "15", "--run", *ns], capture_output=True, text=True,
+                         timeout=120)
+    # the renamed sim read max_samples from the /** file: 125000 samples are refused
+    assert res.returncode == 2 and "max_samples = 123456" in res.stderr, res.stderr
+    assert procs[2].stop() == 0
+    with AnyReader([bag]) as reader:
+        assert {c.topic for c in reader.connections} == {"/stage1/tail_ilc_ff/served"}

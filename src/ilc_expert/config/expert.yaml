@@ -1,6 +1,6 @@
 # Defaults of `ros2 run ilc_expert expert` and `ros2 run ilc_expert build_dataset`
 # (override with --ros-args -p name:=value).
-ilc_expert:
+"/**":  # every node name: a renamed node (__node:=...) reads this file too
   ros__parameters:
     sim_nodes: ""            # comma-separated sim names (mmpa_sim,mmpa_sim_2); "" = every RunTrial service found
     mmpa_config: ""          # plant/controller params file the ILC designs from; "" = mmpa_sim's config/mmpa.yaml

@@ -95,7 +95,7 @@ class DatasetBuilder:
         self.settings = ilc_settings(values)
         self.pool = SimPool(node, args.sims.split(",") if args.sims else sim_names(values),
                             MutuallyExclusiveCallbackGroup())
-        self.sets = node.create_client(GetTrajectorySet, "/trajectory_server/get_set",
+        self.sets = node.create_client(GetTrajectorySet, "trajectory_server/get_set",
                                        callback_group=MutuallyExclusiveCallbackGroup())
         self.failed: dict[str, str] = {}
         self.failing_since: dict[str, float] = {}
@@ -114,17 +114,17 @@ class DatasetBuilder:
         self.pub_metrics.publish(metrics)
         if self.pub_trials is not None:
             self.pub_trials.publish(result)
-        if self.bag is not None:
-            self.bag.write(METRICS_TOPIC, metrics, depth=100)
+        if self.bag is not None:  # recorded under the names they resolve to (namespace, remaps)
+            self.bag.write(self.pub_metrics.topic_name, metrics, depth=100)
             if self.pub_trials is not None:
-                self.bag.write(TRIALS_TOPIC, result, depth=100)
+                self.bag.write(self.pub_trials.topic_name, result, depth=100)
 
     def on_record(self, sim: str, record: ExpertRecord, reference, best) -> None:
         msg = record_message(record, reference, best, self.manifest, sim,
                              self.node.get_clock().now().to_msg())
         self.pub_records.publish(msg)
         if self.bag is not None:
-            self.bag.write(DATASET_TOPIC, msg, depth=100)
+            self.bag.write(self.pub_records.topic_name, msg, depth=100)
 
     def members(self) -> list[tuple[str, int]]:
         """(id, index in the set) of the requested members."""

@@ -45,12 +45,21 @@ class ExpertNode(Node):
         self.pool = SimPool(self, sim_names(self.values), MutuallyExclusiveCallbackGroup())
         self.action = ActionServer(
             self, LearnFeedforward, "~/learn", execute_callback=self.execute,
-            goal_callback=lambda _goal: GoalResponse.ACCEPT,
+            goal_callback=self.on_goal,
             cancel_callback=lambda _goal: CancelResponse.ACCEPT,
             callback_group=ReentrantCallbackGroup())
         self.get_logger().info(f"serving {self.get_fully_qualified_name()}/learn; sims: "
                                f"{', '.join(self.pool.names()) or 'discovered per goal'}")
         self.create_timer(0.2, self.log_sim_readiness)
+
+    def on_goal(self, goal) -> GoalResponse:
+        """A malformed goal is rejected here (ROS convention), with the reason logged;
+        one that fails later (certificate, a sim that refuses it) ends aborted."""
+        problem = validate_goal(goal)
+        if problem is not None:
+            self.get_logger().warning(f"goal rejected: {problem}")
+            return GoalResponse.REJECT
+        return GoalResponse.ACCEPT
 
     def log_sim_readiness(self) -> None:
         """Say when a named sim becomes usable (or stops being so)."""
@@ -63,7 +72,7 @@ class ExpertNode(Node):
     def execute(self, goal_handle):
         goal = goal_handle.request
         result = LearnFeedforward.Result()
-        problem = validate_goal(goal)
+        problem = validate_goal(goal)  # checked when accepted; kept for a direct caller
         learner = None
         if problem is None:
             try:

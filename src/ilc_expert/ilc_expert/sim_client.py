@@ -25,15 +25,20 @@ class SimUnavailable(TrialFailed):
 
 
 def discover_sims(node) -> list[str]:
-    """Every service of type RunTrial in the graph (e.g. /mmpa_sim/run_trial)."""
+    """Every RunTrial service in the node's own namespace (e.g. /mmpa_sim/run_trial, or
+    /stage1/mmpa_sim/run_trial for a node in /stage1): not a sim of another graph that
+    shares the domain."""
+    ns = node.get_namespace().rstrip("/") + "/"
     return sorted(name for name, types in node.get_service_names_and_types()
-                  if RUN_TRIAL_TYPE in types)
+                  if RUN_TRIAL_TYPE in types and name.startswith(ns)
+                  and name[len(ns):].count("/") == 1)
 
 
-def service_name(sim: str) -> str:
-    """'mmpa_sim' or '/ns/sim' -> '/mmpa_sim/run_trial'; a full service name is kept."""
-    sim = sim if sim.startswith("/") else "/" + sim
-    return sim if sim.endswith("/run_trial") else sim.rstrip("/") + "/run_trial"
+def service_name(node, sim: str) -> str:
+    """The resolved RunTrial service of a sim: 'mmpa_sim' -> '<namespace>/mmpa_sim/run_trial'
+    (relative names in the node's namespace); '/other/sim' and full names are kept."""
+    sim = sim.rstrip("/")
+    return node.resolve_service_name(sim if sim.endswith("/run_trial") else sim + "/run_trial")
 
 
 class SimTrialRunner:
@@ -85,7 +90,7 @@ class SimPool:
     def __init__(self, node, names: list[str], callback_group=None):
         self.node = node
         self.callback_group = callback_group
-        self.fixed = [service_name(n) for n in names if n]
+        self.fixed = [service_name(node, n) for n in names if n]
         self.clients = {}
         self.busy: set[str] = set()
         self.retired: set[str] = set()

@@ -2,7 +2,7 @@
 # `ros2 run mmpa_sim sim` (override with --ros-args -p name:=value). No published
 # parameter set of the TU/e MMPA exists; these are values typical of precision planar
 # stages. DOF order everywhere: x y z rx ry rz (m, rad; N, N m).
-mmpa_sim:
+"/**":  # every node name: a renamed node (__node:=...) reads this file too
   ros__parameters:
     sample_time: 0.00012            # [s], 8.33 kHz
     delay_samples: 1                # computation delay [samples]

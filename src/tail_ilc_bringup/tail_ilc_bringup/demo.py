@@ -188,7 +188,7 @@ class Study:
         self.graph.start("tail_ilc_ff", "server", "--ros-args", "-p",
                          f"model:={self.model_dir}", "-p",
                          f"record_dir:={self.bag_dir / 'tail_ilc_ff'}")
-        ff = node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
+        ff = node.create_client(GetFeedforward, "tail_ilc_ff/get_feedforward")
         if not ff.wait_for_service(timeout_sec=60):
             raise RuntimeError("the feedforward server did not come up")
         wait_for_subscriber(node, "/tail_ilc_ff/served", 10.0)  # the recorder
@@ -310,7 +310,7 @@ def noise_floor(ev: GraphEvaluator, traj_id: str) -> float:
 
 
 def out_of_class_novelty(node, ff_client) -> dict[str, float]:
-    gen = node.create_client(GenerateTrajectory, "/trajectory_server/generate")
+    gen = node.create_client(GenerateTrajectory, "trajectory_server/generate")
     out = {}
     for p, v, a, j, d, start in OUT_OF_CLASS:
         res = call_service(node, gen, GenerateTrajectory.Request(profile=MotionProfile(

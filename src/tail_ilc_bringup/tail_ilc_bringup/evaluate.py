@@ -42,9 +42,9 @@ class GraphEvaluator:
     def __init__(self, node, timeout: float = 30.0, noise_seed: int = 0):
         self.node, self.timeout = node, timeout
         self.noise_seed = noise_seed  # -1: the sim's own noise sequence
-        self.sets = node.create_client(GetTrajectorySet, "/trajectory_server/get_set")
-        self.ff = node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
-        self.sim = node.create_client(RunTrial, "/mmpa_sim/run_trial")
+        self.sets = node.create_client(GetTrajectorySet, "trajectory_server/get_set")
+        self.ff = node.create_client(GetFeedforward, "tail_ilc_ff/get_feedforward")
+        self.sim = node.create_client(RunTrial, "mmpa_sim/run_trial")
 
     def trajectory(self, set_name: str, index: int, axis: str = ""):
         res = call_service(self.node, self.sets, GetTrajectorySet.Request(

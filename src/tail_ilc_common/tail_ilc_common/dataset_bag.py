@@ -16,15 +16,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from tail_ilc_common.bag_reader import bag_files, read_messages
+from tail_ilc_common.bag_reader import bag_files, read_messages, read_topics
 from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_from_msg
 from tail_ilc_common.dataset import FORMAT, VERSION, ExpertDataset, ExpertRecord
 from tail_ilc_msgs.msg import ExpertRecord as ExpertRecordMsg
 from tail_ilc_msgs.msg import TrialMetrics, TrialResult
 
-DATASET_TOPIC = "/ilc_expert/dataset"
-METRICS_TOPIC = "/ilc_expert/trial_metrics"
-TRIALS_TOPIC = "/ilc_expert/trials"
+DATASET_TOPIC = "ilc_expert/dataset"   # relative: in the node's namespace
+METRICS_TOPIC = "ilc_expert/trial_metrics"
+TRIALS_TOPIC = "ilc_expert/trials"
 MANIFEST_FIELDS = ("q_cutoff_hz", "q_order", "learning_gain", "max_trials", "tolerance")
 
 
@@ -68,6 +68,11 @@ def record_from_message(msg: ExpertRecordMsg) -> ExpertRecord:
         certificate=float(msg.certificate))
 
 
+def is_topic(resolved: str, relative: str) -> bool:
+    """Whether a recorded (resolved) topic name is ``relative`` in some namespace."""
+    return resolved == "/" + relative or resolved.endswith("/" + relative)
+
+
 def is_bag(path: str | Path) -> bool:
     path = Path(path)
     if path.is_file():
@@ -84,7 +89,8 @@ def expert_dataset_from_bag(path: str | Path) -> ExpertDataset:
     bag_files(path)  # FileNotFoundError for a path that is no bag
     records: dict[str, ExpertRecord] = {}
     manifest: dict | None = None
-    for m in read_messages(path, {DATASET_TOPIC}):
+    names = {t for t in read_topics(path) if is_topic(t, DATASET_TOPIC)}
+    for m in read_messages(path, names):
         msg = deserialize_message(m.data, ExpertRecordMsg)
         this = {"format": FORMAT, "version": VERSION, "set": msg.dataset, "mode": msg.mode,
                 "sample_time": msg.reference.sample_time,

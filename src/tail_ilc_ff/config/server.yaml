@@ -1,5 +1,5 @@
 # Defaults of `ros2 run tail_ilc_ff server` (override with --ros-args -p name:=value).
-tail_ilc_ff:
+"/**":  # every node name: a renamed node (__node:=...) reads this file too
   ros__parameters:
     model: ""                  # model directory (from `ros2 run tail_ilc_ff train`); "" = none yet
     default_policy: ""         # policy when a request leaves it empty; "" = per axis, the whole feedforward training measured best

@@ -60,8 +60,8 @@ def request(node, args) -> int:
     if not axes or len(set(axes)) != len(axes):
         print(f"--axis {args.axis!r}: name each axis once (x, y or x,y)", file=sys.stderr)
         return 2
-    gen_client = node.create_client(GenerateTrajectory, "/trajectory_server/generate")
-    ff_client = node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
+    gen_client = node.create_client(GenerateTrajectory, "trajectory_server/generate")
+    ff_client = node.create_client(GetFeedforward, "tail_ilc_ff/get_feedforward")
     refs, answers = [], []
     for axis in axes:
         gen = call_service(node, gen_client, GenerateTrajectory.Request(
@@ -91,7 +91,7 @@ def request(node, args) -> int:
     errors = None
     if args.run:
         policy = "+".join(sorted({a.feedforward.policy for a in answers}))
-        res = call_service(node, node.create_client(RunTrial, "/mmpa_sim/run_trial"),
+        res = call_service(node, node.create_client(RunTrial, "mmpa_sim/run_trial"),
                            RunTrial.Request(references=refs,
                                             feedforward=[a.feedforward for a in answers],
                                             policy=policy), args.timeout)

@@ -124,11 +124,10 @@ class FeedforwardServer(Node):
         self.served.publish(served)
         if self.bag is None:
             return
-        topic = self.get_fully_qualified_name()
-        try:
-            self.bag.write(f"{topic}/served", served)
+        try:  # under the names the topics resolve to (namespace, remaps)
+            self.bag.write(self.served.topic_name, served)
             if self.record_signals and response.success:
-                self.bag.write(f"{topic}/feedforward", response.feedforward)
+                self.bag.write(self.signals.topic_name, response.feedforward)
         except OSError as exc:  # disk full, device gone: keep serving, stop recording
             self.get_logger().error(f"recording stopped, {self.bag.directory}: {exc}")
             self.bag = None

@@ -1,5 +1,5 @@
 # Defaults of `ros2 run trajectory_server server` (override with --ros-args -p name:=value).
-trajectory_server:
+"/**":  # every node name: a renamed node (__node:=...) reads this file too
   ros__parameters:
     settling_time: 0.2               # [s] at rest after the move when a request says duration = 0
     default_sample_time: 0.00012     # [s] used when a request says sample_time = 0
