@@ -134,6 +134,14 @@ def test_cancel_bad_goals_and_a_sim_that_dies(graph, ros_node):
     assert res.status == GoalStatus.STATUS_ABORTED
     assert "did not answer" in res.result.message or "not available" in res.result.message
     assert expert.alive()
+    from diagnostic_msgs.msg import DiagnosticArray
+    health = []
+    ros_node.create_subscription(DiagnosticArray, "/diagnostics", health.append, 10)
+    assert spin_until(ros_node, lambda: any(s.name == "/ilc_expert" for a in health
+                                            for s in a.status), 5)
+    values = {kv.key: kv.value for a in health for s in a.status if s.name == "/ilc_expert"
+              for kv in s.values}
+    assert float(values["certificate_x"]) < 1 and int(values["aborted"]) >= 2
 
 
 def build(*args, timeout=240):

@@ -162,3 +162,44 @@ def test_an_unstable_design_is_refused_at_start(ros2_run):
                     "crossover:=[100.0, 100.0, 3.0, 80.0, 80.0, 80.0]")
     assert proc.proc.wait(60) == 1
     assert "cannot start" in proc.output() and "unstable" in proc.output()
+
+
+def test_standard_messages_pose_wrench_and_diagnostics(ros2_run, ros_node):
+    """Switched on, a trial goes out as geometry_msgs (PoseStamped, WrenchStamped) at the
+    configured rate, stamped with the trial's own time; the node's health is on
+    /diagnostics (diagnostic_msgs) once a second."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import PoseStamped, WrenchStamped
+
+    proc = ros2_run("mmpa_sim", "sim", "--ros-args", "-p", "publish_pose_wrench:=true",
+                    "-p", "pose_wrench_rate:=500.0")
+    client = ros_node.create_client(RunTrial, "/mmpa_sim/run_trial")
+    wait_ready(proc, ros_node, client)
+    qos = QoSProfile(depth=20000, reliability=QoSReliabilityPolicy.RELIABLE)
+    poses, wrenches, health = [], [], []
+    ros_node.create_subscription(PoseStamped, "/mmpa_sim/pose", poses.append, qos)
+    ros_node.create_subscription(WrenchStamped, "/mmpa_sim/wrench", wrenches.append, qos)
+    ros_node.create_subscription(DiagnosticArray, "/diagnostics", health.append, 10)
+    assert spin_until(ros_node, lambda: ros_node.count_publishers("/mmpa_sim/pose") > 0)
+    spin_until(ros_node, lambda: False, 0.5)
+    res = call(ros_node, client, trial_request(all_axes=True), timeout=30)
+    assert res.success, res.message
+    step = 17  # ceil(1 / (500 Hz * 120 us)): at most 500 Hz
+    expected = len(range(0, 20833, step))
+    assert spin_until(ros_node, lambda: len(wrenches) == expected == len(poses), 30), \
+        (len(poses), len(wrenches), expected)
+    x = res.result.axes[0]
+    measured = from_float64_field(x.measured_position)
+    assert [p.pose.position.x for p in poses[:5]] == list(measured[:5 * step:step])
+    assert wrenches[100].wrench.force.x == from_float64_field(x.total_force)[100 * step]
+    t = np.array([p.header.stamp.sec * 10**9 + p.header.stamp.nanosec for p in poses])
+    assert np.all(np.abs(np.diff(t) - step * 120_000) <= 1)  # [ns]
+    assert poses[0].header.frame_id == "mmpa_stator"
+    q = poses[-1].pose.orientation
+    assert abs(q.x**2 + q.y**2 + q.z**2 + q.w**2 - 1) < 1e-12
+    assert spin_until(ros_node, lambda: any(s.name == "/mmpa_sim" for a in health
+                                            for s in a.status), 5)
+    status = next(s for a in health for s in a.status if s.name == "/mmpa_sim")
+    values = {kv.key: kv.value for kv in status.values}
+    assert float(values["x_crossover_hz"]) == pytest.approx(97.65, abs=0.1)
+    assert proc.stop() == 0, proc.output()

@@ -76,6 +76,17 @@ def test_every_policy_and_novelty(server, ros_node, small_model):
     res = call(ros_node, client, request(far, "mass+lti_ilc"))
     assert res.success and not res.in_distribution and res.novelty > 1.0
     assert "unlike the training class" in res.message
+    # its health on /diagnostics: the model, the latency and novelty of recent requests
+    from diagnostic_msgs.msg import DiagnosticArray
+    from ros_testing import spin_until
+    health = []
+    ros_node.create_subscription(DiagnosticArray, "/diagnostics", health.append, 10)
+    assert spin_until(ros_node, lambda: any(s.name == "/tail_ilc_ff" for a in health
+                                            for s in a.status), 5)
+    status = next(s for a in health for s in a.status if s.name == "/tail_ilc_ff")
+    values = {kv.key: kv.value for kv in status.values}
+    assert values["model"] == str(small_model) and values["default_x"] == "mass+basis_ff"
+    assert float(values["compute_ms_median"]) > 0 and int(values["out_of_distribution"]) >= 1
     assert proc.stop() == 0, proc.output()
 
 

@@ -10,10 +10,12 @@ from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallb
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 
+from ilc_expert.certificate import convergence_certificate
 from ilc_expert.learning import CertificateError, Learner
 from ilc_expert.settings import PARAMS, ilc_settings, model_parameters, sim_names
 from ilc_expert.sim_client import SimPool, SimTrialRunner
 from tail_ilc_common.conversions import to_float64_array, trajectory_from_msg
+from tail_ilc_common.diagnostics import OK, WARN, Health, NodeDiagnostics
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import declare_parameters
 from tail_ilc_common.trajectory import AXES
@@ -51,6 +53,20 @@ class ExpertNode(Node):
         self.get_logger().info(f"serving {self.get_fully_qualified_name()}/learn; sims: "
                                f"{', '.join(self.pool.names()) or 'discovered per goal'}")
         self.create_timer(0.2, self.log_sim_readiness)
+        self.goals = {"running": 0, "succeeded": 0, "aborted": 0, "canceled": 0}
+        self.last_goal: dict = {}
+        NodeDiagnostics(self, self.health)
+
+    def health(self) -> Health:
+        """The certificate of x and y, the sims, the goals and the last one's convergence."""
+        settings = ilc_settings({n: self.value(n) for n in PARAMS})
+        certs = {f"certificate_{AXES[d]}": convergence_certificate(self.params, d,
+                                                                  settings).value
+                 for d in (0, 1)}
+        level = OK if all(v < 1 for v in certs.values()) else WARN
+        return Health(level, f"{self.goals['running']} goals running; sims: "
+                      f"{', '.join(self.pool.names()) or 'none found'}",
+                      {**certs, **self.goals, **self.last_goal})
 
     def on_goal(self, goal) -> GoalResponse:
         """A malformed goal is rejected here (ROS convention), with the reason logged;
@@ -93,6 +109,7 @@ class ExpertNode(Node):
             result.message = problem
             self.get_logger().warning(f"goal aborted: {problem}")
             goal_handle.abort()
+            self.goals["aborted"] += 1
             return result
         policy = "mass+ilc" if learner.mode == "correction" else "ilc"
         runner = SimTrialRunner(self.pool.client(sim), list(goal.references), policy,
@@ -103,12 +120,14 @@ class ExpertNode(Node):
                 trial=k, peak_error_constant_velocity=[
                     outcome.peak_error_constant_velocity[d] for d in learner.references]))
 
+        self.goals["running"] += 1
         try:
             learned = learner.learn(runner, goal.max_trials, goal.tolerance,
                                     self.value("patience"), on_trial=feedback,
                                     should_stop=lambda: goal_handle.is_cancel_requested)
         finally:
             self.pool.release(sim)
+            self.goals["running"] -= 1
         result.converged, result.trials = learned.converged, learned.trials
         result.message = f"{learned.message} (sim {sim})"
         ts = goal.references[0].sample_time
@@ -118,12 +137,18 @@ class ExpertNode(Node):
         if learned.best_trial in runner.results:
             result.final = runner.results[learned.best_trial]
         self.get_logger().info(f"goal {goal.references[0].id}: {result.message}")
+        self.last_goal = {"last_goal": goal.references[0].id, "last_trials": learned.trials,
+                          "last_converged": learned.converged,
+                          "last_peak_error_m": learned.best_peak}
         if goal_handle.is_cancel_requested:
             goal_handle.canceled()
+            self.goals["canceled"] += 1
         elif learned.failed:
             goal_handle.abort()
+            self.goals["aborted"] += 1
         else:
             goal_handle.succeed()
+            self.goals["succeeded"] += 1
         return result
 
 

@@ -40,5 +40,7 @@
     # --- the node ---
     divergence_limit: 0.001         # a trial whose |error| exceeds this is stopped [m | rad]
     max_samples: 200000             # cap on the samples of one trial
+    publish_pose_wrench: false      # every trial's pose (PoseStamped) and wrench (WrenchStamped) on ~/pose, ~/wrench
+    pose_wrench_rate: 1000.0        # [Hz] their rate within a trial (decimated from 8.33 kHz)
     compute_threads: 1              # threads of the trial kernel and BLAS in the node; 1 leaves
                                     # the other cores to the graph (0 = library default)

@@ -15,6 +15,8 @@ from tail_ilc_common.config import load_defaults
 from tail_ilc_common.trajectory import AXES
 
 N_DOF = len(AXES)
+NODE_PARAMETERS = ("publish_pose_wrench", "pose_wrench_rate")
+"""Parameters of config/mmpa.yaml that are the sim node's, not the plant's."""
 
 
 @dataclass(frozen=True)
@@ -155,7 +157,8 @@ def load_parameters(path: str | Path | None = None, **overrides) -> MMPAParamete
     if path:
         values.update(load_defaults(Path(path)))
     values.update(overrides)
-    return MMPAParameters.from_mapping(values)
+    return MMPAParameters.from_mapping({k: v for k, v in values.items()
+                                        if k not in NODE_PARAMETERS})
 
 
 def write_parameters(params: MMPAParameters, path: str | Path, section: str = "/**") -> Path:

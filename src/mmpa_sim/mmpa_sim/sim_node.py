@@ -1,7 +1,10 @@
 """``ros2 run mmpa_sim sim``: the MMPA closed loop, trial by trial, over ROS 2.
 
 Service ``~/run_trial`` (RunTrial); every result is published on ``~/trials``
-(TrialResult). Several instances run side by side under other names
+(TrialResult), and, with ``publish_pose_wrench``, the measured pose on ``~/pose``
+(geometry_msgs/PoseStamped) and the commanded force/torque on ``~/wrench``
+(geometry_msgs/WrenchStamped) at ``pose_wrench_rate``, stamped with the trial's own
+time; its health on /diagnostics at 1 Hz. Several instances run side by side under other names
 (``--ros-args -r __node:=sim2``) or namespaces. The node only turns messages into
 calls of ``ClosedLoopSimulator`` and back.
 """
@@ -10,14 +13,17 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
 from mmpa_sim.closed_loop import ClosedLoopSimulator, TrialSignals
 from mmpa_sim.frequency_response import nominal_margins, true_margins
-from mmpa_sim.parameters import MMPAParameters
+from mmpa_sim.parameters import NODE_PARAMETERS, MMPAParameters
+from mmpa_sim.pose_wrench import pose_wrench_messages
 from mmpa_sim.trial_request import TrialInputError, TrialInputs, parse_trial_request
 from tail_ilc_common.conversions import to_float64_array
+from tail_ilc_common.diagnostics import OK, Health, NodeDiagnostics
 from tail_ilc_common.metrics import error_metrics
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import ParamSpec, declare_parameters
@@ -61,6 +67,10 @@ PARAMS = {
     "max_samples": ParamSpec("cap on the samples of one trial", 2, 10**8),
     "compute_threads": ParamSpec("threads of the trial kernel (numba) and BLAS in this node "
                                  "(0 = library default)", 0, 64, **RO),
+    "publish_pose_wrench": ParamSpec("publish every trial's pose and wrench on ~/pose, "
+                                     "~/wrench (standard geometry_msgs)"),
+    "pose_wrench_rate": ParamSpec("rate of ~/pose and ~/wrench within a trial [Hz]", 1.0,
+                                  1e5),
 }
 
 
@@ -80,11 +90,13 @@ class SimNode(Node):
     def __init__(self) -> None:
         super().__init__("mmpa_sim")
         values = declare_parameters(self, "mmpa_sim", "mmpa.yaml", PARAMS)
-        self.params = MMPAParameters.from_mapping(values)
+        self.params = MMPAParameters.from_mapping({k: v for k, v in values.items()
+                                                   if k not in NODE_PARAMETERS})
         limit_compute_threads(self.params.compute_threads)
         self.sim = ClosedLoopSimulator(self.params)
-        for name, margins in (("nominal", nominal_margins(self.params)),
-                              ("true", true_margins(self.params))):
+        self.margins = {"nominal": nominal_margins(self.params),
+                        "true": true_margins(self.params)}
+        for name, margins in self.margins.items():
             for axis, m in zip(AXES, margins, strict=True):
                 self.get_logger().info(
                     f"{name} loop {axis}: crossover {m.crossover_hz:.1f} Hz, phase margin "
@@ -92,6 +104,11 @@ class SimNode(Node):
         self.trials_run = 0
         qos = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE)
         self.results = self.create_publisher(TrialResult, "~/trials", qos)
+        burst = QoSProfile(depth=20000, reliability=QoSReliabilityPolicy.RELIABLE)  # a trial
+        self.poses = self.create_publisher(PoseStamped, "~/pose", burst)
+        self.wrenches = self.create_publisher(WrenchStamped, "~/wrench", burst)
+        self.trial_times: list[tuple[float, float]] = []   # (monotonic end, compute [s])
+        NodeDiagnostics(self, self.health)
         self.sim.run(np.zeros((6, 64)))  # compile (or load) the kernel before serving
         self.create_service(RunTrial, "~/run_trial", self.on_run_trial)
         self.get_logger().info(f"closed loop stable; serving {self.get_fully_qualified_name()}"
@@ -106,11 +123,13 @@ class SimNode(Node):
             self.get_logger().warning(f"trial refused: {exc}")
             return response
         seed = request.noise_seed if request.noise_seed >= 0 else self._next_seed()
+        start_ns = self.get_clock().now().nanoseconds
         started = time.perf_counter()
         signals = self.sim.run(inputs.reference, inputs.feedforward,
                                np.random.SeedSequence(seed))
         elapsed = time.perf_counter() - started
         self.trials_run += 1
+        self.trial_times = [*self.trial_times[-999:], (time.monotonic(), elapsed)]
         if signals.diverged_at is not None:
             k = signals.diverged_at
             dof = int(np.argmax(np.abs(signals.error[:, k])))
@@ -133,7 +152,25 @@ class SimNode(Node):
         response.result = result
         response.success, response.message = True, "ok"
         self.results.publish(result)
+        if self.get_parameter("publish_pose_wrench").value:
+            poses, wrenches = pose_wrench_messages(
+                signals.measured, signals.total, start_ns, self.params.sample_time,
+                self.get_parameter("pose_wrench_rate").value)
+            for pose, wrench in zip(poses, wrenches, strict=True):
+                self.poses.publish(pose)
+                self.wrenches.publish(wrench)
         return response
+
+    def health(self) -> Health:
+        """Margins of the true loops, trials run, trial rate and compute time."""
+        now = time.monotonic()
+        recent = [c for t, c in self.trial_times if now - t <= 10.0]
+        x = self.margins["true"][0]
+        return Health(OK, f"{self.trials_run} trials; {len(recent) / 10.0:.1f} trials/s", {
+            "trials_run": self.trials_run, "trials_per_s_last_10s": len(recent) / 10.0,
+            "compute_ms_last": 1e3 * self.trial_times[-1][1] if self.trial_times else 0.0,
+            "x_crossover_hz": x.crossover_hz, "x_phase_margin_deg": x.phase_margin_deg,
+            "x_modulus_margin": x.modulus_margin, "notch": self.params.notch})
 
     def _next_seed(self) -> int:
         """Seed of this node's n-th trial, from (seed, node name, n): reproducible per

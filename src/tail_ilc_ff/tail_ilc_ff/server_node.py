@@ -17,6 +17,7 @@ from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
 from tail_ilc_common.conversions import from_float64_field, to_float64_array
 from tail_ilc_common.dataset import SIGNALS
+from tail_ilc_common.diagnostics import OK, WARN, Health, NodeDiagnostics
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import ParamSpec, declare_parameters
 from tail_ilc_common.run_bag import RunBag, default_bag_dir
@@ -79,6 +80,9 @@ class FeedforwardServer(Node):
             self.create_timer(1.0, self.flush_bag)  # a killed server loses at most 1 s
             self.get_logger().info(f"recording into {self.bag.directory}")
         self.record_signals = bool(values["record_signals"])
+        self.recent: list[tuple[bool, float, float]] = []  # (success, compute s, novelty)
+        self.model_path = values["model"]
+        NodeDiagnostics(self, self.health)
         self.create_service(GetFeedforward, "~/get_feedforward", self.on_request)
         self.get_logger().info(f"serving {self.get_fully_qualified_name()}/get_feedforward")
 
@@ -100,7 +104,7 @@ class FeedforwardServer(Node):
                 except (ModelError, ValueError, RuntimeError) as exc:
                     self.get_logger().error(f"model not reloaded, keeping the old one: {exc}")
                     return SetParametersResult(successful=False, reason=str(exc))
-                self.models = models
+                self.models, self.model_path = models, p.value
                 self.get_logger().info(f"model reloaded from {p.value!r}")
         return SetParametersResult(successful=True)
 
@@ -109,8 +113,30 @@ class FeedforwardServer(Node):
         policy = request.policy or self.get_parameter("default_policy").value
         response = self.answer(request, response, policy)
         response.compute_time = time.perf_counter() - started
+        self.recent = [*self.recent[-99:], (response.success, response.compute_time,
+                                            response.novelty)]
         self.log_served(request, response, response.feedforward.policy or policy)
         return response
+
+    def health(self) -> Health:
+        """The model, and latency and novelty of the last 100 requests."""
+        if self.models is None:
+            return Health(WARN, "no model loaded: set model:=<model directory>")
+        served = [r for r in self.recent if r[0]]
+        values = {"model": self.model_path, "axes": ",".join(self.models.axes),
+                  **{f"default_{a}": m.default_policy for a, m in self.models.models.items()},
+                  "requests_last_100": len(self.recent),
+                  "refused_last_100": len(self.recent) - len(served)}
+        if served:
+            times = np.array([r[1] for r in served]) * 1e3
+            novelty = np.array([r[2] for r in served])
+            values.update(compute_ms_median=float(np.median(times)),
+                          compute_ms_max=float(times.max()),
+                          novelty_max=float(novelty.max()),
+                          out_of_distribution=int(np.sum(novelty > 1.0)))
+        level = WARN if served and values["out_of_distribution"] else OK
+        return Health(level, f"serving {self.model_path}: {len(served)} of the last "
+                      f"{len(self.recent)} requests answered", values)
 
     def log_served(self, request, response, policy: str) -> None:
         """What was asked and answered, on ~/served and into the bag."""

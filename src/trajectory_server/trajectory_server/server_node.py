@@ -10,6 +10,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
 
 from tail_ilc_common.conversions import profile_from_msg, profile_to_msg, trajectory_to_msg
+from tail_ilc_common.diagnostics import OK, Health, NodeDiagnostics
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import ParamSpec, declare_parameters
 from tail_ilc_common.trajectory import AXES
@@ -46,6 +47,11 @@ class TrajectoryServer(Node):
         self.setpoints = self.create_publisher(TrajectoryMsg, "~/setpoints", qos)
         self.create_service(GenerateTrajectory, "~/generate", self.on_generate)
         self.create_service(GetTrajectorySet, "~/get_set", self.on_get_set)
+        self.answered = {"ok": 0, "refused": 0}
+        NodeDiagnostics(self, lambda: Health(OK, f"{self.answered['ok']} answered, "
+                                             f"{self.answered['refused']} refused",
+                                             {**self.answered,
+                                              "class": self.trajectory_class.source}))
         sizes = ", ".join(f"{name} {len(self.trajectory_class.members(name))}"
                           for name in self.trajectory_class.set_names)
         self.get_logger().info(f"trajectory class {self.trajectory_class.source}: {sizes}; serving")
@@ -68,8 +74,10 @@ class TrajectoryServer(Node):
                 trajectory_id=f"gen-{self.get_clock().now().nanoseconds:x}")
         except ProfileError as exc:
             response.success, response.message = False, str(exc)
+            self.answered["refused"] += 1
             self.get_logger().warning(f"generate refused: {exc}")
             return response
+        self.answered["ok"] += 1
         response.trajectory = trajectory_to_msg(traj, self.get_clock().now().to_msg())
         response.success, response.message = True, "ok"
         self.publish(response.trajectory)
