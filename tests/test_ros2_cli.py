@@ -17,8 +17,8 @@ def test_front_end_is_on_path_and_says_what_it_is():
     assert path and path.endswith(".venv/bin/ros2")
     out = ros2("--help")
     assert out.returncode == 0 and "NOT ros2cli" in out.stdout and "run" in out.stdout
-    out = ros2("topic", "list")
-    assert out.returncode == 2 and "implements only 'ros2 run'" in out.stderr
+    out = ros2("launch", "x", "y.launch.py")
+    assert out.returncode == 2 and "not available in this front end" in out.stderr
 
 
 def test_unknown_package_and_executable_are_clear_errors():

@@ -27,6 +27,14 @@
         <transport_id>udp</transport_id>
       </userTransports>
       <useBuiltinTransports>false</useBuiltinTransports>
+      <builtin>
+        <discovery_config>
+          <!-- announce every 1 s (default 3 s): a participant that joins late (a
+               `ros2 topic list`, a restarted node) sees the graph within about a
+               second; measured: up to 2.8 s with the default -->
+          <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+        </discovery_config>
+      </builtin>
     </rtps>
   </participant>
 </profiles>

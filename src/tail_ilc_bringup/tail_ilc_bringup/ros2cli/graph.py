@@ -1,0 +1,154 @@
+"""The running graph as ros2cli shows it: nodes, topics, services, actions, with their
+types and endpoints. A short-lived node of its own discovers the graph (ros2cli's
+``--no-daemon`` mode: there is no daemon here) for ``spin_time`` seconds."""
+from __future__ import annotations
+
+import os
+import time
+from contextlib import contextmanager
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+
+
+def settle(node, executor, spin_time: float, quiet: float = 0.8) -> None:
+    """Spin ``spin_time`` s, then on until the graph (nodes, topics, services) has not
+    changed for ``quiet`` s, at most 3 x ``spin_time`` in all: discovery of a graph of
+    many nodes can take longer than a fixed wait."""
+    def snapshot():
+        return (tuple(sorted(node.get_node_names_and_namespaces())),
+                tuple(sorted(n for n, _ in node.get_topic_names_and_types())),
+                tuple(sorted(n for n, _ in node.get_service_names_and_types())))
+
+    start = time.monotonic()
+    spin(executor, spin_time)
+    last, since = snapshot(), time.monotonic()
+    while time.monotonic() - since < quiet and time.monotonic() - start < 3 * spin_time:
+        spin(executor, 0.1)
+        now = snapshot()
+        if now != last:
+            last, since = now, time.monotonic()
+
+
+@contextmanager
+def cli_node(spin_time: float = 1.0):
+    """(node, executor): an rclpy node ``_ros2cli_<pid>`` whose view of the graph has
+    settled (``settle``), and its executor."""
+    context = rclpy.context.Context()
+    rclpy.init(context=context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    node = rclpy.create_node(f"_ros2cli_{os.getpid()}", context=context,
+                             start_parameter_services=False)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    try:
+        settle(node, executor, spin_time)
+        yield node, executor
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+def spin(executor, seconds: float, until=None) -> bool:
+    """Spin for ``seconds`` or until ``until()`` is true (then True)."""
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        if until is not None and until():
+            return True
+        executor.spin_once(timeout_sec=min(0.05, max(deadline - time.monotonic(), 0.0)))
+    return bool(until and until())
+
+
+def hidden(name: str) -> bool:
+    """A name with a part that starts with '_' (ros2cli hides those by default)."""
+    return any(part.startswith("_") for part in name.split("/") if part)
+
+
+def node_names(node) -> list[str]:
+    """Fully qualified names of the graph's nodes, this one left out."""
+    out = []
+    for name, ns in node.get_node_names_and_namespaces():
+        full = (ns.rstrip("/") + "/" + name) if ns != "/" else "/" + name
+        if not name.startswith("_ros2cli_"):
+            out.append(full)
+    return sorted(set(out))
+
+
+def split_node_name(full: str) -> tuple[str, str]:
+    """'/ns/name' -> ('name', '/ns')."""
+    full = full if full.startswith("/") else "/" + full
+    ns, _, name = full.rpartition("/")
+    return name, ns or "/"
+
+
+def topics(node, include_hidden: bool = False) -> list[tuple[str, list[str]]]:
+    return sorted((n, t) for n, t in node.get_topic_names_and_types()
+                  if include_hidden or not hidden(n))
+
+
+def services(node, include_hidden: bool = False) -> list[tuple[str, list[str]]]:
+    return sorted((n, t) for n, t in node.get_service_names_and_types()
+                  if include_hidden or not hidden(n))
+
+
+def actions(node) -> list[tuple[str, list[str]]]:
+    """Actions from their hidden topics '<action>/_action/feedback' (their types are
+    '<pkg>/action/<Name>_FeedbackMessage')."""
+    out = []
+    for name, types in node.get_topic_names_and_types():
+        if name.endswith("/_action/feedback"):
+            out.append((name[:-len("/_action/feedback")],
+                        [t.replace("_FeedbackMessage", "") for t in types]))
+    return sorted(out)
+
+
+def node_info(node, full: str) -> str:
+    """ros2 node info: subscribers, publishers, service servers and clients, actions."""
+    name, ns = split_node_name(full)
+    if full not in node_names(node):
+        raise LookupError(f"Unable to find node '{full}'")
+
+    def block(title, pairs):
+        lines = [f"  {title}:"]
+        lines += [f"    {n}: {', '.join(t)}" for n, t in sorted(pairs) if not hidden(n)]
+        return lines
+
+    acts = [(n, t) for n, t in actions(node)
+            if any(s == f"{n}/_action/send_goal" for s, _ in
+                   node.get_service_names_and_types_by_node(name, ns))]
+    lines = [full,
+             *block("Subscribers", node.get_subscriber_names_and_types_by_node(name, ns)),
+             *block("Publishers", node.get_publisher_names_and_types_by_node(name, ns)),
+             *block("Service Servers", node.get_service_names_and_types_by_node(name, ns)),
+             *block("Service Clients", node.get_client_names_and_types_by_node(name, ns)),
+             *block("Action Servers", acts)]
+    return "\n".join(lines)
+
+
+def topic_info(node, topic: str, verbose: bool = False) -> str:
+    """ros2 topic info [-v]: type, publisher and subscription counts (and endpoints)."""
+    types = dict(node.get_topic_names_and_types()).get(topic)
+    if types is None:
+        raise LookupError(f"Unknown topic '{topic}'")
+    pubs = node.get_publishers_info_by_topic(topic)
+    subs = node.get_subscriptions_info_by_topic(topic)
+    lines = [f"Type: {', '.join(types)}"]
+    for title, endpoints in (("Publisher", pubs), ("Subscription", subs)):
+        lines += ["", f"{title} count: {len(endpoints)}"] if verbose else \
+            [f"{title} count: {len(endpoints)}"]
+        if verbose:
+            for e in endpoints:
+                q = e.qos_profile
+                lines += ["", f"Node name: {e.node_name}", f"Node namespace: {e.node_namespace}",
+                          f"Topic type: {e.topic_type}",
+                          f"Endpoint type: {e.endpoint_type.name}",
+                          "QoS profile:",
+                          f"  Reliability: {q.reliability.name}",
+                          f"  History (Depth): {q.history.name} ({q.depth})",
+                          f"  Durability: {q.durability.name}",
+                          f"  Lifespan: {q.lifespan.nanoseconds} nanoseconds",
+                          f"  Deadline: {q.deadline.nanoseconds} nanoseconds",
+                          f"  Liveliness: {q.liveliness.name}",
+                          f"  Liveliness lease duration: "
+                          f"{q.liveliness_lease_duration.nanoseconds} nanoseconds"]
+    return "\n".join(lines)

@@ -1,0 +1,184 @@
+"""The everyday ros2 verbs of the front end against the real nodes: node, topic, service,
+action, param, interface, pkg and bag; and `ros2 run` from a terminal (the node reads it,
+Ctrl-C reaches it once)."""
+import os
+import pty
+import select
+import signal
+import subprocess
+import time
+
+import pytest
+import yaml
+
+PROFILE = "{profile: {displacement: 0.1, max_velocity: 0.2, max_acceleration: 5.0, " \
+    "max_jerk: 200.0, max_snap: 20000.0}}"
+
+
+def ros2(*args, timeout=60, check=True):
+    res = subprocess.run(["ros2", *args], capture_output=True, text=True, timeout=timeout)
+    if check:
+        assert res.returncode == 0, (args, res.stdout[-2000:], res.stderr[-2000:])
+    return res
+
+
+@pytest.fixture(scope="module")
+def graph(tmp_path_factory):
+    """trajectory_server, a sim and the expert, started with ros2 run (module scope: the
+    verbs are read-mostly; each test stops what it starts itself)."""
+    from tail_ilc_common.node_process import NodeProcess
+    logs = tmp_path_factory.mktemp("verbs")
+    procs = [NodeProcess("trajectory_server", "server", [], logs / "ts.log"),
+             NodeProcess("mmpa_sim", "sim", [], logs / "sim.log"),
+             NodeProcess("ilc_expert", "expert", [], logs / "expert.log")]
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        out = ros2("node", "list").stdout.split()
+        if {"/trajectory_server", "/mmpa_sim", "/ilc_expert"} <= set(out):
+            break
+    yield procs
+    codes = [p.stop() for p in procs]
+    assert codes == [0, 0, 0], [p.output()[-1000:] for p in procs]
+
+
+def test_node_topic_and_interface(graph):
+    assert {"/trajectory_server", "/mmpa_sim", "/ilc_expert"} <= set(
+        ros2("node", "list").stdout.split())
+    info = ros2("node", "info", "/mmpa_sim").stdout
+    assert "/mmpa_sim/run_trial: tail_ilc_msgs/srv/RunTrial" in info
+    assert "/mmpa_sim/trials: tail_ilc_msgs/msg/TrialResult" in info
+    topics = ros2("topic", "list", "-t").stdout.splitlines()
+    assert "/mmpa_sim/trials [tail_ilc_msgs/msg/TrialResult]" in topics
+    assert "Publisher count: 1" in ros2("topic", "info", "/mmpa_sim/trials").stdout
+    shown = ros2("interface", "show", "tail_ilc_msgs/msg/MotionProfile").stdout
+    assert "float64 displacement" in shown
+    assert "mmpa_sim sim" in ros2("pkg", "executables", "mmpa_sim").stdout
+    missing = ros2("node", "info", "/nobody", check=False)
+    assert missing.returncode == 1 and "Unable to find node '/nobody'" in missing.stderr
+
+
+def test_service_call_and_echo_with_field(graph):
+    types = ros2("service", "list", "-t").stdout
+    assert "/trajectory_server/generate [tail_ilc_msgs/srv/GenerateTrajectory]" in types
+    res = ros2("service", "call", "/trajectory_server/generate",
+               "tail_ilc_msgs/srv/GenerateTrajectory", PROFILE, "--no-arr").stdout
+    answer = yaml.safe_load(res.split("response:\n", 1)[1])
+    assert answer["success"] is True and answer["trajectory"]["profile"]["displacement"] == 0.1
+    echo = subprocess.Popen(["ros2", "topic", "echo", "/mmpa_sim/trials", "--once",
+                             "--field", "axes", "--no-arr"], stdout=subprocess.PIPE, text=True)
+    time.sleep(3.0)
+    trial = ("{references: [{axis: x, sample_time: 0.00012, position: [0.0, 0.0, 0.0, 0.0],"
+             " constant_velocity_start: 0.0, constant_velocity_end: 0.0004}]}")
+    ros2("service", "call", "/mmpa_sim/run_trial", "tail_ilc_msgs/srv/RunTrial", trial)
+    out, _ = echo.communicate(timeout=30)
+    axes = yaml.safe_load(out.split("---")[0])
+    assert axes[0]["axis"] == "x" and axes[0]["peak_error_constant_velocity"] > 0
+    bad = ros2("service", "call", "/mmpa_sim/run_trial", "tail_ilc_msgs/srv/RunTrial",
+               "{referencs: []}", check=False)
+    assert bad.returncode == 1 and "has no field 'referencs'" in bad.stderr
+    hz = ros2("topic", "hz", "/diagnostics", "--duration", "3.5").stdout
+    assert "average rate:" in hz
+
+
+def test_params(graph):
+    assert "  mass" in ros2("param", "list", "/mmpa_sim").stdout.splitlines()
+    assert ros2("param", "get", "/mmpa_sim", "mass").stdout.strip() == "Double value is: 8.0"
+    assert "Set parameter successful" in ros2("param", "set", "/trajectory_server",
+                                              "settling_time", "0.3").stdout
+    refused = ros2("param", "set", "/mmpa_sim", "mass", "9.0", check=False)
+    assert refused.returncode == 1 and "read-only" in refused.stdout
+    dump = yaml.safe_load(ros2("param", "dump", "/trajectory_server").stdout)
+    assert dump["/trajectory_server"]["ros__parameters"]["settling_time"] == 0.3
+
+
+def test_action_list_and_send_goal(graph):
+    assert "/ilc_expert/learn [tail_ilc_msgs/action/LearnFeedforward]" in ros2(
+        "action", "list", "-t").stdout.splitlines()
+    rejected = ros2("action", "send_goal", "/ilc_expert/learn",
+                    "tail_ilc_msgs/action/LearnFeedforward", "{max_trials: 0}", check=False)
+    assert rejected.returncode == 1 and "Goal was rejected." in rejected.stdout
+    rest = [0.0] * 200
+    ref = {"id": "still", "axis": "x", "sample_time": 0.00012, "position": rest,
+           "velocity": rest, "acceleration": rest, "jerk": rest, "snap": rest,
+           "constant_velocity_start": 0.0, "constant_velocity_end": 0.02}
+    goal = yaml.safe_dump({"references": [ref], "max_trials": 3, "tolerance": 1e-10},
+                          default_flow_style=True, width=100000)
+    done = ros2("action", "send_goal", "/ilc_expert/learn",
+                "tail_ilc_msgs/action/LearnFeedforward", goal, "--feedback", "--no-arr")
+    assert "Feedback:" in done.stdout and "Goal finished with status: SUCCEEDED" in done.stdout
+
+
+def test_bag_record_info_play(graph, tmp_path):
+    bag = tmp_path / "verbs_bag"
+    rec = subprocess.Popen(["ros2", "bag", "record", "-o", str(bag), "/diagnostics"],
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    time.sleep(4.0)
+    rec.send_signal(signal.SIGINT)
+    assert rec.wait(20) == 0, rec.stdout.read()
+    info = ros2("bag", "info", str(bag)).stdout
+    assert "Topic: /diagnostics | Type: diagnostic_msgs/msg/DiagnosticArray" in info
+    recorded = int(info.split("Messages:")[1].split()[0])
+    play = ros2("bag", "play", str(bag), "-r", "10", "--wait-subscribers", "0")
+    assert recorded >= 2 and f"replayed {recorded} messages" in play.stdout
+
+
+def _terminal_ros2(args: list[str]):
+    """`ros2 ...` with a pseudo-terminal as its controlling terminal (a user's shell)."""
+    primary, secondary = pty.openpty()
+
+    def controlling():
+        os.setsid()
+        import fcntl
+        import termios
+        fcntl.ioctl(secondary, termios.TIOCSCTTY, 0)
+
+    proc = subprocess.Popen(["ros2", *args], stdin=secondary, stdout=secondary,
+                            stderr=secondary, preexec_fn=controlling, close_fds=True)
+    os.close(secondary)
+    return proc, primary
+
+
+class Terminal:
+    """What a pseudo-terminal shows, read as it comes."""
+
+    def __init__(self, fd):
+        self.fd, self.seen = fd, b""
+
+    def wait_for(self, needle: bytes, timeout: float = 30.0) -> bytes:
+        deadline = time.monotonic() + timeout
+        while needle not in self.seen and time.monotonic() < deadline:
+            ready, _, _ = select.select([self.fd], [], [], 0.2)
+            if ready:
+                try:
+                    self.seen += os.read(self.fd, 4096)
+                except OSError:
+                    break
+        return self.seen
+
+
+def test_ros2_run_from_a_terminal_reads_it_and_gets_ctrl_c_once():
+    node = ("import signal, sys, time\n"
+            "print('ready', flush=True)\n"
+            "print('got', input(), flush=True)\n"
+            "hits = []\n"
+            "signal.signal(signal.SIGINT, lambda *a: hits.append(1))\n"
+            "print('waiting', flush=True)\n"
+            "t = time.time()\n"
+            "while time.time() - t < 3: time.sleep(0.05)\n"
+            "print('sigints', len(hits), flush=True)\n")
+    proc, fd = _terminal_ros2(["run", "--prefix", f"python3 -c \"{node}\"",
+                               "tail_ilc_bringup", "info"])
+    term = Terminal(fd)
+    try:
+        assert b"ready" in term.wait_for(b"ready")
+        os.write(fd, b"hello\n")   # the node reads the terminal (no SIGTTIN stop)
+        assert b"got hello" in term.wait_for(b"got hello")
+        assert b"waiting" in term.wait_for(b"waiting")
+        os.write(fd, b"\x03")       # Ctrl-C at the terminal
+        out = term.wait_for(b"sigints")
+        assert b"sigints 1" in out, out  # exactly once, not forwarded a second time
+        assert proc.wait(20) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        os.close(fd)
