@@ -15,7 +15,13 @@ PROFILE = "{profile: {displacement: 0.1, max_velocity: 0.2, max_acceleration: 5.
     "max_jerk: 200.0, max_snap: 20000.0}}"
 
 
+SPIN = ("--spin-time", "4")  # discovery under the load of a test session
+
+
 def ros2(*args, timeout=60, check=True):
+    if args[0] in ("node", "topic", "service", "action", "param") and args[1] in (
+            "list", "info"):
+        args = (*args, *SPIN)
     res = subprocess.run(["ros2", *args], capture_output=True, text=True, timeout=timeout)
     if check:
         assert res.returncode == 0, (args, res.stdout[-2000:], res.stderr[-2000:])

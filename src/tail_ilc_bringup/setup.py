@@ -24,5 +24,6 @@ setup(
         "replay = tail_ilc_bringup.replayer:main",
         "info = tail_ilc_bringup.bag_info:main",
         "demo = tail_ilc_bringup.demo:main",
+        "foxglove = tail_ilc_bringup.foxglove_bridge:main",
     ]},
 )

@@ -29,9 +29,13 @@ from tail_ilc_common.run_bag import default_bag_dir
 
 
 class Recorder(Node):
+    """Subscribes (raw CDR) to the wanted topics as they appear and hands every message
+    to ``writer``: a BagWriter, or any sink with add_topic, write, flush and
+    flush_period (the Foxglove bridge's)."""
+
     def __init__(self, writer: BagWriter, topics: list[str], record_all: bool,
-                 discovery_period: float):
-        super().__init__("tail_ilc_recorder")
+                 discovery_period: float, name: str = "tail_ilc_recorder"):
+        super().__init__(name)
         self.writer, self.wanted, self.record_all = writer, set(topics), record_all
         self.subs = {}
         self.skipped: set[str] = set()

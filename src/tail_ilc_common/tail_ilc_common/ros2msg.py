@@ -19,7 +19,8 @@ class UnknownType(LookupError):
     """No definition of this message type is installed."""
 
 
-def _interface_file(type_name: str, suffix: str) -> Path:
+def interface_file(type_name: str, suffix: str) -> Path:
+    """The installed interface file share/PKG/KIND/Name<suffix> of 'PKG/KIND/Name'."""
     try:
         package, kind, name = type_name.split("/")
     except ValueError:
@@ -40,28 +41,31 @@ def _strip(text: str) -> str:
     return "\n".join(line for line in lines if line.strip())
 
 
+def nested_type(line: str, package: str) -> str | None:
+    """The full 'pkg/msg/Type' of the field a definition line declares (comments
+    stripped); None for a primitive, a constant or no field."""
+    parts = line.split("#", 1)[0].split()
+    if len(parts) < 2 or "=" in parts[1]:
+        return None  # constants are primitives
+    base = re.sub(r"\[.*\]$", "", parts[0]).split("<=")[0]
+    if base in PRIMITIVES:
+        return None
+    if "/" not in base:
+        base = "std_msgs/Header" if base == "Header" else f"{package}/{base}"
+    pkg, name = base.split("/")[0], base.split("/")[-1]
+    return f"{pkg}/msg/{name}"
+
+
 def _nested(text: str, package: str) -> list[str]:
     """Non-primitive field types of a definition, as full 'pkg/msg/Type' names."""
-    out = []
-    for line in text.splitlines():
-        parts = line.split()
-        if len(parts) < 2 or "=" in parts[1]:
-            continue  # constants are primitives
-        base = re.sub(r"\[.*\]$", "", parts[0]).split("<=")[0]
-        if base in PRIMITIVES:
-            continue
-        if "/" not in base:
-            base = "std_msgs/Header" if base == "Header" else f"{package}/{base}"
-        pkg, name = base.split("/")[0], base.split("/")[-1]
-        out.append(f"{pkg}/msg/{name}")
-    return out
+    return [t for t in (nested_type(line, package) for line in text.splitlines()) if t]
 
 
 @cache
 def message_definition(type_name: str) -> str:
     """The ros2msg schema text: the type's definition, then each nested type once as
     '====...\\nMSG: pkg/Type\\n<definition>' (depth-first, as rosbag2 does)."""
-    main = _strip(_interface_file(type_name, ".msg").read_text())
+    main = _strip(interface_file(type_name, ".msg").read_text())
     parts, seen = [main], {type_name}
     stack = list(reversed(_nested(main, type_name.split("/")[0])))
     while stack:
@@ -69,7 +73,7 @@ def message_definition(type_name: str) -> str:
         if dep in seen:
             continue
         seen.add(dep)
-        text = _strip(_interface_file(dep, ".msg").read_text())
+        text = _strip(interface_file(dep, ".msg").read_text())
         pkg, _, name = dep.split("/")
         parts.append(f"{SEPARATOR}\nMSG: {pkg}/{name}\n{text}")
         stack.extend(reversed(_nested(text, pkg)))
@@ -80,7 +84,7 @@ def message_definition(type_name: str) -> str:
 def type_hash(type_name: str) -> str:
     """The RIHS01 hash of a type (from its generated .json), '' when not found."""
     try:
-        doc = json.loads(_interface_file(type_name, ".json").read_text())
+        doc = json.loads(interface_file(type_name, ".json").read_text())
     except (UnknownType, ValueError):
         return ""
     for entry in doc.get("type_hashes", []):

@@ -13,8 +13,9 @@ VERBS = ("topic", "service", "action", "param", "node", "interface")
 
 def _common(p, spin=True):
     if spin:
-        p.add_argument("--spin-time", type=float, default=1.0,
-                       help="discovery time before answering [s] (no daemon here)")
+        p.add_argument("--spin-time", type=float, default=2.0,
+                       help="discovery time before answering [s] (no daemon here; "
+                       "longer on a loaded machine or a large graph)")
     p.add_argument("--timeout", type=float, default=10.0, help="wait this long [s]")
 
 

@@ -1,0 +1,100 @@
+"""``ros2 run tail_ilc_bringup foxglove [--port 8765] [TOPIC ... | --all]``: the graph's
+topics, live, to Foxglove (or Lichtblick) over the Foxglove WebSocket protocol, with the
+``foxglove-sdk`` package: each topic a channel with its ``ros2msg`` schema (the full
+definition, nested types appended, as in the project's bags), each message the CDR
+bytes as they come off DDS (no deserialization). In Foxglove: Open connection ->
+Foxglove WebSocket -> ws://localhost:8765. Topics that appear later are discovered (the
+recorder's discovery, with this sink instead of a bag)."""
+from __future__ import annotations
+
+import argparse
+import sys
+
+import foxglove
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.utilities import remove_ros_args
+
+from tail_ilc_bringup.recorder import Recorder
+from tail_ilc_common.node_main import init_without_signal_handlers, spin_until_signal
+from tail_ilc_common.ros2msg import message_definition
+
+
+class FoxgloveSink:
+    """What the recorder writes to: a foxglove channel per topic, on a WebSocket server."""
+
+    flush_period = 1.0
+
+    def __init__(self, host: str, port: int):
+        self.context = foxglove.Context()
+        self.server = foxglove.start_server(name="tail_ilc_testbed", host=host, port=port,
+                                            context=self.context)
+        self.channels: dict[str, foxglove.Channel] = {}
+
+    @property
+    def port(self) -> int:
+        return self.server.port
+
+    def add_topic(self, name: str, type_name: str, qos=None) -> None:
+        if name not in self.channels:
+            schema = foxglove.Schema(name=type_name, encoding="ros2msg",
+                                     data=message_definition(type_name).encode())
+            self.channels[name] = foxglove.Channel(name, schema=schema,
+                                                   message_encoding="cdr",
+                                                   context=self.context)
+
+    def write(self, topic: str, data: bytes, log_time_ns: int,
+              publish_time_ns: int | None = None) -> None:
+        self.channels[topic].log(bytes(data), log_time=log_time_ns)
+
+    def flush(self) -> None:
+        pass
+
+    def close(self) -> None:
+        self.server.stop()
+
+
+def parse_args(argv):
+    p = argparse.ArgumentParser(prog="ros2 run tail_ilc_bringup foxglove", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("topics", nargs="*", help="topics to serve (or --all)")
+    p.add_argument("-a", "--all", action="store_true", help="every topic, also later ones")
+    p.add_argument("--host", default="127.0.0.1", help="address to listen on (127.0.0.1: "
+                   "this machine only; 0.0.0.0: every interface)")
+    p.add_argument("--port", type=int, default=8765, help="WebSocket port (0 = any free)")
+    p.add_argument("--discovery-period", type=float, default=0.5, help="[s]")
+    args = p.parse_args(argv)
+    if not args.topics and not args.all:
+        p.error("name topics to serve, or --all")
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv if argv is None else argv
+    args = parse_args(remove_ros_args(argv)[1:])
+    try:
+        sink = FoxgloveSink(args.host, args.port)
+    except RuntimeError as exc:
+        print(f"foxglove: cannot serve on {args.host}:{args.port}: {exc}", file=sys.stderr)
+        return 2
+    init_without_signal_handlers(argv)
+    node = None
+    try:
+        node = Recorder(sink, args.topics, args.all, args.discovery_period,
+                        name="tail_ilc_foxglove")
+        print(f"serving on ws://{args.host}:{sink.port}", flush=True)
+        spinner = SingleThreadedExecutor()
+        spinner.add_node(node)
+        spin_until_signal(spinner)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        sink.close()
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

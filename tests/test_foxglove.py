@@ -1,0 +1,75 @@
+"""``ros2 run tail_ilc_bringup foxglove --all`` serves the live graph over the Foxglove
+WebSocket protocol: a client subscribes to every channel and decodes a message of each
+type from its ros2msg schema name and the CDR bytes."""
+import json
+import re
+import struct
+import time
+
+import pytest
+from ros_testing import call, spin_until
+
+from tail_ilc_common.conversions import trajectory_to_msg
+from tail_ilc_common.trajectory import MotionProfile
+from tail_ilc_msgs.srv import GenerateTrajectory, RunTrial
+from trajectory_server.generate import generate_trajectory
+
+websockets = pytest.importorskip("websockets.sync.client")
+
+
+def test_every_topic_type_reaches_a_websocket_client(ros2_run, ros_node):
+    from rclpy.serialization import deserialize_message
+
+    from tail_ilc_bringup.ros2cli.message_yaml import message_class
+    bridge = ros2_run("tail_ilc_bringup", "foxglove", "--all", "--port", "0")
+    ros2_run("trajectory_server", "server")
+    sim = ros2_run("mmpa_sim", "sim", "--ros-args", "-p", "publish_pose_wrench:=true",
+                   "-p", "pose_wrench_rate:=50.0")
+    assert spin_until(ros_node, lambda: "serving on ws://" in bridge.output(), 30), \
+        bridge.output()
+    port = int(re.search(r"ws://127\.0\.0\.1:(\d+)", bridge.output()).group(1))
+    run_trial = ros_node.create_client(RunTrial, "/mmpa_sim/run_trial")
+    gen = ros_node.create_client(GenerateTrajectory, "/trajectory_server/generate")
+    assert run_trial.wait_for_service(timeout_sec=60), sim.output()
+    assert gen.wait_for_service(timeout_sec=60)
+    wanted = {"/mmpa_sim/trials", "/mmpa_sim/pose", "/mmpa_sim/wrench", "/diagnostics",
+              "/trajectory_server/setpoints"}
+    decoded: dict[str, object] = {}
+    with websockets.connect(f"ws://127.0.0.1:{port}",
+                            subprotocols=["foxglove.sdk.v1"]) as ws:
+        channels, subscribed, triggered = {}, set(), False
+        deadline = time.monotonic() + 60
+        traj = trajectory_to_msg(generate_trajectory(MotionProfile(0.1, 0.2, 5.0, 200.0,
+                                                                   2e4), start_time=0.05))
+        while set(decoded) < wanted and time.monotonic() < deadline:
+            try:
+                frame = ws.recv(timeout=0.5)
+            except TimeoutError:
+                frame = None
+            if isinstance(frame, str):
+                msg = json.loads(frame)
+                if msg.get("op") == "advertise":
+                    for ch in msg["channels"]:
+                        channels[ch["id"]] = ch
+                    new = [c for c in channels if c not in subscribed]
+                    ws.send(json.dumps({"op": "subscribe", "subscriptions": [
+                        {"id": c, "channelId": c} for c in new]}))
+                    subscribed.update(new)
+            elif isinstance(frame, bytes) and frame[0] == 0x01:
+                sub_id, _stamp = struct.unpack_from("<IQ", frame, 1)
+                ch = channels[sub_id]
+                assert ch["encoding"] == "cdr" and ch["schemaEncoding"] == "ros2msg"
+                decoded.setdefault(ch["topic"], deserialize_message(
+                    frame[13:], message_class(ch["schemaName"])))
+            topics = {channels[c]["topic"] for c in subscribed}
+            if not triggered and wanted <= topics:
+                time.sleep(0.5)  # the bridge's subscriptions match the publishers
+                call(ros_node, run_trial, RunTrial.Request(references=[traj]), timeout=30)
+                call(ros_node, gen, GenerateTrajectory.Request(profile=traj.profile))
+                triggered = True
+            spin_until(ros_node, lambda: False, 0.01)
+    assert set(decoded) >= wanted, (sorted(decoded), sorted(c["topic"] for c in
+                                                             channels.values()))
+    assert decoded["/mmpa_sim/trials"].axes[0].axis == "x"
+    assert decoded["/mmpa_sim/pose"].header.frame_id == "mmpa_stator"
+    assert decoded["/diagnostics"].status[0].name
