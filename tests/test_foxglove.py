@@ -37,8 +37,8 @@ def test_every_topic_type_reaches_a_websocket_client(ros2_run, ros_node):
     decoded: dict[str, object] = {}
     with websockets.connect(f"ws://127.0.0.1:{port}",
                             subprotocols=["foxglove.sdk.v1"]) as ws:
-        channels, subscribed, triggered = {}, set(), False
-        deadline = time.monotonic() + 60
+        channels, subscribed, triggered = {}, set(), 0.0
+        deadline = time.monotonic() + 90
         traj = trajectory_to_msg(generate_trajectory(MotionProfile(0.1, 0.2, 5.0, 200.0,
                                                                    2e4), start_time=0.05))
         while set(decoded) < wanted and time.monotonic() < deadline:
@@ -62,14 +62,17 @@ def test_every_topic_type_reaches_a_websocket_client(ros2_run, ros_node):
                 decoded.setdefault(ch["topic"], deserialize_message(
                     frame[13:], message_class(ch["schemaName"])))
             topics = {channels[c]["topic"] for c in subscribed}
-            if not triggered and wanted <= topics:
-                time.sleep(0.5)  # the bridge's subscriptions match the publishers
+            if wanted <= topics and time.monotonic() - triggered > 3.0 and not (
+                    {"/mmpa_sim/trials", "/trajectory_server/setpoints"} <= set(decoded)):
+                # again every 3 s until seen: the bridge's subscriptions take a while to
+                # match the publishers on a loaded machine, and these topics are volatile
                 call(ros_node, run_trial, RunTrial.Request(references=[traj]), timeout=30)
                 call(ros_node, gen, GenerateTrajectory.Request(profile=traj.profile))
-                triggered = True
+                triggered = time.monotonic()
             spin_until(ros_node, lambda: False, 0.01)
     assert set(decoded) >= wanted, (sorted(decoded), sorted(c["topic"] for c in
-                                                             channels.values()))
+                                                             channels.values()),
+                                    bridge.output()[-3000:])
     assert decoded["/mmpa_sim/trials"].axes[0].axis == "x"
     assert decoded["/mmpa_sim/pose"].header.frame_id == "mmpa_stator"
     assert decoded["/diagnostics"].status[0].name

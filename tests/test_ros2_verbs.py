@@ -181,8 +181,8 @@ def test_ros2_run_from_a_terminal_reads_it_and_gets_ctrl_c_once():
         assert b"got hello" in term.wait_for(b"got hello")
         assert b"waiting" in term.wait_for(b"waiting")
         os.write(fd, b"\x03")       # Ctrl-C at the terminal
-        out = term.wait_for(b"sigints")
-        assert b"sigints 1" in out, out  # exactly once, not forwarded a second time
+        out = term.wait_for(b"sigints 1\r\n")
+        assert b"sigints 1\r\n" in out, out  # exactly once, not forwarded a second time
         assert proc.wait(20) == 0
     finally:
         if proc.poll() is None:
