@@ -39,6 +39,7 @@ from tail_ilc_common.dataset_bag import (
     record_message,
     trial_metrics,
 )
+from tail_ilc_common.guards import safe_id
 from tail_ilc_common.node_main import spin_until_done
 from tail_ilc_common.params import declare_parameters
 from tail_ilc_common.run_bag import RunBag, default_bag_dir
@@ -137,14 +138,22 @@ class DatasetBuilder:
             raise ValueError(f"--offset {self.args.offset} is past the end of set "
                              f"{self.args.set!r} (total {res.total})")
         indices = list(range(self.args.offset, stop, self.args.stride))
-        return [(res.ids[i], i) for i in indices]
+        if len(res.ids) != res.total:
+            raise ValueError(f"trajectory_server: get_set answered {len(res.ids)} ids for a "
+                             f"total of {res.total}")
+        # the ids become file names: a participant serving get_set must not choose where
+        return [(safe_id(res.ids[i], "get_set id"), i) for i in indices]
 
-    def fetch(self, index: int):
+    def fetch(self, index: int, traj_id: str):
         res = call_from_thread(self.sets, GetTrajectorySet.Request(
             name=self.args.set, offset=index, count=1, with_signals=True,
             axis=self.args.axis), 30.0)
         if not res.success:
             raise ValueError(f"trajectory_server: {res.message}")
+        if len(res.trajectories) != 1 or res.trajectories[0].id != traj_id:
+            raise ValueError(f"trajectory_server: get_set answered "
+                             f"{[t.id for t in res.trajectories]} for member {index}, "
+                             f"{traj_id!r} expected")
         return res.trajectories[0]
 
     def learn_one(self, sim: str, msg) -> tuple[ExpertRecord, object]:
@@ -181,7 +190,7 @@ class DatasetBuilder:
                 except queue.Empty:
                     return
                 try:
-                    reference = self.fetch(index)
+                    reference = self.fetch(index, traj_id)
                     record, best = self.learn_one(sim, reference)
                 except (SimUnavailable, ServiceTimeout) as exc:
                     if stop.is_set():

@@ -4,6 +4,7 @@ through their ``run_trial`` services (several goals run at once on several sims)
 from __future__ import annotations
 
 import math
+import traceback
 
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
@@ -86,6 +87,18 @@ class ExpertNode(Node):
         return self.get_parameter(name).value
 
     def execute(self, goal_handle):
+        """The goal, learned; an unexpected failure aborts it with the reason and the
+        node keeps serving."""
+        try:
+            return self.learn_goal(goal_handle)
+        except Exception as exc:  # noqa: BLE001 - nothing a goal holds may kill the node
+            self.get_logger().error(f"goal aborted on an unexpected {exc!r}\n"
+                                    f"{traceback.format_exc()}")
+            self.goals["aborted"] += 1
+            goal_handle.abort()
+            return LearnFeedforward.Result(message=f"internal error: {exc!r}")
+
+    def learn_goal(self, goal_handle):
         goal = goal_handle.request
         result = LearnFeedforward.Result()
         problem = validate_goal(goal)  # checked when accepted; kept for a direct caller

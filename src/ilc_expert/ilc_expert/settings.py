@@ -6,18 +6,19 @@ from mmpa_sim.parameters import MMPAParameters, load_parameters
 from tail_ilc_common.params import ParamSpec
 
 PARAMS = {
-    "sim_nodes": ParamSpec("comma-separated sim node names; '' = discover RunTrial services"),
+    "sim_nodes": ParamSpec("comma-separated sim node names; '' = discover RunTrial services "
+                           "in the node's namespace", read_only=True),
     "mmpa_config": ParamSpec("plant/controller params file; '' = mmpa_sim's config/mmpa.yaml",
                              read_only=True),
-    "mode": ParamSpec("correction (on top of mass feedforward) or total"),
-    "q_cutoff_hz": ParamSpec("robustness filter cutoff [Hz]", 1.0, 4000.0),
-    "q_order": ParamSpec("Butterworth order of Q", 1, 12),
-    "learning_gain": ParamSpec("learning gain alpha", 0.01, 1.99),
-    "pad_samples": ParamSpec("FFT edge padding [samples]", 64, 10**6),
+    "mode": ParamSpec("correction (on top of mass feedforward) or total", read_only=True),
+    "q_cutoff_hz": ParamSpec("robustness filter cutoff [Hz]", 1.0, 4000.0, read_only=True),
+    "q_order": ParamSpec("Butterworth order of Q", 1, 12, read_only=True),
+    "learning_gain": ParamSpec("learning gain alpha", 0.01, 1.99, read_only=True),
+    "pad_samples": ParamSpec("FFT edge padding [samples]", 64, 10**6, read_only=True),
     "edge_taper_samples": ParamSpec("L e tapered to zero over this at both ends [samples]",
-                                    0, 10**5),
+                                    0, 10**5, read_only=True),
     "patience": ParamSpec("trials without improvement before stopping", 1, 100),
-    "force": ParamSpec("run even when the certificate is >= 1"),
+    "force": ParamSpec("run even when the certificate is >= 1", read_only=True),
     "trial_timeout": ParamSpec("seconds before a silent sim counts as gone", 0.1, 3600.0),
     "sim_wait": ParamSpec("seconds a goal waits for a free sim", 0.0, 3600.0),
     "noise_seed": ParamSpec("base of the trials' sensor-noise seeds, derived per (trajectory, "

@@ -24,6 +24,7 @@ from mmpa_sim.pose_wrench import pose_wrench_messages
 from mmpa_sim.trial_request import TrialInputError, TrialInputs, parse_trial_request
 from tail_ilc_common.conversions import to_float64_array
 from tail_ilc_common.diagnostics import OK, Health, NodeDiagnostics
+from tail_ilc_common.guards import guarded_service
 from tail_ilc_common.metrics import error_metrics
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import ParamSpec, declare_parameters
@@ -64,7 +65,7 @@ PARAMS = {
     "notch_width": ParamSpec("relative damping of the notch poles", 0.001, 2.0, **RO),
     "divergence_limit": ParamSpec("|error| that stops a trial as diverged [m | rad]",
                                   1e-9, 10.0, **RO),
-    "max_samples": ParamSpec("cap on the samples of one trial", 2, 10**8),
+    "max_samples": ParamSpec("cap on the samples of one trial", 2, 10**8, **RO),
     "compute_threads": ParamSpec("threads of the trial kernel (numba) and BLAS in this node "
                                  "(0 = library default)", 0, 64, **RO),
     "publish_pose_wrench": ParamSpec("publish every trial's pose and wrench on ~/pose, "
@@ -114,6 +115,7 @@ class SimNode(Node):
         self.get_logger().info(f"closed loop stable; serving {self.get_fully_qualified_name()}"
                                "/run_trial")
 
+    @guarded_service
     def on_run_trial(self, request, response):
         try:
             inputs: TrialInputs = parse_trial_request(

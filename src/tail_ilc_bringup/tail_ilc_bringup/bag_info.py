@@ -10,7 +10,7 @@ from pathlib import Path
 
 from mcap.reader import make_reader
 
-from tail_ilc_common.bag_reader import bag_files, file_summary, read_topics
+from tail_ilc_common.bag_reader import bag_files, file_summary, read_topics, verify
 
 
 def seconds(ns: int) -> str:
@@ -56,6 +56,8 @@ def info(path: str) -> str:
     for t in sorted(topics.values(), key=lambda t: t.name):
         lines.append(f"  Topic: {t.name} | Type: {t.type} | Count: {t.count} | "
                      "Serialization Format: cdr")
+    read = verify(path)  # every chunk decompressed and its CRC checked
+    lines.append(f"Integrity:         {read} messages read back, chunk CRCs checked")
     if not all(s.from_summary for s in summaries):
         lines.append("(a file has no summary, its writer was killed: counted record by "
                      "record)")

@@ -15,7 +15,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.utilities import remove_ros_args
 
 from tail_ilc_bringup.recorder import message_class
-from tail_ilc_common.bag_reader import read_messages, read_topics
+from tail_ilc_common.bag_reader import CorruptBag, read_messages, read_topics
 
 
 def recorded_qos(profiles: list[dict]) -> QoSProfile:
@@ -67,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
                                                      recorded_qos(topic.qos))
         except (ImportError, AttributeError, ValueError) as exc:
             node.get_logger().warning(f"skipping {name}: unknown type {topic.type} ({exc})")
-    count = 0
+    count, code = 0, 0
     try:
         time.sleep(args.wait_subscribers)
         while True:
@@ -85,11 +85,14 @@ def main(argv: list[str] | None = None) -> int:
         time.sleep(0.2)  # let reliable deliveries finish
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except CorruptBag as exc:  # what came before the bad chunk was played; not the rest
+        print(f"replay: stopped: {exc}", file=sys.stderr, flush=True)
+        code = 3
     finally:
         print(f"replayed {count} messages from {args.bag}", flush=True)
         node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return code
 
 
 if __name__ == "__main__":

@@ -5,6 +5,7 @@ every complete chunk is recovered."""
 from __future__ import annotations
 
 import heapq
+import struct
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -12,6 +13,8 @@ from pathlib import Path
 import yaml
 from mcap.exceptions import McapError
 from mcap.reader import NonSeekingReader, make_reader
+from mcap.stream_reader import CRCValidationError
+from zstandard import ZstdError
 
 
 @dataclass
@@ -30,8 +33,17 @@ class BagTopic:
     count: int
 
 
+MAGIC = b"\x89MCAP0\r\n"
+
+
+class CorruptBag(ValueError):
+    """A file that is not MCAP, a chunk whose CRC or compression is broken, a
+    metadata.yaml that is not rosbag2's: the message says which file and where."""
+
+
 def bag_files(path: str | Path) -> list[Path]:
-    """The .mcap files of a bag directory (metadata.yaml order) or the file itself."""
+    """The .mcap files of a bag directory (metadata.yaml order) or the file itself;
+    every file listed in metadata.yaml must lie inside the bag directory."""
     path = Path(path)
     if path.is_file():
         return [path]
@@ -39,31 +51,70 @@ def bag_files(path: str | Path) -> list[Path]:
         raise FileNotFoundError(f"{path}: no such bag directory or file")
     meta = path / "metadata.yaml"
     if meta.exists():
-        info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
-        return [path / p for p in info["relative_file_paths"]]
+        try:
+            info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
+            names = [str(p) for p in info["relative_file_paths"]]
+        except (yaml.YAMLError, TypeError, KeyError) as exc:
+            raise CorruptBag(f"{meta}: not rosbag2 metadata (no rosbag2_bagfile_information."
+                             f"relative_file_paths: {exc!r})") from exc
+        root = path.resolve()
+        files = []
+        for name in names:
+            file = (path / name).resolve()
+            if Path(name).is_absolute() or not file.is_relative_to(root):
+                raise CorruptBag(f"{meta}: relative_file_paths entry {name!r} is outside "
+                                 "the bag directory")
+            files.append(path / name)
+        return files
     files = sorted(path.glob("*.mcap"))
     if not files:
         raise FileNotFoundError(f"{path}: no .mcap file and no metadata.yaml")
     return files
 
 
+def check_magic(file: Path) -> None:
+    """CorruptBag unless the file starts with the MCAP magic."""
+    with open(file, "rb") as stream:
+        head = stream.read(len(MAGIC))
+    if head != MAGIC:
+        raise CorruptBag(f"{file}: not an MCAP file (it starts with {head[:8]!r})")
+
+
+def _corrupt(file: Path, exc: Exception) -> CorruptBag:
+    record = getattr(exc, "record", None)
+    where = ""
+    if record is not None and hasattr(record, "message_start_time"):
+        where = (f" in the chunk of messages logged {record.message_start_time} to "
+                 f"{record.message_end_time} ns ({record.uncompressed_size} bytes)")
+    return CorruptBag(f"{file}: corrupt data{where}: {exc}")
+
+
 def _records(file: Path) -> Iterator[tuple]:
-    """(schema, channel, message) of one file; streams it when there is no summary."""
+    """(schema, channel, message) of one file, chunk CRCs checked where the file has
+    them; streamed record by record when there is no summary (a killed writer's file:
+    every complete chunk, then the cut end). CorruptBag for broken data."""
+    check_magic(file)
     with open(file, "rb") as stream:
+        reader = make_reader(stream, validate_crcs=True)
         try:
-            reader = make_reader(stream)
-            if reader.get_summary() is None:
-                raise McapError("no summary")
-            yield from reader.iter_messages(log_time_order=True)
+            summary = reader.get_summary()
+        except (McapError, ValueError, EOFError, struct.error, OSError):
+            summary = None  # no (readable) summary: stream it
+        if summary is not None:
+            try:
+                yield from reader.iter_messages(log_time_order=True)
+            except (CRCValidationError, McapError, ValueError, ZstdError, EOFError,
+                    struct.error) as exc:
+                raise _corrupt(file, exc) from exc
             return
-        except (McapError, ValueError, EOFError):
-            pass
     with open(file, "rb") as stream:
-        reader = NonSeekingReader(stream)
+        reader = NonSeekingReader(stream, validate_crcs=True)
         try:
             yield from reader.iter_messages(log_time_order=False)
-        except (McapError, ValueError, EOFError, Exception):  # truncated tail of a killed writer
-            return
+        except (CRCValidationError, ZstdError) as exc:
+            raise _corrupt(file, exc) from exc
+        except (McapError, ValueError, EOFError, struct.error):
+            return  # the cut end of a killed writer's file
 
 
 def _qos(channel) -> list[dict]:
@@ -102,10 +153,11 @@ def file_summary(file: Path) -> FileSummary:
     """The channels, message counts and time span of one MCAP file, exact integers:
     from its summary (statistics, channels, schemas) when it has one, by reading every
     record otherwise (a killed writer's file)."""
+    check_magic(file)
     with open(file, "rb") as stream:
         try:
             summary = make_reader(stream).get_summary()
-        except (McapError, ValueError, EOFError):
+        except (McapError, ValueError, EOFError, struct.error, OSError):
             summary = None
     if summary is not None and summary.statistics is not None:
         stats = summary.statistics
@@ -141,3 +193,9 @@ def read_topics(path: str | Path) -> dict[str, BagTopic]:
             else:
                 out[name] = BagTopic(t.name, t.type, t.qos, t.count)
     return out
+
+
+def verify(path: str | Path) -> int:
+    """Read every message of the bag with the chunks' CRCs checked; the number read
+    (CorruptBag naming the file and the chunk otherwise)."""
+    return sum(1 for file in bag_files(path) for _ in _records(file))

@@ -17,14 +17,18 @@ import json
 import os
 import tempfile
 import time
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from tail_ilc_common.guards import safe_id
+
 FORMAT = "tail_ilc_expert_dataset"
 VERSION = 1
 SIGNALS = ("position", "velocity", "acceleration", "jerk", "snap")
+ABSURD = 1e12   # no signal of a stage (m .. m/s^4, N, m) is this large
 
 
 @dataclass
@@ -57,6 +61,29 @@ class ExpertRecord:
     @property
     def final_peak_error(self) -> float:
         return float(self.peak_history[self.best_trial])
+
+    def check(self, source: str = "") -> ExpertRecord:
+        """self, or ValueError naming the trajectory and the signal: a record whose id is
+        not a plain name, whose signals are not finite, beyond ABSURD in size, or of
+        unequal length is refused, never learned from."""
+        where = f"{source}: " if source else ""
+        safe_id(self.id, f"{where}trajectory id")
+        n = len(self.signals["position"])
+        for name, values in [*self.signals.items(), ("learned", self.learned),
+                             ("applied", self.applied), ("error", self.error)]:
+            values = np.asarray(values)
+            if values.shape != (n,):
+                raise ValueError(f"{where}{self.id}: {name} has shape {values.shape}, the "
+                                 f"reference {n} samples")
+            bad = ~np.isfinite(values) | (np.abs(values) > ABSURD)
+            if bad.any():
+                k = int(np.argmax(bad))
+                raise ValueError(f"{where}{self.id}: {name}[{k}] = {values[k]!r} is not a "
+                                 f"finite value of at most {ABSURD:g}")
+        if not 0 <= self.best_trial < len(self.peak_history):
+            raise ValueError(f"{where}{self.id}: best_trial {self.best_trial} of "
+                             f"{len(self.peak_history)} trials")
+        return self
 
 
 def _atomic_write(path: Path, write) -> None:
@@ -103,6 +130,7 @@ class ExpertDatasetWriter:
         return set(dataset_ids(self.root))
 
     def write(self, record: ExpertRecord) -> None:
+        record.check(str(self.root))  # its id becomes a file name here
         arrays = {f"ref_{k}": v for k, v in record.signals.items()}
         arrays.update(learned=record.learned, applied=record.applied, error=record.error,
                       peak_history=record.peak_history)
@@ -120,6 +148,16 @@ class ExpertDatasetWriter:
 
 
 def read_record(path: str | Path) -> ExpertRecord:
+    """One record file, checked (``ExpertRecord.check``)."""
+    try:
+        record = _read_record(path)
+    except (KeyError, TypeError, json.JSONDecodeError, UnicodeDecodeError,
+            zipfile.BadZipFile, EOFError) as exc:
+        raise ValueError(f"{path}: not a record of an expert dataset ({exc!r})") from exc
+    return record.check(str(path))
+
+
+def _read_record(path: str | Path) -> ExpertRecord:
     with np.load(path, allow_pickle=False) as data:
         meta = json.loads(bytes(data["meta"]).decode())
         return ExpertRecord(

@@ -100,7 +100,7 @@ def expert_dataset_from_bag(path: str | Path) -> ExpertDataset:
         elif this != manifest:
             diff = {k: (manifest[k], this[k]) for k in this if this[k] != manifest[k]}
             raise ValueError(f"{path}: records of different datasets in one bag: {diff}")
-        records[msg.reference.id] = record_from_message(msg)
+        records[msg.reference.id] = record_from_message(msg).check(str(path))
     if manifest is None:
         raise ValueError(f"{path}: no {DATASET_TOPIC} messages: not the bag of an expert run "
                          "(ros2 run ilc_expert build_dataset)")

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import signal
 import threading
+import traceback
 from collections.abc import Callable
 from typing import TypeVar
 
@@ -52,14 +53,19 @@ def run_node(name: str, make_node: Callable[[], object],
     init_without_signal_handlers(args)
     node = None
     try:
-        node = make_node()
+        try:
+            node = make_node()
+        except (ValueError, OSError, ParameterException, *startup_errors) as exc:
+            print(f"{name}: cannot start: {exc}", flush=True)
+            return 1
         spinner = executor()
         spinner.add_node(node)
         spin_until_signal(spinner)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except (ValueError, OSError, ParameterException, *startup_errors) as exc:
-        print(f"{name}: cannot start: {exc}", flush=True)
+    except Exception as exc:  # noqa: BLE001 - while serving: say so, with the traceback
+        print(f"{name}: stopped by an unexpected error while serving: {exc!r}\n"
+              f"{traceback.format_exc()}", flush=True)
         return 1
     finally:
         if node is not None:

@@ -18,6 +18,7 @@ from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 from tail_ilc_common.conversions import from_float64_field, to_float64_array
 from tail_ilc_common.dataset import SIGNALS
 from tail_ilc_common.diagnostics import OK, WARN, Health, NodeDiagnostics
+from tail_ilc_common.guards import guarded_service
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import ParamSpec, declare_parameters
 from tail_ilc_common.run_bag import RunBag, default_bag_dir
@@ -30,11 +31,16 @@ from tail_ilc_msgs.srv import GetFeedforward
 PARAMS = {
     "model": ParamSpec("model directory; '' = none (requests are refused until set)"),
     "default_policy": ParamSpec("policy of a request that leaves it empty; '' = the whole "
-                                "feedforward training measured best (per axis)"),
+                                "feedforward training measured best (per axis)",
+                                read_only=True),
+    "max_novelty": ParamSpec("a reference more novel than this is refused (absurd, not "
+                             "merely unlike the class)", 1.0, 1e12, read_only=True),
     "publish_feedforward": ParamSpec("publish every served signal on ~/feedforward"),
-    "record": ParamSpec("record every request answered into a bag"),
-    "record_dir": ParamSpec("the bag; '' = $TAIL_ILC_BAGS or bags/, then <UTC>_tail_ilc_ff"),
-    "record_signals": ParamSpec("also record every served signal (large: 167 KB each)"),
+    "record": ParamSpec("record every request answered into a bag", read_only=True),
+    "record_dir": ParamSpec("the bag; '' = $TAIL_ILC_BAGS or bags/, then <UTC>_tail_ilc_ff",
+                            read_only=True),
+    "record_signals": ParamSpec("also record every served signal (large: 167 KB each)",
+                                read_only=True),
     "compute_threads": ParamSpec("threads of numpy's BLAS and torch (0 = their default)",
                                  min=0, max=64, read_only=True),
 }
@@ -101,13 +107,14 @@ class FeedforwardServer(Node):
             if p.name == "model":
                 try:
                     models = self.load(p.value) if p.value else None
-                except (ModelError, ValueError, RuntimeError) as exc:
+                except Exception as exc:  # noqa: BLE001 - any bad model is refused, kept old
                     self.get_logger().error(f"model not reloaded, keeping the old one: {exc}")
                     return SetParametersResult(successful=False, reason=str(exc))
                 self.models, self.model_path = models, p.value
                 self.get_logger().info(f"model reloaded from {p.value!r}")
         return SetParametersResult(successful=True)
 
+    @guarded_service
     def on_request(self, request, response):
         started = time.perf_counter()
         policy = request.policy or self.get_parameter("default_policy").value
@@ -174,8 +181,13 @@ class FeedforwardServer(Node):
             model = models.for_axis(request.reference.axis)
             policy = model.resolve(policy)
             signals = reference_signals(request.reference, model)
-            force = model.predict(policy, signals)[0]
             novelty = float(model.novelty_score(signals)[0])
+            limit = self.get_parameter("max_novelty").value
+            if not novelty <= limit:
+                raise ValueError(f"reference: novelty {novelty:.3g} > max_novelty {limit:g}: "
+                                 "far beyond anything trained (a bound or a signal is "
+                                 "absurd); refused")
+            force = model.predict(policy, signals)[0]
         except (ValueError, ModelError) as exc:
             response.success, response.message = False, str(exc)
             return response

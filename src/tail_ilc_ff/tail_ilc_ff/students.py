@@ -15,6 +15,7 @@ uses the pitch basis_ff found).
 """
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -182,11 +183,57 @@ def _fit_nn(ctx: FitContext, name: str = "nn_ilc", positional: bool = False) -> 
     return nn
 
 
+def _valid(value, rule: tuple) -> bool:
+    kind = rule[0]
+    if kind == "bool":
+        return isinstance(value, bool)
+    if kind == "layers":
+        return isinstance(value, list) and 1 <= len(value) <= 16 and all(
+            isinstance(h, int) and not isinstance(h, bool) and 1 <= h <= 100_000
+            for h in value)
+    if kind.endswith("?") and value is None:
+        return True
+    number = int if kind.rstrip("?") == "int" else (int, float)
+    return (isinstance(value, number) and not isinstance(value, bool)
+            and math.isfinite(value) and rule[1] <= value <= rule[2])
+
+
+def checked(name: str, spec, schema: dict) -> dict:
+    """``spec`` if every field of ``schema`` is there with its kind and range: "int" or
+    "float" (lo, hi; "float?" may be None), "bool", "layers" (hidden layer sizes);
+    ValueError naming the field otherwise (a model.json edited by hand or by someone else
+    is refused at load, not half-used at the first request)."""
+    if not isinstance(spec, dict):
+        raise ValueError(f"student_specs.{name}: a mapping, got {type(spec).__name__}")
+    for key, rule in schema.items():
+        if not _valid(spec.get(key), rule):
+            raise ValueError(f"student_specs.{name}.{key}: {spec.get(key)!r} is not a valid "
+                             f"{rule[0]}" + (f" in [{rule[1]}, {rule[2]}]" if len(rule) > 1
+                                             else ""))
+    return spec
+
+
 def _load_tail(linear: bool):
     def load(spec, dpca_r, n_l_r, dpca_f, n_l_f) -> TailIlc:
+        spec = checked("tail_ilc", spec, {"hidden": ("layers",),
+                                          "ridge_alpha": ("float", 0.0, 1e12)})
         return TailIlc(dpca_r, n_l_r, dpca_f, n_l_f, tuple(spec["hidden"]), linear=linear,
                        ridge_alpha=float(spec["ridge_alpha"]))
     return load
+
+
+SPECS = {
+    "lti_ilc": {"taps": ("int", 1, 10**6), "ridge": ("float", 0.0, 1.0)},
+    "basis_ff": {"sample_time": ("float", 1e-7, 1.0), "delay_samples": ("int", 0, 10),
+                 "q_cutoff_hz": ("float", 1e-3, 1e6), "q_order": ("int", 1, 12),
+                 "pitch_min_m": ("float", 1e-6, 1e3), "pitch_max_m": ("float", 1e-6, 1e3),
+                 "max_harmonics": ("int", 0, 8), "candidates": ("int", 0, 100),
+                 "select_stride": ("int", 1, 10**6), "fit_stride": ("int", 1, 10**6),
+                 "q_pad_samples": ("int", 0, 10**6), "harmonics": ("int", 0, 8),
+                 "wavenumber": ("float", 0.0, 1e9)},
+    "nn_ilc": {"hidden": ("layers",), "pitch_m": ("float?", 1e-6, 1e3),
+               "harmonics": ("int", 0, 8)},
+}
 
 
 REGISTRY: dict[str, StudentKind] = {k.name: k for k in (
@@ -195,14 +242,18 @@ REGISTRY: dict[str, StudentKind] = {k.name: k for k in (
     StudentKind("tail_ilc_lin", "TAIL-ILC with a ridge map between the latent spaces",
                 _fit_tail_lin, _load_tail(True)),
     StudentKind("lti_ilc", "one non-causal LTI filter of the velocity setpoint",
-                _fit_lti, lambda spec, *_: LtiIlc.from_spec(spec)),
+                _fit_lti,
+                lambda spec, *_: LtiIlc.from_spec(checked("lti_ilc", spec, SPECS["lti_ilc"]))),
     StudentKind("basis_ff", "basis functions (v, a, j, s) with position-periodic "
                 "coefficients, pitch found from the data", _fit_basis,
-                lambda spec, *_: BasisFF.from_spec(spec)),
+                lambda spec, *_: BasisFF.from_spec(checked("basis_ff", spec,
+                                                           SPECS["basis_ff"]))),
     StudentKind("nn_ilc", "NN-ILC (the paper's baseline): sample-wise MLP of (p, v, a, j)",
-                _fit_nn, lambda spec, *_: NnIlc.from_spec(spec)),
+                _fit_nn,
+                lambda spec, *_: NnIlc.from_spec(checked("nn_ilc", spec, SPECS["nn_ilc"]))),
     StudentKind("nn_ilc_pos", "NN-ILC given basis_ff's position features as well",
                 lambda ctx: _fit_nn(ctx, "nn_ilc_pos", positional=True),
-                lambda spec, *_: NnIlc.from_spec(spec)),
+                lambda spec, *_: NnIlc.from_spec(checked("nn_ilc_pos", spec,
+                                                         SPECS["nn_ilc"]))),
 )}
 STUDENTS: tuple[str, ...] = tuple(REGISTRY)

@@ -131,11 +131,10 @@ def main(argv: list[str] | None = None) -> int:
                 data, test.get(axis), cfg, plant, ",".join(args.dataset), which,
                 progress_bars(args.no_progress))
         for axis, model in models.items():
-            bad = [k for k, v in model.metrics["peak_tracking_train_m"].items()
-                   if not np.isfinite(v)]
+            bad = non_finite(model.metrics)
             if bad:
-                raise ValueError(f"axis {axis}: non-finite tracking error of {bad}; no "
-                                 "model written")
+                raise ValueError(f"axis {axis}: non-finite metrics {bad[:5]}; no model "
+                                 "written")
         out = Path(args.output or f"models/{time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())}")
 
         def figures(directory: Path, axis: str) -> None:
@@ -153,6 +152,17 @@ def main(argv: list[str] | None = None) -> int:
         print(table(model.metrics))
     print(f"wrote {out}")
     return 0
+
+
+def non_finite(metrics, path: str = "") -> list[str]:
+    """The keys (a.b.c) of every number in ``metrics`` that is not finite."""
+    if isinstance(metrics, dict):
+        return [k for key, v in metrics.items() for k in non_finite(v, f"{path}{key}.")]
+    if isinstance(metrics, (list, tuple)):
+        return [k for i, v in enumerate(metrics) for k in non_finite(v, f"{path}{i}.")]
+    if isinstance(metrics, float) and not np.isfinite(metrics):
+        return [path.rstrip(".")]
+    return []
 
 
 def fingerprint(data) -> str:

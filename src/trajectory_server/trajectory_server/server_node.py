@@ -11,6 +11,7 @@ from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
 
 from tail_ilc_common.conversions import profile_from_msg, profile_to_msg, trajectory_to_msg
 from tail_ilc_common.diagnostics import OK, Health, NodeDiagnostics
+from tail_ilc_common.guards import guarded_service
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import ParamSpec, declare_parameters
 from tail_ilc_common.trajectory import AXES
@@ -63,6 +64,7 @@ class TrajectoryServer(Node):
         if self.param("publish_setpoints"):
             self.setpoints.publish(msg)
 
+    @guarded_service
     def on_generate(self, request, response):
         sample_time = request.sample_time or self.param("default_sample_time")
         try:
@@ -83,6 +85,7 @@ class TrajectoryServer(Node):
         self.publish(response.trajectory)
         return response
 
+    @guarded_service
     def on_get_set(self, request, response):
         if request.axis and request.axis not in AXES:
             response.success = False
