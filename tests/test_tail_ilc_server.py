@@ -104,7 +104,11 @@ def test_bad_inputs_reload_and_no_model(server, ros_node, small_model, tmp_path,
     vel = from_float64_field(nan.velocity)
     vel[3] = math.nan
     nan.velocity = to_float64_array(vel)
+    absurd = trajectory_to_msg(CLASS.trajectory("test-0001"))
+    absurd.acceleration = to_float64_array(from_float64_field(absurd.acceleration) * 1e299)
     cases = [(request(long, "mass+tail_ilc"), "at most their trained length 20833"),
+             (request(absurd), "anything trained (> max_novelty 1000): a bound or a signal "
+                               "is absurd"),
              (request(z_axis), "reference.axis: 'z', this model serves axis x, y"),
              (request(unequal), "reference.snap: 20830 samples"),
              (request(other_ts), "reference.sample_time"),

@@ -3,7 +3,7 @@
   ros__parameters:
     model: ""                  # model directory (from `ros2 run tail_ilc_ff train`); "" = none yet
     default_policy: ""         # policy when a request leaves it empty; "" = per axis, the whole feedforward training measured best
-    max_novelty: 1000.0        # refuse a reference more novel than this (a 0.8 m move: ~2; acceleration 1e300: 1e299)
+    max_novelty: 1000.0        # refuse a reference this many times beyond the trained sizes (a 0.8 m move: ~2; acceleration 1e300: 1e299)
     publish_feedforward: true  # publish every served signal on ~/feedforward
     record: true               # record every answered request (~/served) into a bag
     record_dir: ""             # that bag; "" = $TAIL_ILC_BAGS (default bags/) + <UTC time>_tail_ilc_ff

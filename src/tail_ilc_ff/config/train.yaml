@@ -24,6 +24,7 @@ basis_candidates: 3               # basis_ff: periodogram peaks tried on held-ou
 novelty_margin: 3.0               # shape novelty 1 = this x the training residual's percentile
 novelty_percentile: 95.0
 novelty_range_margin: 1.25        # range novelty 1 = this x the training class's largest value
+novelty_floor: 0.001              # shape novelty 1 at no less than this relative residual
 validation_fraction: 0.1          # of the training trajectories, held out for choices and curves
 eval_trajectories: 10             # e_train, e_test, peak tracking: averaged over this many
 tracking_seed: 0                  # which trajectories the metrics draw (seed + 1..4 per metric)

@@ -63,7 +63,10 @@ class NoveltyModel:
     @classmethod
     def fit(cls, dpca_r: DPCA, n_l_r: int, signals: dict[str, np.ndarray], tolerance: float,
             margin: float = 3.0, percentile: float = 95.0,
-            range_margin: float = 1.25) -> NoveltyModel:
+            range_margin: float = 1.25, floor: float = 1e-3) -> NoveltyModel:
+        """``floor``: the least residual threshold (relative): a small training set is
+        reconstructed exactly, and a threshold of 0 would call everything new infinitely
+        novel."""
         positions, velocities = signals["position"], signals["velocity"]
         dpca_v = DPCA(velocities.T)
         n_l_v = dpca_v.choose_n_l(velocities, tolerance)
@@ -71,8 +74,8 @@ class NoveltyModel:
         res_r = relative_residual(dpca_r, n_l_r, positions)
         res_v = relative_residual(dpca_v, n_l_v, velocities)
         q = range_features(signals)
-        return cls(dpca_v, margin * float(np.percentile(res_r, percentile)) + 1e-12,
-                   margin * float(np.percentile(res_v, percentile)) + 1e-12, margin,
+        return cls(dpca_v, max(margin * float(np.percentile(res_r, percentile)), floor),
+                   max(margin * float(np.percentile(res_v, percentile)), floor), margin,
                    q.min(axis=0).tolist(), q.max(axis=0).tolist(), range_margin)
 
     def range_score(self, signals: dict[str, np.ndarray]) -> np.ndarray:

@@ -33,8 +33,9 @@ PARAMS = {
     "default_policy": ParamSpec("policy of a request that leaves it empty; '' = the whole "
                                 "feedforward training measured best (per axis)",
                                 read_only=True),
-    "max_novelty": ParamSpec("a reference more novel than this is refused (absurd, not "
-                             "merely unlike the class)", 1.0, 1e12, read_only=True),
+    "max_novelty": ParamSpec("a reference this many times larger (or smaller) in some "
+                             "derivative than the training class is refused as absurd",
+                             1.0, 1e12, read_only=True),
     "publish_feedforward": ParamSpec("publish every served signal on ~/feedforward"),
     "record": ParamSpec("record every request answered into a bag", read_only=True),
     "record_dir": ParamSpec("the bag; '' = $TAIL_ILC_BAGS or bags/, then <UTC>_tail_ilc_ff",
@@ -182,11 +183,12 @@ class FeedforwardServer(Node):
             policy = model.resolve(policy)
             signals = reference_signals(request.reference, model)
             novelty = float(model.novelty_score(signals)[0])
+            size = float(model.novelty.range_score(signals)[0])
             limit = self.get_parameter("max_novelty").value
-            if not novelty <= limit:
-                raise ValueError(f"reference: novelty {novelty:.3g} > max_novelty {limit:g}: "
-                                 "far beyond anything trained (a bound or a signal is "
-                                 "absurd); refused")
+            if not size <= limit:
+                raise ValueError(f"reference: {size:.3g} times larger or smaller than "
+                                 f"anything trained (> max_novelty {limit:g}): a bound or a "
+                                 "signal is absurd; refused")
             force = model.predict(policy, signals)[0]
         except (ValueError, ModelError) as exc:
             response.success, response.message = False, str(exc)

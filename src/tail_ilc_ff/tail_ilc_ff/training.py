@@ -54,6 +54,7 @@ class TrainingConfig:
     novelty_margin: float
     novelty_percentile: float
     novelty_range_margin: float
+    novelty_floor: float
     validation_fraction: float
     eval_trajectories: int
     tracking_seed: int
@@ -126,7 +127,8 @@ def train_students(data: ExpertDataset, cfg: TrainingConfig, model_config: dict,
             ctx.trained[name] = REGISTRY[name].fit(ctx)
     novelty = NoveltyModel.fit(dpca_r, n_l_r, {k: v[fit] for k, v in sig.items()},
                                cfg.reconstruction_tolerance, cfg.novelty_margin,
-                               cfg.novelty_percentile, cfg.novelty_range_margin)
+                               cfg.novelty_percentile, cfg.novelty_range_margin,
+                               cfg.novelty_floor)
     config = {**model_config, "n_l_r": n_l_r, "n_l_f": n_l_f, "training": cfg.as_dict()}
     return FeedforwardModel(config, dpca_r, dpca_f, dict(ctx.trained), novelty), report
 
