@@ -35,7 +35,7 @@ def learn(sim, traj, seed, params=PARAMS):
 
 def build(root: Path, name: str, ids: list[str], params=PARAMS, axis: str = "x") -> Path:
     sim = ClosedLoopSimulator(params)
-    ilc = ILCSettings()
+    ilc = ILCSettings.defaults()
     writer = ExpertDatasetWriter(root / name, {"set": name, "mode": "correction",
                                                "q_cutoff_hz": ilc.q_cutoff_hz,
                                                "q_order": ilc.q_order})

@@ -17,7 +17,7 @@ from trajectory_server.trajectory_class import TrajectoryClass
 
 PARAMS = load_parameters(ROOT / "src/mmpa_sim/config/mmpa.yaml")
 SIM = ClosedLoopSimulator(PARAMS)
-PAST_THE_MODE = ILCSettings(q_cutoff_hz=1000.0)  # first mode at 720 Hz
+PAST_THE_MODE = ILCSettings.defaults(q_cutoff_hz=1000.0)  # first mode at 720 Hz
 
 
 @pytest.fixture(scope="module")
@@ -62,12 +62,12 @@ def test_total_mode_learns_the_whole_feedforward(traj):
 
 
 def test_certificate_below_one_by_default_above_past_the_mode_and_refused(traj):
-    good = convergence_certificate(PARAMS, 0, ILCSettings())
+    good = convergence_certificate(PARAMS, 0, ILCSettings.defaults())
     assert good.converges and good.value < 0.2
     assert 600 < good.first_unity_hz < PARAMS.mode_frequencies[0]
     bad = convergence_certificate(PARAMS, 0, PAST_THE_MODE)
     assert bad.value > 1 and abs(bad.frequency_hz - PARAMS.mode_frequencies[0]) < 50
-    curves = convergence_curves(PARAMS, 0, ILCSettings())
+    curves = convergence_curves(PARAMS, 0, ILCSettings.defaults())
     assert np.all(curves["QJL"] <= good.value + 1e-12)
     with pytest.raises(CertificateError, match="max\\|Q\\(1-JL\\)\\| >= 1"):
         Learner(PARAMS, {0: traj}, PAST_THE_MODE)
@@ -104,7 +104,7 @@ def test_bad_learning_arguments(traj, kwargs, match):
 
 def test_bad_settings_and_modes(traj):
     with pytest.raises(ValueError, match="q_cutoff_hz"):
-        Learner(PARAMS, {0: traj}, ILCSettings(q_cutoff_hz=5000.0))
+        Learner(PARAMS, {0: traj}, ILCSettings.defaults(q_cutoff_hz=5000.0))
     with pytest.raises(ValueError, match="mode"):
         Learner(PARAMS, {0: traj}, mode="half")
     with pytest.raises(ValueError, match="references"):

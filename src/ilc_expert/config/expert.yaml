@@ -10,6 +10,8 @@
     learning_gain: 1.0       # alpha in f_{k+1} = Q (f_k + alpha L e_k)
     pad_samples: 4096        # edge padding of the FFT filtering [samples]
     edge_taper_samples: 128  # L e tapered to zero over this at both ends (no edge transients) [samples]
+    max_trials: 12           # build_dataset: trials per trajectory at most (a goal names its own)
+    tolerance: 1.0e-10       # build_dataset: [m] stop when the peak error improves less (a goal names its own)
     patience: 2              # trials without improvement > tolerance before stopping
     force: false             # run even when the convergence certificate is >= 1
     trial_timeout: 10.0      # [s] a sim that does not answer within this is taken as gone

@@ -27,7 +27,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.utilities import remove_ros_args
 from tqdm import tqdm
 
-from ilc_expert.learning import CertificateError, Learner
+from ilc_expert.learning import CertificateError, Learner, policy_label
 from ilc_expert.settings import PARAMS, ilc_settings, model_parameters, sim_names
 from ilc_expert.sim_client import SimPool, SimTrialRunner, SimUnavailable
 from tail_ilc_common.conversions import trajectory_from_msg
@@ -65,8 +65,10 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     parser.add_argument("--stride", type=int, default=1, help="learn every n-th member")
     parser.add_argument("--sims", default=None, help="comma-separated sim names "
                         "(default: the sim_nodes parameter, or every RunTrial service)")
-    parser.add_argument("--max-trials", type=int, default=12)
-    parser.add_argument("--tolerance", type=float, default=1e-10, help="[m]")
+    parser.add_argument("--max-trials", type=int, default=None,
+                        help="default: the max_trials parameter (config/expert.yaml)")
+    parser.add_argument("--tolerance", type=float, default=None,
+                        help="[m]; default: the tolerance parameter (config/expert.yaml)")
     parser.add_argument("--sim-wait", type=float, default=60.0,
                         help="seconds to wait for a sim to come (back) before giving up")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -78,9 +80,9 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
                         help="record every trial with all its signals (default: the metrics "
                         "of every trial, the signals of each trajectory's best trial)")
     args = parser.parse_args(argv)
-    if args.max_trials < 1:
+    if args.max_trials is not None and args.max_trials < 1:
         parser.error(f"--max-trials {args.max_trials} must be >= 1")
-    if not np.isfinite(args.tolerance) or args.tolerance < 0:
+    if args.tolerance is not None and (not np.isfinite(args.tolerance) or args.tolerance < 0):
         parser.error(f"--tolerance {args.tolerance} must be finite and >= 0")
     if args.offset < 0 or args.count < 0:
         parser.error("--offset and --count must be >= 0")
@@ -92,6 +94,10 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
 class DatasetBuilder:
     def __init__(self, node, args, values):
         self.node, self.args, self.values = node, args, values
+        if args.max_trials is None:
+            args.max_trials = int(values["max_trials"])
+        if args.tolerance is None:
+            args.tolerance = float(values["tolerance"])
         self.params = model_parameters(values)
         self.settings = ilc_settings(values)
         self.pool = SimPool(node, args.sims.split(",") if args.sims else sim_names(values),
@@ -162,16 +168,16 @@ class DatasetBuilder:
         dof = AXES.index(traj.axis)
         learner = Learner(self.params, {dof: traj}, self.settings, self.values["mode"],
                           force=self.values["force"])
-        runner = SimTrialRunner(self.pool.client(sim), [msg], "ilc", self.values["trial_timeout"],
+        runner = SimTrialRunner(self.pool.client(sim), [msg], policy_label(learner.mode),
+                                self.values["trial_timeout"],
                                 on_result=lambda r: self.on_trial(sim, r), cancel=self.stop,
                                 noise_seed=self.values["noise_seed"])
         result = learner.learn(runner, self.args.max_trials, self.args.tolerance,
                                self.values["patience"])
         if result.failed:
-            last = result.message
-            if "did not answer" in last or "not available" in last:
-                raise SimUnavailable(last)
-            raise RuntimeError(last)
+            if isinstance(result.error, SimUnavailable):  # the sim, not the trajectory
+                raise result.error
+            raise RuntimeError(result.message)
         return ExpertRecord.for_trajectory(
             traj, learned=result.learned[dof],
             applied=result.applied[dof], error=result.error[dof],

@@ -40,7 +40,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="ros2 run ilc_expert convergence", description=__doc__)
     parser.add_argument("--trajectory", default="train-0100")
     parser.add_argument("--trials", type=int, default=8)
-    parser.add_argument("--q-cutoff", type=float, default=ILCSettings().q_cutoff_hz, help="[Hz]")
+    parser.add_argument("--q-cutoff", type=float, default=ILCSettings.defaults().q_cutoff_hz,
+                        help="[Hz]")
     parser.add_argument("--mode", default="correction", choices=("correction", "total"))
     parser.add_argument("-o", "--output", default=None, help="PNG to write")
     args = parser.parse_args(argv if argv is not None else sys.argv[1:])
@@ -50,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyError as exc:
         parser.error(str(exc))
     params = load_parameters()
-    settings = ILCSettings(q_cutoff_hz=args.q_cutoff)
+    settings = ILCSettings.defaults(q_cutoff_hz=args.q_cutoff)
     try:
         sim, learner, result = run_ilc(params, traj, settings, args.mode, args.trials)
     except ValueError as exc:

@@ -12,7 +12,7 @@ from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 
 from ilc_expert.certificate import convergence_certificate
-from ilc_expert.learning import CertificateError, Learner
+from ilc_expert.learning import CertificateError, Learner, policy_label
 from ilc_expert.settings import PARAMS, ilc_settings, model_parameters, sim_names
 from ilc_expert.sim_client import SimPool, SimTrialRunner
 from tail_ilc_common.conversions import to_float64_array, trajectory_from_msg
@@ -124,7 +124,7 @@ class ExpertNode(Node):
             goal_handle.abort()
             self.goals["aborted"] += 1
             return result
-        policy = "mass+ilc" if learner.mode == "correction" else "ilc"
+        policy = policy_label(learner.mode)
         runner = SimTrialRunner(self.pool.client(sim), list(goal.references), policy,
                                 self.value("trial_timeout"), noise_seed=self.value("noise_seed"))
 

@@ -22,13 +22,14 @@ through Q into a transient at both ends.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 from scipy.signal import lfilter
 
 from mmpa_sim.controller import design_controller
 from mmpa_sim.parameters import MMPAParameters
+from tail_ilc_common.config import config_file, load_defaults
 from tail_ilc_common.signals import ZeroPhaseFilter, q_filter, q_magnitude
 
 __all__ = ["FrequencyILC", "ILCSettings", "inverse_plant_response",
@@ -56,11 +57,21 @@ def learning_filter_response(freqs_hz: np.ndarray, params: MMPAParameters, dof: 
 
 @dataclass(frozen=True)
 class ILCSettings:
-    q_cutoff_hz: float = 300.0     # robustness filter cutoff [Hz]
-    q_order: int = 4               # Butterworth order (Q has order 2N, zero phase)
-    learning_gain: float = 1.0     # alpha in (0, 2)
-    pad_samples: int = 4096        # edge padding against wrap-around [samples]
-    edge_taper_samples: int = 128  # L e tapered to 0 over this at both ends [samples]
+    """The ILC's filter settings; their values live in config/expert.yaml (``defaults``)."""
+
+    q_cutoff_hz: float             # robustness filter cutoff [Hz]
+    q_order: int                   # Butterworth order (Q has order 2N, zero phase)
+    learning_gain: float           # alpha in (0, 2)
+    pad_samples: int               # edge padding against wrap-around [samples]
+    edge_taper_samples: int        # L e tapered to 0 over this at both ends [samples]
+
+    @classmethod
+    def defaults(cls, **overrides) -> ILCSettings:
+        """The settings of config/expert.yaml, with ``overrides``."""
+        values = load_defaults(config_file("ilc_expert", "expert.yaml", __file__))
+        values.update(overrides)
+        kinds = {"float": float, "int": int}
+        return cls(**{f.name: kinds[f.type](values[f.name]) for f in fields(cls)})
 
     def validate(self, sample_time: float) -> None:
         nyquist = 0.5 / sample_time
@@ -91,7 +102,8 @@ class FrequencyILC:
     """The ILC update of one DOF for signals of ``n_samples`` samples."""
 
     def __init__(self, params: MMPAParameters, dof: int, n_samples: int,
-                 settings: ILCSettings = ILCSettings()):
+                 settings: ILCSettings | None = None):
+        settings = settings or ILCSettings.defaults()
         settings.validate(params.sample_time)
         self.params, self.dof, self.n, self.settings = params, dof, n_samples, settings
         pad = int(settings.pad_samples)

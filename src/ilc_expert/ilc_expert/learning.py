@@ -23,6 +23,11 @@ MODES = ("correction", "total")
 total: the ILC learns the whole feedforward from zero (applied = f)."""
 
 
+def policy_label(mode: str) -> str:
+    """The policy name of the applied feedforward: mass+ilc (correction) or ilc (total)."""
+    return "mass+ilc" if mode == "correction" else "ilc"
+
+
 class TrialFailed(RuntimeError):
     """A trial that could not be run or diverged; the message says why."""
 
@@ -52,6 +57,12 @@ class LearnResult:
     mode: str
     message: str
     failed: bool = False
+    error: TrialFailed | None = None      # the failure that stopped the trials, typed
+
+    @property
+    def policy(self) -> str:
+        """What the applied feedforward is: mass+ilc (correction mode) or ilc."""
+        return policy_label(self.mode)
 
     @property
     def best_peak(self) -> float:
@@ -64,7 +75,7 @@ class Learner:
 
     params: MMPAParameters
     references: dict[int, Trajectory]
-    settings: ILCSettings = field(default_factory=ILCSettings)
+    settings: ILCSettings = field(default_factory=ILCSettings.defaults)
     mode: str = "correction"
     force: bool = False
 
@@ -115,6 +126,7 @@ class Learner:
         stale = 0
         message = f"stopped after max_trials = {max_trials}"
         converged = failed = False
+        error: TrialFailed | None = None
         for k in range(int(max_trials)):
             if should_stop is not None and should_stop():
                 message = f"stopped on request after {k} trials"
@@ -123,7 +135,7 @@ class Learner:
             try:
                 outcome = run_trial(applied, k)
             except TrialFailed as exc:
-                message, failed = f"trial {k} failed: {exc}", True
+                message, failed, error = f"trial {k} failed: {exc}", True, exc
                 break
             history.append(dict(outcome.peak_error_constant_velocity))
             peak = max(outcome.peak_error_constant_velocity.values())
@@ -145,7 +157,8 @@ class Learner:
                        for d in self.references}
         if best is None:
             return LearnResult({}, {}, {}, -1, len(history), False, history,
-                               self.certificates, self.mode, message, failed=True)
+                               self.certificates, self.mode, message, failed=True,
+                               error=error)
         _, k_best, f_best, applied_best, error_best = best
         return LearnResult(f_best, applied_best, error_best, k_best, len(history), converged,
-                           history, self.certificates, self.mode, message, failed)
+                           history, self.certificates, self.mode, message, failed, error)

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tail_ilc_common.config import load_defaults
+from tail_ilc_common.config import config_file, load_defaults
 from tail_ilc_common.trajectory import AXES
 
 N_DOF = len(AXES)
@@ -142,11 +142,7 @@ class MMPAParameters:
 
 def default_config_path() -> Path:
     """config/mmpa.yaml of the installed package (or of the source tree)."""
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        return Path(get_package_share_directory("mmpa_sim")) / "config" / "mmpa.yaml"
-    except (ImportError, LookupError, ValueError):
-        return Path(__file__).resolve().parents[1] / "config" / "mmpa.yaml"
+    return config_file("mmpa_sim", "mmpa.yaml", __file__)
 
 
 def load_parameters(path: str | Path | None = None, **overrides) -> MMPAParameters:

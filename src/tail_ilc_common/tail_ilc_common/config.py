@@ -7,6 +7,17 @@ from typing import Any
 import yaml
 
 
+def config_file(package: str, filename: str, module_file: str) -> Path:
+    """config/<filename> of ``package``: the installed share folder's, or (no ament
+    index, e.g. a test run from the source tree) the one beside the package's modules
+    (``module_file`` is the caller's ``__file__``)."""
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        return Path(get_package_share_directory(package)) / "config" / filename
+    except (ImportError, LookupError, ValueError):
+        return Path(module_file).resolve().parents[1] / "config" / filename
+
+
 def load_defaults(path: str | Path) -> dict[str, Any]:
     """The ``ros__parameters`` of the single node section of a params file."""
     with open(path, encoding="utf-8") as stream:

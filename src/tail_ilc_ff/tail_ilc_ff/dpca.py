@@ -31,8 +31,7 @@ class DPCA:
         if max_components is not None:
             keep[max_components:] = False
         self.singular_values = np.sqrt(lam[keep])
-        self.V = V[:, keep]
-        self.basis = (H @ self.V) / self.singular_values   # T_D for all kept components
+        self.basis = (H @ V[:, keep]) / self.singular_values   # T_D for all kept components
         self.n_components = int(keep.sum())
         self._encoders: dict = {}
 
@@ -42,7 +41,6 @@ class DPCA:
         obj = cls.__new__(cls)
         obj.basis = np.asarray(basis, dtype=np.float64)
         obj.singular_values = np.asarray(singular_values, dtype=np.float64)
-        obj.V = None
         obj.n_components = obj.basis.shape[1]
         obj._encoders = {}
         return obj
@@ -50,10 +48,6 @@ class DPCA:
     def encoder(self, n_l: int) -> np.ndarray:
         """T_E (n_l x n_d)."""
         return self.basis[:, :n_l].T
-
-    def decoder(self, n_l: int) -> np.ndarray:
-        """T_D (n_d x n_l)."""
-        return self.basis[:, :n_l]
 
     def operator(self, n_l: int, dtype=np.float64) -> np.ndarray:
         """T_E (n_l x n_d) as a C-contiguous array of ``dtype``, made once and kept:

@@ -18,6 +18,7 @@ import numpy as np
 from tqdm import tqdm
 
 from mmpa_sim.parameters import MMPAParameters, load_parameters
+from tail_ilc_common.config import config_file
 from tail_ilc_common.dataset import ExpertDataset, load_expert_dataset
 from tail_ilc_common.trajectory import AXES
 from tail_ilc_ff.model import FeedforwardModel, ModelError
@@ -28,11 +29,7 @@ from tail_ilc_ff.training import TrainingConfig, evaluate, train_students
 
 
 def default_config_path() -> Path:
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        return Path(get_package_share_directory("tail_ilc_ff")) / "config" / "train.yaml"
-    except (ImportError, LookupError, ValueError):
-        return Path(__file__).resolve().parents[1] / "config" / "train.yaml"
+    return config_file("tail_ilc_ff", "train.yaml", __file__)
 
 
 def parse_args(argv):

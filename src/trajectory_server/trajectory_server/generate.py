@@ -7,28 +7,18 @@ from __future__ import annotations
 
 import math
 from functools import lru_cache
-from pathlib import Path
 
-from tail_ilc_common.config import load_defaults
+from tail_ilc_common.config import config_file, load_defaults
 from tail_ilc_common.trajectory import AXES, MotionProfile, Trajectory
 from trajectory_server.fourth_order import ProfileError, phase_timing, sample_profile
 
 SAMPLE_TIME_RANGE = (1e-7, 1.0)    # [s] accepted sample times
 
 
-def config_path(name: str) -> Path:
-    """config/<name> of the installed package (or of the source tree)."""
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        return Path(get_package_share_directory("trajectory_server")) / "config" / name
-    except (ImportError, LookupError, ValueError):
-        return Path(__file__).resolve().parents[1] / "config" / name
-
-
 @lru_cache(maxsize=1)
 def defaults() -> dict:
     """The ros__parameters of config/server.yaml."""
-    return load_defaults(config_path("server.yaml"))
+    return load_defaults(config_file("trajectory_server", "server.yaml", __file__))
 
 
 def sample_count(duration: float, sample_time: float) -> int:
