@@ -175,8 +175,8 @@ class DatasetBuilder:
         result = learner.learn(runner, self.args.max_trials, self.args.tolerance,
                                self.values["patience"])
         if result.failed:
-            if isinstance(result.error, SimUnavailable):  # the sim, not the trajectory
-                raise result.error
+            if isinstance(result.failure, SimUnavailable):  # the sim, not the trajectory
+                raise result.failure
             raise RuntimeError(result.message)
         return ExpertRecord.for_trajectory(
             traj, learned=result.learned[dof],

@@ -16,15 +16,14 @@ from ilc_expert.learning import Learner
 from ilc_expert.offline import core_trial_runner
 from mmpa_sim.closed_loop import ClosedLoopSimulator
 from mmpa_sim.parameters import load_parameters
-from tail_ilc_common.metrics import error_metrics
 
 
 def noise_floor(sim: ClosedLoopSimulator, traj, seeds=range(10)) -> float:
     """Mean peak |e| in the scanning window of a stage at rest: what noise alone gives."""
     window = traj.constant_velocity_mask()
-    return float(np.mean([error_metrics(sim.run(np.zeros((6, traj.n_samples)), None, s)
-                                        .error[0], window).peak_error_constant_velocity
-                          for s in seeds]))
+    rest = np.zeros(traj.n_samples)
+    return float(np.mean([sim.axis_trial(0, rest, None, window, s)[1]
+                          .peak_error_constant_velocity for s in seeds]))
 
 
 def run_ilc(params, traj, settings: ILCSettings, mode: str, max_trials: int):

@@ -57,7 +57,7 @@ class LearnResult:
     mode: str
     message: str
     failed: bool = False
-    error: TrialFailed | None = None      # the failure that stopped the trials, typed
+    failure: TrialFailed | None = None    # the failure that stopped the trials, typed
 
     @property
     def policy(self) -> str:
@@ -126,7 +126,7 @@ class Learner:
         stale = 0
         message = f"stopped after max_trials = {max_trials}"
         converged = failed = False
-        error: TrialFailed | None = None
+        failure: TrialFailed | None = None
         for k in range(int(max_trials)):
             if should_stop is not None and should_stop():
                 message = f"stopped on request after {k} trials"
@@ -135,7 +135,7 @@ class Learner:
             try:
                 outcome = run_trial(applied, k)
             except TrialFailed as exc:
-                message, failed, error = f"trial {k} failed: {exc}", True, exc
+                message, failed, failure = f"trial {k} failed: {exc}", True, exc
                 break
             history.append(dict(outcome.peak_error_constant_velocity))
             peak = max(outcome.peak_error_constant_velocity.values())
@@ -158,7 +158,7 @@ class Learner:
         if best is None:
             return LearnResult({}, {}, {}, -1, len(history), False, history,
                                self.certificates, self.mode, message, failed=True,
-                               error=error)
+                               failure=failure)
         _, k_best, f_best, applied_best, error_best = best
         return LearnResult(f_best, applied_best, error_best, k_best, len(history), converged,
-                           history, self.certificates, self.mode, message, failed, error)
+                           history, self.certificates, self.mode, message, failed, failure)

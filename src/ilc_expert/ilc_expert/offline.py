@@ -6,7 +6,6 @@ import numpy as np
 
 from ilc_expert.learning import TrialFailed, TrialOutcome
 from mmpa_sim.closed_loop import ClosedLoopSimulator
-from tail_ilc_common.metrics import error_metrics
 from tail_ilc_common.trajectory import AXES, Trajectory
 
 
@@ -18,14 +17,9 @@ def core_trial_runner(sim: ClosedLoopSimulator, traj: Trajectory, seed_base: int
     dof = AXES.index(traj.axis)
 
     def run(applied: dict[int, np.ndarray], k: int) -> TrialOutcome:
-        r = np.zeros((6, traj.n_samples))
-        r[dof] = traj.position
-        f = np.zeros_like(r)
-        f[dof] = applied[dof]
-        s = sim.run(r, f, seed_base + k)
+        s, m = sim.axis_trial(dof, traj.position, applied[dof], window, seed_base + k)
         if s.diverged_at is not None:
             raise TrialFailed(f"diverged at sample {s.diverged_at}")
-        peak = error_metrics(s.error[dof], window).peak_error_constant_velocity
-        return TrialOutcome({dof: s.error[dof]}, {dof: peak})
+        return TrialOutcome({dof: s.error[dof]}, {dof: m.peak_error_constant_velocity})
 
     return run

@@ -25,6 +25,7 @@ from mmpa_sim.controller import DiscreteController, design_controller
 from mmpa_sim.parameters import N_DOF, MMPAParameters
 from mmpa_sim.plant import true_plant_discrete
 from mmpa_sim.stability import check_closed_loop_stable
+from tail_ilc_common.metrics import ErrorMetrics, error_metrics
 
 
 @numba.njit(cache=True, fastmath=False)
@@ -124,6 +125,19 @@ class ClosedLoopSimulator:
                 np.ascontiguousarray(p.C), c.A, c.B, c.C, c.D, int(self.params.delay_samples),
                 float(self.params.commutation_eps), float(self.params.magnet_pitch),
                 float(self.params.divergence_limit))
+
+    def axis_trial(self, dof: int, position: np.ndarray, feedforward: np.ndarray | None,
+                   window: np.ndarray, seed=0) -> tuple[TrialSignals, ErrorMetrics]:
+        """One trial moving DOF ``dof`` alone (the others held at 0): its reference
+        ``position`` and ``feedforward`` (n,) [m | rad], [N | N m], and the error
+        metrics of that DOF in the scanning ``window`` (a boolean mask)."""
+        r = np.zeros((N_DOF, len(position)))
+        r[dof] = position
+        f = np.zeros_like(r)
+        if feedforward is not None:
+            f[dof] = feedforward
+        signals = self.run(r, f, seed)
+        return signals, error_metrics(signals.error[dof], window)
 
     def run(self, reference: np.ndarray, feedforward: np.ndarray | None = None,
             seed=0) -> TrialSignals:

@@ -6,12 +6,9 @@ from __future__ import annotations
 import argparse
 import sys
 
-import numpy as np
-
 from mmpa_sim.closed_loop import ClosedLoopSimulator
 from mmpa_sim.feedforward import mass_feedforward
 from mmpa_sim.parameters import MMPAParameters, load_parameters
-from tail_ilc_common.metrics import error_metrics
 
 # What separates the true plant from the nominal model, and the value that removes it.
 MODEL_GAP = {"mass_error": 0.0, "inertia_error": 0.0, "damping": (0.0,) * 6,
@@ -26,13 +23,10 @@ def without_gap(params: MMPAParameters, names) -> MMPAParameters:
 
 def peak_cv_error(params: MMPAParameters, traj, feedforward: bool, seed: int = 0) -> float:
     """Peak |e_x| in the constant-velocity window of one trial of ``traj`` in x [m]."""
-    r = np.zeros((6, traj.n_samples))
-    r[0] = traj.position
-    f = np.zeros_like(r)
-    if feedforward:
-        f[0] = mass_feedforward(params, 0, traj.acceleration, traj.jerk, traj.snap)
-    signals = ClosedLoopSimulator(params).run(r, f, seed)
-    metrics = error_metrics(signals.error[0], traj.constant_velocity_mask())
+    f = mass_feedforward(params, 0, traj.acceleration, traj.jerk, traj.snap) \
+        if feedforward else None
+    _, metrics = ClosedLoopSimulator(params).axis_trial(0, traj.position, f,
+                                                        traj.constant_velocity_mask(), seed)
     return metrics.peak_error_constant_velocity
 
 

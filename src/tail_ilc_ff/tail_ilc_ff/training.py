@@ -19,7 +19,6 @@ import yaml
 from mmpa_sim.closed_loop import ClosedLoopSimulator
 from mmpa_sim.parameters import MMPAParameters
 from tail_ilc_common.dataset import SIGNALS, ExpertDataset
-from tail_ilc_common.metrics import error_metrics
 from tail_ilc_common.threads import compute_threads
 from tail_ilc_common.trajectory import AXES, constant_velocity_mask
 from tail_ilc_ff.dpca import DPCA
@@ -184,14 +183,11 @@ def tracking_errors(model: FeedforwardModel, data: ExpertDataset, n: int, seed: 
         forces = model.predict(name, sig)
         for row, i in enumerate(idx):
             rec = data.records[i]
-            r = np.zeros((6, len(rec.signals["position"])))
-            r[dof] = rec.signals["position"]
-            f = np.zeros_like(r)
-            f[dof] = forces[row]
-            s = sim.run(r, f, 50_000 + int(i))
-            window = constant_velocity_mask(r.shape[1], plant.sample_time,
+            window = constant_velocity_mask(len(rec.signals["position"]), plant.sample_time,
                                             *rec.constant_velocity_window)
-            out[name].append(error_metrics(s.error[dof], window).peak_error_constant_velocity)
+            _, m = sim.axis_trial(dof, rec.signals["position"], forces[row], window,
+                                  50_000 + int(i))
+            out[name].append(m.peak_error_constant_velocity)
     return out
 
 
