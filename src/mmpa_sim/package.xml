@@ -11,6 +11,7 @@
   <exec_depend>tail_ilc_common</exec_depend>
   <exec_depend>tail_ilc_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>trajectory_server</exec_depend>  <!-- the error budget's class trajectory -->
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>python3-control</exec_depend>
   <exec_depend>python3-numba</exec_depend>

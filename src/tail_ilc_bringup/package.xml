@@ -13,6 +13,13 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>std_msgs</exec_depend>
+  <exec_depend>mmpa_sim</exec_depend>
+  <exec_depend>ilc_expert</exec_depend>
+  <exec_depend>tail_ilc_ff</exec_depend>
+  <exec_depend>trajectory_server</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>python3-mcap</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -10,6 +10,9 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>tail_ilc_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>python3-mcap</exec_depend>
+  <exec_depend>python3-torch</exec_depend>  <!-- compute_threads sets torch's pool (threads.py) -->
+  <exec_depend>python3-threadpoolctl</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

@@ -136,7 +136,8 @@ class MMPAParameters:
               "in (0, 2)")
         check("divergence_limit", finite([self.divergence_limit]) and self.divergence_limit > 0,
               "> 0")
-        check("max_samples", int(self.max_samples) >= 2, ">= 2")
+        check("max_samples", 2 <= int(self.max_samples) <= 10**8, "in 2..1e8 (safety limit)")
+        check("seed", 0 <= int(self.seed) <= 2**62, "in 0..2^62")
         check("compute_threads", 0 <= int(self.compute_threads) <= 64, "in 0..64")
 
 
