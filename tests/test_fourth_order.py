@@ -145,3 +145,18 @@ def test_bad_input_names_the_field(kwargs, field):
     args = {"profile": MotionProfile(0.2, 0.3, 7.5, 250.0, 2e4), **kwargs}
     with pytest.raises(ProfileError, match=field.replace(".", r"\.")):
         generate_trajectory(**args)
+
+
+def test_a_move_without_a_constant_velocity_phase_is_measured_at_rest_after_it():
+    """A 1 mm move never reaches a constant velocity: its window is the rest after it
+    (not an empty window the sim would refuse); with nothing after it, a clear error."""
+    t = generate_trajectory(MotionProfile(0.001, 0.3, 7.5, 250.0, 2e4), start_time=0.1)
+    assert t.phase_durations[3] == 0.0
+    window = t.constant_velocity_mask()
+    move = round(t.move_time / TS)
+    assert window.sum() == t.n_samples - round(0.1 / TS) - move  # from the move's end on
+    assert np.all(t.velocity[window] == 0.0) and np.all(t.position[window] == 0.001)
+    assert t.constant_velocity_end == pytest.approx(t.n_samples * TS)
+    with pytest.raises(ProfileError, match="never reaches a constant velocity"):
+        generate_trajectory(MotionProfile(0.001, 0.3, 7.5, 250.0, 2e4),
+                            duration=(move + 1) * TS)

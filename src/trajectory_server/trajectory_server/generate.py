@@ -33,8 +33,9 @@ def generate_trajectory(profile: MotionProfile, *, axis: str = "x", duration: fl
     """Sample the time-optimal 4th-order profile; raise ProfileError naming the bad field.
 
     ``duration`` 0 gives the shortest trajectory that holds ``start_time``, the move and
-    ``settling_time`` at rest after it. Every bound is checked before any arithmetic that
-    it could overflow."""
+    ``settling_time`` at rest after it. The scanning window is the move's constant-velocity
+    phase, or, for a move too short to have one, the rest after it. Every bound is
+    checked before any arithmetic that it could overflow."""
     d = defaults()
     sample_time = float(d["default_sample_time"] if sample_time is None else sample_time)
     settling_time = float(d["settling_time"] if settling_time is None else settling_time)
@@ -70,9 +71,19 @@ def generate_trajectory(profile: MotionProfile, *, axis: str = "x", duration: fl
             "(duration 0 = the shortest that fits)")
     signals = sample_profile(timing, profile.displacement, n, start_sample)
     n1, n2, n3, n4 = timing.samples
-    cv_start = (start_sample + 4 * n1 + 2 * n2 + n3) * sample_time
+    if n4 > 0:   # the scanning window: the move's constant-velocity phase
+        window = ((start_sample + 4 * n1 + 2 * n2 + n3) * sample_time,
+                  (start_sample + 4 * n1 + 2 * n2 + n3 + n4) * sample_time)
+    else:        # a move too short to reach a constant velocity: the rest after it
+        end = start_sample + timing.move_samples
+        if end >= n - 1:
+            raise ProfileError(
+                f"profile: the move never reaches a constant velocity and nothing follows "
+                f"it in {duration} s: no window to measure; give a settling_time or a "
+                "longer duration")
+        window = (end * sample_time, n * sample_time)
     return Trajectory(
         id=trajectory_id, axis=axis, profile=profile, sample_time=sample_time,
         start_time=start_sample * sample_time, **signals,
-        constant_velocity_start=cv_start, constant_velocity_end=cv_start + n4 * sample_time,
+        constant_velocity_start=window[0], constant_velocity_end=window[1],
         phase_durations=timing.durations, snap_used=timing.snap, move_time=timing.move_time)
