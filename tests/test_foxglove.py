@@ -5,6 +5,7 @@ import json
 import re
 import struct
 import time
+import uuid
 
 import pytest
 from ros_testing import call, spin_until
@@ -21,27 +22,30 @@ def test_every_topic_type_reaches_a_websocket_client(ros2_run, ros_node):
     from rclpy.serialization import deserialize_message
 
     from tail_ilc_bringup.ros2cli.message_yaml import message_class
+    # A namespace of this test's own: no endpoint another test left in the domain's
+    # discovery data (a killed node's lingers for its lease) shares these names.
+    ns = f"/fx{uuid.uuid4().hex[:8]}"
     bridge = ros2_run("tail_ilc_bringup", "foxglove", "--all", "--port", "0")
-    ros2_run("trajectory_server", "server")
-    sim = ros2_run("mmpa_sim", "sim", "--ros-args", "-p", "publish_pose_wrench:=true",
-                   "-p", "pose_wrench_rate:=50.0")
+    ros2_run("trajectory_server", "server", "--ros-args", "-r", f"__ns:={ns}")
+    sim = ros2_run("mmpa_sim", "sim", "--ros-args", "-r", f"__ns:={ns}", "-p",
+                   "publish_pose_wrench:=true", "-p", "pose_wrench_rate:=50.0")
     assert spin_until(ros_node, lambda: "serving on ws://" in bridge.output(), 30), \
         bridge.output()
     port = int(re.search(r"ws://127\.0\.0\.1:(\d+)", bridge.output()).group(1))
-    run_trial = ros_node.create_client(RunTrial, "/mmpa_sim/run_trial")
-    gen = ros_node.create_client(GenerateTrajectory, "/trajectory_server/generate")
+    run_trial = ros_node.create_client(RunTrial, f"{ns}/mmpa_sim/run_trial")
+    gen = ros_node.create_client(GenerateTrajectory, f"{ns}/trajectory_server/generate")
     assert run_trial.wait_for_service(timeout_sec=60), sim.output()
     assert gen.wait_for_service(timeout_sec=60)
-    wanted = {"/mmpa_sim/trials", "/mmpa_sim/pose", "/mmpa_sim/wrench", "/diagnostics",
-              "/trajectory_server/setpoints"}
+    wanted = {f"{ns}/mmpa_sim/trials", f"{ns}/mmpa_sim/pose", f"{ns}/mmpa_sim/wrench",
+              "/diagnostics", f"{ns}/trajectory_server/setpoints"}
     decoded: dict[str, object] = {}
     with websockets.connect(f"ws://127.0.0.1:{port}",
                             subprotocols=["foxglove.sdk.v1"]) as ws:
-        channels, subscribed, triggered = {}, set(), 0.0
+        channels, subscribed, triggered, answers = {}, set(), 0.0, []
         deadline = time.monotonic() + 90
         traj = trajectory_to_msg(generate_trajectory(MotionProfile(0.1, 0.2, 5.0, 200.0,
                                                                    2e4), start_time=0.05))
-        while set(decoded) < wanted and time.monotonic() < deadline:
+        while not wanted <= set(decoded) and time.monotonic() < deadline:
             try:
                 frame = ws.recv(timeout=0.5)
             except TimeoutError:
@@ -63,16 +67,19 @@ def test_every_topic_type_reaches_a_websocket_client(ros2_run, ros_node):
                     frame[13:], message_class(ch["schemaName"])))
             topics = {channels[c]["topic"] for c in subscribed}
             if wanted <= topics and time.monotonic() - triggered > 3.0 and not (
-                    {"/mmpa_sim/trials", "/trajectory_server/setpoints"} <= set(decoded)):
+                    {f"{ns}/mmpa_sim/trials", f"{ns}/trajectory_server/setpoints"}
+                    <= set(decoded)):
                 # again every 3 s until seen: the bridge's subscriptions take a while to
                 # match the publishers on a loaded machine, and these topics are volatile
-                call(ros_node, run_trial, RunTrial.Request(references=[traj]), timeout=30)
-                call(ros_node, gen, GenerateTrajectory.Request(profile=traj.profile))
+                answers.append(call(ros_node, run_trial, RunTrial.Request(references=[traj]),
+                                    timeout=30).message)
+                answers.append(call(ros_node, gen, GenerateTrajectory.Request(
+                    profile=traj.profile)).message)
                 triggered = time.monotonic()
             spin_until(ros_node, lambda: False, 0.01)
     assert set(decoded) >= wanted, (sorted(decoded), sorted(c["topic"] for c in
-                                                             channels.values()),
+                                                             channels.values()), answers,
                                     bridge.output()[-3000:])
-    assert decoded["/mmpa_sim/trials"].axes[0].axis == "x"
-    assert decoded["/mmpa_sim/pose"].header.frame_id == "mmpa_stator"
+    assert decoded[f"{ns}/mmpa_sim/trials"].axes[0].axis == "x"
+    assert decoded[f"{ns}/mmpa_sim/pose"].header.frame_id == "mmpa_stator"
     assert decoded["/diagnostics"].status[0].name
