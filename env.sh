@@ -20,8 +20,16 @@ esac
 # shellcheck disable=SC1091
 source "$_tail_ilc_root/install/setup.bash"
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
-# Large shared-memory segments for the project's large messages (see the file).
-export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE:-$_tail_ilc_root/src/tail_ilc_bringup/config/fastdds.xml}"
+# Large shared-memory segments for the project's large messages (see the file); with
+# localhost discovery (set ROS_AUTOMATIC_DISCOVERY_RANGE before sourcing) the loopback
+# variant, whose UDP sockets listen on 127.0.0.1 only.
+if [[ "${ROS_AUTOMATIC_DISCOVERY_RANGE:-}" == LOCALHOST ]]; then
+  _tail_ilc_profile=fastdds_localhost.xml
+else
+  _tail_ilc_profile=fastdds.xml
+fi
+export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE:-$_tail_ilc_root/src/tail_ilc_bringup/config/$_tail_ilc_profile}"
+unset _tail_ilc_profile
 export TAIL_ILC_ROOT="$_tail_ilc_root"
 unset _tail_ilc_root
 [[ -n "$_tail_ilc_nounset" ]] && set -u

@@ -76,11 +76,9 @@ def ros_session(name: str):
     starts inherit it) and an rclpy node in it; torn down and released afterwards."""
     import rclpy
 
-    from tail_ilc_common.node_process import claim_domain_id
+    from tail_ilc_common.node_process import use_private_domain
 
-    domain, lock = claim_domain_id()
-    os.environ["ROS_DOMAIN_ID"] = str(domain)
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    domain, lock = use_private_domain()
     context = rclpy.context.Context()
     rclpy.init(context=context, domain_id=domain)
     node = rclpy.create_node(name, context=context)

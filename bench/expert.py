@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import subprocess
 import tempfile
 import time
@@ -23,7 +22,7 @@ import numpy as np
 from benchlib import report
 
 from tail_ilc_common.dataset import load_expert_dataset
-from tail_ilc_common.node_process import NodeProcess, claim_domain_id
+from tail_ilc_common.node_process import NodeProcess, use_private_domain
 
 
 def build(n_sims: int, count: int, workdir: Path) -> tuple[dict, np.ndarray]:
@@ -72,9 +71,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--count", type=int, default=660, help="trajectories of set 'all'")
     args = parser.parse_args()
-    domain, lock = claim_domain_id()
-    os.environ["ROS_DOMAIN_ID"] = str(domain)
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    domain, lock = use_private_domain()
     with tempfile.TemporaryDirectory() as tmp:
         one, learned_one = build(1, args.count, Path(tmp))
         two, learned_two = build(2, args.count, Path(tmp))

@@ -10,7 +10,6 @@ start and the end of the load with its growth over the second half (flat = no le
 from __future__ import annotations
 
 import argparse
-import os
 import tempfile
 import threading
 import time
@@ -22,7 +21,7 @@ from benchlib import node_memory_mb, percentile, report
 
 from tail_ilc_common.conversions import trajectory_to_msg
 from tail_ilc_common.node_main import spin_until_done
-from tail_ilc_common.node_process import NodeProcess, claim_domain_id
+from tail_ilc_common.node_process import NodeProcess, use_private_domain
 from tail_ilc_common.service_call import ServiceTimeout, call_from_thread
 from tail_ilc_common.trajectory import MotionProfile
 from tail_ilc_msgs.srv import GetFeedforward, RunTrial
@@ -111,9 +110,7 @@ def main() -> None:
     parser.add_argument("--model", default="models/paper")
     parser.add_argument("--seconds", type=float, default=60.0)
     args = parser.parse_args()
-    domain, lock = claim_domain_id()
-    os.environ["ROS_DOMAIN_ID"] = str(domain)
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    domain, lock = use_private_domain()
     logs = Path(tempfile.mkdtemp())
     ff_args = ["--ros-args", "-p", f"model:={args.model}", "-p", "publish_feedforward:=false"]
     servers = {"ff": NodeProcess("tail_ilc_ff", "server", ff_args, logs / "ff.log"),

@@ -7,10 +7,10 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST  # before env.sh: its loopback profile
 # shellcheck disable=SC1091
 source env.sh
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( 200 + $$ % 30 ))}"
-export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 mkdir -p log
 pids=()
 cleanup() { for p in "${pids[@]}"; do kill -INT "$p" 2>/dev/null || true; done; wait || true; }

@@ -12,7 +12,7 @@ import pytest
 import rclpy
 from ros_testing import TOKEN_VAR, new_context, processes_with_token
 
-from tail_ilc_common.node_process import NodeProcess, claim_domain_id
+from tail_ilc_common.node_process import NodeProcess, use_private_domain
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -22,11 +22,10 @@ def ros_domain_id(tmp_path_factory):
     """This session's own ROS_DOMAIN_ID (inherited by every node it starts) and a token
     that marks its processes; at the end no process carrying the token may be left.
     Bags the nodes record by default go to a session directory, not the repo's bags/."""
-    domain, lock = claim_domain_id()
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    domain, lock = use_private_domain()
     token = uuid.uuid4().hex
     os.environ["TAIL_ILC_BAGS"] = str(tmp_path_factory.mktemp("bags"))
-    os.environ["ROS_DOMAIN_ID"] = str(domain)
-    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     os.environ[TOKEN_VAR] = token
     yield domain
     leftovers = processes_with_token(token)

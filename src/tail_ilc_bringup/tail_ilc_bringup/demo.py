@@ -31,7 +31,7 @@ from tail_ilc_bringup.evaluate import Evaluation, GraphEvaluator
 from tail_ilc_bringup.report import write_report
 from tail_ilc_common.conversions import to_float64_array
 from tail_ilc_common.dataset import dataset_ids, load_expert_dataset
-from tail_ilc_common.node_process import NodeProcess, claim_domain_id
+from tail_ilc_common.node_process import NodeProcess, use_private_domain
 from tail_ilc_common.params import package_config
 from tail_ilc_common.run_bag import BAGS_VAR
 from tail_ilc_common.service_call import call_service
@@ -132,9 +132,7 @@ def main(argv: list[str] | None = None) -> int:
     except (OSError, ValueError) as exc:
         print(f"demo: --sim-params: {exc}", file=sys.stderr)
         return 2
-    domain, lock = claim_domain_id(200, 250)
-    os.environ["ROS_DOMAIN_ID"] = str(domain)
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    domain, lock = use_private_domain(200, 250)
     study = Study(run, run_dir, Path(os.environ.get(BAGS_VAR) or "bags") / run, preset,
                   args.preset, plant, plant_note, Graph(run_dir / "logs"))
     context = rclpy.context.Context()

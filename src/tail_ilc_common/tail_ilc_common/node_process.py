@@ -28,6 +28,27 @@ def claim_domain_id(first: int = 100, last: int = 199) -> tuple[int, IO]:
     raise RuntimeError(f"no free ROS_DOMAIN_ID in {first}..{last}")
 
 
+LOOPBACK_PROFILES = {"fastdds.xml": "fastdds_localhost.xml"}  # profile -> its loopback variant
+
+
+def use_private_domain(first: int = 100, last: int = 199) -> tuple[int, IO]:
+    """Claim a free domain (``claim_domain_id``) and set this process's environment, which
+    the nodes it starts inherit, to it: ROS_DOMAIN_ID, localhost discovery unless the
+    caller chose another range, and then the loopback variant of the project's Fast DDS
+    profile, so that the nodes' UDP sockets listen on 127.0.0.1 only.
+
+    Returns the id and the lock file (the claim lasts while it stays open).
+    """
+    domain, lock = claim_domain_id(first, last)
+    os.environ["ROS_DOMAIN_ID"] = str(domain)
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    profile = Path(os.environ.get("FASTRTPS_DEFAULT_PROFILES_FILE", ""))
+    loopback = profile.with_name(LOOPBACK_PROFILES.get(profile.name, profile.name))
+    if os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST" and loopback.is_file():
+        os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(loopback)
+    return domain, lock
+
+
 class NodeProcess:
     """``ros2 run PKG EXE ARGS...`` in a new session; output goes to ``log_path``."""
 

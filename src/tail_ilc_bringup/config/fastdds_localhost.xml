@@ -1,0 +1,42 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!--
+  The loopback variant of fastdds.xml (keep the two alike; tests/test_dds_profiles.py
+  checks they differ only here): the same shared-memory and discovery settings, and the
+  UDPv4 transport restricted to 127.0.0.1, so that with localhost discovery the nodes
+  also listen on the loopback interface only (with fastdds.xml, rmw's localhost range
+  restricts discovery, but the sockets bind 0.0.0.0). env.sh picks this file when
+  ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST; tail_ilc_common.node_process.use_private_domain
+  does the same for the tests, benchmarks and the demo.
+-->
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <transport_descriptors>
+    <transport_descriptor>
+      <transport_id>shm_large_messages</transport_id>
+      <type>SHM</type>
+      <segment_size>33554432</segment_size>       <!-- bytes per participant -->
+      <maxMessageSize>16777216</maxMessageSize>   <!-- larger messages are fragmented -->
+    </transport_descriptor>
+    <transport_descriptor>
+      <transport_id>udp</transport_id>
+      <type>UDPv4</type>
+      <interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList>
+    </transport_descriptor>
+  </transport_descriptors>
+  <participant profile_name="tail_ilc_participant" is_default_profile="true">
+    <rtps>
+      <userTransports>
+        <transport_id>shm_large_messages</transport_id>
+        <transport_id>udp</transport_id>
+      </userTransports>
+      <useBuiltinTransports>false</useBuiltinTransports>
+      <builtin>
+        <discovery_config>
+          <!-- announce every 1 s (default 3 s): a participant that joins late (a
+               `ros2 topic list`, a restarted node) sees the graph within about a
+               second; measured: up to 2.8 s with the default -->
+          <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+        </discovery_config>
+      </builtin>
+    </rtps>
+  </participant>
+</profiles>

@@ -1,0 +1,71 @@
+"""The project's two Fast DDS profiles, and what the loopback one does: with localhost
+discovery a node's DDS sockets listen on 127.0.0.1 only (issue 14, item 4)."""
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+
+from ros_testing import spin_until
+
+CONFIG = Path(__file__).resolve().parents[1] / "src/tail_ilc_bringup/config"
+WHITELIST = "<interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList>"
+
+
+def without_comment_and_whitelist(text: str) -> str:
+    text = re.sub(r"<!--.*?-->", "", text, count=1, flags=re.S)  # the header comment
+    return "\n".join(line for line in text.splitlines() if line.strip() != WHITELIST)
+
+
+def test_loopback_profile_is_the_default_profile_restricted_to_loopback():
+    default = (CONFIG / "fastdds.xml").read_text()
+    loopback = (CONFIG / "fastdds_localhost.xml").read_text()
+    assert WHITELIST not in default
+    assert loopback.count(WHITELIST) == 1
+    assert without_comment_and_whitelist(default) == without_comment_and_whitelist(loopback)
+
+
+def process_tree(pid: int) -> list[int]:
+    pids, todo = [], [pid]
+    while todo:
+        p = todo.pop()
+        pids.append(p)
+        for task in Path(f"/proc/{p}/task").glob("*/children"):
+            todo += [int(c) for c in task.read_text().split()]
+    return pids
+
+
+def udp_sockets(pids: list[int]) -> list[tuple[str, int]]:
+    """(local address, port) of every IPv4 UDP socket the processes hold (/proc)."""
+    inodes = set()
+    for pid in pids:
+        for fd in Path(f"/proc/{pid}/fd").iterdir():
+            try:
+                target = os.readlink(fd)
+            except OSError:
+                continue
+            if target.startswith("socket:["):
+                inodes.add(target[8:-1])
+    found = []
+    for row in Path(f"/proc/{pids[0]}/net/udp").read_text().splitlines()[1:]:
+        cols = row.split()
+        if cols[9] in inodes:
+            addr, port = cols[1].split(":")
+            ip = ".".join(str(int(addr[i:i + 2], 16)) for i in (6, 4, 2, 0))
+            found.append((ip, int(port, 16)))
+    return found
+
+
+def test_node_listens_on_loopback_only_with_localhost_discovery(ros2_run, ros_node):
+    """The session runs with localhost discovery (conftest, use_private_domain): every
+    well-known DDS port of the domain (RTPS port base 7400 + 250 * domain, 250 ports)
+    that the node opens is bound to 127.0.0.1, none to 0.0.0.0 or another interface."""
+    assert os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"].endswith("fastdds_localhost.xml")
+    sim = ros2_run("mmpa_sim", "sim")
+    assert spin_until(ros_node, lambda: "/mmpa_sim" in {
+        f"{ns.rstrip('/')}/{n}" for n, ns in ros_node.get_node_names_and_namespaces()}, 30)
+    base = 7400 + 250 * int(os.environ["ROS_DOMAIN_ID"])
+    sockets = udp_sockets(process_tree(sim.pid))
+    dds = [(ip, port) for ip, port in sockets if base <= port < base + 250]
+    assert dds, sockets
+    assert all(ip == "127.0.0.1" for ip, _ in dds), sockets
