@@ -2,6 +2,7 @@
 policy, references of other lengths, novelty, model files (atomic, refused when corrupt,
 never replacing what is not a model)."""
 import json
+import os
 
 import numpy as np
 import pytest
@@ -151,9 +152,22 @@ def test_corrupt_and_foreign_models_are_refused(small_model, tmp_path):
         load_model(tmp_path / "foreign")
     with pytest.raises(ModelError, match="model.json"):
         load_model(tmp_path / "missing")
+    # a missing path, a file, a FIFO and a foreign directory get one answer: the server
+    # says it to whoever sets model:=, who must not learn what exists on the host
+    (tmp_path / "file").write_text("x")
+    os.mkfifo(tmp_path / "fifo")
+    (tmp_path / "locked").mkdir(mode=0)
+    probes = ["missing", "file", "fifo", "mine", "locked", "file/below"]
+    (tmp_path / "mine").mkdir()
+    answers = set()
+    for name in probes:
+        with pytest.raises(ModelError) as caught:
+            load_models(tmp_path / name)
+        answers.add(str(caught.value).replace(str(tmp_path / name), "<path>"))
+    assert answers == {"<path>: not a model directory (no readable models.json or "
+                       "model.json)"}
     # train --output never replaces what is not a model
     from tail_ilc_ff.model_set import save_models
-    (tmp_path / "mine").mkdir()
     (tmp_path / "mine" / "thesis.tex").write_text("years of work")
     with pytest.raises(ModelError, match="not a model directory"):
         save_models(tmp_path / "mine", load_models(small_model).models)

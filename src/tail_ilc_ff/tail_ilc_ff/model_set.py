@@ -36,24 +36,38 @@ class ModelSet:
         return self.models[axis]
 
 
+def is_regular_file(path: Path) -> bool:
+    """A regular file (not a FIFO or device, which would block a reader); False where
+    the path cannot be examined (is_file raises on EACCES)."""
+    try:
+        return path.is_file()
+    except OSError:
+        return False
+
+
 def is_model_dir(path: Path) -> bool:
-    return (path / INDEX).is_file() or (path / "model.json").is_file()
+    return is_regular_file(path / INDEX) or is_regular_file(path / "model.json")
 
 
 def load_models(directory: str | Path) -> ModelSet:
     """The model set of a directory (or a single axis model directory)."""
     directory = Path(directory)
-    if (directory / "model.json").is_file():
+    if is_regular_file(directory / "model.json"):
         model = read_model(directory)
         return ModelSet({model.config["axis"]: model})
+    # One answer for a path that does not exist, is a file, a FIFO or an unreadable or
+    # other directory: the server says it to anyone who sets model:= over the domain,
+    # who must not learn from it what exists on the host.
+    not_a_model = f"{directory}: not a model directory (no readable {INDEX} or model.json)"
+    if not is_regular_file(directory / INDEX):
+        raise ModelError(not_a_model)
     try:
-        if not (directory / INDEX).is_file():  # a FIFO or device would block the reader
-            raise OSError(f"no regular file {INDEX}")
         index = json.loads((directory / INDEX).read_text())
         axes = list(index["axes"])
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise ModelError(f"{directory}: not a model directory (no readable {INDEX} or "
-                         f"model.json: {exc})") from exc
+    except OSError as exc:
+        raise ModelError(not_a_model) from exc
+    except (ValueError, KeyError, TypeError) as exc:
+        raise ModelError(f"{directory}/{INDEX}: not a model index ({exc})") from exc
     bad = [a for a in axes if a not in AXES]
     if not axes or bad or index.get("format") != FORMAT:
         raise ModelError(f"{directory}/{INDEX}: format {index.get('format')!r}, axes {axes}")
