@@ -30,6 +30,8 @@ else
 fi
 export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE:-$_tail_ilc_root/src/tail_ilc_bringup/config/$_tail_ilc_profile}"
 unset _tail_ilc_profile
+# rmw_fastrtps then takes the history memory policy from that profile (see the file).
+export RMW_FASTRTPS_USE_QOS_FROM_XML="${RMW_FASTRTPS_USE_QOS_FROM_XML:-1}"
 export TAIL_ILC_ROOT="$_tail_ilc_root"
 unset _tail_ilc_root
 [[ -n "$_tail_ilc_nounset" ]] && set -u

@@ -3,9 +3,11 @@
     python bench/dds.py [--calls 200]      (after `source env.sh`; or `make bench`)
 
 Each case starts a feedforward server (no model: every answer is a short refusal) and a
-client process, both with FASTRTPS_DEFAULT_PROFILES_FILE set to the project's profile
-(src/tail_ilc_bringup/config/fastdds.xml) or unset, and times GetFeedforward calls that
-carry a 20833-sample (833 kB) Trajectory: the cost of moving a large request.
+client process, and times GetFeedforward calls that carry a 20833-sample (833 kB)
+Trajectory: the cost of moving a large request. Cases: Fast DDS's defaults (no profile);
+the project's profile as env.sh sets it (FASTRTPS_DEFAULT_PROFILES_FILE and
+RMW_FASTRTPS_USE_QOS_FROM_XML=1: its dynamic history memory applies); the profile with
+rmw's own history memory (PREALLOCATED_WITH_REALLOC, the variable unset).
 """
 from __future__ import annotations
 
@@ -59,10 +61,13 @@ def main() -> None:
         print(json.dumps(probe(args.calls)))
         return
     results = {}
-    for name, profile in (("default", None), ("project_profile", str(PROFILE))):
-        env = {k: v for k, v in os.environ.items() if k != "FASTRTPS_DEFAULT_PROFILES_FILE"}
-        if profile:
-            env["FASTRTPS_DEFAULT_PROFILES_FILE"] = profile
+    cases = {"default": {}, "project_profile": {"FASTRTPS_DEFAULT_PROFILES_FILE": str(PROFILE),
+                                                "RMW_FASTRTPS_USE_QOS_FROM_XML": "1"},
+             "profile_rmw_memory": {"FASTRTPS_DEFAULT_PROFILES_FILE": str(PROFILE)}}
+    for name, settings in cases.items():
+        env = {k: v for k, v in os.environ.items()
+               if k not in ("FASTRTPS_DEFAULT_PROFILES_FILE", "RMW_FASTRTPS_USE_QOS_FROM_XML")}
+        env.update(settings)
         out = subprocess.run([sys.executable, __file__, "--probe", "--calls", str(args.calls)],
                              env=env, capture_output=True, text=True, check=True)
         results[name] = json.loads(out.stdout.strip().splitlines()[-1])
@@ -71,7 +76,7 @@ def main() -> None:
     results["median_ratio_default_to_profile"] = ratio
     rows = [(f"833 kB request round trip, {name} (median / p99 of {args.calls})",
              f"{r['median_ms']:.1f} / {r['p99_ms']:.1f} ms", "", "")
-            for name, r in ((n, results[n]) for n in ("default", "project_profile"))]
+            for name, r in ((n, results[n]) for n in cases)]
     rows.append(("median, default / project profile", f"{ratio:.1f}x", "", ""))
     report("dds", results, rows)
 

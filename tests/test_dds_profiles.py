@@ -6,7 +6,10 @@ import os
 import re
 from pathlib import Path
 
+import pytest
 from ros_testing import spin_until
+
+from tail_ilc_common.node_process import use_private_domain
 
 CONFIG = Path(__file__).resolve().parents[1] / "src/tail_ilc_bringup/config"
 WHITELIST = "<interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList>"
@@ -23,6 +26,25 @@ def test_loopback_profile_is_the_default_profile_restricted_to_loopback():
     assert WHITELIST not in default
     assert loopback.count(WHITELIST) == 1
     assert without_comment_and_whitelist(default) == without_comment_and_whitelist(loopback)
+
+
+@pytest.mark.parametrize("profile, expected", [
+    (None, None),  # Fast DDS's defaults stay the defaults (bench/dds.py's first case)
+    (str(CONFIG / "fastdds.xml"), str(CONFIG / "fastdds_localhost.xml")),
+    ("/elsewhere/mine.xml", "/elsewhere/mine.xml"),  # a user's own profile is kept
+])
+def test_use_private_domain_picks_the_loopback_profile(monkeypatch, profile, expected):
+    monkeypatch.delenv("ROS_AUTOMATIC_DISCOVERY_RANGE", raising=False)
+    if profile is None:
+        monkeypatch.delenv("FASTRTPS_DEFAULT_PROFILES_FILE", raising=False)
+    else:
+        monkeypatch.setenv("FASTRTPS_DEFAULT_PROFILES_FILE", profile)
+    monkeypatch.setenv("ROS_DOMAIN_ID", os.environ["ROS_DOMAIN_ID"])  # restored after
+    domain, lock = use_private_domain(230, 250)
+    lock.close()
+    assert os.environ["ROS_DOMAIN_ID"] == str(domain)
+    assert os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
+    assert os.environ.get("FASTRTPS_DEFAULT_PROFILES_FILE") == expected
 
 
 def process_tree(pid: int) -> list[int]:

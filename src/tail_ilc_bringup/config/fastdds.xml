@@ -2,10 +2,10 @@
 <!--
   Fast DDS profile of the testbed (env.sh sets FASTRTPS_DEFAULT_PROFILES_FILE to this
   file unless it is already set). The messages here are large: a GetFeedforward request
-  carries an 833 kB Trajectory, a RunTrial answer about 1 MB per axis. Fast DDS's default
-  shared-memory segment (512 kB) cannot hold them: an 833 kB request took 10.3 ms
-  (median) with Fast DDS's defaults here and 2.8 ms with this profile, both measured in
-  one run of bench/dds.py. UDPv4 stays for discovery and other hosts.
+  carries an 833 kB Trajectory, a RunTrial answer about 1 MB per axis, so the shared-
+  memory segment is larger than Fast DDS's 512 kB (bench/dds.py times an 833 kB request
+  with this profile and with the defaults in one run). UDPv4 stays for discovery and
+  other hosts.
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>
@@ -37,4 +37,15 @@
       </builtin>
     </rtps>
   </participant>
+  <!-- Samples' memory allocated per sample and freed when they leave the history
+       (rmw's own choice, PREALLOCATED_WITH_REALLOC, keeps the largest payload a writer
+       ever sent: a trajectory server that answered one 350 MB trajectory stayed 350 MB
+       larger). Applied because env.sh sets RMW_FASTRTPS_USE_QOS_FROM_XML=1; the ROS QoS
+       the nodes set in code still apply. Measured in bench/memory.py and bench/dds.py. -->
+  <data_writer profile_name="tail_ilc_writer" is_default_profile="true">
+    <historyMemoryPolicy>DYNAMIC</historyMemoryPolicy>
+  </data_writer>
+  <data_reader profile_name="tail_ilc_reader" is_default_profile="true">
+    <historyMemoryPolicy>DYNAMIC</historyMemoryPolicy>
+  </data_reader>
 </profiles>

@@ -39,4 +39,15 @@
       </builtin>
     </rtps>
   </participant>
+  <!-- Samples' memory allocated per sample and freed when they leave the history
+       (rmw's own choice, PREALLOCATED_WITH_REALLOC, keeps the largest payload a writer
+       ever sent: a trajectory server that answered one 350 MB trajectory stayed 350 MB
+       larger). Applied because env.sh sets RMW_FASTRTPS_USE_QOS_FROM_XML=1; the ROS QoS
+       the nodes set in code still apply. Measured in bench/memory.py and bench/dds.py. -->
+  <data_writer profile_name="tail_ilc_writer" is_default_profile="true">
+    <historyMemoryPolicy>DYNAMIC</historyMemoryPolicy>
+  </data_writer>
+  <data_reader profile_name="tail_ilc_reader" is_default_profile="true">
+    <historyMemoryPolicy>DYNAMIC</historyMemoryPolicy>
+  </data_reader>
 </profiles>

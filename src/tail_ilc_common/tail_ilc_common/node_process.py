@@ -42,10 +42,12 @@ def use_private_domain(first: int = 100, last: int = 199) -> tuple[int, IO]:
     domain, lock = claim_domain_id(first, last)
     os.environ["ROS_DOMAIN_ID"] = str(domain)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    profile = Path(os.environ.get("FASTRTPS_DEFAULT_PROFILES_FILE", ""))
-    loopback = profile.with_name(LOOPBACK_PROFILES.get(profile.name, profile.name))
-    if os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST" and loopback.is_file():
-        os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(loopback)
+    profile = os.environ.get("FASTRTPS_DEFAULT_PROFILES_FILE")
+    if profile and os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST":
+        name = Path(profile).name
+        loopback = Path(profile).with_name(LOOPBACK_PROFILES.get(name, name))
+        if loopback.is_file():
+            os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(loopback)
     return domain, lock
 
 
