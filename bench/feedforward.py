@@ -20,9 +20,9 @@ from pathlib import Path
 import torch
 from benchlib import node_memory_mb, report, ros_session, summary_ms, timings
 
-from mmpa_sim.parameters import load_parameters
-from tail_ilc_common.conversions import trajectory_to_msg  # noqa: I001
-from tail_ilc_common.dataset import load_expert_dataset
+from ilc_expert.dataset import load_expert_dataset
+from mmpa_model.parameters import load_parameters
+from tail_ilc_common.conversions import trajectory_to_msg
 from tail_ilc_common.node_process import NodeProcess
 from tail_ilc_common.service_call import call_service
 from tail_ilc_common.trajectory import MotionProfile

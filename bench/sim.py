@@ -17,9 +17,9 @@ import numba
 import numpy as np
 from benchlib import node_memory_mb, report, ros_session, summary_ms, timings
 
-from mmpa_sim.closed_loop import ClosedLoopSimulator
-from mmpa_sim.feedforward import mass_feedforward
-from mmpa_sim.parameters import load_parameters
+from mmpa_model.closed_loop import ClosedLoopSimulator
+from mmpa_model.feedforward import mass_feedforward
+from mmpa_model.parameters import load_parameters
 from tail_ilc_common.conversions import to_float64_array, trajectory_to_msg
 from tail_ilc_common.node_process import NodeProcess
 from tail_ilc_common.service_call import call_service

@@ -7,18 +7,18 @@ from pathlib import Path
 
 import numpy as np
 
+from ilc_expert.dataset import ExpertDatasetWriter, ExpertRecord
 from ilc_expert.frequency_ilc import ILCSettings
 from ilc_expert.learning import Learner
 from ilc_expert.offline import core_trial_runner
-from mmpa_sim.closed_loop import ClosedLoopSimulator
-from mmpa_sim.parameters import load_parameters
-from tail_ilc_common.dataset import ExpertDatasetWriter, ExpertRecord
+from mmpa_model.closed_loop import ClosedLoopSimulator
+from mmpa_model.parameters import load_parameters
 from tail_ilc_common.trajectory import AXES
 from trajectory_server.trajectory_class import TrajectoryClass
 
 ROOT = Path(__file__).resolve().parents[1]
 CLASS = TrajectoryClass.from_yaml(ROOT / "src/trajectory_server/config/trajectory_class.yaml")
-PARAMS = load_parameters(ROOT / "src/mmpa_sim/config/mmpa.yaml")
+PARAMS = load_parameters(ROOT / "src/mmpa_model/config/mmpa.yaml")
 
 
 def learn(sim, traj, seed, params=PARAMS):

@@ -4,8 +4,8 @@ import json
 import os
 import subprocess
 
+from ilc_expert.dataset import load_expert_dataset
 from tail_ilc_common.bag_reader import read_topics
-from tail_ilc_common.dataset import load_expert_dataset
 
 
 def test_demo_smoke_preset_writes_the_report(tmp_path):

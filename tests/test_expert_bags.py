@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
 
+from ilc_expert.dataset import load_expert_dataset
 from tail_ilc_common.bag_reader import read_topics
-from tail_ilc_common.dataset import load_expert_dataset
 from tail_ilc_common.node_process import NodeProcess
 
 BUILD = ["ros2", "run", "ilc_expert", "build_dataset", "--no-progress", "--set", "train"]

@@ -10,12 +10,12 @@ from ilc_expert.certificate import convergence_certificate, convergence_curves
 from ilc_expert.frequency_ilc import FrequencyILC, ILCSettings
 from ilc_expert.learning import CertificateError, Learner
 from ilc_expert.offline import core_trial_runner
-from mmpa_sim.closed_loop import ClosedLoopSimulator
-from mmpa_sim.parameters import load_parameters
+from mmpa_model.closed_loop import ClosedLoopSimulator
+from mmpa_model.parameters import load_parameters
 from tail_ilc_common.metrics import error_metrics
 from trajectory_server.trajectory_class import TrajectoryClass
 
-PARAMS = load_parameters(ROOT / "src/mmpa_sim/config/mmpa.yaml")
+PARAMS = load_parameters(ROOT / "src/mmpa_model/config/mmpa.yaml")
 SIM = ClosedLoopSimulator(PARAMS)
 PAST_THE_MODE = ILCSettings.defaults(q_cutoff_hz=1000.0)  # first mode at 720 Hz
 

@@ -14,8 +14,8 @@ from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 from ros_testing import spin_until
 
+from ilc_expert.dataset import load_expert_dataset
 from tail_ilc_common.conversions import trajectory_to_msg
-from tail_ilc_common.dataset import load_expert_dataset
 from tail_ilc_msgs.action import LearnFeedforward
 from trajectory_server.trajectory_class import TrajectoryClass
 

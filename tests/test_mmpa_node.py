@@ -4,20 +4,21 @@ import math
 
 import numpy as np
 import pytest
+import yaml
 from conftest import ROOT
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 from ros_testing import call, spin_until
 
-from mmpa_sim.feedforward import mass_feedforward
-from mmpa_sim.parameters import load_parameters
+from mmpa_model.feedforward import mass_feedforward
+from mmpa_model.parameters import load_parameters
 from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_to_msg
 from tail_ilc_common.trajectory import MotionProfile
 from tail_ilc_msgs.msg import FeedforwardSignal, TrialResult
 from tail_ilc_msgs.srv import RunTrial
 from trajectory_server.generate import generate_trajectory
 
-PARAMS = load_parameters(ROOT / "src/mmpa_sim/config/mmpa.yaml")
+PARAMS = load_parameters(ROOT / "src/mmpa_model/config/mmpa.yaml")
 TRAJ = generate_trajectory(MotionProfile(0.2, 0.3, 7.5, 250.0, 2e4), start_time=0.1,
                            duration=2.5, trajectory_id="t-node")
 
@@ -203,3 +204,27 @@ def test_standard_messages_pose_wrench_and_diagnostics(ros2_run, ros_node):
     values = {kv.key: kv.value for kv in status.values}
     assert float(values["x_crossover_hz"]) == pytest.approx(97.65, abs=0.1)
     assert proc.stop() == 0, proc.output()
+
+
+def test_the_node_declares_the_plant_and_its_own_parameters_from_their_packages(tmp_path):
+    """The plant's parameters are mmpa_model's (one ParamSpec per MMPAParameters field),
+    the node's own are mmpa_sim's config/sim.yaml; a sim's params file with both still
+    loads as a plant (load_parameters skips exactly the node's own)."""
+    from dataclasses import fields
+
+    from mmpa_model.parameters import SIM_NODE_PARAMETERS, MMPAParameters, write_parameters
+    from mmpa_sim.sim_node import NODE_PARAMS, PLANT_PARAMS
+    from tail_ilc_common.config import load_defaults
+
+    assert set(PLANT_PARAMS) == {f.name for f in fields(MMPAParameters)}
+    node_file = ROOT / "src/mmpa_sim/config/sim.yaml"
+    assert set(NODE_PARAMS) == set(SIM_NODE_PARAMETERS) == set(load_defaults(node_file))
+    path = write_parameters(PARAMS.replace(mass=9.0), tmp_path / "sim.yaml")
+    data = yaml.safe_load(path.read_text())
+    data["/**"]["ros__parameters"].update(load_defaults(node_file))
+    path.write_text(yaml.safe_dump(data))
+    assert load_parameters(path).mass == 9.0
+    data["/**"]["ros__parameters"]["publish_pose_wrenchh"] = True
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ValueError, match="publish_pose_wrenchh"):
+        load_parameters(path)

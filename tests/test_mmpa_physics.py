@@ -1,20 +1,20 @@
-"""mmpa_sim core: the physics of the plant and loop, the trial simulator (no ROS)."""
+"""mmpa_model: the physics of the plant and loop, the trial simulator (no ROS)."""
 import numpy as np
 import pytest
 from conftest import ROOT
 
-from mmpa_sim.closed_loop import ClosedLoopSimulator
-from mmpa_sim.controller import design_controller
+from mmpa_model.closed_loop import ClosedLoopSimulator
+from mmpa_model.controller import design_controller
+from mmpa_model.feedforward import mass_feedforward
+from mmpa_model.frequency_response import nominal_frf, nominal_margins, true_frf, true_margins
+from mmpa_model.parameters import load_parameters
+from mmpa_model.plant import actuation_coupling, true_plant
+from mmpa_model.stability import UnstableLoopError
 from mmpa_sim.error_budget import MODEL_GAP, peak_cv_error, without_gap
-from mmpa_sim.feedforward import mass_feedforward
-from mmpa_sim.frequency_response import nominal_frf, nominal_margins, true_frf, true_margins
-from mmpa_sim.parameters import load_parameters
-from mmpa_sim.plant import actuation_coupling, true_plant
-from mmpa_sim.stability import UnstableLoopError
 from tail_ilc_common.metrics import error_metrics
 from trajectory_server.trajectory_class import TrajectoryClass
 
-PARAMS = load_parameters(ROOT / "src/mmpa_sim/config/mmpa.yaml")
+PARAMS = load_parameters(ROOT / "src/mmpa_model/config/mmpa.yaml")
 
 
 @pytest.fixture(scope="module")
@@ -161,7 +161,7 @@ def test_compute_threads_limit_the_kernel_pool_and_are_validated():
     import subprocess
     import sys
 
-    code = ("import sys, numba; from mmpa_sim.closed_loop import ClosedLoopSimulator; "
+    code = ("import sys, numba; from mmpa_model.closed_loop import ClosedLoopSimulator; "
             "from tail_ilc_common.threads import limit_compute_threads; "
             "limit_compute_threads(1); print(numba.get_num_threads(), 'torch' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
@@ -178,8 +178,8 @@ def test_controller_is_python_control_and_the_notch_buys_margin_at_the_mode():
     (configured, off by default) lifts it above 15 dB for a few degrees of phase."""
     import control as ct
 
-    from mmpa_sim.controller import controller_tf, delay, evaluate, nominal_plant_discrete
-    from mmpa_sim.frequency_response import margin_grid, mode_gain, true_loops
+    from mmpa_model.controller import controller_tf, delay, evaluate, nominal_plant_discrete
+    from mmpa_model.frequency_response import margin_grid, mode_gain, true_loops
 
     K = design_controller(PARAMS).loops[0]
     assert isinstance(K, ct.TransferFunction) and K.dt == PARAMS.sample_time

@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 from conftest import ROOT
 
-from tail_ilc_common.dataset import load_expert_dataset
+from ilc_expert.dataset import load_expert_dataset
 
 NS = {"exp": "10.77.1.1", "sim1": "10.77.1.2", "sim2": "10.77.2.2"}
 

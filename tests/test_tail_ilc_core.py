@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from small_class import CLASS
 
-from tail_ilc_common.dataset import load_expert_dataset
+from ilc_expert.dataset import load_expert_dataset
 from tail_ilc_ff.dpca import DPCA
 from tail_ilc_ff.model import ModelError
 from tail_ilc_ff.model_set import load_models

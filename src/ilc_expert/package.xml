@@ -13,7 +13,7 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>mmpa_sim</exec_depend>
+  <exec_depend>mmpa_model</exec_depend>
   <exec_depend>trajectory_server</exec_depend>  <!-- the convergence report's class -->
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>

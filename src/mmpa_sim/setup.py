@@ -17,7 +17,7 @@ setup(
     zip_safe=True,
     maintainer="TAIL-ILC testbed developers",
     maintainer_email="tail-ilc@example.org",
-    description="MMPA plant, feedback controller and closed-loop trial simulator",
+    description="The MMPA sim node over mmpa_model; Bode and error-budget tools",
     license="Apache-2.0",
     entry_points={"console_scripts": [
         "sim = mmpa_sim.sim_node:main",

@@ -13,7 +13,8 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>std_msgs</exec_depend>
-  <exec_depend>mmpa_sim</exec_depend>
+  <exec_depend>mmpa_model</exec_depend>
+  <exec_depend>mmpa_sim</exec_depend>  <!-- the demo runs its sims -->
   <exec_depend>ilc_expert</exec_depend>
   <exec_depend>tail_ilc_ff</exec_depend>
   <exec_depend>trajectory_server</exec_depend>

@@ -13,7 +13,8 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-torch</exec_depend>
-  <exec_depend>mmpa_sim</exec_depend>
+  <exec_depend>mmpa_model</exec_depend>
+  <exec_depend>ilc_expert</exec_depend>  <!-- the expert dataset it trains from -->
 
   <export>
     <build_type>ament_python</build_type>

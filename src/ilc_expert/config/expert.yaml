@@ -3,7 +3,7 @@
 "/**":  # every node name: a renamed node (__node:=...) reads this file too
   ros__parameters:
     sim_nodes: ""            # comma-separated sim names (mmpa_sim,mmpa_sim_2); "" = every RunTrial service found
-    mmpa_config: ""          # plant/controller params file the ILC designs from; "" = mmpa_sim's config/mmpa.yaml
+    mmpa_config: ""          # plant/controller params file the ILC designs from; "" = mmpa_model's config/mmpa.yaml
     mode: correction         # correction: learn on top of mass feedforward; total: learn the whole feedforward
     q_cutoff_hz: 300.0       # robustness filter Q cutoff [Hz] (below the first |1 - J L| = 1 crossing)
     q_order: 4               # Butterworth order of Q (zero phase: effective order 2N)

@@ -6,7 +6,7 @@ trajectory is written at once, so an interrupted build resumes where it stopped 
 rerun skips what is done). A sim that disappears is waited for (--sim-wait); its
 trajectory goes back to the queue and is learned from scratch by the next free sim.
 
-The run is recorded into a bag (see tail_ilc_common/dataset_bag.py): the metrics of every
+The run is recorded into a bag (see dataset_bag.py): the metrics of every
 trial on /ilc_expert/trial_metrics and every learned trajectory on /ilc_expert/dataset,
 published on those topics too. The bag is a dataset of its own
 (``ros2 run tail_ilc_ff train --dataset bags/<run>``).
@@ -27,18 +27,18 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.utilities import remove_ros_args
 from tqdm import tqdm
 
-from ilc_expert.learning import CertificateError, Learner, policy_label
-from ilc_expert.settings import PARAMS, ilc_settings, model_parameters, sim_names
-from ilc_expert.sim_client import SimPool, SimTrialRunner, SimUnavailable
-from tail_ilc_common.conversions import trajectory_from_msg
-from tail_ilc_common.dataset import ExpertDatasetWriter, ExpertRecord
-from tail_ilc_common.dataset_bag import (
+from ilc_expert.dataset import ExpertDatasetWriter, ExpertRecord
+from ilc_expert.dataset_bag import (
     DATASET_TOPIC,
     METRICS_TOPIC,
     TRIALS_TOPIC,
     record_message,
     trial_metrics,
 )
+from ilc_expert.learning import CertificateError, Learner, policy_label
+from ilc_expert.settings import PARAMS, ilc_settings, model_parameters, sim_names
+from ilc_expert.sim_client import SimPool, SimTrialRunner, SimUnavailable
+from tail_ilc_common.conversions import trajectory_from_msg
 from tail_ilc_common.guards import safe_id
 from tail_ilc_common.node_main import spin_until_done
 from tail_ilc_common.params import declare_parameters

@@ -1,5 +1,5 @@
 """Robust monotonic convergence certificate: max over w of |Q (1 - J L)|, with J the
-true plant's process sensitivity (mmpa_sim's true FRF, as an FRF measurement would give
+true plant's process sensitivity (mmpa_model's true FRF, as an FRF measurement would give
 it). Below 1, the ILC converges monotonically in the 2-norm for that plant."""
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ from functools import lru_cache
 import numpy as np
 
 from ilc_expert.frequency_ilc import ILCSettings, learning_filter_response, q_magnitude
-from mmpa_sim.frequency_response import true_frf
-from mmpa_sim.parameters import MMPAParameters
+from mmpa_model.frequency_response import true_frf
+from mmpa_model.parameters import MMPAParameters
 
 
 @dataclass(frozen=True)

@@ -14,8 +14,8 @@ from ilc_expert.certificate import convergence_curves
 from ilc_expert.frequency_ilc import ILCSettings
 from ilc_expert.learning import Learner
 from ilc_expert.offline import core_trial_runner
-from mmpa_sim.closed_loop import ClosedLoopSimulator
-from mmpa_sim.parameters import load_parameters
+from mmpa_model.closed_loop import ClosedLoopSimulator
+from mmpa_model.parameters import load_parameters
 
 
 def noise_floor(sim: ClosedLoopSimulator, traj, seeds=range(10)) -> float:

@@ -27,8 +27,8 @@ from dataclasses import dataclass, fields
 import numpy as np
 from scipy.signal import lfilter
 
-from mmpa_sim.controller import design_controller
-from mmpa_sim.parameters import MMPAParameters
+from mmpa_model.controller import design_controller
+from mmpa_model.parameters import MMPAParameters
 from tail_ilc_common.config import config_file, load_defaults
 from tail_ilc_common.signals import ZeroPhaseFilter, q_filter, q_magnitude
 

@@ -14,8 +14,8 @@ import numpy as np
 
 from ilc_expert.certificate import Certificate, convergence_certificate
 from ilc_expert.frequency_ilc import FrequencyILC, ILCSettings
-from mmpa_sim.feedforward import mass_feedforward
-from mmpa_sim.parameters import MMPAParameters
+from mmpa_model.feedforward import mass_feedforward
+from mmpa_model.parameters import MMPAParameters
 from tail_ilc_common.trajectory import AXES, Trajectory
 
 MODES = ("correction", "total")

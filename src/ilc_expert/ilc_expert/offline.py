@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ilc_expert.learning import TrialFailed, TrialOutcome
-from mmpa_sim.closed_loop import ClosedLoopSimulator
+from mmpa_model.closed_loop import ClosedLoopSimulator
 from tail_ilc_common.trajectory import AXES, Trajectory
 
 

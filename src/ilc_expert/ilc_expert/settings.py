@@ -2,13 +2,13 @@
 from __future__ import annotations
 
 from ilc_expert.frequency_ilc import ILCSettings
-from mmpa_sim.parameters import MMPAParameters, load_parameters
+from mmpa_model.parameters import MMPAParameters, load_parameters
 from tail_ilc_common.params import ParamSpec
 
 PARAMS = {
     "sim_nodes": ParamSpec("comma-separated sim node names; '' = discover RunTrial services "
                            "in the node's namespace", read_only=True),
-    "mmpa_config": ParamSpec("plant/controller params file; '' = mmpa_sim's config/mmpa.yaml",
+    "mmpa_config": ParamSpec("plant/controller params file; '' = mmpa_model's config/mmpa.yaml",
                              read_only=True),
     "mode": ParamSpec("correction (on top of mass feedforward) or total", read_only=True),
     "q_cutoff_hz": ParamSpec("robustness filter cutoff [Hz]", 1.0, 4000.0, read_only=True),

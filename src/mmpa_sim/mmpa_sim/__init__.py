@@ -1,1 +1,1 @@
-"""The MMPA simulator: plant, feedback controller, closed-loop trials, and the node."""
+"""The MMPA simulator node over mmpa_model: trials as a ROS 2 service, Bode and budget tools."""

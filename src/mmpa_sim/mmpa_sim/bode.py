@@ -7,7 +7,7 @@ import sys
 
 import numpy as np
 
-from mmpa_sim.frequency_response import (
+from mmpa_model.frequency_response import (
     margin_grid,
     mode_gain,
     nominal_frf,
@@ -16,7 +16,7 @@ from mmpa_sim.frequency_response import (
     true_loops,
     true_margins,
 )
-from mmpa_sim.parameters import load_parameters
+from mmpa_model.parameters import load_parameters
 from tail_ilc_common.trajectory import AXES
 
 
@@ -106,7 +106,8 @@ def plot(params, axes: list[str], path: str) -> None:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="ros2 run mmpa_sim bode", description=__doc__)
     parser.add_argument("-o", "--output", default="mmpa_bode.png", help="PNG to write")
-    parser.add_argument("--config", default=None, help="params file (default config/mmpa.yaml)")
+    parser.add_argument("--config", default=None,
+                        help="params file (default mmpa_model's config/mmpa.yaml)")
     parser.add_argument("--axes", default="x,z", help="comma-separated DOFs to plot")
     args = parser.parse_args(argv if argv is not None else sys.argv[1:])
     axes = args.axes.split(",")
@@ -116,8 +117,8 @@ def main(argv: list[str] | None = None) -> int:
     params = load_parameters(args.config)
     plot(params, axes, args.output)
     print(model_table(params))
-    print("\nThe true plant's loops without and with the notch (`notch` in config/mmpa.yaml, "
-          f"now {'on' if params.notch else 'off'}):\n")
+    print("\nThe true plant's loops without and with the notch (`notch` in mmpa_model's "
+          f"config/mmpa.yaml, now {'on' if params.notch else 'off'}):\n")
     print(notch_table(params))
     print(f"\nwrote {args.output}")
     return 0

@@ -6,9 +6,9 @@ from __future__ import annotations
 import argparse
 import sys
 
-from mmpa_sim.closed_loop import ClosedLoopSimulator
-from mmpa_sim.feedforward import mass_feedforward
-from mmpa_sim.parameters import MMPAParameters, load_parameters
+from mmpa_model.closed_loop import ClosedLoopSimulator
+from mmpa_model.feedforward import mass_feedforward
+from mmpa_model.parameters import MMPAParameters, load_parameters
 
 # What separates the true plant from the nominal model, and the value that removes it.
 MODEL_GAP = {"mass_error": 0.0, "inertia_error": 0.0, "damping": (0.0,) * 6,
@@ -46,7 +46,8 @@ def main(argv: list[str] | None = None) -> int:
 
     parser = argparse.ArgumentParser(prog="ros2 run mmpa_sim budget", description=__doc__)
     parser.add_argument("--trajectory", default="train-0100", help="id of a class member")
-    parser.add_argument("--config", default=None, help="params file (default config/mmpa.yaml)")
+    parser.add_argument("--config", default=None,
+                        help="params file (default mmpa_model's config/mmpa.yaml)")
     args = parser.parse_args(argv if argv is not None else sys.argv[1:])
     tc = TrajectoryClass.installed()
     try:

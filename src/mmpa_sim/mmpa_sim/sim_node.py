@@ -17,9 +17,9 @@ from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
-from mmpa_sim.closed_loop import ClosedLoopSimulator, TrialSignals
-from mmpa_sim.frequency_response import nominal_margins, true_margins
-from mmpa_sim.parameters import NODE_PARAMETERS, MMPAParameters
+from mmpa_model.closed_loop import ClosedLoopSimulator, TrialSignals
+from mmpa_model.frequency_response import nominal_margins, true_margins
+from mmpa_model.parameters import MMPAParameters
 from mmpa_sim.pose_wrench import pose_wrench_messages
 from mmpa_sim.trial_request import TrialInputError, TrialInputs, parse_trial_request
 from tail_ilc_common.conversions import to_float64_array
@@ -35,7 +35,7 @@ from tail_ilc_msgs.msg import AxisResult, TrialResult
 from tail_ilc_msgs.srv import RunTrial
 
 RO = {"read_only": True}  # the plant: its ranges live in MMPAParameters.validate
-PARAMS = {
+PLANT_PARAMS = {  # mmpa_model's config/mmpa.yaml
     "sample_time": ParamSpec("sample time Ts [s]", **RO),
     "delay_samples": ParamSpec("computation delay [samples]", **RO),
     "mass": ParamSpec("nominal mover mass [kg]", **RO),
@@ -67,6 +67,8 @@ PARAMS = {
     "max_samples": ParamSpec("cap on the samples of one trial", **RO),
     "compute_threads": ParamSpec("threads of the trial kernel (numba) and BLAS in this node "
                                  "(0 = library default)", 0, 64, **RO),
+}
+NODE_PARAMS = {  # mmpa_sim's config/sim.yaml
     "publish_pose_wrench": ParamSpec("publish every trial's pose and wrench on ~/pose, "
                                      "~/wrench (standard geometry_msgs)"),
     "pose_wrench_rate": ParamSpec("rate of ~/pose and ~/wrench within a trial [Hz]", 1.0,
@@ -89,9 +91,9 @@ def axis_result(dof: int, signals: TrialSignals, window: np.ndarray) -> AxisResu
 class SimNode(Node):
     def __init__(self) -> None:
         super().__init__("mmpa_sim")
-        values = declare_parameters(self, "mmpa_sim", "mmpa.yaml", PARAMS)
-        self.params = MMPAParameters.from_mapping({k: v for k, v in values.items()
-                                                   if k not in NODE_PARAMETERS})
+        self.params = MMPAParameters.from_mapping(
+            declare_parameters(self, "mmpa_model", "mmpa.yaml", PLANT_PARAMS))
+        declare_parameters(self, "mmpa_sim", "sim.yaml", NODE_PARAMS)
         limit_compute_threads(self.params.compute_threads)
         self.sim = ClosedLoopSimulator(self.params)
         self.margins = {"nominal": nominal_margins(self.params),

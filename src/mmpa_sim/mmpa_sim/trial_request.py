@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mmpa_sim.parameters import N_DOF
+from mmpa_model.parameters import N_DOF
 from tail_ilc_common.conversions import from_float64_field
 from tail_ilc_common.trajectory import AXES
 
@@ -30,34 +30,42 @@ def _finite(name: str, values: np.ndarray) -> None:
         raise TrialInputError(f"{name}: non-finite value {values[bad]!r} at sample {bad}")
 
 
-def parse_trial_request(request, sample_time: float, max_samples: int) -> TrialInputs:
-    """Validate references and feedforward of a RunTrial request; build (6, n) arrays."""
-    refs = list(request.references)
-    if not refs:
-        raise TrialInputError("references: at least one Trajectory is needed")
+def _sample_time(name: str, value: float, sample_time: float) -> None:
+    if not abs(value - sample_time) <= 1e-9 * sample_time:
+        raise TrialInputError(f"{name}.sample_time: {value!r} s is not the plant's sample "
+                              f"time {sample_time} s")
+
+
+def _axis(name: str, axis: str, allowed: list[int], seen: list[int],
+          allowed_are: str = "is not one of") -> int:
+    """The DOF index of ``axis``: one of ``allowed``, not yet in ``seen``."""
+    if axis not in AXES or AXES.index(axis) not in allowed:
+        raise TrialInputError(f"{name}.axis: {axis!r} {allowed_are} "
+                              f"{' '.join(AXES[d] for d in allowed)}")
+    dof = AXES.index(axis)
+    if dof in seen:
+        raise TrialInputError(f"{name}.axis: axis {axis} appears twice")
+    return dof
+
+
+def _references(refs: list, sample_time: float, max_samples: int
+                ) -> tuple[np.ndarray, list[int]]:
+    """The (6, n) setpoints of the references and their DOFs, in request order."""
     n = len(refs[0].position)
+    if n < 2:
+        raise TrialInputError(f"references[0].position: {n} samples, at least 2 are needed")
+    if n > max_samples:
+        raise TrialInputError(f"references[0].position: {n} samples exceed the limit "
+                              f"max_samples = {max_samples}")
+    reference = np.zeros((N_DOF, n))
     moving: list[int] = []
-    reference = None
     for i, ref in enumerate(refs):
         name = f"references[{i}]"
-        if ref.axis not in AXES:
-            raise TrialInputError(f"{name}.axis: {ref.axis!r} is not one of {' '.join(AXES)}")
-        dof = AXES.index(ref.axis)
-        if dof in moving:
-            raise TrialInputError(f"{name}.axis: axis {ref.axis} appears twice")
-        if not abs(ref.sample_time - sample_time) <= 1e-9 * sample_time:
-            raise TrialInputError(f"{name}.sample_time: {ref.sample_time!r} s is not the "
-                                  f"plant's sample time {sample_time} s")
+        dof = _axis(name, ref.axis, list(range(N_DOF)), moving)
+        _sample_time(name, ref.sample_time, sample_time)
         if len(ref.position) != n:
             raise TrialInputError(f"{name}.position: {len(ref.position)} samples, but "
                                   f"references[0] has {n}")
-        if n < 2:
-            raise TrialInputError(f"{name}.position: {n} samples, at least 2 are needed")
-        if n > max_samples:
-            raise TrialInputError(f"{name}.position: {n} samples exceed the limit "
-                                  f"max_samples = {max_samples}")
-        if reference is None:
-            reference = np.zeros((N_DOF, n))
         reference[dof] = from_float64_field(ref.position)
         _finite(f"{name}.position", reference[dof])
         for signal in ("velocity", "acceleration", "jerk", "snap"):
@@ -67,29 +75,44 @@ def parse_trial_request(request, sample_time: float, max_samples: int) -> TrialI
                                       f"has {n}")
             _finite(f"{name}.{signal}", values)
         moving.append(dof)
-    first = refs[0]
+    return reference, moving
+
+
+def _window(first, duration: float) -> tuple[float, float]:
+    """The constant-velocity window [s] of the first reference, inside the trial."""
     window = (float(first.constant_velocity_start), float(first.constant_velocity_end))
-    if not (np.isfinite(window).all() and 0 <= window[0] < window[1] <= n * sample_time):
+    if not (np.isfinite(window).all() and 0 <= window[0] < window[1] <= duration):
         raise TrialInputError(
             f"references[0].constant_velocity_start/end: window {window} s must satisfy "
-            f"0 <= start < end <= {n * sample_time:.6g} s")
+            f"0 <= start < end <= {duration:.6g} s")
+    return window
+
+
+def _feedforward(signals: list, moving: list[int], n: int, sample_time: float) -> np.ndarray:
+    """The (6, n) feedforward [N | N m]; axes without a signal get zero."""
     feedforward = np.zeros((N_DOF, n))
-    seen: set[int] = set()
-    for i, ff in enumerate(request.feedforward):
+    seen: list[int] = []
+    for i, ff in enumerate(signals):
         name = f"feedforward[{i}]"
-        if ff.axis not in AXES or AXES.index(ff.axis) not in moving:
-            raise TrialInputError(f"{name}.axis: {ff.axis!r} matches no reference axis "
-                                  f"({' '.join(AXES[d] for d in moving)})")
-        dof = AXES.index(ff.axis)
-        if dof in seen:
-            raise TrialInputError(f"{name}.axis: axis {ff.axis} appears twice")
+        dof = _axis(name, ff.axis, moving, seen, "matches no reference axis:")
         if len(ff.force) != n:
             raise TrialInputError(f"{name}.force: {len(ff.force)} samples, the references "
                                   f"have {n}")
-        if ff.sample_time and not abs(ff.sample_time - sample_time) <= 1e-9 * sample_time:
-            raise TrialInputError(f"{name}.sample_time: {ff.sample_time!r} s is not the "
-                                  f"plant's sample time {sample_time} s")
+        if ff.sample_time:
+            _sample_time(name, ff.sample_time, sample_time)
         feedforward[dof] = from_float64_field(ff.force)
         _finite(f"{name}.force", feedforward[dof])
-        seen.add(dof)
-    return TrialInputs(reference, feedforward, moving, first.id, window)
+        seen.append(dof)
+    return feedforward
+
+
+def parse_trial_request(request, sample_time: float, max_samples: int) -> TrialInputs:
+    """Validate references and feedforward of a RunTrial request; build (6, n) arrays."""
+    refs = list(request.references)
+    if not refs:
+        raise TrialInputError("references: at least one Trajectory is needed")
+    reference, moving = _references(refs, sample_time, max_samples)
+    n = reference.shape[1]
+    window = _window(refs[0], n * sample_time)
+    feedforward = _feedforward(list(request.feedforward), moving, n, sample_time)
+    return TrialInputs(reference, feedforward, moving, refs[0].id, window)

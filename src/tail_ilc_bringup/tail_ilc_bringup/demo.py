@@ -3,8 +3,8 @@
 report.
 
 Starts trajectory_server, the sims (on the plant of ``--sim-params``, a ROS params file
-for mmpa_sim; default its config), the feedforward server and the recorder with
-``ros2 run`` in a ROS domain of its own; builds the expert datasets with
+for mmpa_sim; default mmpa_model's config/mmpa.yaml), the feedforward server and the
+recorder with ``ros2 run`` in a ROS domain of its own; builds the expert datasets with
 ``build_dataset`` (train and test on x and y, and the evaluation sets off the grid and
 of other durations), recorded as bags; trains every student of both axes with ``train``
 from those bags; evaluates every applied policy and the server's default against the
@@ -26,11 +26,11 @@ import numpy as np
 import rclpy
 import yaml
 
-from mmpa_sim.parameters import load_parameters, write_parameters
+from ilc_expert.dataset import dataset_ids, load_expert_dataset
+from mmpa_model.parameters import load_parameters, write_parameters
 from tail_ilc_bringup.evaluate import Evaluation, GraphEvaluator
 from tail_ilc_bringup.report import write_report
 from tail_ilc_common.conversions import to_float64_array
-from tail_ilc_common.dataset import dataset_ids, load_expert_dataset
 from tail_ilc_common.node_process import NodeProcess, use_private_domain
 from tail_ilc_common.params import package_config
 from tail_ilc_common.run_bag import BAGS_VAR
@@ -98,7 +98,7 @@ def parse_args(argv):
     p.add_argument("--preset", default="default", help="default | paper | smoke "
                    "(config/demo.yaml)")
     p.add_argument("--sim-params", default=None, help="the plant: a ROS params file for "
-                   "mmpa_sim (what it sets overrides its config/mmpa.yaml)")
+                   "mmpa_sim (what it sets overrides mmpa_model's config/mmpa.yaml)")
     p.add_argument("--run", default=None, help="run name (default demo-<UTC time>)")
     return p.parse_args(argv)
 
@@ -109,7 +109,7 @@ def plant_file(user_file: str | None, run_dir: Path) -> tuple[Path, str]:
     params = load_parameters(user_file)
     path = write_parameters(params, run_dir / "plant.yaml")
     digest = hashlib.sha256(path.read_bytes()).hexdigest()[:12]
-    return path, (f"plant: {user_file or 'mmpa_sim config/mmpa.yaml'} ({path}, sha256 "
+    return path, (f"plant: {user_file or 'mmpa_model config/mmpa.yaml'} ({path}, sha256 "
                   f"{digest}): mass {params.mass} kg, mass_error {params.mass_error}, "
                   f"commutation eps {params.commutation_eps} pitch {params.magnet_pitch} m, "
                   f"modes {list(params.mode_frequencies)} Hz, damping {params.damping[0]} "

@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ilc_expert.dataset import ExpertDataset
 from tail_ilc_common.conversions import from_float64_field, to_float64_array
-from tail_ilc_common.dataset import ExpertDataset
 from tail_ilc_common.seeds import trial_noise_seed
 from tail_ilc_common.service_call import call_service
 from tail_ilc_msgs.msg import FeedforwardSignal

@@ -95,7 +95,7 @@ class BagWriter:
         self._stream = open(self.directory / info.path, "wb")
         self._writer = Writer(self._stream, chunk_size=self.chunk_size,
                               compression=CompressionType.ZSTD)
-        self._writer.start(profile="ros2", library="tail_ilc_bringup bag_writer")
+        self._writer.start(profile="ros2", library="tail_ilc_common bag_writer")
         self._channels = {}
         self._schemas: dict[str, int] = {}
         for topic in self.topics.values():  # a split file lists every topic, as the first

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from tail_ilc_common.dataset import SIGNALS
+from ilc_expert.dataset import SIGNALS
 from tail_ilc_common.signals import advance
 from tail_ilc_ff.dpca import DPCA
 from tail_ilc_ff.novelty import NoveltyModel

@@ -15,8 +15,8 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
+from ilc_expert.dataset import SIGNALS
 from tail_ilc_common.conversions import from_float64_field, to_float64_array
-from tail_ilc_common.dataset import SIGNALS
 from tail_ilc_common.diagnostics import OK, WARN, Health, NodeDiagnostics
 from tail_ilc_common.guards import guarded_service
 from tail_ilc_common.node_main import run_node

@@ -4,8 +4,8 @@
 model directory, one model per axis (``<output>/<axis>/``: model.json, tensors.pt,
 metrics.json with paper Table II, loss curves and DPCA reconstruction as PNG). The peak
 tracking error comes from running the predicted signals through the simulator of the
-plant (``--sim-params``, default mmpa_sim's config); each model's default policy is the
-applied policy with the lowest median of it on held-out trajectories."""
+plant (``--sim-params``, default mmpa_model's config/mmpa.yaml); each model's default
+policy is the applied policy with the lowest median of it on held-out trajectories."""
 from __future__ import annotations
 
 import argparse
@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from mmpa_sim.parameters import MMPAParameters, load_parameters
+from ilc_expert.dataset import ExpertDataset, load_expert_dataset
+from mmpa_model.parameters import MMPAParameters, load_parameters
 from tail_ilc_common.config import config_file
-from tail_ilc_common.dataset import ExpertDataset, load_expert_dataset
 from tail_ilc_common.trajectory import AXES
 from tail_ilc_ff.model import FeedforwardModel, ModelError
 from tail_ilc_ff.model_set import save_models
@@ -44,7 +44,7 @@ def parse_args(argv):
     p.add_argument("--policy", default="all", help="comma-separated students to train: "
                    f"{', '.join(STUDENTS)} (default all)")
     p.add_argument("--sim-params", default=None, help="the plant: a ROS params file for "
-                   "mmpa_sim (default its config/mmpa.yaml)")
+                   "mmpa_sim (default mmpa_model's config/mmpa.yaml)")
     p.add_argument("--config", default=None, help="training settings (default config/train.yaml)")
     p.add_argument("--epochs", type=int, default=None, help="TAIL-ILC epochs (Table I: 5000)")
     p.add_argument("--nn-epochs", type=int, default=None, help="NN-ILC epochs")

@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from mmpa_sim.closed_loop import ClosedLoopSimulator
-from mmpa_sim.parameters import MMPAParameters
-from tail_ilc_common.dataset import SIGNALS, ExpertDataset
+from ilc_expert.dataset import SIGNALS, ExpertDataset
+from mmpa_model.closed_loop import ClosedLoopSimulator
+from mmpa_model.parameters import MMPAParameters
 from tail_ilc_common.threads import compute_threads
 from tail_ilc_common.trajectory import AXES, constant_velocity_mask
 from tail_ilc_ff.dpca import DPCA

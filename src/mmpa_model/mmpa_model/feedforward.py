@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mmpa_sim.parameters import MMPAParameters
+from mmpa_model.parameters import MMPAParameters
 from tail_ilc_common.signals import advance
 
 

@@ -20,7 +20,7 @@ from functools import lru_cache
 import control as ct
 import numpy as np
 
-from mmpa_sim.parameters import N_DOF, MMPAParameters
+from mmpa_model.parameters import N_DOF, MMPAParameters
 
 
 def actuation_coupling(params: MMPAParameters) -> np.ndarray:

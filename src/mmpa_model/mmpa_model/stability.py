@@ -9,8 +9,8 @@ from __future__ import annotations
 import control as ct
 import numpy as np
 
-from mmpa_sim.controller import DiscreteController
-from mmpa_sim.parameters import N_DOF
+from mmpa_model.controller import DiscreteController
+from mmpa_model.parameters import N_DOF
 
 
 class UnstableLoopError(ValueError):

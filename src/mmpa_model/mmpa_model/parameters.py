@@ -1,7 +1,7 @@
 """All numbers of the MMPA and its controller, in one validated dataclass.
 
-The defaults live in ``config/mmpa.yaml`` (a ROS params file); ``load_parameters``
-reads them without ROS, the node declares them as ROS parameters.
+The defaults live in this package's ``config/mmpa.yaml`` (a ROS params file);
+``load_parameters`` reads them without ROS, the sim node declares them as ROS parameters.
 """
 from __future__ import annotations
 
@@ -15,8 +15,9 @@ from tail_ilc_common.config import config_file, load_defaults
 from tail_ilc_common.trajectory import AXES
 
 N_DOF = len(AXES)
-NODE_PARAMETERS = ("publish_pose_wrench", "pose_wrench_rate")
-"""Parameters of config/mmpa.yaml that are the sim node's, not the plant's."""
+SIM_NODE_PARAMETERS = ("publish_pose_wrench", "pose_wrench_rate")
+"""The sim node's own parameters (mmpa_sim's config/sim.yaml): a sim's params file may
+carry them beside the plant's; ``load_parameters`` skips them (tests check the list)."""
 
 
 @dataclass(frozen=True)
@@ -143,7 +144,7 @@ class MMPAParameters:
 
 def default_config_path() -> Path:
     """config/mmpa.yaml of the installed package (or of the source tree)."""
-    return config_file("mmpa_sim", "mmpa.yaml", __file__)
+    return config_file("mmpa_model", "mmpa.yaml", __file__)
 
 
 def load_parameters(path: str | Path | None = None, **overrides) -> MMPAParameters:
@@ -152,10 +153,10 @@ def load_parameters(path: str | Path | None = None, **overrides) -> MMPAParamete
     ``overrides``; validated."""
     values = load_defaults(default_config_path())
     if path:
-        values.update(load_defaults(Path(path)))
+        values.update({k: v for k, v in load_defaults(Path(path)).items()
+                       if k not in SIM_NODE_PARAMETERS})
     values.update(overrides)
-    return MMPAParameters.from_mapping({k: v for k, v in values.items()
-                                        if k not in NODE_PARAMETERS})
+    return MMPAParameters.from_mapping(values)
 
 
 def write_parameters(params: MMPAParameters, path: str | Path, section: str = "/**") -> Path:

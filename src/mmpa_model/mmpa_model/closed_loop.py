@@ -21,10 +21,10 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from mmpa_sim.controller import DiscreteController, design_controller
-from mmpa_sim.parameters import N_DOF, MMPAParameters
-from mmpa_sim.plant import true_plant_discrete
-from mmpa_sim.stability import check_closed_loop_stable
+from mmpa_model.controller import DiscreteController, design_controller
+from mmpa_model.parameters import N_DOF, MMPAParameters
+from mmpa_model.plant import true_plant_discrete
+from mmpa_model.stability import check_closed_loop_stable
 from tail_ilc_common.metrics import ErrorMetrics, error_metrics
 
 

@@ -16,9 +16,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ilc_expert.dataset import FORMAT, VERSION, ExpertDataset, ExpertRecord
 from tail_ilc_common.bag_reader import bag_files, read_messages, read_topics
 from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_from_msg
-from tail_ilc_common.dataset import FORMAT, VERSION, ExpertDataset, ExpertRecord
 from tail_ilc_msgs.msg import ExpertRecord as ExpertRecordMsg
 from tail_ilc_msgs.msg import TrialMetrics, TrialResult
 

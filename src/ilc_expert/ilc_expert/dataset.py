@@ -198,7 +198,7 @@ def load_expert_dataset(root: str | Path) -> ExpertDataset:
     root = Path(root)
     path = root / "manifest.json"
     if not path.exists():
-        from tail_ilc_common.dataset_bag import expert_dataset_from_bag, is_bag
+        from ilc_expert.dataset_bag import expert_dataset_from_bag, is_bag
         if is_bag(root):
             return expert_dataset_from_bag(root)
         raise FileNotFoundError(f"{root}: no manifest.json and no bag: not an expert "

@@ -26,8 +26,8 @@ from functools import lru_cache
 import control as ct
 import numpy as np
 
-from mmpa_sim.parameters import N_DOF, MMPAParameters
-from mmpa_sim.plant import nominal_plant
+from mmpa_model.parameters import N_DOF, MMPAParameters
+from mmpa_model.plant import nominal_plant
 
 
 @dataclass(frozen=True)

@@ -19,9 +19,9 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
-from mmpa_sim.controller import delay, design_controller, evaluate, nominal_plant_discrete
-from mmpa_sim.parameters import N_DOF, MMPAParameters
-from mmpa_sim.plant import true_plant_discrete
+from mmpa_model.controller import delay, design_controller, evaluate, nominal_plant_discrete
+from mmpa_model.parameters import N_DOF, MMPAParameters
+from mmpa_model.plant import true_plant_discrete
 
 
 def unit_circle(freqs_hz: np.ndarray, sample_time: float) -> np.ndarray:

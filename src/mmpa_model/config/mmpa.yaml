@@ -1,5 +1,7 @@
-# The moving-magnet planar actuator (MMPA) and its feedback controller: defaults of
-# `ros2 run mmpa_sim sim` (override with --ros-args -p name:=value). No published
+# The moving-magnet planar actuator (MMPA) and its feedback controller: the plant model
+# every package designs and simulates from (mmpa_model.parameters.load_parameters), and
+# the defaults of `ros2 run mmpa_sim sim` (override with --ros-args -p name:=value; the
+# node's own publishing options are in mmpa_sim's config/sim.yaml). No published
 # parameter set of the TU/e MMPA exists; these are values typical of precision planar
 # stages. DOF order everywhere: x y z rx ry rz (m, rad; N, N m).
 "/**":  # every node name: a renamed node (__node:=...) reads this file too
@@ -37,10 +39,8 @@
     notch_frequencies: [720.0]      # [Hz] the flexible modes to notch (from an FRF measurement)
     notch_depth: 0.1                # |N| at the notch frequency [-] (0.1 = -20 dB)
     notch_width: 0.2                # relative damping of the notch's poles [-] (its width)
-    # --- the node ---
+    # --- the trial simulator's limits ---
     divergence_limit: 0.001         # a trial whose |error| exceeds this is stopped [m | rad]
     max_samples: 200000             # cap on the samples of one trial
-    publish_pose_wrench: false      # every trial's pose (PoseStamped) and wrench (WrenchStamped) on ~/pose, ~/wrench
-    pose_wrench_rate: 1000.0        # [Hz] their rate within a trial (decimated from 8.33 kHz)
     compute_threads: 1              # threads of the trial kernel and BLAS in the node; 1 leaves
                                     # the other cores to the graph (0 = library default)

@@ -1,0 +1,23 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "mmpa_model"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/config", glob("config/*.yaml")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="TAIL-ILC testbed developers",
+    maintainer_email="tail-ilc@example.org",
+    description="The MMPA model without ROS: parameters, plant, controller design, "
+                "frequency responses, mass feedforward and the closed-loop trial simulator",
+    license="Apache-2.0",
+)

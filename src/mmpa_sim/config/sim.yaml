@@ -1,0 +1,6 @@
+# The sim node's own options (`ros2 run mmpa_sim sim`); the plant, the controller and the
+# trial limits it simulates are mmpa_model's config/mmpa.yaml, declared on the node too.
+"/**":  # every node name: a renamed node (__node:=...) reads this file too
+  ros__parameters:
+    publish_pose_wrench: false      # every trial's pose (PoseStamped) and wrench (WrenchStamped) on ~/pose, ~/wrench
+    pose_wrench_rate: 1000.0        # [Hz] their rate within a trial (decimated from 8.33 kHz)

@@ -1,0 +1,63 @@
+"""The package boundaries: every package declares in package.xml the project packages it
+imports, nothing imports a package above it, and the ROS-free cores stay ROS-free."""
+import ast
+import xml.etree.ElementTree as ET
+
+import pytest
+from conftest import ROOT
+
+SRC = ROOT / "src"
+PYTHON_PACKAGES = sorted(p.name for p in SRC.iterdir() if (p / "setup.py").exists())
+PROJECT = set(PYTHON_PACKAGES) | {"tail_ilc_msgs"}
+ROS_FREE = {"mmpa_model"}  # the whole package; other packages keep ROS in their node modules
+
+
+def imported_top_levels(package: str) -> dict[str, set[str]]:
+    """Top-level module name -> the files of ``package`` that import it."""
+    found: dict[str, set[str]] = {}
+    for path in sorted((SRC / package / package).rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                names = [node.module]
+            else:
+                continue
+            for name in names:
+                found.setdefault(name.split(".")[0], set()).add(path.name)
+    return found
+
+
+def declared(package: str) -> set[str]:
+    root = ET.parse(SRC / package / "package.xml").getroot()
+    return {e.text.strip() for e in root if e.tag.endswith("depend") and e.text}
+
+
+@pytest.mark.parametrize("package", PYTHON_PACKAGES)
+def test_every_imported_project_package_is_declared(package):
+    imports = imported_top_levels(package)
+    used = (set(imports) & PROJECT) - {package}
+    missing = {name: sorted(imports[name]) for name in used - declared(package)}
+    assert not missing, f"{package}/package.xml does not declare {missing}"
+
+
+def test_the_packages_form_layers_without_cycles():
+    deps = {p: (set(imported_top_levels(p)) & PROJECT) - {p} for p in PYTHON_PACKAGES}
+    order: list[str] = []
+    while len(order) < len(deps):
+        ready = sorted(p for p in deps if p not in order and deps[p] <= set(order) | {
+            "tail_ilc_msgs"})
+        assert ready, f"an import cycle among {sorted(set(deps) - set(order))}: {deps}"
+        order += ready
+    assert order.index("mmpa_model") < order.index("mmpa_sim")
+    assert order.index("ilc_expert") < order.index("tail_ilc_ff") < order.index(
+        "tail_ilc_bringup")
+
+
+@pytest.mark.parametrize("package", sorted(ROS_FREE))
+def test_the_model_package_needs_no_ros(package):
+    ros = {"rclpy", "rcl_interfaces", "tail_ilc_msgs", "geometry_msgs", "builtin_interfaces",
+           "ament_index_python"}
+    imports = imported_top_levels(package)
+    assert not {name: sorted(imports[name]) for name in ros & set(imports)}
+    assert "rclpy" not in declared(package)
