@@ -98,29 +98,32 @@ class ExpertNode(Node):
             goal_handle.abort()
             return LearnFeedforward.Result(message=f"internal error: {exc!r}")
 
+    def prepare(self, goal) -> tuple[Learner, str]:
+        """The learner of a goal and a free sim; ValueError with the reason otherwise."""
+        problem = validate_goal(goal)  # checked when accepted; kept for a direct caller
+        if problem is not None:
+            raise ValueError(problem)
+        try:
+            learner = Learner(
+                self.params, {AXES.index(r.axis): trajectory_from_msg(r) for r in goal.references},
+                ilc_settings({n: self.value(n) for n in PARAMS}), self.value("mode"),
+                force=self.value("force"))
+        except CertificateError as exc:
+            raise ValueError(str(exc)) from exc
+        sim = self.pool.acquire(self.value("sim_wait"))
+        if sim is None:
+            raise ValueError(f"no free sim within sim_wait = {self.value('sim_wait')} s "
+                             f"(known: {', '.join(self.pool.names()) or 'none'})")
+        return learner, sim
+
     def learn_goal(self, goal_handle):
         goal = goal_handle.request
         result = LearnFeedforward.Result()
-        problem = validate_goal(goal)  # checked when accepted; kept for a direct caller
-        learner = None
-        if problem is None:
-            try:
-                learner = Learner(
-                    self.params,
-                    {AXES.index(r.axis): trajectory_from_msg(r) for r in goal.references},
-                    ilc_settings({n: self.value(n) for n in PARAMS}), self.value("mode"),
-                    force=self.value("force"))
-            except (CertificateError, ValueError) as exc:
-                problem = str(exc)
-        sim = None
-        if problem is None:
-            sim = self.pool.acquire(self.value("sim_wait"))
-            if sim is None:
-                problem = (f"no free sim within sim_wait = {self.value('sim_wait')} s "
-                           f"(known: {', '.join(self.pool.names()) or 'none'})")
-        if problem is not None:
-            result.message = problem
-            self.get_logger().warning(f"goal aborted: {problem}")
+        try:
+            learner, sim = self.prepare(goal)
+        except ValueError as exc:
+            result.message = str(exc)
+            self.get_logger().warning(f"goal aborted: {exc}")
             goal_handle.abort()
             self.goals["aborted"] += 1
             return result
@@ -141,18 +144,7 @@ class ExpertNode(Node):
         finally:
             self.pool.release(sim)
             self.goals["running"] -= 1
-        result.converged, result.trials = learned.converged, learned.trials
-        result.message = f"{learned.message} (sim {sim})"
-        ts = goal.references[0].sample_time
-        result.feedforward = [FeedforwardSignal(
-            trajectory_id=goal.references[0].id, axis=AXES[d], sample_time=ts, policy=policy,
-            force=to_float64_array(f)) for d, f in learned.applied.items()]
-        if learned.best_trial in runner.results:
-            result.final = runner.results[learned.best_trial]
-        self.get_logger().info(f"goal {goal.references[0].id}: {result.message}")
-        self.last_goal = {"last_goal": goal.references[0].id, "last_trials": learned.trials,
-                          "last_converged": learned.converged,
-                          "last_peak_error_m": learned.best_peak}
+        self.fill_result(result, goal, learned, runner, f"{learned.message} (sim {sim})")
         if goal_handle.is_cancel_requested:
             goal_handle.canceled()
             self.goals["canceled"] += 1
@@ -163,6 +155,21 @@ class ExpertNode(Node):
             goal_handle.succeed()
             self.goals["succeeded"] += 1
         return result
+
+    def fill_result(self, result, goal, learned, runner: SimTrialRunner, message: str) -> None:
+        """The action's result from a learning run (and the node's last-goal status)."""
+        result.converged, result.trials, result.message = (learned.converged, learned.trials,
+                                                           message)
+        first = goal.references[0]
+        result.feedforward = [FeedforwardSignal(
+            trajectory_id=first.id, axis=AXES[d], sample_time=first.sample_time,
+            policy=runner.policy, force=to_float64_array(f)) for d, f in learned.applied.items()]
+        if learned.best_trial in runner.results:
+            result.final = runner.results[learned.best_trial]
+        self.get_logger().info(f"goal {first.id}: {message}")
+        self.last_goal = {"last_goal": first.id, "last_trials": learned.trials,
+                          "last_converged": learned.converged,
+                          "last_peak_error_m": learned.best_peak}
 
 
 def main(args=None) -> int:

@@ -55,58 +55,56 @@ def main(argv: list[str] | None = None) -> int:
         rclpy.try_shutdown()
 
 
-def request(node, args) -> int:
-    axes = [a.strip() for a in args.axis.split(",") if a.strip()]
-    if not axes or len(set(axes)) != len(axes):
-        print(f"--axis {args.axis!r}: name each axis once (x, y or x,y)", file=sys.stderr)
-        return 2
-    gen_client = node.create_client(GenerateTrajectory, "trajectory_server/generate")
-    ff_client = node.create_client(GetFeedforward, "tail_ilc_ff/get_feedforward")
-    refs, answers = [], []
-    for axis in axes:
-        gen = call_service(node, gen_client, GenerateTrajectory.Request(
-            profile=MotionProfile(displacement=args.displacement, max_velocity=args.max_velocity,
-                                  max_acceleration=args.max_acceleration,
-                                  max_jerk=args.max_jerk, max_snap=args.max_snap),
-            axis=axis, start_time=args.start_time, duration=args.duration), args.timeout)
-        if not gen.success:
-            print(f"trajectory refused: {gen.message}", file=sys.stderr)
-            return 2
-        traj = gen.trajectory
-        ff = call_service(node, ff_client, GetFeedforward.Request(reference=traj,
-                                                                  policy=args.policy),
-                          args.timeout)
-        if not ff.success:
-            print(f"feedforward refused ({axis}): {ff.message}", file=sys.stderr)
-            return 2
-        force = from_float64_field(ff.feedforward.force)
-        print(f"trajectory {traj.id} ({axis}): {len(traj.position)} samples "
-              f"({len(traj.position) * traj.sample_time:.3f} s), move {traj.move_time:.3f} s, "
-              f"scan window {traj.constant_velocity_start:.3f}-{traj.constant_velocity_end:.3f} s")
-        print(f"feedforward {ff.feedforward.policy} ({axis}): peak {np.max(np.abs(force)):.4g} N, "
-              f"computed in {ff.compute_time * 1e3:.2f} ms; novelty {ff.novelty:.3g} "
-              f"({'in' if ff.in_distribution else 'OUT OF'} distribution)")
-        refs.append(traj)
-        answers.append(ff)
-    errors = None
-    if args.run:
-        policy = "+".join(sorted({a.feedforward.policy for a in answers}))
-        res = call_service(node, node.create_client(RunTrial, "mmpa_sim/run_trial"),
-                           RunTrial.Request(references=refs,
-                                            feedforward=[a.feedforward for a in answers],
-                                            policy=policy), args.timeout)
-        if not res.success:
-            print(f"trial refused: {res.message}", file=sys.stderr)
-            return 2
-        errors = {}
-        for axis in res.result.axes:
-            errors[axis.axis] = from_float64_field(axis.error)
-            print(f"trial ({axis.axis}): peak error in the scan window "
-                  f"{axis.peak_error_constant_velocity:.3e} m, rms "
-                  f"{axis.rms_error_constant_velocity:.3e} m, overall peak "
-                  f"{axis.peak_error:.3e} m")
-    traj = refs[0]
-    t = np.arange(len(traj.position)) * traj.sample_time
+class Refused(Exception):
+    """A service said no: its message, and exit code 2."""
+
+
+def axis_feedforward(node, clients, axis: str, args):
+    """Generate the trajectory of ``axis`` and ask the server for its feedforward."""
+    gen_client, ff_client = clients
+    gen = call_service(node, gen_client, GenerateTrajectory.Request(
+        profile=MotionProfile(displacement=args.displacement, max_velocity=args.max_velocity,
+                              max_acceleration=args.max_acceleration,
+                              max_jerk=args.max_jerk, max_snap=args.max_snap),
+        axis=axis, start_time=args.start_time, duration=args.duration), args.timeout)
+    if not gen.success:
+        raise Refused(f"trajectory refused: {gen.message}")
+    traj = gen.trajectory
+    ff = call_service(node, ff_client, GetFeedforward.Request(reference=traj,
+                                                              policy=args.policy), args.timeout)
+    if not ff.success:
+        raise Refused(f"feedforward refused ({axis}): {ff.message}")
+    force = from_float64_field(ff.feedforward.force)
+    print(f"trajectory {traj.id} ({axis}): {len(traj.position)} samples "
+          f"({len(traj.position) * traj.sample_time:.3f} s), move {traj.move_time:.3f} s, "
+          f"scan window {traj.constant_velocity_start:.3f}-{traj.constant_velocity_end:.3f} s")
+    print(f"feedforward {ff.feedforward.policy} ({axis}): peak {np.max(np.abs(force)):.4g} N, "
+          f"computed in {ff.compute_time * 1e3:.2f} ms; novelty {ff.novelty:.3g} "
+          f"({'in' if ff.in_distribution else 'OUT OF'} distribution)")
+    return traj, ff
+
+
+def run_trial(node, refs, answers, timeout: float) -> dict[str, np.ndarray]:
+    """One trial of the references with the answers on the sim; the error per axis [m]."""
+    policy = "+".join(sorted({a.feedforward.policy for a in answers}))
+    res = call_service(node, node.create_client(RunTrial, "mmpa_sim/run_trial"),
+                       RunTrial.Request(references=refs,
+                                        feedforward=[a.feedforward for a in answers],
+                                        policy=policy), timeout)
+    if not res.success:
+        raise Refused(f"trial refused: {res.message}")
+    errors = {}
+    for axis in res.result.axes:
+        errors[axis.axis] = from_float64_field(axis.error)
+        print(f"trial ({axis.axis}): peak error in the scan window "
+              f"{axis.peak_error_constant_velocity:.3e} m, rms "
+              f"{axis.rms_error_constant_velocity:.3e} m, overall peak "
+              f"{axis.peak_error:.3e} m")
+    return errors
+
+
+def write_csv(path: str, t: np.ndarray, refs, answers, errors) -> None:
+    """time, then per axis position [m], feedforward [N] (and error [m] after --run)."""
     cols, header = [t], ["time_s"]
     for ref, ans in zip(refs, answers, strict=True):
         cols += [from_float64_field(ref.position), from_float64_field(ans.feedforward.force)]
@@ -114,9 +112,27 @@ def request(node, args) -> int:
         if errors is not None:
             cols.append(errors[ref.axis])
             header.append(f"error_{ref.axis}_m")
+    np.savetxt(path, np.column_stack(cols), delimiter=",", header=",".join(header),
+               comments="")
+
+
+def request(node, args) -> int:
+    axes = [a.strip() for a in args.axis.split(",") if a.strip()]
+    if not axes or len(set(axes)) != len(axes):
+        print(f"--axis {args.axis!r}: name each axis once (x, y or x,y)", file=sys.stderr)
+        return 2
+    clients = (node.create_client(GenerateTrajectory, "trajectory_server/generate"),
+               node.create_client(GetFeedforward, "tail_ilc_ff/get_feedforward"))
+    try:
+        pairs = [axis_feedforward(node, clients, axis, args) for axis in axes]
+        refs, answers = [p[0] for p in pairs], [p[1] for p in pairs]
+        errors = run_trial(node, refs, answers, args.timeout) if args.run else None
+    except Refused as exc:
+        print(exc, file=sys.stderr)
+        return 2
+    t = np.arange(len(refs[0].position)) * refs[0].sample_time
     if args.csv:
-        np.savetxt(args.csv, np.column_stack(cols), delimiter=",", header=",".join(header),
-                   comments="")
+        write_csv(args.csv, t, refs, answers, errors)
         print(f"wrote {args.csv}")
     if args.png:
         plot(args.png, t, refs, answers, errors)
