@@ -29,7 +29,7 @@ import yaml
 from ilc_expert.dataset import dataset_ids, load_expert_dataset
 from mmpa_model.parameters import load_parameters, write_parameters
 from tail_ilc_bringup.evaluate import Evaluation, GraphEvaluator
-from tail_ilc_bringup.report import write_report
+from tail_ilc_bringup.report import StudyResults, write_report
 from tail_ilc_common.conversions import to_float64_array
 from tail_ilc_common.node_process import NodeProcess, use_private_domain
 from tail_ilc_common.params import package_config
@@ -201,10 +201,9 @@ class Study:
                  f"recorded bags: {self.bag_dir}/ (expert-<dataset>, tail_ilc_ff, graph)",
                  f"noise floor: {floor * 1e9:.2f} nm",
                  f"wall time: {self.minutes():.1f} min"]
-        train_histories = [r.peak_history for r in data["train"].records]
-        sample_time = float(load_parameters(self.plant).sample_time)
-        return write_report(self.run_dir, self.model_dir, evaluations, train_histories,
-                            floor, outside, notes, sample_time)
+        return write_report(self.run_dir, self.model_dir, StudyResults(
+            evaluations, [r.peak_history for r in data["train"].records], floor, outside,
+            notes, float(load_parameters(self.plant).sample_time)))
 
     def start_graph(self) -> None:
         self.graph.start("tail_ilc_bringup", "record", "-o", str(self.bag_dir / "graph"),

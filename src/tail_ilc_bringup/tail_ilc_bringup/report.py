@@ -6,6 +6,7 @@ and ``numbers.json`` with every number."""
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +16,17 @@ PAPER = {"T_train": ("2.5 h", "20 min"), "T_predict per sample": ("0.005 s", "0.
          "e_test": ("0.0013 N", "0.0064 N"), "e_peak tracking": ("1.3e-7 m", "8.3e-8 m")}
 ERROR_MEASURES = {"eta_N": "eta (eq. 16) [N]", "rms_N": "per-sample rms [N]",
                   "mean_square_N2": "mean square [N^2]"}
+
+
+@dataclass
+class StudyResults:
+    """What the study measured, for the report."""
+    evaluations: dict              # set key -> Evaluation: train, test, random, durations, test-y
+    train_histories: list          # peak error per ILC trial of every training trajectory [m]
+    noise_floor: float             # peak error of repeated trials with no learning to do [m]
+    out_of_class_novelty: dict[str, float]   # request label -> novelty score
+    notes: list[str]               # the report's opening lines
+    sample_time: float             # [s]
 
 
 def _plt():
@@ -142,31 +154,24 @@ def novelty_plot(path: Path, inside: dict[str, float], outside: dict[str, float]
     plt.close(fig)
 
 
-def write_report(run_dir: Path, model_dir: Path, evaluations: dict, histories, floor,
-                 outside: dict[str, float], notes: list[str], sample_time: float) -> Path:
-    """report.md, its figures and numbers.json from the model's metrics and the
-    evaluations (set key -> Evaluation: train, test, random, durations, test-y)."""
-    from tail_ilc_bringup.tracking import markdown, set_stats
-
-    metrics = json.loads((model_dir / "x" / "metrics.json").read_text())
+def write_figures(run_dir: Path, model_dir: Path, study: StudyResults) -> dict:
+    """The report's PNGs; the test set's ratios to ILC and mass feedforward."""
     recon = model_dir / "x" / "reconstruction.png"
     if recon.exists():
         (run_dir / "reconstruction.png").write_bytes(recon.read_bytes())
-    train, test = evaluations["train"], evaluations["test"]
+    train, test = study.evaluations["train"], study.evaluations["test"]
     figure5(run_dir / "figure5.png", _merged(train, test), train.ids[0], test.ids[0],
-            sample_time)
+            study.sample_time)
     ratios = distribution(run_dir / "test_distribution.png", test.peaks, test.ids)
-    convergence(run_dir / "ilc_convergence.png", histories, floor)
-    novelty_plot(run_dir / "novelty.png", dict(test.novelty), outside)
-    stats = {key: set_stats(evaluations[key].peaks, evaluations[key].default)
-             for key in ("test", "random", "durations", "test-y") if key in evaluations}
-    measures_md, measures = error_measures(metrics)
-    numbers = {"table_ii": metrics, "tracking": stats, "test_ratios": ratios,
-               "train_median_peak_m": set_stats(train.peaks, train.default)["policies"],
-               "error_measures": measures, "novelty_test": dict(test.novelty),
-               "novelty_out_of_class": outside, "noise_floor_m": floor,
-               "peaks_m": {k: e.peaks for k, e in evaluations.items()}}
-    (run_dir / "numbers.json").write_text(json.dumps(numbers, indent=2))
+    convergence(run_dir / "ilc_convergence.png", study.train_histories, study.noise_floor)
+    novelty_plot(run_dir / "novelty.png", dict(test.novelty), study.out_of_class_novelty)
+    return ratios
+
+
+def report_markdown(notes: list[str], stats: dict, metrics: dict, measures_md: str) -> str:
+    """report.md: the notes, the tracking table, Table II and the figures."""
+    from tail_ilc_bringup.tracking import markdown
+
     lines = ["# TAIL-ILC study report", "", *[f"- {n}" for n in notes], "",
              "## Tracking: every policy through the sim, against the ILC re-learned on each "
              "trajectory", "", "Peak error in the scanning window, every policy on a "
@@ -188,8 +193,30 @@ def write_report(run_dir: Path, model_dir: Path, evaluations: dict, histories, f
              "## Novelty", "", "Test trajectories (in class) and out-of-class requests; "
              "above 1 the server flags `in_distribution=false`.", "",
              "![novelty](novelty.png)", ""]
+    return "\n".join(lines)
+
+
+def write_report(run_dir: Path, model_dir: Path, study: StudyResults) -> Path:
+    """report.md, its figures and numbers.json from the model's metrics (the x axis's)
+    and what the study measured."""
+    from tail_ilc_bringup.tracking import set_stats
+
+    metrics = json.loads((model_dir / "x" / "metrics.json").read_text())
+    ratios = write_figures(run_dir, model_dir, study)
+    evaluations = study.evaluations
+    train, test = evaluations["train"], evaluations["test"]
+    stats = {key: set_stats(evaluations[key].peaks, evaluations[key].default)
+             for key in ("test", "random", "durations", "test-y") if key in evaluations}
+    measures_md, measures = error_measures(metrics)
+    numbers = {"table_ii": metrics, "tracking": stats, "test_ratios": ratios,
+               "train_median_peak_m": set_stats(train.peaks, train.default)["policies"],
+               "error_measures": measures, "novelty_test": dict(test.novelty),
+               "novelty_out_of_class": study.out_of_class_novelty,
+               "noise_floor_m": study.noise_floor,
+               "peaks_m": {k: e.peaks for k, e in evaluations.items()}}
+    (run_dir / "numbers.json").write_text(json.dumps(numbers, indent=2))
     path = run_dir / "report.md"
-    path.write_text("\n".join(lines))
+    path.write_text(report_markdown(study.notes, stats, metrics, measures_md))
     return path
 
 

@@ -1,7 +1,8 @@
 """The ``main()`` of every node and command-line client: init, build, spin, clean exit.
 
-SIGINT and SIGTERM end the spin with exit code 0 after the callback in progress; an
-error while building the node (a bad parameter, an unloadable model, an unstable
+SIGINT and SIGTERM end the spin with exit code 0 after the callback in progress (one
+that comes while the node is being built ends the start-up, exit code 0); an error
+while building the node (a bad parameter, an unloadable model, an unstable
 design) is printed as ``<name>: cannot start: ...`` with exit code 1.
 """
 from __future__ import annotations
@@ -26,25 +27,45 @@ from rclpy.task import Future
 T = TypeVar("T")
 
 
+class _SignalStop:
+    """SIGINT and SIGTERM from ``rclpy.init`` on: always a flag that ends the spin; while
+    the node is still being built (or torn down) also a KeyboardInterrupt, so a long
+    start-up is cut short. The flag matters when a library swallows that
+    KeyboardInterrupt: a signal during start-up is then not lost, the spin ends at once."""
+
+    def __init__(self) -> None:
+        self.requested = threading.Event()
+        self.spinning = False
+
+    def __call__(self, _signum, _frame) -> None:
+        self.requested.set()
+        if not self.spinning:
+            raise KeyboardInterrupt
+
+
+_STOP = _SignalStop()
+
+
 def init_without_signal_handlers(args=None) -> None:
-    """``rclpy.init`` without rclpy's SIGINT/SIGTERM handlers (see spin_until_signal)."""
+    """``rclpy.init`` without rclpy's SIGINT/SIGTERM handlers, ours instead (see
+    spin_until_signal)."""
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, _STOP)
 
 
 def spin_until_signal(spinner: Executor, period: float = 0.2) -> None:
-    """Spin until SIGINT or SIGTERM. The signal only sets a flag: the callback running
-    when it comes (a service answer half sent, a message half written) completes, and the
-    spin ends within ``period`` [s] after it. rclpy's own handlers would shut the context
-    down under that callback and raise KeyboardInterrupt inside it."""
-    stop = threading.Event()
-    handlers = {sig: signal.signal(sig, lambda _s, _f: stop.set())
-                for sig in (signal.SIGINT, signal.SIGTERM)}
+    """Spin until SIGINT or SIGTERM (also one that came while the node was being built).
+    The signal only sets a flag: the callback running when it comes (a service answer
+    half sent, a message half written) completes, and the spin ends within ``period``
+    [s] after it. rclpy's own handlers would shut the context down under that callback
+    and raise KeyboardInterrupt inside it."""
+    _STOP.spinning = True
     try:
-        while not stop.is_set() and spinner.context.ok():
+        while not _STOP.requested.is_set() and spinner.context.ok():
             spinner.spin_once(timeout_sec=period)
     finally:
-        for sig, handler in handlers.items():
-            signal.signal(sig, handler)
+        _STOP.spinning = False
 
 
 def run_node(name: str, make_node: Callable[[], object],
