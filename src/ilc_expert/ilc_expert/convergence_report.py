@@ -34,21 +34,18 @@ def run_ilc(params, traj, settings: ILCSettings, mode: str, max_trials: int):
 
 
 def main(argv: list[str] | None = None) -> int:
-    from trajectory_server.trajectory_class import TrajectoryClass
+    from trajectory_server.trajectory_class import class_trajectory
 
     parser = argparse.ArgumentParser(prog="ros2 run ilc_expert convergence", description=__doc__)
-    parser.add_argument("--trajectory", default="train-0100")
+    parser.add_argument("--trajectory", type=class_trajectory, default="train-0100",
+                        help="id of a class member")
     parser.add_argument("--trials", type=int, default=8)
     parser.add_argument("--q-cutoff", type=float, default=ILCSettings.defaults().q_cutoff_hz,
                         help="[Hz]")
     parser.add_argument("--mode", default="correction", choices=("correction", "total"))
     parser.add_argument("-o", "--output", default=None, help="PNG to write")
     args = parser.parse_args(argv if argv is not None else sys.argv[1:])
-    tc = TrajectoryClass.installed()
-    try:
-        traj = tc.trajectory(args.trajectory)
-    except KeyError as exc:
-        parser.error(str(exc))
+    traj = args.trajectory
     params = load_parameters()
     settings = ILCSettings.defaults(q_cutoff_hz=args.q_cutoff)
     try:
@@ -58,7 +55,7 @@ def main(argv: list[str] | None = None) -> int:
     floor = noise_floor(sim, traj)
     peaks = [h[0] for h in result.history]
     cert = learner.certificates[0]
-    print(f"ILC of {args.trajectory} in x ({args.mode} mode), Q cutoff {args.q_cutoff:g} Hz: "
+    print(f"ILC of {traj.id} in x ({args.mode} mode), Q cutoff {args.q_cutoff:g} Hz: "
           f"certificate max|Q(1-JL)| = {cert.value:.3f} at {cert.frequency_hz:.0f} Hz; "
           f"|1-JL| reaches 1 at {cert.first_unity_hz:.0f} Hz")
     print("| trial | peak error in the constant-velocity window [nm] | / noise floor |")

@@ -42,21 +42,18 @@ def budget(params: MMPAParameters, traj) -> list[tuple[str, float]]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from trajectory_server.trajectory_class import TrajectoryClass
+    from trajectory_server.trajectory_class import class_trajectory
 
     parser = argparse.ArgumentParser(prog="ros2 run mmpa_sim budget", description=__doc__)
-    parser.add_argument("--trajectory", default="train-0100", help="id of a class member")
+    parser.add_argument("--trajectory", type=class_trajectory, default="train-0100",
+                        help="id of a class member")
     parser.add_argument("--config", default=None,
                         help="params file (default mmpa_model's config/mmpa.yaml)")
     args = parser.parse_args(argv if argv is not None else sys.argv[1:])
-    tc = TrajectoryClass.installed()
-    try:
-        traj = tc.trajectory(args.trajectory)
-    except KeyError as exc:
-        parser.error(str(exc))
+    traj = args.trajectory
     rows = budget(load_parameters(args.config), traj)
     p = traj.profile
-    print(f"peak |e_x| in the constant-velocity window of {args.trajectory}: "
+    print(f"peak |e_x| in the constant-velocity window of {traj.id}: "
           f"{p.displacement:.4g} m, v {p.max_velocity:.3g} m/s, a {p.max_acceleration:.3g} "
           f"m/s^2, j {p.max_jerk:.3g} m/s^3, d {p.max_snap:.3g} m/s^4")
     print("| case | peak error [nm] | / mass feedforward |\n|---|---|---|")

@@ -4,6 +4,11 @@
 # report. paper: the paper's full scale (618 / 42 trajectories, 5000 epochs).
 # Every preset learns and evaluates: train and test on each of `axes`, and on x the
 # evaluation sets of the class off the grid (`random`) and of other durations.
+# `timeouts` (not a preset): the demo's own waits [s], the same for every preset.
+timeouts:
+  service: 30.0            # one service answer (trajectory, feedforward, trial)
+  node_start: 60.0         # a node's service appearing after `ros2 run`
+  subscriber: 10.0         # the recorder subscribing to a topic
 default:
   axes: [x, y]
   train_stride: 4          # learn every 4th training trajectory (155 of 618)

@@ -119,6 +119,7 @@ def plant_file(user_file: str | None, run_dir: Path) -> tuple[Path, str]:
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv if argv is not None else sys.argv[1:])
     presets = yaml.safe_load(package_config("tail_ilc_bringup", "demo.yaml").read_text())
+    timeouts = presets.pop("timeouts")
     if args.preset not in presets:
         print(f"demo: --preset {args.preset!r}: choose from {', '.join(presets)}",
               file=sys.stderr)
@@ -134,7 +135,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     domain, lock = use_private_domain(200, 250)
     study = Study(run, run_dir, Path(os.environ.get(BAGS_VAR) or "bags") / run, preset,
-                  args.preset, plant, plant_note, Graph(run_dir / "logs"))
+                  args.preset, plant, plant_note, Graph(run_dir / "logs"), timeouts)
     context = rclpy.context.Context()
     rclpy.init(context=context, domain_id=domain)
     node = rclpy.create_node("tail_ilc_demo", context=context)
@@ -166,6 +167,7 @@ class Study:
     plant: Path
     plant_note: str
     graph: Graph
+    timeouts: dict[str, float]   # config/demo.yaml: service, node_start, subscriber [s]
 
     def __post_init__(self) -> None:
         self.t0 = time.monotonic()
@@ -187,12 +189,14 @@ class Study:
                          f"model:={self.model_dir}", "-p",
                          f"record_dir:={self.bag_dir / 'tail_ilc_ff'}")
         ff = node.create_client(GetFeedforward, "tail_ilc_ff/get_feedforward")
-        if not ff.wait_for_service(timeout_sec=60):
-            raise RuntimeError("the feedforward server did not come up")
-        wait_for_subscriber(node, "/tail_ilc_ff/served", 10.0)  # the recorder
-        evaluations = self.evaluate(GraphEvaluator(node), data)
-        floor = noise_floor(GraphEvaluator(node), evaluations["test"].ids[0])
-        outside = out_of_class_novelty(node, ff)
+        if not ff.wait_for_service(timeout_sec=self.timeouts["node_start"]):
+            raise RuntimeError("the feedforward server did not come up within "
+                               f"{self.timeouts['node_start']} s")
+        wait_for_subscriber(node, "/tail_ilc_ff/served", self.timeouts["subscriber"])
+        evaluator = GraphEvaluator(node, timeout=self.timeouts["service"])
+        evaluations = self.evaluate(evaluator, data)
+        floor = noise_floor(evaluator, evaluations["test"].ids[0])
+        outside = out_of_class_novelty(node, ff, self.timeouts["service"])
         say("4/4 report")
         notes = [f"preset `{self.preset_name}`: {describe(self.preset)}", self.plant_note,
                  "expert datasets: " + ", ".join(f"{k} {len(d.records)}"
@@ -306,17 +310,18 @@ def noise_floor(ev: GraphEvaluator, traj_id: str) -> float:
     return float(np.mean(peaks))
 
 
-def out_of_class_novelty(node, ff_client) -> dict[str, float]:
+def out_of_class_novelty(node, ff_client, timeout: float) -> dict[str, float]:
+    """The novelty the server gives requests outside the class (the report's figure)."""
     gen = node.create_client(GenerateTrajectory, "trajectory_server/generate")
     out = {}
     for p, v, a, j, d, start in OUT_OF_CLASS:
         res = call_service(node, gen, GenerateTrajectory.Request(profile=MotionProfile(
             displacement=p, max_velocity=v, max_acceleration=a, max_jerk=j, max_snap=d),
-            start_time=start, duration=2.5), 30)
+            start_time=start, duration=2.5), timeout)
         if not res.success:
             continue
         ans = call_service(node, ff_client, GetFeedforward.Request(reference=res.trajectory,
-                                                                   policy="mass"), 30)
+                                                                   policy="mass"), timeout)
         out[f"p={p} v={v} a={a} start={start}"] = ans.novelty
     return out
 

@@ -143,3 +143,14 @@ class TrajectoryClass:
                     f"{member.id} {member.profile}: move time {timing.move_time:.4f} s in "
                     f"{duration} s or constant-velocity window {timing.durations[3]:.4f} s "
                     f"< min_constant_velocity {self.min_constant_velocity} s")
+
+
+def class_trajectory(trajectory_id: str) -> Trajectory:
+    """An argparse ``type``: the installed class's member of this id (``train-0100``),
+    sampled; an unknown id is a usage error naming it."""
+    import argparse
+
+    try:
+        return TrajectoryClass.installed().trajectory(trajectory_id)
+    except KeyError as exc:
+        raise argparse.ArgumentTypeError(exc.args[0]) from None
