@@ -61,3 +61,28 @@ def test_the_model_package_needs_no_ros(package):
     imports = imported_top_levels(package)
     assert not {name: sorted(imports[name]) for name in ros & set(imports)}
     assert "rclpy" not in declared(package)
+
+
+def layout_rows() -> dict[str, str]:
+    """README's Layout table: package -> the text of its row."""
+    text = (ROOT / "README.md").read_text()
+    table = text[text.index("## Layout"):].split("\n\n")[1]
+    rows = {}
+    for line in table.splitlines():
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        if len(cells) == 2 and cells[0].startswith("`src/"):
+            rows[cells[0].strip("`").removeprefix("src/")] = cells[1]
+    return rows
+
+
+@pytest.mark.parametrize("package", PYTHON_PACKAGES)
+def test_readme_layout_names_every_module_and_only_those(package):
+    """The Layout table is the map: each module of a package is in the package's row,
+    and every module the row names exists."""
+    import re
+
+    row = layout_rows()[package]
+    named = set(re.findall(r"`(?:[\w/]+/)?(\w+\.py)`", row))
+    modules = {p.name for p in (SRC / package / package).rglob("*.py")} - {"__init__.py"}
+    assert not modules - named, f"README's {package} row does not name {modules - named}"
+    assert not named - modules, f"README's {package} row names missing {named - modules}"
