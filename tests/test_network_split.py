@@ -20,6 +20,28 @@ from ilc_expert.dataset import load_expert_dataset
 NS = {"exp": "10.77.1.1", "sim1": "10.77.1.2", "sim2": "10.77.2.2"}
 
 
+def udp_only_profile() -> str:
+    """The project's Fast DDS profile without its shared-memory transport (descriptor and
+    use): UDP between the hosts, everything else as the project sets it."""
+    import xml.etree.ElementTree as ET
+
+    ns = "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"
+    ET.register_namespace("", ns)
+    root = ET.fromstring((ROOT / "src/tail_ilc_bringup/config/fastdds.xml").read_text())
+    q = f"{{{ns}}}"
+    descriptors = root.find(f"{q}transport_descriptors")
+    shm = [d for d in descriptors if d.findtext(f"{q}type") == "SHM"]
+    ids = {d.findtext(f"{q}transport_id") for d in shm}
+    for d in shm:
+        descriptors.remove(d)
+    for used in root.iter(f"{q}userTransports"):
+        for ref in [r for r in used if r.text in ids]:
+            used.remove(ref)
+    text = ET.tostring(root, encoding="unicode")
+    assert shm and "SHM" not in text and "<useBuiltinTransports>false" in text
+    return text
+
+
 def sh(*cmd: str) -> None:
     subprocess.run(cmd, check=True, capture_output=True, text=True)
 
@@ -49,10 +71,7 @@ def hosts(tmp_path):
         for ns in names.values():
             subprocess.run(["ip", "netns", "del", ns], capture_output=True)
         pytest.skip(f"network namespaces not available here: {exc.stderr.strip()}")
-    # The project's profile without its shared-memory transport: UDP between the hosts.
-    profile = (ROOT / "src/tail_ilc_bringup/config/fastdds.xml").read_text().replace(
-        "<transport_id>shm_large_messages</transport_id>\n", "")
-    (tmp_path / "udp_only.xml").write_text(profile)
+    (tmp_path / "udp_only.xml").write_text(udp_only_profile())
     procs: list[subprocess.Popen] = []
     try:
         yield names, links, tmp_path / "udp_only.xml", procs
@@ -112,6 +131,8 @@ def test_a_build_survives_a_network_split(hosts, tmp_path):
     during = len(learned())
     sh("ip", "-n", names["exp"], "link", "set", a, "up")            # healed
     assert build.wait(240) == 0, (tmp_path / "build.log").read_text()[-3000:]
+    for log in tmp_path.glob("*.log"):  # every process ran on the UDP-only profile
+        assert "XMLPARSER" not in log.read_text(), log.read_text()[:2000]
     assert during > cut  # the other sim kept learning while the link was down
     ids = [r["id"] for r in learned()]
     assert len(ids) == len(set(ids)) == 160  # nothing learned twice, nothing lost
