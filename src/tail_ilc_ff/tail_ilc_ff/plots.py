@@ -13,6 +13,20 @@ def _plt():
     return plt
 
 
+def _label(ax, xlabel: str, ylabel: str, title: str) -> None:
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+
+
+def _save(plt, fig, path: Path) -> None:
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
 def plot_curves(path: Path, curves: dict) -> None:
     plt = _plt()
     fig, axes = plt.subplots(1, len(curves), figsize=(5 * len(curves), 3.6), squeeze=False)
@@ -21,14 +35,8 @@ def plot_curves(path: Path, curves: dict) -> None:
         val = np.array(c["val"], dtype=float)
         ok = np.isfinite(val)
         ax.semilogy(np.nonzero(ok)[0], val[ok], "o-", ms=2, label="validation")
-        ax.set_title(name)
-        ax.set_xlabel("epoch")
-        ax.set_ylabel("MSE (standardized)")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+        _label(ax, "epoch", "MSE (standardized)", name)
+    _save(plt, fig, path)
 
 
 def plot_reconstruction(path: Path, report: dict) -> None:
@@ -39,11 +47,5 @@ def plot_reconstruction(path: Path, report: dict) -> None:
         curve = np.array(report[key])
         ax.semilogy(np.arange(len(curve)), np.maximum(curve, 1e-12), label=label)
     ax.axvline(report["n_l_f"], color="k", ls="--", lw=0.8, label=f"n_l = {report['n_l_f']}")
-    ax.set_xlabel("n_l")
-    ax.set_ylabel("mean ||f - T_D T_E f|| [N]")
-    ax.set_title("DPCA reconstruction (eta, first term)")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    _label(ax, "n_l", "mean ||f - T_D T_E f|| [N]", "DPCA reconstruction (eta, first term)")
+    _save(plt, fig, path)
