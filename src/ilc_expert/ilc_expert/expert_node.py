@@ -12,7 +12,7 @@ from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 
 from ilc_expert.certificate import convergence_certificate
-from ilc_expert.learning import CertificateError, Learner, policy_label
+from ilc_expert.learning import Learner, policy_label
 from ilc_expert.settings import PARAMS, ilc_settings, model_parameters, sim_names
 from ilc_expert.sim_client import SimPool, SimTrialRunner
 from tail_ilc_common.conversions import to_float64_array, trajectory_from_msg
@@ -103,13 +103,10 @@ class ExpertNode(Node):
         problem = validate_goal(goal)  # checked when accepted; kept for a direct caller
         if problem is not None:
             raise ValueError(problem)
-        try:
-            learner = Learner(
-                self.params, {AXES.index(r.axis): trajectory_from_msg(r) for r in goal.references},
-                ilc_settings({n: self.value(n) for n in PARAMS}), self.value("mode"),
-                force=self.value("force"))
-        except CertificateError as exc:
-            raise ValueError(str(exc)) from exc
+        learner = Learner(  # a refused certificate is a CertificateError, a ValueError
+            self.params, {AXES.index(r.axis): trajectory_from_msg(r) for r in goal.references},
+            ilc_settings({n: self.value(n) for n in PARAMS}), self.value("mode"),
+            force=self.value("force"))
         sim = self.pool.acquire(self.value("sim_wait"))
         if sim is None:
             raise ValueError(f"no free sim within sim_wait = {self.value('sim_wait')} s "
