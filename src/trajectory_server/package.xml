@@ -8,6 +8,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>mmpa_model</exec_depend>  <!-- the plant's stroke -->
   <exec_depend>tail_ilc_common</exec_depend>
   <exec_depend>tail_ilc_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

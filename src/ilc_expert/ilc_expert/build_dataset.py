@@ -1,10 +1,11 @@
 """``ros2 run ilc_expert build_dataset --set train``: the expert dataset of a set.
 
-Learns every trajectory of the set (from trajectory_server) by ILC, one worker per sim
-node (all RunTrial services found, or --sims), with a progress bar; each finished
-trajectory is written at once, so an interrupted build resumes where it stopped (a
-rerun skips what is done). A sim that disappears is waited for (--sim-wait); its
-trajectory goes back to the queue and is learned from scratch by the next free sim.
+Learns every task of the set (from trajectory_server: every axis of its trial at once,
+the moving and the held ones) by ILC, one worker per sim node (all RunTrial services
+found, or --sims), with a progress bar; each finished task is written at once, so an
+interrupted build resumes where it stopped (a rerun skips what is done). A sim that
+disappears is waited for (--sim-wait); its task goes back to the queue and is learned
+from scratch by the next free sim.
 
 The run is recorded into a bag (see dataset_bag.py): the metrics of every
 trial on /ilc_expert/trial_metrics and every learned trajectory on /ilc_expert/dataset,
@@ -27,7 +28,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.utilities import remove_ros_args
 from tqdm import tqdm
 
-from ilc_expert.dataset import ExpertDatasetWriter, ExpertRecord
+from ilc_expert.dataset import ExpertDatasetWriter, ExpertRecord, expert_record
 from ilc_expert.dataset_bag import (
     DATASET_TOPIC,
     METRICS_TOPIC,
@@ -126,8 +127,8 @@ class DatasetBuilder:
             if self.pub_trials is not None:
                 self.bag.write(self.pub_trials.topic_name, result, depth=100)
 
-    def on_record(self, sim: str, record: ExpertRecord, reference, best) -> None:
-        msg = record_message(record, reference, best, self.manifest, sim,
+    def on_record(self, sim: str, record: ExpertRecord, references, best) -> None:
+        msg = record_message(record, references, best, self.manifest, sim,
                              self.node.get_clock().now().to_msg())
         self.pub_records.publish(msg)
         if self.bag is not None:
@@ -150,40 +151,39 @@ class DatasetBuilder:
         # the ids become file names: a participant serving get_set must not choose where
         return [(safe_id(res.ids[i], "get_set id"), i) for i in indices]
 
-    def fetch(self, index: int, traj_id: str):
+    def fetch(self, index: int, traj_id: str) -> list:
+        """Every axis' Trajectory message of member ``index`` (the task ``traj_id``)."""
         res = call_from_thread(self.sets, GetTrajectorySet.Request(
             name=self.args.set, offset=index, count=1, with_signals=True,
             axis=self.args.axis), 30.0)
         if not res.success:
             raise ValueError(f"trajectory_server: {res.message}")
-        if len(res.trajectories) != 1 or res.trajectories[0].id != traj_id:
+        refs = list(res.trajectories)
+        axes = [t.axis for t in refs]
+        if not refs or any(t.id != traj_id for t in refs) or len(set(axes)) != len(axes) \
+                or not set(axes) <= set(AXES):
             raise ValueError(f"trajectory_server: get_set answered "
-                             f"{[t.id for t in res.trajectories]} for member {index}, "
-                             f"{traj_id!r} expected")
-        return res.trajectories[0]
+                             f"{[(t.id, t.axis) for t in refs]} for member {index}, "
+                             f"{traj_id!r} on distinct axes expected")
+        return refs
 
-    def learn_one(self, sim: str, msg) -> tuple[ExpertRecord, object]:
-        """The record of one trajectory and the TrialResult of its best trial."""
-        traj = trajectory_from_msg(msg)
-        dof = AXES.index(traj.axis)
-        learner = Learner(self.params, {dof: traj}, self.settings, self.values["mode"],
+    def learn_one(self, sim: str, msgs: list) -> tuple[ExpertRecord, object]:
+        """The record of one task (every axis at once) and the TrialResult of its best
+        trial."""
+        refs = {AXES.index(m.axis): trajectory_from_msg(m) for m in msgs}
+        learner = Learner(self.params, refs, self.settings, self.values["mode"],
                           force=self.values["force"])
-        runner = SimTrialRunner(self.pool.client(sim), [msg], policy_label(learner.mode),
+        runner = SimTrialRunner(self.pool.client(sim), msgs, policy_label(learner.mode),
                                 self.values["trial_timeout"],
                                 on_result=lambda r: self.on_trial(sim, r), cancel=self.stop,
                                 noise_seed=self.values["noise_seed"])
         result = learner.learn(runner, self.args.max_trials, self.args.tolerance,
                                self.values["patience"])
         if result.failed:
-            if isinstance(result.failure, SimUnavailable):  # the sim, not the trajectory
+            if isinstance(result.failure, SimUnavailable):  # the sim, not the task
                 raise result.failure
             raise RuntimeError(result.message)
-        return ExpertRecord.for_trajectory(
-            traj, learned=result.learned[dof],
-            applied=result.applied[dof], error=result.error[dof],
-            peak_history=np.array([h[dof] for h in result.history]), trials=result.trials,
-            best_trial=result.best_trial, converged=result.converged,
-            certificate=result.certificates[dof].value), runner.results[result.best_trial]
+        return expert_record(msgs[0].id, refs, result), runner.results[result.best_trial]
 
     def worker(self, todo: queue.Queue, writer: ExpertDatasetWriter, bar, stop: threading.Event):
         while not stop.is_set():
@@ -196,8 +196,8 @@ class DatasetBuilder:
                 except queue.Empty:
                     return
                 try:
-                    reference = self.fetch(index, traj_id)
-                    record, best = self.learn_one(sim, reference)
+                    references = self.fetch(index, traj_id)
+                    record, best = self.learn_one(sim, references)
                 except (SimUnavailable, ServiceTimeout) as exc:
                     if stop.is_set():
                         return  # interrupted: relearned on the rerun
@@ -215,7 +215,7 @@ class DatasetBuilder:
                     if self.stop.is_set():
                         return  # interrupted: relearned on the rerun
                     writer.write(record)
-                    self.on_record(sim, record, reference, best)
+                    self.on_record(sim, record, references, best)
                 bar.set_postfix_str(f"{traj_id} on {sim.strip('/').split('/')[0]}: "
                                     f"{record.trials} trials, "
                                     f"{record.final_peak_error * 1e9:.2f} nm")

@@ -1,11 +1,12 @@
-"""The expert dataset: for each trajectory of a set, its reference, the converged ILC
-feedforward, the final error, the number of trials and the convergence certificate.
+"""The expert dataset: for each task of a set, the references of every axis of its
+trial, the converged ILC feedforward and final error of every axis, the number of
+trials and the convergence certificates.
 
 On disk, one directory per dataset:
 
-    manifest.json          what it is: set, sample time, length, ILC mode and settings
-    trajectories/<id>.npz  one file per learned trajectory, written atomically
-    log.jsonl              one line per trajectory learned (id, trials, peak error, time)
+    manifest.json          what it is: set, sample time, ILC mode and settings
+    trajectories/<id>.npz  one file per learned task, written atomically
+    log.jsonl              one line per task learned (id, trials, peak error, time)
 
 A rerun of the builder skips every id that has its .npz: the build resumes. This module
 is the one place that reads and writes the format (tail_ilc_ff trains from it); the
@@ -18,72 +19,137 @@ import os
 import tempfile
 import time
 import zipfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from tail_ilc_common.guards import safe_id
+from tail_ilc_common.trajectory import AXES, DERIVATIVES, PLANAR_AXES, MotionProfile, Trajectory
+from tail_ilc_common.trajectory import task_windows as _task_windows
 
 FORMAT = "tail_ilc_expert_dataset"
-VERSION = 1
-SIGNALS = ("position", "velocity", "acceleration", "jerk", "snap")
+VERSION = 2       # 2: a record is a task (every axis of a trial); 1 was one axis
+SIGNALS = DERIVATIVES
 ABSURD = 1e12   # no signal of a stage (m .. m/s^4, N, m) is this large
+RESULTS = ("learned", "applied", "error")
 
 
 @dataclass
 class ExpertRecord:
-    """One learned trajectory (one axis)."""
+    """One learned task: every axis of one trial (the moving ones and the held ones)."""
 
     id: str
-    axis: str
-    profile: tuple[float, float, float, float, float]
-    constant_velocity_window: tuple[float, float]   # [s]
-    signals: dict[str, np.ndarray]       # reference position..snap [m..m/s^4]
-    learned: np.ndarray                  # the ILC signal (on top of mass FF in correction mode) [N]
-    applied: np.ndarray                  # the feedforward applied in the best trial [N]
-    error: np.ndarray                    # the error of the best trial [m]
-    peak_history: np.ndarray             # peak constant-velocity error per trial [m]
+    references: dict[str, Trajectory]    # axis -> its reference (position..snap, windows)
+    learned: dict[str, np.ndarray]       # axis -> ILC signal (on top of mass FF in correction mode) [N]
+    applied: dict[str, np.ndarray]       # axis -> feedforward applied in the best trial [N]
+    error: dict[str, np.ndarray]         # axis -> error of the best trial [m]
+    peak_history: np.ndarray             # peak error in the scanning windows, all axes, per trial [m]
     trials: int
     best_trial: int
     converged: bool
-    certificate: float                   # max |Q (1 - J L)|
+    certificates: dict[str, float] = field(default_factory=dict)   # axis -> max |Q (1 - J L)|
+    axis_histories: dict[str, np.ndarray] = field(default_factory=dict)  # axis -> its peaks [m]
 
-    @classmethod
-    def for_trajectory(cls, traj, **results) -> ExpertRecord:
-        """The record of a learned ``traj`` (a tail_ilc_common Trajectory): id, axis,
-        profile, window and signals from it, the learning results as keywords."""
-        return cls(id=traj.id, axis=traj.axis, profile=traj.profile.as_tuple(),
-                   constant_velocity_window=(traj.constant_velocity_start,
-                                             traj.constant_velocity_end),
-                   signals={k: getattr(traj, k) for k in SIGNALS}, **results)
+    def axis_history(self, axis: str) -> np.ndarray:
+        """Peak error of ``axis`` in the scanning windows per trial (the task's when the
+        record does not keep it per axis)."""
+        return self.axis_histories.get(axis, self.peak_history)
+
+    @property
+    def axes(self) -> list[str]:
+        """The task's axes in AXES order."""
+        return sorted(self.references, key=AXES.index)
+
+    @property
+    def n_samples(self) -> int:
+        return next(iter(self.references.values())).n_samples
+
+    @property
+    def sample_time(self) -> float:
+        return next(iter(self.references.values())).sample_time
 
     @property
     def final_peak_error(self) -> float:
         return float(self.peak_history[self.best_trial])
 
+    def windows(self) -> np.ndarray:
+        """(k, 2) the task's scanning windows [s]: every window of every axis."""
+        return _task_windows([self.references[a] for a in self.axes])
+
+    def signals(self, axis: str) -> dict[str, np.ndarray]:
+        """position..snap of ``axis``; a planar axis the task does not reference rests at 0."""
+        if axis in self.references:
+            return self.references[axis].signals()
+        return {k: np.zeros(self.n_samples) for k in SIGNALS}
+
     def check(self, source: str = "") -> ExpertRecord:
-        """self, or ValueError naming the trajectory and the signal: a record whose id is
-        not a plain name, whose signals are not finite, beyond ABSURD in size, or of
-        unequal length is refused, never learned from."""
+        """self, or ValueError naming the task, the axis and the signal: a record whose id
+        is not a plain name, whose axes are unknown, whose signals are not finite, beyond
+        ABSURD in size, or of unequal length is refused, never learned from."""
         where = f"{source}: " if source else ""
         safe_id(self.id, f"{where}trajectory id")
-        n = len(self.signals["position"])
-        for name, values in [*self.signals.items(), ("learned", self.learned),
-                             ("applied", self.applied), ("error", self.error)]:
-            values = np.asarray(values)
-            if values.shape != (n,):
-                raise ValueError(f"{where}{self.id}: {name} has shape {values.shape}, the "
-                                 f"reference {n} samples")
-            bad = ~np.isfinite(values) | (np.abs(values) > ABSURD)
-            if bad.any():
-                k = int(np.argmax(bad))
-                raise ValueError(f"{where}{self.id}: {name}[{k}] = {values[k]!r} is not a "
-                                 f"finite value of at most {ABSURD:g}")
+        if not self.references:
+            raise ValueError(f"{where}{self.id}: no axis")
+        n = self.n_samples
+        for axis, ref in self.references.items():
+            if axis not in AXES:
+                raise ValueError(f"{where}{self.id}: axis {axis!r} is not one of {AXES}")
+            arrays = [(k, v) for k, v in ref.signals().items()]
+            arrays += [(k, getattr(self, k).get(axis)) for k in RESULTS]
+            for name, values in arrays:
+                if values is None:
+                    raise ValueError(f"{where}{self.id}: axis {axis} has no {name}")
+                values = np.asarray(values)
+                if values.shape != (n,) or values.dtype.kind != "f":
+                    raise ValueError(f"{where}{self.id}: {axis} {name} has shape "
+                                     f"{values.shape} and dtype {values.dtype}, the task "
+                                     f"{n} float samples")
+                bad = ~np.isfinite(values) | (np.abs(values) > ABSURD)
+                if bad.any():
+                    k = int(np.argmax(bad))
+                    raise ValueError(f"{where}{self.id}: {axis} {name}[{k}] = {values[k]!r} "
+                                     f"is not a finite value of at most {ABSURD:g}")
         if not 0 <= self.best_trial < len(self.peak_history):
             raise ValueError(f"{where}{self.id}: best_trial {self.best_trial} of "
                              f"{len(self.peak_history)} trials")
         return self
+
+
+def expert_record(task_id: str, references: dict[int, Trajectory], result) -> ExpertRecord:
+    """The record of a task learned by ``Learner.learn`` (``result``: its LearnResult),
+    ``references`` by DOF index."""
+    axes = {d: AXES[d] for d in references}
+    return ExpertRecord(
+        id=task_id, references={axes[d]: t for d, t in references.items()},
+        learned={axes[d]: v for d, v in result.learned.items()},
+        applied={axes[d]: v for d, v in result.applied.items()},
+        error={axes[d]: v for d, v in result.error.items()},
+        peak_history=np.array([max(h.values()) for h in result.history]),
+        trials=result.trials, best_trial=result.best_trial, converged=result.converged,
+        certificates={axes[d]: float(c.value) for d, c in result.certificates.items()},
+        axis_histories={axes[d]: np.array([h[d] for h in result.history]) for d in references})
+
+
+def reference_meta(traj: Trajectory) -> dict:
+    """What a record keeps of a reference besides its signals (JSON)."""
+    return {"axis": traj.axis, "profile": list(traj.profile.as_tuple()),
+            "sample_time": traj.sample_time, "start_time": traj.start_time,
+            "windows": traj.windows().tolist(),
+            "phase_durations": np.asarray(traj.phase_durations, dtype=float).tolist(),
+            "snap_used": traj.snap_used, "move_time": traj.move_time}
+
+
+def reference_from(meta: dict, signals: dict[str, np.ndarray], traj_id: str) -> Trajectory:
+    windows = np.asarray(meta["windows"], dtype=float).reshape(-1, 2)
+    return Trajectory(
+        id=traj_id, axis=str(meta["axis"]), profile=MotionProfile(*map(float, meta["profile"])),
+        sample_time=float(meta["sample_time"]), start_time=float(meta["start_time"]),
+        **signals, constant_velocity_start=float(windows[0, 0]),
+        constant_velocity_end=float(windows[0, 1]),
+        phase_durations=np.asarray(meta["phase_durations"], dtype=float),
+        snap_used=float(meta["snap_used"]), move_time=float(meta["move_time"]),
+        constant_velocity_windows=windows)
 
 
 def _atomic_write(path: Path, write) -> None:
@@ -131,13 +197,19 @@ class ExpertDatasetWriter:
 
     def write(self, record: ExpertRecord) -> None:
         record.check(str(self.root))  # its id becomes a file name here
-        arrays = {f"ref_{k}": v for k, v in record.signals.items()}
-        arrays.update(learned=record.learned, applied=record.applied, error=record.error,
-                      peak_history=record.peak_history)
-        meta = {"id": record.id, "axis": record.axis, "profile": list(record.profile),
-                "constant_velocity_window": list(record.constant_velocity_window),
+        arrays = {}
+        for axis in record.axes:
+            for k, v in record.references[axis].signals().items():
+                arrays[f"ref_{axis}_{k}"] = v
+            for k in RESULTS:
+                arrays[f"{k}_{axis}"] = getattr(record, k)[axis]
+        arrays["peak_history"] = record.peak_history
+        for axis, history in record.axis_histories.items():
+            arrays[f"history_{axis}"] = history
+        meta = {"id": record.id, "axes": record.axes,
+                "references": [reference_meta(record.references[a]) for a in record.axes],
                 "trials": record.trials, "best_trial": record.best_trial,
-                "converged": record.converged, "certificate": record.certificate}
+                "converged": record.converged, "certificates": record.certificates}
         arrays["meta"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
         _atomic_write(self.root / "trajectories" / f"{record.id}.npz",
                       lambda s: np.savez(s, **arrays))
@@ -151,8 +223,8 @@ def read_record(path: str | Path) -> ExpertRecord:
     """One record file, checked (``ExpertRecord.check``)."""
     try:
         record = _read_record(path)
-    except (KeyError, TypeError, json.JSONDecodeError, UnicodeDecodeError,
-            zipfile.BadZipFile, EOFError) as exc:
+    except (KeyError, TypeError, IndexError, json.JSONDecodeError, UnicodeDecodeError,
+            zipfile.BadZipFile, EOFError, ValueError) as exc:
         raise ValueError(f"{path}: not a record of an expert dataset ({exc!r})") from exc
     return record.check(str(path))
 
@@ -160,14 +232,19 @@ def read_record(path: str | Path) -> ExpertRecord:
 def _read_record(path: str | Path) -> ExpertRecord:
     with np.load(path, allow_pickle=False) as data:
         meta = json.loads(bytes(data["meta"]).decode())
+        refs = {}
+        for ref_meta in meta["references"]:
+            axis = str(ref_meta["axis"])
+            refs[axis] = reference_from(
+                ref_meta, {k: data[f"ref_{axis}_{k}"].copy() for k in SIGNALS}, meta["id"])
+        results = {k: {a: data[f"{k}_{a}"].copy() for a in refs} for k in RESULTS}
         return ExpertRecord(
-            id=meta["id"], axis=meta["axis"], profile=tuple(meta["profile"]),
-            constant_velocity_window=tuple(meta["constant_velocity_window"]),
-            signals={k: data[f"ref_{k}"].copy() for k in SIGNALS},
-            learned=data["learned"].copy(), applied=data["applied"].copy(),
-            error=data["error"].copy(), peak_history=data["peak_history"].copy(),
-            trials=int(meta["trials"]), best_trial=int(meta["best_trial"]),
-            converged=bool(meta["converged"]), certificate=float(meta["certificate"]))
+            id=meta["id"], references=refs, **results,
+            peak_history=data["peak_history"].copy(), trials=int(meta["trials"]),
+            best_trial=int(meta["best_trial"]), converged=bool(meta["converged"]),
+            certificates={str(k): float(v) for k, v in meta["certificates"].items()},
+            axis_histories={a: data[f"history_{a}"].copy() for a in refs
+                            if f"history_{a}" in data})
 
 
 @dataclass
@@ -179,17 +256,32 @@ class ExpertDataset:
     def ids(self) -> list[str]:
         return [r.id for r in self.records]
 
+    @property
+    def axes(self) -> list[str]:
+        """Every axis some record learned, in AXES order."""
+        return sorted({a for r in self.records for a in r.axes}, key=AXES.index)
+
     def subset(self, ids: list[str]) -> ExpertDataset:
         """The records with these ids (KeyError for one that is not here)."""
         by_id = {r.id: r for r in self.records}
         return ExpertDataset(self.manifest, [by_id[i] for i in sorted(ids)])
 
-    def stack(self, name: str) -> np.ndarray:
-        """(n_t, n_d) array of a reference signal (position..snap) or of learned, applied,
-        error over the records."""
+    def of_axis(self, axis: str) -> ExpertDataset:
+        """The records that learned ``axis``."""
+        return ExpertDataset(self.manifest, [r for r in self.records if axis in r.references])
+
+    def stack(self, name: str, axis: str) -> np.ndarray:
+        """(n_t, n_d) array of ``axis``: a reference signal (position..snap; a planar axis
+        a task does not reference rests at 0), or learned, applied, error."""
         if name in SIGNALS:
-            return np.stack([r.signals[name] for r in self.records])
-        return np.stack([getattr(r, name) for r in self.records])
+            return np.stack([r.signals(axis)[name] for r in self.records])
+        return np.stack([getattr(r, name)[axis] for r in self.records])
+
+    def task_signals(self, idx=slice(None), axes=PLANAR_AXES) -> dict[str, dict[str, np.ndarray]]:
+        """{axis: {position..snap: (n_t, n)}} of the records ``idx``, every planar axis."""
+        records = np.asarray(self.records, dtype=object)[idx]
+        return {a: {k: np.stack([r.signals(a)[k] for r in records]) for k in SIGNALS}
+                for a in axes}
 
 
 def load_expert_dataset(root: str | Path) -> ExpertDataset:

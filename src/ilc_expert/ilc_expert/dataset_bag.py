@@ -3,8 +3,9 @@ recorded run a dataset again (``tail_ilc_ff train --dataset bags/<run>``).
 
 Topics of an expert run's bag:
 
-    /ilc_expert/dataset        tail_ilc_msgs/msg/ExpertRecord, one per learned trajectory
-                               (reference, converged feedforward, the best trial's signals)
+    /ilc_expert/dataset        tail_ilc_msgs/msg/ExpertRecord, one per learned task (the
+                               references of every axis, each axis' converged feedforward
+                               and the best trial's signals)
     /ilc_expert/trial_metrics  tail_ilc_msgs/msg/TrialMetrics of every trial (peak and rms
                                errors per axis, no signals)
     /ilc_expert/trials         tail_ilc_msgs/msg/TrialResult of every trial, every signal,
@@ -19,6 +20,8 @@ from pathlib import Path
 from ilc_expert.dataset import FORMAT, VERSION, ExpertDataset, ExpertRecord
 from tail_ilc_common.bag_reader import bag_files, read_messages, read_topics
 from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_from_msg
+from tail_ilc_common.trajectory import AXES
+from tail_ilc_msgs.msg import AxisRecord
 from tail_ilc_msgs.msg import ExpertRecord as ExpertRecordMsg
 from tail_ilc_msgs.msg import TrialMetrics, TrialResult
 
@@ -39,18 +42,22 @@ def trial_metrics(result: TrialResult, sim: str = "") -> TrialMetrics:
         compute_time=result.compute_time)
 
 
-def record_message(record: ExpertRecord, reference, best: TrialResult, manifest: dict,
+def record_message(record: ExpertRecord, references, best: TrialResult, manifest: dict,
                    sim: str = "", stamp=None) -> ExpertRecordMsg:
-    """The ExpertRecord message of a learned trajectory: ``reference`` is its Trajectory
-    message, ``best`` the TrialResult of its best trial (for the feedback signal)."""
-    axis = next(a for a in best.axes if a.axis == record.axis)
+    """The ExpertRecord message of a learned task: ``references`` are its Trajectory
+    messages (every axis), ``best`` the TrialResult of its best trial (for the feedback)."""
+    by_axis = {a.axis: a for a in best.axes}
+    refs = sorted(references, key=lambda r: AXES.index(r.axis))
+    axes = [AxisRecord(
+        axis=r.axis, learned=to_float64_array(record.learned[r.axis]),
+        applied=to_float64_array(record.applied[r.axis]),
+        error=to_float64_array(record.error[r.axis]), feedback=by_axis[r.axis].feedback,
+        peak_error_history=to_float64_array(record.axis_history(r.axis)),
+        certificate=float(record.certificates.get(r.axis, float("nan")))) for r in refs]
     msg = ExpertRecordMsg(
-        dataset=str(manifest["set"]), mode=str(manifest["mode"]), reference=reference,
-        learned=to_float64_array(record.learned), applied=to_float64_array(record.applied),
-        error=to_float64_array(record.error), feedback=axis.feedback,
-        peak_error_history=to_float64_array(record.peak_history), trials=record.trials,
-        best_trial=record.best_trial, converged=bool(record.converged),
-        certificate=float(record.certificate),
+        dataset=str(manifest["set"]), mode=str(manifest["mode"]), id=record.id,
+        references=refs, axes=axes, peak_error_history=to_float64_array(record.peak_history),
+        trials=record.trials, best_trial=record.best_trial, converged=bool(record.converged),
         q_cutoff_hz=float(manifest["q_cutoff_hz"]), q_order=int(manifest["q_order"]),
         learning_gain=float(manifest["learning_gain"]), max_trials=int(manifest["max_trials"]),
         tolerance=float(manifest["tolerance"]), sim=sim)
@@ -60,12 +67,20 @@ def record_message(record: ExpertRecord, reference, best: TrialResult, manifest:
 
 
 def record_from_message(msg: ExpertRecordMsg) -> ExpertRecord:
-    return ExpertRecord.for_trajectory(
-        trajectory_from_msg(msg.reference), learned=from_float64_field(msg.learned),
-        applied=from_float64_field(msg.applied), error=from_float64_field(msg.error),
+    refs = {r.axis: trajectory_from_msg(r) for r in msg.references}
+    axes = {a.axis: a for a in msg.axes}
+    missing = sorted(set(refs) ^ set(axes))
+    if missing or len(refs) != len(msg.references) or len(axes) != len(msg.axes):
+        raise ValueError(f"{msg.id}: references and axes do not match ({missing or 'repeated'})")
+    return ExpertRecord(
+        id=msg.id, references=refs,
+        learned={a: from_float64_field(x.learned) for a, x in axes.items()},
+        applied={a: from_float64_field(x.applied) for a, x in axes.items()},
+        error={a: from_float64_field(x.error) for a, x in axes.items()},
         peak_history=from_float64_field(msg.peak_error_history), trials=int(msg.trials),
         best_trial=int(msg.best_trial), converged=bool(msg.converged),
-        certificate=float(msg.certificate))
+        certificates={a: float(x.certificate) for a, x in axes.items()},
+        axis_histories={a: from_float64_field(x.peak_error_history) for a, x in axes.items()})
 
 
 def is_topic(resolved: str, relative: str) -> bool:
@@ -82,7 +97,7 @@ def is_bag(path: str | Path) -> bool:
 
 def expert_dataset_from_bag(path: str | Path) -> ExpertDataset:
     """The expert dataset of an expert run's bag (directory or .mcap, also one whose
-    writer was killed: its complete chunks). A trajectory recorded twice keeps its last
+    writer was killed: its complete chunks). A task recorded twice keeps its last
     record; records of different sets, modes or ILC settings are refused."""
     from rclpy.serialization import deserialize_message
 
@@ -93,14 +108,14 @@ def expert_dataset_from_bag(path: str | Path) -> ExpertDataset:
     for m in read_messages(path, names):
         msg = deserialize_message(m.data, ExpertRecordMsg)
         this = {"format": FORMAT, "version": VERSION, "set": msg.dataset, "mode": msg.mode,
-                "sample_time": msg.reference.sample_time,
+                "sample_time": msg.references[0].sample_time if msg.references else None,
                 **{k: getattr(msg, k) for k in MANIFEST_FIELDS}}
         if manifest is None:
             manifest = this
         elif this != manifest:
             diff = {k: (manifest[k], this[k]) for k in this if this[k] != manifest[k]}
             raise ValueError(f"{path}: records of different datasets in one bag: {diff}")
-        records[msg.reference.id] = record_from_message(msg).check(str(path))
+        records[msg.id] = record_from_message(msg).check(str(path))
     if manifest is None:
         raise ValueError(f"{path}: no {DATASET_TOPIC} messages: not the bag of an expert run "
                          "(ros2 run ilc_expert build_dataset)")

@@ -6,20 +6,23 @@ import numpy as np
 
 from ilc_expert.learning import TrialFailed, TrialOutcome
 from mmpa_model.closed_loop import ClosedLoopSimulator
-from tail_ilc_common.trajectory import AXES, Trajectory
+from tail_ilc_common.trajectory import AXES, Trajectory, task_windows, windows_mask
 
 
-def core_trial_runner(sim: ClosedLoopSimulator, traj: Trajectory, seed_base: int = 0):
-    """A ``run_trial(applied, k)`` for ``Learner.learn`` on the trajectory's axis: trial
-    k of ``traj`` with the applied feedforward, sensor noise seeded with
-    ``seed_base + k``."""
-    window = traj.constant_velocity_mask()
-    dof = AXES.index(traj.axis)
+def core_trial_runner(sim: ClosedLoopSimulator, traj: Trajectory | list[Trajectory],
+                      seed_base: int = 0):
+    """A ``run_trial(applied, k)`` for ``Learner.learn`` on a task (a trajectory, or the
+    trajectories of its axes): trial k with the applied feedforward, sensor noise seeded
+    with ``seed_base + k``, the errors in the task's scanning windows."""
+    task = traj if isinstance(traj, list) else [traj]
+    window = windows_mask(task[0].n_samples, task[0].sample_time, task_windows(task))
+    positions = {AXES.index(t.axis): t.position for t in task}
 
     def run(applied: dict[int, np.ndarray], k: int) -> TrialOutcome:
-        s, m = sim.axis_trial(dof, traj.position, applied[dof], window, seed_base + k)
+        s, metrics = sim.task_trial(positions, applied, window, seed_base + k)
         if s.diverged_at is not None:
             raise TrialFailed(f"diverged at sample {s.diverged_at}")
-        return TrialOutcome({dof: s.error[dof]}, {dof: m.peak_error_constant_velocity})
+        return TrialOutcome({d: s.error[d] for d in positions},
+                            {d: m.peak_error_constant_velocity for d, m in metrics.items()})
 
     return run

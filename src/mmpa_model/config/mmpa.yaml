@@ -24,8 +24,28 @@
                  0.10, 0.25, 0.05, 0.05, 0.05, 0.50]
     mode_output: [-0.60, -0.40, -0.80, -0.80, -0.80, -0.10,
                   -0.30, -0.60, -0.10, -0.10, -0.10, -0.80]
-    commutation_eps: 0.005          # force gain 1 + eps cos(2 pi x / pitch) (x; y twin) [-]
+    # Position-dependent wrench error: w_true = (I + E(x, y)) w_cmd, w_cmd including the
+    # levitation force m g in z (mmpa_model/wrench_error.py). Each term of E, 6 numbers:
+    # out_dof, in_dof, n_x, n_y, amplitude, phase: amplitude cos(2 pi (n_x x + n_y y) / pitch
+    # + phase) in entry (out, in); DOF 0..5 = x y z rx ry rz; amplitude [-], [m] for a
+    # force-to-torque entry; phase [rad]. This set: a Halbach array rotated 45 degrees
+    # (fundamentals in x + y and x - y, a third harmonic), Fx -> Fy and Fx -> Tz coupling,
+    # and the levitation force leaking into x, y and z (a force at constant velocity).
     magnet_pitch: 0.025             # magnet pitch tau [m]
+    commutation_eps: 0.0            # shorthand: gains 1 + eps cos(2 pi x / pitch) on Fx, y twin on Fy [-]
+    wrench_error_terms: [
+      0.0, 0.0, 1.0,  1.0, 0.004, 0.0,    # Fx -> Fx, (x + y)
+      0.0, 0.0, 1.0, -1.0, 0.003, 0.9,    # Fx -> Fx, (x - y)
+      0.0, 0.0, 3.0,  3.0, 0.001, 0.4,    # Fx -> Fx, third harmonic of (x + y)
+      1.0, 1.0, 1.0,  1.0, 0.003, 1.7,    # Fy -> Fy, (x + y)
+      1.0, 1.0, 1.0, -1.0, 0.004, -0.6,   # Fy -> Fy, (x - y)
+      1.0, 1.0, 3.0, -3.0, 0.001, 2.2,    # Fy -> Fy, third harmonic of (x - y)
+      1.0, 0.0, 1.0, -1.0, 0.002, 1.2,    # Fx -> Fy
+      5.0, 0.0, 1.0,  1.0, 0.0005, 0.3,   # Fx -> Tz [m]
+      0.0, 2.0, 1.0,  1.0, 0.002, 0.7,    # Fz (levitation) -> Fx
+      1.0, 2.0, 1.0, -1.0, 0.002, 2.1,    # Fz (levitation) -> Fy
+      2.0, 2.0, 1.0,  1.0, 0.003, 0.0]    # Fz -> Fz (levitation ripple)
+    stroke: [-0.25, 0.25, -0.25, 0.25]    # [x_min, x_max, y_min, y_max] [m]; the trajectory server reads it too
     force_to_torque_lever: 0.0005   # Fx -> Ty and Fy -> -Tx lever arm [m]
     noise_rms: [3.0e-10, 3.0e-10, 3.0e-10, 2.0e-9, 2.0e-9, 2.0e-9]  # sensor noise [m | rad]
     seed: 1                         # noise seed: trial n of a node uses (seed, node name, n)

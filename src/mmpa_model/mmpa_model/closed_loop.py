@@ -1,18 +1,24 @@
 """The closed-loop trial simulator: true plant + decoupled PID controllers + delay,
-sample by sample, with the commutation error acting inside the loop.
+sample by sample, with the position-dependent wrench error acting inside the loop.
 
 At every sample k (Ts = 120 us by default):
 
     y_k  = C x_k + n_k                              measured position (sensor noise n)
     e_k  = r_k - y_k                                tracking error
     u_k  = K(e)_k + f_k                             feedback + feedforward command
-    w_k  = g(q_k) * u_{k-d}                         d samples of computation delay,
-           g_x = 1 + eps cos(2 pi q_x / pitch)      commutation gain at the *true*
-           g_y = 1 + eps cos(2 pi q_y / pitch)      position of the mover (y likewise)
+    w_k  = u_{k-d} + E(q_k) (u_{k-d} + w_lev)       d samples of computation delay; the
+                                                    wrench error at the *true* position
+                                                    q_k of the mover, on the commanded
+                                                    wrench with the levitation force
     x_{k+1} = A x_k + B w_k                         ZOH-exact true plant
 
-The loop runs in a numba kernel (one 6-DOF 2.5 s trial in milliseconds); batches run
-in parallel threads. A trial whose |e| exceeds the divergence limit stops there.
+(the levitation force w_lev = m g in z balances gravity, so only E's share of it acts;
+see wrench_error.py). A trial starts with the mover at rest at the references' first
+samples: plant and controller in the equilibrium of the loop that holds r_0 with no
+feedforward (the integrators carrying the static force that E(q_0) w_lev leaves), as
+after a long rest there. The loop runs in a numba kernel (one 6-DOF 2.5 s trial in
+milliseconds); batches run in parallel threads. A trial whose |e| exceeds the
+divergence limit stops there.
 """
 from __future__ import annotations
 
@@ -25,23 +31,31 @@ from mmpa_model.controller import DiscreteController, design_controller
 from mmpa_model.parameters import N_DOF, MMPAParameters
 from mmpa_model.plant import true_plant_discrete
 from mmpa_model.stability import check_closed_loop_stable
+from mmpa_model.wrench_error import KernelTerms, wrench_error_matrix
 from tail_ilc_common.metrics import ErrorMetrics, error_metrics
 
 
 @numba.njit(cache=True, fastmath=False)
-def _trial_kernel(A, B, C, cA, cB, cC, cD, delay, eps, pitch, limit, r, f, noise,
-                  e_out, y_out, fb_out, u_out):
-    """One trial; returns the sample at which |e| > limit, or -1. Outputs are written."""
+def _trial_kernel(A, B, C, cA, cB, cC, cD, delay, kx, ky, wave, out_dof, in_dof, a_cos,
+                  a_sin, w_lev, limit, x0, xc0, u0, r, f, noise, e_out, y_out, fb_out, u_out):
+    """One trial from the rest state (x0, xc0, u0); returns the sample at which
+    |e| > limit, or -1. Outputs are written."""
     n_x, n_dof = B.shape
     n_c = cA.shape[1]
     n = r.shape[1]
-    x = np.zeros(n_x)
+    x = x0.copy()
     xn = np.zeros(n_x)
-    xc = np.zeros((n_dof, n_c))
+    xc = xc0.copy()
     xcn = np.zeros(n_c)
     pending = np.zeros((delay + 1, n_dof))   # ring buffer of commands u_{k-d}..u_k
+    for slot in range(delay + 1):
+        for i in range(n_dof):
+            pending[slot, i] = u0[i]
     w = np.zeros(n_dof)
-    two_pi_over_pitch = 2.0 * np.pi / pitch
+    w_cmd = np.zeros(n_dof)
+    n_w = kx.shape[0]
+    cos_w = np.zeros(n_w)
+    sin_w = np.zeros(n_w)
     for k in range(n):
         slot = k % (delay + 1)
         for i in range(n_dof):
@@ -69,8 +83,14 @@ def _trial_kernel(A, B, C, cA, cB, cC, cD, delay, eps, pitch, limit, r, f, noise
         applied = pending[(k + 1) % (delay + 1)]   # u_{k-d}
         for i in range(n_dof):
             w[i] = applied[i]
-        w[0] *= 1.0 + eps * np.cos(two_pi_over_pitch * x[0])
-        w[1] *= 1.0 + eps * np.cos(two_pi_over_pitch * x[1])
+            w_cmd[i] = applied[i] + w_lev[i]
+        for v in range(n_w):
+            phase = kx[v] * x[0] + ky[v] * x[1]
+            cos_w[v] = np.cos(phase)
+            sin_w[v] = np.sin(phase)
+        for t in range(out_dof.shape[0]):
+            v = wave[t]
+            w[out_dof[t]] += (a_cos[t] * cos_w[v] - a_sin[t] * sin_w[v]) * w_cmd[in_dof[t]]
         for s in range(n_x):
             acc = 0.0
             for t in range(n_x):
@@ -84,10 +104,12 @@ def _trial_kernel(A, B, C, cA, cB, cC, cD, delay, eps, pitch, limit, r, f, noise
 
 
 @numba.njit(cache=True, parallel=True)
-def _batch_kernel(A, B, C, cA, cB, cC, cD, delay, eps, pitch, limit, r, f, noise,
-                  e_out, y_out, fb_out, u_out, diverged):
+def _batch_kernel(A, B, C, cA, cB, cC, cD, delay, kx, ky, wave, out_dof, in_dof, a_cos,
+                  a_sin, w_lev, limit, x0, xc0, u0, r, f, noise, e_out, y_out, fb_out, u_out,
+                  diverged):
     for b in numba.prange(r.shape[0]):
-        diverged[b] = _trial_kernel(A, B, C, cA, cB, cC, cD, delay, eps, pitch, limit,
+        diverged[b] = _trial_kernel(A, B, C, cA, cB, cC, cD, delay, kx, ky, wave, out_dof,
+                                    in_dof, a_cos, a_sin, w_lev, limit, x0[b], xc0[b], u0[b],
                                     r[b], f[b], noise[b], e_out[b], y_out[b], fb_out[b],
                                     u_out[b])
 
@@ -102,6 +124,8 @@ class TrialSignals:
     total: np.ndarray         # feedback + feedforward command [N | N m]
     feedforward: np.ndarray   # [N | N m]
     diverged_at: int | None   # first sample with |e| > divergence_limit, or None
+    true_error: np.ndarray | None = None  # r - C x: the error of the mover itself, no
+                                          # sensor noise [m | rad]
 
 
 class ClosedLoopSimulator:
@@ -113,31 +137,67 @@ class ClosedLoopSimulator:
         self.plant = true_plant_discrete(params)   # python-control StateSpace, dt = Ts
         check_closed_loop_stable(self.plant, self.controller, params.delay_samples)
         self._noise_rms = np.array(params.noise_rms)
+        self.terms = params.wrench_errors()
+        self._kernel_terms = KernelTerms.of(self.terms, params.magnet_pitch)
+        self._w_lev = params.levitation_wrench()
+        A, B, C = (np.asarray(m) for m in (self.plant.A, self.plant.B, self.plant.C))
+        n_x = A.shape[0]
+        self._rest_system = np.block([[np.eye(n_x) - A, -B], [C, np.zeros((N_DOF, N_DOF))]])
+        # The controllers' integrator directions: cA v = v (Tustin maps s = 0 to z = 1).
+        c = self.controller
+        self._integrator = []
+        for i in range(N_DOF):
+            v = np.linalg.svd(c.A[i] - np.eye(c.A.shape[1]))[2][-1]
+            gain = float(c.C[i] @ v)
+            self._integrator.append(v / gain if abs(gain) > 1e-12 else np.zeros_like(v))
 
     def noise(self, n_samples: int, seed) -> np.ndarray:
         """Seeded white sensor noise, (6, n) [m | rad]."""
         rng = np.random.default_rng(seed)
         return rng.standard_normal((N_DOF, n_samples)) * self._noise_rms[:, None]
 
+    def rest_state(self, r0: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(plant state, controller states, command) of the loop at rest at r0 (6,):
+        x = A x + B w and C x = r0 give the generalized force w that holds the mover
+        (against the levitation stiffness, through the modes); the command u with
+        u + E(r0) (u + w_lev) = w is carried by the controllers' integrators (e = 0)."""
+        n_x = self.plant.A.shape[0]
+        sol = np.linalg.solve(self._rest_system, np.concatenate([np.zeros(n_x), r0]))
+        x, w = sol[:n_x], sol[n_x:]
+        E0 = wrench_error_matrix(self.terms, self.params.magnet_pitch, r0[0], r0[1])
+        u = np.linalg.solve(np.eye(N_DOF) + E0, w - E0 @ self._w_lev)
+        xc = np.stack([self._integrator[i] * u[i] for i in range(N_DOF)])
+        return x, xc, u
+
     def _args(self):
         p, c = self.plant, self.controller
         return (np.ascontiguousarray(p.A), np.ascontiguousarray(p.B),
                 np.ascontiguousarray(p.C), c.A, c.B, c.C, c.D, int(self.params.delay_samples),
-                float(self.params.commutation_eps), float(self.params.magnet_pitch),
-                float(self.params.divergence_limit))
+                *self._kernel_terms.arrays(), self._w_lev, float(self.params.divergence_limit))
 
     def axis_trial(self, dof: int, position: np.ndarray, feedforward: np.ndarray | None,
                    window: np.ndarray, seed=0) -> tuple[TrialSignals, ErrorMetrics]:
         """One trial moving DOF ``dof`` alone (the others held at 0): its reference
         ``position`` and ``feedforward`` (n,) [m | rad], [N | N m], and the error
         metrics of that DOF in the scanning ``window`` (a boolean mask)."""
-        r = np.zeros((N_DOF, len(position)))
-        r[dof] = position
+        signals, metrics = self.task_trial({dof: position}, {dof: feedforward}, window, seed)
+        return signals, metrics[dof]
+
+    def task_trial(self, positions: dict[int, np.ndarray],
+                   feedforwards: dict[int, np.ndarray | None], window: np.ndarray, seed=0
+                   ) -> tuple[TrialSignals, dict[int, ErrorMetrics]]:
+        """One trial of a task: the reference position (n,) of each DOF it names (the
+        others held at 0) and their feedforward (None: none), and the error metrics of
+        each of those DOFs in the scanning ``window`` (a boolean mask)."""
+        n = len(next(iter(positions.values())))
+        r = np.zeros((N_DOF, n))
         f = np.zeros_like(r)
-        if feedforward is not None:
-            f[dof] = feedforward
+        for dof, position in positions.items():
+            r[dof] = position
+            if feedforwards.get(dof) is not None:
+                f[dof] = feedforwards[dof]
         signals = self.run(r, f, seed)
-        return signals, error_metrics(signals.error[dof], window)
+        return signals, {d: error_metrics(signals.error[d], window) for d in positions}
 
     def run(self, reference: np.ndarray, feedforward: np.ndarray | None = None,
             seed=0) -> TrialSignals:
@@ -160,12 +220,17 @@ class ClosedLoopSimulator:
         if len(seeds) != batch:
             raise ValueError(f"{len(seeds)} seeds for {batch} trials")
         noise = np.stack([self.noise(n, s) for s in seeds])
+        rest = [self.rest_state(references[b, :, 0]) for b in range(batch)]
+        x0, xc0, u0 = (np.stack([r[i] for r in rest]) for i in range(3))
         out = [np.empty_like(references) for _ in range(4)]
         diverged = np.full(batch, -1, dtype=np.int64)
-        _batch_kernel(*self._args(), references, ff, noise, *out, diverged)
+        _batch_kernel(*self._args(), x0, xc0, u0, references, ff, noise, *out, diverged)
         for b in np.nonzero(diverged >= 0)[0]:  # a stopped trial: nothing after the stop
             for signals in out:
                 signals[b, :, diverged[b] + 1:] = 0.0
+        true_error = out[0] + noise
+        for b in np.nonzero(diverged >= 0)[0]:
+            true_error[b, :, diverged[b] + 1:] = 0.0
         return [TrialSignals(out[0][b], out[1][b], out[2][b], out[3][b], ff[b],
-                             None if diverged[b] < 0 else int(diverged[b]))
+                             None if diverged[b] < 0 else int(diverged[b]), true_error[b])
                 for b in range(batch)]

@@ -11,11 +11,18 @@ from pathlib import Path
 
 import numpy as np
 
+from mmpa_model.wrench_error import (
+    STANDARD_GRAVITY,
+    WrenchErrorTerm,
+    check_total_amplitude,
+    commutation_terms,
+    parse_terms,
+)
 from tail_ilc_common.config import config_file, load_defaults
 from tail_ilc_common.trajectory import AXES
 
 N_DOF = len(AXES)
-SIM_NODE_PARAMETERS = ("publish_pose_wrench", "pose_wrench_rate")
+SIM_NODE_PARAMETERS = ("publish_pose_wrench", "pose_wrench_rate", "exposure_time")
 """The sim node's own parameters (mmpa_sim's config/sim.yaml): a sim's params file may
 carry them beside the plant's; ``load_parameters`` skips them (tests check the list)."""
 
@@ -36,6 +43,8 @@ class MMPAParameters:
     mode_output: tuple[float, ...]
     commutation_eps: float
     magnet_pitch: float
+    wrench_error_terms: tuple[float, ...]
+    stroke: tuple[float, ...]
     force_to_torque_lever: float
     noise_rms: tuple[float, ...]
     seed: int
@@ -81,6 +90,27 @@ class MMPAParameters:
         return np.array([m, m, m, m * (b**2 + h**2) / 12, m * (a**2 + h**2) / 12,
                          m * (a**2 + b**2) / 12])
 
+    def wrench_errors(self) -> tuple[WrenchErrorTerm, ...]:
+        """Every term of E(x, y): ``commutation_eps``' two, then ``wrench_error_terms``."""
+        return commutation_terms(self.commutation_eps) + parse_terms(self.wrench_error_terms)
+
+    def levitation_wrench(self) -> np.ndarray:
+        """The static part of the commanded wrench: the true weight m g in z [N]."""
+        w = np.zeros(N_DOF)
+        w[2] = self.true_inertia()[2] * STANDARD_GRAVITY
+        return w
+
+    def outside_stroke(self, x: np.ndarray, y: np.ndarray) -> str | None:
+        """None, or what leaves the stroke: the first sample of x or y outside it."""
+        for name, values, lo, hi in (("x", x, *self.stroke[:2]), ("y", y, *self.stroke[2:])):
+            values = np.asarray(values, dtype=float)
+            bad = (values < lo) | (values > hi)
+            if bad.any():
+                k = int(np.argmax(bad))
+                return (f"{name} = {values[k]:.6g} m at sample {k} is outside the stroke "
+                        f"[{lo:g}, {hi:g}] m")
+        return None
+
     def true_inertia(self) -> np.ndarray:
         scale = np.array([1 + self.mass_error] * 3 + [1 + self.inertia_error] * 3)
         return self.nominal_inertia() * scale
@@ -121,6 +151,11 @@ class MMPAParameters:
         check("commutation_eps", finite([self.commutation_eps])
               and 0 <= self.commutation_eps < 0.2, "in [0, 0.2)")
         check("magnet_pitch", finite([self.magnet_pitch]) and self.magnet_pitch > 0, "> 0 m")
+        check_total_amplitude(self.wrench_errors())  # parse_terms names a bad term
+        x0, x1, y0, y1 = (self.stroke + (0.0,) * 4)[:4]
+        check("stroke", len(self.stroke) == 4 and finite(self.stroke) and x0 < x1 and y0 < y1
+              and max(map(abs, self.stroke)) <= 10.0,
+              "[x_min, x_max, y_min, y_max] with min < max, within +-10 m")
         check("force_to_torque_lever", finite([self.force_to_torque_lever])
               and abs(self.force_to_torque_lever) < 0.1, "|.| < 0.1 m")
         for name in ("integrator_ratio", "derivative_ratio", "lowpass_ratio"):

@@ -25,12 +25,12 @@ from mmpa_sim.trial_request import TrialInputError, TrialInputs, parse_trial_req
 from tail_ilc_common.conversions import to_float64_array
 from tail_ilc_common.diagnostics import OK, Health, NodeDiagnostics
 from tail_ilc_common.guards import guarded_service
-from tail_ilc_common.metrics import error_metrics
+from tail_ilc_common.metrics import error_metrics, exposure_metrics
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import ParamSpec, declare_parameters
 from tail_ilc_common.seeds import derived_seed
 from tail_ilc_common.threads import limit_compute_threads
-from tail_ilc_common.trajectory import AXES, constant_velocity_mask
+from tail_ilc_common.trajectory import AXES, windows_mask
 from tail_ilc_msgs.msg import AxisResult, TrialResult
 from tail_ilc_msgs.srv import RunTrial
 
@@ -49,8 +49,13 @@ PLANT_PARAMS = {  # mmpa_model's config/mmpa.yaml
     "mode_damping": ParamSpec("flexible-mode relative damping", **RO),
     "mode_input": ParamSpec("modal participation of the actuation, 6 per mode", **RO),
     "mode_output": ParamSpec("modal participation in the sensors, 6 per mode", **RO),
-    "commutation_eps": ParamSpec("commutation force-gain error amplitude", **RO),
-    "magnet_pitch": ParamSpec("magnet pitch of the commutation error [m]", **RO),
+    "commutation_eps": ParamSpec("shorthand for two wrench-error terms: force gains 1 + eps "
+                                 "cos(2 pi x / pitch) on Fx, its y twin on Fy", **RO),
+    "magnet_pitch": ParamSpec("magnet pitch of the wrench error [m]", **RO),
+    "wrench_error_terms": ParamSpec("position-dependent wrench error E(x, y), 6 numbers per "
+                                    "term: out_dof, in_dof, n_x, n_y, amplitude, phase", **RO),
+    "stroke": ParamSpec("x_min, x_max, y_min, y_max [m]: references outside are refused",
+                        **RO),
     "force_to_torque_lever": ParamSpec("Fx->Ty, Fy->-Tx lever arm [m]", **RO),
     "noise_rms": ParamSpec("sensor noise rms per DOF [m | rad]", **RO),
     "seed": ParamSpec("noise seed; trial n of this node uses (seed, node name, n)", **RO),
@@ -73,11 +78,15 @@ NODE_PARAMS = {  # mmpa_sim's config/sim.yaml
                                      "~/wrench (standard geometry_msgs)"),
     "pose_wrench_rate": ParamSpec("rate of ~/pose and ~/wrench within a trial [Hz]", 1.0,
                                   1e5),
+    "exposure_time": ParamSpec("window of the moving average and moving standard deviation "
+                               "of the true error [s]", 1e-6, 10.0),
 }
 
 
-def axis_result(dof: int, signals: TrialSignals, window: np.ndarray) -> AxisResult:
+def axis_result(dof: int, signals: TrialSignals, window: np.ndarray,
+                exposure_samples: int) -> AxisResult:
     m = error_metrics(signals.error[dof], window)
+    x = exposure_metrics(signals.true_error[dof], window, exposure_samples)
     return AxisResult(
         axis=AXES[dof], error=to_float64_array(signals.error[dof]),
         feedforward=to_float64_array(signals.feedforward[dof]),
@@ -85,7 +94,9 @@ def axis_result(dof: int, signals: TrialSignals, window: np.ndarray) -> AxisResu
         peak_error_constant_velocity=m.peak_error_constant_velocity,
         rms_error_constant_velocity=m.rms_error_constant_velocity, peak_error=m.peak_error,
         measured_position=to_float64_array(signals.measured[dof]),
-        total_force=to_float64_array(signals.total[dof]))
+        total_force=to_float64_array(signals.total[dof]),
+        peak_true_error_constant_velocity=x.peak_true_error,
+        moving_average_peak=x.moving_average_peak, moving_std_peak=x.moving_std_peak)
 
 
 class SimNode(Node):
@@ -120,7 +131,8 @@ class SimNode(Node):
     def on_run_trial(self, request, response):
         try:
             inputs: TrialInputs = parse_trial_request(
-                request, self.params.sample_time, self.get_parameter("max_samples").value)
+                request, self.params.sample_time, self.get_parameter("max_samples").value,
+                self.params.outside_stroke)
         except TrialInputError as exc:
             response.success, response.message = False, str(exc)
             self.get_logger().warning(f"trial refused: {exc}")
@@ -144,13 +156,20 @@ class SimNode(Node):
             self.get_logger().warning(response.message)
             return response
         n = inputs.reference.shape[1]
-        window = constant_velocity_mask(n, self.params.sample_time, *inputs.window)
+        window = windows_mask(n, self.params.sample_time, inputs.windows)
+        if not window.any():
+            window[:] = True  # windows of no whole sample: the whole trial
+        exposure = self.get_parameter("exposure_time").value
+        samples = max(1, int(round(exposure / self.params.sample_time)))
         dofs = range(6) if request.all_axes else inputs.moving
         result = TrialResult(
             trajectory_id=inputs.trajectory_id, trial=request.trial, policy=request.policy,
-            axes=[axis_result(d, signals, window) for d in dofs],
-            sample_time=self.params.sample_time, constant_velocity_start=inputs.window[0],
-            constant_velocity_end=inputs.window[1], noise_seed=seed, compute_time=elapsed)
+            axes=[axis_result(d, signals, window, samples) for d in dofs],
+            sample_time=self.params.sample_time,
+            constant_velocity_start=float(inputs.windows[0, 0]),
+            constant_velocity_end=float(inputs.windows[0, 1]), noise_seed=seed,
+            compute_time=elapsed, constant_velocity_windows=to_float64_array(
+                inputs.windows.ravel()), exposure_time=float(exposure))
         result.header.stamp = self.get_clock().now().to_msg()
         response.result = result
         response.success, response.message = True, "ok"

@@ -21,7 +21,7 @@ class TrialInputs:
     feedforward: np.ndarray      # (6, n) [N | N m]
     moving: list[int]            # DOF indices of the references, in request order
     trajectory_id: str
-    window: tuple[float, float]  # constant-velocity window of the first reference [s]
+    windows: np.ndarray          # (k, 2) the scanning windows of every reference [s]
 
 
 def _finite(name: str, values: np.ndarray) -> None:
@@ -78,14 +78,36 @@ def _references(refs: list, sample_time: float, max_samples: int
     return reference, moving
 
 
-def _window(first, duration: float) -> tuple[float, float]:
-    """The constant-velocity window [s] of the first reference, inside the trial."""
-    window = (float(first.constant_velocity_start), float(first.constant_velocity_end))
-    if not (np.isfinite(window).all() and 0 <= window[0] < window[1] <= duration):
-        raise TrialInputError(
-            f"references[0].constant_velocity_start/end: window {window} s must satisfy "
-            f"0 <= start < end <= {duration:.6g} s")
-    return window
+def _windows(refs: list, duration: float) -> np.ndarray:
+    """The task's scanning windows [s]: every window of every reference (its
+    constant_velocity_windows, or its first window alone when that list is empty), each
+    inside the trial; none at all: the whole trial."""
+    rows = []
+    for i, ref in enumerate(refs):
+        flat = from_float64_field(ref.constant_velocity_windows)
+        if len(flat) % 2:
+            raise TrialInputError(f"references[{i}].constant_velocity_windows: {len(flat)} "
+                                  "values, must be start/end pairs")
+        pairs = flat.reshape(-1, 2) if len(flat) else np.array(
+            [[ref.constant_velocity_start, ref.constant_velocity_end]], dtype=float)
+        for start, end in pairs:
+            if not (np.isfinite([start, end]).all() and 0 <= start <= duration
+                    and end <= duration):
+                raise TrialInputError(
+                    f"references[{i}].constant_velocity_windows: window ({start}, {end}) s "
+                    f"must satisfy 0 <= start and end <= {duration:.6g} s")
+            if end > start:
+                rows.append((float(start), float(end)))
+    return np.array(rows) if rows else np.array([[0.0, duration]])
+
+
+def _stroke(reference: np.ndarray, moving: list[int], outside) -> None:
+    """x and y of the references inside the plant's stroke (``outside`` names a breach)."""
+    breach = outside(reference[0], reference[1])
+    if breach:
+        axis = breach.split(" ", 1)[0]
+        index = moving.index(AXES.index(axis)) if AXES.index(axis) in moving else 0
+        raise TrialInputError(f"references[{index}].position: {breach}")
 
 
 def _feedforward(signals: list, moving: list[int], n: int, sample_time: float) -> np.ndarray:
@@ -106,13 +128,17 @@ def _feedforward(signals: list, moving: list[int], n: int, sample_time: float) -
     return feedforward
 
 
-def parse_trial_request(request, sample_time: float, max_samples: int) -> TrialInputs:
-    """Validate references and feedforward of a RunTrial request; build (6, n) arrays."""
+def parse_trial_request(request, sample_time: float, max_samples: int,
+                        outside_stroke=None) -> TrialInputs:
+    """Validate references and feedforward of a RunTrial request; build (6, n) arrays.
+    ``outside_stroke(x, y)``: what leaves the plant's stroke, or None."""
     refs = list(request.references)
     if not refs:
         raise TrialInputError("references: at least one Trajectory is needed")
     reference, moving = _references(refs, sample_time, max_samples)
+    if outside_stroke is not None:
+        _stroke(reference, moving, outside_stroke)
     n = reference.shape[1]
-    window = _window(refs[0], n * sample_time)
+    windows = _windows(refs, n * sample_time)
     feedforward = _feedforward(list(request.feedforward), moving, n, sample_time)
-    return TrialInputs(reference, feedforward, moving, refs[0].id, window)
+    return TrialInputs(reference, feedforward, moving, refs[0].id, windows)

@@ -9,7 +9,7 @@ import array
 
 import numpy as np
 
-from tail_ilc_common.trajectory import MotionProfile, Trajectory
+from tail_ilc_common.trajectory import DERIVATIVES, MotionProfile, Trajectory
 from tail_ilc_msgs.msg import MotionProfile as MotionProfileMsg
 from tail_ilc_msgs.msg import Trajectory as TrajectoryMsg
 
@@ -40,9 +40,6 @@ def profile_from_msg(msg: MotionProfileMsg) -> MotionProfile:
                          msg.max_jerk, msg.max_snap)
 
 
-SIGNAL_FIELDS = ("position", "velocity", "acceleration", "jerk", "snap")
-
-
 def trajectory_to_msg(traj: Trajectory, stamp=None) -> TrajectoryMsg:
     """A Trajectory message of ``traj``; ``stamp`` (builtin_interfaces/Time) is optional."""
     msg = TrajectoryMsg()
@@ -53,13 +50,14 @@ def trajectory_to_msg(traj: Trajectory, stamp=None) -> TrajectoryMsg:
     msg.profile = profile_to_msg(traj.profile)
     msg.sample_time = float(traj.sample_time)
     msg.start_time = float(traj.start_time)
-    for name in SIGNAL_FIELDS:
+    for name in DERIVATIVES:
         setattr(msg, name, to_float64_array(getattr(traj, name)))
     msg.constant_velocity_start = float(traj.constant_velocity_start)
     msg.constant_velocity_end = float(traj.constant_velocity_end)
     msg.phase_durations = np.asarray(traj.phase_durations, dtype=np.float64)
     msg.snap_used = float(traj.snap_used)
     msg.move_time = float(traj.move_time)
+    msg.constant_velocity_windows = to_float64_array(traj.windows().ravel())
     return msg
 
 
@@ -68,8 +66,18 @@ def trajectory_from_msg(msg: TrajectoryMsg) -> Trajectory:
     return Trajectory(
         id=msg.id, axis=msg.axis, profile=profile_from_msg(msg.profile),
         sample_time=msg.sample_time, start_time=msg.start_time,
-        **{name: from_float64_field(getattr(msg, name)) for name in SIGNAL_FIELDS},
+        **{name: from_float64_field(getattr(msg, name)) for name in DERIVATIVES},
         constant_velocity_start=msg.constant_velocity_start,
         constant_velocity_end=msg.constant_velocity_end,
         phase_durations=np.asarray(msg.phase_durations, dtype=np.float64).copy(),
-        snap_used=msg.snap_used, move_time=msg.move_time)
+        snap_used=msg.snap_used, move_time=msg.move_time,
+        constant_velocity_windows=windows_from_field(msg.constant_velocity_windows))
+
+
+def windows_from_field(field) -> np.ndarray | None:
+    """(k, 2) windows of a flat start, end, ... field; None for an empty (or odd) one,
+    i.e. the message's first window alone."""
+    flat = from_float64_field(field)
+    if len(flat) == 0 or len(flat) % 2:
+        return None
+    return flat.reshape(-1, 2)

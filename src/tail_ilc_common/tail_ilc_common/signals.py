@@ -19,7 +19,8 @@ from math import factorial
 import numpy as np
 from scipy.fft import irfft, next_fast_len, rfft
 
-DERIVATIVES = ("position", "velocity", "acceleration", "jerk", "snap")
+from tail_ilc_common.trajectory import DERIVATIVES
+
 
 
 def shift_ahead(x: np.ndarray, samples: int) -> np.ndarray:

@@ -7,6 +7,10 @@ import numpy as np
 
 AXES: tuple[str, ...] = ("x", "y", "z", "rx", "ry", "rz")
 """The six degrees of freedom of the mover, REP-103 order: translations [m], rotations [rad]."""
+PLANAR_AXES: tuple[str, ...] = ("x", "y")
+"""The axes a planar task moves (and holds); the others rest at 0."""
+DERIVATIVES: tuple[str, ...] = ("position", "velocity", "acceleration", "jerk", "snap")
+"""The signals of a setpoint trajectory, position to snap (the one definition)."""
 
 
 @dataclass(frozen=True)
@@ -38,11 +42,14 @@ class Trajectory:
     acceleration: np.ndarray           # [m/s^2 | rad/s^2]
     jerk: np.ndarray                   # [m/s^3 | rad/s^3]
     snap: np.ndarray                   # [m/s^4 | rad/s^4]
-    constant_velocity_start: float     # [s]
+    constant_velocity_start: float     # [s] the first scanning window
     constant_velocity_end: float       # [s]
     phase_durations: np.ndarray = field(default_factory=lambda: np.zeros(4))  # t1..t4 [s]
     snap_used: float = 0.0             # snap amplitude actually used [m/s^4 | rad/s^4]
     move_time: float = 0.0             # [s]
+    constant_velocity_windows: np.ndarray | None = None  # (k, 2) every scanning window [s];
+                                       # None: the first alone; rows with end <= start: none
+    notes: tuple[str, ...] = ()        # what generation noted (a scan too short to count)
 
     @property
     def n_samples(self) -> int:
@@ -53,10 +60,38 @@ class Trajectory:
         """Sample times [s]."""
         return np.arange(self.n_samples) * self.sample_time
 
+    def windows(self) -> np.ndarray:
+        """(k, 2) every scanning window [s], empty ones included."""
+        if self.constant_velocity_windows is None or len(self.constant_velocity_windows) == 0:
+            return np.array([[self.constant_velocity_start, self.constant_velocity_end]])
+        return np.asarray(self.constant_velocity_windows, dtype=float).reshape(-1, 2)
+
     def constant_velocity_mask(self) -> np.ndarray:
-        """Boolean mask of the samples inside the constant-velocity (scanning) window."""
-        return constant_velocity_mask(self.n_samples, self.sample_time,
-                                      self.constant_velocity_start, self.constant_velocity_end)
+        """Boolean mask of the samples inside any of its scanning windows."""
+        return windows_mask(self.n_samples, self.sample_time, self.windows())
+
+    def signals(self) -> dict[str, np.ndarray]:
+        """position..snap by name."""
+        return {name: getattr(self, name) for name in DERIVATIVES}
+
+
+def windows_mask(n_samples: int, sample_time: float, windows) -> np.ndarray:
+    """Samples inside any window (rows start, end [s]; empty rows add nothing)."""
+    mask = np.zeros(n_samples, dtype=bool)
+    for start, end in np.asarray(windows, dtype=float).reshape(-1, 2):
+        if end > start:
+            mask |= constant_velocity_mask(n_samples, sample_time, start, end)
+    return mask
+
+
+def task_windows(trajectories) -> np.ndarray:
+    """(k, 2) the scanning windows of a task: every window of every axis (a held axis
+    has none); a task whose axes have none is measured over the whole trial."""
+    rows = [w for t in trajectories for w in t.windows() if w[1] > w[0]]
+    if not rows:
+        t = trajectories[0]
+        return np.array([[0.0, t.n_samples * t.sample_time]])
+    return np.array(rows)
 
 
 def constant_velocity_mask(n_samples: int, sample_time: float, start: float,

@@ -8,7 +8,9 @@ AxisResult[] axes        # one entry per simulated axis
 
 # Added fields (not in the first interface contract):
 float64 sample_time      # sampling period [s]
-float64 constant_velocity_start  # scanning window used for the metrics [s]
+float64 constant_velocity_start  # first scanning window used for the metrics [s]
 float64 constant_velocity_end    # [s]
 int64 noise_seed         # the sensor-noise seed the trial used
 float64 compute_time     # wall time of the simulation [s]
+float64[] constant_velocity_windows  # every scanning window the metrics used: start0, end0, ... [s] (the union of the references')
+float64 exposure_time            # window of the moving average / moving standard deviation [s]

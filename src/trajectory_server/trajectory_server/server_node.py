@@ -1,8 +1,11 @@
 """``ros2 run trajectory_server server``: setpoint trajectories over ROS 2.
 
-Services ``~/generate`` (GenerateTrajectory) and ``~/get_set`` (GetTrajectorySet); every
-trajectory handed out is also published on ``~/setpoints`` (Trajectory). The node only
-turns requests into calls of ``generate_trajectory`` and ``TrajectoryClass``.
+Services ``~/generate`` (GenerateTrajectory: one move from a start position),
+``~/generate_sequence`` (GenerateSequence: moves with dwells) and ``~/get_set``
+(GetTrajectorySet: the tasks of the class); every trajectory handed out is also
+published on ``~/setpoints`` (Trajectory). x and y stay inside the plant's stroke (the
+``stroke`` of the plant file ``mmpa_config``, the file the sims read). The node only
+turns requests into calls of ``generate_sequence`` and the class.
 """
 from __future__ import annotations
 
@@ -14,12 +17,13 @@ from tail_ilc_common.diagnostics import OK, Health, NodeDiagnostics
 from tail_ilc_common.guards import guarded_service
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import ParamSpec, declare_parameters
+from mmpa_model.parameters import load_parameters
 from tail_ilc_common.trajectory import AXES
 from tail_ilc_msgs.msg import Trajectory as TrajectoryMsg
-from tail_ilc_msgs.srv import GenerateTrajectory, GetTrajectorySet
+from tail_ilc_msgs.srv import GenerateSequence, GenerateTrajectory, GetTrajectorySet
 from trajectory_server.fourth_order import ProfileError
-from trajectory_server.generate import generate_trajectory
-from trajectory_server.trajectory_class import TrajectoryClass
+from trajectory_server.generate import generate_sequence
+from trajectory_server.trajectory_class import class_file, load_class
 
 PARAMS = {
     "settling_time": ParamSpec("rest after the move [s] when a request's duration is 0 (the "
@@ -27,8 +31,12 @@ PARAMS = {
     "default_sample_time": ParamSpec("sampling period [s] when a request says 0", 1e-7, 1.0),
     "max_samples": ParamSpec("cap on the samples of one trajectory", 2, 10**9, read_only=True),
     "max_signals_per_request": ParamSpec("cap on count for get_set with_signals", 1, 10000),
+    "min_scan_window": ParamSpec("a constant-velocity phase shorter than this is no scanning "
+                                 "window [s]", 0.0, 3600.0),
     "class_config": ParamSpec("trajectory class YAML; '' = the package's "
-                              "config/trajectory_class.yaml", read_only=True),
+                              "config/planar_class.yaml", read_only=True),
+    "mmpa_config": ParamSpec("plant params file whose stroke bounds x and y; '' = "
+                             "mmpa_model's config/mmpa.yaml", read_only=True),
     "publish_setpoints": ParamSpec("publish every handed-out trajectory on ~/setpoints"),
     "setpoints_depth": ParamSpec("QoS depth of ~/setpoints (reliable, volatile)", 1, 1000,
                                  read_only=True),
@@ -39,14 +47,17 @@ class TrajectoryServer(Node):
     def __init__(self) -> None:
         super().__init__("trajectory_server")
         params = declare_parameters(self, "trajectory_server", "server.yaml", PARAMS)
-        self.trajectory_class = (TrajectoryClass.from_yaml(params["class_config"])
-                                 if params["class_config"] else TrajectoryClass.installed())
+        stroke = load_parameters(params["mmpa_config"] or None).stroke
+        self.stroke = {"x": stroke[:2], "y": stroke[2:]}
+        self.trajectory_class = load_class(params["class_config"]
+                                           or class_file("planar_class.yaml"), stroke)
         self.trajectory_class.validate()
         qos = QoSProfile(depth=params["setpoints_depth"],
                          reliability=QoSReliabilityPolicy.RELIABLE,
                          durability=QoSDurabilityPolicy.VOLATILE)
         self.setpoints = self.create_publisher(TrajectoryMsg, "~/setpoints", qos)
         self.create_service(GenerateTrajectory, "~/generate", self.on_generate)
+        self.create_service(GenerateSequence, "~/generate_sequence", self.on_generate_sequence)
         self.create_service(GetTrajectorySet, "~/get_set", self.on_get_set)
         self.answered = {"ok": 0, "refused": 0}
         NodeDiagnostics(self, lambda: Health(OK, f"{self.answered['ok']} answered, "
@@ -66,14 +77,26 @@ class TrajectoryServer(Node):
 
     @guarded_service
     def on_generate(self, request, response):
-        sample_time = request.sample_time or self.param("default_sample_time")
+        return self.generated(response, [request.profile], [], request, "profile")
+
+    @guarded_service
+    def on_generate_sequence(self, request, response):
+        return self.generated(response, list(request.moves), list(request.dwell_times),
+                              request, None)
+
+    def generated(self, response, moves, dwell_times, request, name):
+        """Answer a generate request: the trajectory, or success=false and why."""
+        axis = request.axis or "x"
         try:
-            traj = generate_trajectory(
-                profile_from_msg(request.profile), axis=request.axis or "x",
-                duration=request.duration, sample_time=sample_time,
-                start_time=request.start_time, settling_time=self.param("settling_time"),
-                max_samples=self.param("max_samples"),
-                trajectory_id=f"gen-{self.get_clock().now().nanoseconds:x}")
+            traj = generate_sequence(
+                [profile_from_msg(m) for m in moves], dwell_times, axis=axis,
+                duration=request.duration,
+                sample_time=request.sample_time or self.param("default_sample_time"),
+                start_time=request.start_time, start_position=request.start_position,
+                settling_time=self.param("settling_time"), max_samples=self.param("max_samples"),
+                min_scan_window=self.param("min_scan_window"), stroke=self.stroke.get(axis),
+                trajectory_id=f"gen-{self.get_clock().now().nanoseconds:x}",
+                names=(name,) if name else None)
         except ProfileError as exc:
             response.success, response.message = False, str(exc)
             self.answered["refused"] += 1
@@ -81,7 +104,8 @@ class TrajectoryServer(Node):
             return response
         self.answered["ok"] += 1
         response.trajectory = trajectory_to_msg(traj, self.get_clock().now().to_msg())
-        response.success, response.message = True, "ok"
+        response.success = True
+        response.message = "; ".join(["ok", *traj.notes])
         self.publish(response.trajectory)
         return response
 
@@ -115,8 +139,8 @@ class TrajectoryServer(Node):
         if request.with_signals:
             stamp = self.get_clock().now().to_msg()
             response.trajectories = [
-                trajectory_to_msg(self.trajectory_class.trajectory(m, request.axis or None), stamp)
-                for m in page]
+                trajectory_to_msg(traj, stamp) for m in page
+                for traj in self.trajectory_class.task(m, request.axis or None)]
             for msg in response.trajectories:
                 self.publish(msg)
         response.success, response.message = True, "ok"

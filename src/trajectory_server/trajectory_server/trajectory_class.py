@@ -1,4 +1,4 @@
-"""The trajectory class: a grid over the 5 profile parameters with a seeded train/test split,
+"""The paper's trajectory class: a grid over the 5 profile parameters with a seeded train/test split,
 and evaluation sets drawn at random inside the grid's bounds (off the grid).
 
 Ids are stable for a given class file: ``train-0000``.. in grid order of the training
@@ -103,14 +103,6 @@ class TrajectoryClass:
         with open(path, encoding="utf-8") as stream:
             return cls(yaml.safe_load(stream), source=str(path))
 
-    @classmethod
-    def installed(cls) -> TrajectoryClass:
-        """The class of the installed ``share/trajectory_server/config/trajectory_class.yaml``."""
-        from ament_index_python.packages import get_package_share_directory
-
-        share = Path(get_package_share_directory("trajectory_server"))
-        return cls.from_yaml(share / "config" / "trajectory_class.yaml")
-
     @property
     def set_names(self) -> tuple[str, ...]:
         return tuple(self._sets)
@@ -132,6 +124,10 @@ class TrajectoryClass:
                                    sample_time=self.sample_time, start_time=self.start_time,
                                    trajectory_id=member.id)
 
+    def task(self, member: ClassMember | str, axis: str | None = None) -> list[Trajectory]:
+        """The member as a task: its one trajectory (the other axes rest at 0)."""
+        return [self.trajectory(member, axis)]
+
     def validate(self) -> None:
         """Raise ProfileError unless every member fits and scans >= min_constant_velocity."""
         for member in self._by_id.values():
@@ -145,12 +141,32 @@ class TrajectoryClass:
                     f"< min_constant_velocity {self.min_constant_velocity} s")
 
 
+def load_class(path: str | Path, stroke=None):
+    """The class of a file: a planar task class (``kind: planar``, drawn over ``stroke``
+    [x_min, x_max, y_min, y_max] m) or the paper's grid of one-axis moves."""
+    from trajectory_server.planar_class import DEFAULT_STROKE, PlanarClass
+
+    with open(path, encoding="utf-8") as stream:
+        config = yaml.safe_load(stream)
+    if isinstance(config, dict) and config.get("kind") == "planar":
+        return PlanarClass(config, stroke if stroke is not None else DEFAULT_STROKE, str(path))
+    return TrajectoryClass(config, source=str(path))
+
+
+def class_file(name: str) -> Path:
+    """config/<name> of the installed trajectory_server (or of the source tree)."""
+    from tail_ilc_common.config import config_file
+
+    return config_file("trajectory_server", name, __file__)
+
+
 def class_trajectory(trajectory_id: str) -> Trajectory:
     """An argparse ``type``: the installed class's member of this id (``train-0100``),
     sampled; an unknown id is a usage error naming it."""
     import argparse
 
     try:
-        return TrajectoryClass.installed().trajectory(trajectory_id)
+        return TrajectoryClass.from_yaml(class_file("trajectory_class.yaml")).trajectory(
+            trajectory_id)
     except KeyError as exc:
         raise argparse.ArgumentTypeError(exc.args[0]) from None
