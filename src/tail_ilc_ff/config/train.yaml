@@ -12,20 +12,31 @@ tail_hidden: [800, 800, 800]
 tail_epochs: 5000
 tail_batch: 128
 learning_rate: 0.001
-nn_hidden: [6, 6, 6]              # nn_ilc and nn_ilc_pos
+nn_hidden: [6, 6, 6]              # nn_ilc
 nn_epochs: 60
 nn_batch: 16384
 ridge_alphas: [1.0e-6, 1.0e-4, 1.0e-2, 1.0]   # tail_ilc_lin: chosen on held-out trajectories
 lti_taps: 4096                    # lti_ilc: impulse response kept for lags |m| <= this [samples]
 lti_ridge: 1.0e-9                 # lti_ilc: ridge, relative to the largest bin power
 basis_pitch_range_m: [0.004, 0.2] # basis_ff: candidate pitches of the position dependence [m]
-basis_max_harmonics: 2            # basis_ff: harmonics of the pitch tried on held-out data
-basis_candidates: 3               # basis_ff: periodogram peaks tried on held-out data
-novelty_margin: 3.0               # shape novelty 1 = this x the training residual's percentile
-novelty_percentile: 95.0
+basis_max_harmonic: 5             # basis_ff: wavevectors max(|n_x|, |n_y|) <= this tried on held-out data
+basis_candidates: 2               # basis_ff: periodogram peaks per direction tried on held-out data
+basis_min_gain: 0.0005            # basis_ff: a wavevector is kept if it lowers the held-out error by this share
+planar_hidden: [32, 32, 32]       # nn_planar: hidden layers
+planar_stride: 4                  # nn_planar: every n-th sample of every task is a training sample
+planar_epochs: 20
+planar_batch: 4096
+seq_channels: 16                  # seq_ilc: channels of the temporal convolutional network
+seq_kernel: 5                     # seq_ilc: kernel of its dilated convolutions (dilations 1, 2, 4, ...)
+seq_levels: 6                     # seq_ilc: residual blocks
+seq_decimation: 4                 # seq_ilc: it runs at decimation x Ts (f is band-limited by Q)
+seq_window: 1024                  # seq_ilc: training windows [decimated samples]
+seq_epochs: 20
+seq_batch: 16
+novelty_margin: 1.5               # motion novelty 1 = this x the 95th percentile over held-out training tasks
+novelty_quantile: 0.99            # a task's motion distance: this quantile over its moving samples
 novelty_range_margin: 1.25        # range novelty 1 = this x the training class's largest value
-novelty_floor: 0.001              # shape novelty 1 at no less than this relative residual
-validation_fraction: 0.1          # of the training trajectories, held out for choices and curves
+validation_fraction: 0.1          # of the training tasks, held out: every choice (the default policy too) is made on them
 eval_trajectories: 10             # e_train, e_test, peak tracking: averaged over this many
 tracking_seed: 0                  # which trajectories the metrics draw (seed + 1..4 per metric)
 seed: 0                           # split, net initialization, minibatches

@@ -1,30 +1,34 @@
-"""basis_ff: basis-function feedforward with position-dependent coefficients, fitted
-from the expert's signals in closed form.
+"""basis_ff: the feedforward of one axis as a linear combination of the columns of
+planar_features.py, fitted from the expert's signals in closed form.
 
-    f = Q [ sum_i b_i(t + (d + 1/2) Ts) (c_i0 + sum_{h<=H} c_ih cos(h k x) + s_ih sin(h k x)) ]
+What is learned from the data, and how (nothing is read from the plant):
 
-with b = (velocity, acceleration, jerk, snap) of the reference (damping, mass,
-the compliance of the flexible modes) and x the reference position, every signal
-advanced by the (d + 1/2) samples of delay and hold as mass feedforward is, and Q the
-expert's robustness filter (its cutoff and order from the dataset). Q is applied to each
-base signal before the modulation: at a few tens of Hz the modulation passes Q
-unchanged. The wavenumber k = 2 pi / tau comes from the data (``search_pitch`` over
-``pitch_range_m``); the candidates' pitch and the number of harmonics H (0 = no position
-dependence) are chosen on held-out trajectories. Sample-wise and built from filters: it
-serves references of any length.
+1. the magnet pitch tau: the periodogram of the position-modulated fit along the
+   directions (1, 0), (0, 1), (1, 1), (1, -1) of the plane (position_basis.search_pitch
+   on n_x x + n_y y), its best peaks and their multiples (a peak may be a harmonic)
+   scored on held-out trajectories with the fundamental wavevectors; "no position
+   dependence" is a candidate too;
+2. the wavevectors: forward selection on held-out trajectories over the lattice
+   max(|n_x|, |n_y|) <= ``max_harmonic`` at that pitch, one wavevector at a time while it
+   lowers the held-out error by more than ``min_gain``;
+3. the coefficients: least squares over the training and held-out trajectories, from
+   the Gram matrix accumulated a task at a time.
+
+Sample-wise and built from filters: it serves references of any length.
 """
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 import torch
 
-from tail_ilc_common.signals import advance, q_filter
-from tail_ilc_ff.position_basis import design_matrix, modulations, search_pitch
+from tail_ilc_ff.planar_features import FeatureSettings, PlanarFeatures, lattice
+from tail_ilc_ff.position_basis import search_pitch
 
-BASE = ("velocity", "acceleration", "jerk", "snap")
+DIRECTIONS = ((1, 0), (0, 1), (1, 1), (1, -1))
+RIDGE = 1e-10          # relative to each column's norm
 
 
 @dataclass(frozen=True)
@@ -35,125 +39,237 @@ class BasisSettings:
     q_order: int
     pitch_min_m: float = 0.004    # candidate pitches tau [m]
     pitch_max_m: float = 0.2
-    max_harmonics: int = 2
-    candidates: int = 3           # periodogram peaks tried on held-out trajectories
-    select_stride: int = 8        # every n-th moving sample for choosing pitch and H
-    fit_stride: int = 2           # every n-th for the fit (f is band-limited by Q: no loss)
-    q_pad_samples: int = 1024     # FFT padding of Q (its impulse response: ~100 samples)
+    max_harmonic: int = 5         # wavevector lattice max(|n_x|, |n_y|) <= this
+    candidates: int = 2           # periodogram peaks per direction tried on held-out data
+    max_waves: int = 24           # wavevectors kept at most
+    min_gain: float = 0.0005      # a wavevector must lower the held-out error by this share
+    select_stride: int = 16       # every n-th sample for choosing pitch and wavevectors
+    fit_stride: int = 4           # every n-th for the fit (f is band-limited by Q: no loss)
+    q_pad_samples: int = 1024     # FFT padding of Q
+
+    def features(self) -> FeatureSettings:
+        return FeatureSettings(self.sample_time, self.delay_samples, self.q_cutoff_hz,
+                               self.q_order, self.q_pad_samples)
+
+
+class Gram:
+    """X^T X, X^T y and y^T y of the design over a set of tasks, a task at a time."""
+
+    def __init__(self, features: PlanarFeatures, axis_index: int, wavenumber: float, waves,
+                 stride: int):
+        self.features, self.axis_index = features, axis_index
+        self.wavenumber, self.waves, self.stride = wavenumber, list(waves), int(stride)
+        self.G = self.b = self.yy = 0.0
+        self.n = 0
+
+    def add(self, base, x, y, target, group: int = 16) -> Gram:
+        """Tasks (n_t, n, ...) with their target feedforward (n_t, n), ``group`` tasks
+        at a time."""
+        sub = slice(None, None, self.stride)
+        for i in range(0, len(target), group):
+            X = self.features.design(base[i:i + group, sub], x[i:i + group, sub],
+                                     y[i:i + group, sub], self.wavenumber, self.waves)
+            X = X.reshape(X.shape[0], -1)
+            t = target[i:i + group, sub].reshape(-1)
+            self.G = self.G + X @ X.T
+            self.b = self.b + X @ t
+            self.yy = self.yy + float(t @ t)
+            self.n += len(t)
+        return self
+
+    def solve(self, cols: np.ndarray) -> np.ndarray:
+        G = self.G[np.ix_(cols, cols)]
+        d = np.sqrt(np.maximum(np.diag(G), 1e-300))
+        theta = np.linalg.solve(G / np.outer(d, d) + RIDGE * np.eye(len(d)), self.b[cols] / d)
+        return theta / d
+
+    def sse(self, cols: np.ndarray, theta: np.ndarray) -> float:
+        """||X_cols theta - y||^2 over this set."""
+        G = self.G[np.ix_(cols, cols)]
+        return float(self.yy - 2 * theta @ self.b[cols] + theta @ G @ theta)
 
 
 class BasisFF:
     name = "basis_ff"
     n_samples = None  # any length
 
-    def __init__(self, settings: BasisSettings):
-        self.settings = settings
-        self.Q = q_filter(settings.q_cutoff_hz, settings.q_order, settings.sample_time,
-                          settings.q_pad_samples)
-        self.wavenumber = 0.0       # k [rad/m]
-        self.harmonics = 0
-        self.coefficients = np.zeros(len(BASE))
+    def __init__(self, settings: BasisSettings, axis: str = "x"):
+        self.settings, self.axis = settings, axis
+        self.features = PlanarFeatures(settings.features())
+        self.wavenumber = 0.0       # k = 2 pi / tau [rad/m]; 0: no position dependence
+        self.waves: list[tuple[int, int]] = []
+        self.coefficients = np.zeros(self.features.n_base)
         self.report: dict = {}
 
-    # ---- features ------------------------------------------------------------------
-    def features(self, signals: dict[str, np.ndarray], chunk: int = 32
-                 ) -> tuple[np.ndarray, np.ndarray]:
-        """(base (n_t, n, 4) Q-filtered and advanced, advanced position (n_t, n)),
-        ``chunk`` trajectories at a time (the padded spectra of all would be GBs)."""
-        s = self.settings
-        signals = {k: np.atleast_2d(signals[k]) for k in ("position", *BASE)}
-        n_t, n = signals["position"].shape
-        base, position = np.empty((n_t, n, len(BASE))), np.empty((n_t, n))
-        for i in range(0, n_t, chunk):
-            adv = advance({k: v[i:i + chunk] for k, v in signals.items()}, s.sample_time,
-                          s.delay_samples)
-            filtered = self.Q(np.stack([adv[k] for k in BASE], axis=1))  # (c, 4, n)
-            base[i:i + chunk] = np.moveaxis(filtered, 1, -1)
-            position[i:i + chunk] = adv["position"]
-        return base, position
-
-    def predict(self, signals: dict[str, np.ndarray]) -> np.ndarray:
-        """Feedforward (n_t, n) [N] for references (n_t, n) per signal:
-        sum_j m_j(x) (B theta_j), one modulation m_j at a time."""
-        base, position = self.features(signals)
-        theta = self.coefficients.reshape(-1, len(BASE))            # (1 + 2H, 4)
-        mods = modulations(position, self.wavenumber, self.harmonics)
-        parts = base @ theta.T                                       # (n_t, n, 1 + 2H)
-        return sum(m * parts[..., j] for j, m in enumerate(mods))
-
-    # ---- fitting -------------------------------------------------------------------
-    @staticmethod
-    def _moving(base: np.ndarray) -> np.ndarray:
-        """Samples where any base signal is not negligible (at rest they carry nothing)."""
-        moving = np.zeros(base.shape[:-1], dtype=bool)
-        for i in range(base.shape[-1]):
-            channel = np.abs(base[..., i])
-            moving |= channel > 1e-9 * channel.max()
-        return moving
-
-    def fit(self, signals: dict[str, np.ndarray], feedforward: np.ndarray,
-            val: tuple[dict[str, np.ndarray], np.ndarray] | None = None) -> BasisFF:
-        """Least squares on every moving training sample; pitch and harmonics chosen by
-        the rms error on ``val`` (held-out references and signals; the training set when
-        None)."""
-        t0 = time.perf_counter()
-        s = self.settings
-        base, position = self.features(signals)
-        y = np.atleast_2d(feedforward)
-        mask = self._moving(base)
-        B, x, Y = base[mask], position[mask], y[mask]
-        sub = slice(None, None, max(1, int(s.select_stride)))
-        found = search_pitch(B[sub], Y[sub], x[sub], (s.pitch_min_m, s.pitch_max_m),
-                             s.candidates)
-        if val is None:
-            vb, vx, vy = B[sub], x[sub], Y[sub]
-        else:
-            vbase, vpos = self.features(val[0])
-            vmask = self._moving(vbase)
-            vsub = slice(None, None, max(1, int(s.fit_stride)))
-            vb, vx, vy = (vbase[vmask][vsub], vpos[vmask][vsub],
-                          np.atleast_2d(val[1])[vmask][vsub])
-        scores = {}
-
-        def score(k: float, h: int) -> float:
-            theta = _lstsq(B[sub], x[sub], Y[sub], k, h)
-            scores[(k, h)] = float(np.sqrt(np.mean((design_matrix(vb, vx, k, h) @ theta
-                                                    - vy) ** 2)))
-            return scores[(k, h)]
-
-        score(0.0, 0)
-        for c in found:                      # each peak with its fundamental alone
-            score(2 * np.pi / c.pitch_m, 1)
-        best_k, _ = min(scores, key=scores.get)
-        for h in range(2, s.max_harmonics + 1 if best_k else 0):  # then harmonics on the best
-            score(best_k, h)
-        self.wavenumber, self.harmonics = min(scores, key=scores.get)
-        every = slice(None, None, max(1, int(s.fit_stride)))
-        self.coefficients = _lstsq(B[every], x[every], Y[every], self.wavenumber,
-                                   self.harmonics)
-        self.report = {
-            "pitch_m": 2 * np.pi / self.wavenumber if self.harmonics else None,
-            "harmonics": self.harmonics,
-            "candidates": [{"pitch_m": c.pitch_m, "gain": c.gain} for c in found],
-            "val_rms_N": {f"{2 * np.pi / k if h else 0:.6g} m x {h}": v
-                          for (k, h), v in scores.items()},
-            "fit_samples": int(len(Y[every])), "t_fit_s": time.perf_counter() - t0}
-        return self
+    @property
+    def axis_index(self) -> int:
+        return self.features.axes.index(self.axis)
 
     @property
     def pitch_m(self) -> float | None:
-        return 2 * np.pi / self.wavenumber if self.harmonics else None
+        return 2 * np.pi / self.wavenumber if self.waves else None
+
+    def predict(self, refs: dict[str, dict[str, np.ndarray]], axis: str | None = None
+                ) -> np.ndarray:
+        """Feedforward (n_t, n) [N] of this axis for references {axis: {signal: (n_t, n)}}."""
+        base, x, y = self.features.signals(refs)
+        X = self.features.design(base, x, y, self.wavenumber, self.waves)
+        return np.tensordot(self.coefficients, X, axes=1)
+
+    # ---- fitting -------------------------------------------------------------------
+    def fit(self, refs: dict, feedforward: np.ndarray, val: tuple[dict, np.ndarray] | None
+            ) -> BasisFF:
+        """Pitch, wavevectors (on ``val``: held-out references and signals; the training
+        set itself when None) and coefficients (least squares over both)."""
+        t0 = time.perf_counter()
+        s = self.settings
+        fit_sig = self.features.signals(refs)
+        val_sig = self.features.signals(val[0]) if val is not None else fit_sig
+        F = np.atleast_2d(feedforward)
+        Fv = np.atleast_2d(val[1]) if val is not None else F
+        found = self._pitch_candidates(fit_sig, F)
+        scores = {0.0: self._score(fit_sig, F, val_sig, Fv, 0.0, [])}
+        for pitch in found:
+            k = 2 * np.pi / pitch
+            scores[k] = self._score(fit_sig, F, val_sig, Fv, k, DIRECTIONS)
+        self.wavenumber = min(scores, key=scores.get)
+        path: list = []
+        if self.wavenumber:
+            self.wavenumber = self._refine(fit_sig, F, self.wavenumber, DIRECTIONS)
+            self.waves, path = self._select_waves(fit_sig, F, val_sig, Fv)
+            self.wavenumber = self._refine(fit_sig, F, self.wavenumber, self.waves)
+        gram = Gram(self.features, self.axis_index, self.wavenumber, self.waves, s.fit_stride)
+        gram.add(*fit_sig, F)
+        if val is not None:
+            gram.add(*val_sig, Fv)
+        self.coefficients = gram.solve(np.arange(gram.G.shape[0]))
+        self.report = {
+            "pitch_m": self.pitch_m, "waves": [list(w) for w in self.waves],
+            "pitch_candidates_m": [float(p) for p in found],
+            "val_rms_N_by_pitch": {f"{2 * np.pi / k if k else 0:.6g}": float(v)
+                                   for k, v in scores.items()},
+            "selection": path, "fit_samples": int(gram.n), "t_fit_s": time.perf_counter() - t0}
+        return self
+
+    def _pitch_candidates(self, sig, F) -> list[float]:
+        """The best periodogram peaks along each direction, and their 2x and 3x."""
+        s = self.settings
+        base, x, y = sig
+        sub = slice(None, None, s.select_stride)
+        b, xs, ys, f = base[:, sub], x[:, sub], y[:, sub], F[:, sub]
+        moving = np.any(np.abs(b) > 1e-12 * max(np.abs(b).max(), 1e-300), axis=-1)
+        if moving.sum() < 16:
+            return []
+        n_axes = len(self.features.axes)
+        idx = [a * 4 + i for a in range(n_axes) for i in (0, 1)]   # v, a of every axis
+        B = np.concatenate([b[moving][:, idx], np.ones((int(moving.sum()), 1))], axis=1)
+        out: list[float] = []
+        for nx, ny in DIRECTIONS:
+            position = (nx * xs + ny * ys)[moving]
+            for c in search_pitch(B, f[moving], position, (s.pitch_min_m, s.pitch_max_m),
+                                  s.candidates):
+                out += [c.pitch_m * m for m in (1, 2, 3) if c.pitch_m * m <= s.pitch_max_m]
+        unique: list[float] = []
+        for p in sorted(out):
+            if not unique or p > unique[-1] * 1.002:
+                unique.append(p)
+        return unique
+
+    def _score(self, fit_sig, F, val_sig, Fv, k: float, waves) -> float:
+        """Held-out rms [N] of the fit with these wavevectors at wavenumber k."""
+        s = self.settings
+        fit = Gram(self.features, self.axis_index, k, waves, s.select_stride).add(*fit_sig, F)
+        val = Gram(self.features, self.axis_index, k, waves, s.select_stride).add(*val_sig, Fv)
+        cols = np.arange(fit.G.shape[0])
+        return float(np.sqrt(max(val.sse(cols, fit.solve(cols)), 0.0) / max(val.n, 1)))
+
+    def _refine(self, fit_sig, F, k: float, waves, span: float = 0.01) -> float:
+        """The wavenumber within +-``span`` of k that minimizes the training error of the
+        fit with ``waves``: a phase error grows with the distance travelled, so the pitch
+        must be right to far better than a periodogram bin."""
+        from scipy.optimize import minimize_scalar
+
+        s = self.settings
+
+        def sse(kk: float) -> float:
+            g = Gram(self.features, self.axis_index, kk, waves, 2 * s.select_stride)
+            g.add(*fit_sig, F)
+            cols = np.arange(g.G.shape[0])
+            return g.sse(cols, g.solve(cols))
+
+        res = minimize_scalar(sse, bounds=(k * (1 - span), k * (1 + span)), method="bounded",
+                              options={"xatol": k * 1e-7})
+        return float(res.x) if res.fun <= sse(k) else k
+
+    def _select_waves(self, fit_sig, F, val_sig, Fv) -> tuple[list, list]:
+        """Forward selection over the lattice at the chosen pitch, on held-out error."""
+        s = self.settings
+        candidates = lattice(s.max_harmonic)
+        fit = Gram(self.features, self.axis_index, self.wavenumber, candidates,
+                   s.select_stride).add(*fit_sig, F)
+        val = Gram(self.features, self.axis_index, self.wavenumber, candidates,
+                   s.select_stride).add(*val_sig, Fv)
+        n_base, per = self.features.n_base, self.features.per_wave()
+
+        def cols(chosen: list[int]) -> np.ndarray:
+            return np.concatenate([np.arange(n_base)] + [
+                n_base + per * w + np.arange(per) for w in chosen])
+
+        chosen: list[int] = []
+        current = val.sse(cols([]), fit.solve(cols([])))
+        path = [{"wave": None, "val_rms_N": float(np.sqrt(max(current, 0) / val.n))}]
+        while len(chosen) < s.max_waves:
+            trials = {}
+            for w in range(len(candidates)):
+                if w not in chosen:
+                    c = cols(chosen + [w])
+                    trials[w] = val.sse(c, fit.solve(c))
+            if not trials:
+                break
+            best = min(trials, key=trials.get)
+            if not trials[best] < (1 - s.min_gain) * current:
+                break
+            chosen.append(best)
+            current = trials[best]
+            path.append({"wave": list(candidates[best]),
+                         "val_rms_N": float(np.sqrt(max(current, 0) / val.n))})
+        return [candidates[w] for w in chosen], path
+
+    # ---- what it learned ---------------------------------------------------------------
+    def modulation(self, column: str, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """The learned position dependence of one modulated regressor (``acceleration_x``,
+        ``velocity_y``, ... or ``levitation``) at positions x, y [m]: sum over the
+        wavevectors of its cos and sin coefficients times cos, sin of k (n_x x + n_y y)."""
+        n_base, per = self.features.n_base, self.features.per_wave()
+        names = [f"{k}_{a}" for a in self.features.axes for k in ("velocity", "acceleration")]
+        n_mod = len(names)
+        out = np.zeros(np.broadcast(x, y).shape)
+        for w, (nx, ny) in enumerate(self.waves):
+            start = n_base + per * w
+            phase = self.wavenumber * (nx * np.asarray(x) + ny * np.asarray(y))
+            if column == "levitation":
+                c, s_ = self.coefficients[start + 2 * n_mod], self.coefficients[start + 2 * n_mod + 1]
+            else:
+                i = names.index(column)
+                c, s_ = self.coefficients[start + i], self.coefficients[start + n_mod + i]
+            out = out + c * np.cos(phase) + s_ * np.sin(phase)
+        return out
+
+    def base_coefficient(self, name: str) -> float:
+        """The coefficient of an unmodulated base column (``acceleration_x``, ...)."""
+        return float(self.coefficients[self.features.base_names().index(name)])
 
     # ---- files ---------------------------------------------------------------------
     def spec(self) -> dict:
-        return {**self.settings.__dict__, "harmonics": self.harmonics,
-                "wavenumber": self.wavenumber}
+        return {**asdict(self.settings), "axis": self.axis, "wavenumber": self.wavenumber,
+                "waves": [list(w) for w in self.waves]}
 
     @classmethod
     def from_spec(cls, spec: dict) -> BasisFF:
         fields = {k: v for k, v in spec.items() if k in BasisSettings.__dataclass_fields__}
-        student = cls(BasisSettings(**fields))
-        student.harmonics, student.wavenumber = int(spec["harmonics"]), float(spec["wavenumber"])
+        student = cls(BasisSettings(**fields), str(spec["axis"]))
+        student.wavenumber = float(spec["wavenumber"])
+        student.waves = [(int(w[0]), int(w[1])) for w in spec["waves"]]
         return student
 
     def tensors(self, prefix: str) -> dict[str, torch.Tensor]:
@@ -161,23 +277,7 @@ class BasisFF:
 
     def load_tensors(self, tensors: dict[str, torch.Tensor], prefix: str) -> None:
         self.coefficients = tensors[f"{prefix}.coefficients"].numpy()
-        expected = len(BASE) * (1 + 2 * self.harmonics)
+        expected = self.features.n_base + self.features.per_wave() * len(self.waves)
         if self.coefficients.shape != (expected,):
             raise ValueError(f"{prefix}.coefficients: shape {tuple(self.coefficients.shape)}, "
                              f"expected ({expected},)")
-
-
-def _lstsq(B: np.ndarray, x: np.ndarray, y: np.ndarray, k: float, h: int,
-           chunk: int = 1 << 19) -> np.ndarray:
-    """theta minimizing ||X theta - y|| for X = design_matrix(B, x, k, h), from X^T X and
-    X^T y accumulated in chunks (X itself would be GBs at the paper's scale); columns
-    scaled to unit norm for the solve (they span many decades)."""
-    G = rhs = 0.0
-    for start in range(0, len(y), chunk):
-        X = design_matrix(B[start:start + chunk], x[start:start + chunk], k, h)
-        G = G + X.T @ X
-        rhs = rhs + X.T @ y[start:start + chunk]
-    d = np.sqrt(np.maximum(np.diag(G), 1e-300))
-    Gn = G / np.outer(d, d)
-    theta = np.linalg.solve(Gn + 1e-12 * np.eye(len(d)), rhs / d)
-    return theta / d

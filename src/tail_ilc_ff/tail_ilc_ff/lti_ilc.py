@@ -39,9 +39,9 @@ class LtiIlc:
         self.g = g[lags % n_fft] * (0.5 + 0.5 * np.cos(np.pi * outer))
         return self
 
-    def predict(self, signals: dict[str, np.ndarray]) -> np.ndarray:
-        """f = g * v for velocities (n_t, n) of any length -> (n_t, n) [N]."""
-        v = np.atleast_2d(signals["velocity"])
+    def predict(self, refs: dict, axis: str) -> np.ndarray:
+        """f = g * v for the velocities (n_t, n) of ``axis``, any length -> (n_t, n) [N]."""
+        v = np.atleast_2d(refs[axis]["velocity"])
         n = v.shape[1]
         n_fft = next_fast_len(n + 2 * self.taps + 1, real=True)
         kernel = np.zeros(n_fft)

@@ -12,14 +12,14 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from ilc_expert.dataset import SIGNALS
 from tail_ilc_common.signals import advance
+from tail_ilc_common.trajectory import DERIVATIVES, PLANAR_AXES
 from tail_ilc_ff.dpca import DPCA
 from tail_ilc_ff.novelty import NoveltyModel
 from tail_ilc_ff.students import REGISTRY
 from tail_ilc_ff.tail_ilc import LengthError
 
-FORMAT, VERSION = "tail_ilc_ff_model", 2
+FORMAT, VERSION = "tail_ilc_ff_model", 3   # 3: students of every planar axis' references
 
 
 class ModelError(ValueError):
@@ -64,10 +64,11 @@ class FeedforwardModel:
                              f"{', '.join(self.policies)} (default {self.default_policy})")
         return policy
 
-    def mass(self, signals: dict[str, np.ndarray]) -> np.ndarray:
-        """m_hat times the delay-advanced acceleration setpoint [N]."""
+    def mass(self, refs: dict) -> np.ndarray:
+        """m_hat times the delay-advanced acceleration setpoint of the model's axis [N]."""
         c = self.config
-        adv = advance({k: np.atleast_2d(signals[k]) for k in ("acceleration", "jerk", "snap")},
+        own = refs[c["axis"]]
+        adv = advance({k: np.atleast_2d(own[k]) for k in ("acceleration", "jerk", "snap")},
                       c["sample_time"], c["delay_samples"])
         return c["mass"] * adv["acceleration"]
 
@@ -77,14 +78,16 @@ class FeedforwardModel:
         limits = [n for n in limits if n is not None]
         return min(limits) if limits else None
 
-    def predict(self, policy: str, signals: dict[str, np.ndarray]) -> np.ndarray:
-        """Feedforward (n_t, n) [N] of a policy for references (n_t, n) per signal."""
+    def predict(self, policy: str, refs: dict) -> np.ndarray:
+        """Feedforward (n_t, n) [N] of the model's axis by a policy, for the references
+        of every planar axis {axis: {position..snap: (n_t, n)}}."""
         policy = self.resolve(policy)
+        axis = self.config["axis"]
         total = 0.0
         try:
             for part in policy.split("+"):
-                total = total + (self.mass(signals) if part == "mass"
-                                 else self.students[part].predict(signals))
+                total = total + (self.mass(refs) if part == "mass"
+                                 else self.students[part].predict(refs, axis))
         except LengthError as exc:
             raise ModelError(f"{exc} ({policy}; any length: {self.any_length_policies()})") \
                 from exc
@@ -94,17 +97,17 @@ class FeedforwardModel:
         return ", ".join(p for p in self.applied_policies if self.max_samples(p) is None)
 
     def warm_up(self) -> None:
-        """One prediction of every policy and one novelty on a resting reference: builds
-        the lazily made operators before the first request, so that a served request
-        never pays for them and the memory is flat from the start."""
-        rest = {k: np.zeros((1, int(self.config["n_samples"]))) for k in SIGNALS}
+        """One prediction of every policy and one novelty on a resting task: builds the
+        lazily made operators before the first request, so that a served request never
+        pays for them and the memory is flat from the start."""
+        rest = rest_refs(int(self.config["n_samples"]))
         for policy in self.policies:
             self.predict(policy, rest)
         self.novelty_score(rest)
 
-    def novelty_score(self, signals: dict[str, np.ndarray]) -> np.ndarray:
-        """Novelty of references (n_t, n) per signal; <= 1 means like the training class."""
-        return self.novelty.score(self.dpca_r, self.config["n_l_r"], signals)
+    def novelty_score(self, refs: dict) -> np.ndarray:
+        """Novelty of tasks {axis: {signal: (n_t, n)}}; <= 1 means like the training class."""
+        return self.novelty.score(refs)
 
     # ---- files ---------------------------------------------------------------------
     def write(self, directory: Path) -> None:
@@ -114,26 +117,25 @@ class FeedforwardModel:
                    "dpca_r.sv": torch.as_tensor(self.dpca_r.singular_values[:c["n_l_r"]]),
                    "dpca_f.basis": torch.as_tensor(self.dpca_f.basis[:, :c["n_l_f"]]),
                    "dpca_f.sv": torch.as_tensor(self.dpca_f.singular_values[:c["n_l_f"]]),
-                   "novelty.velocity_basis": torch.as_tensor(self.novelty.velocity_basis.basis),
-                   "novelty.velocity_sv": torch.as_tensor(
-                       self.novelty.velocity_basis.singular_values)}
+                   "novelty.points": torch.as_tensor(self.novelty.points)}
         for name, student in self.students.items():
             tensors.update(student.tensors(name))
         torch.save(tensors, directory / "tensors.pt")
         digest = hashlib.sha256((directory / "tensors.pt").read_bytes()).hexdigest()
-        nov = self.novelty
         doc = {"format": FORMAT, "version": VERSION,
                "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
                "config": {**c, "students": list(self.students),
                           "student_specs": {n: s.spec() for n, s in self.students.items()}},
                "metrics": self.metrics, "tensors_sha256": digest,
-               "novelty": {"position_threshold": nov.position_threshold,
-                           "velocity_threshold": nov.velocity_threshold,
-                           "margin": nov.margin, "range_low": nov.range_low,
-                           "range_high": nov.range_high, "range_margin": nov.range_margin}}
+               "novelty": self.novelty.spec()}
         (directory / "model.json").write_text(json.dumps(doc, indent=2))
         if self.metrics:
             (directory / "metrics.json").write_text(json.dumps(self.metrics, indent=2))
+
+
+def rest_refs(n: int, n_t: int = 1) -> dict:
+    """References of every planar axis at rest at 0, (n_t, n) each."""
+    return {a: {k: np.zeros((n_t, n)) for k in DERIVATIVES} for a in PLANAR_AXES}
 
 
 def check_config(c) -> dict:
@@ -206,13 +208,7 @@ def read_model(directory: str | Path) -> FeedforwardModel:
                                           dpca_f, c["n_l_f"])
             student.load_tensors(tensors, name)
             students[name] = student
-        nov = doc["novelty"]
-        novelty = NoveltyModel(
-            DPCA.from_basis(tensors["novelty.velocity_basis"].numpy(),
-                            tensors["novelty.velocity_sv"].numpy()),
-            float(nov["position_threshold"]), float(nov["velocity_threshold"]),
-            float(nov["margin"]), list(nov["range_low"]), list(nov["range_high"]),
-            float(nov["range_margin"]))
+        novelty = NoveltyModel.from_spec(doc["novelty"], tensors["novelty.points"].numpy())
         model = FeedforwardModel(c, dpca_r, dpca_f, students, novelty, doc.get("metrics", {}))
         model.resolve(model.default_policy)
     except (KeyError, RuntimeError, ValueError, TypeError, AttributeError) as exc:

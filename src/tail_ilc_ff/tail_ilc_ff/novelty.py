@@ -1,102 +1,106 @@
-"""How far a reference is from the training class; <= 1 means like it, for any length.
+"""How far a task is from the training class; <= 1 means like it, the same rule for
+every length.
 
 Two views, the novelty is the larger:
 
-* range: the reference's size in each derivative, |displacement|, max |position|,
-  peak |velocity|, |acceleration|, |jerk|, |snap|, against the training class's span of
-  the same quantity: ratio max(q / (margin_range q_max), q_min / (margin_range q)).
-  A move that is larger, faster, harsher or much smaller than anything trained.
-* shape: the DPCA reconstruction residual of its position r and of its velocity v, each
-  relative to the signal's norm, in bases fitted on the training references, divided by
-  ``margin`` x the residual's ``percentile`` over the training set. It catches moves
-  whose timing or shape differs (a class move started late). A reference shorter than
-  the trained length is held at rest up to it (as TAIL-ILC serves it); for a longer one
-  only the range view applies.
+* motion: every moving sample of the task is a point (v_x, v_y, a_x, a_y, x, y) of its
+  planar axes, each coordinate scaled by its spread over the training samples. Its
+  distance to the nearest training sample (a k-d tree over a subsample of the training
+  class's moving samples) says whether the class ever moved like this: in this
+  direction, with this combination of axes, this fast, here in the stroke. A task's
+  score is the ``quantile`` of its samples' distances, divided by ``margin`` x the 95th
+  percentile of the same score over held-out training tasks.
+* range: the task's size in each derivative (max |position|, peak |velocity| ..
+  |snap| of every axis) against the largest of the training class, 1 = ``range_margin``
+  x the largest: a move larger, faster or harsher than anything trained. The server
+  refuses a reference beyond ``max_novelty`` of it as absurd.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
-from tail_ilc_ff.dpca import DPCA
+from tail_ilc_common.trajectory import PLANAR_AXES
 
-RANGE_FEATURES = ("displacement", "position", "velocity", "acceleration", "jerk", "snap")
-
-
-def relative_residual(dpca: DPCA, n_l: int, R: np.ndarray) -> np.ndarray:
-    R = np.atleast_2d(R)
-    rec = dpca.decode(dpca.encode(R, n_l))
-    return np.linalg.norm(R - rec, axis=1) / np.maximum(np.linalg.norm(R, axis=1), 1e-300)
+RANGE_FEATURES = ("position", "velocity", "acceleration", "jerk", "snap")
+MOTION = ("velocity", "acceleration", "position")
 
 
-def range_features(signals: dict[str, np.ndarray]) -> np.ndarray:
-    """(n_t, 6): |p_end - p_start|, max |p|, peak |v|, |a|, |j|, |s| per reference."""
-    p = np.atleast_2d(signals["position"])
-    cols = [np.abs(p[:, -1] - p[:, 0]), np.max(np.abs(p), axis=1)]
-    cols += [np.max(np.abs(np.atleast_2d(signals[k])), axis=1)
-             for k in ("velocity", "acceleration", "jerk", "snap")]
-    return np.stack(cols, axis=1)
+def motion_points(refs: dict, stride: int) -> list[np.ndarray]:
+    """Per task, its moving samples (every ``stride``-th) as rows (v, a per axis, then
+    the positions) (m, 6)."""
+    cols = [np.atleast_2d(refs[a][k]) for k in MOTION for a in PLANAR_AXES]
+    X = np.stack(cols, axis=-1)[:, ::stride]                      # (n_t, n', 6)
+    moving = np.any(np.abs(X[..., :2 * len(PLANAR_AXES)]) > 1e-9, axis=-1)
+    return [X[i][moving[i]] for i in range(len(X))]
 
 
-def held(X: np.ndarray, n: int, rest: str) -> np.ndarray:
-    """Signals (n_t, m <= n) continued to n samples at rest: the last value
-    (``rest='hold'``, positions) or zero (velocities)."""
-    X = np.atleast_2d(X)
-    if X.shape[1] == n:
-        return X
-    fill = np.repeat(X[:, -1:], n - X.shape[1], axis=1) if rest == "hold" else \
-        np.zeros((X.shape[0], n - X.shape[1]))
-    return np.concatenate([X, fill], axis=1)
+def range_features(refs: dict) -> np.ndarray:
+    """(n_t, 5): max over the planar axes of max |position|, peak |v|, |a|, |j|, |s|."""
+    return np.stack([np.max([np.max(np.abs(np.atleast_2d(refs[a][k])), axis=1)
+                             for a in PLANAR_AXES], axis=0) for k in RANGE_FEATURES], axis=1)
 
 
 @dataclass
 class NoveltyModel:
-    velocity_basis: DPCA        # DPCA of the training velocities (n_l_v components kept)
-    position_threshold: float
-    velocity_threshold: float
-    margin: float = 3.0
-    range_low: list = field(default_factory=list)    # per RANGE_FEATURES: training min
-    range_high: list = field(default_factory=list)   # and max
+    points: np.ndarray          # (m, 6) training samples, scaled
+    scale: np.ndarray           # (6,) the spread each coordinate is divided by
+    threshold: float            # motion score 1 = this distance
+    range_high: np.ndarray      # (5,) the training class's largest of RANGE_FEATURES
+    margin: float = 1.5
+    quantile: float = 0.99
     range_margin: float = 1.25
+    stride: int = 8
+
+    def __post_init__(self) -> None:
+        self.tree = cKDTree(self.points)
 
     @classmethod
-    def fit(cls, dpca_r: DPCA, n_l_r: int, signals: dict[str, np.ndarray], tolerance: float,
-            margin: float = 3.0, percentile: float = 95.0,
-            range_margin: float = 1.25, floor: float = 1e-3) -> NoveltyModel:
-        """``floor``: the least residual threshold (relative): a small training set is
-        reconstructed exactly, and a threshold of 0 would call everything new infinitely
-        novel."""
-        positions, velocities = signals["position"], signals["velocity"]
-        dpca_v = DPCA(velocities.T)
-        n_l_v = dpca_v.choose_n_l(velocities, tolerance)
-        dpca_v = DPCA.from_basis(dpca_v.basis[:, :n_l_v], dpca_v.singular_values[:n_l_v])
-        res_r = relative_residual(dpca_r, n_l_r, positions)
-        res_v = relative_residual(dpca_v, n_l_v, velocities)
-        q = range_features(signals)
-        return cls(dpca_v, max(margin * float(np.percentile(res_r, percentile)), floor),
-                   max(margin * float(np.percentile(res_v, percentile)), floor), margin,
-                   q.min(axis=0).tolist(), q.max(axis=0).tolist(), range_margin)
+    def fit(cls, fit_refs: dict, val_refs: dict | None, margin: float = 1.5,
+            quantile: float = 0.99, range_margin: float = 1.25, stride: int = 8,
+            max_points: int = 60_000) -> NoveltyModel:
+        """Tree from the fit tasks' moving samples, threshold from the held-out tasks
+        (the fit tasks' own when there are none: each lies in the tree, so their
+        distances are those of the subsample's spacing)."""
+        tasks = motion_points(fit_refs, stride)
+        X = np.concatenate([t for t in tasks if len(t)] or [np.zeros((1, 6))])
+        scale = np.where(X.std(axis=0) > 0, X.std(axis=0), 1.0)
+        keep = X[:: max(1, len(X) // max_points)] / scale
+        model = cls(keep, scale, 1.0, range_features(fit_refs).max(axis=0), margin, quantile,
+                    range_margin, stride)
+        scores = model.motion_distance(val_refs if val_refs is not None else fit_refs)
+        model.threshold = max(margin * float(np.percentile(scores, 95)), 1e-9)
+        return model
 
-    def range_score(self, signals: dict[str, np.ndarray]) -> np.ndarray:
-        q = range_features(signals)
-        lo, hi = np.asarray(self.range_low), np.asarray(self.range_high)
-        tiny = 1e-300
-        above = q / np.maximum(self.range_margin * hi, tiny)
-        below = np.where(lo > 0, lo / np.maximum(self.range_margin * q, tiny), 0.0)
-        return np.max(np.maximum(above, below), axis=1)
+    def motion_distance(self, refs: dict) -> np.ndarray:
+        """Per task, the ``quantile`` of its moving samples' distances to the class."""
+        out = []
+        for pts in motion_points(refs, self.stride):
+            if not len(pts):
+                out.append(0.0)
+                continue
+            d, _ = self.tree.query(pts / self.scale, k=1)
+            out.append(float(np.quantile(d, self.quantile)))
+        return np.array(out)
 
-    def shape_score(self, dpca_r: DPCA, n_l_r: int, signals: dict[str, np.ndarray]
-                    ) -> np.ndarray:
-        n_d = dpca_r.basis.shape[0]
-        positions = np.atleast_2d(signals["position"])
-        if positions.shape[1] > n_d:
-            return np.zeros(len(positions))
-        res_r = relative_residual(dpca_r, n_l_r, held(positions, n_d, "hold"))
-        res_v = relative_residual(self.velocity_basis, self.velocity_basis.n_components,
-                                  held(signals["velocity"], n_d, "zero"))
-        return np.maximum(res_r / self.position_threshold, res_v / self.velocity_threshold)
+    def range_score(self, refs: dict) -> np.ndarray:
+        high = np.maximum(self.range_margin * np.asarray(self.range_high), 1e-300)
+        return np.max(range_features(refs) / high, axis=1)
 
-    def score(self, dpca_r: DPCA, n_l_r: int, signals: dict[str, np.ndarray]) -> np.ndarray:
-        """Novelty of references (n_t, n) per signal (position..snap)."""
-        return np.maximum(self.range_score(signals), self.shape_score(dpca_r, n_l_r, signals))
+    def score(self, refs: dict) -> np.ndarray:
+        """Novelty of tasks {axis: {signal: (n_t, n)}}: the larger of the two views."""
+        return np.maximum(self.motion_distance(refs) / self.threshold, self.range_score(refs))
+
+    def spec(self) -> dict:
+        return {"threshold": self.threshold, "range_high": np.asarray(self.range_high).tolist(),
+                "margin": self.margin, "quantile": self.quantile,
+                "range_margin": self.range_margin, "stride": self.stride,
+                "scale": self.scale.tolist()}
+
+    @classmethod
+    def from_spec(cls, spec: dict, points: np.ndarray) -> NoveltyModel:
+        return cls(points, np.asarray(spec["scale"], dtype=float), float(spec["threshold"]),
+                   np.asarray(spec["range_high"], dtype=float), float(spec["margin"]),
+                   float(spec["quantile"]), float(spec["range_margin"]), int(spec["stride"]))

@@ -1,16 +1,15 @@
-"""Position-dependent basis functions and the search for their pitch, from data alone.
+"""The search for the pitch of a position dependence, from data alone.
 
-A moving-magnet planar actuator's force depends on where the mover is: the commutation
-of the coils over a periodic magnet array leaves a force gain g(x) = 1 + eps cos(2 pi x /
-tau + phi) (and its harmonics). The feedforward a task needs is then, per sample,
+A moving-magnet planar actuator's force depends on where the mover is, periodically in
+its magnet pitch tau. Along one coordinate s (x, y, or a direction n_x x + n_y y of the
+plane) the feedforward a task needs holds, per sample, terms
 
-    f(t) = sum_i b_i(t) (c_i0 + sum_h [c_ih cos(h k x(t)) + s_ih sin(h k x(t))]),
+    sum_i b_i(t) (c_i cos(k s(t)) + d_i sin(k s(t))),   k = 2 pi / tau,
 
-with b_i the base signals (velocity, acceleration, jerk, snap of the reference) and
-k = 2 pi / tau. Nothing here knows tau: ``search_pitch`` fits this model to the expert's
-signals for every candidate wavenumber on a grid (a periodogram of the least-squares
-fit), refines the best peaks, and returns them for the caller to choose on held-out
-trajectories. The sums the fit needs for any k are Fourier sums over the position of
+with b_i base signals of the reference. Nothing here knows tau: ``search_pitch`` fits
+this model to the expert's signals for every candidate wavenumber on a grid (a
+periodogram of the least-squares fit's gain), refines the best peaks, and returns them
+for the caller to choose on held-out trajectories (basis_ff.py). The sums the fit needs for any k are Fourier sums over the position of
 products of the data, so the samples are binned by position once and one FFT per
 product gives the whole grid.
 """
@@ -20,22 +19,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import minimize_scalar
-
-
-def modulations(position: np.ndarray, wavenumber: float, harmonics: int) -> list[np.ndarray]:
-    """[1, cos(k x), sin(k x), ..., cos(H k x), sin(H k x)] for positions x [m], k [rad/m]."""
-    out = [np.ones_like(position)]
-    for h in range(1, int(harmonics) + 1):
-        phase = h * wavenumber * position
-        out += [np.cos(phase), np.sin(phase)]
-    return out
-
-
-def design_matrix(base: np.ndarray, position: np.ndarray, wavenumber: float,
-                  harmonics: int) -> np.ndarray:
-    """Columns b_i m_j(x) for base signals (n, n_b) and the modulations of ``position``."""
-    mods = modulations(position, wavenumber, harmonics)
-    return np.concatenate([base * m[:, None] for m in mods], axis=1)
 
 
 @dataclass(frozen=True)

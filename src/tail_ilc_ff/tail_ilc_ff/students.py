@@ -1,8 +1,9 @@
 """Every student behind one interface, and the one registry of students.
 
-A student maps reference signals to feedforward::
+A student maps the references of every planar axis of a task to the feedforward of its
+model's axis::
 
-    predict(signals: {position..snap: (n_t, n)}) -> (n_t, n) [N]
+    predict(refs: {axis: {position..snap: (n_t, n)}}, axis) -> (n_t, n) [N]
     n_samples: int | None      # the length it serves at most (None: any length)
     spec() -> dict             # what ``load`` needs to rebuild it (JSON, in model.json)
     tensors(prefix) / load_tensors(tensors, prefix)
@@ -10,8 +11,8 @@ A student maps reference signals to feedforward::
 A ``StudentKind`` says how to train one from the expert dataset (``fit(ctx)``) and how
 to rebuild it from its spec (``load(spec, dpca_r, n_l_r, dpca_f, n_l_f)``). The model,
 the trainer, the report and the demo read ``REGISTRY``; adding a student is a class, a
-kind here and its line in the registry. The order is the training order (nn_ilc_pos
-uses the pitch basis_ff found).
+kind here and its line in the registry. The order is the training order (nn_planar and
+seq_ilc use the pitch and wavevectors basis_ff found).
 """
 from __future__ import annotations
 
@@ -29,13 +30,17 @@ from tail_ilc_ff.dpca import DPCA
 from tail_ilc_ff.lti_ilc import LtiIlc
 from tail_ilc_ff.mlp import TrainConfig
 from tail_ilc_ff.nn_ilc import NnIlc
+from tail_ilc_ff.planar_nets import NnPlanar, SeqIlc
 from tail_ilc_ff.tail_ilc import TailIlc, apply_ridge, ridge
+
+Refs = dict[str, dict[str, np.ndarray]]
+"""References of a task's planar axes: {axis: {position..snap: (n_t, n)}}."""
 
 
 class Student(Protocol):
     n_samples: int | None
 
-    def predict(self, signals: dict[str, np.ndarray]) -> np.ndarray: ...
+    def predict(self, refs: Refs, axis: str) -> np.ndarray: ...
     def spec(self) -> dict: ...
     def tensors(self, prefix: str) -> dict[str, torch.Tensor]: ...
     def load_tensors(self, tensors: dict[str, torch.Tensor], prefix: str) -> None: ...
@@ -46,14 +51,19 @@ def eta(F: np.ndarray, F_hat: np.ndarray) -> float:
     return float(np.mean(np.linalg.norm(np.asarray(F) - np.asarray(F_hat), axis=1)))
 
 
+def take(refs: Refs, idx) -> Refs:
+    """The tasks ``idx`` of references."""
+    return {a: {k: v[idx] for k, v in sig.items()} for a, sig in refs.items()}
+
+
 @dataclass
 class FitContext:
     """What every student's training may use."""
 
     cfg: Any                               # TrainingConfig
-    settings: dict                         # model config: sample_time, delay_samples, q_*
-    signals: dict[str, np.ndarray]         # references of every record, (n_t, n_d) each
-    learned: np.ndarray                    # the expert's signals (n_t, n_d) [N]
+    settings: dict                         # model config: axis, sample_time, delay_samples, q_*
+    refs: Refs                             # references of every record, (n_t, n_d) each
+    learned: np.ndarray                    # the expert's signals of the axis (n_t, n_d) [N]
     fit: np.ndarray                        # indices the students fit on
     val: np.ndarray                        # held-out indices (may be empty)
     dpca_r: DPCA
@@ -65,12 +75,21 @@ class FitContext:
     report: dict = field(default_factory=dict)      # curves, t_train_s, per student
 
     @property
+    def axis(self) -> str:
+        return str(self.settings["axis"])
+
+    @property
+    def own(self) -> dict[str, np.ndarray]:
+        """The references of the model's own axis."""
+        return self.refs[self.axis]
+
+    @property
     def sel(self) -> np.ndarray:
         """Where choices are made: held-out trajectories, else the fit set."""
         return self.val if len(self.val) else self.fit
 
-    def part(self, idx) -> tuple[dict[str, np.ndarray], np.ndarray]:
-        return {k: v[idx] for k, v in self.signals.items()}, self.learned[idx]
+    def part(self, idx) -> tuple[Refs, np.ndarray]:
+        return take(self.refs, idx), self.learned[idx]
 
     def held_out(self):
         return self.part(self.val) if len(self.val) else None
@@ -98,7 +117,7 @@ class StudentKind:
 # ---- the students' training ---------------------------------------------------------
 def _fit_tail(ctx: FitContext, name: str = "tail_ilc") -> TailIlc:
     cfg = ctx.cfg
-    R, F = ctx.signals["position"], ctx.learned
+    R, F = ctx.own["position"], ctx.learned
     tail = TailIlc(ctx.dpca_r, ctx.n_l_r, ctx.dpca_f, ctx.n_l_f, cfg.tail_hidden)
     t0 = time.perf_counter()
     log = tail.fit(R[ctx.fit], F[ctx.fit], ctx.train_config(cfg.tail_epochs, cfg.tail_batch),
@@ -112,7 +131,7 @@ def _fit_tail_lin(ctx: FitContext) -> TailIlc:
     """Ridge map between the latent spaces (alpha chosen on held-out data), then the MLP
     on its residual, kept only where it lowers the held-out eta."""
     cfg, name = ctx.cfg, "tail_ilc_lin"
-    R, F, fit, sel = ctx.signals["position"], ctx.learned, ctx.fit, ctx.sel
+    R, F, fit, sel = ctx.own["position"], ctx.learned, ctx.fit, ctx.sel
     lin = TailIlc(ctx.dpca_r, ctx.n_l_r, ctx.dpca_f, ctx.n_l_f, cfg.tail_hidden, linear=True)
     t0 = time.perf_counter()
     rl_fit, fl_fit = ctx.dpca_r.encode(R[fit], ctx.n_l_r), ctx.dpca_f.encode(F[fit], ctx.n_l_f)
@@ -140,7 +159,7 @@ def _fit_tail_lin(ctx: FitContext) -> TailIlc:
 
 def _fit_lti(ctx: FitContext) -> LtiIlc:
     t0 = time.perf_counter()
-    lti = LtiIlc(ctx.cfg.lti_taps, ctx.cfg.lti_ridge).fit(ctx.signals["velocity"][ctx.fit],
+    lti = LtiIlc(ctx.cfg.lti_taps, ctx.cfg.lti_ridge).fit(ctx.own["velocity"][ctx.fit],
                                                           ctx.learned[ctx.fit])
     ctx.log("lti_ilc", time.perf_counter() - t0)
     return lti
@@ -156,37 +175,73 @@ def basis_settings(ctx: FitContext) -> BasisSettings:
                          float(s["q_cutoff_hz"]), int(s["q_order"]),
                          pitch_min_m=float(cfg.basis_pitch_range_m[0]),
                          pitch_max_m=float(cfg.basis_pitch_range_m[1]),
-                         max_harmonics=int(cfg.basis_max_harmonics),
-                         candidates=int(cfg.basis_candidates))
+                         max_harmonic=int(cfg.basis_max_harmonic),
+                         candidates=int(cfg.basis_candidates),
+                         min_gain=float(cfg.basis_min_gain))
 
 
 def _fit_basis(ctx: FitContext) -> BasisFF:
     t0 = time.perf_counter()
-    basis = BasisFF(basis_settings(ctx)).fit(*ctx.part(ctx.fit), ctx.held_out())
+    basis = BasisFF(basis_settings(ctx), ctx.axis).fit(*ctx.part(ctx.fit), ctx.held_out())
     ctx.log("basis_ff", time.perf_counter() - t0, **basis.report)
     return basis
 
 
-def _fit_nn(ctx: FitContext, name: str = "nn_ilc", positional: bool = False) -> NnIlc:
+def _positions(ctx: FitContext) -> tuple[float, list]:
+    """The pitch and wavevectors basis_ff found (trained first if it was not)."""
+    basis = ctx.trained.get("basis_ff") or _fit_basis(ctx)
+    return basis.wavenumber, list(basis.waves)
+
+
+def _fit_nn(ctx: FitContext) -> NnIlc:
     cfg = ctx.cfg
-    pitch, harmonics = None, 0
-    if positional:
-        basis = ctx.trained.get("basis_ff") or _fit_basis(ctx)
-        found = basis.report.get("candidates") or [{}]
-        pitch = basis.pitch_m or found[0].get("pitch_m")
-        harmonics = max(1, basis.harmonics) if pitch else 0
-    nn = NnIlc(cfg.nn_hidden, pitch, harmonics)
+    nn = NnIlc(cfg.nn_hidden)
     t0 = time.perf_counter()
-    log = nn.fit(*ctx.part(ctx.fit), ctx.train_config(cfg.nn_epochs, cfg.nn_batch),
-                 ctx.held_out(), ctx.progress(name, cfg.nn_epochs))
-    ctx.log(name, time.perf_counter() - t0, log)
+    held = ctx.held_out()
+    own = ctx.axis
+    log = nn.fit({k: v[ctx.fit] for k, v in ctx.own.items()}, ctx.learned[ctx.fit],
+                 ctx.train_config(cfg.nn_epochs, cfg.nn_batch),
+                 (held[0][own], held[1]) if held else None, ctx.progress("nn_ilc", cfg.nn_epochs))
+    ctx.log("nn_ilc", time.perf_counter() - t0, log)
     return nn
+
+
+def _fit_nn_planar(ctx: FitContext) -> NnPlanar:
+    cfg = ctx.cfg
+    k, waves = _positions(ctx)
+    nn = NnPlanar(basis_settings(ctx).features(), k, waves, cfg.planar_hidden,
+                  cfg.planar_stride)
+    t0 = time.perf_counter()
+    log = nn.fit(*ctx.part(ctx.fit), ctx.train_config(cfg.planar_epochs, cfg.planar_batch),
+                 ctx.held_out(), ctx.progress("nn_planar", cfg.planar_epochs))
+    ctx.log("nn_planar", time.perf_counter() - t0, log)
+    return nn
+
+
+def _fit_seq(ctx: FitContext) -> SeqIlc:
+    cfg = ctx.cfg
+    k, waves = _positions(ctx)
+    seq = SeqIlc(basis_settings(ctx).features(), k, waves, cfg.seq_channels, cfg.seq_kernel,
+                 cfg.seq_levels, cfg.seq_decimation, cfg.seq_window)
+    t0 = time.perf_counter()
+    log = seq.fit(*ctx.part(ctx.fit), ctx.train_config(cfg.seq_epochs, cfg.seq_batch),
+                  ctx.held_out(), ctx.progress("seq_ilc", cfg.seq_epochs))
+    ctx.log("seq_ilc", time.perf_counter() - t0, log)
+    return seq
 
 
 def _valid(value, rule: tuple) -> bool:
     kind = rule[0]
     if kind == "bool":
         return isinstance(value, bool)
+    if kind == "axis":
+        from tail_ilc_common.trajectory import AXES
+        return value in AXES
+    if kind == "waves":
+        return isinstance(value, list) and len(value) <= 10**4 and all(
+            isinstance(w, list) and len(w) == 2 and all(
+                isinstance(n, int) and not isinstance(n, bool) and abs(n) <= 1000 for n in w)
+            for w in value)
     if kind == "layers":
         return isinstance(value, list) and 1 <= len(value) <= 16 and all(
             isinstance(h, int) and not isinstance(h, bool) and 1 <= h <= 100_000
@@ -222,18 +277,27 @@ def _load_tail(linear: bool):
     return load
 
 
+FEATURES = {"sample_time": ("float", 1e-7, 1.0), "delay_samples": ("int", 0, 10),
+            "q_cutoff_hz": ("float", 1e-3, 1e6), "q_order": ("int", 1, 12),
+            "q_pad_samples": ("int", 0, 10**6), "wavenumber": ("float", 0.0, 1e9),
+            "waves": ("waves",)}
 SPECS = {
     "lti_ilc": {"taps": ("int", 1, 10**6), "ridge": ("float", 0.0, 1.0)},
-    "basis_ff": {"sample_time": ("float", 1e-7, 1.0), "delay_samples": ("int", 0, 10),
-                 "q_cutoff_hz": ("float", 1e-3, 1e6), "q_order": ("int", 1, 12),
-                 "pitch_min_m": ("float", 1e-6, 1e3), "pitch_max_m": ("float", 1e-6, 1e3),
-                 "max_harmonics": ("int", 0, 8), "candidates": ("int", 0, 100),
-                 "select_stride": ("int", 1, 10**6), "fit_stride": ("int", 1, 10**6),
-                 "q_pad_samples": ("int", 0, 10**6), "harmonics": ("int", 0, 8),
-                 "wavenumber": ("float", 0.0, 1e9)},
-    "nn_ilc": {"hidden": ("layers",), "pitch_m": ("float?", 1e-6, 1e3),
-               "harmonics": ("int", 0, 8)},
+    "basis_ff": {**FEATURES, "pitch_min_m": ("float", 1e-6, 1e3),
+                 "pitch_max_m": ("float", 1e-6, 1e3), "max_harmonic": ("int", 0, 50),
+                 "candidates": ("int", 0, 100), "max_waves": ("int", 0, 10**4),
+                 "min_gain": ("float", 0.0, 1.0), "select_stride": ("int", 1, 10**6),
+                 "fit_stride": ("int", 1, 10**6), "axis": ("axis",)},
+    "nn_ilc": {"hidden": ("layers",)},
+    "nn_planar": {**FEATURES, "hidden": ("layers",), "stride": ("int", 1, 10**6)},
+    "seq_ilc": {**FEATURES, "channels": ("int", 1, 4096), "kernel": ("int", 1, 1025),
+                "levels": ("int", 1, 24), "decimation": ("int", 1, 1024),
+                "window": ("int", 1, 10**7)},
 }
+
+
+def _loader(name: str, cls):
+    return lambda spec, *_: cls.from_spec(checked(name, spec, SPECS[name]))
 
 
 REGISTRY: dict[str, StudentKind] = {k.name: k for k in (
@@ -242,18 +306,15 @@ REGISTRY: dict[str, StudentKind] = {k.name: k for k in (
     StudentKind("tail_ilc_lin", "TAIL-ILC with a ridge map between the latent spaces",
                 _fit_tail_lin, _load_tail(True)),
     StudentKind("lti_ilc", "one non-causal LTI filter of the velocity setpoint",
-                _fit_lti,
-                lambda spec, *_: LtiIlc.from_spec(checked("lti_ilc", spec, SPECS["lti_ilc"]))),
-    StudentKind("basis_ff", "basis functions (v, a, j, s) with position-periodic "
-                "coefficients, pitch found from the data", _fit_basis,
-                lambda spec, *_: BasisFF.from_spec(checked("basis_ff", spec,
-                                                           SPECS["basis_ff"]))),
+                _fit_lti, _loader("lti_ilc", LtiIlc)),
+    StudentKind("basis_ff", "basis functions of every axis, modulated by a 2-D Fourier "
+                "basis of the position (pitch and wavevectors found from the data)",
+                _fit_basis, _loader("basis_ff", BasisFF)),
     StudentKind("nn_ilc", "NN-ILC (the paper's baseline): sample-wise MLP of (p, v, a, j)",
-                _fit_nn,
-                lambda spec, *_: NnIlc.from_spec(checked("nn_ilc", spec, SPECS["nn_ilc"]))),
-    StudentKind("nn_ilc_pos", "NN-ILC given basis_ff's position features as well",
-                lambda ctx: _fit_nn(ctx, "nn_ilc_pos", positional=True),
-                lambda spec, *_: NnIlc.from_spec(checked("nn_ilc_pos", spec,
-                                                         SPECS["nn_ilc"]))),
+                _fit_nn, _loader("nn_ilc", NnIlc)),
+    StudentKind("nn_planar", "sample-wise MLP of every axis' derivatives and the 2-D "
+                "position features", _fit_nn_planar, _loader("nn_planar", NnPlanar)),
+    StudentKind("seq_ilc", "temporal convolutional network over the whole reference, every "
+                "axis and the 2-D position features", _fit_seq, _loader("seq_ilc", SeqIlc)),
 )}
 STUDENTS: tuple[str, ...] = tuple(REGISTRY)

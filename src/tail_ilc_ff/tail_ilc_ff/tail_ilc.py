@@ -115,9 +115,9 @@ class TailIlc:
         held = self.held_to_length(references)
         return self.dpca_f.decode(self.predict_latent(held), np.float32)[:, :n]
 
-    def predict(self, signals: dict[str, np.ndarray]) -> np.ndarray:
-        """The student's interface: feedforward (n_t, n) from the reference signals."""
-        return self.predict_signals(signals["position"])
+    def predict(self, refs: dict, axis: str) -> np.ndarray:
+        """The feedforward of ``axis`` from its reference positions (n_t, n)."""
+        return self.predict_signals(refs[axis]["position"])
 
     def spec(self) -> dict:
         return {"hidden": list(self.hidden), "linear": self.linear,

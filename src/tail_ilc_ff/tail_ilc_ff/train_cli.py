@@ -1,11 +1,12 @@
-"""``ros2 run tail_ilc_ff train --dataset datasets/expert-train [--dataset ...-y]
-[--test-dataset ...]``: train every student of every axis the expert datasets hold
-(TAIL-ILC, its variants, basis_ff, NN-ILC with and without position features); write the
-model directory, one model per axis (``<output>/<axis>/``: model.json, tensors.pt,
-metrics.json with paper Table II, loss curves and DPCA reconstruction as PNG). The peak
-tracking error comes from running the predicted signals through the simulator of the
-plant (``--sim-params``, default mmpa_model's config/mmpa.yaml); each model's default
-policy is the applied policy with the lowest median of it on held-out trajectories."""
+"""``ros2 run tail_ilc_ff train --dataset datasets/expert-train [--dataset ...]
+[--test-dataset ...]``: train every student of every axis the expert datasets learned
+(TAIL-ILC, its variant, LTI-ILC, basis_ff, NN-ILC and its planar form, the sequence
+model); write the model directory, one model per axis (``<output>/<axis>/``: model.json,
+tensors.pt, metrics.json with paper Table II, loss curves and DPCA reconstruction as
+PNG). The peak tracking error comes from running the predicted signals of every axis of
+a task through the simulator of the plant (``--sim-params``, default mmpa_model's
+config/mmpa.yaml); the models' default policy is the applied policy with the lowest
+median of it on the held-out part of the training tasks (the validation split)."""
 from __future__ import annotations
 
 import argparse
@@ -25,7 +26,7 @@ from tail_ilc_ff.model import FeedforwardModel, ModelError
 from tail_ilc_ff.model_set import save_models
 from tail_ilc_ff.plots import plot_curves, plot_reconstruction
 from tail_ilc_ff.students import STUDENTS
-from tail_ilc_ff.training import TrainingConfig, evaluate, train_students
+from tail_ilc_ff.training import TrainingConfig, axis_metrics, choose_default, train_students
 
 
 def default_config_path() -> Path:
@@ -55,26 +56,26 @@ def parse_args(argv):
 
 
 def by_axis(datasets: list[ExpertDataset], what: str) -> dict[str, ExpertDataset]:
-    """The records of the datasets grouped by axis (one dataset per axis)."""
+    """The tasks of the datasets grouped by the axis they learned (one dataset per axis:
+    a planar dataset gives each of its axes its tasks)."""
     out: dict[str, ExpertDataset] = {}
     for data in datasets:
-        axes = sorted({r.axis for r in data.records})
-        for axis in axes:
+        for axis in data.axes:
             if axis in out:
                 raise ValueError(f"{what}: two datasets of axis {axis}")
-            out[axis] = ExpertDataset(data.manifest, [r for r in data.records if r.axis == axis])
+            out[axis] = data.of_axis(axis)
     return dict(sorted(out.items(), key=lambda kv: AXES.index(kv[0])))
 
 
 def model_config(data: ExpertDataset, axis: str, plant: MMPAParameters, source: str) -> dict:
     m = data.manifest
     return {"axis": axis, "mode": m["mode"], "sample_time": plant.sample_time,
-            "n_samples": int(data.records[0].learned.shape[0]),
+            "n_samples": int(data.records[0].n_samples),
             "mass": float(plant.nominal_inertia()[AXES.index(axis)]),
             "delay_samples": int(plant.delay_samples),
             "q_cutoff_hz": m.get("q_cutoff_hz"), "q_order": m.get("q_order"),
             "dataset": source, "dataset_ids": len(data.records),
-            "dataset_fingerprint": fingerprint(data)}
+            "dataset_fingerprint": fingerprint(data, axis)}
 
 
 def progress_bars(disabled: bool):
@@ -92,17 +93,17 @@ def progress_bars(disabled: bool):
     return progress
 
 
-def train_axis(data, test, cfg, plant, source, which, progress) -> tuple[FeedforwardModel, dict]:
-    """One axis: the students, their metrics (metrics.json) and the default policy."""
+def train_axis(axis, data, test, cfg, plant, source, which, progress
+               ) -> tuple[FeedforwardModel, dict]:
+    """One axis: the students and their prediction metrics (metrics.json)."""
     t0 = time.perf_counter()
-    model, report = train_students(data, cfg, model_config(data, data.records[0].axis, plant,
-                                                           source), progress, which)
-    metrics = {"T_train_s": report["t_train_s"], "n_l_r": report["n_l_r"],
-               "n_l_f": report["n_l_f"], "eval_trajectories": cfg.eval_trajectories,
-               **evaluate(model, data, test, report["val_ids"], cfg, plant),
-               "students": {k: report[k] for k in STUDENTS if k in report}}
-    metrics["wall_s"] = time.perf_counter() - t0
-    model.metrics = metrics
+    model, report = train_students(data, cfg, model_config(data, axis, plant, source),
+                                   progress, which)
+    model.metrics = {"T_train_s": report["t_train_s"], "n_l_r": report["n_l_r"],
+                     "n_l_f": report["n_l_f"], "eval_trajectories": cfg.eval_trajectories,
+                     **axis_metrics(model, data, test, cfg),
+                     "students": {k: report[k] for k in STUDENTS if k in report},
+                     "wall_s": time.perf_counter() - t0}
     return model, report
 
 
@@ -113,8 +114,9 @@ def main(argv: list[str] | None = None) -> int:
                                        tail_epochs=args.epochs, nn_epochs=args.nn_epochs,
                                        n_l=args.n_l, seed=args.seed)
         plant = load_parameters(args.sim_params)
-        train = by_axis([load_expert_dataset(d) for d in args.dataset], "--dataset")
-        test = by_axis([load_expert_dataset(d) for d in args.test_dataset], "--test-dataset")
+        datasets = [load_expert_dataset(d) for d in args.dataset]
+        tests = [load_expert_dataset(d) for d in args.test_dataset]
+        train, test = by_axis(datasets, "--dataset"), by_axis(tests, "--test-dataset")
     except (OSError, ValueError) as exc:
         print(f"train: error: {exc}", file=sys.stderr)
         return 2
@@ -122,16 +124,24 @@ def main(argv: list[str] | None = None) -> int:
     models, reports = {}, {}
     try:
         for axis, data in train.items():
-            print(f"train: axis {axis}, {len(data.records)} trajectories"
+            print(f"train: axis {axis}, {len(data.records)} tasks"
                   + (f", {len(test[axis].records)} test" if axis in test else ""), flush=True)
             models[axis], reports[axis] = train_axis(
-                data, test.get(axis), cfg, plant, ",".join(args.dataset), which,
+                axis, data, test.get(axis), cfg, plant, ",".join(args.dataset), which,
                 progress_bars(args.no_progress))
-        for axis, model in models.items():
+        held_out = {r for rep in reports.values() for r in rep["val_ids"]}
+        print("train: tracking of every applied policy through the simulator, default "
+              "chosen on the held-out training tasks", flush=True)
+        tracking = choose_default(models, {
+            "train": [(d, d.ids) for d in datasets],
+            "held_out": [(d, [i for i in d.ids if i in held_out]) for d in datasets],
+            "test": [(d, d.ids) for d in tests]}, cfg, plant)
+        for model in models.values():
+            model.metrics.update(tracking)
             bad = non_finite(model.metrics)
             if bad:
-                raise ValueError(f"axis {axis}: non-finite metrics {bad[:5]}; no model "
-                                 "written")
+                raise ValueError(f"axis {model.config['axis']}: non-finite metrics {bad[:5]}; "
+                                 "no model written")
         out = Path(args.output or f"models/{time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())}")
 
         def figures(directory: Path, axis: str) -> None:
@@ -162,11 +172,11 @@ def non_finite(metrics, path: str = "") -> list[str]:
     return []
 
 
-def fingerprint(data) -> str:
+def fingerprint(data, axis: str) -> str:
     h = hashlib.sha256()
     for rec in data.records:
         h.update(rec.id.encode())
-        h.update(np.ascontiguousarray(rec.learned).tobytes())
+        h.update(np.ascontiguousarray(rec.learned[axis]).tobytes())
     return h.hexdigest()[:16]
 
 
@@ -190,8 +200,9 @@ def table(m: dict, paper: dict | None = None) -> str:
     row("e_train", lambda s: f"{m['e_train_N'][s]:.4g} N")
     if "e_test_N" in m:
         row("e_test", lambda s: f"{m['e_test_N'][s]:.4g} N")
-    pt = m["peak_tracking_train_m"]
-    row("e_peak tracking", lambda s: f"{pt[key(s, pt)]:.2e} m")
+    pt = m.get("peak_tracking_train_m", {})
+    if pt:
+        row("e_peak tracking", lambda s: f"{pt[key(s, pt)]:.2e} m")
     if "peak_tracking_test_m" in m:
         pt2 = m["peak_tracking_test_m"]
         row("e_peak tracking, test", lambda s: f"{pt2[key(s, pt2)]:.2e} m")

@@ -1,11 +1,12 @@
 """Training every student from an expert dataset, and the metrics of paper Table II.
 
 T_train, T_predict (one sample and the full signal), e_train and e_test (eta, eq. 16:
-mean_i ||f_i - f_hat_i||_2 over ``eval_trajectories`` random trajectories of each set,
-in N, beside the per-sample rms and the mean square of the same error), and the peak
-tracking error (m) of the applied policies run through the simulator core. The default
-policy of the model is the applied policy with the lowest median peak tracking error on
-held-out trajectories (the test set, or the held-out part of the training set).
+mean_i ||f_i - f_hat_i||_2 over ``eval_trajectories`` random tasks of each set, in N,
+beside the per-sample rms and the mean square of the same error), and the peak tracking
+error (m) of the applied policies run through the simulator core, every axis of a task
+at once with the policy's feedforward of each. The default policy of the models is the
+applied policy with the lowest median peak tracking error on the validation split of
+the training set (held-out training tasks): never on a set the report evaluates.
 """
 from __future__ import annotations
 
@@ -16,18 +17,18 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from ilc_expert.dataset import SIGNALS, ExpertDataset
+from ilc_expert.dataset import ExpertDataset
 from mmpa_model.closed_loop import ClosedLoopSimulator
 from mmpa_model.parameters import MMPAParameters
 from tail_ilc_common.threads import compute_threads
-from tail_ilc_common.trajectory import AXES, constant_velocity_mask
+from tail_ilc_common.trajectory import AXES, windows_mask
 from tail_ilc_ff.dpca import DPCA
 from tail_ilc_ff.model import FeedforwardModel
 from tail_ilc_ff.novelty import NoveltyModel
-from tail_ilc_ff.students import REGISTRY, STUDENTS, FitContext, eta
+from tail_ilc_ff.students import REGISTRY, STUDENTS, FitContext, eta, take
 
-__all__ = ["TrainingConfig", "eta", "signals_of", "train_students", "prediction_errors",
-           "prediction_times", "tracking_errors", "evaluate"]
+__all__ = ["TrainingConfig", "eta", "split", "train_students", "prediction_errors",
+           "prediction_times", "tracking_errors", "axis_metrics", "choose_default"]
 
 
 @dataclass(frozen=True)
@@ -48,12 +49,23 @@ class TrainingConfig:
     lti_taps: int
     lti_ridge: float
     basis_pitch_range_m: tuple
-    basis_max_harmonics: int
+    basis_max_harmonic: int
     basis_candidates: int
+    basis_min_gain: float
+    planar_hidden: tuple
+    planar_stride: int
+    planar_epochs: int
+    planar_batch: int
+    seq_channels: int
+    seq_kernel: int
+    seq_levels: int
+    seq_decimation: int
+    seq_window: int
+    seq_epochs: int
+    seq_batch: int
     novelty_margin: float
-    novelty_percentile: float
+    novelty_quantile: float
     novelty_range_margin: float
-    novelty_floor: float
     validation_fraction: float
     eval_trajectories: int
     tracking_seed: int
@@ -74,12 +86,8 @@ class TrainingConfig:
                 for f in fields(self)}
 
 
-def signals_of(data: ExpertDataset, idx) -> dict[str, np.ndarray]:
-    return {k: data.stack(k)[idx] for k in SIGNALS}
-
-
 def split(n_t: int, cfg: TrainingConfig) -> tuple[np.ndarray, np.ndarray]:
-    """(fit, held-out) indices: ``validation_fraction`` of the trajectories, seeded."""
+    """(fit, held-out) indices: ``validation_fraction`` of the tasks, seeded."""
     order = np.random.default_rng(cfg.seed).permutation(n_t)
     n_val = int(round(cfg.validation_fraction * n_t))
     if cfg.validation_fraction > 0:
@@ -89,17 +97,19 @@ def split(n_t: int, cfg: TrainingConfig) -> tuple[np.ndarray, np.ndarray]:
 
 def train_students(data: ExpertDataset, cfg: TrainingConfig, model_config: dict,
                    progress=None, which=STUDENTS) -> tuple[FeedforwardModel, dict]:
-    """The DPCA bases and every student of ``which`` (in registry order) from a dataset
-    of one axis; the model's default policy is set by ``evaluate``."""
+    """The DPCA bases and every student of ``which`` (in registry order) of the axis
+    ``model_config["axis"]`` from the tasks that learned it; the default policy is set
+    by ``choose_default``."""
+    axis = model_config["axis"]
     n_t = len(data.records)
     if n_t < 4:
-        raise ValueError(f"dataset has {n_t} trajectories; at least 4 are needed")
+        raise ValueError(f"dataset has {n_t} tasks of axis {axis}; at least 4 are needed")
     unknown = sorted(set(which) - set(STUDENTS))
     if unknown or not which:
         raise ValueError(f"policy: unknown students {unknown}; choose from {', '.join(STUDENTS)}")
     fit, val = split(n_t, cfg)
-    sig, F = signals_of(data, slice(None)), data.stack("learned")
-    R = sig["position"]
+    refs, F = data.task_signals(), data.stack("learned", axis)
+    R = refs[axis]["position"]
     dpca_r = DPCA(R[fit].T, max_components=cfg.max_n_l)
     dpca_f = DPCA(F[fit].T, max_components=cfg.max_n_l)
     n_l_r = cfg.n_l or dpca_r.choose_n_l(R[fit], cfg.reconstruction_tolerance)
@@ -119,29 +129,28 @@ def train_students(data: ExpertDataset, cfg: TrainingConfig, model_config: dict,
         bar = progress(name, total)
         return lambda epoch, loss, val_loss: bar(epoch, loss, val_loss)
 
-    ctx = FitContext(cfg, model_config, sig, F, fit, val, dpca_r, n_l_r, dpca_f, n_l_f,
+    ctx = FitContext(cfg, model_config, refs, F, fit, val, dpca_r, n_l_r, dpca_f, n_l_f,
                      on_epoch, report=report)
     for name in STUDENTS:
         if name in which:
             ctx.trained[name] = REGISTRY[name].fit(ctx)
-    novelty = NoveltyModel.fit(dpca_r, n_l_r, {k: v[fit] for k, v in sig.items()},
-                               cfg.reconstruction_tolerance, cfg.novelty_margin,
-                               cfg.novelty_percentile, cfg.novelty_range_margin,
-                               cfg.novelty_floor)
+    novelty = NoveltyModel.fit(take(refs, fit), take(refs, val) if len(val) else None,
+                               cfg.novelty_margin, cfg.novelty_quantile,
+                               cfg.novelty_range_margin)
     config = {**model_config, "n_l_r": n_l_r, "n_l_f": n_l_f, "training": cfg.as_dict()}
     return FeedforwardModel(config, dpca_r, dpca_f, dict(ctx.trained), novelty), report
 
 
 def prediction_errors(model: FeedforwardModel, data: ExpertDataset, n: int, seed: int
                       ) -> dict[str, dict[str, float]]:
-    """Per student, over ``n`` random trajectories of ``data``: eta (eq. 16, the mean
-    2-norm over the whole signal) [N], the per-sample rms [N] and the mean square [N^2]
-    of f_i - f_hat_i."""
+    """Per student, over ``n`` random tasks of ``data``: eta (eq. 16, the mean 2-norm
+    over the whole signal) [N], the per-sample rms [N] and the mean square [N^2] of
+    f_i - f_hat_i of the model's axis."""
     idx = np.sort(np.random.default_rng(seed).permutation(len(data.records))[:n])
-    sig, F = signals_of(data, idx), data.stack("learned")[idx]
+    refs, F = data.task_signals(idx), data.stack("learned", model.config["axis"])[idx]
     out = {}
     for name in model.students:
-        pred = model.predict(name, sig)
+        pred = model.predict(name, refs)
         err = F - pred
         out[name] = {"eta_N": eta(F, pred), "rms_N": float(np.sqrt(np.mean(err**2))),
                      "mean_square_N2": float(np.mean(err**2))}
@@ -152,76 +161,86 @@ def prediction_times(model: FeedforwardModel, data: ExpertDataset, repeat: int =
                      ) -> dict[str, dict[str, float]]:
     """T_predict of every policy: the full signal, and per sample (full / n_d), with one
     compute thread as the server runs them (compute_threads: 1)."""
-    sig = signals_of(data, [0])
-    n_d = sig["position"].shape[1]
+    refs = data.task_signals([0])
+    n_d = data.records[0].n_samples
     out = {}
     with compute_threads(1):
         for name in model.policies:
-            model.predict(name, sig)
+            model.predict(name, refs)
             times = []
             for _ in range(repeat):
                 t0 = time.perf_counter()
-                model.predict(name, sig)
+                model.predict(name, refs)
                 times.append(time.perf_counter() - t0)
             full = float(np.median(times))
             out[name] = {"full_signal_s": full, "per_sample_s": full / n_d}
     return out
 
 
-def tracking_errors(model: FeedforwardModel, data: ExpertDataset, n: int, seed: int,
-                    plant: MMPAParameters) -> dict[str, list[float]]:
-    """Peak constant-velocity error [m] of each applied policy on ``n`` random
-    trajectories of ``data``, run through the simulator core of ``plant`` with the same
-    noise for every policy on a trajectory; 'ilc' is the expert's own result."""
+def tracking_errors(models: dict[str, FeedforwardModel], data: ExpertDataset, ids: list[str],
+                    policies: list[str], plant: MMPAParameters, seed: int
+                    ) -> dict[str, list[float]]:
+    """Peak error [m] in the scanning windows of the tasks ``ids`` over their axes, of
+    each applied policy, every axis of a task with that policy of its model, through the
+    simulator core of ``plant``, the same noise for every policy on a task; 'ilc' is the
+    expert's own result."""
     sim = ClosedLoopSimulator(plant)
-    idx = np.sort(np.random.default_rng(seed).permutation(len(data.records))[:n])
-    sig = signals_of(data, idx)
-    dof = AXES.index(model.config["axis"])
-    out = {name: [] for name in model.applied_policies}
-    out["ilc"] = [data.records[i].final_peak_error for i in idx]
-    for name in model.applied_policies:
-        forces = model.predict(name, sig)
-        for row, i in enumerate(idx):
-            rec = data.records[i]
-            window = constant_velocity_mask(len(rec.signals["position"]), plant.sample_time,
-                                            *rec.constant_velocity_window)
-            _, m = sim.axis_trial(dof, rec.signals["position"], forces[row], window,
-                                  50_000 + int(i))
-            out[name].append(m.peak_error_constant_velocity)
+    tasks = data.subset(ids)
+    out = {name: [] for name in policies}
+    out["ilc"] = [r.final_peak_error for r in tasks.records]
+    for row, rec in enumerate(tasks.records):
+        refs = tasks.task_signals([row])
+        window = windows_mask(rec.n_samples, rec.sample_time, rec.windows())
+        positions = {AXES.index(a): rec.references[a].position for a in rec.axes}
+        for name in policies:
+            forces = {AXES.index(a): models[a].predict(name, refs)[0] for a in rec.axes}
+            _, metrics = sim.task_trial(positions, forces, window, seed + row)
+            out[name].append(max(m.peak_error_constant_velocity for m in metrics.values()))
     return out
 
 
-def evaluate(model: FeedforwardModel, data: ExpertDataset, test: ExpertDataset | None,
-             held_out_ids: list[str], cfg: TrainingConfig, plant: MMPAParameters) -> dict:
-    """The metrics of Table II and more, and the model's default policy: the applied
-    policy with the lowest median peak tracking error on the held-out trajectories."""
+def axis_metrics(model: FeedforwardModel, data: ExpertDataset, test: ExpertDataset | None,
+                 cfg: TrainingConfig) -> dict:
+    """Table II's prediction metrics of one axis: T_predict, e_train, e_test, novelty."""
     n, seed = cfg.eval_trajectories, cfg.tracking_seed
     metrics = {"T_predict": prediction_times(model, data),
-               "e_train": prediction_errors(model, data, n, seed + 1)}
-    peaks = {"train": tracking_errors(model, data, n, seed + 2, plant)}
+               "e_train": prediction_errors(model, data, n, seed + 1),
+               "novelty_train": model.novelty_score(data.task_signals()).tolist()}
     if test is not None:
         metrics["e_test"] = prediction_errors(model, test, n, seed + 3)
-        peaks["test"] = tracking_errors(model, test, n, seed + 4, plant)
-        metrics["novelty_test"] = model.novelty_score(signals_of(test, slice(None))).tolist()
-        chosen_on = "test"
-    elif held_out_ids:
-        peaks["held_out"] = tracking_errors(model, data.subset(held_out_ids), n, seed + 4,
-                                            plant)
-        chosen_on = "held_out"
-    else:
-        chosen_on = "train"
-    metrics["novelty_train"] = model.novelty_score(signals_of(data, slice(None))).tolist()
-    for name, table in peaks.items():
-        metrics[f"peak_tracking_{name}_m"] = {p: float(np.mean(v)) for p, v in table.items()}
-        metrics[f"peak_tracking_{name}_median_m"] = {p: float(np.median(v))
-                                                      for p, v in table.items()}
-    medians = metrics[f"peak_tracking_{chosen_on}_median_m"]
-    best = min(model.applied_policies, key=lambda p: medians[p])
-    model.config["default_policy"] = best
-    metrics["default_policy"] = {"policy": best, "chosen_on": chosen_on,
-                                 "median_peak_m": medians[best]}
-    # the paper's Table II names: eta alone
-    for key in ("e_train", "e_test"):
+        metrics["novelty_test"] = model.novelty_score(test.task_signals()).tolist()
+    for key in ("e_train", "e_test"):   # the paper's Table II names: eta alone
         if key in metrics:
             metrics[f"{key}_N"] = {s: v["eta_N"] for s, v in metrics[key].items()}
     return metrics
+
+
+def choose_default(models: dict[str, FeedforwardModel], sets: dict[str, tuple],
+                   cfg: TrainingConfig, plant: MMPAParameters) -> dict:
+    """Peak tracking of every applied policy on each named set of tasks (``sets``: name
+    -> (dataset, ids)), and the models' default: the lowest median on ``held_out``
+    (the validation split; the training tasks when there is none)."""
+    policies = next(iter(models.values())).applied_policies
+    n, seed = cfg.eval_trajectories, cfg.tracking_seed
+    out = {}
+    for name, parts in sets.items():
+        table: dict[str, list[float]] = {}
+        for data, ids in parts:
+            draw = np.random.default_rng(seed + 2).permutation(len(ids))
+            chosen = [ids[i] for i in sorted(draw[:n])] if name != "held_out" else list(ids)
+            for policy, values in tracking_errors(models, data, chosen, policies, plant,
+                                                  50_000).items():
+                table.setdefault(policy, []).extend(values)
+        if not table.get("ilc"):
+            continue
+        out[f"peak_tracking_{name}_m"] = {p: float(np.mean(v)) for p, v in table.items()}
+        out[f"peak_tracking_{name}_median_m"] = {p: float(np.median(v))
+                                                  for p, v in table.items()}
+    chosen_on = "held_out" if "peak_tracking_held_out_median_m" in out else "train"
+    medians = out[f"peak_tracking_{chosen_on}_median_m"]
+    best = min(policies, key=lambda p: medians[p])
+    for model in models.values():
+        model.config["default_policy"] = best
+    out["default_policy"] = {"policy": best, "chosen_on": chosen_on,
+                             "median_peak_m": medians[best]}
+    return out

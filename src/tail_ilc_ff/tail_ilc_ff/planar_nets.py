@@ -1,0 +1,232 @@
+"""The deep-learning side in its fair form for a planar stage: the inputs of every axis
+and the 2-D position features, to a network.
+
+Inputs per sample (``PlanarInputs``): the delay-advanced, Q-filtered velocity,
+acceleration, jerk and snap of every planar axis, and for each wavevector basis_ff chose
+at its pitch, cos and sin of k (n_x x + n_y y) and their change since the start (the
+levitation part). Both nets learn the expert's signal of one axis from them.
+
+* ``nn_planar``: a sample-wise MLP (NN-ILC given everything a sample can know).
+* ``seq_ilc``: a sequence model over the whole reference, as the paper suggests at the
+  end of its TAIL-vs-NN discussion: a non-causal temporal convolutional network (dilated
+  1-D convolutions, residual) on the inputs decimated to ``decimation`` x Ts, its output
+  brought back to the sample rate by a zero-phase polyphase filter. Fully
+  convolutional: it serves any length by construction.
+"""
+from __future__ import annotations
+
+import numpy as np
+import torch
+from scipy.signal import resample_poly
+from torch import nn
+
+from tail_ilc_ff.mlp import Standardizer, TrainConfig, TrainLog, load_net, mlp, net_tensors
+from tail_ilc_ff.mlp import predict as mlp_predict
+from tail_ilc_ff.mlp import train as mlp_train
+from tail_ilc_ff.planar_features import FeatureSettings, PlanarFeatures
+
+
+class PlanarInputs:
+    """Per-sample inputs (n_t, n, n_in) of references {axis: {signal: (n_t, n)}}."""
+
+    def __init__(self, settings: FeatureSettings, wavenumber: float, waves):
+        self.features = PlanarFeatures(settings)
+        self.wavenumber, self.waves = float(wavenumber), [tuple(w) for w in waves]
+
+    @property
+    def n_inputs(self) -> int:
+        return self.features.n_base + 4 * len(self.waves)
+
+    def __call__(self, refs: dict) -> np.ndarray:
+        base, x, y = self.features.signals(refs)
+        cols = [base]
+        for nx, ny in self.waves:
+            phase = self.wavenumber * (nx * x + ny * y)
+            c, s = np.cos(phase), np.sin(phase)
+            cols += [c[..., None], s[..., None], (c - c[:, :1])[..., None],
+                     (s - s[:, :1])[..., None]]
+        return np.concatenate(cols, axis=-1)
+
+
+class NnPlanar:
+    """Sample-wise MLP of every axis' derivatives and the 2-D position features."""
+
+    n_samples = None  # any length
+
+    def __init__(self, settings: FeatureSettings, wavenumber: float, waves,
+                 hidden: tuple[int, ...] = (32, 32, 32), stride: int = 4):
+        self.settings, self.hidden, self.stride = settings, tuple(int(h) for h in hidden), stride
+        self.inputs = PlanarInputs(settings, wavenumber, waves)
+        self.net = mlp(self.inputs.n_inputs, self.hidden, 1)
+        self.norm_x = self.norm_y = None
+
+    def fit(self, refs, feedforward, config: TrainConfig, val=None, on_epoch=None) -> TrainLog:
+        sub = slice(None, None, self.stride)
+        X = self.inputs(refs)[:, sub].reshape(-1, self.inputs.n_inputs)
+        Y = np.atleast_2d(feedforward)[:, sub].reshape(-1, 1)
+        self.norm_x, self.norm_y = Standardizer.fit(X), Standardizer.fit(Y)
+        Xv = Yv = None
+        if val is not None:
+            Xv = self.norm_x.apply(self.inputs(val[0])[:, sub].reshape(-1, X.shape[1]))
+            Yv = self.norm_y.apply(np.atleast_2d(val[1])[:, sub].reshape(-1, 1))
+        return mlp_train(self.net, self.norm_x.apply(X).astype(np.float32),
+                         self.norm_y.apply(Y).astype(np.float32), config, Xv, Yv, on_epoch)
+
+    def predict(self, refs, axis: str | None = None) -> np.ndarray:
+        X = self.inputs(refs)
+        shape = X.shape[:2]
+        Z = self.norm_x.apply(X.reshape(-1, X.shape[-1]))
+        return self.norm_y.invert(mlp_predict(self.net, Z)).reshape(shape)
+
+    def spec(self) -> dict:
+        return {"hidden": list(self.hidden), "stride": self.stride,
+                "wavenumber": self.inputs.wavenumber, "waves": [list(w) for w in self.inputs.waves],
+                **self.settings.__dict__}
+
+    @classmethod
+    def from_spec(cls, spec: dict) -> NnPlanar:
+        return cls(_settings(spec), float(spec["wavenumber"]), spec["waves"],
+                   tuple(spec["hidden"]), int(spec["stride"]))
+
+    def tensors(self, prefix: str) -> dict[str, torch.Tensor]:
+        return {**net_tensors(self.net, f"{prefix}.net"),
+                **self.norm_x.tensors(f"{prefix}.norm_x"),
+                **self.norm_y.tensors(f"{prefix}.norm_y")}
+
+    def load_tensors(self, tensors: dict[str, torch.Tensor], prefix: str) -> None:
+        load_net(self.net, tensors, f"{prefix}.net")
+        self.norm_x = Standardizer.from_tensors(tensors, f"{prefix}.norm_x")
+        self.norm_y = Standardizer.from_tensors(tensors, f"{prefix}.norm_y")
+
+
+class TemporalBlock(nn.Module):
+    """x + conv(relu(conv(x))), two dilated non-causal convolutions ('same' length)."""
+
+    def __init__(self, channels: int, kernel: int, dilation: int):
+        super().__init__()
+        pad = dilation * (kernel - 1) // 2
+        self.a = nn.Conv1d(channels, channels, kernel, padding=pad, dilation=dilation)
+        self.b = nn.Conv1d(channels, channels, kernel, padding=pad, dilation=dilation)
+
+    def forward(self, x):
+        return x + self.b(torch.relu(self.a(torch.relu(x))))
+
+
+def tcn(n_in: int, channels: int, kernel: int, levels: int) -> nn.Sequential:
+    """n_in -> channels, ``levels`` blocks of dilation 1, 2, 4, ..., -> 1 channel."""
+    return nn.Sequential(nn.Conv1d(n_in, channels, 1),
+                         *(TemporalBlock(channels, kernel, 2 ** i) for i in range(levels)),
+                         nn.ReLU(), nn.Conv1d(channels, 1, 1))
+
+
+class SeqIlc:
+    """A temporal convolutional network over the whole (decimated) reference."""
+
+    n_samples = None  # any length
+
+    def __init__(self, settings: FeatureSettings, wavenumber: float, waves,
+                 channels: int = 16, kernel: int = 5, levels: int = 6, decimation: int = 4,
+                 window: int = 1024):
+        self.settings = settings
+        self.channels, self.kernel, self.levels = int(channels), int(kernel), int(levels)
+        self.decimation, self.window = int(decimation), int(window)
+        self.inputs = PlanarInputs(settings, wavenumber, waves)
+        self.net = tcn(self.inputs.n_inputs, self.channels, self.kernel, self.levels)
+        self.norm_x = self.norm_y = None
+
+    def _decimated(self, refs) -> np.ndarray:
+        """(n_t, n_in, n / decimation) inputs, standardized."""
+        X = self.inputs(refs)[:, ::self.decimation]
+        return np.moveaxis(self.norm_x.apply(X), -1, 1).astype(np.float32)
+
+    def fit(self, refs, feedforward, config: TrainConfig, val=None, on_epoch=None) -> TrainLog:
+        """Adam on random windows of ``window`` decimated samples (every task, every
+        epoch ``n / window`` windows), seeded."""
+        X = self.inputs(refs)[:, ::self.decimation]
+        Y = np.atleast_2d(feedforward)[:, ::self.decimation]
+        self.norm_x = Standardizer.fit(X.reshape(-1, X.shape[-1]))
+        self.norm_y = Standardizer.fit(Y.reshape(-1, 1))
+        Xt = torch.as_tensor(np.moveaxis(self.norm_x.apply(X), -1, 1), dtype=torch.float32)
+        Yt = torch.as_tensor(self.norm_y.apply(Y[..., None])[..., 0], dtype=torch.float32)
+        val_t = None
+        if val is not None:
+            Xv = self.inputs(val[0])[:, ::self.decimation]
+            val_t = (torch.as_tensor(np.moveaxis(self.norm_x.apply(Xv), -1, 1),
+                                     dtype=torch.float32),
+                     torch.as_tensor(self.norm_y.apply(
+                         np.atleast_2d(val[1])[:, ::self.decimation][..., None])[..., 0],
+                         dtype=torch.float32))
+        return train_tcn(self.net, Xt, Yt, config, min(self.window, Xt.shape[-1]), val_t,
+                         on_epoch)
+
+    def predict(self, refs, axis: str | None = None) -> np.ndarray:
+        n = np.atleast_2d(next(iter(refs.values()))["position"]).shape[1]
+        self.net.eval()
+        with torch.no_grad():
+            out = self.net(torch.as_tensor(self._decimated(refs)))[:, 0].double().numpy()
+        y = self.norm_y.invert(out[..., None])[..., 0]
+        return resample_poly(y, self.decimation, 1, axis=1, padtype="line")[:, :n]
+
+    def spec(self) -> dict:
+        return {"channels": self.channels, "kernel": self.kernel, "levels": self.levels,
+                "decimation": self.decimation, "window": self.window,
+                "wavenumber": self.inputs.wavenumber, "waves": [list(w) for w in self.inputs.waves],
+                **self.settings.__dict__}
+
+    @classmethod
+    def from_spec(cls, spec: dict) -> SeqIlc:
+        return cls(_settings(spec), float(spec["wavenumber"]), spec["waves"],
+                   int(spec["channels"]), int(spec["kernel"]), int(spec["levels"]),
+                   int(spec["decimation"]), int(spec["window"]))
+
+    tensors = NnPlanar.tensors
+    load_tensors = NnPlanar.load_tensors
+
+
+def train_tcn(net: nn.Module, X: torch.Tensor, Y: torch.Tensor, config: TrainConfig,
+              window: int, val=None, on_epoch=None) -> TrainLog:
+    """Minimize the mean squared error on random windows (``config.batch_size`` of them
+    per step), deterministic for a given seed."""
+    import time
+
+    torch.manual_seed(config.seed)
+    for layer in net.modules():
+        if isinstance(layer, nn.Conv1d):
+            layer.reset_parameters()
+    gen = torch.Generator().manual_seed(config.seed)
+    opt = torch.optim.Adam(net.parameters(), lr=config.learning_rate, fused=True)
+    n_t, _, n = X.shape
+    steps = max(1, (n_t * max(1, n // window)) // config.batch_size)
+    log = TrainLog()
+    t0 = time.perf_counter()
+    for epoch in range(config.epochs):
+        net.train()
+        total = 0.0
+        for _ in range(steps):
+            rows = torch.randint(0, n_t, (config.batch_size,), generator=gen)
+            starts = torch.randint(0, n - window + 1, (config.batch_size,), generator=gen)
+            idx = starts[:, None] + torch.arange(window)[None]
+            xb = X[rows[:, None], :, idx].permute(0, 2, 1)
+            yb = Y[rows[:, None], idx]
+            opt.zero_grad(set_to_none=True)
+            loss = torch.mean((net(xb)[:, 0] - yb) ** 2)
+            loss.backward()
+            opt.step()
+            total += float(loss.detach())
+        log.train_loss.append(total / steps)
+        v = float("nan")
+        if val is not None:
+            net.eval()
+            with torch.no_grad():
+                v = float(torch.mean((net(val[0])[:, 0] - val[1]) ** 2))
+        log.val_loss.append(v)
+        if on_epoch is not None:
+            on_epoch(epoch, log.train_loss[-1], v)
+    log.seconds = time.perf_counter() - t0
+    return log
+
+
+def _settings(spec: dict) -> FeatureSettings:
+    return FeatureSettings(float(spec["sample_time"]), int(spec["delay_samples"]),
+                           float(spec["q_cutoff_hz"]), int(spec["q_order"]),
+                           int(spec["q_pad_samples"]))
