@@ -41,10 +41,10 @@ class ExpertRecord:
 
     id: str
     references: dict[str, Trajectory]    # axis -> its reference (position..snap, windows)
-    learned: dict[str, np.ndarray]       # axis -> ILC signal (on top of mass FF in correction mode) [N]
+    learned: dict[str, np.ndarray]       # axis -> ILC signal [N] (on top of mass FF: correction)
     applied: dict[str, np.ndarray]       # axis -> feedforward applied in the best trial [N]
     error: dict[str, np.ndarray]         # axis -> error of the best trial [m]
-    peak_history: np.ndarray             # peak error in the scanning windows, all axes, per trial [m]
+    peak_history: np.ndarray             # per trial: peak error in the windows, all axes [m]
     trials: int
     best_trial: int
     converged: bool

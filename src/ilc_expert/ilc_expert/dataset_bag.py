@@ -21,9 +21,8 @@ from ilc_expert.dataset import FORMAT, VERSION, ExpertDataset, ExpertRecord
 from tail_ilc_common.bag_reader import bag_files, read_messages, read_topics
 from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_from_msg
 from tail_ilc_common.trajectory import AXES
-from tail_ilc_msgs.msg import AxisRecord
+from tail_ilc_msgs.msg import AxisRecord, TrialMetrics, TrialResult
 from tail_ilc_msgs.msg import ExpertRecord as ExpertRecordMsg
-from tail_ilc_msgs.msg import TrialMetrics, TrialResult
 
 DATASET_TOPIC = "ilc_expert/dataset"   # relative: in the node's namespace
 METRICS_TOPIC = "ilc_expert/trial_metrics"

@@ -1,42 +1,76 @@
 # Presets of `make demo` / `ros2 run tail_ilc_bringup demo --preset NAME`.
-# default: finishes in about 10 minutes on a 2-core machine; it reduces the training set
-# (every 4th of the 618 training trajectories) and the epochs, and says so in the
-# report. paper: the paper's full scale (618 / 42 trajectories, 5000 epochs).
-# Every preset learns and evaluates: train and test on each of `axes`, and on x the
-# evaluation sets of the class off the grid (`random`) and of other durations.
+# default: the planar study: tasks of the planar class (config/planar_class.yaml of
+# trajectory_server) on the plant of mmpa_model's config/mmpa.yaml, learned by the expert,
+# the students trained on the training tasks, every policy evaluated on the test set and
+# the evaluation sets (a)-(e). paper: the paper's study (its 618 / 42 trajectory class on
+# x and y, Table II) on a plant like the one it describes (config/paper_plant.yaml: the
+# commutation ripple alone). smoke: the test suite's end-to-end run of the whole pipeline.
+# datasets: key -> the class's set to learn, its axis ("" = the class's) and the
+# build_dataset selection (count, stride); train / test: the datasets the students train
+# and report on; evaluate: the tables of the report, dataset key -> title.
 # `timeouts` (not a preset): the demo's own waits [s], the same for every preset.
 timeouts:
   service: 30.0            # one service answer (trajectory, feedforward, trial)
   node_start: 60.0         # a node's service appearing after `ros2 run`
   subscriber: 10.0         # the recorder subscribing to a topic
 default:
-  axes: [x, y]
-  train_stride: 4          # learn every 4th training trajectory (155 of 618)
-  test_count: 42           # all test trajectories
-  random_count: 40         # trajectories drawn inside the class bounds, off the grid
-  durations_count: 20      # trajectories of other durations
+  class: planar_class.yaml
+  plant: ""                # "" = mmpa_model's config/mmpa.yaml; or a file of this config/
+  datasets:
+    train: {set: train}
+    test: {set: test}
+    single: {set: single}
+    planar: {set: planar}
+    sequence: {set: sequence}
+    durations: {set: durations}
+  train: [train]
+  test: [test]
+  evaluate:
+    test: "(a) test set: the class's unseen tasks"
+    single: "(b) single-axis moves of both signs from random starts, the other axis at a random offset"
+    planar: "(c) planar moves: x and y at once, different profiles"
+    sequence: "(d) step-and-scan: 3 to 5 scans back and forth with dwells, steps between them"
+    durations: "(e) other durations: 1.5 s and 4 s"
   tail_epochs: 1500
   nn_epochs: 20
   sims: 2
-  evaluate_train: 20       # training trajectories evaluated through the sim per policy
+  evaluate_train: 10       # training tasks evaluated through the sim per policy (Figure 5)
 paper:
-  axes: [x, y]
-  train_stride: 1
-  test_count: 42
-  random_count: 40
-  durations_count: 20
+  class: trajectory_class.yaml
+  plant: paper_plant.yaml
+  datasets:
+    train: {set: train}
+    test: {set: test}
+    random: {set: random}
+    durations: {set: durations}
+    train-y: {set: train, axis: y}
+    test-y: {set: test, axis: y}
+  train: [train, train-y]
+  test: [test, test-y]
+  evaluate:
+    test: "(a) test set, x: the class's unseen trajectories"
+    random: "(b) off the grid, x: drawn at random inside the class bounds"
+    durations: "(c) other durations, x: 1.5 s and 4 s"
+    test-y: "(d) test set, y"
   tail_epochs: 5000
   nn_epochs: 60
   sims: 2
   evaluate_train: 42
-# smoke: the test suite's end-to-end run of the whole pipeline (a few minutes).
 smoke:
-  axes: [x, y]
-  train_stride: 40
-  test_count: 6
-  random_count: 4
-  durations_count: 4
-  tail_epochs: 60
+  class: planar_class.yaml
+  plant: ""
+  datasets:
+    train: {set: train, count: 40}
+    test: {set: test, count: 4}
+    sequence: {set: sequence, count: 2}
+    durations: {set: durations, count: 2}
+  train: [train]
+  test: [test]
+  evaluate:
+    test: "(a) test set"
+    sequence: "(d) step-and-scan sequences"
+    durations: "(e) other durations"
+  tail_epochs: 30
   nn_epochs: 2
   sims: 2
-  evaluate_train: 4
+  evaluate_train: 2

@@ -1,15 +1,15 @@
-"""``ros2 run tail_ilc_bringup demo [--preset default|paper] [--sim-params FILE]``
-(``make demo``): the paper's simulation study through the ROS graph, end to end, with a
-report.
+"""``ros2 run tail_ilc_bringup demo [--preset default|paper|smoke] [--sim-params FILE]``
+(``make demo``): the simulation study through the ROS graph, end to end, with a report.
 
-Starts trajectory_server, the sims (on the plant of ``--sim-params``, a ROS params file
-for mmpa_sim; default mmpa_model's config/mmpa.yaml), the feedforward server and the
-recorder with ``ros2 run`` in a ROS domain of its own; builds the expert datasets with
-``build_dataset`` (train and test on x and y, and the evaluation sets off the grid and
-of other durations), recorded as bags; trains every student of both axes with ``train``
-from those bags; evaluates every applied policy and the server's default against the
-ILC re-learned on each trajectory, through the sim; writes ``reports/<run>/report.md``.
-Every process it started is stopped at the end, also on Ctrl-C or when a step fails."""
+Starts trajectory_server (on the preset's task class), the sims (on the plant of
+``--sim-params``, a ROS params file for mmpa_sim, or the preset's; default mmpa_model's
+config/mmpa.yaml), the feedforward server and the recorder with ``ros2 run`` in a ROS
+domain of its own; builds the preset's expert datasets with ``build_dataset`` (every
+axis of a task at once), recorded as bags; trains every student of every axis with
+``train`` from those bags; evaluates every applied policy and the server's default
+against the ILC re-learned on each task, through the sim; writes
+``reports/<run>/report.md``. Every process it started is stopped at the end, also on
+Ctrl-C or when a step fails."""
 from __future__ import annotations
 
 import argparse
@@ -37,30 +37,31 @@ from tail_ilc_common.run_bag import BAGS_VAR
 from tail_ilc_common.service_call import call_service
 from tail_ilc_msgs.msg import MotionProfile
 from tail_ilc_msgs.srv import GenerateTrajectory, GetFeedforward
+from trajectory_server.trajectory_class import class_file
 
-OUT_OF_CLASS = [(0.2, 0.3, 7.5, 250.0, 2e4, 1.0), (0.05, 0.1, 2.0, 100.0, 1e4, 0.1),
-                (0.4, 0.6, 15.0, 800.0, 8e4, 0.1), (0.02, 0.05, 1.0, 40.0, 2e3, 0.5)]
+OUT_OF_CLASS = {  # label -> per axis (axis, start [m], displacement [m], v, a, j, snap)
+    "reversed 0.2 m in x": [("x", 0.1, -0.2, 0.3, 7.5, 375.0, 3.5e4)],
+    "diagonal 0.2 m, x and y at 0.3 m/s": [("x", 0.0, 0.2, 0.3, 7.5, 375.0, 3.5e4),
+                                             ("y", 0.0, 0.2, 0.3, 7.5, 375.0, 3.5e4)],
+    "fast: 0.4 m in y at 1.5 m/s, 30 m/s^2": [("y", -0.2, 0.4, 1.5, 30.0, 3000.0, 3e5)],
+    "small: 0.01 m in x at 0.05 m/s": [("x", 0.0, 0.01, 0.05, 1.0, 40.0, 2e3)],
+}
 
 
 @dataclass(frozen=True)
 class DatasetSpec:
     """An expert dataset the study builds: a set of the class on an axis."""
 
-    key: str        # train, test, random, durations, train-y, test-y
+    key: str        # train, test, single, ..., test-y
     set: str
-    axis: str
+    axis: str       # "" = the class's (a planar class: every axis of a task)
     selection: list  # build_dataset arguments that pick the members
 
     @classmethod
     def all(cls, preset: dict) -> list[DatasetSpec]:
-        out = []
-        for axis in preset["axes"]:
-            suffix = "" if axis == "x" else f"-{axis}"
-            out += [cls(f"train{suffix}", "train", axis, ["--stride", str(preset["train_stride"])]),
-                    cls(f"test{suffix}", "test", axis, ["--count", str(preset["test_count"])])]
-        out += [cls("random", "random", "x", ["--count", str(preset["random_count"])]),
-                cls("durations", "durations", "x", ["--count", str(preset["durations_count"])])]
-        return out
+        return [cls(key, str(d["set"]), str(d.get("axis", "")),
+                    [a for k in ("count", "stride") if k in d for a in (f"--{k}", str(d[k]))])
+                for key, d in preset["datasets"].items()]
 
 
 def say(msg: str) -> None:
@@ -109,11 +110,13 @@ def plant_file(user_file: str | None, run_dir: Path) -> tuple[Path, str]:
     params = load_parameters(user_file)
     path = write_parameters(params, run_dir / "plant.yaml")
     digest = hashlib.sha256(path.read_bytes()).hexdigest()[:12]
+    terms = [t for t in params.wrench_errors() if t.amplitude]
     return path, (f"plant: {user_file or 'mmpa_model config/mmpa.yaml'} ({path}, sha256 "
                   f"{digest}): mass {params.mass} kg, mass_error {params.mass_error}, "
-                  f"commutation eps {params.commutation_eps} pitch {params.magnet_pitch} m, "
-                  f"modes {list(params.mode_frequencies)} Hz, damping {params.damping[0]} "
-                  "N s/m in x")
+                  f"{len(terms)} wrench-error terms at pitch {params.magnet_pitch} m "
+                  f"({', '.join(t.label() for t in terms)}), modes "
+                  f"{list(params.mode_frequencies)} Hz, damping {params.damping[0]} N s/m in "
+                  f"x, stroke {list(params.stroke)} m")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -128,8 +131,10 @@ def main(argv: list[str] | None = None) -> int:
     run = args.run or time.strftime("demo-%Y%m%dT%H%M%SZ", time.gmtime())
     run_dir = Path("reports") / run
     (run_dir / "logs").mkdir(parents=True, exist_ok=True)
+    user_plant = args.sim_params or (str(package_config("tail_ilc_bringup", preset["plant"]))
+                                     if preset["plant"] else None)
     try:
-        plant, plant_note = plant_file(args.sim_params, run_dir)
+        plant, plant_note = plant_file(user_plant, run_dir)
     except (OSError, ValueError) as exc:
         print(f"demo: --sim-params: {exc}", file=sys.stderr)
         return 2
@@ -180,7 +185,7 @@ class Study:
 
     def run(self, node) -> Path:
         self.start_graph()
-        say("1/4 expert datasets (frequency-domain ILC on the sims)")
+        say("1/4 expert datasets (frequency-domain ILC on the sims, every axis of a task)")
         data = self.build_datasets()
         say("2/4 training every student of each axis, from the recorded bags")
         self.train()
@@ -195,25 +200,33 @@ class Study:
         wait_for_subscriber(node, "/tail_ilc_ff/served", self.timeouts["subscriber"])
         evaluator = GraphEvaluator(node, timeout=self.timeouts["service"])
         evaluations = self.evaluate(evaluator, data)
-        floor = noise_floor(evaluator, evaluations["test"].ids[0])
+        test_key = self.preset["test"][0]
+        floor = noise_floor(evaluator, self.spec(test_key), evaluations[test_key].ids[0])
         outside = out_of_class_novelty(node, ff, self.timeouts["service"])
         say("4/4 report")
         notes = [f"preset `{self.preset_name}`: {describe(self.preset)}", self.plant_note,
                  "expert datasets: " + ", ".join(f"{k} {len(d.records)}"
                                                  for k, d in data.items())
-                 + f" trajectories ({self.data_dir})", f"model: {self.model_dir}",
+                 + f" tasks ({self.data_dir})", f"model: {self.model_dir}",
                  f"recorded bags: {self.bag_dir}/ (expert-<dataset>, tail_ilc_ff, graph)",
                  f"noise floor: {floor * 1e9:.2f} nm",
                  f"wall time: {self.minutes():.1f} min"]
+        train_key = self.preset["train"][0]
         return write_report(self.run_dir, self.model_dir, StudyResults(
-            evaluations, [r.peak_history for r in data["train"].records], floor, outside,
-            notes, float(load_parameters(self.plant).sample_time)))
+            evaluations, [r.peak_history for r in data[train_key].records], floor, outside,
+            notes, float(load_parameters(self.plant).sample_time), dict(self.preset["evaluate"]),
+            train_key, test_key, str(self.plant)))
+
+    def spec(self, key: str) -> DatasetSpec:
+        return next(s for s in self.specs if s.key == key)
 
     def start_graph(self) -> None:
         self.graph.start("tail_ilc_bringup", "record", "-o", str(self.bag_dir / "graph"),
                          "/tail_ilc_ff/served", "/rosout")
         self.graph.start("trajectory_server", "server", "--ros-args", "-p",
-                         "publish_setpoints:=false")
+                         "publish_setpoints:=false", "-p",
+                         f"class_config:={class_file(self.preset['class'])}", "-p",
+                         f"mmpa_config:={self.plant}")
         self.sims = ["mmpa_sim"] + [f"mmpa_sim_{i + 1}" for i in range(1, self.preset["sims"])]
         for sim in self.sims:
             self.graph.start("mmpa_sim", "sim", "--ros-args", "-r", f"__node:={sim}",
@@ -224,8 +237,9 @@ class Study:
         checked against the builder's directory."""
         data = {}
         for spec in self.specs:
-            step(["ros2", "run", "ilc_expert", "build_dataset", "--set", spec.set, "--axis",
-                  spec.axis, *spec.selection, "--output", str(self.data_dir / spec.key),
+            axis = ["--axis", spec.axis] if spec.axis else []
+            step(["ros2", "run", "ilc_expert", "build_dataset", "--set", spec.set, *axis,
+                  *spec.selection, "--output", str(self.data_dir / spec.key),
                   "--record", str(self.bag_dir / f"expert-{spec.key}"), "--sims",
                   ",".join(self.sims), "--no-progress", "--ros-args", "-p",
                   f"mmpa_config:={self.plant}"])
@@ -237,34 +251,35 @@ class Study:
         cmd = ["ros2", "run", "tail_ilc_ff", "train", "--output", str(self.model_dir),
                "--epochs", str(self.preset["tail_epochs"]), "--nn-epochs",
                str(self.preset["nn_epochs"]), "--sim-params", str(self.plant), "--no-progress"]
-        for spec in self.specs:
-            if spec.set in ("train", "test"):
-                flag = "--dataset" if spec.set == "train" else "--test-dataset"
-                cmd += [flag, str(self.bag_dir / f"expert-{spec.key}")]
+        for flag, keys in (("--dataset", self.preset["train"]),
+                           ("--test-dataset", self.preset["test"])):
+            for key in keys:
+                cmd += [flag, str(self.bag_dir / f"expert-{key}")]
         step(cmd)
 
     def evaluate(self, ev: GraphEvaluator, data: dict) -> dict[str, Evaluation]:
-        """Each evaluation set (and training trajectories for Table II's figure) with the
-        applied policies of its axis's model, the default and the re-learned ILC."""
+        """Each evaluated set (and training tasks for Table II's figure) with the applied
+        policies, the default and the re-learned ILC."""
         index = json.loads((self.model_dir / "models.json").read_text())
-        policies = {axis: applied_policies(self.model_dir / axis) for axis in index["axes"]}
+        policies = applied_policies(self.model_dir / index["axes"][0])
         done = [0]
 
-        def progress(traj_id):
+        def progress(task_id):
             done[0] += 1
             if done[0] % 20 == 0:
-                print(f"  evaluated {done[0]} trajectories", flush=True)
+                print(f"  evaluated {done[0]} tasks", flush=True)
 
         n_train = self.preset["evaluate_train"]
-        train_ids = data["train"].ids[:: max(1, len(data["train"].ids) // n_train)][:n_train]
-        plan = {"train": ("train", "x", train_ids)}
-        for spec in self.specs:
-            if spec.set != "train":
-                plan[spec.key] = (spec.set, spec.axis, data[spec.key].ids)
+        train_key = self.preset["train"][0]
+        train_ids = data[train_key].ids
+        train_ids = train_ids[:: max(1, len(train_ids) // n_train)][:n_train]
+        plan = {"train": (self.spec(train_key), train_ids)}
+        for key in self.preset["evaluate"]:
+            plan[key] = (self.spec(key), data[key].ids)
         out = {}
-        for key, (set_name, axis, ids) in plan.items():
-            out[key] = ev.run(set_name, ids, policies[axis], data[key], {ids[0]}, Evaluation(),
-                              axis, progress)
+        for key, (spec, ids) in plan.items():
+            out[key] = ev.run(spec.set, ids, policies, data[spec.key], {ids[0]}, Evaluation(),
+                              spec.axis, progress)
         return out
 
 
@@ -294,35 +309,47 @@ def same_dataset(directory: Path, bag: Path):
 
 
 def describe(preset: dict) -> str:
-    return (f"axes {', '.join(preset['axes'])}; every {preset['train_stride']}th training "
-            f"trajectory, {preset['test_count']} test, {preset['random_count']} off the grid, "
-            f"{preset['durations_count']} of other durations; TAIL-ILC "
-            f"{preset['tail_epochs']} epochs (paper 5000), NN-ILC {preset['nn_epochs']} "
-            f"epochs, {preset['sims']} sims")
+    sets = ", ".join(f"{k} ({d['set']}{' on ' + d['axis'] if d.get('axis') else ''}"
+                     f"{', ' + str(d['count']) if 'count' in d else ''}"
+                     f"{', every ' + str(d['stride']) + 'th' if 'stride' in d else ''})"
+                     for k, d in preset["datasets"].items())
+    return (f"class {preset['class']}; datasets {sets}; TAIL-ILC {preset['tail_epochs']} "
+            f"epochs (paper 5000), NN-ILC {preset['nn_epochs']} epochs, {preset['sims']} sims")
 
 
-def noise_floor(ev: GraphEvaluator, traj_id: str) -> float:
-    """Peak error in the scanning window of a stage held at rest (noise alone)."""
-    ref = ev.trajectory("test", ev.set_ids("test").index(traj_id))
-    ref.position = to_float64_array(np.zeros(len(ref.position)))
-    peaks = [ev.trial(ref, np.zeros(len(ref.position)), "none", ev.seed("rest", i))[0]
-             for i in range(5)]
+def noise_floor(ev: GraphEvaluator, spec: DatasetSpec, task_id: str) -> float:
+    """Peak error in the scanning windows of a task with the stage held at rest at its
+    start (noise alone), the mean of 5 trials."""
+    refs = ev.task(spec.set, ev.set_ids(spec.set).index(task_id), spec.axis)
+    for ref in refs:
+        n = len(ref.position)
+        ref.position = to_float64_array(np.full(n, ref.position[0]))
+        for name in ("velocity", "acceleration", "jerk", "snap"):
+            setattr(ref, name, to_float64_array(np.zeros(n)))
+    zero = {r.axis: np.zeros(len(r.position)) for r in refs}
+    peaks = [ev.trial(refs, zero, "none", ev.seed("rest", i))[0]["peak"] for i in range(5)]
     return float(np.mean(peaks))
 
 
 def out_of_class_novelty(node, ff_client, timeout: float) -> dict[str, float]:
-    """The novelty the server gives requests outside the class (the report's figure)."""
+    """The novelty the server gives tasks outside the class (the report's figure)."""
     gen = node.create_client(GenerateTrajectory, "trajectory_server/generate")
     out = {}
-    for p, v, a, j, d, start in OUT_OF_CLASS:
-        res = call_service(node, gen, GenerateTrajectory.Request(profile=MotionProfile(
-            displacement=p, max_velocity=v, max_acceleration=a, max_jerk=j, max_snap=d),
-            start_time=start, duration=2.5), timeout)
-        if not res.success:
+    for label, axes in OUT_OF_CLASS.items():
+        refs = []
+        for axis, start, p, v, a, j, d in axes:
+            res = call_service(node, gen, GenerateTrajectory.Request(
+                profile=MotionProfile(displacement=p, max_velocity=v, max_acceleration=a,
+                                      max_jerk=j, max_snap=d),
+                axis=axis, start_position=start, start_time=0.1, duration=2.5), timeout)
+            if res.success:
+                refs.append(res.trajectory)
+        if len(refs) != len(axes):
             continue
-        ans = call_service(node, ff_client, GetFeedforward.Request(reference=res.trajectory,
+        ans = call_service(node, ff_client, GetFeedforward.Request(references=refs,
                                                                    policy="mass"), timeout)
-        out[f"p={p} v={v} a={a} start={start}"] = ans.novelty
+        if ans.success:
+            out[label] = ans.novelty
     return out
 
 

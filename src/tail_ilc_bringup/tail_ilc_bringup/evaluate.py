@@ -1,12 +1,13 @@
-"""Every policy on a set of trajectories, through the ROS graph: the feedforward from
-``/tail_ilc_ff/get_feedforward`` (or the expert's own from its dataset), a trial on
-``/mmpa_sim/run_trial``, the peak error in the constant-velocity window.
+"""Every policy on a set of tasks, through the ROS graph: the feedforward of every axis
+of a task in one request to ``/tail_ilc_ff/get_feedforward`` (or the expert's own from
+its dataset), a trial on ``/mmpa_sim/run_trial``, the errors in the task's scanning
+windows.
 
-Every policy on a trajectory sees the same sensor noise (seeded by ``noise_seed``, the
-axis and the trajectory id: common random numbers), so the policies' errors differ by
-what the policies do, not by the draw of the noise, and a rerun reproduces them. The
-request that names no policy is made too: what the server answers to it is the default,
-recorded under the name it answers with (``Evaluation.default``)."""
+Every policy on a task sees the same sensor noise (seeded by ``noise_seed`` and the
+task id: common random numbers), so the policies' errors differ by what the policies
+do, not by the draw of the noise, and a rerun reproduces them. The request that names
+no policy is made too: what the server answers to it is the default, recorded under the
+name it answers with (``Evaluation.default``)."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -14,21 +15,29 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ilc_expert.dataset import ExpertDataset
-from tail_ilc_common.conversions import from_float64_field, to_float64_array
+from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_from_msg
 from tail_ilc_common.seeds import trial_noise_seed
 from tail_ilc_common.service_call import call_service
+from tail_ilc_common.trajectory import task_windows
 from tail_ilc_msgs.msg import FeedforwardSignal
 from tail_ilc_msgs.srv import GetFeedforward, GetTrajectorySet, RunTrial
+
+MEASURES = ("peak", "true", "ma", "msd")
+"""Per task, over its axes and scanning windows: the peak of the measured error, of the
+true position error, of its moving average and of its moving standard deviation [m]."""
 
 
 @dataclass
 class Evaluation:
-    """The results of one set on one axis."""
+    """The results of one set of tasks."""
 
     peaks: dict[str, dict[str, float]] = field(default_factory=dict)   # policy -> id -> m
-    errors: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # kept ids only
+    true: dict[str, dict[str, float]] = field(default_factory=dict)    # true position error
+    ma: dict[str, dict[str, float]] = field(default_factory=dict)      # moving average
+    msd: dict[str, dict[str, float]] = field(default_factory=dict)     # moving std
+    errors: dict[str, dict[str, dict]] = field(default_factory=dict)   # kept ids: axis -> e
     novelty: dict[str, float] = field(default_factory=dict)             # id -> novelty
-    windows: dict[str, tuple[float, float]] = field(default_factory=dict)
+    windows: dict[str, np.ndarray] = field(default_factory=dict)       # id -> (k, 2) [s]
     lengths: dict[str, int] = field(default_factory=dict)                # id -> samples
     refused: dict[str, dict[str, str]] = field(default_factory=dict)   # policy -> id -> why
     default: str = ""            # what the server served when no policy was named
@@ -36,6 +45,9 @@ class Evaluation:
     @property
     def ids(self) -> list[str]:
         return list(self.windows)
+
+    def measure(self, name: str) -> dict[str, dict[str, float]]:
+        return {"peak": self.peaks, "true": self.true, "ma": self.ma, "msd": self.msd}[name]
 
 
 class GraphEvaluator:
@@ -46,12 +58,13 @@ class GraphEvaluator:
         self.ff = node.create_client(GetFeedforward, "tail_ilc_ff/get_feedforward")
         self.sim = node.create_client(RunTrial, "mmpa_sim/run_trial")
 
-    def trajectory(self, set_name: str, index: int, axis: str = ""):
+    def task(self, set_name: str, index: int, axis: str = "") -> list:
+        """Every axis' Trajectory message of member ``index`` of a set."""
         res = call_service(self.node, self.sets, GetTrajectorySet.Request(
             name=set_name, offset=index, count=1, with_signals=True, axis=axis), self.timeout)
         if not res.success:
             raise RuntimeError(res.message)
-        return res.trajectories[0]
+        return list(res.trajectories)
 
     def set_ids(self, set_name: str) -> list[str]:
         res = call_service(self.node, self.sets, GetTrajectorySet.Request(name=set_name),
@@ -64,59 +77,70 @@ class GraphEvaluator:
         """The noise seed of a trial named by ``parts`` (-1 if noise_seed is -1)."""
         return trial_noise_seed(self.noise_seed, *parts)
 
-    def trial(self, ref, force: np.ndarray, policy: str,
-              seed: int = -1) -> tuple[float, np.ndarray]:
-        req = RunTrial.Request(references=[ref], policy=policy, noise_seed=seed, feedforward=[
-            FeedforwardSignal(axis=ref.axis, sample_time=ref.sample_time, policy=policy,
-                              force=to_float64_array(force))])
+    def trial(self, refs: list, forces: dict[str, np.ndarray], policy: str, seed: int = -1):
+        """One trial of the task with ``forces`` per axis; (measures, errors by axis)."""
+        req = RunTrial.Request(references=refs, policy=policy, noise_seed=seed, feedforward=[
+            FeedforwardSignal(axis=r.axis, sample_time=r.sample_time, policy=policy,
+                              force=to_float64_array(forces[r.axis])) for r in refs])
         res = call_service(self.node, self.sim, req, self.timeout)
         if not res.success:
-            raise RuntimeError(f"{policy} on {ref.id}: {res.message}")
-        axis = res.result.axes[0]
-        return axis.peak_error_constant_velocity, from_float64_field(axis.error)
+            raise RuntimeError(f"{policy} on {refs[0].id}: {res.message}")
+        axes = res.result.axes
+        measures = {"peak": max(a.peak_error_constant_velocity for a in axes),
+                    "true": max(a.peak_true_error_constant_velocity for a in axes),
+                    "ma": max(a.moving_average_peak for a in axes),
+                    "msd": max(a.moving_std_peak for a in axes)}
+        return measures, {a.axis: from_float64_field(a.error) for a in axes}
 
-    def feedforward(self, ref, policy: str, may_refuse: bool = False):
+    def feedforward(self, refs: list, policy: str, may_refuse: bool = False):
         """The server's answer; a refusal is an error, unless ``may_refuse`` (a policy
         that does not serve this length): then None."""
-        res = call_service(self.node, self.ff, GetFeedforward.Request(reference=ref,
+        res = call_service(self.node, self.ff, GetFeedforward.Request(references=refs,
                                                                       policy=policy),
                            self.timeout)
         if not res.success:
             if may_refuse and "trained length" in res.message:
                 return None
-            raise RuntimeError(f"{policy or 'the default policy'} on {ref.id}: {res.message}")
+            raise RuntimeError(f"{policy or 'the default policy'} on {refs[0].id}: "
+                               f"{res.message}")
         return res
 
     def run(self, set_name: str, ids: list[str], policies: list[str],
             expert: ExpertDataset | None, keep: set[str], out: Evaluation, axis: str = "",
             progress=None) -> Evaluation:
         """Trials of every policy (and the default, and the expert's own signal where the
-        dataset has it) on the members ``ids`` of a set, on ``axis``."""
+        dataset has it) on the members ``ids`` of a set (``axis``: a one-axis class's)."""
         by_id = {r.id: r for r in expert.records} if expert is not None else {}
         index = {tid: i for i, tid in enumerate(self.set_ids(set_name))}
-        for traj_id in ids:
-            ref = self.trajectory(set_name, index[traj_id], axis)
-            out.windows[ref.id] = (ref.constant_velocity_start, ref.constant_velocity_end)
-            out.lengths[ref.id] = len(ref.position)
-            seed = self.seed(ref.axis, ref.id)
-            answer = self.feedforward(ref, "")
+        for task_id in ids:
+            refs = self.task(set_name, index[task_id], axis)
+            out.windows[task_id] = task_windows([trajectory_from_msg(r) for r in refs])
+            out.lengths[task_id] = len(refs[0].position)
+            seed = self.seed(*(r.axis for r in refs), task_id)
+            answer = self.feedforward(refs, "")
             out.default = answer.feedforward.policy
-            out.novelty[ref.id] = answer.novelty
-            plan = [(out.default, from_float64_field(answer.feedforward.force))]
+            out.novelty[task_id] = answer.novelty
+            plan = [(out.default, signals_of(answer))]
             plan += [(p, None) for p in policies if p != out.default]
-            if ref.id in by_id:
-                plan.append(("ilc", by_id[ref.id].applied))
-            for policy, force in plan:
-                if force is None:
-                    answer = self.feedforward(ref, policy, may_refuse=True)
+            if task_id in by_id:
+                plan.append(("ilc", by_id[task_id].applied))
+            for policy, forces in plan:
+                if forces is None:
+                    answer = self.feedforward(refs, policy, may_refuse=True)
                     if answer is None:  # a whole-signal student, longer than it was trained
-                        out.refused.setdefault(policy, {})[ref.id] = "length"
+                        out.refused.setdefault(policy, {})[task_id] = "length"
                         continue
-                    force = from_float64_field(answer.feedforward.force)
-                peak, error = self.trial(ref, force, policy, seed)
-                out.peaks.setdefault(policy, {})[ref.id] = peak
-                if ref.id in keep:
-                    out.errors.setdefault(policy, {})[ref.id] = error
+                    forces = signals_of(answer)
+                measures, errors = self.trial(refs, forces, policy, seed)
+                for name, value in measures.items():
+                    out.measure(name).setdefault(policy, {})[task_id] = value
+                if task_id in keep:
+                    out.errors.setdefault(policy, {})[task_id] = errors
             if progress is not None:
-                progress(ref.id)
+                progress(task_id)
         return out
+
+
+def signals_of(answer) -> dict[str, np.ndarray]:
+    """The feedforward per axis of a GetFeedforward answer."""
+    return {s.axis: from_float64_field(s.force) for s in answer.feedforwards}

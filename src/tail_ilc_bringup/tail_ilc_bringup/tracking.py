@@ -1,26 +1,26 @@
 """The tracking benchmark of the study: per evaluation set and policy, the median and
-90th percentile of the peak error in the scanning window, against the ILC re-learned on
-each trajectory and against mass feedforward, and whether the default policy meets the
-targets (median within ``to_ilc`` x the re-learned ILC's and below ``to_mass`` x mass
-feedforward's). ROS-free: it works on the peaks an evaluation measured."""
+90th percentile of the peak error over the scanning windows of every axis of a task,
+against the ILC re-learned on each task and against mass feedforward, whether the
+default policy meets the targets (median within ``to_ilc`` x the re-learned ILC's and
+below ``to_mass`` x mass feedforward's), and the lithographer's view beside it: the
+medians of the true position error (no sensor noise) and of its moving average (MA) and
+moving standard deviation (MSD) over the exposure time. ROS-free: it works on what an
+evaluation measured."""
 from __future__ import annotations
 
 import numpy as np
 
-SETS = {  # key: (title, what it is)
-    "test": ("(a) test set", "the class's unseen test trajectories, x"),
-    "random": ("(b) off the grid", "drawn at random inside the class bounds, x"),
-    "durations": ("(c) other durations", "drawn inside the bounds, other trial lengths, x"),
-    "test-y": ("(d) y axis", "the test trajectories on the y axis"),
-}
 TARGETS = {"to_ilc": 1.5, "to_mass": 0.01}
+LITHO = (("true", "true error"), ("ma", "MA"), ("msd", "MSD"))
 
 
-def set_stats(peaks: dict[str, dict[str, float]], default: str) -> dict:
-    """{policy: {median_m, p90_m, n, to_ilc, to_mass}}, each policy over the trajectories
-    it served (a whole-signal student serves only up to its trained length) and its
-    ratios against the ILC's and mass feedforward's median over the same ones; the
-    default's verdict."""
+def set_stats(evaluation, default: str) -> dict:
+    """{policies: {policy: {median_m, p90_m, n, to_ilc, to_mass, true_median_m, ...}},
+    default: verdict}; each policy over the tasks it served (a whole-signal student
+    serves only up to its trained length) and its ratios against the ILC's and mass
+    feedforward's median over the same ones."""
+    peaks = evaluation.peaks
+
     def median(policy: str, ids: list[str]) -> float | None:
         if policy not in peaks or not all(i in peaks[policy] for i in ids):
             return None
@@ -35,38 +35,50 @@ def set_stats(peaks: dict[str, dict[str, float]], default: str) -> dict:
         rows[policy] = {"median_m": m, "p90_m": float(np.percentile(values, 90)),
                         "n": len(ids), "to_ilc": m / ilc if ilc else None,
                         "to_mass": m / mass if mass else None}
+        for key, _ in LITHO:
+            table = evaluation.measure(key).get(policy, {})
+            if table:
+                rows[policy][f"{key}_median_m"] = float(np.median(list(table.values())))
     verdict = None
     if default in rows and rows[default]["to_ilc"] is not None:
         d = rows[default]
         verdict = {"policy": default, "to_ilc": d["to_ilc"], "to_mass": d["to_mass"],
                    "met": bool(d["to_ilc"] <= TARGETS["to_ilc"]
+                               and d["to_mass"] is not None
                                and d["to_mass"] < TARGETS["to_mass"])}
     return {"policies": rows, "default": verdict}
 
 
-def markdown(stats_by_set: dict[str, dict]) -> str:
+def markdown(stats_by_set: dict[str, dict], titles: dict[str, str]) -> str:
     """One table per set, policies by median; the default marked."""
     lines = []
     for key, stats in stats_by_set.items():
-        title, what = SETS.get(key, (key, ""))
+        title = titles.get(key, key)
         verdict = stats["default"]
         n = max((r["n"] for r in stats["policies"].values()), default=0)
-        lines += [f"**{title}**: {what}, {n} trajectories." + (
+        lines += [f"**{title}**, {n} tasks." + (
             f" Default `{verdict['policy']}`: {verdict['to_ilc']:.2f}x the re-learned ILC, "
             f"{verdict['to_mass']:.4f}x mass feedforward: target "
             f"{'met' if verdict['met'] else 'MISSED'} (<= {TARGETS['to_ilc']}x ILC, "
             f"< {TARGETS['to_mass']}x mass)" if verdict else ""), "",
-            "| policy | median [nm] | p90 [nm] | / re-learned ILC | / mass feedforward | n |",
-            "|---|---|---|---|---|---|"]
+            "| policy | median [nm] | p90 [nm] | / re-learned ILC | / mass feedforward | "
+            "true error [nm] | MA [nm] | MSD [nm] | n |",
+            "|---|---|---|---|---|---|---|---|---|"]
         rows = sorted(stats["policies"].items(), key=lambda kv: kv[1]["median_m"])
         for policy, r in rows:
             label = f"{policy} (default)" if verdict and policy == verdict["policy"] else policy
             label = "ilc (re-learned)" if policy == "ilc" else label
+            litho = " | ".join(_nm(r.get(f"{k}_median_m")) for k, _ in LITHO)
             lines.append(f"| {label} | {r['median_m'] * 1e9:.3g} | {r['p90_m'] * 1e9:.3g} | "
-                         f"{_ratio(r['to_ilc'])} | {_ratio(r['to_mass'])} | {r['n']} |")
+                         f"{_ratio(r['to_ilc'])} | {_ratio(r['to_mass'])} | {litho} | "
+                         f"{r['n']} |")
         lines.append("")
     return "\n".join(lines)
 
 
 def _ratio(x: float | None) -> str:
     return f"{x:.3g}" if x is not None else ""
+
+
+def _nm(x: float | None) -> str:
+    return f"{x * 1e9:.3g}" if x is not None else ""

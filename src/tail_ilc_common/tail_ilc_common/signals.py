@@ -22,7 +22,6 @@ from scipy.fft import irfft, next_fast_len, rfft
 from tail_ilc_common.trajectory import DERIVATIVES
 
 
-
 def shift_ahead(x: np.ndarray, samples: int) -> np.ndarray:
     """x[k + samples] along the last axis, the last value held at the end."""
     x = np.asarray(x, dtype=float)

@@ -248,7 +248,7 @@ class BasisFF:
             start = n_base + per * w
             phase = self.wavenumber * (nx * np.asarray(x) + ny * np.asarray(y))
             if column == "levitation":
-                c, s_ = self.coefficients[start + 2 * n_mod], self.coefficients[start + 2 * n_mod + 1]
+                c, s_ = self.coefficients[start + 2 * n_mod:start + 2 * n_mod + 2]
             else:
                 i = names.index(column)
                 c, s_ = self.coefficients[start + i], self.coefficients[start + n_mod + i]

@@ -31,7 +31,7 @@ class ModelSet:
 
     def for_axis(self, axis: str) -> FeedforwardModel:
         if axis not in self.models:
-            raise ModelError(f"reference.axis: {axis!r}, this model serves axis "
+            raise ModelError(f"axis {axis!r} has no model; this model serves axis "
                              f"{', '.join(self.models)}")
         return self.models[axis]
 

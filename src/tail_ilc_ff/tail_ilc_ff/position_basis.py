@@ -9,9 +9,9 @@ plane) the feedforward a task needs holds, per sample, terms
 with b_i base signals of the reference. Nothing here knows tau: ``search_pitch`` fits
 this model to the expert's signals for every candidate wavenumber on a grid (a
 periodogram of the least-squares fit's gain), refines the best peaks, and returns them
-for the caller to choose on held-out trajectories (basis_ff.py). The sums the fit needs for any k are Fourier sums over the position of
-products of the data, so the samples are binned by position once and one FFT per
-product gives the whole grid.
+for the caller to choose on held-out trajectories (basis_ff.py). The sums the fit needs
+for any k are Fourier sums over the position of products of the data, so the samples
+are binned by position once and one FFT per product gives the whole grid.
 """
 from __future__ import annotations
 

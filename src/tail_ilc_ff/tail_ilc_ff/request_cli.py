@@ -1,10 +1,12 @@
 """``ros2 run tail_ilc_ff request --displacement 0.12 --max-velocity 0.3 ... [--run]``:
-a user's request from the shell. Asks trajectory_server for the trajectory (of any
-duration; 0 = the shortest that holds the move), the feedforward server for the signal
-(by default the whole feedforward training measured best), optionally mmpa_sim for a
-trial with it, and prints the result (CSV and PNG when asked). ``--axis x,y`` moves both
-planar axes at once (a diagonal move): one reference and one feedforward per axis, one
-trial."""
+a user's request from the shell. Asks trajectory_server for the trajectory of every axis
+(any duration; 0 = the shortest that holds the moves), the feedforward server for the
+signals of the whole task in one request (by default the whole feedforward training
+measured best), optionally mmpa_sim for a trial with them, and prints the result (CSV
+and PNG when asked). ``--axis x,y`` moves both planar axes at once, each with its own
+profile (comma-separated values, one per axis; one value for all) and start
+(``--start X,Y``); displacement 0 holds an axis at its start. ``--sequence N`` makes each
+axis go back and forth N times with ``--dwell`` between the moves."""
 from __future__ import annotations
 
 import argparse
@@ -17,19 +19,35 @@ from rclpy.utilities import remove_ros_args
 from tail_ilc_common.conversions import from_float64_field
 from tail_ilc_common.service_call import ServiceTimeout, call_service
 from tail_ilc_msgs.msg import MotionProfile
-from tail_ilc_msgs.srv import GenerateTrajectory, GetFeedforward, RunTrial
+from tail_ilc_msgs.srv import GenerateSequence, GetFeedforward, RunTrial
+
+PER_AXIS = ("displacement", "max_velocity", "max_acceleration", "max_jerk", "max_snap",
+            "start", "start_time")
+
+
+def floats(text: str) -> list[float]:
+    """An argparse type: comma-separated numbers."""
+    try:
+        return [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: comma-separated numbers expected") \
+            from None
 
 
 def parse_args(argv):
     p = argparse.ArgumentParser(prog="ros2 run tail_ilc_ff request", description=__doc__)
-    p.add_argument("--displacement", type=float, default=0.2, help="[m]")
-    p.add_argument("--max-velocity", type=float, default=0.3, help="[m/s]")
-    p.add_argument("--max-acceleration", type=float, default=7.5, help="[m/s^2]")
-    p.add_argument("--max-jerk", type=float, default=375.0, help="[m/s^3]")
-    p.add_argument("--max-snap", type=float, default=3.5e4, help="[m/s^4]")
-    p.add_argument("--start-time", type=float, default=0.1, help="[s]")
+    p.add_argument("--displacement", type=floats, default=[0.2], help="[m], per axis")
+    p.add_argument("--max-velocity", type=floats, default=[0.3], help="[m/s], per axis")
+    p.add_argument("--max-acceleration", type=floats, default=[7.5], help="[m/s^2], per axis")
+    p.add_argument("--max-jerk", type=floats, default=[375.0], help="[m/s^3], per axis")
+    p.add_argument("--max-snap", type=floats, default=[3.5e4], help="[m/s^4], per axis")
+    p.add_argument("--start", type=floats, default=[0.0], help="start positions [m], per axis")
+    p.add_argument("--start-time", type=floats, default=[0.1], help="[s], per axis")
+    p.add_argument("--sequence", type=int, default=1,
+                   help="moves per axis, back and forth (default 1)")
+    p.add_argument("--dwell", type=float, default=0.1, help="rest between the moves [s]")
     p.add_argument("--duration", type=float, default=0.0,
-                   help="trial length [s]; 0 = the shortest that holds the move (default)")
+                   help="trial length [s]; 0 = the shortest that holds every axis' moves")
     p.add_argument("--axis", default="x", help="x, y, ... or several at once: x,y")
     p.add_argument("--policy", default="", help="default: the whole feedforward the "
                    "training measured best (the server's default_policy)")
@@ -37,7 +55,19 @@ def parse_args(argv):
     p.add_argument("--csv", default=None, help="write time, reference, feedforward[, error]")
     p.add_argument("--png", default=None, help="plot reference, feedforward[, error]")
     p.add_argument("--timeout", type=float, default=20.0, help="per service call [s]")
-    return p.parse_args(argv)
+    args = p.parse_args(argv)
+    args.axes = [a.strip() for a in args.axis.split(",") if a.strip()]
+    if not args.axes or len(set(args.axes)) != len(args.axes):
+        p.error(f"--axis {args.axis!r}: name each axis once (x, y or x,y)")
+    for name in PER_AXIS:
+        values = getattr(args, name)
+        if len(values) not in (1, len(args.axes)):
+            p.error(f"--{name.replace('_', '-')}: {len(values)} values for {len(args.axes)} "
+                    "axes (one per axis, or one for all)")
+        setattr(args, name, values * len(args.axes) if len(values) == 1 else values)
+    if not 1 <= args.sequence <= 100:
+        p.error(f"--sequence {args.sequence}: 1..100 moves")
+    return args
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -59,55 +89,73 @@ class Refused(Exception):
     """A service said no: its message, and exit code 2."""
 
 
-def axis_feedforward(node, clients, axis: str, args):
-    """Generate the trajectory of ``axis`` and ask the server for its feedforward."""
+def trajectories(node, client, args, duration: float) -> list:
+    """Every axis' trajectory of the task, of ``duration`` (0: each its shortest)."""
+    out = []
+    for i, axis in enumerate(args.axes):
+        d = args.displacement[i]
+        moves = [MotionProfile(displacement=d * (-1) ** m, max_velocity=args.max_velocity[i],
+                               max_acceleration=args.max_acceleration[i],
+                               max_jerk=args.max_jerk[i], max_snap=args.max_snap[i])
+                 for m in range(args.sequence)]
+        res = call_service(node, client, GenerateSequence.Request(
+            moves=moves, dwell_times=[args.dwell] * args.sequence, axis=axis,
+            start_position=args.start[i], start_time=args.start_time[i], duration=duration),
+            args.timeout)
+        if not res.success:
+            raise Refused(f"trajectory refused ({axis}): {res.message}")
+        out.append(res.trajectory)
+    return out
+
+
+def task(node, clients, args):
+    """The trajectories of every axis (of one length) and the server's answer for them."""
     gen_client, ff_client = clients
-    gen = call_service(node, gen_client, GenerateTrajectory.Request(
-        profile=MotionProfile(displacement=args.displacement, max_velocity=args.max_velocity,
-                              max_acceleration=args.max_acceleration,
-                              max_jerk=args.max_jerk, max_snap=args.max_snap),
-        axis=axis, start_time=args.start_time, duration=args.duration), args.timeout)
-    if not gen.success:
-        raise Refused(f"trajectory refused: {gen.message}")
-    traj = gen.trajectory
-    ff = call_service(node, ff_client, GetFeedforward.Request(reference=traj,
+    refs = trajectories(node, gen_client, args, args.duration)
+    if len({len(r.position) for r in refs}) > 1:   # each its shortest: all the longest
+        duration = max(len(r.position) for r in refs) * refs[0].sample_time
+        refs = trajectories(node, gen_client, args, duration)
+    ff = call_service(node, ff_client, GetFeedforward.Request(references=refs,
                                                               policy=args.policy), args.timeout)
     if not ff.success:
-        raise Refused(f"feedforward refused ({axis}): {ff.message}")
-    force = from_float64_field(ff.feedforward.force)
-    print(f"trajectory {traj.id} ({axis}): {len(traj.position)} samples "
-          f"({len(traj.position) * traj.sample_time:.3f} s), move {traj.move_time:.3f} s, "
-          f"scan window {traj.constant_velocity_start:.3f}-{traj.constant_velocity_end:.3f} s")
-    print(f"feedforward {ff.feedforward.policy} ({axis}): peak {np.max(np.abs(force)):.4g} N, "
-          f"computed in {ff.compute_time * 1e3:.2f} ms; novelty {ff.novelty:.3g} "
+        raise Refused(f"feedforward refused: {ff.message}")
+    for traj, signal in zip(refs, ff.feedforwards, strict=True):
+        force = from_float64_field(signal.force)
+        windows = from_float64_field(traj.constant_velocity_windows).reshape(-1, 2)
+        scans = ", ".join(f"{a:.3f}-{b:.3f}" for a, b in windows if b > a) or "none"
+        print(f"trajectory {traj.id} ({traj.axis}): {len(traj.position)} samples "
+              f"({len(traj.position) * traj.sample_time:.3f} s), from {traj.position[0]:.4g} "
+              f"to {traj.position[-1]:.4g} m, scan windows {scans} s")
+        print(f"feedforward {signal.policy} ({traj.axis}): peak {np.max(np.abs(force)):.4g} N")
+    print(f"computed in {ff.compute_time * 1e3:.2f} ms; novelty {ff.novelty:.3g} "
           f"({'in' if ff.in_distribution else 'OUT OF'} distribution)")
-    return traj, ff
+    return refs, ff
 
 
-def run_trial(node, refs, answers, timeout: float) -> dict[str, np.ndarray]:
-    """One trial of the references with the answers on the sim; the error per axis [m]."""
-    policy = "+".join(sorted({a.feedforward.policy for a in answers}))
+def run_trial(node, refs, answer, timeout: float) -> dict[str, np.ndarray]:
+    """One trial of the references with the answer's signals on the sim; the error per
+    axis [m]."""
     res = call_service(node, node.create_client(RunTrial, "mmpa_sim/run_trial"),
-                       RunTrial.Request(references=refs,
-                                        feedforward=[a.feedforward for a in answers],
-                                        policy=policy), timeout)
+                       RunTrial.Request(references=refs, feedforward=answer.feedforwards,
+                                        policy=answer.feedforward.policy), timeout)
     if not res.success:
         raise Refused(f"trial refused: {res.message}")
     errors = {}
     for axis in res.result.axes:
         errors[axis.axis] = from_float64_field(axis.error)
-        print(f"trial ({axis.axis}): peak error in the scan window "
+        print(f"trial ({axis.axis}): peak error in the scan windows "
               f"{axis.peak_error_constant_velocity:.3e} m, rms "
-              f"{axis.rms_error_constant_velocity:.3e} m, overall peak "
-              f"{axis.peak_error:.3e} m")
+              f"{axis.rms_error_constant_velocity:.3e} m; true position error "
+              f"{axis.peak_true_error_constant_velocity:.3e} m, MA {axis.moving_average_peak:.3e}"
+              f" m, MSD {axis.moving_std_peak:.3e} m; overall peak {axis.peak_error:.3e} m")
     return errors
 
 
-def write_csv(path: str, t: np.ndarray, refs, answers, errors) -> None:
+def write_csv(path: str, t: np.ndarray, refs, answer, errors) -> None:
     """time, then per axis position [m], feedforward [N] (and error [m] after --run)."""
     cols, header = [t], ["time_s"]
-    for ref, ans in zip(refs, answers, strict=True):
-        cols += [from_float64_field(ref.position), from_float64_field(ans.feedforward.force)]
+    for ref, signal in zip(refs, answer.feedforwards, strict=True):
+        cols += [from_float64_field(ref.position), from_float64_field(signal.force)]
         header += [f"position_{ref.axis}_m", f"feedforward_{ref.axis}_N"]
         if errors is not None:
             cols.append(errors[ref.axis])
@@ -117,47 +165,44 @@ def write_csv(path: str, t: np.ndarray, refs, answers, errors) -> None:
 
 
 def request(node, args) -> int:
-    axes = [a.strip() for a in args.axis.split(",") if a.strip()]
-    if not axes or len(set(axes)) != len(axes):
-        print(f"--axis {args.axis!r}: name each axis once (x, y or x,y)", file=sys.stderr)
-        return 2
-    clients = (node.create_client(GenerateTrajectory, "trajectory_server/generate"),
+    clients = (node.create_client(GenerateSequence, "trajectory_server/generate_sequence"),
                node.create_client(GetFeedforward, "tail_ilc_ff/get_feedforward"))
     try:
-        pairs = [axis_feedforward(node, clients, axis, args) for axis in axes]
-        refs, answers = [p[0] for p in pairs], [p[1] for p in pairs]
-        errors = run_trial(node, refs, answers, args.timeout) if args.run else None
+        refs, answer = task(node, clients, args)
+        errors = run_trial(node, refs, answer, args.timeout) if args.run else None
     except Refused as exc:
         print(exc, file=sys.stderr)
         return 2
     t = np.arange(len(refs[0].position)) * refs[0].sample_time
     if args.csv:
-        write_csv(args.csv, t, refs, answers, errors)
+        write_csv(args.csv, t, refs, answer, errors)
         print(f"wrote {args.csv}")
     if args.png:
-        plot(args.png, t, refs, answers, errors)
+        plot(args.png, t, refs, answer, errors)
         print(f"wrote {args.png}")
     return 0
 
 
-def plot(path, t, refs, answers, errors) -> None:
+def plot(path, t, refs, answer, errors) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     rows = 3 if errors is not None else 2
     fig, ax = plt.subplots(rows, 1, figsize=(8, 2.4 * rows), sharex=True)
-    for ref, ans in zip(refs, answers, strict=True):
+    for ref, signal in zip(refs, answer.feedforwards, strict=True):
         ax[0].plot(t, from_float64_field(ref.position), label=ref.axis)
-        ax[1].plot(t, from_float64_field(ans.feedforward.force),
-                   label=f"{ref.axis}: {ans.feedforward.policy}")
+        ax[1].plot(t, from_float64_field(signal.force), label=f"{ref.axis}: {signal.policy}")
         if errors is not None:
             ax[2].plot(t, errors[ref.axis] * 1e9, lw=0.7, label=ref.axis)
     ax[0].set_ylabel("reference [m]")
     ax[1].set_ylabel("feedforward [N]")
     ax[1].legend(fontsize=7)
     if errors is not None:
-        ax[2].axvspan(refs[0].constant_velocity_start, refs[0].constant_velocity_end, alpha=0.15)
+        for ref in refs:
+            windows = from_float64_field(ref.constant_velocity_windows).reshape(-1, 2)
+            for start, end in windows[windows[:, 1] > windows[:, 0]]:
+                ax[2].axvspan(start, end, alpha=0.15)
         ax[2].set_ylabel("error [nm]")
     ax[-1].set_xlabel("time [s]")
     fig.tight_layout()

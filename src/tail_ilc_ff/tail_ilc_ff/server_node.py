@@ -1,11 +1,12 @@
 """``ros2 run tail_ilc_ff server --ros-args -p model:=models/NAME``: learned feedforward
-for a new reference over ``~/get_feedforward`` (GetFeedforward), every served signal on
+for a new task over ``~/get_feedforward`` (GetFeedforward: every axis of the trial at
+once, or one reference with the other planar axes at rest at 0), every served signal on
 ``~/feedforward``, what was asked and answered on ``~/served`` (FeedforwardServed) and
-into the server's bag (parameter ``record``). A request on an axis is served by that
-axis's model; with no policy named, by the whole feedforward its training measured best
-(``default_policy`` '' ), and ``feedforward.policy`` says what the signal is. Setting the
-``model`` parameter reloads; a model that fails to load is refused and the old one
-kept."""
+into the server's bag (parameter ``record``). Each axis is served by its model, from the
+references of every planar axis; with no policy named, by the whole feedforward training
+measured best (``default_policy`` ''), and ``feedforward.policy`` says what the signal
+is. Setting the ``model`` parameter reloads; a model that fails to load is refused and
+the old one kept."""
 from __future__ import annotations
 
 import time
@@ -15,7 +16,6 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
-from ilc_expert.dataset import SIGNALS
 from tail_ilc_common.conversions import from_float64_field, to_float64_array
 from tail_ilc_common.diagnostics import OK, WARN, Health, NodeDiagnostics
 from tail_ilc_common.guards import guarded_service
@@ -23,7 +23,8 @@ from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import ParamSpec, declare_parameters
 from tail_ilc_common.run_bag import RunBag, default_bag_dir
 from tail_ilc_common.threads import limit_compute_threads
-from tail_ilc_ff.model import FeedforwardModel, ModelError
+from tail_ilc_common.trajectory import DERIVATIVES as SIGNALS
+from tail_ilc_ff.model import ModelError, rest_refs
 from tail_ilc_ff.model_set import ModelSet, load_models
 from tail_ilc_msgs.msg import FeedforwardServed, FeedforwardSignal
 from tail_ilc_msgs.srv import GetFeedforward
@@ -47,25 +48,41 @@ PARAMS = {
 }
 
 
-def reference_signals(reference, model: FeedforwardModel) -> dict[str, np.ndarray]:
-    """The reference's signals as (1, n) arrays; ValueError naming the field."""
-    ts = model.config["sample_time"]
-    if not abs(reference.sample_time - ts) <= 1e-9 * ts:
-        raise ValueError(f"reference.sample_time: {reference.sample_time!r} s, the model is "
-                         f"trained at {ts} s")
-    n = len(reference.position)
+def task_references(request) -> list:
+    """The request's references: ``references``, or ``reference`` alone."""
+    return list(request.references) or [request.reference]
+
+
+def task_signals(references: list, models: ModelSet) -> dict[str, dict[str, np.ndarray]]:
+    """{axis: {signal: (1, n)}} of every planar axis (those not referenced at rest at 0);
+    ValueError naming the field and the limit."""
+    any_model = next(iter(models.models.values()))
+    ts = any_model.config["sample_time"]
+    n = len(references[0].position)
     if n < 2:
-        raise ValueError(f"reference.position: {n} samples, at least 2 are needed")
-    out = {}
-    for name in SIGNALS:
-        values = from_float64_field(getattr(reference, name))
-        if len(values) != n:
-            raise ValueError(f"reference.{name}: {len(values)} samples, reference.position "
-                             f"has {n}")
-        if not np.all(np.isfinite(values)):
-            raise ValueError(f"reference.{name}: non-finite value at sample "
-                             f"{int(np.argmax(~np.isfinite(values)))}")
-        out[name] = values[None]
+        raise ValueError(f"references[0].position: {n} samples, at least 2 are needed")
+    out = rest_refs(n)
+    seen: set[str] = set()
+    for i, ref in enumerate(references):
+        name = f"references[{i}]"
+        models.for_axis(ref.axis)   # ModelError: no model of this axis
+        if ref.axis in seen:
+            raise ValueError(f"{name}.axis: {ref.axis} appears twice")
+        seen.add(ref.axis)
+        if not abs(ref.sample_time - ts) <= 1e-9 * ts:
+            raise ValueError(f"{name}.sample_time: {ref.sample_time!r} s, the model is "
+                             f"trained at {ts} s")
+        signals = {}
+        for signal in SIGNALS:
+            values = from_float64_field(getattr(ref, signal))
+            if len(values) != n:
+                raise ValueError(f"{name}.{signal}: {len(values)} samples, "
+                                 f"references[0].position has {n}")
+            if not np.all(np.isfinite(values)):
+                raise ValueError(f"{name}.{signal}: non-finite value at sample "
+                                 f"{int(np.argmax(~np.isfinite(values)))}")
+            signals[signal] = values[None]
+        out[ref.axis] = signals
     return out
 
 
@@ -148,9 +165,10 @@ class FeedforwardServer(Node):
 
     def log_served(self, request, response, policy: str) -> None:
         """What was asked and answered, on ~/served and into the bag."""
-        ref = request.reference
+        references = task_references(request)
+        ref = references[0]
         served = FeedforwardServed(
-            trajectory_id=ref.id, axis=ref.axis, profile=ref.profile,
+            trajectory_id=ref.id, axis=",".join(r.axis for r in references), profile=ref.profile,
             n_samples=len(ref.position), policy=policy, success=response.success,
             message=response.message, compute_time=response.compute_time,
             novelty=response.novelty, in_distribution=response.in_distribution)
@@ -161,7 +179,8 @@ class FeedforwardServer(Node):
         try:  # under the names the topics resolve to (namespace, remaps)
             self.bag.write(self.served.topic_name, served)
             if self.record_signals and response.success:
-                self.bag.write(self.signals.topic_name, response.feedforward)
+                for ff in response.feedforwards:
+                    self.bag.write(self.signals.topic_name, ff)
         except OSError as exc:  # disk full, device gone: keep serving, stop recording
             self.get_logger().error(f"recording stopped, {self.bag.directory}: {exc}")
             self.bag = None
@@ -176,37 +195,45 @@ class FeedforwardServer(Node):
 
     def answer(self, request, response, policy: str):
         models = self.models
+        references = task_references(request)
         try:
             if models is None:
                 raise ValueError("no model loaded: set the parameter model:=<model directory>")
-            model = models.for_axis(request.reference.axis)
-            policy = model.resolve(policy)
-            signals = reference_signals(request.reference, model)
-            novelty = float(model.novelty_score(signals)[0])
-            size = float(model.novelty.range_score(signals)[0])
+            refs = task_signals(references, models)
+            first = models.for_axis(references[0].axis)
+            policy = first.resolve(policy)
+            novelty = float(first.novelty_score(refs)[0])
+            size = float(first.novelty.range_score(refs)[0])
             limit = self.get_parameter("max_novelty").value
             if not size <= limit:
-                raise ValueError(f"reference: {size:.3g} times larger or smaller than "
-                                 f"anything trained (> max_novelty {limit:g}): a bound or a "
-                                 "signal is absurd; refused")
-            force = model.predict(policy, signals)[0]
+                raise ValueError(f"references: {size:.3g} times larger than anything trained "
+                                 f"(> max_novelty {limit:g}): a bound or a signal is absurd; "
+                                 "refused")
+            forces = [models.for_axis(r.axis).predict(policy, refs)[0] for r in references]
         except (ValueError, ModelError) as exc:
             response.success, response.message = False, str(exc)
             return response
-        if not np.all(np.isfinite(force)):
-            response.success, response.message = False, "prediction is not finite"
+        bad = [r.axis for r, f in zip(references, forces, strict=True)
+               if not np.all(np.isfinite(f))]
+        if bad:
+            response.success, response.message = False, f"prediction of {bad} is not finite"
             return response
-        ff = FeedforwardSignal(trajectory_id=request.reference.id, axis=request.reference.axis,
-                               sample_time=request.reference.sample_time,
-                               force=to_float64_array(force), policy=policy)
-        ff.header.stamp = self.get_clock().now().to_msg()
-        response.feedforward = ff
+        stamp = self.get_clock().now().to_msg()
+        signals = []
+        for ref, force in zip(references, forces, strict=True):
+            ff = FeedforwardSignal(trajectory_id=ref.id, axis=ref.axis,
+                                   sample_time=ref.sample_time, force=to_float64_array(force),
+                                   policy=policy)
+            ff.header.stamp = stamp
+            signals.append(ff)
+        response.feedforward, response.feedforwards = signals[0], signals
         response.novelty, response.in_distribution = novelty, novelty <= 1.0
         response.success = True
         response.message = "ok" if novelty <= 1.0 else (
-            f"served, but the reference is unlike the training class (novelty {novelty:.3g} > 1)")
+            f"served, but the task is unlike the training class (novelty {novelty:.3g} > 1)")
         if self.get_parameter("publish_feedforward").value:
-            self.signals.publish(ff)
+            for ff in signals:
+                self.signals.publish(ff)
         return response
 
     def destroy_node(self) -> None:

@@ -12,12 +12,12 @@ from __future__ import annotations
 from rclpy.node import Node
 from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
 
+from mmpa_model.parameters import load_parameters
 from tail_ilc_common.conversions import profile_from_msg, profile_to_msg, trajectory_to_msg
 from tail_ilc_common.diagnostics import OK, Health, NodeDiagnostics
 from tail_ilc_common.guards import guarded_service
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import ParamSpec, declare_parameters
-from mmpa_model.parameters import load_parameters
 from tail_ilc_common.trajectory import AXES
 from tail_ilc_msgs.msg import Trajectory as TrajectoryMsg
 from tail_ilc_msgs.srv import GenerateSequence, GenerateTrajectory, GetTrajectorySet

@@ -1,5 +1,5 @@
-"""The paper's trajectory class: a grid over the 5 profile parameters with a seeded train/test split,
-and evaluation sets drawn at random inside the grid's bounds (off the grid).
+"""The paper's trajectory class: a grid over the 5 profile parameters with a seeded
+train/test split, and evaluation sets drawn at random inside the grid's bounds (off the grid).
 
 Ids are stable for a given class file: ``train-0000``.. in grid order of the training
 members, ``test-0000``.. likewise; ``all`` lists train then test; an evaluation set
