@@ -84,27 +84,20 @@ def ros2_run(tmp_path):
 
 @pytest.fixture(scope="session")
 def small_datasets(tmp_path_factory):
-    """(train, test) expert datasets of a small class (see small_class.py)."""
-    from small_class import build_small_class
-    return build_small_class(tmp_path_factory.mktemp("expert"))
+    """(train, test) expert datasets of planar tasks (see small_class.py)."""
+    from small_class import build_planar
+    return build_planar(tmp_path_factory.mktemp("expert"))
 
 
 @pytest.fixture(scope="session")
-def small_datasets_y(tmp_path_factory):
-    """(train, test) expert datasets of the small class on the y axis (fewer training
-    trajectories)."""
-    from small_class import build_small_class
-    return build_small_class(tmp_path_factory.mktemp("expert_y"), "y", every=31)
-
-
-@pytest.fixture(scope="session")
-def small_model(small_datasets, small_datasets_y, tmp_path_factory):
-    """A model of axes x and y trained on the small class with few epochs, its directory."""
+def small_model(small_datasets, tmp_path_factory):
+    """A model of axes x and y trained on the small planar datasets with few epochs, its
+    directory."""
     from tail_ilc_ff.train_cli import main as train_main
     out = tmp_path_factory.mktemp("models") / "small"
     code = train_main(["--dataset", str(small_datasets[0]), "--test-dataset",
-                       str(small_datasets[1]), "--dataset", str(small_datasets_y[0]),
-                       "--test-dataset", str(small_datasets_y[1]), "--output", str(out),
-                       "--epochs", "400", "--nn-epochs", "8", "--no-progress"])
+                       str(small_datasets[1]), "--output", str(out),
+                       "--epochs", "300", "--nn-epochs", "4", "--set", "planar_epochs=4",
+                       "--set", "seq_epochs=3", "--no-progress"])
     assert code == 0
     return out

@@ -1,54 +1,63 @@
-"""A small expert dataset, built in seconds with the simulator core and the ILC core:
-36 training trajectories and 8 held-out ones drawn from the class, learned in x (or on
-another axis, on another plant)."""
+"""Small expert datasets, built in seconds with the simulator core and the ILC core:
+tasks of the planar class (every axis of a trial, learned at once), or trajectories of
+the paper's class on one axis, on a plant of one's choice."""
 from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
-from ilc_expert.dataset import ExpertDatasetWriter, ExpertRecord
+from ilc_expert.dataset import ExpertDatasetWriter, expert_record
 from ilc_expert.frequency_ilc import ILCSettings
 from ilc_expert.learning import Learner
 from ilc_expert.offline import core_trial_runner
 from mmpa_model.closed_loop import ClosedLoopSimulator
 from mmpa_model.parameters import load_parameters
 from tail_ilc_common.trajectory import AXES
+from trajectory_server.planar_class import PlanarClass
 from trajectory_server.trajectory_class import TrajectoryClass
 
 ROOT = Path(__file__).resolve().parents[1]
-CLASS = TrajectoryClass.from_yaml(ROOT / "src/trajectory_server/config/trajectory_class.yaml")
+CONFIG = ROOT / "src/trajectory_server/config"
+CLASS = TrajectoryClass.from_yaml(CONFIG / "trajectory_class.yaml")
 PARAMS = load_parameters(ROOT / "src/mmpa_model/config/mmpa.yaml")
+PLANAR = PlanarClass.from_yaml(CONFIG / "planar_class.yaml", PARAMS.stroke)
 
 
-def learn(sim, traj, seed, params=PARAMS):
-    dof = AXES.index(traj.axis)
-    learner = Learner(params, {dof: traj})
-    res = learner.learn(core_trial_runner(sim, traj, seed * 100), max_trials=8, tolerance=1e-10)
-    return ExpertRecord.for_trajectory(
-        traj, learned=res.learned[dof],
-        applied=res.applied[dof], error=res.error[dof],
-        peak_history=np.array([h[dof] for h in res.history]), trials=res.trials,
-        best_trial=res.best_trial, converged=res.converged,
-        certificate=res.certificates[dof].value)
+def learn(sim, task: list, seed: int, params=PARAMS):
+    """The expert record of a task (its trajectories), learned against the core."""
+    refs = {AXES.index(t.axis): t for t in task}
+    res = Learner(params, refs).learn(core_trial_runner(sim, task, seed * 100), max_trials=8,
+                                      tolerance=1e-10)
+    return expert_record(task[0].id, refs, res)
 
 
-def build(root: Path, name: str, ids: list[str], params=PARAMS, axis: str = "x") -> Path:
+def build(root: Path, name: str, tasks: list[list], params=PARAMS) -> Path:
     sim = ClosedLoopSimulator(params)
     ilc = ILCSettings.defaults()
     writer = ExpertDatasetWriter(root / name, {"set": name, "mode": "correction",
                                                "q_cutoff_hz": ilc.q_cutoff_hz,
                                                "q_order": ilc.q_order})
-    for i, traj_id in enumerate(ids):
-        writer.write(learn(sim, CLASS.trajectory(traj_id, axis), i, params))
+    for i, task in enumerate(tasks):
+        writer.write(learn(sim, task, i, params))
     return root / name
 
 
-def build_small_class(root: Path, axis: str = "x", every: int = 17) -> tuple[Path, Path]:
-    """(train, test) datasets of ``axis``: every ``every``-th training trajectory (36 at
-    most) and 8 test trajectories."""
-    train_ids = [m.id for m in CLASS.members("train")[::every]][:36]
-    test_ids = [m.id for m in CLASS.members("test")[::5]][:8]
+def build_planar(root: Path, params=PARAMS, n_train: int = 48, n_test: int = 8
+                 ) -> tuple[Path, Path]:
+    """(train, test) datasets: the first tasks of the planar class's train and test sets,
+    drawn over the plant's stroke."""
+    tasks = PLANAR if params.stroke == PARAMS.stroke else PlanarClass.from_yaml(
+        CONFIG / "planar_class.yaml", params.stroke)
+    return (build(root, "train", [tasks.task(m) for m in tasks.members("train")[:n_train]],
+                  params),
+            build(root, "test", [tasks.task(m) for m in tasks.members("test")[:n_test]],
+                  params))
+
+
+def build_paper(root: Path, axis: str = "x", every: int = 31) -> tuple[Path, Path]:
+    """(train, test) datasets of the paper's class on ``axis``: every ``every``-th
+    training trajectory and 6 test trajectories."""
+    train_ids = [m.id for m in CLASS.members("train")[::every]]
+    test_ids = [m.id for m in CLASS.members("test")[::7]]
     suffix = "" if axis == "x" else f"-{axis}"
-    return (build(root, f"train{suffix}", train_ids, axis=axis),
-            build(root, f"test{suffix}", test_ids, axis=axis))
+    return (build(root, f"train{suffix}", [CLASS.task(i, axis) for i in train_ids]),
+            build(root, f"test{suffix}", [CLASS.task(i, axis) for i in test_ids]))

@@ -18,36 +18,40 @@ def test_demo_smoke_preset_writes_the_report(tmp_path):
     report = (run / "report.md").read_text()
     assert "Table II" in report and "| e_test |" in report
     for fig in ("figure5.png", "test_distribution.png", "ilc_convergence.png",
-                "reconstruction.png", "novelty.png"):
+                "reconstruction.png", "novelty.png", "wrench_error.png"):
         assert (run / fig).stat().st_size > 5000, fig
     numbers = json.loads((run / "numbers.json").read_text())
     ratios = numbers["test_ratios"]
     assert ratios["ilc"]["to_ilc"] == 1.0
-    assert ratios["mass+lti_ilc"]["median_m"] < ratios["mass"]["median_m"]
+    assert ratios["mass+basis_ff"]["median_m"] < ratios["mass"]["median_m"] / 30
     assert max(numbers["novelty_out_of_class"].values()) > 1.0
-    # (a)-(d): the server's default beats mass feedforward in the sim on every held-out
-    # set: the test set, off the grid, other durations, the y axis
+    # every evaluated set of the preset: the server's default beats mass feedforward in
+    # the sim, and the lithographer's numbers are there beside the peak
     tracking = numbers["tracking"]
-    assert set(tracking) == {"test", "random", "durations", "test-y"}
+    assert set(tracking) == {"test", "sequence", "durations"}
     for key, stats in tracking.items():
         verdict = stats["default"]
-        assert verdict["policy"].startswith("mass+"), (key, verdict)
-        assert verdict["to_mass"] < 0.1, (key, verdict)
-    assert "(d) y axis" in report and "What the paper's e values measure" in report
-    assert "plant: " in report
+        assert verdict["policy"] == "mass+basis_ff", (key, verdict)
+        assert verdict["to_mass"] < 0.05, (key, verdict)
+        row = stats["policies"]["mass+basis_ff"]
+        assert 0 < row["ma_median_m"] <= row["true_median_m"] and row["msd_median_m"] > 0
+    assert numbers["wrench_error"]["E_xx"]["rms_residual"] < \
+        0.1 * numbers["wrench_error"]["E_xx"]["rms_true"]
+    assert "(d) step-and-scan sequences" in report and "| MA [nm] |" in report
+    assert "What the paper's e values measure" in report and "plant: " in report
     bags = tmp_path / "bags" / "pytest-smoke"
     served = read_topics(bags / "tail_ilc_ff")["/tail_ilc_ff/served"].count
-    assert served >= 6 * 8  # every test trajectory: the default and 7 applied policies
+    assert served >= 4 * 8  # every test task: the default and 7 applied policies
     # The graph's recorder may miss the first answers (discovery); the server's own bag
     # may not.
     assert 0.8 * served <= read_topics(bags / "graph")["/tail_ilc_ff/served"].count <= served
-    # The model was trained from the expert run's bag, which holds the whole dataset.
-    for axis, name in (("x", "train"), ("y", "train-y")):
+    # The models were trained from the expert run's bag, which holds the whole dataset.
+    for axis in ("x", "y"):
         config = json.loads((run / "model" / axis / "model.json").read_text())["config"]
         assert str(bags / "expert-train") in config["dataset"].split(",")
-        assert config["dataset_ids"] == len(load_expert_dataset(run / "datasets" / name).ids)
+        assert config["dataset_ids"] == len(load_expert_dataset(run / "datasets" / "train").ids)
         assert config["axis"] == axis
-    for name in ("train", "test", "train-y", "test-y", "random", "durations"):
+    for name in ("train", "test", "sequence", "durations"):
         data = load_expert_dataset(run / "datasets" / name)
         topics = read_topics(bags / f"expert-{name}")
         assert topics["/ilc_expert/dataset"].count == len(data.records)

@@ -21,12 +21,18 @@ BUILD = ["ros2", "run", "ilc_expert", "build_dataset", "--no-progress", "--set",
 def assert_same_dataset(a, b):
     assert a.ids == b.ids
     for ra, rb in zip(a.records, b.records, strict=True):
-        for name in ("learned", "applied", "error", "peak_history"):
-            assert np.array_equal(getattr(ra, name), getattr(rb, name)), (ra.id, name)
-        for name, values in ra.signals.items():
-            assert np.array_equal(values, rb.signals[name]), (ra.id, name)
-        assert (ra.trials, ra.best_trial, ra.converged, ra.certificate, ra.axis) == \
-            (rb.trials, rb.best_trial, rb.converged, rb.certificate, rb.axis)
+        assert ra.axes == rb.axes == ["x", "y"], ra.id
+        for axis in ra.axes:
+            for name in ("learned", "applied", "error"):
+                assert np.array_equal(getattr(ra, name)[axis], getattr(rb, name)[axis]), \
+                    (ra.id, axis, name)
+            for name, values in ra.signals(axis).items():
+                assert np.array_equal(values, rb.signals(axis)[name]), (ra.id, axis, name)
+            assert np.array_equal(ra.references[axis].windows(), rb.references[axis].windows())
+            assert np.array_equal(ra.axis_history(axis), rb.axis_history(axis))
+        assert np.array_equal(ra.peak_history, rb.peak_history), ra.id
+        assert (ra.trials, ra.best_trial, ra.converged, ra.certificates) == \
+            (rb.trials, rb.best_trial, rb.converged, rb.certificates)
     assert {k: a.manifest[k] for k in ("set", "mode", "q_cutoff_hz", "tolerance")} == \
         {k: b.manifest[k] for k in ("set", "mode", "q_cutoff_hz", "tolerance")}
 
@@ -70,10 +76,11 @@ def test_the_bag_of_a_build_is_the_dataset(graph, tmp_path):
     assert len(msgs["/ilc_expert/dataset"]) == 5
     assert len(msgs["/ilc_expert/trial_metrics"]) == len(msgs["/ilc_expert/trials"]) == trials
     first = msgs["/ilc_expert/dataset"][0]
-    assert first.reference.id == "train-0000" and len(first.learned) == 20833
+    assert first.id == "train-0000" and [r.axis for r in first.references] == ["x", "y"]
+    assert [a.axis for a in first.axes] == ["x", "y"] and len(first.axes[1].learned) == 20833
     metrics = [m for m in msgs["/ilc_expert/trial_metrics"] if m.trajectory_id == "train-0000"]
     history = data.records[0].peak_history
-    assert np.allclose([m.peak_error_constant_velocity[0] for m in metrics], history)
+    assert np.allclose([max(m.peak_error_constant_velocity) for m in metrics], history)
     assert all(m.sim == "/mmpa_sim/run_trial" for m in metrics)
     # Without --record-trials the bag holds every trial's metrics and no signals.
     res = subprocess.run([*BUILD, "--count", "5", "--output", str(tmp_path / "ds2"),
@@ -83,7 +90,7 @@ def test_the_bag_of_a_build_is_the_dataset(graph, tmp_path):
     topics = read_topics(tmp_path / "bag2")
     assert set(topics) == {"/ilc_expert/dataset", "/ilc_expert/trial_metrics"}
     size = sum(f.stat().st_size for f in (tmp_path / "bag2").glob("*.mcap"))
-    assert size / 5 < 1e9 / 660, f"{size / 5 / 1e6:.2f} MB per trajectory"  # class < 1 GB
+    assert size / 5 < 1e9 / 440, f"{size / 5 / 1e6:.2f} MB per task"  # the class < 1 GB
     res = subprocess.run([*BUILD, "--count", "2", "--output", str(tmp_path / "ds3"),
                           "--no-record"], capture_output=True, text=True, timeout=240,
                          env={**os.environ, "TAIL_ILC_BAGS": str(tmp_path / "none")})

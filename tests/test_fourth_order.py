@@ -109,7 +109,7 @@ def test_the_papers_length_and_the_shortest_duration():
     # duration 0: the start, the move and the settling time at rest, nothing more.
     for p, start, settle in ((0.2, 0.1, 0.2), (0.8, 0.0, 0.05), (-0.013, 0.3, 0.0)):
         short = generate_trajectory(MotionProfile(p, 0.3, 7.5, 250.0, 2e4), start_time=start,
-                                    settling_time=settle)
+                                    settling_time=settle, min_scan_window=0.0)
         rest = short.n_samples - 1 - round(start / TS) - round(short.move_time / TS)
         assert rest == math.ceil(settle / TS - 1e-9), (p, rest)
         assert short.position[-1] == p and short.velocity[-1] == 0.0

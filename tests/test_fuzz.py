@@ -9,7 +9,7 @@ import pytest
 from action_msgs.msg import GoalStatus
 from rclpy.action import ActionClient
 from ros_testing import call
-from small_class import CLASS
+from small_class import PLANAR
 from test_ilc_expert_node import spin_future
 
 from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_to_msg
@@ -23,10 +23,10 @@ FIELDS = ["displacement", "max_velocity", "max_acceleration", "max_jerk", "max_s
 
 def mutated_trajectories(rng, n):
     """Malformed copies of a class trajectory: every signal and metadata field broken."""
-    base = trajectory_to_msg(CLASS.trajectory("test-0002"))
+    base = trajectory_to_msg(PLANAR.task("test-0002")[0])
     out = []
     for k in range(n):
-        msg = trajectory_to_msg(CLASS.trajectory("test-0002"))
+        msg = trajectory_to_msg(PLANAR.task("test-0002")[0])
         kind = k % 7
         name = ["position", "velocity", "acceleration", "jerk", "snap"][k % 5]
         values = from_float64_field(getattr(base, name))
@@ -105,7 +105,7 @@ def test_two_hundred_malformed_requests(graph, ros_node):
         refused(clients["set"], req[k % len(req)])
     for msg in mutated_trajectories(rng, 50):  # run_trial
         refused(clients["sim"], RunTrial.Request(references=[msg]))
-    good = trajectory_to_msg(CLASS.trajectory("test-0002"))
+    good = trajectory_to_msg(PLANAR.task("test-0002")[0])
     for k in range(15):  # run_trial with broken feedforward
         force = np.zeros(len(good.position) - (k % 3) * 10)
         if k % 3 == 0:
@@ -124,7 +124,7 @@ def test_two_hundred_malformed_requests(graph, ros_node):
              LearnFeedforward.Goal(references=[good], max_trials=3, tolerance=math.nan),
              LearnFeedforward.Goal(references=[good], max_trials=3, tolerance=-1.0),
              LearnFeedforward.Goal(references=mutated_trajectories(rng, 1), max_trials=2)]
-    bad_axis = trajectory_to_msg(CLASS.trajectory("test-0002"))
+    bad_axis = trajectory_to_msg(PLANAR.task("test-0002")[0])
     bad_axis.axis = "w"
     goals += [LearnFeedforward.Goal(references=[bad_axis], max_trials=2),
               LearnFeedforward.Goal(references=[good, good], max_trials=2)]

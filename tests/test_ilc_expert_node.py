@@ -194,9 +194,10 @@ def test_build_dataset_survives_a_killed_sim_and_resumes(ros2_run, tmp_path):
     assert sorted(ids) == [f"train-{i:04d}" for i in range(30)]  # each learned once
     data = load_expert_dataset(out)
     assert data.ids == [f"train-{i:04d}" for i in range(30)]
-    assert data.stack("learned").shape == (30, 20833)
+    assert data.stack("learned", "y").shape == (30, 20833)
     peaks = np.array([r.final_peak_error for r in data.records])
-    assert np.all(peaks < 5e-9) and all(r.certificate < 1 for r in data.records)
+    assert np.all(peaks < 5e-9) and all(c < 1 for r in data.records
+                                         for c in r.certificates.values())
     # The noise of trial k of a trajectory is seeded by (noise_seed, id, k): learned again
     # from scratch on one sim, without interruptions, the first trajectories (among them
     # the one requeued after the kill) come out identical, sample for sample.
@@ -206,4 +207,6 @@ def test_build_dataset_survives_a_killed_sim_and_resumes(ros2_run, tmp_path):
     fresh = load_expert_dataset(again)
     assert fresh.ids == data.ids[:8]
     for name in ("learned", "applied", "error"):
-        np.testing.assert_array_equal(fresh.stack(name), data.stack(name)[:8], err_msg=name)
+        for axis in ("x", "y"):
+            np.testing.assert_array_equal(fresh.stack(name, axis), data.stack(name, axis)[:8],
+                                          err_msg=f"{name} {axis}")

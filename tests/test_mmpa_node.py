@@ -118,8 +118,15 @@ def _bad_requests():
     cases.append((trial_request(long, ff=False), "max_samples = 30000"))
     cases.append((RunTrial.Request(), "references: at least one"))
     req = trial_request()
-    req.references[0].constant_velocity_end = -1.0
-    cases.append((req, "constant_velocity_start/end"))
+    req.references[0].constant_velocity_windows = to_float64_array(np.array([0.2, 0.5, 0.7]))
+    cases.append((req, "references[0].constant_velocity_windows: 3 values"))
+    req = trial_request()
+    req.references[0].constant_velocity_windows = to_float64_array(np.array([0.2, 9.0]))
+    cases.append((req, "references[0].constant_velocity_windows: window (0.2, 9.0)"))
+    req = trial_request()
+    req.references[0].position = to_float64_array(from_float64_field(
+        req.references[0].position) + 0.2)
+    cases.append((req, "references[0].position: x = 0.2"))
     req = trial_request()
     req.feedforward[0].force = to_float64_array(np.full(20833, 5e4))
     cases.append((req, "trial diverged"))

@@ -100,7 +100,7 @@ def test_mass_feedforward_gains_10x_and_leaves_what_ilc_must_learn(traj):
     assert mass > 50 * ideal
     assert ideal < 5 * PARAMS.noise_rms[0]
     # Each part of the gap matters on its own: in x, or (coupling) in ry.
-    for name in ("commutation_eps", "mass_error", "damping", "mode_input"):
+    for name in ("wrench_error_terms", "mass_error", "damping", "mode_input"):
         without = peak_cv_error(without_gap(PARAMS, [name]), traj, feedforward=True)
         assert without != pytest.approx(mass, rel=1e-3), name
     coupled, _ = x_trial(PARAMS, traj)
@@ -109,36 +109,74 @@ def test_mass_feedforward_gains_10x_and_leaves_what_ilc_must_learn(traj):
     assert np.max(np.abs(coupled.error[ry])) > 10 * np.max(np.abs(decoupled.error[ry]))
 
 
-def test_commutation_acts_in_the_loop_at_the_true_position(traj):
-    """The kernel against a plain-Python loop, commutation evaluated at the state."""
+def test_wrench_error_acts_in_the_loop_at_the_true_position(traj):
+    """The kernel against a plain-Python loop: w = u_{k-d} + E(q_k) (u_{k-d} + m g e_z)
+    with E evaluated at the state's position, from the rest state at an offset start."""
+    from mmpa_model.wrench_error import wrench_error_matrix
+
     params = PARAMS.replace(commutation_eps=0.01)
     sim = ClosedLoopSimulator(params)
     n = 3000
     r = np.zeros((6, n))
-    r[0] = traj.position[800:800 + n] - traj.position[800]
+    r[0] = traj.position[800:800 + n] - traj.position[800] - 0.13
+    r[1] = 0.07 + 0.5 * r[0]
     f = np.zeros_like(r)
     f[0] = 5.0 * np.sin(np.linspace(0, 20, n))
     noise = sim.noise(n, 11)
     got = sim.run(r, f, 11)
     A, B, C = sim.plant.A, sim.plant.B, sim.plant.C
     ctrl = design_controller(params)
-    x = np.zeros(A.shape[0])
-    xc = np.zeros((6, ctrl.A.shape[1]))
-    u_prev = np.zeros(6)
+    x, xc, u_prev = sim.rest_state(r[:, 0])
+    lev = params.levitation_wrench()
     err = np.zeros((6, n))
     for k in range(n):
         e = r[:, k] - (C @ x + noise[:, k])
         u = np.array([ctrl.C[i] @ xc[i] + ctrl.D[i] * e[i] for i in range(6)]) + f[:, k]
         xc = np.array([ctrl.A[i] @ xc[i] + ctrl.B[i] * e[i] for i in range(6)])
-        gain = np.ones(6)
-        gain[0] += 0.01 * np.cos(2 * np.pi * x[0] / params.magnet_pitch)
-        gain[1] += 0.01 * np.cos(2 * np.pi * x[1] / params.magnet_pitch)
-        x = A @ x + B @ (gain * u_prev)
+        E = wrench_error_matrix(params.wrench_errors(), params.magnet_pitch, x[0], x[1])
+        x = A @ x + B @ (u_prev + E @ (u_prev + lev))
         u_prev = u
         err[:, k] = e
-    assert np.allclose(got.error, err, rtol=0, atol=1e-15)
-    flat = ClosedLoopSimulator(PARAMS.replace(commutation_eps=0.0)).run(r, f, 11)
+    assert np.allclose(got.error, err, rtol=0, atol=1e-14)
+    flat = ClosedLoopSimulator(params.replace(commutation_eps=0.0,
+                                              wrench_error_terms=(0.0,) * 6)).run(r, f, 11)
     assert np.max(np.abs(flat.error[0] - got.error[0])) > 1e-9
+    assert np.allclose(got.true_error, got.error + noise)
+
+
+def test_a_trial_starts_at_rest_anywhere_in_the_stroke():
+    """Held at an offset start (the levitation force leaking into x and y through E
+    there, carried by the integrators), a noise-free trial stays at rest to 1e-12 m; a
+    trial that moves from there is as good as one from 0."""
+    quiet = ClosedLoopSimulator(PARAMS.replace(noise_rms=(0.0,) * 6))
+    for start in ((0.17, -0.12), (-0.24, 0.24), (0.0, 0.0)):
+        r = np.zeros((6, 4000))
+        r[0], r[1] = start
+        assert np.max(np.abs(quiet.run(r).error)) < 1e-12, start
+
+
+def test_wrench_error_terms_are_validated_by_name():
+    terms = PARAMS.wrench_error_terms
+    assert len(PARAMS.wrench_errors()) == len(terms) // 6
+    with pytest.raises(ValueError, match="6 per term"):
+        PARAMS.replace(wrench_error_terms=terms[:-1])
+    for bad, field in (((0, 7, 1, 0, 0.001, 0.0), "in_dof"), ((0, 0, 1.5, 0, 0.001, 0), "n_x"),
+                       ((0, 0, 1, 0, float("nan"), 0), "amplitude")):
+        with pytest.raises(ValueError, match=f"term 0 .*{field}"):
+            PARAMS.replace(wrench_error_terms=bad)
+    with pytest.raises(ValueError, match="sum to"):
+        PARAMS.replace(wrench_error_terms=(0, 0, 1, 0, 0.25, 0))
+    # commutation_eps is the shorthand of two terms
+    a = PARAMS.replace(commutation_eps=0.004, wrench_error_terms=(0.0,) * 6)
+    b = PARAMS.replace(commutation_eps=0.0,
+                       wrench_error_terms=(0, 0, 1, 0, 0.004, 0, 1, 1, 0, 1, 0.004, 0))
+    r = np.zeros((6, 3000))
+    r[0] = np.linspace(0, 0.05, 3000)
+    assert np.array_equal(ClosedLoopSimulator(a).run(r, None, 2).error,
+                          ClosedLoopSimulator(b).run(r, None, 2).error)
+    with pytest.raises(ValueError, match="stroke"):
+        PARAMS.replace(stroke=(0.25, -0.25, -0.25, 0.25))
+    assert PARAMS.outside_stroke(np.array([0.1, 0.3]), np.zeros(2)).startswith("x = 0.3 m")
 
 
 def test_batches_match_single_trials_and_divergence_stops(traj):

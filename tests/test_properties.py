@@ -119,10 +119,9 @@ def test_model_loader_refuses_wrong_shapes_clearly(small_model, model_doc, tmp_p
         assert str(exc)
         return
     model = models.for_axis("x")  # loaded: it must then also predict, or refuse clearly
-    rest = {k: np.zeros((1, 500)) for k in ("position", "velocity", "acceleration", "jerk",
-                                             "snap")}
+    from tail_ilc_ff.model import rest_refs
     try:
-        out = model.predict("", rest)
+        out = model.predict("", rest_refs(500))
     except ModelError:
         return
     assert out.shape == (1, 500)

@@ -1,6 +1,7 @@
 """``ros2 run tail_ilc_ff request`` as a user runs it, against the real nodes: no policy
 named gives the whole feedforward training measured best, for a move of another length
-in x, and for a diagonal move in x and y at once (one feedforward per axis, one trial)."""
+from an offset start, for a planar task (x and y at once, each its own profile and
+start: one request, one feedforward per axis, one trial) and for a sequence."""
 import re
 import subprocess
 
@@ -29,29 +30,41 @@ def request(*args):
 
 def peaks(out: str) -> dict[str, float]:
     return {axis: float(value) for axis, value in
-            re.findall(r"trial \((\w+)\): peak error in the scan window (\S+) m", out)}
+            re.findall(r"trial \((\w+)\): peak error in the scan windows (\S+) m", out)}
 
 
-def test_default_request_of_any_length_and_a_diagonal_move(graph, tmp_path):
-    out = request("--displacement", "0.22", "--max-velocity", "0.33", "--run")
-    assert "feedforward mass+basis_ff (x)" in out, out
+def test_default_request_of_any_length_a_planar_task_and_a_sequence(graph, tmp_path):
+    out = request("--displacement", "0.22", "--max-velocity", "0.33", "--start", "-0.1",
+                  "--run")
+    assert "feedforward mass+basis_ff (x)" in out and "from -0.1 to 0.12 m" in out, out
     default = peaks(out)["x"]
-    mass = peaks(request("--displacement", "0.22", "--max-velocity", "0.33", "--run",
-                         "--policy", "mass"))["x"]
+    mass = peaks(request("--displacement", "0.22", "--max-velocity", "0.33", "--start", "-0.1",
+                         "--run", "--policy", "mass"))["x"]
     assert default < mass / 50, (default, mass)
-    # a 0.8 m move: longer than any trained trial; served, flagged as unlike the class
-    far = request("--displacement", "0.8", "--max-velocity", "0.3", "--run")
-    assert "OUT OF distribution" in far and peaks(far)["x"] < 1e-8, far
-    # x and y at once
-    csv = tmp_path / "diag.csv"
-    diag = request("--displacement", "0.18", "--max-velocity", "0.25", "--axis", "x,y",
-                   "--run", "--csv", str(csv))
-    assert "feedforward mass+basis_ff (x)" in diag and "feedforward mass+basis_ff (y)" in diag
-    both = peaks(diag)
-    assert set(both) == {"x", "y"} and max(both.values()) < mass / 50, diag
+    # faster than anything trained: served, flagged as unlike the class
+    fast = request("--displacement", "0.4", "--max-velocity", "1.6", "--max-acceleration", "30",
+                   "--max-jerk", "3000", "--max-snap", "3e5", "--start", "-0.2", "--run")
+    assert "OUT OF distribution" in fast, fast
+    # x and y at once, from an offset start, each its own profile
+    csv = tmp_path / "planar.csv"
+    planar = request("--axis", "x,y", "--displacement", "0.18,-0.12", "--max-velocity",
+                     "0.25,0.4", "--start", "-0.05,0.1", "--start-time", "0.1,0.25", "--run",
+                     "--csv", str(csv))
+    assert "feedforward mass+basis_ff (x)" in planar and "(y): peak" in planar, planar
+    both = peaks(planar)
+    assert set(both) == {"x", "y"} and max(both.values()) < mass / 50, planar
     header = csv.read_text().splitlines()[0]
     assert header == ("time_s,position_x_m,feedforward_x_N,error_x_m,position_y_m,"
                       "feedforward_y_N,error_y_m")
+    # step-and-scan-like: x back and forth three times, y held at an offset
+    seq = request("--axis", "x,y", "--sequence", "3", "--displacement", "0.15,0", "--start",
+                  "-0.1,0.05", "--dwell", "0.08", "--run")
+    assert seq.count("-") and "scan windows" in seq
+    assert max(peaks(seq).values()) < mass / 50, seq
+    # one value per axis, or one for all: anything else is a usage error naming the option
+    res = subprocess.run(["ros2", "run", "tail_ilc_ff", "request", "--axis", "x,y",
+                          "--start", "0,0.1,0.2"], capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2 and "--start: 3 values for 2 axes" in res.stderr
 
 
 def test_the_graph_in_a_namespace(ros2_run, ros_node, small_model, tmp_path):

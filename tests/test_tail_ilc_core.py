@@ -1,18 +1,20 @@
-"""tail_ilc_ff core: DPCA against numpy's SVD, the students on a small class, the default
-policy, references of other lengths, novelty, model files (atomic, refused when corrupt,
-never replacing what is not a model)."""
+"""tail_ilc_ff core: DPCA against numpy's SVD, the students on small planar datasets, the
+default policy, references of other lengths, novelty, model files (atomic, refused when
+corrupt, never replacing what is not a model)."""
 import json
 import os
 
 import numpy as np
 import pytest
-from small_class import CLASS
+from small_class import PARAMS
 
 from ilc_expert.dataset import load_expert_dataset
+from tail_ilc_common.trajectory import MotionProfile
 from tail_ilc_ff.dpca import DPCA
 from tail_ilc_ff.model import ModelError
 from tail_ilc_ff.model_set import load_models
-from tail_ilc_ff.training import eta, signals_of
+from tail_ilc_ff.training import eta
+from trajectory_server.generate import generate_trajectory
 
 
 def test_dpca_is_the_svd_and_reconstructs_exactly_at_full_rank():
@@ -35,27 +37,35 @@ def test_dpca_is_the_svd_and_reconstructs_exactly_at_full_rank():
     assert np.allclose(np.abs(np.diag(dpca.encoder(5) @ (H @ V / sig))), 1.0, atol=1e-8)
 
 
-def load_model(path):
-    return load_models(path).for_axis("x")
+def load_model(path, axis="x"):
+    return load_models(path).for_axis(axis)
 
 
-def test_students_on_a_small_class(small_model, small_datasets):
+def task_refs(moves: dict, duration: float = 2.5) -> dict:
+    """{axis: signals (1, n)} of moves {axis: (start [m], MotionProfile)}; x and y rest at 0
+    where not named."""
+    out = {}
+    for axis in ("x", "y"):
+        start, profile = moves.get(axis, (0.0, MotionProfile(0.0, 0, 0, 0, 0)))
+        t = generate_trajectory(profile, axis=axis, start_position=start, start_time=0.1,
+                                duration=duration)
+        out[axis] = {k: v[None] for k, v in t.signals().items()}
+    return out
+
+
+def test_students_on_small_planar_datasets(small_model, small_datasets):
     model = load_model(small_model)
-    train, test = (load_expert_dataset(p) for p in small_datasets)
+    test = load_expert_dataset(small_datasets[1])
     m = json.loads((small_model / "x" / "metrics.json").read_text())
-    # TAIL-ILC beats mass feedforward on training trajectories, through the simulator.
-    track = m["peak_tracking_train_m"]
-    assert track["mass+tail_ilc"] < track["mass"] / 3
-    # The LTI variant beats the paper's TAIL-ILC on held-out trajectories, by far; the
-    # latent-linear one is reported beside it (on 36 trajectories it does not win).
-    sig, F = signals_of(test, slice(None)), test.stack("learned")
-    e_tail = eta(F, model.predict("tail_ilc", sig))
-    assert eta(F, model.predict("lti_ilc", sig)) < e_tail / 2
-    assert np.isfinite(eta(F, model.predict("tail_ilc_lin", sig)))
-    assert m["peak_tracking_test_m"]["mass+lti_ilc"] < m["peak_tracking_test_m"]["mass"] / 3
     for key in ("T_train_s", "T_predict", "e_train_N", "e_test_N"):
         assert set(m[key]) >= {"tail_ilc", "tail_ilc_lin", "lti_ilc", "nn_ilc", "basis_ff",
-                               "nn_ilc_pos"}
+                               "nn_planar", "seq_ilc"}
+    refs, F = test.task_signals(), test.stack("learned", "x")
+    errors = {s: eta(F, model.predict(s, refs)) for s in model.students}
+    # the planar students, which see both axes and the position, beat the single-axis
+    # ones; basis_ff beats every other by far
+    assert errors["basis_ff"] < min(v for k, v in errors.items() if k != "basis_ff") / 3
+    assert errors["nn_planar"] < errors["nn_ilc"] and errors["seq_ilc"] < errors["nn_ilc"]
     e = m["e_test"]["basis_ff"]  # eta (eq. 16), per-sample rms and mean square of one error
     assert e["rms_N"] == pytest.approx(np.sqrt(e["mean_square_N2"]))
     assert e["eta_N"] == pytest.approx(e["rms_N"] * np.sqrt(20833), rel=0.2)
@@ -63,76 +73,89 @@ def test_students_on_a_small_class(small_model, small_datasets):
     assert (small_model / "x" / "reconstruction.png").exists()
 
 
-def test_basis_ff_finds_the_commutation_pitch_and_is_the_default(small_model, small_datasets):
-    """basis_ff reads nothing of the plant: it finds the magnet pitch in the expert's
-    signals; on held-out trajectories it is the best applied policy, within 1.5x of the
-    ILC re-learned on them and 100x below mass feedforward."""
-    from small_class import PARAMS
+def test_basis_ff_learns_the_wrench_error_and_is_the_default(small_model, small_datasets):
+    """basis_ff reads nothing of the plant: it finds the magnet pitch and the wavevectors
+    of E(x, y) in the expert's signals; chosen on the held-out training tasks, it is the
+    default, and on the test tasks within 1.5x of the ILC re-learned on them and 100x
+    below mass feedforward; what it learned of E_xx and of the levitation leak E_xz is
+    the plant's to a few percent."""
+    from tail_ilc_bringup.figures import wrench_error_maps
+
     model = load_model(small_model)
     m = model.metrics
-    assert model.students["basis_ff"].pitch_m == pytest.approx(PARAMS.magnet_pitch, rel=1e-3)
+    basis = model.students["basis_ff"]
+    assert basis.pitch_m == pytest.approx(PARAMS.magnet_pitch, rel=1e-4)
+    assert {(1, 1), (1, -1)} <= set(basis.waves)
     assert model.default_policy == "mass+basis_ff" == m["default_policy"]["policy"]
+    assert m["default_policy"]["chosen_on"] == "held_out"
     test = m["peak_tracking_test_median_m"]
     assert test["mass+basis_ff"] < 1.5 * test["ilc"], test
     assert test["mass+basis_ff"] < test["mass"] / 100, test
-    assert m["e_test_N"]["basis_ff"] < m["e_test_N"]["tail_ilc"] / 10
+    for name, maps in wrench_error_maps(PARAMS, basis, n=101).items():
+        assert maps["rms_residual"] < 0.05 * maps["rms_true"], name
 
 
-def test_other_lengths(small_model, small_datasets):
-    """Sample-wise and filter students serve any length, and a shorter or longer
-    reference gets what the same move gets inside a class-length one; TAIL-ILC serves a
-    shorter one held at rest and refuses a longer one naming its trained length."""
-    from tail_ilc_common.trajectory import MotionProfile
-    from trajectory_server.generate import generate_trajectory
-
+def test_other_lengths(small_model):
+    """Sample-wise and filter students serve any length, and a shorter or longer task
+    gets what the same move gets inside a class-length one; TAIL-ILC serves a shorter
+    one held at rest and refuses a longer one naming its trained length."""
     model = load_model(small_model)
-    prof = MotionProfile(0.21, 0.33, 8.0, 300.0, 3e4)
-    signals = {}
-    for name, duration in (("class", 2.5), ("short", 0.0), ("long", 3.7)):
-        t = generate_trajectory(prof, start_time=0.1, duration=duration)
-        signals[name] = {k: getattr(t, k)[None] for k in
-                         ("position", "velocity", "acceleration", "jerk", "snap")}
-    n_short = signals["short"]["position"].shape[1]
-    assert n_short < 20833
-    for policy in ("mass", "mass+basis_ff", "mass+lti_ilc", "mass+nn_ilc", "mass+nn_ilc_pos",
-                   "mass+tail_ilc"):
-        full = model.predict(policy, signals["class"])[0]
-        short = model.predict(policy, signals["short"])[0]
+    moves = {"x": (-0.1, MotionProfile(0.21, 0.33, 8.0, 300.0, 3e4)),
+             "y": (0.05, MotionProfile(0.0, 0, 0, 0, 0))}
+    refs = {name: task_refs(moves, d) for name, d in (("class", 2.5), ("short", 1.2),
+                                                      ("long", 3.7))}
+    n_short = refs["short"]["x"]["position"].shape[1]
+    for policy in ("mass", "mass+basis_ff", "mass+lti_ilc", "mass+nn_ilc", "mass+nn_planar",
+                   "mass+seq_ilc", "mass+tail_ilc"):
+        full = model.predict(policy, refs["class"])[0]
+        short = model.predict(policy, refs["short"])[0]
         assert short.shape == (n_short,)
         # the same move: the same force while moving (away from the ends' filter edges)
         inner = slice(200, n_short - 2000)
-        assert np.allclose(short[inner], full[inner], atol=1e-6 * np.abs(full).max()), policy
-    assert model.predict("mass+basis_ff", signals["long"]).shape == (1, int(3.7 / 120e-6))
+        tol = 1e-3 if policy == "mass+seq_ilc" else 1e-6  # float32 convolutions, resampled
+        assert np.allclose(short[inner], full[inner], atol=tol * np.abs(full).max()), policy
+    assert model.predict("mass+basis_ff", refs["long"]).shape == (1, int(3.7 / 120e-6))
     with pytest.raises(ModelError, match="trained length 20833"):
-        model.predict("mass+tail_ilc", signals["long"])
+        model.predict("mass+tail_ilc", refs["long"])
 
 
-def test_novelty_is_higher_outside_the_class(small_model, small_datasets):
-    from tail_ilc_common.trajectory import MotionProfile
-    from trajectory_server.generate import generate_trajectory
-
+def test_novelty_sees_speed_and_place_and_spares_the_class(small_model, small_datasets):
+    """In-class test tasks are in distribution (no more than 1 in 20 flagged); a move
+    faster or harsher than anything trained is flagged, for any length alike."""
     model = load_model(small_model)
-    train, test = (load_expert_dataset(p) for p in small_datasets)
-    inside = model.novelty_score(signals_of(test, slice(None)))
-    assert np.mean(model.novelty_score(signals_of(train, slice(None))) <= 1.0) > 0.9
+    test = load_expert_dataset(small_datasets[1])
+    inside = model.novelty_score(test.task_signals())
+    assert np.mean(inside > 1.0) <= 1 / 20 + 1e-9, inside
+    fast = task_refs({"y": (-0.2, MotionProfile(0.4, 1.6, 30.0, 3000.0, 3e5))})
+    harsh = task_refs({"x": (0.0, MotionProfile(0.2, 0.5, 40.0, 4000.0, 5e5))})
+    assert model.novelty_score(fast)[0] > 1.0 and model.novelty_score(harsh)[0] > 1.0
+    assert model.novelty_score(task_refs({"y": (-0.2, MotionProfile(0.4, 1.6, 30.0, 3000.0,
+                                                                     3e5))}, 4.0))[0] == \
+        pytest.approx(model.novelty_score(fast)[0], rel=0.2)
 
-    def novelty(profile, start, duration=2.5):
-        t = generate_trajectory(MotionProfile(*profile), start_time=start, duration=duration)
-        return model.novelty_score({k: getattr(t, k) for k in
-                                    ("position", "velocity", "acceleration", "jerk",
-                                     "snap")})[0]
 
-    late = novelty((0.2, 0.3, 7.5, 250.0, 2e4), 1.0)      # a class move, started late
-    small = novelty((0.02, 0.05, 1.0, 40.0, 2e3), 0.5)    # far below the grid
-    harsh = novelty((0.2, 0.3, 30.0, 2000.0, 2e5), 0.1)   # much harder acceleration
-    far = novelty((0.8, 0.3, 7.5, 250.0, 2e4), 0.1, 0.0)  # 0.8 m, a longer trial
-    assert late > 1.0 and late > 5 * np.median(inside)
-    assert small > 1.0 and small > np.median(inside)
-    assert harsh > 1.0 and far > 1.0
-    # the shortest trial of a move is as novel as the move in a class-length one
-    assert novelty((0.2, 0.3, 7.5, 250.0, 2e4), 0.1, 0.0) == pytest.approx(
-        novelty((0.2, 0.3, 7.5, 250.0, 2e4), 0.1, 2.5))
-    assert CLASS.members("test")
+def test_paper_class_model_flags_reversed_and_planar_moves(tmp_path):
+    """Trained on the paper's class (moves from 0 in +x, and in +y, one axis at a time),
+    a reversed move and a diagonal one are unlike anything trained: flagged."""
+    from small_class import build_paper
+
+    from tail_ilc_ff.train_cli import main as train_main
+
+    x, y = build_paper(tmp_path, "x"), build_paper(tmp_path, "y")
+    out = tmp_path / "paper"
+    assert train_main(["--dataset", str(x[0]), "--dataset", str(y[0]), "--test-dataset",
+                       str(x[1]), "--test-dataset", str(y[1]), "--output", str(out),
+                       "--students", "basis_ff,lti_ilc", "--no-progress"]) == 0
+    model = load_model(out)
+    assert load_models(out).axes == ["x", "y"]
+    test = load_expert_dataset(x[1])
+    assert np.mean(model.novelty_score(test.task_signals()) > 1.0) <= 1 / 6 + 1e-9
+    p = MotionProfile(0.2, 0.3, 7.5, 300.0, 3e4)
+    reversed_ = task_refs({"x": (0.2, MotionProfile(-0.2, *p.as_tuple()[1:]))})
+    diagonal = task_refs({"x": (0.0, p), "y": (0.0, p)})
+    assert model.novelty_score(task_refs({"x": (0.0, p)}))[0] <= 1.0
+    assert model.novelty_score(reversed_)[0] > 1.0
+    assert model.novelty_score(diagonal)[0] > 1.0
 
 
 def test_corrupt_and_foreign_models_are_refused(small_model, tmp_path):
@@ -186,7 +209,7 @@ def test_training_is_deterministic_for_a_seed(small_datasets):
     from tail_ilc_ff.tail_ilc import TailIlc
 
     data = load_expert_dataset(small_datasets[0])
-    R, F = data.stack("position"), data.stack("learned")
+    R, F = data.stack("position", "x"), data.stack("learned", "x")
     dpca_r, dpca_f = DPCA(R.T), DPCA(F.T)
 
     def fit(seed):

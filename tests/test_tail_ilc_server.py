@@ -11,7 +11,7 @@ from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from rclpy.executors import SingleThreadedExecutor
 from ros_testing import call
-from small_class import CLASS
+from small_class import PLANAR
 
 from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_to_msg
 from tail_ilc_common.trajectory import MotionProfile
@@ -30,7 +30,29 @@ def server(ros2_run, ros_node, small_model):
 
 
 def request(traj_msg, policy=""):
+    """One reference (the other planar axes at rest at 0), or every axis of a task."""
+    if isinstance(traj_msg, list):
+        return GetFeedforward.Request(references=traj_msg, policy=policy)
     return GetFeedforward.Request(reference=traj_msg, policy=policy)
+
+
+def task_msgs(task_id: str) -> list:
+    return [trajectory_to_msg(t) for t in PLANAR.task(task_id)]
+
+
+def refs_of(msgs) -> dict:
+    """{axis: signals (1, n)} of messages, the planar axes they do not name at rest."""
+    from tail_ilc_ff.model import rest_refs
+    out = rest_refs(len(msgs[0].position))
+    for m in msgs:
+        out[m.axis] = {k: from_float64_field(getattr(m, k))[None] for k in
+                       ("position", "velocity", "acceleration", "jerk", "snap")}
+    return out
+
+
+def one_move(profile, start=0.0, axis="x", **kw):
+    return trajectory_to_msg(generate_trajectory(MotionProfile(*profile), axis=axis,
+                                                 start_position=start, **kw))
 
 
 def set_model(node, path):
@@ -47,32 +69,34 @@ def load_model(path):
 
 def test_every_policy_and_novelty(server, ros_node, small_model):
     proc, client = server
-    model = load_model(small_model)
-    ref = trajectory_to_msg(CLASS.trajectory("test-0010"))
-    for policy in model.policies:
-        res = call(ros_node, client, request(ref, policy))
+    models = load_models(small_model)
+    task = task_msgs("test-0001")
+    refs = refs_of(task)
+    for policy in models.for_axis("x").policies:
+        res = call(ros_node, client, request(task, policy))
         assert res.success, (policy, res.message)
-        force = from_float64_field(res.feedforward.force)
-        signals = {k: from_float64_field(getattr(ref, k))[None] for k in
-                   ("position", "velocity", "acceleration", "jerk", "snap")}
-        # TAIL-ILC decodes in float32: the sums' order (the server's one BLAS thread,
-        # this process's several) moves the result by ~1e-7 of the signal's scale
-        expected = model.predict(policy, signals)[0]
-        assert np.allclose(force, expected, rtol=1e-6, atol=1e-6 * np.abs(expected).max())
-        assert res.feedforward.policy == policy and 0 < res.compute_time < 1.0
-    res = call(ros_node, client, request(ref))  # no policy: the whole feedforward
+        assert [f.axis for f in res.feedforwards] == ["x", "y"]
+        assert res.feedforward.axis == "x" and 0 < res.compute_time < 1.0
+        for signal in res.feedforwards:
+            force = from_float64_field(signal.force)
+            # TAIL-ILC decodes in float32: the sums' order (the server's one BLAS thread,
+            # this process's several) moves the result by ~1e-7 of the signal's scale
+            expected = models.for_axis(signal.axis).predict(policy, refs)[0]
+            tol = 1e-4 if "seq_ilc" in policy else 1e-6
+            assert np.allclose(force, expected, rtol=tol, atol=tol * np.abs(expected).max())
+            assert signal.policy == policy
+    res = call(ros_node, client, request(task))  # no policy: the whole feedforward
     assert res.success and res.in_distribution
-    assert res.feedforward.policy == model.default_policy == "mass+basis_ff"
-    # any length: the shortest trial of a new move, and a long one
+    assert res.feedforward.policy == models.for_axis("y").default_policy == "mass+basis_ff"
+    # one reference alone (the other axis at rest at 0), any length: the shortest trial of
+    # a new move from an offset start, and a long one
     for duration in (0.0, 3.3):
-        other = trajectory_to_msg(generate_trajectory(MotionProfile(0.17, 0.27, 6.0, 400.0,
-                                                                    4e4), start_time=0.1,
-                                                      duration=duration))
+        other = one_move((-0.17, 0.27, 6.0, 400.0, 4e4), 0.1, "y", start_time=0.1,
+                         duration=duration)
         res = call(ros_node, client, request(other))
         assert res.success, res.message
-        assert len(res.feedforward.force) == len(other.position)
-    far = trajectory_to_msg(generate_trajectory(MotionProfile(0.2, 0.3, 7.5, 250.0, 2e4),
-                                                start_time=1.0, duration=2.5))
+        assert len(res.feedforward.force) == len(other.position) and len(res.feedforwards) == 1
+    far = one_move((0.4, 1.6, 30.0, 3000.0, 3e5), -0.2, duration=2.5)
     res = call(ros_node, client, request(far, "mass+lti_ilc"))
     assert res.success and not res.in_distribution and res.novelty > 1.0
     assert "unlike the training class" in res.message
@@ -92,27 +116,30 @@ def test_every_policy_and_novelty(server, ros_node, small_model):
 
 def test_bad_inputs_reload_and_no_model(server, ros_node, small_model, tmp_path, ros2_run):
     proc, client = server
-    good = trajectory_to_msg(CLASS.trajectory("test-0001"))
-    long = trajectory_to_msg(generate_trajectory(MotionProfile(0.05, 0.3, 7.5, 250.0, 2e4),
-                                                 duration=3.0))
-    z_axis = trajectory_to_msg(CLASS.trajectory("test-0001", "z"))
-    unequal = trajectory_to_msg(CLASS.trajectory("test-0001"))
-    unequal.snap = to_float64_array(from_float64_field(unequal.snap)[:-3])
-    other_ts = trajectory_to_msg(CLASS.trajectory("test-0001"))
+    good = task_msgs("test-0001")
+    long = one_move((0.05, 0.3, 7.5, 250.0, 2e4), duration=3.0)
+    z_axis = one_move((0.05, 0.3, 7.5, 250.0, 2e4), axis="z", duration=2.5)
+    unequal = task_msgs("test-0001")
+    unequal[1].snap = to_float64_array(from_float64_field(unequal[1].snap)[:-3])
+    other_ts = task_msgs("test-0001")[0]
     other_ts.sample_time = 1e-4
-    nan = trajectory_to_msg(CLASS.trajectory("test-0001"))
-    vel = from_float64_field(nan.velocity)
+    nan = task_msgs("test-0001")
+    vel = from_float64_field(nan[0].velocity)
     vel[3] = math.nan
-    nan.velocity = to_float64_array(vel)
-    absurd = trajectory_to_msg(CLASS.trajectory("test-0001"))
-    absurd.acceleration = to_float64_array(from_float64_field(absurd.acceleration) * 1e299)
+    nan[0].velocity = to_float64_array(vel)
+    twice = task_msgs("test-0001")
+    twice[1].axis = "x"
+    absurd = task_msgs("test-0001")
+    absurd[0].acceleration = to_float64_array(from_float64_field(absurd[0].acceleration)
+                                              * 1e299)
     cases = [(request(long, "mass+tail_ilc"), "at most their trained length 20833"),
              (request(absurd), "anything trained (> max_novelty 1000): a bound or a signal "
                                "is absurd"),
-             (request(z_axis), "reference.axis: 'z', this model serves axis x, y"),
-             (request(unequal), "reference.snap: 20830 samples"),
+             (request(z_axis), "reference.axis: 'z' has no model; this model serves axis x, y"),
+             (request(unequal), "references[1].snap: 20830 samples"),
              (request(other_ts), "reference.sample_time"),
-             (request(nan), "reference.velocity: non-finite"),
+             (request(nan), "references[0].velocity: non-finite"),
+             (request(twice), "references[1].axis: x appears twice"),
              (request(good, "magic"), "policy: unknown 'magic'"),
              (request(good, "mass+mass+"), "policy: unknown")]
     for req, needle in cases:
@@ -141,7 +168,7 @@ def test_eight_concurrent_clients_100_requests_each(server, ros_node):
                for _ in range(8)]
     for c in clients:
         assert c.wait_for_service(timeout_sec=30)
-    ref = trajectory_to_msg(CLASS.trajectory("test-0003"))
+    ref = task_msgs("test-0003")
     executor = SingleThreadedExecutor(context=ros_node.context)
     executor.add_node(ros_node)
     done, failed = [0] * 8, []
@@ -173,7 +200,7 @@ def test_the_server_records_every_request(ros2_run, ros_node, small_model, tmp_p
                     "-p", f"record_dir:={bag}", "-p", "record_signals:=true")
     client = ros_node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
     assert client.wait_for_service(timeout_sec=60), proc.output()
-    good = [trajectory_to_msg(CLASS.trajectory(f"test-000{i}")) for i in range(3)]
+    good = [task_msgs(f"test-000{i}") for i in range(3)]
     answers = [call(ros_node, client, request(ref, "mass+tail_ilc")) for ref in good]
     bad = call(ros_node, client, request(good[0], "magic"))
     assert all(a.success for a in answers) and not bad.success
@@ -190,10 +217,11 @@ def test_the_server_records_every_request(ros2_run, ros_node, small_model, tmp_p
     assert all(s.compute_time > 0 for s in served[:3])
     assert [(s.novelty, s.in_distribution) for s in served[:3]] == \
         [(a.novelty, a.in_distribution) for a in answers]
+    assert [s.axis for s in served] == ["x,y"] * 4
     signals = got["/tail_ilc_ff/feedforward"]
-    assert len(signals) == 3
-    for sig, ans in zip(signals, answers, strict=True):
-        assert np.array_equal(sig.force, from_float64_field(ans.feedforward.force))
+    assert len(signals) == 6   # every axis of every answer
+    for sig, ff in zip(signals, [f for a in answers for f in a.feedforwards], strict=True):
+        assert sig.axis == ff.axis and np.array_equal(sig.force, from_float64_field(ff.force))
 
 
 def test_restarted_under_load_answers_again(ros2_run, ros_node, small_model):
@@ -205,7 +233,7 @@ def test_restarted_under_load_answers_again(ros2_run, ros_node, small_model):
     clients = [ros_node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
                for _ in range(4)]
     assert all(c.wait_for_service(timeout_sec=60) for c in clients), proc.output()
-    req = request(trajectory_to_msg(CLASS.trajectory("test-0003")), "mass+tail_ilc")
+    req = request(task_msgs("test-0003"), "mass+tail_ilc")
     executor = SingleThreadedExecutor(context=ros_node.context)
     executor.add_node(ros_node)
     pending: dict[int, tuple] = {}

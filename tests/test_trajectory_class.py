@@ -59,3 +59,37 @@ def test_a_class_that_breaks_the_scan_window_is_refused(config):
     del broken["grid"]["max_jerk"]
     with pytest.raises(ValueError, match="malformed"):
         TrajectoryClass(broken)
+
+
+def test_the_planar_class_covers_the_stroke_both_signs_and_a_stages_speeds():
+    """Tasks of every kind, drawn over the plant's stroke: starts and the other axis'
+    offsets spread over it, moves of both signs up to 1 m/s and 20 m/s^2, every scan at
+    least min_constant_velocity; the same file and stroke give the same tasks."""
+    from trajectory_server.planar_class import PlanarClass
+
+    path = ROOT / "src/trajectory_server/config/planar_class.yaml"
+    pc = PlanarClass.from_yaml(path)
+    train = pc.members("train")
+    assert {m.kind for m in train} == {"single", "planar", "sequence"}
+    assert [m.id for m in train[:2]] == ["train-0000", "train-0001"]
+    tasks = [pc.task(m) for m in train[:120]]
+    starts = np.array([[t.position[0] for t in task] for task in tasks])
+    assert starts.min() < -0.2 and starts.max() > 0.2
+    moves = [t.position[-1] - t.position[0] for task in tasks for t in task]
+    assert min(moves) < -0.2 and max(moves) > 0.2
+    assert max(np.abs(t.velocity).max() for task in tasks for t in task) > 0.8
+    assert max(np.abs(t.acceleration).max() for task in tasks for t in task) > 15.0
+    for task, member in zip(tasks, train, strict=False):
+        assert [t.axis for t in task] == ["x", "y"] and all(t.id == member.id for t in task)
+        assert np.all(np.abs(np.concatenate([t.position for t in task])) <= 0.24 + 1e-12)
+        for t in task:
+            w = t.windows()
+            if member.axes[t.axis].moves and member.axes[t.axis].scanning:
+                assert np.min(w[:, 1] - w[:, 0]) >= pc.min_constant_velocity - 1e-9
+    sequences = [m for m in pc.members("sequence")]
+    assert {len(m.axes[a].moves) for m in sequences for a in m.axes
+            if m.axes[a].scanning} <= {3, 4, 5}
+    again = PlanarClass.from_yaml(path)
+    assert np.array_equal(again.task("test-0003")[1].position, pc.task("test-0003")[1].position)
+    smaller = PlanarClass.from_yaml(path, (-0.1, 0.1, -0.1, 0.1))
+    assert np.max(np.abs(smaller.task("train-0000")[0].position)) <= 0.09 + 1e-12

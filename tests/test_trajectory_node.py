@@ -9,7 +9,7 @@ from ros_testing import call, spin_until
 
 from tail_ilc_common.conversions import from_float64_field
 from tail_ilc_msgs.msg import MotionProfile, Trajectory
-from tail_ilc_msgs.srv import GenerateTrajectory, GetTrajectorySet
+from tail_ilc_msgs.srv import GenerateSequence, GenerateTrajectory, GetTrajectorySet
 
 GOOD = {"displacement": 0.2, "max_velocity": 0.3, "max_acceleration": 7.5, "max_jerk": 250.0,
         "max_snap": 2e4}
@@ -43,36 +43,66 @@ def test_services_topic_and_clean_stop(server, ros_node):
     pos = from_float64_field(traj.position)
     assert len(pos) == 20833 and traj.sample_time == pytest.approx(120e-6)
     # duration 0: the shortest trajectory holding the start, the move and 0.2 s at rest
-    short = generate(ros_node, gen, start_time=0.1, profile={"displacement": 0.8})
+    short = generate(ros_node, gen, start_time=0.1, start_position=-0.22,
+                     profile={"displacement": 0.45})
     assert short.success, short.message
     n = len(short.trajectory.position)
     assert n == round(0.1 / 120e-6) + round(short.trajectory.move_time / 120e-6) + \
         round(0.2 / 120e-6) + 1
-    assert from_float64_field(short.trajectory.position)[-1] == 0.8
+    assert from_float64_field(short.trajectory.position)[[0, -1]] == pytest.approx([-0.22, 0.23])
     assert pos[-1] == 0.2 and traj.constant_velocity_end - traj.constant_velocity_start >= 0.2
+    assert list(traj.constant_velocity_windows) == [traj.constant_velocity_start,
+                                                    traj.constant_velocity_end]
     assert spin_until(ros_node, lambda: len(seen) >= 1)
     assert seen[0].id == traj.id
-
+    # a sequence: back and forth with dwells, one window per scan
+    seq_client = ros_node.create_client(GenerateSequence, "/trajectory_server/generate_sequence")
+    back = {**GOOD, "displacement": -0.2}
+    res = call(ros_node, seq_client, GenerateSequence.Request(
+        moves=[MotionProfile(**GOOD), MotionProfile(**back), MotionProfile(**GOOD)],
+        dwell_times=[0.05, 0.05, 0.0], start_position=-0.1, axis="y", start_time=0.1))
+    assert res.success, res.message
+    assert len(res.trajectory.constant_velocity_windows) == 6 and res.trajectory.axis == "y"
+    assert from_float64_field(res.trajectory.position)[-1] == pytest.approx(0.1)
+    # the planar class: every task's trajectories of x and y, under its id
     res = call(ros_node, get_set, GetTrajectorySet.Request(name="train", offset=10, count=5))
-    assert res.success and res.total == 618
+    assert res.success and res.total == 400
     assert list(res.ids) == [f"train-{i:04d}" for i in range(10, 15)]
     assert len(res.profiles) == 5 and len(res.trajectories) == 0
-    res = call(ros_node, get_set, GetTrajectorySet.Request(name="test", offset=40))
-    assert res.success and list(res.ids) == ["test-0040", "test-0041"]
+    res = call(ros_node, get_set, GetTrajectorySet.Request(name="test", offset=38))
+    assert res.success and list(res.ids) == ["test-0038", "test-0039"]
     res = call(ros_node, get_set, GetTrajectorySet.Request(name="all", offset=0, count=3,
                                                            with_signals=True))
-    assert res.success and len(res.trajectories) == 3 and res.total == 660
-    assert res.trajectories[2].id == "train-0002"
-    assert len(res.trajectories[2].velocity) == 20833
-    res = call(ros_node, get_set, GetTrajectorySet.Request(name="test", count=2, axis="y",
-                                                           with_signals=True))
-    assert res.success and [t.axis for t in res.trajectories] == ["y", "y"]
-    for name, total in (("random", 40), ("durations", 20)):  # the evaluation sets
+    assert res.success and res.total == 440
+    assert [(t.id, t.axis) for t in res.trajectories][4:] == [("train-0002", "x"),
+                                                              ("train-0002", "y")]
+    assert len(res.trajectories[5].velocity) == 20833
+    for name, total in (("single", 40), ("planar", 40), ("sequence", 30), ("durations", 20)):
         res = call(ros_node, get_set, GetTrajectorySet.Request(name=name, count=2,
                                                                with_signals=True))
         assert res.success and res.total == total and res.ids[0] == f"{name}-0000"
     assert {len(t.position) for t in res.trajectories} == {round(1.5 / 120e-6),
                                                            round(4.0 / 120e-6)}
+    assert proc.stop() == 0, proc.output()
+
+
+def test_the_papers_class_is_a_parameter_away(ros2_run, ros_node):
+    """class_config:=trajectory_class.yaml serves the paper's 618 + 42, on any axis."""
+    from trajectory_server.trajectory_class import class_file
+
+    proc = ros2_run("trajectory_server", "server", "--ros-args", "-p",
+                    f"class_config:={class_file('trajectory_class.yaml')}")
+    get_set = ros_node.create_client(GetTrajectorySet, "/trajectory_server/get_set")
+    assert get_set.wait_for_service(timeout_sec=20.0), proc.output()
+    res = call(ros_node, get_set, GetTrajectorySet.Request(name="all", count=3,
+                                                           with_signals=True))
+    assert res.success and res.total == 660 and res.trajectories[2].id == "train-0002"
+    res = call(ros_node, get_set, GetTrajectorySet.Request(name="test", count=2, axis="y",
+                                                           with_signals=True))
+    assert res.success and [t.axis for t in res.trajectories] == ["y", "y"]
+    for name, total in (("random", 40), ("durations", 20)):  # the evaluation sets
+        res = call(ros_node, get_set, GetTrajectorySet.Request(name=name))
+        assert res.success and res.total == total
     assert proc.stop() == 0, proc.output()
 
 
@@ -93,6 +123,8 @@ BAD_GENERATE = [
     ({"duration": 1e4}, "max_samples = 10000000"),
     ({"start_time": math.nan}, "start_time"),
     ({"axis": "q"}, "axis"),
+    ({"start_position": 0.2}, "outside the stroke [-0.25, 0.25] m"),
+    ({"start_position": math.inf}, "start_position must be finite"),
 ]
 
 BAD_SET = [

@@ -12,7 +12,8 @@ from mmpa_model.parameters import MMPAParameters, load_parameters
 
 # What separates the true plant from the nominal model, and the value that removes it.
 MODEL_GAP = {"mass_error": 0.0, "inertia_error": 0.0, "damping": (0.0,) * 6,
-             "commutation_eps": 0.0, "mode_input": None, "force_to_torque_lever": 0.0}
+             "commutation_eps": 0.0, "wrench_error_terms": (0.0,) * 6, "mode_input": None,
+             "force_to_torque_lever": 0.0}
 
 
 def without_gap(params: MMPAParameters, names) -> MMPAParameters:

@@ -10,6 +10,7 @@ axis go back and forth N times with ``--dwell`` between the moves."""
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 
 import numpy as np
@@ -34,7 +35,21 @@ def floats(text: str) -> list[float]:
             from None
 
 
+def attached(argv: list[str]) -> list[str]:
+    """``--start -0.05,0.1`` as ``--start=-0.05,0.1``: argparse would take a value that
+    starts with '-' and holds a comma for an option."""
+    flags = {f"--{name.replace('_', '-')}" for name in PER_AXIS}
+    out: list[str] = []
+    for arg in argv:
+        if out and out[-1] in flags and re.fullmatch(r"-[\d.][\d.eE+\-,]*", arg):
+            out[-1] = f"{out[-1]}={arg}"
+        else:
+            out.append(arg)
+    return out
+
+
 def parse_args(argv):
+    argv = attached(list(argv))
     p = argparse.ArgumentParser(prog="ros2 run tail_ilc_ff request", description=__doc__)
     p.add_argument("--displacement", type=floats, default=[0.2], help="[m], per axis")
     p.add_argument("--max-velocity", type=floats, default=[0.3], help="[m/s], per axis")
@@ -89,10 +104,13 @@ class Refused(Exception):
     """A service said no: its message, and exit code 2."""
 
 
-def trajectories(node, client, args, duration: float) -> list:
-    """Every axis' trajectory of the task, of ``duration`` (0: each its shortest)."""
+def trajectories(node, client, args, duration: float, axes=None) -> list:
+    """The trajectory of every axis (of ``axes``, default all) of the task, of
+    ``duration`` (0: each its shortest)."""
     out = []
     for i, axis in enumerate(args.axes):
+        if axes is not None and axis not in axes:
+            continue
         d = args.displacement[i]
         moves = [MotionProfile(displacement=d * (-1) ** m, max_velocity=args.max_velocity[i],
                                max_acceleration=args.max_acceleration[i],
@@ -111,10 +129,14 @@ def trajectories(node, client, args, duration: float) -> list:
 def task(node, clients, args):
     """The trajectories of every axis (of one length) and the server's answer for them."""
     gen_client, ff_client = clients
-    refs = trajectories(node, gen_client, args, args.duration)
-    if len({len(r.position) for r in refs}) > 1:   # each its shortest: all the longest
-        duration = max(len(r.position) for r in refs) * refs[0].sample_time
-        refs = trajectories(node, gen_client, args, duration)
+    duration = args.duration
+    if duration == 0.0:  # the shortest that holds every moving axis' moves
+        moving = [a for a, d in zip(args.axes, args.displacement, strict=True) if d != 0.0]
+        if not moving:
+            raise Refused("every axis is held (displacement 0): give a --duration")
+        shortest = trajectories(node, gen_client, args, 0.0, moving)
+        duration = max(len(r.position) for r in shortest) * shortest[0].sample_time
+    refs = trajectories(node, gen_client, args, duration)
     ff = call_service(node, ff_client, GetFeedforward.Request(references=refs,
                                                               policy=args.policy), args.timeout)
     if not ff.success:

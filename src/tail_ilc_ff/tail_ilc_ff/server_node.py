@@ -53,19 +53,26 @@ def task_references(request) -> list:
     return list(request.references) or [request.reference]
 
 
-def task_signals(references: list, models: ModelSet) -> dict[str, dict[str, np.ndarray]]:
+def field_names(request) -> list[str]:
+    """How the messages name the request's references: references[i], or reference."""
+    return [f"references[{i}]" for i in range(len(request.references))] or ["reference"]
+
+
+def task_signals(references: list, models: ModelSet, names: list[str]
+                 ) -> dict[str, dict[str, np.ndarray]]:
     """{axis: {signal: (1, n)}} of every planar axis (those not referenced at rest at 0);
     ValueError naming the field and the limit."""
     any_model = next(iter(models.models.values()))
     ts = any_model.config["sample_time"]
     n = len(references[0].position)
     if n < 2:
-        raise ValueError(f"references[0].position: {n} samples, at least 2 are needed")
+        raise ValueError(f"{names[0]}.position: {n} samples, at least 2 are needed")
     out = rest_refs(n)
     seen: set[str] = set()
-    for i, ref in enumerate(references):
-        name = f"references[{i}]"
-        models.for_axis(ref.axis)   # ModelError: no model of this axis
+    for name, ref in zip(names, references, strict=True):
+        if ref.axis not in models.models:
+            raise ModelError(f"{name}.axis: {ref.axis!r} has no model; this model serves "
+                             f"axis {', '.join(models.axes)}")
         if ref.axis in seen:
             raise ValueError(f"{name}.axis: {ref.axis} appears twice")
         seen.add(ref.axis)
@@ -77,7 +84,7 @@ def task_signals(references: list, models: ModelSet) -> dict[str, dict[str, np.n
             values = from_float64_field(getattr(ref, signal))
             if len(values) != n:
                 raise ValueError(f"{name}.{signal}: {len(values)} samples, "
-                                 f"references[0].position has {n}")
+                                 f"{names[0]}.position has {n}")
             if not np.all(np.isfinite(values)):
                 raise ValueError(f"{name}.{signal}: non-finite value at sample "
                                  f"{int(np.argmax(~np.isfinite(values)))}")
@@ -199,7 +206,7 @@ class FeedforwardServer(Node):
         try:
             if models is None:
                 raise ValueError("no model loaded: set the parameter model:=<model directory>")
-            refs = task_signals(references, models)
+            refs = task_signals(references, models, field_names(request))
             first = models.for_axis(references[0].axis)
             policy = first.resolve(policy)
             novelty = float(first.novelty_score(refs)[0])

@@ -42,7 +42,7 @@ def parse_args(argv):
                    help="expert dataset of the test set (one per axis)")
     p.add_argument("--output", default=None, help="model directory (default models/<time>); "
                    "an existing model directory is replaced, anything else refused")
-    p.add_argument("--policy", default="all", help="comma-separated students to train: "
+    p.add_argument("--students", default="all", help="comma-separated students to train: "
                    f"{', '.join(STUDENTS)} (default all)")
     p.add_argument("--sim-params", default=None, help="the plant: a ROS params file for "
                    "mmpa_sim (default mmpa_model's config/mmpa.yaml)")
@@ -51,8 +51,26 @@ def parse_args(argv):
     p.add_argument("--nn-epochs", type=int, default=None, help="NN-ILC epochs")
     p.add_argument("--n-l", type=int, default=None, help="fixed latent size (0 = choose)")
     p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   type=setting, help="any setting of config/train.yaml (a YAML value: "
+                   "--set seq_epochs=5 --set planar_hidden=[64,64]); repeatable")
     p.add_argument("--no-progress", action="store_true")
     return p.parse_args(argv)
+
+
+def setting(text: str) -> tuple[str, object]:
+    """An argparse type: NAME=VALUE, the value read as YAML."""
+    import argparse
+
+    import yaml
+
+    name, sep, value = text.partition("=")
+    if not sep or not name.strip():
+        raise argparse.ArgumentTypeError(f"{text!r}: NAME=VALUE expected")
+    try:
+        return name.strip(), yaml.safe_load(value)
+    except yaml.YAMLError as exc:
+        raise argparse.ArgumentTypeError(f"{text!r}: the value is not YAML ({exc})") from None
 
 
 def by_axis(datasets: list[ExpertDataset], what: str) -> dict[str, ExpertDataset]:
@@ -110,7 +128,7 @@ def train_axis(axis, data, test, cfg, plant, source, which, progress
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv if argv is not None else sys.argv[1:])
     try:
-        cfg = TrainingConfig.from_yaml(args.config or default_config_path(),
+        cfg = TrainingConfig.from_yaml(args.config or default_config_path(), dict(args.set),
                                        tail_epochs=args.epochs, nn_epochs=args.nn_epochs,
                                        n_l=args.n_l, seed=args.seed)
         plant = load_parameters(args.sim_params)
@@ -120,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
     except (OSError, ValueError) as exc:
         print(f"train: error: {exc}", file=sys.stderr)
         return 2
-    which = STUDENTS if args.policy == "all" else tuple(args.policy.split(","))
+    which = STUDENTS if args.students == "all" else tuple(args.students.split(","))
     models, reports = {}, {}
     try:
         for axis, data in train.items():

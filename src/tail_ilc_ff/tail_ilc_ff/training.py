@@ -72,18 +72,42 @@ class TrainingConfig:
     seed: int
 
     @classmethod
-    def from_yaml(cls, path: str | Path, **overrides) -> TrainingConfig:
+    def from_yaml(cls, path: str | Path, settings: dict | None = None,
+                  **overrides) -> TrainingConfig:
+        """The settings of ``path``, then ``settings`` (name -> value, from ``--set``:
+        unknown names and values of another type than the file's are refused by name),
+        then ``overrides`` (those that are not None)."""
         values = yaml.safe_load(Path(path).read_text()) or {}
-        values.update({k: v for k, v in overrides.items() if v is not None})
         names = {f.name for f in fields(cls)}
         unknown, missing = sorted(set(values) - names), sorted(names - set(values))
         if unknown or missing:
             raise ValueError(f"{path}: unknown training settings {unknown}, missing {missing}")
+        for name, value in (settings or {}).items():
+            if name not in names:
+                raise ValueError(f"--set {name}: unknown training setting; known: "
+                                 f"{', '.join(sorted(names))}")
+            values[name] = _same_kind(name, values[name], value)
+        values.update({k: v for k, v in overrides.items() if v is not None})
         return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
 
     def as_dict(self) -> dict:
         return {f.name: (list(v) if isinstance(v := getattr(self, f.name), tuple) else v)
                 for f in fields(self)}
+
+
+def _same_kind(name: str, default, value):
+    """``value`` if it is of the kind of ``default`` (an int is a float too), else
+    ValueError naming the setting."""
+    kind = type(default)
+    ok = (isinstance(value, bool) == isinstance(default, bool)
+          and (isinstance(value, kind) or (kind is float and isinstance(value, int))))
+    if isinstance(default, list):
+        ok = isinstance(value, list) and len(value) > 0 and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+    if not ok:
+        raise ValueError(f"--set {name}={value!r}: must be a {kind.__name__} like "
+                         f"{default!r}")
+    return float(value) if kind is float else value
 
 
 def split(n_t: int, cfg: TrainingConfig) -> tuple[np.ndarray, np.ndarray]:

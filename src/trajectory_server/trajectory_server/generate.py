@@ -136,8 +136,9 @@ def generate_sequence(moves: list[MotionProfile], dwell_times: list[float], *,
         raise ProfileError(f"duration {duration} s holds fewer than 2 samples of {sample_time} s")
     if last_end > n - 1:
         raise ProfileError(
-            f"the moves do not fit in duration: they end at {last_end * sample_time:.6g} s > "
-            f"duration {(n - 1) * sample_time:.6g} s (duration 0 = the shortest that fits)")
+            f"the last move does not fit in duration: it ends at {last_end * sample_time:.6g} "
+            f"s > duration {(n - 1) * sample_time:.6g} s (duration 0 = the shortest that "
+            "fits)")
     signals = {name: np.zeros(n) for name in DERIVATIVES}
     position = float(start_position)
     signals["position"][:] = position

@@ -250,7 +250,8 @@ class PlanarClass:
                 raise KeyError(f"unknown trajectory id {member!r}")
             member = self._by_id[member]
         out = []
-        for name, plan in member.axes.items():
+        for name in sorted(member.axes, key=PLANAR_AXES.index):
+            plan = member.axes[name]
             moves = list(plan.moves) or [MotionProfile(0.0, 0.0, 0.0, 0.0, 0.0)]
             out.append(generate_sequence(
                 moves, list(plan.dwell_times), axis=name, duration=member.duration,
