@@ -1,13 +1,13 @@
-"""Benchmark of the expert: trials to convergence and wall time per trajectory, and the
-whole trajectory class learned through the ROS graph with 1 and with 2 sim nodes.
+"""Benchmark of the expert: trials to convergence and wall time per task, and the
+whole planar class (every axis of each task learned at once) through the ROS graph with
+1 and with 2 sim nodes.
 
-    python bench/expert.py [--count 660]     (after `source env.sh`; or `make bench`)
+    python bench/expert.py [--count 440]     (after `source env.sh`; or `make bench`)
 
-Target (issue 4): the 660-trajectory class in under 10 minutes on this 2-core machine
-with 2 sim nodes. The ratio of the two runs is the parallel speed-up; the two datasets
-must be identical (the noise of a trial is seeded by its trajectory and index, not by
-the sim that runs it). Each run records its bag as every build does (issue 5: the whole
-class well under 1 GB).
+Target: the class in under 10 minutes on this 2-core machine with 2 sim nodes. The
+ratio of the two runs is the parallel speed-up; the two datasets must be identical (the
+noise of a trial is seeded by its task and index, not by the sim that runs it). Each run
+records its bag as every build does (the whole class well under 1 GB).
 """
 from __future__ import annotations
 
@@ -41,7 +41,8 @@ def build(n_sims: int, count: int, workdir: Path) -> tuple[dict, np.ndarray]:
         time.sleep(3.0)  # let the nodes start; build_dataset waits for them anyway
         t0 = time.perf_counter()
         res = subprocess.run(["ros2", "run", "ilc_expert", "build_dataset", "--no-progress",
-                              "--set", "all", "--count", str(count), "--output", str(out),
+                              "--set", "all", *(["--count", str(count)] if count else []),
+                              "--output", str(out),
                               "--sims", ",".join(names), "--record", str(bag)],
                              capture_output=True, text=True)
         wall = time.perf_counter() - t0
@@ -64,12 +65,12 @@ def build(n_sims: int, count: int, workdir: Path) -> tuple[dict, np.ndarray]:
             "final_peak_error_max_m": float(peaks.max()),
             "mass_ff_peak_error_median_m": float(np.median(mass)),
             "learning_span_s": max(times) - min(times)}
-    return stats, data.stack("learned")
+    return stats, np.stack([data.stack("learned", a) for a in data.axes])
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--count", type=int, default=660, help="trajectories of set 'all'")
+    parser.add_argument("--count", type=int, default=0, help="tasks of set 'all' (0: all)")
     args = parser.parse_args()
     domain, lock = use_private_domain()
     with tempfile.TemporaryDirectory() as tmp:
@@ -81,6 +82,7 @@ def main() -> None:
     results = {"one_sim": one, "two_sims": two, "speed_up": one["wall_s"] / two["wall_s"],
                "datasets_identical": identical}
     n = two["trajectories"]
+    whole = args.count == 0
     rows = [
         ("trials to convergence (mean / max)", f"{two['trials_mean']:.1f} / {two['trials_max']}",
          "", ""),
@@ -88,19 +90,19 @@ def main() -> None:
          f"{two['final_peak_error_max_m'] * 1e9:.2f} nm", "", ""),
         ("mass feedforward peak CV error (median)",
          f"{two['mass_ff_peak_error_median_m'] * 1e9:.0f} nm", "", ""),
-        (f"{n} trajectories, 1 sim", f"{one['wall_s']:.0f} s "
+        (f"{n} tasks, 1 sim", f"{one['wall_s']:.0f} s "
          f"({one['per_trajectory_s'] * 1e3:.0f} ms each)", "", ""),
-        (f"{n} trajectories, 2 sims", f"{two['wall_s']:.0f} s "
+        (f"{n} tasks, 2 sims", f"{two['wall_s']:.0f} s "
          f"({two['per_trajectory_s'] * 1e3:.0f} ms each)",
-         "< 600 s" if n == 660 else "", ("yes" if two["wall_s"] < 600 else "NO") if n == 660
+         "< 600 s" if whole else "", ("yes" if two["wall_s"] < 600 else "NO") if whole
          else ""),
         ("speed-up 2 sims / 1 sim", f"{results['speed_up']:.2f}x", "", ""),
         ("learned signals of the 1-sim and 2-sim builds", "identical" if identical else
          "DIFFERENT", "identical", "yes" if identical else "NO"),
-        (f"bag of the {n}-trajectory run (metrics of every trial, best trial's signals)",
+        (f"bag of the {n}-task run (metrics of every trial, best trial's signals)",
          f"{two['bag_mb']:.0f} MB ({two['bag_mb_per_trajectory']:.2f} MB each)",
-         "< 1000 MB" if n == 660 else "", ("yes" if two["bag_mb"] < 1000 else "NO")
-         if n == 660 else ""),
+         "< 1000 MB" if whole else "", ("yes" if two["bag_mb"] < 1000 else "NO")
+         if whole else ""),
     ]
     report("expert", results, rows)
 

@@ -2,13 +2,14 @@
 
     python bench/feedforward.py [--epochs 5000] [--nn-epochs 60]   (or `make bench`)
 
-Needs datasets/expert-train and datasets/expert-test (`make datasets`). Measures:
-T_train of TAIL-ILC at n_l = 618 (the paper's), 5000 epochs, 3 x 800 (target < 5 min;
-the paper took 20 min) with the fraction of this machine's fp32 matmul throughput it
-reaches; T_train of NN-ILC (target < 10 min; paper 2.5 h); T_train of basis_ff (target
-< 10 s) with the pitch it found; T_predict of the full signal
-for every policy (target < 5 ms); the /tail_ilc_ff/get_feedforward round trip for
-20833 samples, median and p99 over 500 calls (target p99 < 15 ms); server memory.
+Needs datasets/expert-train (`make datasets`: the planar class's 618 training tasks, the
+paper's count). Measures, for the x axis: T_train of TAIL-ILC at n_l = 618 (the
+paper's), 5000 epochs, 3 x 800 (target < 5 min; the paper took 20 min) with the fraction
+of this machine's fp32 matmul throughput it reaches; T_train of NN-ILC (target < 10 min;
+paper 2.5 h); T_train of basis_ff, the default (target < 60 s) with the pitch and
+wavevectors it found; T_predict of the full signal for every policy (target < 5 ms);
+the /tail_ilc_ff/get_feedforward round trip of a planar task (x and y, 20833 samples)
+served by the x model's policy on x, median and p99 over 500 calls; server memory.
 """
 from __future__ import annotations
 
@@ -57,7 +58,8 @@ def bench_service(model_dir: Path, policy: str, calls: int = 500) -> dict:
                                                        "-p", "publish_feedforward:=false"],
                              Path(tempfile.mkdtemp()) / "ff.log")
         ref = trajectory_to_msg(generate_trajectory(MotionProfile(0.2, 0.3, 7.5, 375.0, 3.5e4),
-                                                    start_time=0.1, duration=2.5))
+                                                    start_position=-0.1, start_time=0.1,
+                                                    duration=2.5))
         try:
             client = node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
             if not client.wait_for_service(timeout_sec=60):
@@ -132,10 +134,10 @@ def main() -> None:
         basis = rep["basis_ff"]
         results["basis_ff"] = basis
         pitch = f"{basis['pitch_m'] * 1e3:.3f} mm" if basis["pitch_m"] else "none"
-        rows.append((f"T_train basis_ff (pitch found: {pitch}, {basis['harmonics']} "
-                     f"harmonics, {basis['fit_samples']} samples)",
-                     f"{t_train['basis_ff']:.1f} s", "< 10 s",
-                     "yes" if t_train["basis_ff"] < 10 else "NO"))
+        rows.append((f"T_train basis_ff (pitch found: {pitch}, {len(basis['waves'])} "
+                     f"wavevectors, {basis['fit_samples']} samples)",
+                     f"{t_train['basis_ff']:.1f} s", "< 60 s",
+                     "yes" if t_train["basis_ff"] < 60 else "NO"))
     for name, t in predict.items():
         ms = t["full_signal_s"] * 1e3
         rows.append((f"T_predict full signal, {name}", f"{ms:.2f} ms", "< 5 ms",

@@ -2,9 +2,11 @@
 
     python bench/sim.py      (after `source env.sh`; or `make bench`)
 
-Targets (issue 3): one 6-DOF 2.5 s trial (20833 samples) under 25 ms on one core,
-i.e. 100x faster than real time; the batch-of-64 throughput; the service round trip;
-peak memory of the node.
+Targets: one 6-DOF 2.5 s trial (20833 samples) under 25 ms on one core, i.e. 100x
+faster than real time; the wrench error E(x, y) of the default plant (its terms at the
+mover's position every sample) costs at most 1.3x a trial of a plant with the commutation
+ripple alone (two terms), both timed in this run; the batch-of-64 throughput; the
+service round trip; peak memory of the node.
 """
 from __future__ import annotations
 
@@ -49,6 +51,14 @@ def bench_core(params) -> dict:
     r[0] = TRAJ.position
     f = np.zeros_like(r)
     f[0] = mass_feedforward(params, 0, TRAJ.acceleration, TRAJ.jerk, TRAJ.snap)
+    ripple = ClosedLoopSimulator(params.replace(commutation_eps=0.005,
+                                                wrench_error_terms=(0.0,) * 6))
+    numba.set_num_threads(1)
+    both = {"terms": [], "ripple": []}
+    for _ in range(5):  # interleaved, so that the machine's load is the same for both
+        both["terms"] += timings(lambda: sim.run(r, f, 0), repeat=4)
+        both["ripple"] += timings(lambda: ripple.run(r, f, 0), repeat=4)
+    terms_cost = float(np.median(both["terms"]) / np.median(both["ripple"]))
     cpu_all = cpu_per_trial_ms(lambda: sim.run(r, f, 0), numba.config.NUMBA_NUM_THREADS)
     cpu_one = cpu_per_trial_ms(lambda: sim.run(r, f, 0), 1)
     one = timings(lambda: sim.run(r, f, 0), repeat=20)
@@ -60,6 +70,10 @@ def bench_core(params) -> dict:
     sim.run_batch(batch, ff, range(64))
     wall = time.perf_counter() - t0
     return {"one_trial": summary_ms(one), "real_time_factor": 2.5 / min(one),
+            "wrench_error_terms": len(sim.terms),
+            "one_trial_ripple_only": summary_ms(both["ripple"]),
+            "one_trial_default_terms": summary_ms(both["terms"]),
+            "terms_over_ripple": terms_cost,
             "batch64_s": wall, "batch64_trials_per_s": 64 / wall,
             "batch_threads": numba.config.NUMBA_NUM_THREADS,
             "cpu_per_single_trial_ms": {"all_threads": cpu_all, "one_thread": cpu_one},
@@ -99,6 +113,12 @@ def main() -> None:
          "< 25 ms", "yes" if one["median_ms"] < 25 else "NO"),
         ("real-time factor (2.5 s / best trial)", f"{results['real_time_factor']:.0f}x",
          ">= 100x", "yes" if results["real_time_factor"] >= 100 else "NO"),
+        (f"trial with the default plant's {results['wrench_error_terms']} wrench-error terms "
+         "/ with the commutation ripple alone (interleaved, 1 thread)",
+         f"{results['one_trial_default_terms']['median_ms']:.1f} / "
+         f"{results['one_trial_ripple_only']['median_ms']:.1f} ms = "
+         f"{results['terms_over_ripple']:.2f}x", "<= 1.3x",
+         "yes" if results["terms_over_ripple"] <= 1.3 else "NO"),
         (f"CPU per single trial, {results['batch_threads']} / 1 kernel threads (node: 1)",
          f"{results['cpu_per_single_trial_ms']['all_threads']:.1f} / "
          f"{results['cpu_per_single_trial_ms']['one_thread']:.1f} ms", "", ""),

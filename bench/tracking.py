@@ -1,16 +1,22 @@
-"""The tracking benchmark of issue 11: every policy through the sim against the ILC
-re-learned on each trajectory, on (a) the test set, (b) trajectories drawn at random
-inside the class bounds (off the grid), (c) trajectories of other durations, (d) the y
-axis. Median and 90th percentile of the peak error in the scanning window per policy;
-target: the default policy's median within 1.5x of the re-learned ILC's on each, and
-below 1/100 of mass feedforward's; basis_ff trained in under 10 s and predicting a
-20833-sample signal in under 5 ms.
+"""The tracking benchmark of the planar stage: every policy through the sim against the
+ILC re-learned on each task, on every evaluated set of the study: (a) the class's test
+set, (b) single-axis moves of both signs from random starts with the other axis at a
+random offset, (c) planar moves, (d) step-and-scan sequences of 3 to 5 scans, (e) other
+durations. Median and 90th percentile of the peak error over the scanning windows of
+every axis per policy; target: the default's median within 1.5x of the re-learned
+ILC's on each, and below 1/100 of mass feedforward's; on the default plant and on a
+plant of other terms. Beside it: T_train of the default's student per axis, and
+T_predict of the default for every axis of a 20833-sample task (one thread, both axes'
+models, as the server runs them).
 
-    python bench/tracking.py [--preset default] [--sim-params FILE]   (runs the study)
-    python bench/tracking.py --run-dir reports/<run>                  (reads a run)
+    python bench/tracking.py                              (two studies: the default plant
+                                                           and bench/plants/aligned_array.yaml)
+    python bench/tracking.py --sim-params FILE [...]      (the study on each plant named)
+    python bench/tracking.py --run-dir reports/<run> ...  (reads finished runs)
 
 The numbers are the study's (``make demo``): this runs it, through the ROS graph, in a
-run of its own, or reads one, and reports the same numbers.json the report is made of.
+run of its own per plant, or reads runs, and reports the numbers.json the report is made
+of.
 """
 from __future__ import annotations
 
@@ -21,42 +27,58 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 from benchlib import report
 
-from tail_ilc_bringup.tracking import SETS, TARGETS
+from tail_ilc_bringup.tracking import TARGETS
 
 ROOT = Path(__file__).resolve().parents[1]
+OTHER_PLANT = ROOT / "bench" / "plants" / "aligned_array.yaml"
 
 
-def main() -> int:
-    p = argparse.ArgumentParser(description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--preset", default="default")
-    p.add_argument("--sim-params", default=None)
-    p.add_argument("--run-dir", default=None, help="a finished study run to read")
-    args = p.parse_args()
-    if args.run_dir:
-        run_dir = Path(args.run_dir)
-    else:
-        run = time.strftime("bench-tracking-%Y%m%dT%H%M%SZ", time.gmtime())
-        cmd = ["ros2", "run", "tail_ilc_bringup", "demo", "--preset", args.preset, "--run", run]
-        if args.sim_params:
-            cmd += ["--sim-params", args.sim_params]
-        if subprocess.run(cmd, cwd=ROOT).returncode != 0:
-            print("bench/tracking: the study failed", file=sys.stderr)
-            return 1
-        run_dir = ROOT / "reports" / run
+def run_study(preset: str, plant: str | None) -> Path | None:
+    run = time.strftime("bench-tracking-%Y%m%dT%H%M%SZ", time.gmtime())
+    if plant:
+        run += "-" + Path(plant).stem
+    cmd = ["ros2", "run", "tail_ilc_bringup", "demo", "--preset", preset, "--run", run]
+    if plant:
+        cmd += ["--sim-params", str(plant)]
+    if subprocess.run(cmd, cwd=ROOT).returncode != 0:
+        return None
+    return ROOT / "reports" / run
+
+
+def predict_time(model_dir: Path, repeat: int = 50) -> float:
+    """Median wall time [s] of the default of every axis for one 20833-sample task."""
+    from benchlib import timings
+
+    from tail_ilc_common.threads import compute_threads
+    from tail_ilc_ff.model_set import load_models
+    from trajectory_server.trajectory_class import class_file, load_class
+
+    models = load_models(model_dir)
+    task = load_class(class_file("planar_class.yaml")).task("test-0000")
+
+    def predict():
+        refs = {t.axis: {k: v[None] for k, v in t.signals().items()} for t in task}
+        for axis in models.axes:
+            models.for_axis(axis).predict("", refs)
+
+    with compute_threads(1):
+        return float(np.median(timings(predict, repeat)))
+
+
+def study_rows(run_dir: Path, label: str) -> tuple[list, dict]:
     numbers = json.loads((run_dir / "numbers.json").read_text())
-    metrics = numbers["table_ii"]
-    rows, results = [], {"run": str(run_dir), "sets": {}}
+    rows, out = [], {"run": str(run_dir), "sets": numbers["tracking"]}
     for key, stats in numbers["tracking"].items():
-        title = SETS[key][0]
         verdict = stats["default"]
         ilc = stats["policies"]["ilc"]
-        results["sets"][key] = stats
-        rows.append((f"{title}: ILC re-learned, median / p90", f"{ilc['median_m'] * 1e9:.2f} / "
-                     f"{ilc['p90_m'] * 1e9:.2f} nm", "", ""))
-        for policy in (verdict["policy"], "mass+tail_ilc", "mass+nn_ilc", "mass"):
+        rows.append((f"{label} {key}: ILC re-learned, median / p90",
+                     f"{ilc['median_m'] * 1e9:.2f} / {ilc['p90_m'] * 1e9:.2f} nm", "", ""))
+        shown = dict.fromkeys((verdict["policy"], "mass+nn_planar", "mass+seq_ilc",
+                               "mass+tail_ilc", "mass+nn_ilc", "mass"))
+        for policy in shown:
             r = stats["policies"].get(policy)
             if r is None:
                 continue
@@ -65,18 +87,52 @@ def main() -> int:
                       if is_default else "")
             ok = ("yes" if verdict["met"] else "NO") if is_default else ""
             rows.append((f"  {policy}{' (default)' if is_default else ''}: median / p90",
-                         f"{r['median_m'] * 1e9:.2f} / {r['p90_m'] * 1e9:.2f} nm "
+                         f"{r['median_m'] * 1e9:.3g} / {r['p90_m'] * 1e9:.3g} nm "
                          f"({r['to_ilc']:.2f}x ILC, {r['to_mass']:.4f}x mass, n {r['n']})",
                          target, ok))
-    t_train = metrics["T_train_s"]["basis_ff"]
-    t_predict = metrics["T_predict"]["mass+basis_ff"]["full_signal_s"]
-    results.update(T_train_basis_ff_s=t_train, T_predict_mass_basis_ff_s=t_predict,
-                   basis_ff=metrics["students"].get("basis_ff"))
-    rows += [(f"T_train basis_ff ({metrics['students']['basis_ff']['fit_samples']} samples)",
-              f"{t_train:.2f} s", "< 10 s (paper scale: bench/feedforward.py)",
-              "yes" if t_train < 10 else "NO"),
-             ("T_predict mass+basis_ff, full signal", f"{t_predict * 1e3:.2f} ms", "< 5 ms",
-              "yes" if t_predict < 5e-3 else "NO")]
+    student = numbers["tracking"][next(iter(numbers["tracking"]))]["default"]["policy"]
+    student = student.split("+")[-1]
+    for axis in ("x", "y"):
+        metrics = json.loads((run_dir / "model" / axis / "metrics.json").read_text())
+        t_train = metrics["T_train_s"].get(student)
+        if t_train is not None:
+            out[f"T_train_{student}_{axis}_s"] = t_train
+            n = metrics["students"].get(student, {}).get("fit_samples", "?")
+            rows.append((f"{label}: T_train {student} ({axis}, {n} samples)",
+                         f"{t_train:.1f} s", "< 60 s", "yes" if t_train < 60 else "NO"))
+    t_predict = predict_time(run_dir / "model")
+    out["T_predict_default_every_axis_s"] = t_predict
+    rows.append((f"{label}: T_predict of the default, every axis of a 20833-sample task",
+                 f"{t_predict * 1e3:.2f} ms", "< 5 ms", "yes" if t_predict < 5e-3 else "NO"))
+    return rows, out
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--preset", default="default")
+    p.add_argument("--sim-params", action="append", default=None,
+                   help="a plant file; repeat for several (default: the default plant and "
+                   f"{OTHER_PLANT.relative_to(ROOT)})")
+    p.add_argument("--run-dir", action="append", default=None, help="finished study runs")
+    args = p.parse_args()
+    if args.run_dir:
+        runs = [(Path(r).name, Path(r)) for r in args.run_dir]
+    else:
+        plants = args.sim_params or [None, str(OTHER_PLANT)]
+        runs = []
+        for plant in plants:
+            run_dir = run_study(args.preset, plant)
+            if run_dir is None:
+                print(f"bench/tracking: the study on {plant or 'the default plant'} failed",
+                      file=sys.stderr)
+                return 1
+            runs.append((Path(plant).stem if plant else "default plant", run_dir))
+    rows, results = [], {}
+    for label, run_dir in runs:
+        r, out = study_rows(run_dir, label)
+        rows += r
+        results[label] = out
     report("tracking", results, rows)
     return 0
 

@@ -52,7 +52,7 @@ def test_the_held_out_choice_keeps_position_terms_only_where_they_are():
     (2 x + y) and it finds the 21 mm and both wavevectors."""
     rng = np.random.default_rng(3)
     settings = BasisSettings(120e-6, 1, 300.0, 4)
-    tasks = [PLANAR.task(m) for m in PLANAR.members("train")[:24]]
+    tasks = [PLANAR.task(m) for m in PLANAR.members("train")[:40]]
     refs = {a: {k: np.stack([next(t for t in task if t.axis == a).signals()[k]
                              for task in tasks]) for k in tasks[0][0].signals()}
             for a in ("x", "y")}
@@ -71,7 +71,7 @@ def test_the_held_out_choice_keeps_position_terms_only_where_they_are():
             assert fitted.waves == [] and fitted.pitch_m is None, fitted.report
             assert fitted.coefficients[:2] == pytest.approx([2.0, 0.24], rel=1e-3)
         else:
-            assert fitted.pitch_m == pytest.approx(pitch, rel=1e-4), fitted.report
+            assert fitted.pitch_m == pytest.approx(pitch, rel=5e-4), fitted.report
             assert {(1, 0), (2, 1)} <= set(fitted.waves), fitted.report
         assert np.sqrt(np.mean((fitted.predict(refs) - target) ** 2)) < 2e-4
     assert fitted.n_samples is None

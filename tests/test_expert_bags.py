@@ -90,7 +90,7 @@ def test_the_bag_of_a_build_is_the_dataset(graph, tmp_path):
     topics = read_topics(tmp_path / "bag2")
     assert set(topics) == {"/ilc_expert/dataset", "/ilc_expert/trial_metrics"}
     size = sum(f.stat().st_size for f in (tmp_path / "bag2").glob("*.mcap"))
-    assert size / 5 < 1e9 / 440, f"{size / 5 / 1e6:.2f} MB per task"  # the class < 1 GB
+    assert size / 5 < 1e9 / 660, f"{size / 5 / 1e6:.2f} MB per task"  # the class < 1 GB
     res = subprocess.run([*BUILD, "--count", "2", "--output", str(tmp_path / "ds3"),
                           "--no-record"], capture_output=True, text=True, timeout=240,
                          env={**os.environ, "TAIL_ILC_BAGS": str(tmp_path / "none")})

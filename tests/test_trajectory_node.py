@@ -66,14 +66,14 @@ def test_services_topic_and_clean_stop(server, ros_node):
     assert from_float64_field(res.trajectory.position)[-1] == pytest.approx(0.1)
     # the planar class: every task's trajectories of x and y, under its id
     res = call(ros_node, get_set, GetTrajectorySet.Request(name="train", offset=10, count=5))
-    assert res.success and res.total == 400
+    assert res.success and res.total == 618
     assert list(res.ids) == [f"train-{i:04d}" for i in range(10, 15)]
     assert len(res.profiles) == 5 and len(res.trajectories) == 0
-    res = call(ros_node, get_set, GetTrajectorySet.Request(name="test", offset=38))
-    assert res.success and list(res.ids) == ["test-0038", "test-0039"]
+    res = call(ros_node, get_set, GetTrajectorySet.Request(name="test", offset=40))
+    assert res.success and list(res.ids) == ["test-0040", "test-0041"]
     res = call(ros_node, get_set, GetTrajectorySet.Request(name="all", offset=0, count=3,
                                                            with_signals=True))
-    assert res.success and res.total == 440
+    assert res.success and res.total == 660
     assert [(t.id, t.axis) for t in res.trajectories][4:] == [("train-0002", "x"),
                                                               ("train-0002", "y")]
     assert len(res.trajectories[5].velocity) == 20833

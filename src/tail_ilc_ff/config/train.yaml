@@ -21,7 +21,7 @@ lti_ridge: 1.0e-9                 # lti_ilc: ridge, relative to the largest bin 
 basis_pitch_range_m: [0.004, 0.2] # basis_ff: candidate pitches of the position dependence [m]
 basis_max_harmonic: 5             # basis_ff: wavevectors max(|n_x|, |n_y|) <= this tried on held-out data
 basis_candidates: 2               # basis_ff: periodogram peaks per direction tried on held-out data
-basis_min_gain: 0.0005            # basis_ff: a wavevector is kept if it lowers the held-out error by this share
+basis_min_gain: 0.0005            # basis_ff: keep the fewest wavevectors within this share of the best held-out error
 planar_hidden: [32, 32, 32]       # nn_planar: hidden layers
 planar_stride: 4                  # nn_planar: every n-th sample of every task is a training sample
 planar_epochs: 20

@@ -5,14 +5,17 @@ What is learned from the data, and how (nothing is read from the plant):
 
 1. the magnet pitch tau: the periodogram of the position-modulated fit along the
    directions (1, 0), (0, 1), (1, 1), (1, -1) of the plane (position_basis.search_pitch
-   on n_x x + n_y y), its best peaks and their multiples (a peak may be a harmonic)
-   scored on held-out trajectories with the fundamental wavevectors; "no position
-   dependence" is a candidate too;
-2. the wavevectors: forward selection on held-out trajectories over the lattice
-   max(|n_x|, |n_y|) <= ``max_harmonic`` at that pitch, one wavevector at a time while it
-   lowers the held-out error by more than ``min_gain``;
-3. the coefficients: least squares over the training and held-out trajectories, from
-   the Gram matrix accumulated a task at a time.
+   on n_x x + n_y y), its best peaks and their multiples (a peak may be a harmonic),
+   each scored on held-out tasks by the fit with every wavevector of the lattice
+   max(|n_x|, |n_y|) <= ``score_harmonic`` (a fundamental fitted without its harmonics
+   can fit worse than none); "no position dependence" is a candidate too; the winner
+   refined, for a phase error grows with the distance travelled;
+2. the wavevectors: the fit with the whole lattice max(|n_x|, |n_y|) <= ``max_harmonic``
+   ranks them by the share of the signal each carries; the held-out error of the best
+   1, 2, 3, ... of that ranking chooses how many are kept (the fewest within
+   ``min_gain`` of the best);
+3. the coefficients: least squares over the training and held-out tasks, from the Gram
+   matrix accumulated a few tasks at a time.
 
 Sample-wise and built from filters: it serves references of any length.
 """
@@ -40,9 +43,11 @@ class BasisSettings:
     pitch_min_m: float = 0.004    # candidate pitches tau [m]
     pitch_max_m: float = 0.2
     max_harmonic: int = 5         # wavevector lattice max(|n_x|, |n_y|) <= this
-    candidates: int = 2           # periodogram peaks per direction tried on held-out data
+    score_harmonic: int = 3       # the lattice that scores a candidate pitch
+    candidates: int = 2           # periodogram peaks per direction
+    refined_peaks: int = 4        # the best of them refined and tried (with 2x, 3x) on held-out data
     max_waves: int = 24           # wavevectors kept at most
-    min_gain: float = 0.0005      # a wavevector must lower the held-out error by this share
+    min_gain: float = 0.0005      # keep the fewest within this share of the best held-out error
     select_stride: int = 16       # every n-th sample for choosing pitch and wavevectors
     fit_stride: int = 4           # every n-th for the fit (f is band-limited by Q: no loss)
     q_pad_samples: int = 1024     # FFT padding of Q
@@ -113,8 +118,8 @@ class BasisFF:
                 ) -> np.ndarray:
         """Feedforward (n_t, n) [N] of this axis for references {axis: {signal: (n_t, n)}}."""
         base, x, y = self.features.signals(refs)
-        X = self.features.design(base, x, y, self.wavenumber, self.waves)
-        return np.tensordot(self.coefficients, X, axes=1)
+        return self.features.combine(base, x, y, self.wavenumber, self.waves,
+                                     self.coefficients)
 
     # ---- fitting -------------------------------------------------------------------
     def fit(self, refs: dict, feedforward: np.ndarray, val: tuple[dict, np.ndarray] | None
@@ -128,16 +133,20 @@ class BasisFF:
         F = np.atleast_2d(feedforward)
         Fv = np.atleast_2d(val[1]) if val is not None else F
         found = self._pitch_candidates(fit_sig, F)
-        scores = {0.0: self._score(fit_sig, F, val_sig, Fv, 0.0, [])}
+        scoring = lattice(self._supported_harmonic(fit_sig))
+        scores = {0.0: self._score(fit_sig, F, val_sig, Fv, 0.0, [])[0]}
+        ranked = {}
         for pitch in found:
             k = 2 * np.pi / pitch
-            scores[k] = self._score(fit_sig, F, val_sig, Fv, k, DIRECTIONS)
+            scores[k], ranked[k] = self._score(fit_sig, F, val_sig, Fv, k, scoring)
         self.wavenumber = min(scores, key=scores.get)
         path: list = []
         if self.wavenumber:
-            self.wavenumber = self._refine(fit_sig, F, self.wavenumber, DIRECTIONS)
+            self.wavenumber = self._refine(fit_sig, F, self.wavenumber,
+                                           ranked[self.wavenumber][:6])
             self.waves, path = self._select_waves(fit_sig, F, val_sig, Fv)
-            self.wavenumber = self._refine(fit_sig, F, self.wavenumber, self.waves)
+            if self.waves:
+                self.wavenumber = self._refine(fit_sig, F, self.wavenumber, self.waves)
         gram = Gram(self.features, self.axis_index, self.wavenumber, self.waves, s.fit_stride)
         gram.add(*fit_sig, F)
         if val is not None:
@@ -152,7 +161,9 @@ class BasisFF:
         return self
 
     def _pitch_candidates(self, sig, F) -> list[float]:
-        """The best periodogram peaks along each direction, and their 2x and 3x."""
+        """The best periodogram peak along each direction, refined on the exact fit with
+        that direction's wavevector (the binned periodogram is a little biased), and
+        its 2x and 3x (the peak may be a harmonic)."""
         s = self.settings
         base, x, y = sig
         sub = slice(None, None, s.select_stride)
@@ -163,25 +174,55 @@ class BasisFF:
         n_axes = len(self.features.axes)
         idx = [a * 4 + i for a in range(n_axes) for i in (0, 1)]   # v, a of every axis
         B = np.concatenate([b[moving][:, idx], np.ones((int(moving.sum()), 1))], axis=1)
-        out: list[float] = []
+        peaks = []
         for nx, ny in DIRECTIONS:
             position = (nx * xs + ny * ys)[moving]
-            for c in search_pitch(B, f[moving], position, (s.pitch_min_m, s.pitch_max_m),
-                                  s.candidates):
-                out += [c.pitch_m * m for m in (1, 2, 3) if c.pitch_m * m <= s.pitch_max_m]
+            peaks += [(c.gain, c.pitch_m, (nx, ny)) for c in search_pitch(
+                B, f[moving], position, (s.pitch_min_m, s.pitch_max_m), s.candidates)]
+        out: list[float] = []
+        for _, pitch, direction in sorted(peaks, reverse=True)[:s.refined_peaks]:
+            k = self._refine(sig, F, 2 * np.pi / pitch, [direction], span=0.005)
+            out += [2 * np.pi / k * m for m in (1, 2, 3) if 2 * np.pi / k * m <= s.pitch_max_m]
         unique: list[float] = []
         for p in sorted(out):
-            if not unique or p > unique[-1] * 1.002:
+            if not unique or p > unique[-1] * 1.0005:
                 unique.append(p)
         return unique
 
-    def _score(self, fit_sig, F, val_sig, Fv, k: float, waves) -> float:
-        """Held-out rms [N] of the fit with these wavevectors at wavenumber k."""
+    def _supported_harmonic(self, sig, samples_per_column: int = 50) -> int:
+        """The richest scoring lattice, up to ``score_harmonic``, that the data supports:
+        at least ``samples_per_column`` moving samples (at the scoring stride) per
+        column (a small dataset fitted with every wavevector would fit its noise)."""
+        base = sig[0][:, ::2 * self.settings.select_stride]
+        moving = int(np.any(np.abs(base) > 1e-12 * max(np.abs(base).max(), 1e-300),
+                            axis=-1).sum())
+        for h in range(self.settings.score_harmonic, 0, -1):
+            columns = self.features.n_base + self.features.per_wave() * len(lattice(h))
+            if moving >= samples_per_column * columns:
+                return h
+        return 1
+
+    def _score(self, fit_sig, F, val_sig, Fv, k: float, waves) -> tuple[float, list]:
+        """Held-out rms [N] of the fit with these wavevectors at wavenumber k, and the
+        wavevectors ranked by the share of the fit each carries."""
         s = self.settings
-        fit = Gram(self.features, self.axis_index, k, waves, s.select_stride).add(*fit_sig, F)
-        val = Gram(self.features, self.axis_index, k, waves, s.select_stride).add(*val_sig, Fv)
+        stride = 2 * s.select_stride
+        fit = Gram(self.features, self.axis_index, k, waves, stride).add(*fit_sig, F)
+        val = Gram(self.features, self.axis_index, k, waves, stride).add(*val_sig, Fv)
         cols = np.arange(fit.G.shape[0])
-        return float(np.sqrt(max(val.sse(cols, fit.solve(cols)), 0.0) / max(val.n, 1)))
+        theta = fit.solve(cols)
+        rms = float(np.sqrt(max(val.sse(cols, theta), 0.0) / max(val.n, 1)))
+        return rms, [waves[w] for w in self._ranking(fit, theta, len(waves))]
+
+    def _ranking(self, gram: Gram, theta: np.ndarray, n_waves: int) -> list[int]:
+        """Wavevector indices by the energy of their columns' part of the fit,
+        theta_w^T G_ww theta_w, largest first."""
+        n_base, per = self.features.n_base, self.features.per_wave()
+        energy = []
+        for w in range(n_waves):
+            c = n_base + per * w + np.arange(per)
+            energy.append(float(theta[c] @ gram.G[np.ix_(c, c)] @ theta[c]))
+        return sorted(range(n_waves), key=lambda w: -energy[w])
 
     def _refine(self, fit_sig, F, k: float, waves, span: float = 0.01) -> float:
         """The wavenumber within +-``span`` of k that minimizes the training error of the
@@ -202,7 +243,9 @@ class BasisFF:
         return float(res.x) if res.fun <= sse(k) else k
 
     def _select_waves(self, fit_sig, F, val_sig, Fv) -> tuple[list, list]:
-        """Forward selection over the lattice at the chosen pitch, on held-out error."""
+        """The lattice at the chosen pitch, ranked by the whole lattice's fit; the
+        fewest of that ranking whose held-out error is within ``min_gain`` of the best
+        prefix's."""
         s = self.settings
         candidates = lattice(s.max_harmonic)
         fit = Gram(self.features, self.axis_index, self.wavenumber, candidates,
@@ -210,30 +253,21 @@ class BasisFF:
         val = Gram(self.features, self.axis_index, self.wavenumber, candidates,
                    s.select_stride).add(*val_sig, Fv)
         n_base, per = self.features.n_base, self.features.per_wave()
+        order = self._ranking(fit, fit.solve(np.arange(fit.G.shape[0])), len(candidates))
 
         def cols(chosen: list[int]) -> np.ndarray:
             return np.concatenate([np.arange(n_base)] + [
                 n_base + per * w + np.arange(per) for w in chosen])
 
-        chosen: list[int] = []
-        current = val.sse(cols([]), fit.solve(cols([])))
-        path = [{"wave": None, "val_rms_N": float(np.sqrt(max(current, 0) / val.n))}]
-        while len(chosen) < s.max_waves:
-            trials = {}
-            for w in range(len(candidates)):
-                if w not in chosen:
-                    c = cols(chosen + [w])
-                    trials[w] = val.sse(c, fit.solve(c))
-            if not trials:
-                break
-            best = min(trials, key=trials.get)
-            if not trials[best] < (1 - s.min_gain) * current:
-                break
-            chosen.append(best)
-            current = trials[best]
-            path.append({"wave": list(candidates[best]),
-                         "val_rms_N": float(np.sqrt(max(current, 0) / val.n))})
-        return [candidates[w] for w in chosen], path
+        sse = []
+        for n in range(min(s.max_waves, len(order)) + 1):
+            c = cols(order[:n])
+            sse.append(val.sse(c, fit.solve(c)))
+        best = min(sse)
+        keep = next(n for n, v in enumerate(sse) if v <= best * (1 + s.min_gain))
+        path = [{"waves": n, "val_rms_N": float(np.sqrt(max(v, 0) / val.n))}
+                for n, v in enumerate(sse)]
+        return [candidates[w] for w in order[:keep]], path
 
     # ---- what it learned ---------------------------------------------------------------
     def modulation(self, column: str, x: np.ndarray, y: np.ndarray) -> np.ndarray:

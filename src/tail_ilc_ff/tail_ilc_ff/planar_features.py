@@ -47,8 +47,39 @@ def lattice(max_harmonic: int) -> list[tuple[int, int]]:
     return [(nx, ny) for nx in range(0, h + 1) for ny in range(-h, h + 1) if (nx, ny) > (0, 0)]
 
 
+def phasors(x: np.ndarray, y: np.ndarray, wavenumber: float, waves):
+    """(cos, sin) of k (n_x x + n_y y) for each wavevector, from e^{ikx} and e^{iky} and
+    their integer powers (two complex exponentials instead of two per wavevector)."""
+    waves = list(waves)
+    if not waves:
+        return []
+    ex, ey = np.exp(1j * wavenumber * x), np.exp(1j * wavenumber * y)
+    powers_x = _powers(ex, max(abs(w[0]) for w in waves))
+    powers_y = _powers(ey, max(abs(w[1]) for w in waves))
+    out = []
+    for nx, ny in waves:
+        px = powers_x[abs(nx)] if nx >= 0 else np.conj(powers_x[-nx])
+        py = powers_y[abs(ny)] if ny >= 0 else np.conj(powers_y[-ny])
+        z = px * py
+        out.append((z.real, z.imag))
+    return out
+
+
+def _powers(z: np.ndarray, n: int) -> list[np.ndarray]:
+    """[z^0, z^1, ..., z^n]."""
+    out = [np.ones_like(z)]
+    for _ in range(n):
+        out.append(out[-1] * z)
+    return out
+
+
 class PlanarFeatures:
-    """The columns of the feedforward of one axis, for references of every planar axis."""
+    """The columns of the feedforward of one axis, for references of every planar axis.
+
+    The signals of the last references are kept (``_last``): the models of x and y of
+    one request filter the same references once."""
+
+    _last: tuple = ((), None)
 
     def __init__(self, settings: FeatureSettings, axes: tuple[str, ...] = PLANAR_AXES):
         self.settings, self.axes = settings, tuple(axes)
@@ -71,6 +102,11 @@ class PlanarFeatures:
         ahead) of references {axis: {position..snap: (n_t, n)}}, ``chunk`` tasks at a
         time (the padded spectra of all would be GBs)."""
         s = self.settings
+        arrays = tuple(refs[a][k] for a in self.axes for k in ("position", *BASE))
+        key, cached = PlanarFeatures._last
+        if cached is not None and key[0] == (s, self.axes, chunk) and len(key[1]) == len(
+                arrays) and all(a is b for a, b in zip(key[1], arrays, strict=True)):
+            return cached
         sig = {a: {k: np.atleast_2d(refs[a][k]) for k in ("position", *BASE)}
                for a in self.axes}
         n_t, n = sig[self.axes[0]]["position"].shape
@@ -83,6 +119,8 @@ class PlanarFeatures:
                 rows += [adv[k] for k in BASE]
             base[i:i + chunk] = np.moveaxis(self.Q(np.stack(rows, axis=1)), 1, -1)
         x, y = (shift_ahead(sig[a]["position"], int(s.delay_samples)) for a in self.axes)
+        if n_t == 1:  # a request: worth keeping for the other axis' model
+            PlanarFeatures._last = (((s, self.axes, chunk), arrays), (base, x, y))
         return base, x, y
 
     def design(self, base: np.ndarray, x: np.ndarray, y: np.ndarray, wavenumber: float,
@@ -98,12 +136,29 @@ class PlanarFeatures:
         idx = [a * len(BASE) + BASE.index(k) for a in range(len(self.axes)) for k in MODULATED]
         modulated = base[idx]
         col = self.n_base
-        for nx, ny in waves:
-            phase = wavenumber * (nx * x + ny * y)
-            c, s = np.cos(phase), np.sin(phase)
+        for c, s in phasors(x, y, wavenumber, waves):
             np.multiply(modulated, c, out=out[col:col + n_mod])
             np.multiply(modulated, s, out=out[col + n_mod:col + 2 * n_mod])
             out[col + 2 * n_mod] = c - c[..., :1]
             out[col + 2 * n_mod + 1] = s - s[..., :1]
+            col += self.per_wave()
+        return out
+
+    def combine(self, base: np.ndarray, x: np.ndarray, y: np.ndarray, wavenumber: float,
+                waves, coefficients: np.ndarray) -> np.ndarray:
+        """design(...) contracted with ``coefficients`` (..., n), without building the
+        columns: per wavevector two products of the modulated signals with their
+        coefficients, times cos and sin."""
+        waves = list(waves)
+        n_mod = len(MODULATED) * len(self.axes)
+        idx = [a * len(BASE) + BASE.index(k) for a in range(len(self.axes)) for k in MODULATED]
+        out = base @ coefficients[:self.n_base]
+        modulated = base[..., idx]
+        col = self.n_base
+        for c, s in phasors(x, y, wavenumber, waves):
+            c_cos, c_sin = coefficients[col:col + n_mod], coefficients[col + n_mod:col + 2 * n_mod]
+            g_cos, g_sin = coefficients[col + 2 * n_mod:col + 2 * n_mod + 2]
+            out += (modulated @ c_cos + g_cos) * c + (modulated @ c_sin + g_sin) * s
+            out -= g_cos * c[..., :1] + g_sin * s[..., :1]
             col += self.per_wave()
         return out

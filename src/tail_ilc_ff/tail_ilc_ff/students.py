@@ -285,6 +285,7 @@ SPECS = {
     "lti_ilc": {"taps": ("int", 1, 10**6), "ridge": ("float", 0.0, 1.0)},
     "basis_ff": {**FEATURES, "pitch_min_m": ("float", 1e-6, 1e3),
                  "pitch_max_m": ("float", 1e-6, 1e3), "max_harmonic": ("int", 0, 50),
+                 "score_harmonic": ("int", 0, 50), "refined_peaks": ("int", 0, 100),
                  "candidates": ("int", 0, 100), "max_waves": ("int", 0, 10**4),
                  "min_gain": ("float", 0.0, 1.0), "select_stride": ("int", 1, 10**6),
                  "fit_stride": ("int", 1, 10**6), "axis": ("axis",)},

@@ -20,9 +20,9 @@ step: {min: 0.005, max: 0.04}     # |displacement| of a sequence's steps [m]
 dwell: {min: 0.02, max: 0.1}      # margin around a step in a sequence's dwell [s]
 kinds: {single: 0.4, planar: 0.4, sequence: 0.2}          # shares of a set
 sequence_moves: {min: 2, max: 3}  # scans per sequence
-sets:                        # the class: training and its unseen test set
-  train: {count: 400, seed: 1801}
-  test: {count: 40, seed: 1802}
+sets:                        # the class: training and its unseen test set (the paper's sizes)
+  train: {count: 618, seed: 1801}
+  test: {count: 42, seed: 1802}
 evaluation_sets:             # beyond the test set: one kind each, longer sequences, other lengths
   single: {count: 40, seed: 1811, kinds: {single: 1.0}}
   planar: {count: 40, seed: 1812, kinds: {planar: 1.0}}
