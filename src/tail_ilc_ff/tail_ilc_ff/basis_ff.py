@@ -45,7 +45,7 @@ class BasisSettings:
     max_harmonic: int = 5         # wavevector lattice max(|n_x|, |n_y|) <= this
     score_harmonic: int = 3       # the lattice that scores a candidate pitch
     candidates: int = 2           # periodogram peaks per direction
-    refined_peaks: int = 4        # the best of them refined and tried (with 2x, 3x) on held-out data
+    refined_peaks: int = 4        # the best of them refined, tried (and 2x, 3x) on held-out data
     max_waves: int = 24           # wavevectors kept at most
     min_gain: float = 0.0005      # keep the fewest within this share of the best held-out error
     select_stride: int = 16       # every n-th sample for choosing pitch and wavevectors
