@@ -263,10 +263,10 @@ class DatasetBuilder:
             self.bag = RunBag(self.args.record
                               or default_bag_dir(f"expert-{self.args.set}{suffix}"))
             print(f"[build_dataset] recording into {self.bag.directory}", flush=True)
-        print(f"[build_dataset] {output}: {len(ids)} trajectories of {self.args.set!r}, "
+        print(f"[build_dataset] {output}: {len(ids)} tasks of {self.args.set!r}, "
               f"{skipped} already done, {todo.qsize()} to learn on {len(sims)} sim(s): "
               f"{', '.join(sims)}", flush=True)
-        with tqdm(total=todo.qsize(), desc="learning", unit="traj", file=sys.stderr,
+        with tqdm(total=todo.qsize(), desc="learning", unit="task", file=sys.stderr,
                   disable=self.args.no_progress) as bar:
             workers = [threading.Thread(target=self.worker,
                                         args=(todo, writer, bar, self.stop), daemon=True)

@@ -105,7 +105,12 @@ def expert_dataset_from_bag(path: str | Path) -> ExpertDataset:
     manifest: dict | None = None
     names = {t for t in read_topics(path) if is_topic(t, DATASET_TOPIC)}
     for m in read_messages(path, names):
-        msg = deserialize_message(m.data, ExpertRecordMsg)
+        try:
+            msg = deserialize_message(m.data, ExpertRecordMsg)
+        except Exception as exc:  # noqa: BLE001 - rclpy raises several types for bad CDR
+            raise ValueError(f"{path}: a {DATASET_TOPIC} message does not decode as this "
+                             f"ExpertRecord (a task with every axis, dataset format "
+                             f"{VERSION}): recorded by another version? ({exc})") from exc
         this = {"format": FORMAT, "version": VERSION, "set": msg.dataset, "mode": msg.mode,
                 "sample_time": msg.references[0].sample_time if msg.references else None,
                 **{k: getattr(msg, k) for k in MANIFEST_FIELDS}}

@@ -1,8 +1,8 @@
 # Presets of `make demo` / `ros2 run tail_ilc_bringup demo --preset NAME`.
 # default: the planar study: tasks of the planar class (config/planar_class.yaml of
 # trajectory_server) on the plant of mmpa_model's config/mmpa.yaml, learned by the expert,
-# the students trained on the training tasks, every policy evaluated on the test set and
-# the evaluation sets (a)-(e). paper: the paper's study (its 618 / 42 trajectory class on
+# the students trained on every 2nd training task (309 of 618) with fewer epochs than
+# the paper's, every policy evaluated on the test set and the evaluation sets (a)-(e). paper: the paper's study (its 618 / 42 trajectory class on
 # x and y, Table II) on a plant like the one it describes (config/paper_plant.yaml: the
 # commutation ripple alone). smoke: the test suite's end-to-end run of the whole pipeline.
 # datasets: key -> the class's set to learn, its axis ("" = the class's) and the
@@ -17,7 +17,7 @@ default:
   class: planar_class.yaml
   plant: ""                # "" = mmpa_model's config/mmpa.yaml; or a file of this config/
   datasets:
-    train: {set: train}
+    train: {set: train, stride: 2}
     test: {set: test}
     single: {set: single}
     planar: {set: planar}
@@ -31,8 +31,9 @@ default:
     planar: "(c) planar moves: x and y at once, different profiles"
     sequence: "(d) step-and-scan: 3 to 5 scans back and forth with dwells, steps between them"
     durations: "(e) other durations: 1.5 s and 4 s"
-  tail_epochs: 1500
-  nn_epochs: 20
+  tail_epochs: 1000
+  nn_epochs: 10
+  net_epochs: 10           # nn_planar and seq_ilc
   sims: 2
   evaluate_train: 10       # training tasks evaluated through the sim per policy (Figure 5)
 paper:
@@ -54,6 +55,7 @@ paper:
     test-y: "(d) test set, y"
   tail_epochs: 5000
   nn_epochs: 60
+  net_epochs: 20
   sims: 2
   evaluate_train: 42
 smoke:
@@ -72,5 +74,6 @@ smoke:
     durations: "(e) other durations"
   tail_epochs: 30
   nn_epochs: 2
+  net_epochs: 2
   sims: 2
   evaluate_train: 2

@@ -248,9 +248,11 @@ class Study:
         return data
 
     def train(self) -> None:
+        epochs = self.preset["net_epochs"]
         cmd = ["ros2", "run", "tail_ilc_ff", "train", "--output", str(self.model_dir),
                "--epochs", str(self.preset["tail_epochs"]), "--nn-epochs",
-               str(self.preset["nn_epochs"]), "--sim-params", str(self.plant), "--no-progress"]
+               str(self.preset["nn_epochs"]), "--set", f"planar_epochs={epochs}", "--set",
+               f"seq_epochs={epochs}", "--sim-params", str(self.plant), "--no-progress"]
         for flag, keys in (("--dataset", self.preset["train"]),
                            ("--test-dataset", self.preset["test"])):
             for key in keys:
@@ -314,7 +316,8 @@ def describe(preset: dict) -> str:
                      f"{', every ' + str(d['stride']) + 'th' if 'stride' in d else ''})"
                      for k, d in preset["datasets"].items())
     return (f"class {preset['class']}; datasets {sets}; TAIL-ILC {preset['tail_epochs']} "
-            f"epochs (paper 5000), NN-ILC {preset['nn_epochs']} epochs, {preset['sims']} sims")
+            f"epochs (paper 5000), NN-ILC {preset['nn_epochs']} epochs, nn_planar and "
+            f"seq_ilc {preset['net_epochs']} epochs, {preset['sims']} sims")
 
 
 def noise_floor(ev: GraphEvaluator, spec: DatasetSpec, task_id: str) -> float:

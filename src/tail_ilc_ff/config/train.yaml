@@ -33,9 +33,8 @@ seq_decimation: 4                 # seq_ilc: it runs at decimation x Ts (f is ba
 seq_window: 1024                  # seq_ilc: training windows [decimated samples]
 seq_epochs: 20
 seq_batch: 16
-novelty_margin: 1.5               # motion novelty 1 = this x the 95th percentile over held-out training tasks
-novelty_quantile: 0.99            # a task's motion distance: this quantile over its moving samples
-novelty_range_margin: 1.25        # range novelty 1 = this x the training class's largest value
+novelty_margin: 1.25              # novelty 1 = this x the training class's top speed per direction, largest size
+novelty_place_margin: 0.25        # novelty 1 = this share of the training positions' box beyond it
 validation_fraction: 0.1          # of the training tasks, held out: every choice (the default policy too) is made on them
 eval_trajectories: 10             # e_train, e_test, peak tracking: averaged over this many
 tracking_seed: 0                  # which trajectories the metrics draw (seed + 1..4 per metric)

@@ -116,8 +116,7 @@ class FeedforwardModel:
         tensors = {"dpca_r.basis": torch.as_tensor(self.dpca_r.basis[:, :c["n_l_r"]]),
                    "dpca_r.sv": torch.as_tensor(self.dpca_r.singular_values[:c["n_l_r"]]),
                    "dpca_f.basis": torch.as_tensor(self.dpca_f.basis[:, :c["n_l_f"]]),
-                   "dpca_f.sv": torch.as_tensor(self.dpca_f.singular_values[:c["n_l_f"]]),
-                   "novelty.points": torch.as_tensor(self.novelty.points)}
+                   "dpca_f.sv": torch.as_tensor(self.dpca_f.singular_values[:c["n_l_f"]])}
         for name, student in self.students.items():
             tensors.update(student.tensors(name))
         torch.save(tensors, directory / "tensors.pt")
@@ -208,7 +207,7 @@ def read_model(directory: str | Path) -> FeedforwardModel:
                                           dpca_f, c["n_l_f"])
             student.load_tensors(tensors, name)
             students[name] = student
-        novelty = NoveltyModel.from_spec(doc["novelty"], tensors["novelty.points"].numpy())
+        novelty = NoveltyModel.from_spec(doc["novelty"])
         model = FeedforwardModel(c, dpca_r, dpca_f, students, novelty, doc.get("metrics", {}))
         model.resolve(model.default_policy)
     except (KeyError, RuntimeError, ValueError, TypeError, AttributeError) as exc:

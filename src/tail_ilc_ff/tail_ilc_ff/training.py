@@ -64,8 +64,7 @@ class TrainingConfig:
     seq_epochs: int
     seq_batch: int
     novelty_margin: float
-    novelty_quantile: float
-    novelty_range_margin: float
+    novelty_place_margin: float
     validation_fraction: float
     eval_trajectories: int
     tracking_seed: int
@@ -158,9 +157,7 @@ def train_students(data: ExpertDataset, cfg: TrainingConfig, model_config: dict,
     for name in STUDENTS:
         if name in which:
             ctx.trained[name] = REGISTRY[name].fit(ctx)
-    novelty = NoveltyModel.fit(take(refs, fit), take(refs, val) if len(val) else None,
-                               cfg.novelty_margin, cfg.novelty_quantile,
-                               cfg.novelty_range_margin)
+    novelty = NoveltyModel.fit(take(refs, fit), cfg.novelty_margin, cfg.novelty_place_margin)
     config = {**model_config, "n_l_r": n_l_r, "n_l_f": n_l_f, "training": cfg.as_dict()}
     return FeedforwardModel(config, dpca_r, dpca_f, dict(ctx.trained), novelty), report
 
