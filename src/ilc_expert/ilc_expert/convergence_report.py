@@ -1,8 +1,8 @@
-"""``ros2 run ilc_expert convergence [--trajectory train-0100] [-o FILE.png]``: the ILC of
-one class trajectory against the simulator core, trial by trial, beside mass feedforward
-and the sensor-noise floor, with the certificate curve |Q (1 - J L)|; a table on stdout
-and a figure. An offline design check: the node and build_dataset run the same ILC
-through the sim's ROS service."""
+"""``ros2 run ilc_expert convergence [--task test-0000] [-o FILE.png]``: the ILC of one
+task of the planar class (every axis at once) against the simulator core, trial by
+trial, beside mass feedforward and the sensor-noise floor, with the certificate curve
+|Q (1 - J L)|; a table on stdout and a figure. An offline design check: the node and
+build_dataset run the same ILC through the sim's ROS service."""
 from __future__ import annotations
 
 import argparse
@@ -16,49 +16,54 @@ from ilc_expert.learning import Learner
 from ilc_expert.offline import core_trial_runner
 from mmpa_model.closed_loop import ClosedLoopSimulator
 from mmpa_model.parameters import load_parameters
+from tail_ilc_common.trajectory import AXES, task_windows, windows_mask
 
 
-def noise_floor(sim: ClosedLoopSimulator, traj, seeds=range(10)) -> float:
-    """Mean peak |e| in the scanning window of a stage at rest: what noise alone gives."""
-    window = traj.constant_velocity_mask()
-    rest = np.zeros(traj.n_samples)
-    return float(np.mean([sim.axis_trial(0, rest, None, window, s)[1]
-                          .peak_error_constant_velocity for s in seeds]))
+def noise_floor(sim: ClosedLoopSimulator, task, seeds=range(10)) -> float:
+    """Mean peak |e| over the axes in the task's scanning windows of a stage held at rest
+    at its start: what noise alone gives."""
+    window = windows_mask(task[0].n_samples, task[0].sample_time, task_windows(task))
+    rest = {AXES.index(t.axis): np.full(t.n_samples, t.position[0]) for t in task}
+    return float(np.mean([max(m.peak_error_constant_velocity for m in
+                              sim.task_trial(rest, {}, window, s)[1].values())
+                          for s in seeds]))
 
 
-def run_ilc(params, traj, settings: ILCSettings, mode: str, max_trials: int):
+def run_ilc(params, task, settings: ILCSettings, mode: str, max_trials: int):
     sim = ClosedLoopSimulator(params)
-    learner = Learner(params, {0: traj}, settings, mode)
-    trial = core_trial_runner(sim, traj, seed_base=10_000)
+    learner = Learner(params, {AXES.index(t.axis): t for t in task}, settings, mode)
+    trial = core_trial_runner(sim, task, seed_base=10_000)
     return sim, learner, learner.learn(trial, max_trials, tolerance=0.0, patience=max_trials)
 
 
 def main(argv: list[str] | None = None) -> int:
-    from trajectory_server.trajectory_class import class_trajectory
+    from trajectory_server.trajectory_class import class_file, load_class
 
     parser = argparse.ArgumentParser(prog="ros2 run ilc_expert convergence", description=__doc__)
-    parser.add_argument("--trajectory", type=class_trajectory, default="train-0100",
-                        help="id of a class member")
+    parser.add_argument("--task", default="test-0000", help="id of a planar class task")
     parser.add_argument("--trials", type=int, default=8)
     parser.add_argument("--q-cutoff", type=float, default=ILCSettings.defaults().q_cutoff_hz,
                         help="[Hz]")
     parser.add_argument("--mode", default="correction", choices=("correction", "total"))
     parser.add_argument("-o", "--output", default=None, help="PNG to write")
     args = parser.parse_args(argv if argv is not None else sys.argv[1:])
-    traj = args.trajectory
     params = load_parameters()
+    try:
+        task = load_class(class_file("planar_class.yaml"), params.stroke).task(args.task)
+    except KeyError as exc:
+        parser.error(exc.args[0])
     settings = ILCSettings.defaults(q_cutoff_hz=args.q_cutoff)
     try:
-        sim, learner, result = run_ilc(params, traj, settings, args.mode, args.trials)
+        sim, learner, result = run_ilc(params, task, settings, args.mode, args.trials)
     except ValueError as exc:
         parser.error(str(exc))
-    floor = noise_floor(sim, traj)
-    peaks = [h[0] for h in result.history]
-    cert = learner.certificates[0]
-    print(f"ILC of {traj.id} in x ({args.mode} mode), Q cutoff {args.q_cutoff:g} Hz: "
-          f"certificate max|Q(1-JL)| = {cert.value:.3f} at {cert.frequency_hz:.0f} Hz; "
-          f"|1-JL| reaches 1 at {cert.first_unity_hz:.0f} Hz")
-    print("| trial | peak error in the constant-velocity window [nm] | / noise floor |")
+    floor = noise_floor(sim, task)
+    peaks = [max(h.values()) for h in result.history]
+    cert = max(learner.certificates.values(), key=lambda c: c.value)
+    print(f"ILC of {args.task}, axes {', '.join(t.axis for t in task)} ({args.mode} mode), "
+          f"Q cutoff {args.q_cutoff:g} Hz: certificate max|Q(1-JL)| = {cert.value:.3f} at "
+          f"{cert.frequency_hz:.0f} Hz; |1-JL| reaches 1 at {cert.first_unity_hz:.0f} Hz")
+    print("| trial | peak error over the axes in the scanning windows [nm] | / noise floor |")
     print("|---|---|---|")
     for k, p in enumerate(peaks):
         label = f"{k} (mass feedforward)" if k == 0 and args.mode == "correction" else str(k)
@@ -67,12 +72,12 @@ def main(argv: list[str] | None = None) -> int:
           f"{result.best_trial}: {min(peaks) * 1e9:.2f} nm = {peaks[0] / min(peaks):.0f}x "
           f"below trial 0")
     if args.output:
-        plot(args.output, params, settings, peaks, floor, result, traj)
+        plot(args.output, params, settings, peaks, floor, result, task)
         print(f"wrote {args.output}")
     return 0
 
 
-def plot(path, params, settings, peaks, floor, result, traj) -> None:
+def plot(path, params, settings, peaks, floor, result, task) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -84,9 +89,11 @@ def plot(path, params, settings, peaks, floor, result, traj) -> None:
     ax[0].set_ylabel("peak |e| in scan window [nm]")
     ax[0].legend()
     ax[0].grid(True, which="both", alpha=0.3)
-    t = traj.time
-    window = traj.constant_velocity_mask()
-    ax[1].plot(t[window], result.error[0][window] * 1e9, lw=0.8, label="best ILC trial")
+    t = task[0].time
+    window = windows_mask(task[0].n_samples, task[0].sample_time, task_windows(task))
+    for traj in task:
+        shown = np.where(window, result.error[AXES.index(traj.axis)] * 1e9, np.nan)
+        ax[1].plot(t, shown, lw=0.8, label=f"best ILC trial, {traj.axis}")
     ax[1].set_xlabel("time [s]")
     ax[1].set_ylabel("error in scan window [nm]")
     ax[1].legend()

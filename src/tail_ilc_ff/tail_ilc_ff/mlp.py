@@ -38,6 +38,25 @@ class Standardizer:
         return cls(tensors[f"{prefix}.mean"].numpy(), tensors[f"{prefix}.std"].numpy())
 
 
+class StandardizedNet:
+    """The files of a student that is a net ``net`` between the standardizers ``norm_x``
+    (inputs) and ``norm_y`` (outputs)."""
+
+    net: nn.Module
+    norm_x: Standardizer
+    norm_y: Standardizer
+
+    def tensors(self, prefix: str) -> dict[str, torch.Tensor]:
+        return {**net_tensors(self.net, f"{prefix}.net"),
+                **self.norm_x.tensors(f"{prefix}.norm_x"),
+                **self.norm_y.tensors(f"{prefix}.norm_y")}
+
+    def load_tensors(self, tensors: dict[str, torch.Tensor], prefix: str) -> None:
+        load_net(self.net, tensors, f"{prefix}.net")
+        self.norm_x = Standardizer.from_tensors(tensors, f"{prefix}.norm_x")
+        self.norm_y = Standardizer.from_tensors(tensors, f"{prefix}.norm_y")
+
+
 def net_tensors(net: nn.Module, prefix: str) -> dict[str, torch.Tensor]:
     """The net's parameters under ``<prefix>.<name>``."""
     return {f"{prefix}.{k}": v for k, v in net.state_dict().items()}

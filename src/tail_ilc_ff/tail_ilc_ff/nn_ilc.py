@@ -7,15 +7,13 @@ every axis and the 2-D position features, is planar_nets.NnPlanar.
 from __future__ import annotations
 
 import numpy as np
-import torch
 
 from tail_ilc_ff.mlp import (
+    StandardizedNet,
     Standardizer,
     TrainConfig,
     TrainLog,
-    load_net,
     mlp,
-    net_tensors,
     predict,
     train,
 )
@@ -23,7 +21,7 @@ from tail_ilc_ff.mlp import (
 INPUTS = ("position", "velocity", "acceleration", "jerk")
 
 
-class NnIlc:
+class NnIlc(StandardizedNet):
     n_samples = None  # any length
 
     def __init__(self, hidden: tuple[int, ...] = (6, 6, 6)):
@@ -59,13 +57,3 @@ class NnIlc:
     @classmethod
     def from_spec(cls, spec: dict) -> NnIlc:
         return cls(tuple(spec["hidden"]))
-
-    def tensors(self, prefix: str) -> dict[str, torch.Tensor]:
-        return {**net_tensors(self.net, f"{prefix}.net"),
-                **self.norm_x.tensors(f"{prefix}.norm_x"),
-                **self.norm_y.tensors(f"{prefix}.norm_y")}
-
-    def load_tensors(self, tensors: dict[str, torch.Tensor], prefix: str) -> None:
-        load_net(self.net, tensors, f"{prefix}.net")
-        self.norm_x = Standardizer.from_tensors(tensors, f"{prefix}.norm_x")
-        self.norm_y = Standardizer.from_tensors(tensors, f"{prefix}.norm_y")

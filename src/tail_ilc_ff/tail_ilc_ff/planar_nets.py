@@ -20,7 +20,7 @@ import torch
 from scipy.signal import resample_poly
 from torch import nn
 
-from tail_ilc_ff.mlp import Standardizer, TrainConfig, TrainLog, load_net, mlp, net_tensors
+from tail_ilc_ff.mlp import StandardizedNet, Standardizer, TrainConfig, TrainLog, mlp
 from tail_ilc_ff.mlp import predict as mlp_predict
 from tail_ilc_ff.mlp import train as mlp_train
 from tail_ilc_ff.planar_features import FeatureSettings, PlanarFeatures
@@ -48,7 +48,7 @@ class PlanarInputs:
         return np.concatenate(cols, axis=-1)
 
 
-class NnPlanar:
+class NnPlanar(StandardizedNet):
     """Sample-wise MLP of every axis' derivatives and the 2-D position features."""
 
     n_samples = None  # any length
@@ -88,16 +88,6 @@ class NnPlanar:
         return cls(_settings(spec), float(spec["wavenumber"]), spec["waves"],
                    tuple(spec["hidden"]), int(spec["stride"]))
 
-    def tensors(self, prefix: str) -> dict[str, torch.Tensor]:
-        return {**net_tensors(self.net, f"{prefix}.net"),
-                **self.norm_x.tensors(f"{prefix}.norm_x"),
-                **self.norm_y.tensors(f"{prefix}.norm_y")}
-
-    def load_tensors(self, tensors: dict[str, torch.Tensor], prefix: str) -> None:
-        load_net(self.net, tensors, f"{prefix}.net")
-        self.norm_x = Standardizer.from_tensors(tensors, f"{prefix}.norm_x")
-        self.norm_y = Standardizer.from_tensors(tensors, f"{prefix}.norm_y")
-
 
 class TemporalBlock(nn.Module):
     """x + conv(relu(conv(x))), two dilated non-causal convolutions ('same' length)."""
@@ -119,7 +109,7 @@ def tcn(n_in: int, channels: int, kernel: int, levels: int) -> nn.Sequential:
                          nn.ReLU(), nn.Conv1d(channels, 1, 1))
 
 
-class SeqIlc:
+class SeqIlc(StandardizedNet):
     """A temporal convolutional network over the whole (decimated) reference."""
 
     n_samples = None  # any length
@@ -178,9 +168,6 @@ class SeqIlc:
         return cls(_settings(spec), float(spec["wavenumber"]), spec["waves"],
                    int(spec["channels"]), int(spec["kernel"]), int(spec["levels"]),
                    int(spec["decimation"]), int(spec["window"]))
-
-    tensors = NnPlanar.tensors
-    load_tensors = NnPlanar.load_tensors
 
 
 def train_tcn(net: nn.Module, X: torch.Tensor, Y: torch.Tensor, config: TrainConfig,
