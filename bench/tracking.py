@@ -107,6 +107,33 @@ def study_rows(run_dir: Path, label: str) -> tuple[list, dict]:
     return rows, out
 
 
+def policy_table(numbers: dict) -> str:
+    """The README's table: every policy (rows) on every set (columns), median / p90 of
+    the peak error [nm], and the default's ratios to the ILC and to mass feedforward."""
+    sets = numbers["tracking"]
+    policies = sorted({p for s in sets.values() for p in s["policies"]},
+                      key=lambda p: next(iter(sets.values()))["policies"].get(
+                          p, {"median_m": 1.0})["median_m"])
+    default = next(iter(sets.values()))["default"]["policy"]
+    sizes = {k: max(r["n"] for r in s["policies"].values()) for k, s in sets.items()}
+    head = "| policy | " + " | ".join(f"({chr(97 + i)}) {k} ({sizes[k]})"
+                                     for i, k in enumerate(sets)) + " |"
+    lines = [head, "|---|" + "---|" * len(sets)]
+    for policy in ["ilc", *[p for p in policies if p != "ilc"]]:
+        label = {"ilc": "ILC re-learned on each", default: f"**{default} (the default)**"}.get(
+            policy, policy)
+        cells = []
+        for s in sets.values():
+            r = s["policies"].get(policy)
+            cell = f"{r['median_m'] * 1e9:.3g} / {r['p90_m'] * 1e9:.3g}" if r else ""
+            cells.append(f"**{cell}**" if policy == default and cell else cell)
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    lines.append("| default / ILC, default / mass | " + " | ".join(
+        f"{s['default']['to_ilc']:.2f}, {s['default']['to_mass']:.4f}" for s in sets.values())
+        + " |")
+    return "\n".join(lines)
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -133,6 +160,9 @@ def main() -> int:
         r, out = study_rows(run_dir, label)
         rows += r
         results[label] = out
+    for label, run_dir in runs:
+        print(f"\n{label} ({run_dir}): median / p90 of the peak error [nm]\n")
+        print(policy_table(json.loads((run_dir / "numbers.json").read_text())))
     report("tracking", results, rows)
     return 0
 

@@ -2,8 +2,8 @@
 
     python bench/trajectories.py      (after `source env.sh`; or `make bench`)
 
-Targets (issue 2): one 20833-sample trajectory < 5 ms, the 660-trajectory class < 5 s,
-service round trip p99 < 20 ms over 200 calls.
+Targets: one 20833-sample trajectory < 5 ms, the 660 tasks of the planar class (a
+trajectory of x and of y each) < 10 s, service round trip p99 < 20 ms over 200 calls.
 """
 from __future__ import annotations
 
@@ -19,20 +19,23 @@ from tail_ilc_common.trajectory import MotionProfile
 from tail_ilc_msgs.msg import MotionProfile as MotionProfileMsg
 from tail_ilc_msgs.srv import GenerateTrajectory
 from trajectory_server.generate import generate_trajectory
-from trajectory_server.trajectory_class import TrajectoryClass
+from trajectory_server.trajectory_class import class_file, load_class
 
 PROFILE = MotionProfile(0.2, 0.3, 7.5, 250.0, 2e4)
 
 
 def bench_core() -> dict:
     one = timings(lambda: generate_trajectory(PROFILE, start_time=0.1), repeat=100)
-    tc = TrajectoryClass.installed()
-    members = tc.members("all")
+    t0 = time.perf_counter()
+    tasks = load_class(class_file("planar_class.yaml"))
+    drawn = time.perf_counter() - t0
+    members = tasks.members("all")
     t0 = time.perf_counter()
     for member in members:
-        tc.trajectory(member)
+        tasks.task(member)
     whole = time.perf_counter() - t0
-    return {"one_trajectory": summary_ms(one), "class_660_s": whole, "class_size": len(members)}
+    return {"one_trajectory": summary_ms(one), "class_s": whole, "class_size": len(members),
+            "class_drawn_s": drawn}
 
 
 def bench_service(calls: int = 200) -> dict:
@@ -53,7 +56,7 @@ def _round_trips(node, calls: int) -> list[float]:
     request = GenerateTrajectory.Request(profile=MotionProfileMsg(
         displacement=PROFILE.displacement, max_velocity=PROFILE.max_velocity,
         max_acceleration=PROFILE.max_acceleration, max_jerk=PROFILE.max_jerk,
-        max_snap=PROFILE.max_snap), start_time=0.1)
+        max_snap=PROFILE.max_snap), start_time=0.1, duration=2.5)
 
     def once():
         response = call_service(node, client, request, timeout=20.0)
@@ -68,8 +71,10 @@ def main() -> None:
     rows = [
         ("one 20833-sample trajectory (median)", f"{one['median_ms']:.2f} ms", "< 5 ms",
          "yes" if one["median_ms"] < 5 else "NO"),
-        ("whole 660-trajectory class", f"{results['class_660_s']:.2f} s", "< 5 s",
-         "yes" if results["class_660_s"] < 5 else "NO"),
+        (f"the planar class's {results['class_size']} tasks (x and y each)",
+         f"{results['class_s']:.2f} s", "< 10 s", "yes" if results["class_s"] < 10 else "NO"),
+        ("drawing the planar class (every set, each task checked to fit)",
+         f"{results['class_drawn_s']:.2f} s", "", ""),
         ("generate round trip median", f"{rtt['median_ms']:.2f} ms", "", ""),
         ("generate round trip p99 (200 calls)", f"{rtt['p99_ms']:.2f} ms", "< 20 ms",
          "yes" if rtt["p99_ms"] < 20 else "NO"),

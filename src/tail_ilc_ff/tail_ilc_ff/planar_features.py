@@ -147,18 +147,21 @@ class PlanarFeatures:
     def combine(self, base: np.ndarray, x: np.ndarray, y: np.ndarray, wavenumber: float,
                 waves, coefficients: np.ndarray) -> np.ndarray:
         """design(...) contracted with ``coefficients`` (..., n), without building the
-        columns: per wavevector two products of the modulated signals with their
-        coefficients, times cos and sin."""
+        columns: the modulated signals times every wavevector's coefficients in one
+        product, then times its cos and sin."""
         waves = list(waves)
-        n_mod = len(MODULATED) * len(self.axes)
-        idx = [a * len(BASE) + BASE.index(k) for a in range(len(self.axes)) for k in MODULATED]
         out = base @ coefficients[:self.n_base]
-        modulated = base[..., idx]
-        col = self.n_base
-        for c, s in phasors(x, y, wavenumber, waves):
-            c_cos, c_sin = coefficients[col:col + n_mod], coefficients[col + n_mod:col + 2 * n_mod]
-            g_cos, g_sin = coefficients[col + 2 * n_mod:col + 2 * n_mod + 2]
-            out += (modulated @ c_cos + g_cos) * c + (modulated @ c_sin + g_sin) * s
-            out -= g_cos * c[..., :1] + g_sin * s[..., :1]
-            col += self.per_wave()
-        return out
+        if not waves:
+            return out
+        n_mod, per = len(MODULATED) * len(self.axes), self.per_wave()
+        idx = [a * len(BASE) + BASE.index(k) for a in range(len(self.axes)) for k in MODULATED]
+        theta = coefficients[self.n_base:].reshape(len(waves), per)       # per wavevector
+        mixed = base[..., idx] @ np.concatenate([theta[:, :n_mod].T, theta[:, n_mod:2 * n_mod].T],
+                                                axis=1)                    # (..., n, 2W)
+        z = np.stack([c + 1j * s for c, s in phasors(x, y, wavenumber, waves)])  # (W, ..., n)
+        a_cos = np.moveaxis(mixed[..., :len(waves)], -1, 0) + theta[:, 2 * n_mod, None, None]
+        a_sin = np.moveaxis(mixed[..., len(waves):], -1, 0) + theta[:, 2 * n_mod + 1, None, None]
+        out = out + np.sum(a_cos * z.real + a_sin * z.imag, axis=0)
+        start = theta[:, 2 * n_mod, None] * z.real[..., 0] + theta[:, 2 * n_mod + 1, None] * \
+            z.imag[..., 0]                                                 # (W, ...)
+        return out - start.sum(axis=0)[..., None]
