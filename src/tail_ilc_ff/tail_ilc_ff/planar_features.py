@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from tail_ilc_common.signals import advance, q_filter, shift_ahead
@@ -47,30 +48,36 @@ def lattice(max_harmonic: int) -> list[tuple[int, int]]:
     return [(nx, ny) for nx in range(0, h + 1) for ny in range(-h, h + 1) if (nx, ny) > (0, 0)]
 
 
-def phasors(x: np.ndarray, y: np.ndarray, wavenumber: float, waves):
-    """(cos, sin) of k (n_x x + n_y y) for each wavevector, from e^{ikx} and e^{iky} and
-    their integer powers (two complex exponentials instead of two per wavevector)."""
+def phasors(x: np.ndarray, y: np.ndarray, wavenumber: float, waves) -> np.ndarray:
+    """cos and sin of k (n_x x + n_y y) for each wavevector, (2W,) + x.shape: the W
+    cosines, then the W sines. From cos and sin of k x and of k y alone (four trigonometric calls,
+    not two per wavevector): the harmonics by the Chebyshev recurrences, the sums by the
+    angle-addition formulas."""
     waves = list(waves)
+    out = np.empty((2 * len(waves),) + np.shape(x))
     if not waves:
-        return []
-    ex, ey = np.exp(1j * wavenumber * x), np.exp(1j * wavenumber * y)
-    powers_x = _powers(ex, max(abs(w[0]) for w in waves))
-    powers_y = _powers(ey, max(abs(w[1]) for w in waves))
-    out = []
-    for nx, ny in waves:
-        px = powers_x[abs(nx)] if nx >= 0 else np.conj(powers_x[-nx])
-        py = powers_y[abs(ny)] if ny >= 0 else np.conj(powers_y[-ny])
-        z = px * py
-        out.append((z.real, z.imag))
+        return out
+    cx, sx = _harmonics(wavenumber * x, max(abs(w[0]) for w in waves))
+    cy, sy = _harmonics(wavenumber * y, max(abs(w[1]) for w in waves))
+    n_w = len(waves)
+    for i, (nx, ny) in enumerate(waves):
+        sign_x, sign_y = (1.0 if nx >= 0 else -1.0), (1.0 if ny >= 0 else -1.0)
+        ax, ay = abs(nx), abs(ny)
+        sxy = sign_x * sign_y
+        out[i] = cx[ax] * cy[ay] - sxy * sx[ax] * sy[ay]
+        out[n_w + i] = sign_x * sx[ax] * cy[ay] + sign_y * cx[ax] * sy[ay]
     return out
 
 
-def _powers(z: np.ndarray, n: int) -> list[np.ndarray]:
-    """[z^0, z^1, ..., z^n]."""
-    out = [np.ones_like(z)]
-    for _ in range(n):
-        out.append(out[-1] * z)
-    return out
+def _harmonics(phase: np.ndarray, n: int) -> tuple[list, list]:
+    """[cos(m phase)], [sin(m phase)] for m = 0..n (Chebyshev: cos((m+1) p) = 2 cos p
+    cos(m p) - cos((m-1) p), the same for sin)."""
+    c1, s1 = np.cos(phase), np.sin(phase)
+    cos, sin = [np.ones_like(phase), c1], [np.zeros_like(phase), s1]
+    for m in range(1, n):
+        cos.append(2 * c1 * cos[m] - cos[m - 1])
+        sin.append(2 * c1 * sin[m] - sin[m - 1])
+    return cos[:n + 1], sin[:n + 1]
 
 
 class PlanarFeatures:
@@ -136,7 +143,9 @@ class PlanarFeatures:
         idx = [a * len(BASE) + BASE.index(k) for a in range(len(self.axes)) for k in MODULATED]
         modulated = base[idx]
         col = self.n_base
-        for c, s in phasors(x, y, wavenumber, waves):
+        trig = phasors(x, y, wavenumber, waves)
+        for w in range(len(waves)):
+            c, s = trig[w], trig[len(waves) + w]
             np.multiply(modulated, c, out=out[col:col + n_mod])
             np.multiply(modulated, s, out=out[col + n_mod:col + 2 * n_mod])
             out[col + 2 * n_mod] = c - c[..., :1]
@@ -147,21 +156,70 @@ class PlanarFeatures:
     def combine(self, base: np.ndarray, x: np.ndarray, y: np.ndarray, wavenumber: float,
                 waves, coefficients: np.ndarray) -> np.ndarray:
         """design(...) contracted with ``coefficients`` (..., n), without building the
-        columns: the modulated signals times every wavevector's coefficients in one
-        product, then times its cos and sin."""
-        waves = list(waves)
-        out = base @ coefficients[:self.n_base]
-        if not waves:
-            return out
-        n_mod, per = len(MODULATED) * len(self.axes), self.per_wave()
-        idx = [a * len(BASE) + BASE.index(k) for a in range(len(self.axes)) for k in MODULATED]
-        theta = coefficients[self.n_base:].reshape(len(waves), per)       # per wavevector
-        mixed = base[..., idx] @ np.concatenate([theta[:, :n_mod].T, theta[:, n_mod:2 * n_mod].T],
-                                                axis=1)                    # (..., n, 2W)
-        z = np.stack([c + 1j * s for c, s in phasors(x, y, wavenumber, waves)])  # (W, ..., n)
-        a_cos = np.moveaxis(mixed[..., :len(waves)], -1, 0) + theta[:, 2 * n_mod, None, None]
-        a_sin = np.moveaxis(mixed[..., len(waves):], -1, 0) + theta[:, 2 * n_mod + 1, None, None]
-        out = out + np.sum(a_cos * z.real + a_sin * z.imag, axis=0)
-        start = theta[:, 2 * n_mod, None] * z.real[..., 0] + theta[:, 2 * n_mod + 1, None] * \
-            z.imag[..., 0]                                                 # (W, ...)
-        return out - start.sum(axis=0)[..., None]
+        columns (``_combine_kernel``: sample by sample, a few microseconds a thousand)."""
+        waves = np.asarray(list(waves), dtype=np.int64).reshape(-1, 2)
+        idx = np.array([a * len(BASE) + BASE.index(k) for a in range(len(self.axes))
+                        for k in MODULATED], dtype=np.int64)
+        shape = np.shape(x)
+        n_b = self.n_base
+        flat = np.ascontiguousarray(np.reshape(base, (-1, shape[-1], n_b)), dtype=np.float64)
+        xs = np.ascontiguousarray(np.reshape(x, (-1, shape[-1])), dtype=np.float64)
+        ys = np.ascontiguousarray(np.reshape(y, (-1, shape[-1])), dtype=np.float64)
+        out = np.empty(xs.shape)
+        kx, ky = wavenumber * xs, wavenumber * ys   # the fundamentals, vectorized here
+        _combine_kernel(flat, np.cos(kx), np.sin(kx), np.cos(ky), np.sin(ky), waves, idx,
+                        np.ascontiguousarray(coefficients, dtype=np.float64), out)
+        return out.reshape(shape)
+
+
+@numba.njit(cache=True)
+def _combine_kernel(base, cos_x, sin_x, cos_y, sin_y, waves, idx, theta, out):
+    """out[t, j] = the design's columns of sample j of task t times theta: the base
+    columns, then per wavevector (v, a of every axis) x (cos, sin) and the levitation's
+    cos - cos(start), sin - sin(start); the harmonics of k x and k y by recurrence from
+    cos, sin of k x and k y."""
+    n_t, n, n_b = base.shape
+    n_w = waves.shape[0]
+    n_mod = idx.shape[0]
+    per = 2 * n_mod + 2
+    hx, hy = 0, 0
+    for w in range(n_w):
+        hx = max(hx, abs(waves[w, 0]))
+        hy = max(hy, abs(waves[w, 1]))
+    ax, ay = np.abs(waves[:, 0]), np.abs(waves[:, 1])
+    gx = np.where(waves[:, 0] >= 0, 1.0, -1.0)
+    gy = np.where(waves[:, 1] >= 0, 1.0, -1.0)
+    cx, sx = np.empty(hx + 1), np.empty(hx + 1)
+    cy, sy = np.empty(hy + 1), np.empty(hy + 1)
+    trig = np.empty((n_w, 2))
+    for t in range(n_t):
+        offset = 0.0   # the levitation columns' start values, subtracted from every sample
+        for j in range(n):
+            total = 0.0
+            for b in range(n_b):
+                total += base[t, j, b] * theta[b]
+            cx[0], sx[0], cy[0], sy[0] = 1.0, 0.0, 1.0, 0.0
+            for m in range(1, hx + 1):
+                cx[m] = cos_x[t, j] * cx[m - 1] - sin_x[t, j] * sx[m - 1]
+                sx[m] = sin_x[t, j] * cx[m - 1] + cos_x[t, j] * sx[m - 1]
+            for m in range(1, hy + 1):
+                cy[m] = cos_y[t, j] * cy[m - 1] - sin_y[t, j] * sy[m - 1]
+                sy[m] = sin_y[t, j] * cy[m - 1] + cos_y[t, j] * sy[m - 1]
+            for w in range(n_w):
+                c = cx[ax[w]] * cy[ay[w]] - gx[w] * gy[w] * sx[ax[w]] * sy[ay[w]]
+                s = gx[w] * sx[ax[w]] * cy[ay[w]] + gy[w] * cx[ax[w]] * sy[ay[w]]
+                trig[w, 0], trig[w, 1] = c, s
+                col = n_b + per * w
+                a_cos = theta[col + 2 * n_mod]
+                a_sin = theta[col + 2 * n_mod + 1]
+                for i in range(n_mod):
+                    value = base[t, j, idx[i]]
+                    a_cos += value * theta[col + i]
+                    a_sin += value * theta[col + n_mod + i]
+                total += a_cos * c + a_sin * s
+            if j == 0:
+                for w in range(n_w):
+                    col = n_b + per * w
+                    offset += theta[col + 2 * n_mod] * trig[w, 0] + \
+                        theta[col + 2 * n_mod + 1] * trig[w, 1]
+            out[t, j] = total - offset
