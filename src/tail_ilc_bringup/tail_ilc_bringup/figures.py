@@ -170,8 +170,11 @@ def write_figures(run_dir: Path, model_dir: Path, study) -> dict:
                 f"{(model.students['basis_ff'].pitch_m or 0) * 1e3:.4f} mm, wavevectors "
                 f"{model.students['basis_ff'].waves}."]
         text += [f"{name}: rms {m['rms_true']:.3g} in the plant, rms of learned - true "
-                 f"{m['rms_residual']:.3g} ({m['rms_residual'] / max(m['rms_true'], 1e-300):.1%})"
+                 f"{m['rms_residual']:.3g}" + (f" ({m['rms_residual'] / m['rms_true']:.1%})"
+                                              if m["rms_true"] > 1e-9 else " (no such term)")
                  for name, m in maps.items()]
+        text.append("Where the training tasks never went (a class of one-axis moves leaves y "
+                    "at 0), the maps extrapolate what was never measured.")
         out["wrench_error"] = {"markdown": " ".join(text),
                                **{k: {"rms_true": m["rms_true"],
                                       "rms_residual": m["rms_residual"]}
