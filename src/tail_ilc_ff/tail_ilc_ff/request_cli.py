@@ -144,10 +144,11 @@ def task(node, clients, args):
     for traj, signal in zip(refs, ff.feedforwards, strict=True):
         force = from_float64_field(signal.force)
         windows = from_float64_field(traj.constant_velocity_windows).reshape(-1, 2)
-        scans = ", ".join(f"{a:.3f}-{b:.3f}" for a, b in windows if b > a) or "none"
+        scans = ", ".join(f"{a:.3f}-{b:.3f}" for a, b in windows if b > a)
         print(f"trajectory {traj.id} ({traj.axis}): {len(traj.position)} samples "
               f"({len(traj.position) * traj.sample_time:.3f} s), from {traj.position[0]:.4g} "
-              f"to {traj.position[-1]:.4g} m, scan windows {scans} s")
+              f"to {traj.position[-1]:.4g} m, scan windows "
+              + (f"{scans} s" if scans else "none (held)"))
         print(f"feedforward {signal.policy} ({traj.axis}): peak {np.max(np.abs(force)):.4g} N")
     print(f"computed in {ff.compute_time * 1e3:.2f} ms; novelty {ff.novelty:.3g} "
           f"({'in' if ff.in_distribution else 'OUT OF'} distribution)")
