@@ -35,11 +35,9 @@ RIDGE = 1e-10          # relative to each column's norm
 
 
 @dataclass(frozen=True)
-class BasisSettings:
-    sample_time: float            # [s]
-    delay_samples: int            # computation delay d [samples]
-    q_cutoff_hz: float            # the expert's Q
-    q_order: int
+class BasisSettings(FeatureSettings):
+    """The columns' settings (the expert's Q, the delay) and how basis_ff chooses them."""
+
     pitch_min_m: float = 0.004    # candidate pitches tau [m]
     pitch_max_m: float = 0.2
     max_harmonic: int = 5         # wavevector lattice max(|n_x|, |n_y|) <= this
@@ -50,9 +48,9 @@ class BasisSettings:
     min_gain: float = 0.0005      # keep the fewest within this share of the best held-out error
     select_stride: int = 16       # every n-th sample for choosing pitch and wavevectors
     fit_stride: int = 4           # every n-th for the fit (f is band-limited by Q: no loss)
-    q_pad_samples: int = 1024     # FFT padding of Q
 
     def features(self) -> FeatureSettings:
+        """The columns' settings alone (what the nets that use basis_ff's positions keep)."""
         return FeatureSettings(self.sample_time, self.delay_samples, self.q_cutoff_hz,
                                self.q_order, self.q_pad_samples)
 
