@@ -24,6 +24,7 @@ setup(
         "replay = tail_ilc_bringup.replayer:main",
         "info = tail_ilc_bringup.bag_info:main",
         "demo = tail_ilc_bringup.demo:main",
+        "lab_day = tail_ilc_bringup.lab_day_cli:main",
         "foxglove = tail_ilc_bringup.foxglove_bridge:main",
     ]},
 )

@@ -18,3 +18,6 @@
     sim_wait: 5.0            # [s] a goal waits this long for a free sim
     noise_seed: 0            # trial k of trajectory i gets noise seeded by (noise_seed, i, k): the dataset does
                              # not depend on which sim ran what; -1 = each sim's own noise sequence
+    feedforward_service: tail_ilc_ff/get_feedforward  # a goal with warm_start asks this server for trial 0's feedforward
+    feedforward_timeout: 10.0  # [s] a warm start waits this long for the server's answer, then starts cold
+    datasets_dir: datasets   # a goal's dataset NAME is appended to <datasets_dir>/NAME

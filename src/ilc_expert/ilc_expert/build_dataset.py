@@ -34,12 +34,18 @@ from ilc_expert.dataset_bag import (
     METRICS_TOPIC,
     TRIALS_TOPIC,
     record_message,
-    trial_metrics,
 )
 from ilc_expert.learning import CertificateError, Learner, policy_label
-from ilc_expert.settings import PARAMS, ilc_settings, model_parameters, sim_names
+from ilc_expert.settings import (
+    PARAMS,
+    ilc_manifest,
+    ilc_settings,
+    model_parameters,
+    provenance,
+    sim_names,
+)
 from ilc_expert.sim_client import SimPool, SimTrialRunner, SimUnavailable
-from tail_ilc_common.conversions import trajectory_from_msg
+from tail_ilc_common.conversions import trajectory_from_msg, trial_metrics
 from tail_ilc_common.guards import safe_id
 from tail_ilc_common.node_main import spin_until_done
 from tail_ilc_common.params import declare_parameters
@@ -183,7 +189,11 @@ class DatasetBuilder:
             if isinstance(result.failure, SimUnavailable):  # the sim, not the task
                 raise result.failure
             raise RuntimeError(result.message)
-        return expert_record(msgs[0].id, refs, result), runner.results[result.best_trial]
+        best = runner.results[result.best_trial]
+        record = expert_record(msgs[0].id, refs, result)
+        record.provenance = provenance("build_dataset", best, result.trials, self.values,
+                                       set=self.args.set, sim=sim)
+        return record, best
 
     def worker(self, todo: queue.Queue, writer: ExpertDatasetWriter, bar, stop: threading.Event):
         while not stop.is_set():
@@ -239,12 +249,9 @@ class DatasetBuilder:
         suffix = f"-{self.args.axis}" if self.args.axis else ""
         output = Path(self.args.output or f"datasets/expert-{self.args.set}{suffix}")
         writer = ExpertDatasetWriter(output, {
-            "set": self.args.set, "axis": self.args.axis or "class", "mode": self.values["mode"],
-            "q_cutoff_hz": self.settings.q_cutoff_hz, "q_order": self.settings.q_order,
-            "edge_taper_samples": self.settings.edge_taper_samples,
-            "learning_gain": self.settings.learning_gain, "max_trials": self.args.max_trials,
-            "tolerance": self.args.tolerance, "sample_time": self.params.sample_time,
-            "noise_seed": self.values["noise_seed"]})
+            "set": self.args.set, "axis": self.args.axis or "class",
+            **ilc_manifest(self.values, self.params), "max_trials": self.args.max_trials,
+            "tolerance": self.args.tolerance, "noise_seed": self.values["noise_seed"]})
         self.manifest = writer.manifest
         done = writer.done_ids()
         todo: queue.Queue = queue.Queue()

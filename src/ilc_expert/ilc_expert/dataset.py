@@ -50,6 +50,13 @@ class ExpertRecord:
     converged: bool
     certificates: dict[str, float] = field(default_factory=dict)   # axis -> max |Q (1 - J L)|
     axis_histories: dict[str, np.ndarray] = field(default_factory=dict)  # axis -> its peaks [m]
+    provenance: dict = field(default_factory=dict)   # how it was learned: source, time, plant, ...
+
+    @property
+    def learned_at(self) -> float:
+        """When the task was learned [s since the epoch]; 0 when the record does not say."""
+        value = self.provenance.get("time", 0.0)
+        return float(value) if isinstance(value, (int, float)) else 0.0
 
     def axis_history(self, axis: str) -> np.ndarray:
         """Peak error of ``axis`` in the scanning windows per trial (the task's when the
@@ -152,7 +159,14 @@ def reference_from(meta: dict, signals: dict[str, np.ndarray], traj_id: str) -> 
         constant_velocity_windows=windows)
 
 
-def _atomic_write(path: Path, write) -> None:
+class DuplicateTask(ValueError):
+    """A task the dataset already holds: a record is never replaced by an append."""
+
+
+def _atomic_write(path: Path, write, replace: bool = True) -> None:
+    """``write(stream)`` into a temporary sibling, synced, then renamed to ``path`` (a
+    reader or a kill never sees half a file). ``replace`` False: linked instead, so an
+    existing ``path`` is kept and DuplicateTask raised (atomic even between processes)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
@@ -160,10 +174,16 @@ def _atomic_write(path: Path, write) -> None:
             write(stream)
             stream.flush()
             os.fsync(stream.fileno())
-        os.replace(tmp, path)
-    except BaseException:
+        if replace:
+            os.replace(tmp, path)
+        else:
+            try:
+                os.link(tmp, path)
+            except FileExistsError:
+                raise DuplicateTask(f"{path.parent.parent}: already holds task "
+                                    f"{path.stem!r}; a record is not replaced") from None
+    finally:
         Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def dataset_ids(root: str | Path) -> list[str]:
@@ -174,13 +194,16 @@ def dataset_ids(root: str | Path) -> list[str]:
 class ExpertDatasetWriter:
     """Creates or continues a dataset directory; refuses one made with other settings."""
 
-    def __init__(self, root: str | Path, manifest: dict):
+    def __init__(self, root: str | Path, manifest: dict, compare: tuple[str, ...] | None = None):
+        """``compare``: the manifest keys an existing dataset must match (None: all; an
+        append names the ILC's alone, so tasks learned by a goal join a built dataset)."""
         self.root = Path(root)
         self.manifest = {"format": FORMAT, "version": VERSION, **manifest}
         path = self.root / "manifest.json"
         if path.exists():
             existing = json.loads(path.read_text())
-            keys = [k for k in self.manifest if k not in ("created",)]
+            keys = [k for k in self.manifest if k not in ("created",)
+                    and (compare is None or k in (*compare, "format", "version"))]
             diff = {k: (existing.get(k), self.manifest[k]) for k in keys
                     if existing.get(k) != self.manifest[k]}
             if diff:
@@ -195,7 +218,12 @@ class ExpertDatasetWriter:
     def done_ids(self) -> set[str]:
         return set(dataset_ids(self.root))
 
-    def write(self, record: ExpertRecord) -> None:
+    def append(self, record: ExpertRecord) -> None:
+        """Add a task the dataset does not hold (DuplicateTask if it does); a kill at any
+        point leaves the dataset as it was or with the whole record."""
+        self.write(record, replace=False)
+
+    def write(self, record: ExpertRecord, replace: bool = True) -> None:
         record.check(str(self.root))  # its id becomes a file name here
         arrays = {}
         for axis in record.axes:
@@ -209,12 +237,14 @@ class ExpertDatasetWriter:
         meta = {"id": record.id, "axes": record.axes,
                 "references": [reference_meta(record.references[a]) for a in record.axes],
                 "trials": record.trials, "best_trial": record.best_trial,
-                "converged": record.converged, "certificates": record.certificates}
+                "converged": record.converged, "certificates": record.certificates,
+                "provenance": record.provenance}
         arrays["meta"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
         _atomic_write(self.root / "trajectories" / f"{record.id}.npz",
-                      lambda s: np.savez(s, **arrays))
+                      lambda s: np.savez(s, **arrays), replace)
         line = {"id": record.id, "trials": record.trials,
-                "final_peak_error": record.final_peak_error, "time": time.time()}
+                "final_peak_error": record.final_peak_error, "time": time.time(),
+                "provenance": record.provenance}
         with open(self.root / "log.jsonl", "a", encoding="utf-8") as log:
             log.write(json.dumps(line) + "\n")
 
@@ -244,7 +274,8 @@ def _read_record(path: str | Path) -> ExpertRecord:
             best_trial=int(meta["best_trial"]), converged=bool(meta["converged"]),
             certificates={str(k): float(v) for k, v in meta["certificates"].items()},
             axis_histories={a: data[f"history_{a}"].copy() for a in refs
-                            if f"history_{a}" in data})
+                            if f"history_{a}" in data},
+            provenance=dict(meta.get("provenance") or {}))
 
 
 @dataclass

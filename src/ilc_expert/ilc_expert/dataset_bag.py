@@ -15,30 +15,20 @@ This module is the one place that converts between the dataset and those message
 """
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 from ilc_expert.dataset import FORMAT, VERSION, ExpertDataset, ExpertRecord
 from tail_ilc_common.bag_reader import bag_files, read_messages, read_topics
 from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_from_msg
 from tail_ilc_common.trajectory import AXES
-from tail_ilc_msgs.msg import AxisRecord, TrialMetrics, TrialResult
+from tail_ilc_msgs.msg import AxisRecord, TrialResult
 from tail_ilc_msgs.msg import ExpertRecord as ExpertRecordMsg
 
 DATASET_TOPIC = "ilc_expert/dataset"   # relative: in the node's namespace
 METRICS_TOPIC = "ilc_expert/trial_metrics"
 TRIALS_TOPIC = "ilc_expert/trials"
 MANIFEST_FIELDS = ("q_cutoff_hz", "q_order", "learning_gain", "max_trials", "tolerance")
-
-
-def trial_metrics(result: TrialResult, sim: str = "") -> TrialMetrics:
-    """The metrics of a trial without its signals (a few hundred bytes, not megabytes)."""
-    return TrialMetrics(
-        header=result.header, trajectory_id=result.trajectory_id, trial=result.trial,
-        policy=result.policy, sim=sim, axes=[a.axis for a in result.axes],
-        peak_error_constant_velocity=[a.peak_error_constant_velocity for a in result.axes],
-        rms_error_constant_velocity=[a.rms_error_constant_velocity for a in result.axes],
-        peak_error=[a.peak_error for a in result.axes], noise_seed=result.noise_seed,
-        compute_time=result.compute_time)
 
 
 def record_message(record: ExpertRecord, references, best: TrialResult, manifest: dict,
@@ -59,7 +49,8 @@ def record_message(record: ExpertRecord, references, best: TrialResult, manifest
         trials=record.trials, best_trial=record.best_trial, converged=bool(record.converged),
         q_cutoff_hz=float(manifest["q_cutoff_hz"]), q_order=int(manifest["q_order"]),
         learning_gain=float(manifest["learning_gain"]), max_trials=int(manifest["max_trials"]),
-        tolerance=float(manifest["tolerance"]), sim=sim)
+        tolerance=float(manifest["tolerance"]), sim=sim,
+        provenance=json.dumps(record.provenance))
     if stamp is not None:
         msg.header.stamp = stamp
     return msg
@@ -79,7 +70,19 @@ def record_from_message(msg: ExpertRecordMsg) -> ExpertRecord:
         peak_history=from_float64_field(msg.peak_error_history), trials=int(msg.trials),
         best_trial=int(msg.best_trial), converged=bool(msg.converged),
         certificates={a: float(x.certificate) for a, x in axes.items()},
-        axis_histories={a: from_float64_field(x.peak_error_history) for a, x in axes.items()})
+        axis_histories={a: from_float64_field(x.peak_error_history) for a, x in axes.items()},
+        provenance=provenance_of(msg))
+
+
+def provenance_of(msg: ExpertRecordMsg) -> dict:
+    """The record's provenance ({} when the message has none); ValueError when it is not
+    a JSON object."""
+    if not msg.provenance:
+        return {}
+    value = json.loads(msg.provenance)
+    if not isinstance(value, dict):
+        raise ValueError(f"{msg.id}: provenance is not a JSON object")
+    return value
 
 
 def is_topic(resolved: str, relative: str) -> bool:

@@ -1,10 +1,17 @@
 """``ros2 run ilc_expert expert``: the expert ILC as the action ``~/learn``
 (LearnFeedforward), with per-trial feedback, cancellable; trials run on the sims
-through their ``run_trial`` services (several goals run at once on several sims)."""
+through their ``run_trial`` services (several goals run at once on several sims).
+
+A goal may start warm (trial 0 applies the signals it names, or with ``warm_start`` the
+feedforward server's default answer) and may name a dataset: the learned task is then
+appended to ``<datasets_dir>/<dataset>`` with its provenance, where the server's refit
+finds it."""
 from __future__ import annotations
 
 import math
+import threading
 import traceback
+from pathlib import Path
 
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
@@ -12,16 +19,34 @@ from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 
 from ilc_expert.certificate import convergence_certificate
+from ilc_expert.dataset import ExpertDatasetWriter, expert_record
 from ilc_expert.learning import Learner, policy_label
-from ilc_expert.settings import PARAMS, ilc_settings, model_parameters, sim_names
+from ilc_expert.settings import (
+    ILC_MANIFEST_KEYS,
+    PARAMS,
+    ilc_manifest,
+    ilc_settings,
+    model_parameters,
+    provenance,
+    sim_names,
+)
 from ilc_expert.sim_client import SimPool, SimTrialRunner
+from ilc_expert.warm_start import (
+    initial_from_answer,
+    initial_from_signals,
+    served_request,
+    signal_problem,
+)
 from tail_ilc_common.conversions import to_float64_array, trajectory_from_msg
 from tail_ilc_common.diagnostics import OK, WARN, Health, NodeDiagnostics
+from tail_ilc_common.guards import safe_id
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import declare_parameters
+from tail_ilc_common.service_call import ServiceTimeout, call_from_thread
 from tail_ilc_common.trajectory import AXES
 from tail_ilc_msgs.action import LearnFeedforward
 from tail_ilc_msgs.msg import FeedforwardSignal
+from tail_ilc_msgs.srv import GetFeedforward
 
 
 def validate_goal(goal) -> str | None:
@@ -37,7 +62,12 @@ def validate_goal(goal) -> str | None:
             return f"references[{i}].axis: {ref.axis!r} is not one of {' '.join(AXES)}"
     if len({r.axis for r in goal.references}) != len(goal.references):
         return "references: an axis appears twice"
-    return None
+    if goal.dataset:
+        try:
+            safe_id(goal.dataset, "dataset")
+        except ValueError as exc:
+            return str(exc)
+    return signal_problem(goal.initial_feedforward, goal.references)
 
 
 class ExpertNode(Node):
@@ -46,6 +76,10 @@ class ExpertNode(Node):
         self.values = declare_parameters(self, "ilc_expert", "expert.yaml", PARAMS)
         self.params = model_parameters(self.values)
         self.pool = SimPool(self, sim_names(self.values), MutuallyExclusiveCallbackGroup())
+        self.feedforward = self.create_client(GetFeedforward, self.values["feedforward_service"],
+                                              callback_group=MutuallyExclusiveCallbackGroup())
+        self.writers: dict[str, ExpertDatasetWriter] = {}
+        self.writers_lock = threading.Lock()
         self.action = ActionServer(
             self, LearnFeedforward, "~/learn", execute_callback=self.execute,
             goal_callback=self.on_goal,
@@ -98,6 +132,25 @@ class ExpertNode(Node):
             goal_handle.abort()
             return LearnFeedforward.Result(message=f"internal error: {exc!r}")
 
+    def initial(self, goal) -> tuple[dict, str, str]:
+        """(trial 0's feedforward per DOF, its policy, a note): the goal's signals, or the
+        server's answer when it asks for a warm start (cold, said in the note, when the
+        server does not answer or refuses)."""
+        if goal.initial_feedforward:
+            policy = goal.initial_feedforward[0].policy or "given"
+            return initial_from_signals(goal.initial_feedforward, goal.references), policy, ""
+        if not goal.warm_start:
+            return {}, "", ""
+        try:
+            answer = call_from_thread(self.feedforward, served_request(goal.references),
+                                      self.value("feedforward_timeout"))
+            initial, policy = initial_from_answer(answer, goal.references)
+        except (ServiceTimeout, ValueError) as exc:
+            self.get_logger().warning(f"warm start of {goal.references[0].id}: {exc}; "
+                                      "starting cold")
+            return {}, "", f"warm start failed ({exc}), started cold; "
+        return initial, policy, ""
+
     def prepare(self, goal) -> tuple[Learner, str]:
         """The learner of a goal and a free sim; ValueError with the reason otherwise."""
         problem = validate_goal(goal)  # checked when accepted; kept for a direct caller
@@ -125,8 +178,16 @@ class ExpertNode(Node):
             self.goals["aborted"] += 1
             return result
         policy = policy_label(learner.mode)
+        try:
+            initial, initial_policy, note = self.initial(goal)
+        except BaseException:
+            self.pool.release(sim)
+            raise
+        result.initial_policy = initial_policy or ("mass" if learner.mode == "correction"
+                                                   else "none")
         runner = SimTrialRunner(self.pool.client(sim), list(goal.references), policy,
-                                self.value("trial_timeout"), noise_seed=self.value("noise_seed"))
+                                self.value("trial_timeout"), noise_seed=self.value("noise_seed"),
+                                initial_policy=initial_policy)
 
         def feedback(k, outcome):
             goal_handle.publish_feedback(LearnFeedforward.Feedback(
@@ -137,11 +198,14 @@ class ExpertNode(Node):
         try:
             learned = learner.learn(runner, goal.max_trials, goal.tolerance,
                                     self.value("patience"), on_trial=feedback,
-                                    should_stop=lambda: goal_handle.is_cancel_requested)
+                                    should_stop=lambda: goal_handle.is_cancel_requested,
+                                    initial=initial)
         finally:
             self.pool.release(sim)
             self.goals["running"] -= 1
-        self.fill_result(result, goal, learned, runner, f"{learned.message} (sim {sim})")
+        self.fill_result(result, goal, learned, runner, f"{note}{learned.message} (sim {sim})")
+        if goal.dataset and not learned.failed and not goal_handle.is_cancel_requested:
+            self.append(result, goal, learner, learned, runner, sim)
         if goal_handle.is_cancel_requested:
             goal_handle.canceled()
             self.goals["canceled"] += 1
@@ -167,6 +231,40 @@ class ExpertNode(Node):
         self.last_goal = {"last_goal": first.id, "last_trials": learned.trials,
                           "last_converged": learned.converged,
                           "last_peak_error_m": learned.best_peak}
+
+
+    def writer(self, name: str) -> ExpertDatasetWriter:
+        """The writer of dataset ``name`` (created with this expert's ILC settings, or
+        continued when those match: ValueError naming the differences otherwise)."""
+        with self.writers_lock:
+            if name not in self.writers:
+                values = {n: self.value(n) for n in PARAMS}
+                manifest = {"set": name, "axis": "class", **ilc_manifest(values, self.params),
+                            "max_trials": values["max_trials"],
+                            "tolerance": values["tolerance"], "noise_seed": values["noise_seed"]}
+                self.writers[name] = ExpertDatasetWriter(
+                    Path(self.value("datasets_dir")) / name, manifest,
+                    compare=ILC_MANIFEST_KEYS)
+            return self.writers[name]
+
+    def append(self, result, goal, learner: Learner, learned, runner: SimTrialRunner,
+               sim: str) -> None:
+        """The learned task into the goal's dataset, with its provenance; a task the
+        dataset holds (or a dataset of other ILC settings) is refused in the message."""
+        record = expert_record(goal.references[0].id, learner.references, learned)
+        record.provenance = provenance(
+            "learn", runner.results.get(learned.best_trial), learned.trials,
+            {n: self.value(n) for n in PARAMS}, sim=sim,
+            initial_policy=result.initial_policy, max_trials=int(goal.max_trials))
+        try:
+            writer = self.writer(goal.dataset)
+            writer.append(record)
+        except (ValueError, OSError) as exc:
+            result.message += f"; not appended: {exc}"
+            self.get_logger().warning(f"goal {record.id}: not appended to {goal.dataset}: {exc}")
+            return
+        result.appended, result.dataset_path = True, str(writer.root)
+        result.message += f"; appended to {writer.root}"
 
 
 def main(args=None) -> int:

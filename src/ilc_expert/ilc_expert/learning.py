@@ -106,21 +106,40 @@ class Learner:
     def applied(self, learned: dict[int, np.ndarray]) -> dict[int, np.ndarray]:
         return {d: self.base[d] + learned[d] for d in self.references}
 
+    def warm_start(self, initial: dict[int, np.ndarray], n: int) -> dict[int, np.ndarray]:
+        """The learned signal f_0 whose applied feedforward is ``initial`` (f_0 = initial
+        - base); ValueError naming a DOF that is not the task's or of the wrong length."""
+        learned = {d: np.zeros(n) for d in self.references}
+        for d, f in initial.items():
+            f = np.asarray(f, dtype=float)
+            if d not in self.references:
+                raise ValueError(f"initial feedforward of axis {AXES[d]}: the task moves "
+                                 f"{', '.join(AXES[k] for k in self.references)}")
+            if f.shape != (n,) or not np.all(np.isfinite(f)):
+                raise ValueError(f"initial feedforward of axis {AXES[d]}: shape {f.shape} "
+                                 f"(finite values needed), the task has {n} samples")
+            learned[d] = f - self.base[d]
+        return learned
+
     def learn(self, run_trial: Callable[[dict[int, np.ndarray], int], TrialOutcome],
               max_trials: int, tolerance: float, patience: int = 2,
               on_trial: Callable[[int, TrialOutcome], None] | None = None,
-              should_stop: Callable[[], bool] | None = None) -> LearnResult:
+              should_stop: Callable[[], bool] | None = None,
+              initial: dict[int, np.ndarray] | None = None) -> LearnResult:
         """Trials k = 0..max_trials-1 with f_{k+1} = Q(f_k + alpha L e_k).
 
-        Stops early when ``patience`` trials in a row improve the best peak
-        constant-velocity error (max over DOFs) by less than ``tolerance`` [m].
+        ``initial``: the whole feedforward of trial 0 per DOF [N] (a warm start, such
+        as the served answer; a DOF it leaves out starts from the mode's base); None:
+        trial 0 applies the base alone (mass feedforward, or zero). Stops early when
+        ``patience`` trials in a row improve the best peak constant-velocity error (max
+        over DOFs) by less than ``tolerance`` [m].
         """
         if int(max_trials) < 1:
             raise ValueError(f"max_trials {max_trials!r} must be >= 1")
         if not (math.isfinite(tolerance) and tolerance >= 0):
             raise ValueError(f"tolerance {tolerance!r} must be finite and >= 0 m")
         n = next(iter(self.references.values())).n_samples
-        learned = {d: np.zeros(n) for d in self.references}
+        learned = self.warm_start(initial or {}, n)
         history: list[dict[int, float]] = []
         best = None
         stale = 0

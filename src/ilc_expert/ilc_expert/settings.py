@@ -1,6 +1,8 @@
 """The expert's ROS parameters: specs, and their translation into ILC settings."""
 from __future__ import annotations
 
+import time
+
 from ilc_expert.frequency_ilc import ILCSettings
 from mmpa_model.parameters import MMPAParameters, load_parameters
 from tail_ilc_common.params import ParamSpec
@@ -26,6 +28,10 @@ PARAMS = {
     "sim_wait": ParamSpec("seconds a goal waits for a free sim", 0.0, 3600.0),
     "noise_seed": ParamSpec("base of the trials' sensor-noise seeds, derived per (trajectory, "
                             "trial); -1 = each sim's own sequence", -1, 2**62),
+    "feedforward_service": ParamSpec("GetFeedforward service a warm-started goal asks",
+                                     read_only=True),
+    "feedforward_timeout": ParamSpec("seconds a warm start waits for the server", 0.1, 600.0),
+    "datasets_dir": ParamSpec("folder of the named datasets goals append to", read_only=True),
 }
 
 
@@ -34,6 +40,30 @@ def ilc_settings(values: dict) -> ILCSettings:
                        learning_gain=float(values["learning_gain"]),
                        pad_samples=int(values["pad_samples"]),
                        edge_taper_samples=int(values["edge_taper_samples"]))
+
+
+ILC_MANIFEST_KEYS = ("mode", "q_cutoff_hz", "q_order", "edge_taper_samples", "learning_gain",
+                     "sample_time")
+"""What a dataset's tasks must share to be learned from together (the ILC that made them)."""
+
+
+def ilc_manifest(values: dict, params: MMPAParameters) -> dict:
+    """The manifest entries of ILC_MANIFEST_KEYS for tasks learned with ``values``."""
+    settings = ilc_settings(values)
+    return {"mode": values["mode"], "q_cutoff_hz": settings.q_cutoff_hz,
+            "q_order": settings.q_order, "edge_taper_samples": settings.edge_taper_samples,
+            "learning_gain": settings.learning_gain, "sample_time": params.sample_time}
+
+
+def provenance(source: str, result, trials: int, values: dict, **extra) -> dict:
+    """How a task was learned: ``source`` (build_dataset, learn, adapt), when [s since
+    the epoch], the plant that ran its best trial (``result``: that TrialResult), the
+    model the ILC was designed on, and the trials it took."""
+    return {"source": source, "time": time.time(),
+            "time_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+            "plant_id": str(getattr(result, "plant_id", "")),
+            "design_model": values["mmpa_config"] or "mmpa_model/config/mmpa.yaml",
+            "trials": int(trials), **extra}
 
 
 def model_parameters(values: dict) -> MMPAParameters:

@@ -45,9 +45,11 @@ class SimTrialRunner:
     """Runs the trials of one motion task on one sim; keeps every TrialResult."""
 
     def __init__(self, client, references, policy: str, timeout: float, on_result=None,
-                 cancel: threading.Event | None = None, noise_seed: int = -1):
+                 cancel: threading.Event | None = None, noise_seed: int = -1,
+                 initial_policy: str = ""):
         self.client, self.references = client, references
         self.policy, self.timeout = policy, timeout
+        self.initial_policy = initial_policy  # trial 0's label when it applies a served signal
         self.noise_seed = noise_seed  # base of the trials' seeds; -1 = the sim's own sequence
         self.task = "|".join(r.id for r in references)
         self.on_result = on_result  # called with every TrialResult as it comes
@@ -61,10 +63,11 @@ class SimTrialRunner:
 
     def __call__(self, applied: dict[int, np.ndarray], k: int) -> TrialOutcome:
         ts = self.references[0].sample_time
+        policy = self.initial_policy if k == 0 and self.initial_policy else self.policy
         request = RunTrial.Request(
-            references=self.references, trial=k, policy=self.policy,
+            references=self.references, trial=k, policy=policy,
             noise_seed=self.trial_seed(k),
-            feedforward=[FeedforwardSignal(axis=AXES[d], sample_time=ts, policy=self.policy,
+            feedforward=[FeedforwardSignal(axis=AXES[d], sample_time=ts, policy=policy,
                                            force=to_float64_array(f))
                          for d, f in applied.items()])
         try:

@@ -5,6 +5,8 @@ The defaults live in this package's ``config/mmpa.yaml`` (a ROS params file);
 """
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -78,6 +80,13 @@ class MMPAParameters:
         values = {f.name: getattr(self, f.name) for f in fields(self)}
         values.update(changes)
         return MMPAParameters.from_mapping(values)
+
+    @property
+    def fingerprint(self) -> str:
+        """12 hex digits of SHA-256 over every value: the same plant, the same string
+        (a record's provenance says which plant learned it)."""
+        values = {f.name: getattr(self, f.name) for f in fields(self)}
+        return hashlib.sha256(json.dumps(values, sort_keys=True).encode()).hexdigest()[:12]
 
     @property
     def n_modes(self) -> int:

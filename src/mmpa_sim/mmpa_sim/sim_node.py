@@ -1,11 +1,13 @@
 """``ros2 run mmpa_sim sim``: the MMPA closed loop, trial by trial, over ROS 2.
 
 Service ``~/run_trial`` (RunTrial); every result is published on ``~/trials``
-(TrialResult), and, with ``publish_pose_wrench``, the measured pose on ``~/pose``
-(geometry_msgs/PoseStamped) and the commanded force/torque on ``~/wrench``
-(geometry_msgs/WrenchStamped) at ``pose_wrench_rate``, stamped with the trial's own
-time; its health on /diagnostics at 1 Hz. Several instances run side by side under other names
-(``--ros-args -r __node:=sim2``) or namespaces. The node only turns messages into
+(TrialResult, with the ``plant_id`` of the plant that ran it) and its metrics alone on
+``~/trial_metrics`` (TrialMetrics: what the feedforward server watches), and, with
+``publish_pose_wrench``, the measured pose on ``~/pose`` (geometry_msgs/PoseStamped)
+and the commanded force/torque on ``~/wrench`` (geometry_msgs/WrenchStamped) at
+``pose_wrench_rate``, stamped with the trial's own time; its health on /diagnostics at
+1 Hz. Several instances run side by side under other names (``--ros-args -r
+__node:=sim2``) or namespaces. The node only turns messages into
 calls of ``ClosedLoopSimulator`` and back.
 """
 from __future__ import annotations
@@ -22,7 +24,7 @@ from mmpa_model.frequency_response import nominal_margins, true_margins
 from mmpa_model.parameters import MMPAParameters
 from mmpa_sim.pose_wrench import pose_wrench_messages
 from mmpa_sim.trial_request import TrialInputError, TrialInputs, parse_trial_request
-from tail_ilc_common.conversions import to_float64_array
+from tail_ilc_common.conversions import to_float64_array, trial_metrics
 from tail_ilc_common.diagnostics import OK, Health, NodeDiagnostics
 from tail_ilc_common.guards import guarded_service
 from tail_ilc_common.metrics import error_metrics, exposure_metrics
@@ -31,7 +33,7 @@ from tail_ilc_common.params import ParamSpec, declare_parameters
 from tail_ilc_common.seeds import derived_seed
 from tail_ilc_common.threads import limit_compute_threads
 from tail_ilc_common.trajectory import AXES, windows_mask
-from tail_ilc_msgs.msg import AxisResult, TrialResult
+from tail_ilc_msgs.msg import AxisResult, TrialMetrics, TrialResult
 from tail_ilc_msgs.srv import RunTrial
 
 RO = {"read_only": True}  # the plant: its ranges live in MMPAParameters.validate
@@ -117,6 +119,8 @@ class SimNode(Node):
         self.trials_run = 0
         qos = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE)
         self.results = self.create_publisher(TrialResult, "~/trials", qos)
+        self.metrics = self.create_publisher(TrialMetrics, "~/trial_metrics",
+                                             QoSProfile(depth=100, reliability=qos.reliability))
         burst = QoSProfile(depth=20000, reliability=QoSReliabilityPolicy.RELIABLE)  # a trial
         self.poses = self.create_publisher(PoseStamped, "~/pose", burst)
         self.wrenches = self.create_publisher(WrenchStamped, "~/wrench", burst)
@@ -169,11 +173,13 @@ class SimNode(Node):
             constant_velocity_start=float(inputs.windows[0, 0]),
             constant_velocity_end=float(inputs.windows[0, 1]), noise_seed=seed,
             compute_time=elapsed, constant_velocity_windows=to_float64_array(
-                inputs.windows.ravel()), exposure_time=float(exposure))
+                inputs.windows.ravel()), exposure_time=float(exposure),
+            plant_id=self.params.fingerprint)
         result.header.stamp = self.get_clock().now().to_msg()
         response.result = result
         response.success, response.message = True, "ok"
         self.results.publish(result)
+        self.metrics.publish(trial_metrics(result, self.get_fully_qualified_name()))
         if self.get_parameter("publish_pose_wrench").value:
             poses, wrenches = pose_wrench_messages(
                 signals.measured, signals.total, start_ns, self.params.sample_time,

@@ -1,7 +1,8 @@
 """The study report's figures (PNG): Figure 5 (the error during the scans of a training
 task r1 and an unseen r2), the test-set distribution per policy, the ILC convergence,
-the novelty of test and out-of-class tasks, and the wrench error E(x, y) over the stroke:
-the plant's, what the default student learned, and the difference."""
+the novelty of test and out-of-class tasks, the wrench error E(x, y) over the stroke
+(the plant's, what the default student learned, and the difference), and the served
+error over a lab day."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -79,6 +80,39 @@ def convergence(path: Path, histories: list[np.ndarray], floor: float | None) ->
     ax.set_ylabel("peak error in the scanning windows [nm]")
     ax.set_title(f"ILC convergence, {len(histories)} tasks")
     ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def lab_day_plot(path: Path, log: list[dict], events: list[tuple[int, str]]) -> None:
+    """The served error of every task of a lab day in sequence (log scale), colored by
+    phase, the drift monitor's ratio beside it, the events as vertical lines."""
+    plt = _plt()
+    fig, (ax, rx) = plt.subplots(2, 1, figsize=(11, 5.6), sharex=True,
+                                 gridspec_kw={"height_ratios": [2, 1]})
+    phases = list(dict.fromkeys(r["phase"] for r in log))
+    for k, phase in enumerate(phases):
+        rows = [r for r in log if r["phase"] == phase]
+        ax.semilogy([r["index"] for r in rows], [r["peak_m"] * 1e9 for r in rows], "o",
+                    ms=3.5, color=f"C{k}", label=phase)
+        ratios = [(r["index"], r["ratio"]) for r in rows if r["ratio"] is not None]
+        if ratios:
+            rx.semilogy(*zip(*ratios, strict=True), ".", color=f"C{k}")
+    at: dict[int, list[str]] = {}
+    for index, text in events:
+        at.setdefault(index, []).append(text)
+    for index, texts in at.items():
+        for a in (ax, rx):
+            a.axvline(index - 0.5, color="k", lw=0.8, ls="--")
+        ax.annotate(", ".join(texts), (index - 0.5, 0.98), xycoords=("data", "axes fraction"),
+                    rotation=90, va="top", ha="right", fontsize=8)
+    ax.set_ylabel("served: peak error in\nthe scanning windows [nm]")
+    ax.legend(fontsize=8, loc="upper left")
+    ax.grid(True, which="both", alpha=0.3)
+    rx.set_ylabel("measured / expected")
+    rx.set_xlabel("served task, in the order of the day")
+    rx.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -12,6 +12,7 @@ import numpy as np
 from tail_ilc_common.trajectory import DERIVATIVES, MotionProfile, Trajectory
 from tail_ilc_msgs.msg import MotionProfile as MotionProfileMsg
 from tail_ilc_msgs.msg import Trajectory as TrajectoryMsg
+from tail_ilc_msgs.msg import TrialMetrics, TrialResult
 
 
 def to_float64_array(values: np.ndarray) -> array.array:
@@ -81,3 +82,14 @@ def windows_from_field(field) -> np.ndarray | None:
     if len(flat) == 0 or len(flat) % 2:
         return None
     return flat.reshape(-1, 2)
+
+
+def trial_metrics(result: TrialResult, sim: str = "") -> TrialMetrics:
+    """The metrics of a trial without its signals (a few hundred bytes, not megabytes)."""
+    return TrialMetrics(
+        header=result.header, trajectory_id=result.trajectory_id, trial=result.trial,
+        policy=result.policy, sim=sim, axes=[a.axis for a in result.axes],
+        peak_error_constant_velocity=[a.peak_error_constant_velocity for a in result.axes],
+        rms_error_constant_velocity=[a.rms_error_constant_velocity for a in result.axes],
+        peak_error=[a.peak_error for a in result.axes], noise_seed=result.noise_seed,
+        compute_time=result.compute_time)

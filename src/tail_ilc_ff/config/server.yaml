@@ -9,3 +9,15 @@
     record_dir: ""             # that bag; "" = $TAIL_ILC_BAGS (default bags/) + <UTC time>_tail_ilc_ff
     record_signals: false      # also record every served signal (167 KB each; large under load)
     compute_threads: 1         # BLAS/torch threads; 1 leaves the other cores to the rest of the graph (0 = library default)
+    # Learning in service (tail_ilc_ff refit.py, drift.py):
+    dataset: ""                # expert dataset directory the model refits from as it grows (the expert's goals append to it); "" = no refit
+    refit_period: 5.0          # [s] how often the dataset is looked at for new tasks
+    adapt_since: 0.0           # [s since the epoch] tasks learned before this are of an old plant (down-weighted); setting it refits at once
+    stale_weights: [0.1, 0.01, 0.001, 0.0]  # candidate least-squares weights of such a task
+    prior_tasks: [0.0, 0.3, 1.0, 3.0, 10.0]  # candidate pulls of each coefficient towards the current model's, in old tasks' worth (leave-one-out on the new tasks chooses both)
+    min_new_tasks: 3           # new tasks needed before a refit (they check it, leave-one-out)
+    refit_tolerance: 0.01      # a refit is kept when its leave-one-out error is at most (1 + this) x the current model's
+    refit_dir: ""              # where kept refits are written (<refit_dir>/v<version>); "" = <model>.refits
+    trial_metrics_topics: "mmpa_sim/trial_metrics"  # comma-separated TrialMetrics topics of the sims whose trials are watched
+    drift_factor: 2.0          # warn when the served tasks' measured / expected peak error exceeds this
+    drift_trials: 5            # in the median of this many trials

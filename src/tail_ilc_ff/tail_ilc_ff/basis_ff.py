@@ -80,6 +80,17 @@ class Gram:
             self.n += len(t)
         return self
 
+    @staticmethod
+    def weighted_sum(grams: list[Gram], weights) -> Gram:
+        """sum_i w_i Gram_i (the Gram of the tasks' weighted least squares)."""
+        first = grams[0]
+        out = Gram(first.features, first.axis_index, first.wavenumber, first.waves,
+                   first.stride)
+        for w, g in zip(weights, grams, strict=True):
+            out.G, out.b = out.G + w * g.G, out.b + w * g.b
+            out.yy, out.n = out.yy + w * g.yy, out.n + g.n
+        return out
+
     def solve(self, cols: np.ndarray) -> np.ndarray:
         G = self.G[np.ix_(cols, cols)]
         d = np.sqrt(np.maximum(np.diag(G), 1e-300))
@@ -120,6 +131,40 @@ class BasisFF:
                                      self.coefficients)
 
     # ---- fitting -------------------------------------------------------------------
+    def task_gram(self, refs: dict, feedforward: np.ndarray) -> Gram:
+        """The Gram (X^T X, X^T f, f^T f, samples) of the tasks ``refs``, ``feedforward``
+        (n_t, n) [N] with this pitch and these wavevectors: what ``refit`` sums."""
+        gram = Gram(self.features, self.axis_index, self.wavenumber, self.waves,
+                    self.settings.fit_stride)
+        return gram.add(*self.features.signals(refs), np.atleast_2d(feedforward))
+
+    def refit(self, grams: list[Gram], weights, prior=None) -> BasisFF:
+        """A copy with this pitch and these wavevectors and the coefficients re-solved by
+        weighted least squares from the tasks' ``task_gram``s (closed form: milliseconds
+        once the Grams are known),
+
+            min sum_i w_i ||X_i theta - f_i||^2 + sum_c p_c (theta_c - theta_now_c)^2,
+
+        ``prior`` (p_c per column, None: 0) holding each coefficient near this model's
+        where the tasks do not tell it."""
+        weights = np.asarray(weights, dtype=float)
+        if len(grams) != len(weights) or not len(grams):
+            raise ValueError(f"refit: {len(grams)} task Grams and {len(weights)} weights")
+        new = BasisFF(self.settings, self.axis)
+        new.wavenumber, new.waves = self.wavenumber, list(self.waves)
+        total = Gram.weighted_sum(grams, weights)
+        if prior is not None:
+            total.G = total.G + np.diag(prior)
+            total.b = total.b + prior * self.coefficients
+        new.coefficients = total.solve(np.arange(total.G.shape[0]))
+        new.report = {**self.report, "refit_tasks": int(len(weights)),
+                      "refit_weight": float(weights.sum())}
+        return new
+
+    def task_sse(self, gram: Gram) -> float:
+        """||X theta - f||^2 [N^2] of this model over the tasks of ``gram``."""
+        return gram.sse(np.arange(gram.G.shape[0]), self.coefficients)
+
     def fit(self, refs: dict, feedforward: np.ndarray, val: tuple[dict, np.ndarray] | None
             ) -> BasisFF:
         """Pitch, wavevectors (on ``val``: held-out references and signals; the training

@@ -18,3 +18,4 @@ float64 learning_gain           # gain alpha of the learning filter L = alpha J_
 uint32 max_trials               # trial budget of the build
 float64 tolerance               # stop when the peak error improves by less than this [m | rad]
 string sim                      # the sim node that ran the trials
+string provenance               # how it was learned, a JSON object: source, time, plant_id, design_model, trials, ...

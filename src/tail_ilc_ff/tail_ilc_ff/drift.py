@@ -1,0 +1,79 @@
+"""Noticing a changed plant from the trials run with served feedforward.
+
+Every answer the server gives for a task like its training class (novelty <= 1) is
+remembered with what the model expects of it: the validation error of that policy, the
+median peak error in the scanning windows of the held-out training tasks (metrics
+``peak_tracking_held_out_median_m``). Every trial then run with that feedforward (same
+task id and policy, as the sims report on ``trial_metrics``) gives the ratio
+
+    rho = measured peak error / expected peak error,
+
+and the monitor warns while the median of the last ``trials`` ratios exceeds
+``factor``: one bad trial (a noisy one, an odd task) does not warn, a plant whose
+served error has grown does, within ``trials`` trials.
+"""
+from __future__ import annotations
+
+from collections import OrderedDict, deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+def expected_peak(metrics: dict, policy: str) -> float | None:
+    """The held-out median peak error [m] of ``policy`` in a model's metrics, or None."""
+    table = metrics.get("peak_tracking_held_out_median_m") or {}
+    value = table.get(policy)
+    return float(value) if isinstance(value, (int, float)) and value > 0 else None
+
+
+@dataclass
+class DriftMonitor:
+    factor: float = 2.0        # warn when the median ratio exceeds this
+    trials: int = 5            # over this many of the last trials
+    remembered: int = 1000     # served tasks kept for matching trials
+    served: OrderedDict = field(default_factory=OrderedDict)   # task id -> (policy, m)
+    ratios: deque = field(default_factory=deque)
+
+    def __post_init__(self) -> None:
+        if not self.factor > 1:
+            raise ValueError(f"drift_factor: {self.factor!r} must be > 1")
+        if self.trials < 1:
+            raise ValueError(f"drift_trials: {self.trials!r} must be >= 1")
+        self.ratios = deque(self.ratios, maxlen=self.trials)
+
+    @classmethod
+    def from_params(cls, values: dict) -> DriftMonitor:
+        """From the server's parameters (config/server.yaml)."""
+        return cls(float(values["drift_factor"]), int(values["drift_trials"]))
+
+    def answered(self, task_id: str, policy: str, expected_m: float | None) -> None:
+        """A served answer: trials of ``task_id`` run with ``policy`` are compared with
+        ``expected_m`` (None: nothing is expected of it, not watched)."""
+        self.served.pop(task_id, None)
+        if expected_m is not None:
+            self.served[task_id] = (policy, float(expected_m))
+            while len(self.served) > self.remembered:
+                self.served.popitem(last=False)
+
+    def observe(self, task_id: str, policy: str, peak_m: float) -> float | None:
+        """A trial's peak error [m]; its ratio when it ran a served answer, else None."""
+        entry = self.served.get(task_id)
+        if entry is None or entry[0] != policy or not np.isfinite(peak_m):
+            return None
+        ratio = float(peak_m) / entry[1]
+        self.ratios.append(ratio)
+        return ratio
+
+    @property
+    def median_ratio(self) -> float | None:
+        return float(np.median(self.ratios)) if self.ratios else None
+
+    @property
+    def warning(self) -> bool:
+        """The plant has changed: the last ``trials`` ratios' median exceeds ``factor``."""
+        return len(self.ratios) == self.trials and self.median_ratio > self.factor
+
+    def reset(self) -> None:
+        """Forget the ratios (a model for the plant as it is now was swapped in)."""
+        self.ratios.clear()

@@ -1,0 +1,291 @@
+"""Refitting a served model on a grown expert dataset, checked before it is used.
+
+The closed-form students (those with ``task_gram`` and ``refit``: basis_ff) keep their
+structure (pitch, wavevectors) and re-solve their coefficients by weighted least
+squares over every task of the dataset,
+
+    theta = argmin sum_i w_i ||X_i theta - f_i||^2,
+    w_i = 1 for a task of the current regime, w_stale for one learned before ``since``
+    (a changed plant: the tasks learned on the old one, down-weighted), plus, after a
+    change, sum_c p_c (theta_c - theta_now_c)^2: each coefficient pulled towards the
+    current model's by p_c = prior x the mean diag(X_i^T X_i) of an old task, so that
+    what the new tasks do not excite stays as it was while what they do (the mass, the
+    terms they pass over) follows them.
+
+Each task's Gram (X_i^T X_i, X_i^T f_i, f_i^T f_i) is computed once, when the task
+arrives; a refit is then a sum and a solve. The new tasks (learned at or after
+``since``; with ``since`` 0, those the model was not fitted on) check it by
+leave-one-out, in closed form: task j's error under the fit without j,
+||X_j theta_(-j) - f_j||^2 from its Gram. (w_stale, prior) is the pair of candidates
+(``stale_weights`` x ``prior_tasks``) with the lowest leave-one-out error; the refit
+replaces the model only when the median over the new tasks of that error (rms [N]) is
+no worse, within ``tolerance``, than the current model's error on them. The nets are
+retrained by ``train``. ``informative_tasks`` chooses which tasks to relearn after a
+change: those whose references excite the most coefficients (D-optimal design).
+"""
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ilc_expert.dataset import ExpertDataset, dataset_ids, read_record
+from tail_ilc_ff.model import FeedforwardModel
+
+
+@dataclass(frozen=True)
+class RefitSettings:
+    since: float = 0.0          # tasks learned before this [s since the epoch] are stale; 0: none
+    stale_weights: tuple = (0.1, 0.01, 0.001, 0.0)  # candidate weights of a stale task
+    prior_tasks: tuple = (0.0, 1.0, 10.0)  # candidate strengths of the pull to the current
+    #                                        coefficients, in stale tasks' worth of excitation
+    min_new: int = 3            # new tasks needed before a refit (its leave-one-out check)
+    tolerance: float = 0.0      # kept when its error <= (1 + tolerance) x the current's
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.since) and self.since >= 0):
+            raise ValueError(f"adapt_since: {self.since!r} must be a time >= 0 s")
+        if not self.stale_weights or not all(0 <= w <= 1 for w in self.stale_weights):
+            raise ValueError(f"stale_weights: {self.stale_weights!r} must be weights in [0, 1]")
+        if not self.prior_tasks or not all(0 <= p < 1e9 for p in self.prior_tasks):
+            raise ValueError(f"prior_tasks: {self.prior_tasks!r} must be finite and >= 0")
+        if self.min_new < 2:
+            raise ValueError(f"min_new_tasks: {self.min_new!r} must be >= 2")
+        if not 0 <= self.tolerance <= 1:
+            raise ValueError(f"refit_tolerance: {self.tolerance!r} must be in [0, 1]")
+
+    @classmethod
+    def from_params(cls, values: dict) -> RefitSettings:
+        """From the server's parameters (config/server.yaml)."""
+        return cls(float(values["adapt_since"]),
+                   tuple(float(w) for w in values["stale_weights"]),
+                   tuple(float(p) for p in values["prior_tasks"]),
+                   int(values["min_new_tasks"]), float(values["refit_tolerance"]))
+
+    def weight(self, learned_at: float, stale: float) -> float:
+        """w_i of a task learned at ``learned_at`` [s since the epoch]."""
+        return 1.0 if self.since <= 0 or learned_at >= self.since else stale
+
+
+@dataclass
+class RefitOutcome:
+    models: dict[str, FeedforwardModel] | None   # the refit, when it was kept
+    accepted: bool
+    new_ids: list[str]
+    current_error_N: dict[str, float] = field(default_factory=dict)  # axis -> median rms [N]
+    refit_error_N: dict[str, float] = field(default_factory=dict)    # leave-one-out, likewise
+    message: str = ""
+    seconds: float = 0.0
+    stale_weight: float | None = None            # the candidates leave-one-out chose
+    prior_tasks: float | None = None
+
+    def summary(self) -> dict:
+        return {"accepted": self.accepted, "new_tasks": len(self.new_ids),
+                "stale_weight": self.stale_weight, "prior_tasks": self.prior_tasks,
+                "current_error_N": self.current_error_N, "refit_error_N": self.refit_error_N,
+                "message": self.message, "seconds": self.seconds}
+
+
+def refittable(model: FeedforwardModel) -> list[str]:
+    """The students of ``model`` that refit in closed form."""
+    return [name for name, s in model.students.items() if hasattr(s, "task_gram")]
+
+
+def rms(student, gram) -> float:
+    """rms [N] of a student's error over the samples of a task's Gram."""
+    return float(np.sqrt(max(student.task_sse(gram), 0.0) / max(gram.n, 1)))
+
+
+@dataclass
+class TaskGrams:
+    """What a refit keeps of one task: when it was learned and its Grams per (axis,
+    student); the signals themselves are not kept."""
+
+    learned_at: float
+    grams: dict[tuple[str, str], object]   # a student's Gram (basis_ff.Gram)
+
+
+class Refitter:
+    """The Grams of a dataset directory's tasks under the models' structure (which a
+    refit keeps, so they stay valid), read as tasks arrive; ``refit`` combines them.
+
+    ``fitted_ids``: the tasks the models were fitted on (None: all the dataset holds
+    now), the baseline against which a grown dataset's new tasks are told."""
+
+    def __init__(self, root: str | Path, models: dict[str, FeedforwardModel],
+                 fitted_ids: set[str] | None = None):
+        self.root, self.models = Path(root), dict(models)
+        self.fitted_ids = set(dataset_ids(self.root)) if fitted_ids is None else set(fitted_ids)
+        self.tasks: dict[str, TaskGrams] = {}
+        self.unreadable: dict[str, str] = {}   # id -> why it was refused
+
+    def update(self) -> list[str]:
+        """Read the tasks not seen yet; their ids (a refused record is named in
+        ``unreadable`` and never read again)."""
+        new = [i for i in dataset_ids(self.root) if i not in self.tasks
+               and i not in self.unreadable]
+        for task_id in new:
+            try:
+                record = read_record(self.root / "trajectories" / f"{task_id}.npz")
+            except ValueError as exc:
+                self.unreadable[task_id] = str(exc)
+                continue
+            data = ExpertDataset({}, [record])
+            refs = data.task_signals()
+            grams = {}
+            for axis, model in self.models.items():
+                if axis in record.references:
+                    for name in refittable(model):
+                        grams[(axis, name)] = model.students[name].task_gram(
+                            refs, record.learned[axis][None])
+            self.tasks[task_id] = TaskGrams(record.learned_at, grams)
+        return [i for i in new if i in self.tasks]
+
+    def regime(self, settings: RefitSettings) -> list[str]:
+        """The current regime's tasks, in the order they were learned: learned at or
+        after ``since``; with since 0, those the models were not fitted on."""
+        if settings.since > 0:
+            ids = [i for i, t in self.tasks.items() if t.learned_at >= settings.since]
+        else:
+            ids = [i for i in self.tasks if i not in self.fitted_ids]
+        return sorted(ids, key=lambda i: (self.tasks[i].learned_at, i))
+
+    def refit(self, settings: RefitSettings) -> RefitOutcome:
+        """Every axis model refit and checked (see the module); ``models`` of the outcome
+        is None when the refit is not kept or cannot be made."""
+        t0 = time.perf_counter()
+        regime = self.regime(settings)
+        outcome = RefitOutcome(None, False, regime)
+        missing = [a for a, m in self.models.items() if not refittable(m)]
+        if missing or len(regime) < settings.min_new:
+            outcome.message = (f"axis {', '.join(missing)}: no student refits in closed form"
+                               if missing else f"{len(regime)} new tasks: {settings.min_new} "
+                               "are needed to check a refit")
+            return outcome
+        candidates = [(w, p) for w in settings.stale_weights for p in settings.prior_tasks] \
+            if settings.since > 0 else [(1.0, 0.0)]
+        scores = {c: self._leave_one_out(settings, regime, *c) for c in candidates}
+        best = min(scores, key=lambda c: sum(np.sum(v) for v in scores[c].values()))
+        for (axis, name), errors in scores[best].items():
+            student = self.models[axis].students[name]
+            current = [rms(student, self.tasks[i].grams[(axis, name)]) for i in regime
+                       if (axis, name) in self.tasks[i].grams]
+            key = axis if len(refittable(self.models[axis])) == 1 else f"{axis}.{name}"
+            outcome.current_error_N[key] = float(np.median(current))
+            outcome.refit_error_N[key] = float(np.median(errors))
+        cur, new = outcome.current_error_N, outcome.refit_error_N
+        outcome.accepted = all(new[k] <= (1 + settings.tolerance) * cur[k] for k in cur)
+        if outcome.accepted:
+            outcome.models = {a: self._refit_axis(a, m, settings, *best)
+                              for a, m in self.models.items()}
+        if settings.since > 0:
+            outcome.stale_weight, outcome.prior_tasks = best
+        verdict = "kept" if outcome.accepted else "not kept (worse on the new tasks)"
+        errors = ", ".join(f"{k} {cur[k]:.4g} -> {new[k]:.4g} N" for k in cur)
+        weighting = (f", old tasks at weight {best[0]:g}, pull to the current coefficients "
+                     f"{best[1]:g} tasks" if settings.since > 0 else "")
+        outcome.message = (f"refit on {len(self.tasks)} tasks ({len(regime)} new{weighting}), "
+                           f"{verdict}: median rms on the new tasks (leave-one-out) {errors}")
+        outcome.seconds = time.perf_counter() - t0
+        return outcome
+
+    def _weights(self, ids: list[str], settings: RefitSettings, stale: float) -> list[float]:
+        return [settings.weight(self.tasks[i].learned_at, stale) for i in ids]
+
+    def _prior(self, key: tuple[str, str], settings: RefitSettings, tasks: float):
+        """p_c = ``tasks`` x the mean excitation diag(X_i^T X_i) of a stale task (None
+        for 0 or no stale task)."""
+        stale = [t.grams[key].G for t in self.tasks.values()
+                 if key in t.grams and settings.weight(t.learned_at, 0.0) == 0.0]
+        if not tasks or not stale:
+            return None
+        return tasks * np.mean([np.diag(G) for G in stale], axis=0)
+
+    def _leave_one_out(self, settings: RefitSettings, regime: list[str], stale: float,
+                       prior_tasks: float) -> dict[tuple[str, str], list[float]]:
+        """(axis, student) -> the rms [N] of every new task under the refit without it."""
+        out = {}
+        for axis, model in self.models.items():
+            for name in refittable(model):
+                key = (axis, name)
+                ids = [i for i, t in self.tasks.items() if key in t.grams]
+                grams = [self.tasks[i].grams[key] for i in ids]
+                weights = self._weights(ids, settings, stale)
+                total = type(grams[0]).weighted_sum(grams, weights)
+                student = model.students[name]
+                prior = self._prior(key, settings, prior_tasks)
+                errors = []
+                for j in regime:
+                    if key not in self.tasks[j].grams:
+                        continue
+                    own = self.tasks[j].grams[key]
+                    without = type(own).weighted_sum([total, own], [1.0, -1.0])
+                    errors.append(rms(student.refit([without], [1.0], prior), own))
+                out[key] = errors
+        return out
+
+    def _refit_axis(self, axis: str, model: FeedforwardModel, settings: RefitSettings,
+                    stale: float, prior_tasks: float) -> FeedforwardModel:
+        """``model`` with its closed-form students re-solved on every task of ``axis``,
+        those before ``since`` at weight ``stale``, pulled to the current coefficients
+        by ``prior_tasks``."""
+        names = refittable(model)
+        students = {**model.students}
+        for name in names:
+            ids = [i for i, t in self.tasks.items() if (axis, name) in t.grams]
+            weights = self._weights(ids, settings, stale)
+            students[name] = model.students[name].refit(
+                [self.tasks[i].grams[(axis, name)] for i in ids], weights,
+                self._prior((axis, name), settings, prior_tasks))
+        metrics = {**model.metrics, "refit": {
+            "tasks": len(ids), "weight": float(np.sum(weights)), "since": settings.since,
+            "stale_weight": stale, "prior_tasks": prior_tasks, "students": names}}
+        return dataclasses.replace(model, students=students, metrics=metrics)
+
+    def accept(self, outcome: RefitOutcome) -> None:
+        """Refit from the kept models from now on (their structure is the same)."""
+        if outcome.models is not None:
+            self.models = dict(outcome.models)
+
+
+def excitation(models: dict[str, FeedforwardModel], refs: dict) -> dict[str, np.ndarray]:
+    """axis -> X^T X of one task's references {axis: {signal: (1, n)}} under the first
+    closed-form student of each axis model (what ``informative_tasks`` compares)."""
+    n = next(iter(refs.values()))["position"].shape[-1]
+    out = {}
+    for axis, model in models.items():
+        names = refittable(model)
+        if names:
+            out[axis] = model.students[names[0]].task_gram(refs, np.zeros((1, n))).G
+    return out
+
+
+def informative_tasks(excitation: dict[str, dict[str, np.ndarray]], k: int,
+                      relative_ridge: float = 1e-3) -> list[str]:
+    """``k`` task ids chosen greedily for the most informative refit (D-optimal design):
+    each pick maximizes sum over axes of log det(M + X_i^T X_i), M the picks' sum, with
+    the columns scaled by the pool's mean excitation and ``relative_ridge`` I added.
+    ``excitation``: id -> axis -> X_i^T X_i (a Gram's G: it depends on the references
+    alone, so tasks not learned yet can be chosen)."""
+    ids = list(excitation)
+    axes = sorted({a for g in excitation.values() for a in g})
+    scale = {a: np.sqrt(np.maximum(np.mean([np.diag(excitation[i][a]) for i in ids
+                                            if a in excitation[i]], axis=0), 1e-300))
+             for a in axes}
+    norm = {i: {a: G / np.outer(scale[a], scale[a]) for a, G in excitation[i].items()}
+            for i in ids}
+    chosen: list[str] = []
+    total = {a: relative_ridge * np.eye(len(scale[a])) for a in axes}
+
+    def gain(i: str) -> float:
+        return sum(np.linalg.slogdet(total[a] + G)[1] for a, G in norm[i].items())
+
+    for _ in range(min(k, len(ids))):
+        best = max((i for i in ids if i not in chosen), key=gain)
+        chosen.append(best)
+        for a, G in norm[best].items():
+            total[a] = total[a] + G
+    return chosen
