@@ -14,8 +14,8 @@ test: setup  ## ruff + the whole pytest suite (sets up first when needed)
 lint: setup  ## ruff only
 	@source env.sh && ruff check src tests bench tools/ros2
 
-demo: setup  ## the whole study through the ROS graph, with report (PRESET=default|paper, SIM_PARAMS=plant.yaml)
-	@source env.sh && ros2 run tail_ilc_bringup demo --preset $(or $(PRESET),default) $(if $(SIM_PARAMS),--sim-params $(SIM_PARAMS))
+demo: setup  ## the whole study through the ROS graph, with report (PRESET=default|paper, SIM_PARAMS=plant.yaml, LAB_DAY=1)
+	@source env.sh && ros2 run tail_ilc_bringup demo --preset $(or $(PRESET),default) $(if $(SIM_PARAMS),--sim-params $(SIM_PARAMS)) $(if $(LAB_DAY),--lab-day)
 
 datasets: setup  ## expert datasets of the class (train + test) through the ROS graph
 	@bash scripts/build_datasets.sh

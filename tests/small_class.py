@@ -6,11 +6,12 @@ from __future__ import annotations
 from pathlib import Path
 
 from ilc_expert.dataset import ExpertDatasetWriter, expert_record
-from ilc_expert.frequency_ilc import ILCSettings
 from ilc_expert.learning import Learner
 from ilc_expert.offline import core_trial_runner
+from ilc_expert.settings import ilc_manifest
 from mmpa_model.closed_loop import ClosedLoopSimulator
 from mmpa_model.parameters import load_parameters
+from tail_ilc_common.config import load_defaults
 from tail_ilc_common.trajectory import AXES
 from trajectory_server.planar_class import PlanarClass
 from trajectory_server.trajectory_class import TrajectoryClass
@@ -30,12 +31,16 @@ def learn(sim, task: list, seed: int, params=PARAMS):
     return expert_record(task[0].id, refs, res)
 
 
+def manifest(name: str) -> dict:
+    """A dataset's manifest as the expert with its defaults (config/expert.yaml) makes it."""
+    values = load_defaults(ROOT / "src/ilc_expert/config/expert.yaml")
+    return {"set": name, "axis": "class", **ilc_manifest(values, PARAMS),
+            "max_trials": 8, "tolerance": 1e-10, "noise_seed": 0}
+
+
 def build(root: Path, name: str, tasks: list[list], params=PARAMS) -> Path:
     sim = ClosedLoopSimulator(params)
-    ilc = ILCSettings.defaults()
-    writer = ExpertDatasetWriter(root / name, {"set": name, "mode": "correction",
-                                               "q_cutoff_hz": ilc.q_cutoff_hz,
-                                               "q_order": ilc.q_order})
+    writer = ExpertDatasetWriter(root / name, manifest(name))
     for i, task in enumerate(tasks):
         writer.write(learn(sim, task, i, params))
     return root / name

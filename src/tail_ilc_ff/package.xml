@@ -16,6 +16,8 @@
   <exec_depend>python3-torch</exec_depend>
   <exec_depend>mmpa_model</exec_depend>
   <exec_depend>ilc_expert</exec_depend>  <!-- the expert dataset it trains from -->
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>  <!-- adapt waits for the refit on /diagnostics -->
 
   <export>
     <build_type>ament_python</build_type>

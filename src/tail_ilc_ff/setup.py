@@ -23,5 +23,6 @@ setup(
         "server = tail_ilc_ff.server_node:main",
         "train = tail_ilc_ff.train_cli:main",
         "request = tail_ilc_ff.request_cli:main",
+        "adapt = tail_ilc_ff.adapt_cli:main",
     ]},
 )

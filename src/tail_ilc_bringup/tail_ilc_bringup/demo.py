@@ -101,6 +101,9 @@ def parse_args(argv):
     p.add_argument("--sim-params", default=None, help="the plant: a ROS params file for "
                    "mmpa_sim (what it sets overrides mmpa_model's config/mmpa.yaml)")
     p.add_argument("--run", default=None, help="run name (default demo-<UTC time>)")
+    p.add_argument("--lab-day", action="store_true", help="then a day in the lab on the "
+                   "trained model (config/lab_day.yaml): learning in service, a plant "
+                   "change, the warning, adapting; a section of the report")
     return p.parse_args(argv)
 
 
@@ -147,6 +150,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         say(f"run {run}, preset {args.preset}: {preset}; ROS_DOMAIN_ID {domain}")
         path = study.run(node)
+        if args.lab_day:
+            study.lab_day(path)
         say(f"wrote {path} in {study.minutes():.1f} min")
         return 0
     except KeyboardInterrupt:
@@ -216,6 +221,20 @@ class Study:
             evaluations, [r.peak_history for r in data[train_key].records], floor, outside,
             notes, float(load_parameters(self.plant).sample_time), dict(self.preset["evaluate"]),
             train_key, test_key, str(self.plant)))
+
+    def lab_day(self, report: Path) -> None:
+        """A day in the lab on the trained model and its training dataset, appended to
+        the report."""
+        from tail_ilc_bringup.lab_day_cli import markdown, run_lab_day
+        say("lab day: serving, learning in service, a plant change, adapting")
+        cfg = yaml.safe_load(package_config("tail_ilc_bringup", "lab_day.yaml").read_text())
+        out_dir = self.run_dir / "lab_day"
+        out_dir.mkdir(exist_ok=True)
+        out = run_lab_day(self.model_dir, self.data_dir / self.preset["train"][0],
+                          str(self.plant), out_dir, cfg, class_file(self.preset["class"]))
+        with open(report, "a", encoding="utf-8") as stream:
+            stream.write("\n## A day in the lab (learning in service)\n\n" + markdown(out)
+                         + "\n\n![lab day](lab_day/lab_day.png)\n")
 
     def spec(self, key: str) -> DatasetSpec:
         return next(s for s in self.specs if s.key == key)

@@ -1,9 +1,9 @@
 """``ros2 run tail_ilc_bringup lab_day --model DIR --dataset DIR [--plant FILE]
 [--output DIR]``: a day in the lab (lab_day.py, config/lab_day.yaml) on a trained model
 and the expert dataset it was trained from; writes ``lab_day.json`` (every number of
-bench/in_service.py) and ``lab_day.png`` (the served error over the task sequence, the
-events marked) into ``--output``. The dataset is linked into ``--output``, never
-changed."""
+bench/in_service.py), ``lab_day.png`` (the served error over the task sequence, the
+events marked) and ``lab_day.md`` (its table) into ``--output``. The dataset is linked
+into ``--output``, never changed."""
 from __future__ import annotations
 
 import argparse
@@ -104,9 +104,38 @@ def run_lab_day(model_dir: Path, dataset: Path, plant_file: str | None, output: 
     out["warm_cold_changed"] = warm_and_cold(lab, held[:len(held) // 2], cfg, seed + 60_000)
     out.update(log=lab.log, events=lab.events, seconds=time.perf_counter() - t0)
     (output / "lab_day.json").write_text(json.dumps(out, indent=2))
+    (output / "lab_day.md").write_text(markdown(out) + "\n\n![lab day](lab_day.png)\n")
     from tail_ilc_bringup.figures import lab_day_plot
     lab_day_plot(output / "lab_day.png", lab.log, lab.events)
     return out
+
+
+def nm(value) -> str:
+    return "-" if value is None else f"{value * 1e9:.2f} nm"
+
+
+def markdown(out: dict) -> str:
+    """The day's numbers as the report's section (and bench/in_service.py's table)."""
+    wc, wcc, grown, after = (out["warm_cold"], out["warm_cold_changed"], out["grown"],
+                             out["after"])
+    rows = [
+        ("trials to the floor, cold / warm (median of "
+         f"{len(wc['tasks'])} held-out tasks)", f"{wc['cold_median']} / {wc['warm_median']}"),
+        (f"same, on the changed plant after adapting ({len(wcc['tasks'])} tasks)",
+         f"{wcc['cold_median']} / {wcc['warm_median']}"),
+        (f"default on {grown['tasks']} new tasks, before / after {out['config']['learned']} "
+         "warm-started tasks were added", f"{nm(grown['before_median_m'])} / "
+         f"{nm(grown['after_median_m'])}"),
+        ("refit after they were added", out["refit_learned"]["message"]),
+        ("plant changed: tasks served until the warning", str(out["warning_after_tasks"])),
+        ("trials spent adapting", f"{out['adapt']['trials']} ({out['adapt']['tasks']} tasks)"),
+        ("refit after adapting", out["adapt"]["refit"]["message"]),
+        (f"default after adapting vs ILC re-learned on the changed plant (median of "
+         f"{after['tasks']} new tasks)", f"{nm(after['default_median_m'])} vs "
+         f"{nm(after['ilc_median_m'])}: {after['ratio']:.2f}x"),
+    ]
+    return "\n".join(["| a day in the lab | |", "|---|---|",
+                      *(f"| {a} | {b} |" for a, b in rows)])
 
 
 def parse_args(argv):

@@ -6,7 +6,14 @@ into the server's bag (parameter ``record``). Each axis is served by its model, 
 references of every planar axis; with no policy named, by the whole feedforward training
 measured best (``default_policy`` ''), and ``feedforward.policy`` says what the signal
 is. Setting the ``model`` parameter reloads; a model that fails to load is refused and
-the old one kept."""
+the old one kept.
+
+Learning in service: with ``dataset`` set, the closed-form students refit in the
+background as the dataset grows (model_keeper.py, refit.py; setting ``adapt_since``
+refits at once with the older tasks down-weighted), and every answer says which model
+version gave it. The sims' ``trial_metrics`` of trials run with a served answer are
+compared with what the model expects (drift.py): ``plant_warning`` in the answers and a
+WARN on /diagnostics when they track worse by ``drift_factor``."""
 from __future__ import annotations
 
 import time
@@ -24,9 +31,12 @@ from tail_ilc_common.params import ParamSpec, declare_parameters
 from tail_ilc_common.run_bag import RunBag, default_bag_dir
 from tail_ilc_common.threads import limit_compute_threads
 from tail_ilc_common.trajectory import DERIVATIVES as SIGNALS
+from tail_ilc_ff.drift import DriftMonitor, expected_peak
 from tail_ilc_ff.model import ModelError, rest_refs
+from tail_ilc_ff.model_keeper import ModelKeeper, Served
 from tail_ilc_ff.model_set import ModelSet, load_models
-from tail_ilc_msgs.msg import FeedforwardServed, FeedforwardSignal
+from tail_ilc_ff.refit import RefitSettings
+from tail_ilc_msgs.msg import FeedforwardServed, FeedforwardSignal, TrialMetrics
 from tail_ilc_msgs.srv import GetFeedforward
 
 PARAMS = {
@@ -45,6 +55,22 @@ PARAMS = {
                                 read_only=True),
     "compute_threads": ParamSpec("threads of numpy's BLAS and torch (0 = their default)",
                                  min=0, max=64, read_only=True),
+    "dataset": ParamSpec("expert dataset directory to refit from as it grows; '' = none",
+                         read_only=True),
+    "refit_period": ParamSpec("seconds between looks at the dataset", 0.1, 3600.0),
+    "adapt_since": ParamSpec("tasks learned before this [s since the epoch] are of an old "
+                             "plant; setting it refits at once", 0.0, 1e11),
+    "stale_weights": ParamSpec("candidate least-squares weights of an old plant's task"),
+    "prior_tasks": ParamSpec("candidate pulls towards the current coefficients [old tasks]"),
+    "min_new_tasks": ParamSpec("new tasks needed before a refit", 2, 100000),
+    "refit_tolerance": ParamSpec("a refit is kept when at most (1 + this) x worse", 0.0, 1.0),
+    "refit_dir": ParamSpec("where kept refits are written; '' = <model>.refits",
+                           read_only=True),
+    "trial_metrics_topics": ParamSpec("comma-separated TrialMetrics topics of the sims",
+                                      read_only=True),
+    "drift_factor": ParamSpec("warn when measured / expected peak error exceeds this",
+                              1.01, 1e6),
+    "drift_trials": ParamSpec("over the median of this many trials", 1, 10000),
 }
 
 
@@ -98,9 +124,9 @@ class FeedforwardServer(Node):
         super().__init__("tail_ilc_ff")
         values = declare_parameters(self, "tail_ilc_ff", "server.yaml", PARAMS)
         limit_compute_threads(int(values["compute_threads"]))
-        self.models: ModelSet | None = None
-        if values["model"]:
-            self.models = self.load(values["model"])
+        models = self.load(values["model"]) if values["model"] else None
+        self.keeper = ModelKeeper(models, values["model"], self.get_logger().info)
+        self.monitor = DriftMonitor.from_params(values)
         self.add_on_set_parameters_callback(self.on_parameters)
         qos = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE)
         self.signals = self.create_publisher(FeedforwardSignal, "~/feedforward", qos)
@@ -112,7 +138,14 @@ class FeedforwardServer(Node):
             self.get_logger().info(f"recording into {self.bag.directory}")
         self.record_signals = bool(values["record_signals"])
         self.recent: list[tuple[bool, float, float]] = []  # (success, compute s, novelty)
-        self.model_path = values["model"]
+        self.warned = False
+        for topic in filter(None, (t.strip() for t in values["trial_metrics_topics"].split(","))):
+            self.create_subscription(TrialMetrics, topic, self.on_trial, QoSProfile(
+                depth=100, reliability=QoSReliabilityPolicy.RELIABLE))
+        if values["dataset"]:
+            self.keeper.start(values["dataset"], self.refit_settings, values["refit_period"],
+                              values["refit_dir"], on_swap=self.on_swap)
+            self.get_logger().info(f"refitting from {values['dataset']} as it grows")
         NodeDiagnostics(self, self.health)
         self.create_service(GetFeedforward, "~/get_feedforward", self.on_request)
         self.get_logger().info(f"serving {self.get_fully_qualified_name()}/get_feedforward")
@@ -135,15 +168,56 @@ class FeedforwardServer(Node):
                 except Exception as exc:  # noqa: BLE001 - any bad model is refused, kept old
                     self.get_logger().error(f"model not reloaded, keeping the old one: {exc}")
                     return SetParametersResult(successful=False, reason=str(exc))
-                self.models, self.model_path = models, p.value
+                self.keeper.replace(models, p.value)
+                self.monitor.reset()
                 self.get_logger().info(f"model reloaded from {p.value!r}")
+            elif p.name in ("stale_weights", "prior_tasks", "min_new_tasks",
+                            "refit_tolerance", "adapt_since"):
+                try:
+                    self.refit_settings({p.name: p.value})
+                except (ValueError, TypeError) as exc:
+                    return SetParametersResult(successful=False, reason=str(exc))
+                if p.name == "adapt_since":
+                    self.keeper.trigger()
+            elif p.name in ("drift_factor", "drift_trials"):
+                values = {n: self.get_parameter(n).value for n in ("drift_factor", "drift_trials")}
+                self.monitor = DriftMonitor.from_params({**values, p.name: p.value})
         return SetParametersResult(successful=True)
+
+    def refit_settings(self, changes: dict | None = None) -> RefitSettings:
+        """The refit's settings from the parameters (``changes`` not yet set)."""
+        names = ("adapt_since", "stale_weights", "prior_tasks", "min_new_tasks",
+                 "refit_tolerance")
+        return RefitSettings.from_params({**{n: self.get_parameter(n).value for n in names},
+                                          **(changes or {})})
+
+    def on_swap(self, served: Served, settings: RefitSettings) -> None:
+        """A kept refit: after an adaptation, the drift is measured afresh."""
+        if settings.since > 0:
+            self.monitor.reset()
+        self.get_logger().info(f"serving {served.version}")
+
+    def on_trial(self, msg: TrialMetrics) -> None:
+        """A sim's trial: compared with what was expected when it ran a served answer."""
+        peaks = [p for p in msg.peak_error_constant_velocity if np.isfinite(p)]
+        if not peaks:
+            return
+        ratio = self.monitor.observe(msg.trajectory_id, msg.policy, max(peaks))
+        if ratio is not None and self.monitor.warning != self.warned:
+            self.warned = self.monitor.warning
+            if self.warned:
+                self.get_logger().warning(
+                    f"plant changed? trials with served feedforward track "
+                    f"{self.monitor.median_ratio:.3g}x worse than the model expects (median "
+                    f"of {self.monitor.trials}); relearn: ros2 run tail_ilc_ff adapt")
 
     @guarded_service
     def on_request(self, request, response):
         started = time.perf_counter()
         policy = request.policy or self.get_parameter("default_policy").value
-        response = self.answer(request, response, policy)
+        served = self.keeper.current
+        response = self.answer(request, response, policy, served.models)
+        response.model_version, response.plant_warning = served.version, self.monitor.warning
         response.compute_time = time.perf_counter() - started
         self.recent = [*self.recent[-99:], (response.success, response.compute_time,
                                             response.novelty)]
@@ -152,13 +226,23 @@ class FeedforwardServer(Node):
 
     def health(self) -> Health:
         """The model, and latency and novelty of the last 100 requests."""
-        if self.models is None:
+        current = self.keeper.current
+        if current.models is None:
             return Health(WARN, "no model loaded: set model:=<model directory>")
         served = [r for r in self.recent if r[0]]
-        values = {"model": self.model_path, "axes": ",".join(self.models.axes),
-                  **{f"default_{a}": m.default_policy for a, m in self.models.models.items()},
+        values = {"model": self.keeper.path, "model_version": current.version,
+                  "axes": ",".join(current.models.axes),
+                  **{f"default_{a}": m.default_policy for a, m in current.models.models.items()},
                   "requests_last_100": len(self.recent),
-                  "refused_last_100": len(self.recent) - len(served)}
+                  "refused_last_100": len(self.recent) - len(served),
+                  "refits_kept": self.keeper.refits, "dataset_tasks": self.keeper.known_tasks,
+                  "plant_warning": self.monitor.warning,
+                  "drift_trials_seen": len(self.monitor.ratios),
+                  **{f"last_refit_{k}": f"{v:.3f}" if k == "time" else v
+                     for k, v in self.keeper.last.items()
+                     if k in ("accepted", "message", "stale_weight", "time")}}
+        if self.monitor.median_ratio is not None:
+            values["drift_median_ratio"] = self.monitor.median_ratio
         if served:
             times = np.array([r[1] for r in served]) * 1e3
             novelty = np.array([r[2] for r in served])
@@ -166,8 +250,12 @@ class FeedforwardServer(Node):
                           compute_ms_max=float(times.max()),
                           novelty_max=float(novelty.max()),
                           out_of_distribution=int(np.sum(novelty > 1.0)))
+        if self.monitor.warning:
+            return Health(WARN, f"plant changed? served feedforward tracks "
+                          f"{self.monitor.median_ratio:.3g}x worse than expected: relearn "
+                          "(ros2 run tail_ilc_ff adapt)", values)
         level = WARN if served and values["out_of_distribution"] else OK
-        return Health(level, f"serving {self.model_path}: {len(served)} of the last "
+        return Health(level, f"serving {current.version}: {len(served)} of the last "
                       f"{len(self.recent)} requests answered", values)
 
     def log_served(self, request, response, policy: str) -> None:
@@ -178,7 +266,8 @@ class FeedforwardServer(Node):
             trajectory_id=ref.id, axis=",".join(r.axis for r in references), profile=ref.profile,
             n_samples=len(ref.position), policy=policy, success=response.success,
             message=response.message, compute_time=response.compute_time,
-            novelty=response.novelty, in_distribution=response.in_distribution)
+            novelty=response.novelty, in_distribution=response.in_distribution,
+            model_version=response.model_version, plant_warning=response.plant_warning)
         served.header.stamp = self.get_clock().now().to_msg()
         self.served.publish(served)
         if self.bag is None:
@@ -200,8 +289,7 @@ class FeedforwardServer(Node):
             self.get_logger().error(f"recording stopped, {self.bag.directory}: {exc}")
             self.bag = None
 
-    def answer(self, request, response, policy: str):
-        models = self.models
+    def answer(self, request, response, policy: str, models: ModelSet | None):
         references = task_references(request)
         try:
             if models is None:
@@ -236,6 +324,8 @@ class FeedforwardServer(Node):
         response.feedforward, response.feedforwards = signals[0], signals
         response.novelty, response.in_distribution = novelty, novelty <= 1.0
         response.success = True
+        self.monitor.answered(references[0].id, policy, expected_peak(first.metrics, policy)
+                              if novelty <= 1.0 else None)
         response.message = "ok" if novelty <= 1.0 else (
             f"served, but the task is unlike the training class (novelty {novelty:.3g} > 1)")
         if self.get_parameter("publish_feedforward").value:
@@ -244,6 +334,7 @@ class FeedforwardServer(Node):
         return response
 
     def destroy_node(self) -> None:
+        self.keeper.stop()
         if self.bag is not None:
             path = self.bag.close()
             self.get_logger().info(f"closed {path}: {self.bag.message_count()} messages")

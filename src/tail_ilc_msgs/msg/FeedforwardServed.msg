@@ -12,3 +12,6 @@ string message                  # the service's message
 float64 compute_time            # wall time spent on the request [s]
 float64 novelty                 # distance of the reference from the training class (larger = less alike)
 bool in_distribution            # novelty below the threshold fitted on the training set
+# Added fields (not in the first interface contract):
+string model_version            # which model answered (<model directory>@<refits kept>)
+bool plant_warning              # the server's drift warning when it answered

@@ -1,0 +1,192 @@
+"""Learning in service over DDS: a goal warm-started from the server's answer that joins
+the server's dataset, the model refit and swapped while clients keep asking (no request
+fails, each answer names its model version), and the drift warning: none over 100
+served trials on the plant the model knows, a WARN within a few on a changed plant."""
+from __future__ import annotations
+
+import shutil
+import threading
+import time
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rclpy.action import ActionClient
+from rclpy.executors import SingleThreadedExecutor
+from ros_testing import call, spin_until
+from small_class import PARAMS, PLANAR, learn
+from test_in_service_core import CHANGE
+
+from ilc_expert.dataset import ExpertDatasetWriter, load_expert_dataset
+from mmpa_model.closed_loop import ClosedLoopSimulator
+from mmpa_model.parameters import write_parameters
+from tail_ilc_bringup.lab_day import changed_plant
+from tail_ilc_common.conversions import trajectory_to_msg
+from tail_ilc_msgs.action import LearnFeedforward
+from tail_ilc_msgs.msg import FeedforwardSignal
+from tail_ilc_msgs.srv import GetFeedforward, RunTrial
+
+UNSEEN = [PLANAR.members("test")[i].id for i in range(30, 42)]
+
+
+def msgs(task_id: str) -> list:
+    return [trajectory_to_msg(t) for t in PLANAR.task(task_id)]
+
+
+def spin_future(node, future, timeout):
+    assert spin_until(node, future.done, timeout), "no answer in time"
+    return future.result()
+
+
+@pytest.fixture
+def lab(ros2_run, ros_node, small_model, small_datasets, tmp_path, request):
+    """A sim (on the plant ``request.param`` names, default the model's), the server
+    refitting from a copy of the training dataset, the expert appending to it."""
+    datasets, model = tmp_path / "datasets", tmp_path / "model"
+    shutil.copytree(small_datasets[0], datasets / "lab")
+    shutil.copytree(small_model, model)
+    sim_args = []
+    if getattr(request, "param", None) == "changed":
+        plant = write_parameters(changed_plant(PARAMS, CHANGE), tmp_path / "changed.yaml")
+        sim_args = ["--ros-args", "--params-file", str(plant)]
+    sim = ros2_run("mmpa_sim", "sim", *sim_args)
+    server = ros2_run("tail_ilc_ff", "server", "--ros-args", "-p", f"model:={model}",
+                      "-p", f"dataset:={datasets / 'lab'}", "-p", "refit_period:=0.5",
+                      "-p", "record:=false", "-p", "drift_trials:=3")
+    expert = ros2_run("ilc_expert", "expert", "--ros-args", "-p", f"datasets_dir:={datasets}",
+                      "-p", "sim_nodes:=mmpa_sim")
+    ff = ros_node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
+    trial = ros_node.create_client(RunTrial, "/mmpa_sim/run_trial")
+    for client, proc in ((ff, server), (trial, sim)):
+        if not client.wait_for_service(timeout_sec=90):
+            pytest.fail(f"{proc.cmd} did not come up:\n{proc.output()}")
+    assert spin_until(ros_node, lambda: "refit baseline: 48 tasks" in server.output(), 60), \
+        server.output()
+    return {"sim": sim, "server": server, "expert": expert, "ff": ff, "trial": trial,
+            "datasets": datasets, "model": model}
+
+
+def served_trial(node, lab, task_id: str, trial: int = 0):
+    """The server's default answer for a task, run on the sim as a user would."""
+    refs = msgs(task_id)
+    answer = call(node, lab["ff"], GetFeedforward.Request(references=refs), 30)
+    assert answer.success, answer.message
+    res = call(node, lab["trial"], RunTrial.Request(
+        references=refs, feedforward=answer.feedforwards, trial=trial,
+        policy=answer.feedforward.policy), 30)
+    assert res.success, res.message
+    return answer, max(a.peak_error_constant_velocity for a in res.result.axes)
+
+
+def server_status(node, timeout=10.0) -> DiagnosticStatus | None:
+    seen = []
+    sub = node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: seen.extend(
+        s for s in m.status if s.name == "/tail_ilc_ff"), 10)
+    spin_until(node, lambda: seen, timeout)
+    node.destroy_subscription(sub)
+    return seen[-1] if seen else None
+
+
+def test_a_warm_goal_starts_at_the_served_answer_and_joins_the_dataset(lab, ros_node):
+    client = ActionClient(ros_node, LearnFeedforward, "/ilc_expert/learn")
+    assert client.wait_for_server(timeout_sec=60), lab["expert"].output()
+    task = UNSEEN[0]
+    first = {}
+
+    def goal(**kw):
+        feedback = []
+        handle = spin_future(ros_node, client.send_goal_async(
+            LearnFeedforward.Goal(references=msgs(task), max_trials=4, tolerance=0.0, **kw),
+            feedback_callback=lambda m: feedback.append(m.feedback)), 30)
+        assert handle.accepted
+        result = spin_future(ros_node, handle.get_result_async(), 120).result
+        first[kw.get("warm_start", False)] = max(feedback[0].peak_error_constant_velocity)
+        return result
+
+    cold = goal()
+    warm = goal(warm_start=True, dataset="lab")
+    default = call(ros_node, lab["ff"], GetFeedforward.Request(references=msgs(task))).feedforward
+    assert warm.initial_policy == default.policy and cold.initial_policy == "mass"
+    assert first[True] < first[False] / 20, first
+    assert warm.appended and not cold.appended, warm.message
+    record = load_expert_dataset(lab["datasets"] / "lab").subset([task]).records[0]
+    assert record.provenance["source"] == "learn"
+    assert record.provenance["initial_policy"] == default.policy
+    assert record.provenance["plant_id"] == PARAMS.fingerprint
+    again = goal(warm_start=True, dataset="lab")
+    assert not again.appended and "already holds task" in again.message
+    bad = LearnFeedforward.Goal(references=msgs(task), max_trials=2, initial_feedforward=[
+        FeedforwardSignal(axis="x", force=[0.0] * 10)])
+    assert not spin_future(ros_node, client.send_goal_async(bad), 30).accepted
+    assert "initial_feedforward[0].force: 10 samples" in lab["expert"].output()
+
+
+def test_the_model_is_swapped_under_load_and_no_request_fails(lab, ros_node):
+    clients = [ros_node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
+               for _ in range(4)]
+    for c in clients:
+        assert c.wait_for_service(timeout_sec=30)
+    refs = msgs(UNSEEN[1])
+
+    def append_tasks():      # the expert's work, done here: three tasks join the dataset
+        sim = ClosedLoopSimulator(PARAMS)
+        writer = ExpertDatasetWriter(lab["datasets"] / "lab", {}, compare=())
+        for i, task_id in enumerate(UNSEEN[2:5]):
+            record = learn(sim, PLANAR.task(task_id), 40 + i)
+            record.provenance = {"source": "test", "time": time.time()}
+            writer.append(record)
+    writer = threading.Thread(target=append_tasks)
+    writer.start()
+    executor = SingleThreadedExecutor(context=ros_node.context)
+    executor.add_node(ros_node)
+    versions, failed = [], []
+    pending = {i: c.call_async(GetFeedforward.Request(references=refs))
+               for i, c in enumerate(clients)}
+    deadline = time.monotonic() + 120
+    try:
+        while time.monotonic() < deadline and (
+                len(set(versions)) < 2 or versions[-40:].count(versions[-1]) < 40):
+            executor.spin_once(timeout_sec=0.5)
+            for i, fut in list(pending.items()):
+                if fut.done():
+                    res = fut.result()
+                    if res is None or not res.success:
+                        failed.append(res)
+                    else:
+                        versions.append(res.model_version)
+                    pending[i] = clients[i].call_async(GetFeedforward.Request(references=refs))
+    finally:
+        executor.remove_node(ros_node)
+        executor.shutdown()
+        writer.join()
+    assert not failed
+    assert versions[0] == "model@0" and versions[-1] == "model@1", lab["server"].output()
+    swap = versions.index("model@1")
+    assert set(versions[swap:]) == {"model@1"}     # atomic: never back, nothing between
+    assert (lab["model"].parent / "model.refits" / "v1" / "models.json").exists()
+    status = server_status(ros_node)
+    values = {kv.key: kv.value for kv in status.values}
+    assert values["model_version"] == "model@1" and values["last_refit_accepted"] == "True"
+
+
+def test_no_warning_over_100_served_trials_on_the_plant_the_model_knows(lab, ros_node):
+    for k in range(100):
+        answer, _ = served_trial(ros_node, lab, UNSEEN[k % len(UNSEEN)], k)
+        assert not answer.plant_warning, k
+    status = server_status(ros_node)
+    values = {kv.key: kv.value for kv in status.values}
+    assert int(values["drift_trials_seen"]) == 3 and values["plant_warning"] == "False"
+
+
+@pytest.mark.parametrize("lab", ["changed"], indirect=True)
+def test_a_changed_plant_raises_the_warning_within_a_few_trials(lab, ros_node):
+    peaks = []
+    for k in range(3):
+        answer, peak = served_trial(ros_node, lab, UNSEEN[k], k)
+        peaks.append(peak)
+    assert spin_until(ros_node, lambda: call(ros_node, lab["ff"], GetFeedforward.Request(
+        references=msgs(UNSEEN[3]))).plant_warning, 10), (peaks, lab["server"].output())
+    status = server_status(ros_node)
+    assert status.level == DiagnosticStatus.WARN and "plant changed?" in status.message
+    assert "plant changed?" in lab["server"].output()
+    assert np.median(peaks) > 1e-8
