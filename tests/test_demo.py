@@ -11,7 +11,8 @@ from tail_ilc_common.bag_reader import read_topics
 def test_demo_smoke_preset_writes_the_report(tmp_path):
     env = {**os.environ, "TAIL_ILC_BAGS": str(tmp_path / "bags")}
     res = subprocess.run(["ros2", "run", "tail_ilc_bringup", "demo", "--preset", "smoke",
-                          "--run", "pytest-smoke"], cwd=tmp_path, capture_output=True,
+                          "--run", "pytest-smoke", "--lab-day"], cwd=tmp_path,
+                         capture_output=True,
                          text=True, timeout=600, env=env)
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     run = tmp_path / "reports" / "pytest-smoke"
@@ -39,6 +40,12 @@ def test_demo_smoke_preset_writes_the_report(tmp_path):
         0.1 * numbers["wrench_error"]["E_xx"]["rms_true"]
     assert "(d) step-and-scan sequences" in report and "| MA [nm] |" in report
     assert "What the paper's e values measure" in report and "plant: " in report
+    # --lab-day: the day's section, its plot, and a warning once the plant changed
+    assert "## A day in the lab" in report and "trials spent adapting" in report
+    assert (run / "lab_day" / "lab_day.png").stat().st_size > 5000
+    day = json.loads((run / "lab_day" / "lab_day.json").read_text())
+    assert day["warning_after_tasks"] is not None and day["adapt"]["trials"] <= 4 * 3
+    assert day["adapt"]["refit"]["accepted"], day["adapt"]["refit"]["message"]
     bags = tmp_path / "bags" / "pytest-smoke"
     served = read_topics(bags / "tail_ilc_ff")["/tail_ilc_ff/served"].count
     assert served >= 4 * 8  # every test task: the default and 7 applied policies

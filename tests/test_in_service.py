@@ -5,6 +5,7 @@ served trials on the plant the model knows, a WARN within a few on a changed pla
 from __future__ import annotations
 
 import shutil
+import subprocess
 import threading
 import time
 
@@ -24,7 +25,7 @@ from tail_ilc_bringup.lab_day import changed_plant
 from tail_ilc_common.conversions import trajectory_to_msg
 from tail_ilc_msgs.action import LearnFeedforward
 from tail_ilc_msgs.msg import FeedforwardSignal
-from tail_ilc_msgs.srv import GetFeedforward, RunTrial
+from tail_ilc_msgs.srv import GenerateSequence, GetFeedforward, RunTrial
 
 UNSEEN = [PLANAR.members("test")[i].id for i in range(30, 42)]
 
@@ -190,3 +191,20 @@ def test_a_changed_plant_raises_the_warning_within_a_few_trials(lab, ros_node):
     assert status.level == DiagnosticStatus.WARN and "plant changed?" in status.message
     assert "plant changed?" in lab["server"].output()
     assert np.median(peaks) > 1e-8
+
+
+def test_a_served_task_the_user_refines_joins_the_dataset(lab, ros2_run, ros_node):
+    server = ros2_run("trajectory_server", "server")
+    generate = ros_node.create_client(GenerateSequence, "/trajectory_server/generate_sequence")
+    assert generate.wait_for_service(timeout_sec=60), server.output()
+    res = subprocess.run(["ros2", "run", "tail_ilc_ff", "request", "--axis", "x,y",
+                          "--displacement", "0.12,-0.08", "--max-velocity", "0.25,0.3",
+                          "--start", "-0.05,0.1", "--refine", "lab", "--timeout", "60"],
+                         capture_output=True, text=True, timeout=300)
+    out = res.stdout + res.stderr
+    assert res.returncode == 0, out
+    assert "refine: 3 trials from mass+basis_ff" in out and "appended to" in out, out
+    data = load_expert_dataset(lab["datasets"] / "lab")
+    refined = [r for r in data.records if r.provenance.get("source") == "learn"]
+    assert len(refined) == 1 and refined[0].axes == ["x", "y"]
+    assert refined[0].provenance["initial_policy"] == "mass+basis_ff"

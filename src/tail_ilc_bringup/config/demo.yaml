@@ -77,3 +77,5 @@ smoke:
   net_epochs: 2
   sims: 2
   evaluate_train: 2
+  lab_day: {served: 8, learned: 3, compare: 4, warm_cold: 2, until_warning: 8,
+            adapt_pool: 10, adapt_tasks: 4, after: 4}   # --lab-day: a short day

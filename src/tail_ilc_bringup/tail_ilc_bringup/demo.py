@@ -228,6 +228,7 @@ class Study:
         from tail_ilc_bringup.lab_day_cli import markdown, run_lab_day
         say("lab day: serving, learning in service, a plant change, adapting")
         cfg = yaml.safe_load(package_config("tail_ilc_bringup", "lab_day.yaml").read_text())
+        cfg.update(self.preset.get("lab_day") or {})   # a preset may make the day shorter
         out_dir = self.run_dir / "lab_day"
         out_dir.mkdir(exist_ok=True)
         out = run_lab_day(self.model_dir, self.data_dir / self.preset["train"][0],

@@ -6,7 +6,9 @@ measured best), optionally mmpa_sim for a trial with them, and prints the result
 and PNG when asked). ``--axis x,y`` moves both planar axes at once, each with its own
 profile (comma-separated values, one per axis; one value for all) and start
 (``--start X,Y``); displacement 0 holds an axis at its start. ``--sequence N`` makes each
-axis go back and forth N times with ``--dwell`` between the moves."""
+axis go back and forth N times with ``--dwell`` between the moves. ``--refine NAME``
+then has the expert learn the task warm-started from the answer and append it to its
+dataset NAME (where a server with ``dataset:=`` refits from)."""
 from __future__ import annotations
 
 import argparse
@@ -67,6 +69,10 @@ def parse_args(argv):
     p.add_argument("--policy", default="", help="default: the whole feedforward the "
                    "training measured best (the server's default_policy)")
     p.add_argument("--run", action="store_true", help="run a trial on /mmpa_sim/run_trial")
+    p.add_argument("--refine", default=None, metavar="DATASET",
+                   help="then learn the task on /ilc_expert/learn, warm-started from this "
+                   "answer, and append it to the expert's dataset DATASET")
+    p.add_argument("--refine-trials", type=int, default=3, help="trials of --refine")
     p.add_argument("--csv", default=None, help="write time, reference, feedforward[, error]")
     p.add_argument("--png", default=None, help="plot reference, feedforward[, error]")
     p.add_argument("--timeout", type=float, default=20.0, help="per service call [s]")
@@ -187,12 +193,48 @@ def write_csv(path: str, t: np.ndarray, refs, answer, errors) -> None:
                comments="")
 
 
+def refine(node, refs, answer, args) -> None:
+    """The served task learned by the expert from the served signal, appended to the
+    dataset ``args.refine``."""
+    from rclpy.action import ActionClient
+    from rclpy.executors import SingleThreadedExecutor
+
+    from tail_ilc_msgs.action import LearnFeedforward
+    client = ActionClient(node, LearnFeedforward, "ilc_expert/learn")
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+    try:
+        if not client.wait_for_server(timeout_sec=args.timeout):
+            raise Refused("refine: action ilc_expert/learn not available")
+        goal = LearnFeedforward.Goal(references=refs, max_trials=args.refine_trials,
+                                     tolerance=0.0, initial_feedforward=answer.feedforwards,
+                                     dataset=args.refine)
+        sent = client.send_goal_async(goal)
+        executor.spin_until_future_complete(sent, timeout_sec=args.timeout)
+        if not sent.done() or not sent.result().accepted:
+            raise Refused("refine: goal rejected (see the expert's log)")
+        done = sent.result().get_result_async()
+        executor.spin_until_future_complete(done, timeout_sec=60 * args.refine_trials)
+        if not done.done():
+            raise Refused("refine: no result in time")
+        result = done.result().result
+        print(f"refine: {result.trials} trials from {result.initial_policy}: "
+              f"{result.message}")
+        if not result.appended:
+            raise Refused(f"refine: not appended to {args.refine}")
+    finally:
+        executor.remove_node(node)
+        executor.shutdown()
+
+
 def request(node, args) -> int:
     clients = (node.create_client(GenerateSequence, "trajectory_server/generate_sequence"),
                node.create_client(GetFeedforward, "tail_ilc_ff/get_feedforward"))
     try:
         refs, answer = task(node, clients, args)
         errors = run_trial(node, refs, answer, args.timeout) if args.run else None
+        if args.refine:
+            refine(node, refs, answer, args)
     except Refused as exc:
         print(exc, file=sys.stderr)
         return 2
