@@ -208,3 +208,24 @@ def test_a_served_task_the_user_refines_joins_the_dataset(lab, ros2_run, ros_nod
     refined = [r for r in data.records if r.provenance.get("source") == "learn"]
     assert len(refined) == 1 and refined[0].axes == ["x", "y"]
     assert refined[0].provenance["initial_policy"] == "mass+basis_ff"
+
+
+@pytest.mark.parametrize("lab", ["changed"], indirect=True)
+def test_adapt_relearns_a_few_tasks_and_the_served_error_comes_back(lab, ros_node):
+    before = [served_trial(ros_node, lab, UNSEEN[k], k)[1] for k in range(3)]
+    res = subprocess.run(["ros2", "run", "tail_ilc_ff", "adapt", "--tasks", "5", "--pool",
+                          "15", "--timeout", "120"], capture_output=True, text=True,
+                         timeout=600)
+    out = res.stdout + res.stderr
+    assert res.returncode == 0, out + lab["server"].output()[-3000:]
+    assert "[adapt] 5/5" in out and "model@1" in out and "kept" in out, out
+    data = load_expert_dataset(lab["datasets"] / "lab")
+    relearned = [r for r in data.records if ".a" in r.id]
+    assert len(relearned) == 5 and all(r.trials == 3 for r in relearned)
+    assert all(r.provenance["plant_id"] != PARAMS.fingerprint for r in relearned)
+    after = []
+    for k in range(3, 6):
+        answer, peak = served_trial(ros_node, lab, UNSEEN[k], k)
+        assert answer.model_version == "model@1" and not answer.plant_warning
+        after.append(peak)
+    assert np.median(after) < np.median(before) / 20, (before, after)
