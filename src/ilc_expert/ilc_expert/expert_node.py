@@ -169,7 +169,8 @@ class ExpertNode(Node):
     def learn_goal(self, goal_handle):
         goal = goal_handle.request
         result = LearnFeedforward.Result()
-        try:
+        try:   # the served answer first: the sim is not held while the server answers
+            initial, initial_policy, note = self.initial(goal)
             learner, sim = self.prepare(goal)
         except ValueError as exc:
             result.message = str(exc)
@@ -178,11 +179,6 @@ class ExpertNode(Node):
             self.goals["aborted"] += 1
             return result
         policy = policy_label(learner.mode)
-        try:
-            initial, initial_policy, note = self.initial(goal)
-        except BaseException:
-            self.pool.release(sim)
-            raise
         result.initial_policy = initial_policy or ("mass" if learner.mode == "correction"
                                                    else "none")
         runner = SimTrialRunner(self.pool.client(sim), list(goal.references), policy,

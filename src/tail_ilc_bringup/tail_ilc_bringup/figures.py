@@ -85,9 +85,11 @@ def convergence(path: Path, histories: list[np.ndarray], floor: float | None) ->
     plt.close(fig)
 
 
-def lab_day_plot(path: Path, log: list[dict], events: list[tuple[int, str]]) -> None:
+def lab_day_plot(path: Path, log: list[dict], events: list[tuple[int, str]],
+                 drift_factor: float | None = None) -> None:
     """The served error of every task of a lab day in sequence (log scale), colored by
-    phase, the drift monitor's ratio beside it, the events as vertical lines."""
+    phase, the drift monitor's ratio beside it (and its warning level), the events as
+    vertical lines."""
     plt = _plt()
     fig, (ax, rx) = plt.subplots(2, 1, figsize=(11, 5.6), sharex=True,
                                  gridspec_kw={"height_ratios": [2, 1]})
@@ -110,6 +112,9 @@ def lab_day_plot(path: Path, log: list[dict], events: list[tuple[int, str]]) -> 
     ax.set_ylabel("served: peak error in\nthe scanning windows [nm]")
     ax.legend(fontsize=8, loc="upper left")
     ax.grid(True, which="both", alpha=0.3)
+    if drift_factor:
+        rx.axhline(drift_factor, color="r", lw=0.8, label="drift_factor")
+        rx.legend(fontsize=8, loc="upper left")
     rx.set_ylabel("measured / expected")
     rx.set_xlabel("served task, in the order of the day")
     rx.grid(True, which="both", alpha=0.3)

@@ -106,7 +106,7 @@ def run_lab_day(model_dir: Path, dataset: Path, plant_file: str | None, output: 
     (output / "lab_day.json").write_text(json.dumps(out, indent=2))
     (output / "lab_day.md").write_text(markdown(out) + "\n\n![lab day](lab_day.png)\n")
     from tail_ilc_bringup.figures import lab_day_plot
-    lab_day_plot(output / "lab_day.png", lab.log, lab.events)
+    lab_day_plot(output / "lab_day.png", lab.log, lab.events, lab.monitor.factor)
     return out
 
 

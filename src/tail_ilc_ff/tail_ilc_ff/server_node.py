@@ -128,6 +128,7 @@ class FeedforwardServer(Node):
         self.keeper = ModelKeeper(models, values["model"], self.get_logger().info)
         self.monitor = DriftMonitor.from_params(values)
         self.add_on_set_parameters_callback(self.on_parameters)
+        self.add_post_set_parameters_callback(self.after_parameters)
         qos = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE)
         self.signals = self.create_publisher(FeedforwardSignal, "~/feedforward", qos)
         self.served = self.create_publisher(FeedforwardServed, "~/served", qos)
@@ -177,12 +178,15 @@ class FeedforwardServer(Node):
                     self.refit_settings({p.name: p.value})
                 except (ValueError, TypeError) as exc:
                     return SetParametersResult(successful=False, reason=str(exc))
-                if p.name == "adapt_since":
-                    self.keeper.trigger()
             elif p.name in ("drift_factor", "drift_trials"):
                 values = {n: self.get_parameter(n).value for n in ("drift_factor", "drift_trials")}
                 self.monitor = DriftMonitor.from_params({**values, p.name: p.value})
         return SetParametersResult(successful=True)
+
+    def after_parameters(self, parameters) -> None:
+        """A new ``adapt_since`` (now set): refit at once."""
+        if any(p.name == "adapt_since" for p in parameters):
+            self.keeper.trigger()
 
     def refit_settings(self, changes: dict | None = None) -> RefitSettings:
         """The refit's settings from the parameters (``changes`` not yet set)."""
