@@ -16,7 +16,9 @@ from ros_testing import spin_until
 
 from ilc_expert.dataset import load_expert_dataset
 from tail_ilc_common.conversions import trajectory_to_msg
+from tail_ilc_common.trajectory import MotionProfile
 from tail_ilc_msgs.action import LearnFeedforward
+from trajectory_server.generate import generate_trajectory
 from trajectory_server.trajectory_class import TrajectoryClass
 
 CLASS = TrajectoryClass.from_yaml(ROOT / "src/trajectory_server/config/trajectory_class.yaml")
@@ -110,7 +112,11 @@ def test_cancel_bad_goals_and_a_sim_that_dies(graph, ros_node):
     assert 2 <= res.result.trials < 200
 
     # malformed goals are rejected when sent, the reason in the expert's log
+    too_long = LearnFeedforward.Goal(max_trials=2, references=[trajectory_to_msg(
+        generate_trajectory(MotionProfile(0.1, 0.3, 7.5, 250.0, 2e4), duration=24.01))])
     for goal, needle in [(LearnFeedforward.Goal(max_trials=3), "references: at least one"),
+                         (too_long, "references[0].position: 200083 samples, more than "
+                                    "max_samples 200000"),
                          (goal_for("train-0011", max_trials=0), "max_trials"),
                          (goal_for("train-0011", tolerance=math.nan), "tolerance")]:
         handle = spin_future(ros_node, client.send_goal_async(goal), 20)

@@ -4,6 +4,7 @@ fails, each answer names its model version), and the drift warning: none over 10
 served trials on the plant the model knows, a WARN within a few on a changed plant."""
 from __future__ import annotations
 
+import re
 import shutil
 import subprocess
 import threading
@@ -218,7 +219,9 @@ def test_adapt_relearns_a_few_tasks_and_the_served_error_comes_back(lab, ros_nod
                          timeout=600)
     out = res.stdout + res.stderr
     assert res.returncode == 0, out + lab["server"].output()[-3000:]
-    assert "[adapt] 5/5" in out and "model@1" in out and "kept" in out, out
+    # the tasks refit the model as they arrive too (a grown dataset): model@1 or later
+    version = re.search(r"\[adapt\] (model@[1-9]\d*): refit on .* kept", out)
+    assert "[adapt] 5/5" in out and version, out
     data = load_expert_dataset(lab["datasets"] / "lab")
     relearned = [r for r in data.records if ".a" in r.id]
     assert len(relearned) == 5 and all(r.trials == 3 for r in relearned)
@@ -226,6 +229,6 @@ def test_adapt_relearns_a_few_tasks_and_the_served_error_comes_back(lab, ros_nod
     after = []
     for k in range(3, 6):
         answer, peak = served_trial(ros_node, lab, UNSEEN[k], k)
-        assert answer.model_version == "model@1" and not answer.plant_warning
+        assert answer.model_version == version.group(1) and not answer.plant_warning
         after.append(peak)
     assert np.median(after) < np.median(before) / 20, (before, after)

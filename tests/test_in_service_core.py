@@ -187,3 +187,22 @@ def test_the_monitor_warns_on_a_changed_plant_and_not_over_100_trials_of_the_sam
     assert day.monitor.warning and day.monitor.median_ratio > day.monitor.factor
     with pytest.raises(ValueError, match="drift_factor"):
         DriftMonitor(factor=0.5)
+
+
+def test_the_keeper_refits_from_a_dataset_that_did_not_exist_when_it_began(small_model,
+                                                                          tmp_path):
+    from ilc_expert.settings import ilc_manifest
+    from tail_ilc_ff.model_keeper import ModelKeeper
+    keeper = ModelKeeper(load_models(small_model), str(small_model), log=lambda _m: None)
+    keeper.watch(str(tmp_path / "new"), lambda: RefitSettings(min_new=3, tolerance=0.01),
+                 str(tmp_path / "refits"))
+    assert keeper.step() is None and keeper.current.version == "small@0"
+    writer = ExpertDatasetWriter(tmp_path / "new", ilc_manifest(EXPERT, PARAMS))
+    sim = ClosedLoopSimulator(PARAMS)
+    for i, task in enumerate(NEW[:4]):
+        writer.append(learn(sim, task, 60 + i))
+    summary = keeper.step()                    # all four are new to the model
+    assert summary["new_tasks"] == 4 and summary["accepted"], summary
+    assert keeper.current.version == "small@1"
+    assert load_models(tmp_path / "refits" / "v1").axes == ["x", "y"]
+    assert keeper.step() is None               # nothing new: nothing done

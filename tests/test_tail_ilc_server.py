@@ -118,6 +118,7 @@ def test_bad_inputs_reload_and_no_model(server, ros_node, small_model, tmp_path,
     proc, client = server
     good = task_msgs("test-0001")
     long = one_move((0.05, 0.3, 7.5, 250.0, 2e4), duration=3.0)
+    too_long = one_move((0.05, 0.3, 7.5, 250.0, 2e4), duration=24.01)   # 200083 samples
     z_axis = one_move((0.05, 0.3, 7.5, 250.0, 2e4), axis="z", duration=2.5)
     unequal = task_msgs("test-0001")
     unequal[1].snap = to_float64_array(from_float64_field(unequal[1].snap)[:-3])
@@ -133,6 +134,8 @@ def test_bad_inputs_reload_and_no_model(server, ros_node, small_model, tmp_path,
     absurd[0].acceleration = to_float64_array(from_float64_field(absurd[0].acceleration)
                                               * 1e299)
     cases = [(request(long, "mass+tail_ilc"), "at most their trained length 20833"),
+             (request(too_long), "reference.position: 200083 samples, more than max_samples "
+                                 "200000"),
              (request(absurd), "anything trained (> max_novelty 1000): a bound or a signal "
                                "is absurd"),
              (request(z_axis), "reference.axis: 'z' has no model; this model serves axis x, y"),

@@ -49,10 +49,15 @@ from tail_ilc_msgs.msg import FeedforwardSignal
 from tail_ilc_msgs.srv import GetFeedforward
 
 
-def validate_goal(goal) -> str | None:
-    """What is wrong with a goal, or None."""
+def validate_goal(goal, max_samples: int) -> str | None:
+    """What is wrong with a goal, or None (references longer than the plant's
+    ``max_samples`` are refused before anything is computed from them)."""
     if not goal.references:
         return "references: at least one Trajectory is needed"
+    for i, ref in enumerate(goal.references):
+        if len(ref.position) > max_samples:
+            return (f"references[{i}].position: {len(ref.position)} samples, more than "
+                    f"max_samples {max_samples} (the plant's longest trial)")
     if goal.max_trials < 1:
         return f"max_trials: {goal.max_trials} must be >= 1"
     if not (math.isfinite(goal.tolerance) and goal.tolerance >= 0):
@@ -84,7 +89,8 @@ class ExpertNode(Node):
             self, LearnFeedforward, "~/learn", execute_callback=self.execute,
             goal_callback=self.on_goal,
             cancel_callback=lambda _goal: CancelResponse.ACCEPT,
-            callback_group=ReentrantCallbackGroup())
+            callback_group=ReentrantCallbackGroup(),
+            result_timeout=int(self.values["result_timeout"]))  # finished goals not kept longer
         self.get_logger().info(f"serving {self.get_fully_qualified_name()}/learn; sims: "
                                f"{', '.join(self.pool.names()) or 'discovered per goal'}")
         self.create_timer(0.2, self.log_sim_readiness)
@@ -106,7 +112,7 @@ class ExpertNode(Node):
     def on_goal(self, goal) -> GoalResponse:
         """A malformed goal is rejected here (ROS convention), with the reason logged;
         one that fails later (certificate, a sim that refuses it) ends aborted."""
-        problem = validate_goal(goal)
+        problem = validate_goal(goal, self.params.max_samples)
         if problem is not None:
             self.get_logger().warning(f"goal rejected: {problem}")
             return GoalResponse.REJECT
@@ -153,7 +159,7 @@ class ExpertNode(Node):
 
     def prepare(self, goal) -> tuple[Learner, str]:
         """The learner of a goal and a free sim; ValueError with the reason otherwise."""
-        problem = validate_goal(goal)  # checked when accepted; kept for a direct caller
+        problem = validate_goal(goal, self.params.max_samples)  # checked when accepted too
         if problem is not None:
             raise ValueError(problem)
         learner = Learner(  # a refused certificate is a CertificateError, a ValueError

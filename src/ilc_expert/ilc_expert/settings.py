@@ -32,6 +32,8 @@ PARAMS = {
                                      read_only=True),
     "feedforward_timeout": ParamSpec("seconds a warm start waits for the server", 0.1, 600.0),
     "datasets_dir": ParamSpec("folder of the named datasets goals append to", read_only=True),
+    "result_timeout": ParamSpec("seconds a finished goal's result is kept", 1, 86400,
+                                read_only=True),
 }
 
 

@@ -8,6 +8,7 @@
     record: true               # record every answered request (~/served) into a bag
     record_dir: ""             # that bag; "" = $TAIL_ILC_BAGS (default bags/) + <UTC time>_tail_ilc_ff
     record_signals: false      # also record every served signal (167 KB each; large under load)
+    max_samples: 0             # longest reference served [samples] (read-only); 0 = the plant's max_samples (mmpa_model config/mmpa.yaml)
     compute_threads: 1         # BLAS/torch threads; 1 leaves the other cores to the rest of the graph (0 = library default)
     # Learning in service (tail_ilc_ff refit.py, drift.py):
     dataset: ""                # expert dataset directory the model refits from as it grows (the expert's goals append to it); "" = no refit

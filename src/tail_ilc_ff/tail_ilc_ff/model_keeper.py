@@ -38,6 +38,7 @@ class ModelKeeper:
         self._thread: threading.Thread | None = None
         self._refitter: Refitter | None = None
         self._seen: tuple = ()
+        self._empty_baseline = False
 
     @staticmethod
     def _name(path: str, k: int) -> str:
@@ -48,15 +49,24 @@ class ModelKeeper:
         with self._lock:
             self.current = Served(models, self._name(path, 0))
             self.path, self.refits, self._refitter, self._seen = path, 0, None, ()
+            self._empty_baseline = False   # a reloaded model was trained on what is there
         self._wake.set()
+
+    def watch(self, dataset: str, settings: Callable[[], RefitSettings], refit_dir: str = "",
+              on_swap: Callable[[Served, RefitSettings], None] | None = None) -> None:
+        """Refit from ``dataset`` on every ``step``; ``settings()`` is read every time,
+        ``on_swap`` told of every kept refit."""
+        self.dataset, self.settings = Path(dataset), settings
+        self.refit_dir, self.on_swap = refit_dir, on_swap
+        # a dataset that does not exist yet: every task it will hold is new to the model
+        self._empty_baseline = not (self.dataset / "manifest.json").exists()
 
     def start(self, dataset: str, settings: Callable[[], RefitSettings], period: float,
               refit_dir: str, on_swap: Callable[[Served, RefitSettings], None] | None = None
               ) -> None:
-        """Refit from ``dataset`` in the background; ``settings()`` is read every time,
-        ``on_swap`` told of every kept refit."""
-        self.dataset, self.settings, self.period = Path(dataset), settings, period
-        self.refit_dir, self.on_swap = refit_dir, on_swap
+        """``watch``, a ``step`` every ``period`` seconds in a thread of its own."""
+        self.watch(dataset, settings, refit_dir, on_swap)
+        self.period = period
         self._thread = threading.Thread(target=self._run, name="refit", daemon=True)
         self._thread.start()
 
@@ -95,11 +105,13 @@ class ModelKeeper:
         settings = self.settings()
         if self._refitter is None:
             # the models were fitted on what the dataset holds when they are first served
-            self._refitter = Refitter(self.dataset, served.models.models)
+            self._refitter = Refitter(self.dataset, served.models.models,
+                                      set() if self._empty_baseline else None)
             self._refitter.update()
-            self._seen = (len(self._refitter.tasks), settings.since)
-            self.log(f"refit baseline: {len(self._refitter.tasks)} tasks of {self.dataset}")
-            return None
+            self.log(f"refit baseline: {len(self._refitter.fitted_ids)} tasks of {self.dataset}")
+            if not self._empty_baseline:
+                self._seen = (len(self._refitter.tasks), settings.since)
+                return None
         self._refitter.update()
         seen = (len(self._refitter.tasks), settings.since)
         if seen == self._seen:

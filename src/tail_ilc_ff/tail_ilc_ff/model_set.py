@@ -1,12 +1,16 @@
 """A model directory: one trained model per axis, ``<dir>/<axis>/`` (model.json,
 tensors.pt, metrics.json, figures), and ``<dir>/models.json`` naming the axes.
 
-Written into a temporary sibling and renamed into place, so a reader never sees half a
-model; an existing model directory is replaced, anything else at that path is refused
-(never deleted).
+Written into a temporary sibling, loaded back with the server's loader, and then
+exchanged with the directory it replaces in one step (Linux renameat2 RENAME_EXCHANGE):
+at every instant the path holds a whole loadable model, the old or the new, whenever
+the writer is killed. What a killed writer left (``.<name>.tmp-<pid>-*``) is removed by
+the next. Anything at the path that is not a model directory is refused (never deleted).
 """
 from __future__ import annotations
 
+import ctypes
+import errno
 import json
 import os
 import shutil
@@ -78,16 +82,55 @@ def load_models(directory: str | Path) -> ModelSet:
     return ModelSet(models)
 
 
+RENAME_EXCHANGE, AT_FDCWD = 2, -100
+
+
+def exchange(a: Path, b: Path) -> None:
+    """Swap two existing paths in one step (renameat2 RENAME_EXCHANGE); OSError where the
+    system or the file system cannot."""
+    renameat2 = getattr(ctypes.CDLL(None, use_errno=True), "renameat2", None)
+    if renameat2 is None:
+        raise OSError(errno.ENOSYS, "renameat2 is not available", str(a))
+    if renameat2(AT_FDCWD, os.fsencode(str(a)), AT_FDCWD, os.fsencode(str(b)),
+                 RENAME_EXCHANGE) != 0:
+        code = ctypes.get_errno()
+        raise OSError(code, os.strerror(code), str(a), None, str(b))
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def remove_leftovers(directory: Path) -> list[Path]:
+    """The temporary siblings a killed writer of ``directory`` left, removed."""
+    removed = []
+    for path in directory.parent.glob(f".{directory.name}.tmp-*"):
+        pid = path.name[len(f".{directory.name}.tmp-"):].split("-")[0]
+        if pid.isdigit() and not _alive(int(pid)):
+            shutil.rmtree(path, ignore_errors=True)
+            removed.append(path)
+    return removed
+
+
 def save_models(directory: str | Path, models: dict[str, FeedforwardModel],
                 extra_files=None) -> Path:
-    """Write ``<directory>/<axis>/`` for every model and the index, atomically.
-    ``extra_files(axis_dir, axis)`` may add files (figures) before the rename."""
+    """Write ``<directory>/<axis>/`` for every model and the index, checked and
+    exchanged into place (module docstring). ``extra_files(axis_dir, axis)`` may add
+    files (figures) before the check."""
     directory = Path(directory)
     if directory.exists() and not (directory.is_dir() and is_model_dir(directory)):
         raise ModelError(f"{directory}: exists and is not a model directory; refusing to "
                          "replace it (choose another --output)")
     directory.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(dir=directory.parent, prefix=f".{directory.name}."))
+    remove_leftovers(directory)
+    tmp = Path(tempfile.mkdtemp(dir=directory.parent,
+                                prefix=f".{directory.name}.tmp-{os.getpid()}-"))
     try:
         for axis, model in models.items():
             (tmp / axis).mkdir()
@@ -97,14 +140,25 @@ def save_models(directory: str | Path, models: dict[str, FeedforwardModel],
         (tmp / INDEX).write_text(json.dumps(
             {"format": FORMAT, "axes": list(models),
              "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}, indent=2))
-        old = None
+        load_models(tmp)      # what the server will load: a model it refuses replaces nothing
         if directory.exists():
-            old = directory.with_name(f".{directory.name}.old-{os.getpid()}")
-            os.replace(directory, old)
-        os.replace(tmp, directory)
-    except BaseException:
+            try:
+                exchange(tmp, directory)          # tmp now holds the old model
+            except OSError as exc:
+                if exc.errno not in (errno.ENOSYS, errno.EINVAL, errno.ENOTSUP):
+                    raise
+                _replace_in_two_steps(tmp, directory)
+        else:
+            os.replace(tmp, directory)
+    finally:
         shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
     return directory
+
+
+def _replace_in_two_steps(tmp: Path, directory: Path) -> None:
+    """Where no exchange is possible: the old model moved aside, the new one renamed in
+    (a reader may find no model between the two renames)."""
+    old = directory.with_name(f".{directory.name}.tmp-{os.getpid()}-old")
+    os.replace(directory, old)
+    os.replace(tmp, directory)
+    os.replace(old, tmp)

@@ -4,20 +4,21 @@ The closed-form students (those with ``task_gram`` and ``refit``: basis_ff) keep
 structure (pitch, wavevectors) and re-solve their coefficients by weighted least
 squares over every task of the dataset,
 
-    theta = argmin sum_i w_i ||X_i theta - f_i||^2,
+    theta = argmin sum_i w_i ||X_i theta - f_i||^2 + sum_c p_c (theta_c - theta_now_c)^2,
     w_i = 1 for a task of the current regime, w_stale for one learned before ``since``
-    (a changed plant: the tasks learned on the old one, down-weighted), plus, after a
-    change, sum_c p_c (theta_c - theta_now_c)^2: each coefficient pulled towards the
-    current model's by p_c = prior x the mean diag(X_i^T X_i) of an old task, so that
-    what the new tasks do not excite stays as it was while what they do (the mass, the
-    terms they pass over) follows them.
+    (a changed plant: the tasks learned on the old one, down-weighted); p_c = prior x
+    the mean diag(X_i^T X_i) of an old task (of any task when none is old) pulls each
+    coefficient towards the current model's, so that what the tasks do not excite
+    stays as it was while what they do (the mass, the terms they pass over) follows
+    them (a dataset that holds few tasks, or an adaptation on a few).
 
 Each task's Gram (X_i^T X_i, X_i^T f_i, f_i^T f_i) is computed once, when the task
 arrives; a refit is then a sum and a solve. The new tasks (learned at or after
 ``since``; with ``since`` 0, those the model was not fitted on) check it by
 leave-one-out, in closed form: task j's error under the fit without j,
 ||X_j theta_(-j) - f_j||^2 from its Gram. (w_stale, prior) is the pair of candidates
-(``stale_weights`` x ``prior_tasks``) with the lowest leave-one-out error; the refit
+(``stale_weights`` x ``prior_tasks``; with ``since`` 0 every w_i is 1) with the lowest
+leave-one-out error; the refit
 replaces the model only when the median over the new tasks of that error (rms [N]) is
 no worse, within ``tolerance``, than the current model's error on them. The nets are
 retrained by ``train``. ``informative_tasks`` chooses which tasks to relearn after a
@@ -165,8 +166,8 @@ class Refitter:
                                if missing else f"{len(regime)} new tasks: {settings.min_new} "
                                "are needed to check a refit")
             return outcome
-        candidates = [(w, p) for w in settings.stale_weights for p in settings.prior_tasks] \
-            if settings.since > 0 else [(1.0, 0.0)]
+        stale = settings.stale_weights if settings.since > 0 else (1.0,)
+        candidates = [(w, p) for w in stale for p in settings.prior_tasks]
         scores = {c: self._leave_one_out(settings, regime, *c) for c in candidates}
         best = min(scores, key=lambda c: sum(np.sum(v) for v in scores[c].values()))
         for (axis, name), errors in scores[best].items():
@@ -181,12 +182,13 @@ class Refitter:
         if outcome.accepted:
             outcome.models = {a: self._refit_axis(a, m, settings, *best)
                               for a, m in self.models.items()}
+        outcome.prior_tasks = best[1]
         if settings.since > 0:
-            outcome.stale_weight, outcome.prior_tasks = best
+            outcome.stale_weight = best[0]
         verdict = "kept" if outcome.accepted else "not kept (worse on the new tasks)"
         errors = ", ".join(f"{k} {cur[k]:.4g} -> {new[k]:.4g} N" for k in cur)
-        weighting = (f", old tasks at weight {best[0]:g}, pull to the current coefficients "
-                     f"{best[1]:g} tasks" if settings.since > 0 else "")
+        weighting = (f", old tasks at weight {best[0]:g}" if settings.since > 0 else "") + \
+            (f", pull to the current coefficients {best[1]:g} tasks" if best[1] else "")
         outcome.message = (f"refit on {len(self.tasks)} tasks ({len(regime)} new{weighting}), "
                            f"{verdict}: median rms on the new tasks (leave-one-out) {errors}")
         outcome.seconds = time.perf_counter() - t0
@@ -196,13 +198,14 @@ class Refitter:
         return [settings.weight(self.tasks[i].learned_at, stale) for i in ids]
 
     def _prior(self, key: tuple[str, str], settings: RefitSettings, tasks: float):
-        """p_c = ``tasks`` x the mean excitation diag(X_i^T X_i) of a stale task (None
-        for 0 or no stale task)."""
+        """p_c = ``tasks`` x the mean excitation diag(X_i^T X_i) of a stale task (of any
+        task when none is stale); None for 0."""
+        grams = [t.grams[key].G for t in self.tasks.values() if key in t.grams]
         stale = [t.grams[key].G for t in self.tasks.values()
                  if key in t.grams and settings.weight(t.learned_at, 0.0) == 0.0]
-        if not tasks or not stale:
+        if not tasks or not grams:
             return None
-        return tasks * np.mean([np.diag(G) for G in stale], axis=0)
+        return tasks * np.mean([np.diag(G) for G in stale or grams], axis=0)
 
     def _leave_one_out(self, settings: RefitSettings, regime: list[str], stale: float,
                        prior_tasks: float) -> dict[tuple[str, str], list[float]]:

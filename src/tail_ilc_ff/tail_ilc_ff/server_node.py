@@ -23,6 +23,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
+from mmpa_model.parameters import load_parameters
 from tail_ilc_common.conversions import from_float64_field, to_float64_array
 from tail_ilc_common.diagnostics import OK, WARN, Health, NodeDiagnostics
 from tail_ilc_common.guards import guarded_service
@@ -55,6 +56,9 @@ PARAMS = {
                                 read_only=True),
     "compute_threads": ParamSpec("threads of numpy's BLAS and torch (0 = their default)",
                                  min=0, max=64, read_only=True),
+    "max_samples": ParamSpec("longest reference served [samples]; 0 = the plant's "
+                             "max_samples (mmpa_model config/mmpa.yaml)", 0, 10**8,
+                             read_only=True),
     "dataset": ParamSpec("expert dataset directory to refit from as it grows; '' = none",
                          read_only=True),
     "refit_period": ParamSpec("seconds between looks at the dataset", 0.1, 3600.0),
@@ -84,7 +88,7 @@ def field_names(request) -> list[str]:
     return [f"references[{i}]" for i in range(len(request.references))] or ["reference"]
 
 
-def task_signals(references: list, models: ModelSet, names: list[str]
+def task_signals(references: list, models: ModelSet, names: list[str], max_samples: int
                  ) -> dict[str, dict[str, np.ndarray]]:
     """{axis: {signal: (1, n)}} of every planar axis (those not referenced at rest at 0);
     ValueError naming the field and the limit."""
@@ -93,6 +97,9 @@ def task_signals(references: list, models: ModelSet, names: list[str]
     n = len(references[0].position)
     if n < 2:
         raise ValueError(f"{names[0]}.position: {n} samples, at least 2 are needed")
+    if n > max_samples:
+        raise ValueError(f"{names[0]}.position: {n} samples, more than max_samples "
+                         f"{max_samples} (the longest trial of the plant)")
     out = rest_refs(n)
     seen: set[str] = set()
     for name, ref in zip(names, references, strict=True):
@@ -124,6 +131,7 @@ class FeedforwardServer(Node):
         super().__init__("tail_ilc_ff")
         values = declare_parameters(self, "tail_ilc_ff", "server.yaml", PARAMS)
         limit_compute_threads(int(values["compute_threads"]))
+        self.max_samples = int(values["max_samples"]) or load_parameters().max_samples
         models = self.load(values["model"]) if values["model"] else None
         self.keeper = ModelKeeper(models, values["model"], self.get_logger().info)
         self.monitor = DriftMonitor.from_params(values)
@@ -180,7 +188,10 @@ class FeedforwardServer(Node):
                     return SetParametersResult(successful=False, reason=str(exc))
             elif p.name in ("drift_factor", "drift_trials"):
                 values = {n: self.get_parameter(n).value for n in ("drift_factor", "drift_trials")}
-                self.monitor = DriftMonitor.from_params({**values, p.name: p.value})
+                try:
+                    self.monitor = DriftMonitor.from_params({**values, p.name: p.value})
+                except (ValueError, TypeError) as exc:
+                    return SetParametersResult(successful=False, reason=str(exc))
         return SetParametersResult(successful=True)
 
     def after_parameters(self, parameters) -> None:
@@ -298,7 +309,7 @@ class FeedforwardServer(Node):
         try:
             if models is None:
                 raise ValueError("no model loaded: set the parameter model:=<model directory>")
-            refs = task_signals(references, models, field_names(request))
+            refs = task_signals(references, models, field_names(request), self.max_samples)
             first = models.for_axis(references[0].axis)
             policy = first.resolve(policy)
             novelty = float(first.novelty_score(refs)[0])
