@@ -90,6 +90,19 @@ class ExpertRecord:
             return self.references[axis].signals()
         return {k: np.zeros(self.n_samples) for k in SIGNALS}
 
+    def same_as(self, other: ExpertRecord) -> bool:
+        """Whether ``other`` holds the same task learned the same way (every signal and
+        result equal; provenance aside)."""
+        if (self.id, self.axes, self.trials, self.best_trial) != \
+                (other.id, other.axes, other.trials, other.best_trial):
+            return False
+        pairs = [(self.peak_history, other.peak_history)]
+        for axis in self.axes:
+            pairs += [(v, other.references[axis].signals()[k])
+                      for k, v in self.references[axis].signals().items()]
+            pairs += [(getattr(self, k)[axis], getattr(other, k)[axis]) for k in RESULTS]
+        return all(np.array_equal(a, b) for a, b in pairs)
+
     def check(self, source: str = "") -> ExpertRecord:
         """self, or ValueError naming the task, the axis and the signal: a record whose id
         is not a plain name, whose axes are unknown, whose signals are not finite, beyond

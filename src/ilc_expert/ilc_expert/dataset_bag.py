@@ -122,7 +122,11 @@ def expert_dataset_from_bag(path: str | Path) -> ExpertDataset:
         elif this != manifest:
             diff = {k: (manifest[k], this[k]) for k in this if this[k] != manifest[k]}
             raise ValueError(f"{path}: records of different datasets in one bag: {diff}")
-        records[msg.id] = record_from_message(msg).check(str(path))
+        record = record_from_message(msg).check(str(path))
+        if msg.id in records and not records[msg.id].same_as(record):
+            raise ValueError(f"{path}: two different records of task {msg.id!r} (a record "
+                             "published later does not replace one learned): refused")
+        records.setdefault(msg.id, record)
     if manifest is None:
         raise ValueError(f"{path}: no {DATASET_TOPIC} messages: not the bag of an expert run "
                          "(ros2 run ilc_expert build_dataset)")

@@ -33,19 +33,38 @@ def _text(value) -> str:
 
 
 class NodeDiagnostics:
-    """Publishes ``report()`` of a node on /diagnostics every ``period`` seconds."""
+    """Publishes ``report()`` of a node on /diagnostics every ``period`` seconds, an
+    ERROR instead (logged once) while another node answers under the same name."""
 
     def __init__(self, node, report: Callable[[], Health], hardware_id: str = "mmpa",
                  period: float = 1.0):
         self.node, self.report, self.hardware_id = node, report, hardware_id
         self.publisher = node.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.timer = node.create_timer(period, self.publish)
+        self.twin_logged = False
+
+    def namesakes(self) -> int:
+        """How many nodes of the graph have this node's name and namespace (1: itself)."""
+        me = (self.node.get_name(), self.node.get_namespace())
+        return sum((n, ns) == me for n, ns in self.node.get_node_names_and_namespaces())
 
     def publish(self) -> None:
         try:
             health = self.report()
         except Exception as exc:  # noqa: BLE001 - a failing report is itself the news
             health = Health(ERROR, f"diagnostics report failed: {exc!r}")
+        twins = self.namesakes()
+        if twins > 1:
+            name = self.node.get_fully_qualified_name()
+            health = Health(ERROR, f"{twins} nodes answer as {name}: requests may reach "
+                            "either (start one under another name, --ros-args -r "
+                            "__node:=NAME)", health.values)
+        if (twins > 1) != self.twin_logged:
+            self.twin_logged = twins > 1
+            if twins > 1:   # one call site per severity (rclpy refuses a change)
+                self.node.get_logger().error(health.message)
+            else:
+                self.node.get_logger().info("the node's name is its own again")
         msg = DiagnosticArray(status=[status_message(self.node.get_fully_qualified_name(),
                                                      self.hardware_id, health)])
         msg.header.stamp = self.node.get_clock().now().to_msg()

@@ -1,0 +1,63 @@
+"""Faults of data and names: a bag dataset holding two different records of one task is
+refused (a forged record published later does not replace the learned one); a node
+started under a name another node has says so, in its log and its diagnostics."""
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from ros_testing import spin_until
+
+from ilc_expert.dataset import load_expert_dataset
+from ilc_expert.dataset_bag import DATASET_TOPIC, expert_dataset_from_bag, record_message
+from tail_ilc_common.conversions import to_float64_array, trajectory_to_msg
+from tail_ilc_common.run_bag import RunBag
+from tail_ilc_msgs.msg import AxisResult, TrialResult
+
+MANIFEST = {"set": "train", "mode": "correction", "q_cutoff_hz": 300.0, "q_order": 4,
+            "learning_gain": 1.0, "max_trials": 8, "tolerance": 1e-10}
+
+
+def bag_of(path, records) -> None:
+    bag = RunBag(path)
+    for record in records:
+        refs = [trajectory_to_msg(record.references[a]) for a in record.axes]
+        best = TrialResult(axes=[AxisResult(axis=a, feedback=to_float64_array(
+            np.zeros(record.n_samples))) for a in record.axes])
+        bag.write("/" + DATASET_TOPIC, record_message(record, refs, best, MANIFEST))
+    bag.close()
+
+
+def test_a_bag_with_two_different_records_of_one_task_is_refused(small_datasets, tmp_path):
+    first, second = load_expert_dataset(small_datasets[0]).records[:2]
+    forged = copy.deepcopy(first)
+    forged.learned["x"] = forged.learned["x"] + 1.0
+    bag_of(tmp_path / "forged", [first, second, forged])
+    with pytest.raises(ValueError, match=f"two different records of task '{first.id}'"):
+        expert_dataset_from_bag(tmp_path / "forged")
+    bag_of(tmp_path / "twice", [first, second, copy.deepcopy(first)])   # the same, twice
+    data = expert_dataset_from_bag(tmp_path / "twice")
+    assert data.ids == sorted([first.id, second.id])
+    assert np.array_equal(data.subset([first.id]).records[0].learned["x"], first.learned["x"])
+
+
+def test_a_second_node_under_a_taken_name_is_reported(ros2_run, ros_node):
+    first = ros2_run("trajectory_server", "server", "--ros-args", "-p",
+                     "publish_setpoints:=false")
+    assert spin_until(ros_node, lambda: "serving" in first.output(), 60), first.output()
+    second = ros2_run("trajectory_server", "server", "--ros-args", "-p",
+                      "publish_setpoints:=false")
+    needle = "2 nodes answer as /trajectory_server"
+    assert spin_until(ros_node, lambda: needle in first.output() and needle in
+                      second.output(), 60), first.output() + second.output()
+    seen = []
+    sub = ros_node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: seen.extend(
+        s for s in m.status if s.name == "/trajectory_server"), 10)
+    assert spin_until(ros_node, lambda: any(s.level == DiagnosticStatus.ERROR for s in seen),
+                      10)
+    ros_node.destroy_subscription(sub)
+    assert second.stop() == 0
+    assert spin_until(ros_node, lambda: "the node's name is its own again" in
+                      first.output(), 30), first.output()
