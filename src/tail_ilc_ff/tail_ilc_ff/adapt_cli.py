@@ -122,14 +122,15 @@ def learn(node, executor, client, record, name: str, stamp: int, args) -> tuple[
 
 
 def wait_for_refit(node, executor, server: str, since: float, timeout: float) -> dict | None:
-    """The server's diagnostics once its last refit is later than ``since``."""
+    """The server's diagnostics once its last refit is the one made with ``adapt_since``
+    = ``since`` (not one the arriving tasks made meanwhile)."""
     seen: dict = {}
 
     def on_diag(msg: DiagnosticArray) -> None:
         for status in msg.status:
             if status.name == server:
                 values = {kv.key: kv.value for kv in status.values}
-                if float(values.get("last_refit_time", 0) or 0) >= since:
+                if abs(float(values.get("last_refit_since", 0) or 0) - round(since, 3)) < 2e-3:
                     seen.update(values, level=status.level, status=status.message)
 
     sub = node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)

@@ -118,7 +118,7 @@ class ModelKeeper:
             return None
         self._seen = seen
         outcome = self._refitter.refit(settings)
-        self.last = {**outcome.summary(), "time": time.time()}
+        self.last = {**outcome.summary(), "time": time.time(), "since": settings.since}
         if outcome.accepted:
             for model in outcome.models.values():
                 model.warm_up()

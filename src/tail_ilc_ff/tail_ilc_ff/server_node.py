@@ -253,9 +253,9 @@ class FeedforwardServer(Node):
                   "refits_kept": self.keeper.refits, "dataset_tasks": self.keeper.known_tasks,
                   "plant_warning": self.monitor.warning,
                   "drift_trials_seen": len(self.monitor.ratios),
-                  **{f"last_refit_{k}": f"{v:.3f}" if k == "time" else v
+                  **{f"last_refit_{k}": f"{v:.3f}" if k in ("time", "since") else v
                      for k, v in self.keeper.last.items()
-                     if k in ("accepted", "message", "stale_weight", "time")}}
+                     if k in ("accepted", "message", "stale_weight", "time", "since")}}
         if self.monitor.median_ratio is not None:
             values["drift_median_ratio"] = self.monitor.median_ratio
         if served:
