@@ -18,6 +18,7 @@ the same parts (tests/test_in_service.py).
 """
 from __future__ import annotations
 
+import os
 import shutil
 import time
 from dataclasses import dataclass, field
@@ -159,15 +160,19 @@ class Lab:
 
 
 def copy_dataset(source: Path, target: Path) -> Path:
-    """A dataset the lab may append to, its records hard-linked (no copy of the data)."""
+    """A dataset the lab may append to: its records hard-linked (a record is never
+    written again, only new ones are added), the manifest and the log copied (the log
+    is appended to)."""
     if target.exists():
         shutil.rmtree(target)
 
-    def link(src, dst):
+    def link(src: str, dst: str) -> None:
+        if not src.endswith(".npz"):
+            shutil.copy2(src, dst)
+            return
         try:
-            import os
             os.link(src, dst)
-        except OSError:
+        except OSError:   # another file system
             shutil.copy2(src, dst)
     shutil.copytree(source, target, copy_function=link)
     return target
