@@ -4,6 +4,7 @@ started under a name another node has says so, in its log and its diagnostics.""
 from __future__ import annotations
 
 import copy
+import subprocess
 
 import numpy as np
 import pytest
@@ -61,3 +62,39 @@ def test_a_second_node_under_a_taken_name_is_reported(ros2_run, ros_node):
     assert second.stop() == 0
     assert spin_until(ros_node, lambda: "the node's name is its own again" in
                       first.output(), 30), first.output()
+
+
+def test_a_metadata_yaml_that_does_not_describe_the_bag_is_refused(small_datasets, tmp_path):
+    import shutil
+
+    import yaml
+
+    from tail_ilc_common.bag_reader import CorruptBag, bag_files, read_topics
+    record = load_expert_dataset(small_datasets[0]).records[0]
+    bag_of(tmp_path / "good", [record])
+    assert read_topics(tmp_path / "good")["/" + DATASET_TOPIC].count == 1
+    meta = yaml.safe_load((tmp_path / "good" / "metadata.yaml").read_text())
+    info = meta["rosbag2_bagfile_information"]
+    name = info["relative_file_paths"][0]
+
+    def tampered(label, paths, extra_file=False):
+        bag = tmp_path / label
+        shutil.copytree(tmp_path / "good", bag)
+        info["relative_file_paths"] = paths
+        (bag / "metadata.yaml").write_text(yaml.safe_dump(meta))
+        if extra_file:
+            shutil.copy(bag / name, bag / "other_0.mcap")
+        return bag
+
+    for bag, needle in [(tampered("twice", [name, name]), f"lists {name!r} twice"),
+                        (tampered("empty", []), "lists 0 files; not listed: " + name),
+                        (tampered("missing", [name, "gone_1.mcap"]), "'gone_1.mcap', which "
+                                                                    "is not in the bag"),
+                        (tampered("short", [name], extra_file=True), "not listed: other_0")]:
+        with pytest.raises(CorruptBag, match=needle):
+            bag_files(bag)
+        info_cmd = subprocess.run(["ros2", "run", "tail_ilc_bringup", "info", str(bag)],
+                                  capture_output=True, text=True, timeout=60)
+        assert info_cmd.returncode != 0 and "metadata.yaml" in info_cmd.stderr, \
+            info_cmd.stdout + info_cmd.stderr
+        assert "Traceback" not in info_cmd.stderr

@@ -43,7 +43,8 @@ class CorruptBag(ValueError):
 
 def bag_files(path: str | Path) -> list[Path]:
     """The .mcap files of a bag directory (metadata.yaml order) or the file itself;
-    every file listed in metadata.yaml must lie inside the bag directory."""
+    metadata.yaml must list each .mcap file of the directory once, and nothing else
+    (CorruptBag naming what does not match)."""
     path = Path(path)
     if path.is_file():
         return [path]
@@ -64,7 +65,18 @@ def bag_files(path: str | Path) -> list[Path]:
             if Path(name).is_absolute() or not file.is_relative_to(root):
                 raise CorruptBag(f"{meta}: relative_file_paths entry {name!r} is outside "
                                  "the bag directory")
+            if file in {f.resolve() for f in files}:
+                raise CorruptBag(f"{meta}: relative_file_paths lists {name!r} twice")
+            if not file.is_file():
+                raise CorruptBag(f"{meta}: relative_file_paths lists {name!r}, which is not "
+                                 "in the bag directory")
             files.append(path / name)
+        unlisted = sorted(f.name for f in path.glob("*.mcap")
+                          if f.resolve() not in {g.resolve() for g in files})
+        if not files or unlisted:
+            raise CorruptBag(f"{meta}: relative_file_paths lists {len(files)} files; not "
+                             f"listed: {', '.join(unlisted) or 'none'} (metadata.yaml does "
+                             "not describe this bag)")
         return files
     files = sorted(path.glob("*.mcap"))
     if not files:
