@@ -98,3 +98,64 @@ def test_a_metadata_yaml_that_does_not_describe_the_bag_is_refused(small_dataset
         assert info_cmd.returncode != 0 and "metadata.yaml" in info_cmd.stderr, \
             info_cmd.stdout + info_cmd.stderr
         assert "Traceback" not in info_cmd.stderr
+
+
+def test_the_recorder_records_the_projects_type_of_a_name_an_outsider_shares(
+        ros2_run, ros_node, ros_domain_id, tmp_path):
+    import rclpy
+    from ros_testing import new_context
+    from rosbags.highlevel import AnyReader
+    from std_msgs.msg import String
+
+    from tail_ilc_msgs.msg import FeedforwardServed
+    topic = "/tail_ilc_ff/served"
+    context = new_context(ros_domain_id)          # another participant: the outsider
+    stranger = rclpy.create_node("outsider", context=context)
+    outsider = stranger.create_publisher(String, topic, 10)
+    ours = ros_node.create_publisher(FeedforwardServed, topic, 10)
+    recorder = ros2_run("tail_ilc_bringup", "record", "-o", str(tmp_path / "bag"), topic)
+    assert spin_until(ros_node, lambda: "recording /tail_ilc_ff/served" in recorder.output(),
+                      60), recorder.output()
+    assert spin_until(ros_node, lambda: ours.get_subscription_count() > 0, 30)
+    for i in range(100):
+        ours.publish(FeedforwardServed(trajectory_id=f"t{i}"))
+        outsider.publish(String(data="noise"))
+    spin_until(ros_node, lambda: False, 1.0)
+    stranger.destroy_node()
+    rclpy.try_shutdown(context=context)
+    assert recorder.stop() == 0
+    assert "recording tail_ilc_msgs/msg/FeedforwardServed, not std_msgs/msg/String" in \
+        recorder.output()
+    with AnyReader([tmp_path / "bag"]) as reader:
+        kinds = {c.msgtype for c in reader.connections}
+        count = sum(1 for _ in reader.messages())
+    assert kinds == {"tail_ilc_msgs/msg/FeedforwardServed"} and count == 100
+
+
+def test_the_recorder_stops_cleanly_at_a_file_size_limit(ros_node, tmp_path):
+    import os
+    import resource
+
+    from tail_ilc_msgs.msg import FeedforwardSignal
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (300_000, 300_000))
+    publisher = ros_node.create_publisher(FeedforwardSignal, "/big_signals", 10)
+    recorder = subprocess.Popen(
+        ["ros2", "run", "tail_ilc_bringup", "record", "-o", str(tmp_path / "bag"),
+         "/big_signals"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        preexec_fn=limit, env=os.environ)
+    try:
+        assert spin_until(ros_node, lambda: publisher.get_subscription_count() > 0, 60)
+        noise = np.random.default_rng(0).normal(size=20000)   # 160 kB, not compressible
+        big = FeedforwardSignal(force=to_float64_array(noise))
+        for _ in range(10):
+            publisher.publish(big)
+            spin_until(ros_node, lambda: recorder.poll() is not None, 0.5)
+        spin_until(ros_node, lambda: recorder.poll() is not None, 30)
+    finally:
+        if recorder.poll() is None:
+            recorder.send_signal(2)
+            recorder.wait(15)
+    out, code = recorder.stdout.read(), recorder.returncode
+    assert code == 3 and "cannot write to" in out and "Traceback" not in out, out

@@ -50,10 +50,16 @@ class Recorder(Node):
                 continue
             if not self.record_all and name not in self.wanted:
                 continue
-            type_name = types[0]
             pubs = self.get_publishers_info_by_topic(name)
             if not pubs:
                 continue
+            type_name = chosen_type(types, [p.topic_type for p in pubs])
+            others = sorted(set(types) - {type_name})
+            if others:
+                self.get_logger().warning(
+                    f"{name} is published with {len(types)} types: recording {type_name}, "
+                    f"not {', '.join(others)} (a publisher of another type on this name)")
+            pubs = [p for p in pubs if p.topic_type == type_name] or pubs
             reliable = all(p.qos_profile.reliability == ReliabilityPolicy.RELIABLE
                            for p in pubs)
             latched = all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
@@ -88,8 +94,24 @@ class Recorder(Node):
                 from exc
 
     def flush(self) -> None:
-        if self.failure is None:
+        if self.failure is not None:
+            return
+        try:
             self.writer.flush()
+        except OSError as exc:  # a file-size limit, a full disk: stop cleanly, say why
+            self.failure = exc
+            raise SystemExit(f"recorder: cannot write to {self.writer.directory}: {exc}") \
+                from exc
+
+
+def chosen_type(types: list[str], publisher_types: list[str]) -> str:
+    """The type to record of a topic name published with several: this project's
+    (tail_ilc_msgs), else the one most publishers use, else the first listed."""
+    ours = [t for t in types if t.startswith("tail_ilc_msgs/")]
+    if ours:
+        return ours[0]
+    counts = {t: publisher_types.count(t) for t in types}
+    return max(types, key=lambda t: counts[t])
 
 
 def offered_qos(profile) -> dict:
