@@ -159,3 +159,31 @@ def test_the_recorder_stops_cleanly_at_a_file_size_limit(ros_node, tmp_path):
             recorder.wait(15)
     out, code = recorder.stdout.read(), recorder.returncode
     assert code == 3 and "cannot write to" in out and "Traceback" not in out, out
+
+
+def test_train_takes_the_parts_of_one_dataset_and_refuses_parts_that_differ(
+        small_datasets, tmp_path):
+    import json
+
+    from ilc_expert.dataset import ExpertDatasetWriter, merge_datasets
+    from tail_ilc_ff.train_cli import main as train_main
+    data = load_expert_dataset(small_datasets[0])
+    parts = []
+    for name, records in (("a", data.records[:30]), ("b", data.records[20:])):  # 10 in both
+        writer = ExpertDatasetWriter(tmp_path / name, data.manifest)
+        for record in records:
+            writer.write(record)
+        parts.append(tmp_path / name)
+    code = train_main(["--dataset", str(parts[0]), "--dataset", str(parts[1]), "--output",
+                       str(tmp_path / "model"), "--students", "basis_ff", "--no-progress"])
+    assert code == 0
+    config = json.loads((tmp_path / "model" / "x" / "model.json").read_text())["config"]
+    assert config["dataset_ids"] == len(data.records)
+    a, b = (load_expert_dataset(p) for p in parts)
+    b.records[0] = copy.deepcopy(b.records[0])
+    b.records[0].learned["x"] = b.records[0].learned["x"] * 1.5     # task 20, changed
+    with pytest.raises(ValueError, match="two different records of task"):
+        merge_datasets(a, b)
+    b.manifest = {**b.manifest, "q_cutoff_hz": 200.0}
+    with pytest.raises(ValueError, match="made with other settings"):
+        merge_datasets(a, b)

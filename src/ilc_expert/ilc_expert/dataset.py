@@ -328,6 +328,28 @@ class ExpertDataset:
                 for a in axes}
 
 
+MERGE_KEYS = ("mode", "q_cutoff_hz", "q_order", "learning_gain", "sample_time")
+"""What parts of one dataset (a build resumed into another bag) must share."""
+
+
+def merge_datasets(a: ExpertDataset, b: ExpertDataset, what: str = "datasets") -> ExpertDataset:
+    """The records of two parts of one dataset: made by the same ILC (MERGE_KEYS), a task
+    in both only when its records are the same; ValueError naming what differs."""
+    diff = {k: (a.manifest.get(k), b.manifest.get(k)) for k in MERGE_KEYS
+            if a.manifest.get(k) != b.manifest.get(k)}
+    if diff:
+        raise ValueError(f"{what}: two datasets made with other settings {diff}, not parts "
+                         "of one")
+    by_id = {r.id: r for r in a.records}
+    for record in b.records:
+        if record.id in by_id and not by_id[record.id].same_as(record):
+            raise ValueError(f"{what}: two different records of task {record.id!r}")
+        by_id.setdefault(record.id, record)
+    sources = [str(m.get("source", "")) for m in (a.manifest, b.manifest)]
+    manifest = {**a.manifest, "source": " + ".join(s for s in sources if s)}
+    return ExpertDataset(manifest, [by_id[i] for i in sorted(by_id)])
+
+
 def load_expert_dataset(root: str | Path) -> ExpertDataset:
     """Read a dataset directory, or the bag of an expert run (see dataset_bag.py); a
     missing or foreign manifest is a clear error."""

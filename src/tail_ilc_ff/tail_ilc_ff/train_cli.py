@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from ilc_expert.dataset import ExpertDataset, load_expert_dataset
+from ilc_expert.dataset import ExpertDataset, load_expert_dataset, merge_datasets
 from mmpa_model.parameters import MMPAParameters, load_parameters
 from tail_ilc_common.config import config_file
 from tail_ilc_common.trajectory import AXES
@@ -74,14 +74,15 @@ def setting(text: str) -> tuple[str, object]:
 
 
 def by_axis(datasets: list[ExpertDataset], what: str) -> dict[str, ExpertDataset]:
-    """The tasks of the datasets grouped by the axis they learned (one dataset per axis:
-    a planar dataset gives each of its axes its tasks)."""
+    """The tasks of the datasets grouped by the axis they learned (a planar dataset
+    gives each of its axes its tasks; two of one axis are merged as parts of one
+    dataset, as a build resumed into another bag leaves it, or refused)."""
     out: dict[str, ExpertDataset] = {}
     for data in datasets:
         for axis in data.axes:
-            if axis in out:
-                raise ValueError(f"{what}: two datasets of axis {axis}")
-            out[axis] = data.of_axis(axis)
+            part = data.of_axis(axis)   # two of an axis: parts of one dataset (a resumed build)
+            out[axis] = merge_datasets(out[axis], part, f"{what}, axis {axis}") \
+                if axis in out else part
     return dict(sorted(out.items(), key=lambda kv: AXES.index(kv[0])))
 
 
