@@ -187,3 +187,51 @@ def test_train_takes_the_parts_of_one_dataset_and_refuses_parts_that_differ(
     b.manifest = {**b.manifest, "q_cutoff_hz": 200.0}
     with pytest.raises(ValueError, match="made with other settings"):
         merge_datasets(a, b)
+
+
+def test_a_tampered_dataset_is_refused_in_one_line_naming_the_file(small_datasets, tmp_path):
+    import json
+    import shutil
+
+    def tampered(label, change=None, manifest=None):
+        """A copy of the dataset with its manifest replaced, or the arrays and meta of
+        its first record changed by ``change(arrays, meta)`` (as a hostile writer would)."""
+        root = tmp_path / label
+        shutil.copytree(small_datasets[0], root)
+        if manifest is not None:
+            (root / "manifest.json").write_text(json.dumps(manifest))
+        if change is not None:
+            first = sorted((root / "trajectories").glob("*.npz"))[0]
+            with np.load(first) as data:
+                arrays = {k: data[k].copy() for k in data.files}
+            meta = json.loads(bytes(arrays["meta"]).decode())
+            change(arrays, meta)
+            arrays["meta"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
+            np.savez(first, **arrays)
+        return root
+
+    good = json.loads((small_datasets[0] / "manifest.json").read_text())
+    cases = [
+        (tampered("bogus_mode", manifest={**good, "mode": "bogus"}), "mode 'bogus'"),
+        (tampered("a_list", manifest=[good]), "a manifest is a JSON object, not list"),
+        (tampered("no_mode", manifest={k: v for k, v in good.items() if k != "mode"}),
+         "mode None"),
+        (tampered("nan_cert", lambda a, m: m["certificates"].update(x=float("nan"))),
+         "certificates"),
+        (tampered("2d_history", lambda a, m: a.update(peak_history=a["peak_history"][:, None])),
+         "peak_history must be a 1-D array"),
+        (tampered("renamed", lambda a, m: m.update(id="someone-else")),
+         "holds task 'someone-else'"),
+        (tampered("bool_learned", lambda a, m: a.update(learned_x=a["learned_x"] > 0)),
+         "x learned has shape .* dtype bool"),
+    ]
+    for root, needle in cases:
+        with pytest.raises(ValueError, match=needle):
+            load_expert_dataset(root)
+        res = subprocess.run(["ros2", "run", "tail_ilc_ff", "train", "--dataset", str(root),
+                              "--students", "basis_ff", "--no-progress", "--output",
+                              str(tmp_path / "never")], capture_output=True, text=True,
+                             timeout=120)
+        assert res.returncode == 2 and "Traceback" not in res.stderr, res.stderr
+        assert res.stderr.strip().startswith("train: error:") and str(root) in res.stderr
+        assert not (tmp_path / "never").exists()

@@ -130,9 +130,20 @@ class ExpertRecord:
                     k = int(np.argmax(bad))
                     raise ValueError(f"{where}{self.id}: {axis} {name}[{k}] = {values[k]!r} "
                                      f"is not a finite value of at most {ABSURD:g}")
+        for name, history in [("peak_history", self.peak_history),
+                              *((f"{a} history", h) for a, h in self.axis_histories.items())]:
+            history = np.asarray(history)
+            if history.ndim != 1 or history.dtype.kind != "f" or len(history) < 1 \
+                    or not np.all(np.isfinite(history)):
+                raise ValueError(f"{where}{self.id}: {name} must be a 1-D array of finite "
+                                 f"floats, one per trial (shape {history.shape}, dtype "
+                                 f"{history.dtype})")
         if not 0 <= self.best_trial < len(self.peak_history):
             raise ValueError(f"{where}{self.id}: best_trial {self.best_trial} of "
                              f"{len(self.peak_history)} trials")
+        bad = {a: c for a, c in self.certificates.items() if not np.isfinite(c) or c < 0}
+        if bad:
+            raise ValueError(f"{where}{self.id}: certificates {bad} must be finite and >= 0")
         return self
 
 
@@ -269,6 +280,9 @@ def read_record(path: str | Path) -> ExpertRecord:
     except (KeyError, TypeError, IndexError, json.JSONDecodeError, UnicodeDecodeError,
             zipfile.BadZipFile, EOFError, ValueError) as exc:
         raise ValueError(f"{path}: not a record of an expert dataset ({exc!r})") from exc
+    if record.id != Path(path).stem:
+        raise ValueError(f"{path}: holds task {record.id!r}, not {Path(path).stem!r}: a "
+                         "record is named by its task")
     return record.check(str(path))
 
 
@@ -328,6 +342,24 @@ class ExpertDataset:
                 for a in axes}
 
 
+def check_manifest(manifest, where: str) -> dict:
+    """``manifest`` when it is a dataset's (this format and version, a known ILC mode,
+    positive finite settings), else ValueError naming ``where`` and the field."""
+    if not isinstance(manifest, dict):
+        raise ValueError(f"{where}: a manifest is a JSON object, not {type(manifest).__name__}")
+    if manifest.get("format") != FORMAT or manifest.get("version") != VERSION:
+        raise ValueError(f"{where}: format {manifest.get('format')!r} version "
+                         f"{manifest.get('version')!r}, expected {FORMAT!r} {VERSION}")
+    if manifest.get("mode") not in ("correction", "total"):
+        raise ValueError(f"{where}: mode {manifest.get('mode')!r} is not correction or total")
+    for key in ("q_cutoff_hz", "q_order", "sample_time", "learning_gain"):
+        value = manifest.get(key)
+        if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))
+                                  or not np.isfinite(value) or value <= 0):
+            raise ValueError(f"{where}: {key} {value!r} must be a finite number > 0")
+    return manifest
+
+
 MERGE_KEYS = ("mode", "q_cutoff_hz", "q_order", "learning_gain", "sample_time")
 """What parts of one dataset (a build resumed into another bag) must share."""
 
@@ -361,9 +393,10 @@ def load_expert_dataset(root: str | Path) -> ExpertDataset:
             return expert_dataset_from_bag(root)
         raise FileNotFoundError(f"{root}: no manifest.json and no bag: not an expert "
                                 "dataset")
-    manifest = json.loads(path.read_text())
-    if manifest.get("format") != FORMAT or manifest.get("version") != VERSION:
-        raise ValueError(f"{root}: format {manifest.get('format')!r} version "
-                         f"{manifest.get('version')!r}, expected {FORMAT!r} {VERSION}")
+    try:
+        manifest = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{path}: not JSON ({exc})") from exc
+    check_manifest(manifest, str(path))
     records = [read_record(p) for p in sorted((root / "trajectories").glob("*.npz"))]
     return ExpertDataset(manifest, records)

@@ -18,7 +18,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ilc_expert.dataset import FORMAT, VERSION, ExpertDataset, ExpertRecord
+from ilc_expert.dataset import FORMAT, VERSION, ExpertDataset, ExpertRecord, check_manifest
 from tail_ilc_common.bag_reader import bag_files, read_messages, read_topics
 from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_from_msg
 from tail_ilc_common.trajectory import AXES
@@ -131,5 +131,6 @@ def expert_dataset_from_bag(path: str | Path) -> ExpertDataset:
         raise ValueError(f"{path}: no {DATASET_TOPIC} messages: not the bag of an expert run "
                          "(ros2 run ilc_expert build_dataset)")
     manifest["source"] = f"bag {path}"
+    check_manifest(manifest, str(path))
     return ExpertDataset(manifest, [records[k] for k in sorted(records)])
 
