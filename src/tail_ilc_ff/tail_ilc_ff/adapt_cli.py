@@ -173,7 +173,7 @@ def adapt(node, executor, args) -> int:
     if seen is None:
         print(f"adapt: no refit reported within {args.timeout} s", file=sys.stderr)
         return 1
-    print(f"[adapt] {seen.get('model_version')}: {seen.get('last_refit_message')}")
+    print(f"[adapt] {seen.get('last_refit_version')}: {seen.get('last_refit_message')}")
     return 0 if not failed and seen.get("last_refit_accepted") == "True" else 1
 
 

@@ -118,12 +118,13 @@ class ModelKeeper:
             return None
         self._seen = seen
         outcome = self._refitter.refit(settings)
-        self.last = {**outcome.summary(), "time": time.time(), "since": settings.since}
+        last = {**outcome.summary(), "time": time.time(), "since": settings.since}
         if outcome.accepted:
             for model in outcome.models.values():
                 model.warm_up()
             with self._lock:
                 if self.current is not served:   # reloaded meanwhile: the refit is stale
+                    self.last = {**last, "accepted": False, "message": "model reloaded"}
                     return self.last
                 k = self.refits + 1
                 target = Path(self.refit_dir or f"{self.path}.refits") / f"v{k}"
@@ -131,8 +132,10 @@ class ModelKeeper:
                 self._refitter.accept(outcome)
                 self.refits = k
                 self.current = Served(ModelSet(dict(outcome.models)), self._name(self.path, k))
-            self.last["written"] = str(target)
+            last["written"] = str(target)
             if self.on_swap is not None:
                 self.on_swap(self.current, settings)
+        last["version"] = self.current.version   # what serves after it
+        self.last = last      # after the swap: whoever reads it sees the version it made
         self.log(f"{self.current.version}: {outcome.message}")
         return self.last

@@ -255,7 +255,8 @@ class FeedforwardServer(Node):
                   "drift_trials_seen": len(self.monitor.ratios),
                   **{f"last_refit_{k}": f"{v:.3f}" if k in ("time", "since") else v
                      for k, v in self.keeper.last.items()
-                     if k in ("accepted", "message", "stale_weight", "time", "since")}}
+                     if k in ("accepted", "message", "stale_weight", "time", "since",
+                              "version")}}
         if self.monitor.median_ratio is not None:
             values["drift_median_ratio"] = self.monitor.median_ratio
         if served:
