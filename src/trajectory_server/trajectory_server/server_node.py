@@ -30,7 +30,8 @@ PARAMS = {
                                "shortest trajectory that holds the move)", 0.0, 3600.0),
     "default_sample_time": ParamSpec("sampling period [s] when a request says 0", 1e-7, 1.0),
     "max_samples": ParamSpec("cap on the samples of one trajectory", 2, 10**9, read_only=True),
-    "max_signals_per_request": ParamSpec("cap on count for get_set with_signals", 1, 10000),
+    "max_signals_per_request": ParamSpec("cap on count for get_set with_signals", 1, 10000,
+                                         read_only=True),  # a memory bound
     "min_scan_window": ParamSpec("a constant-velocity phase shorter than this is no scanning "
                                  "window [s]", 0.0, 3600.0),
     "class_config": ParamSpec("trajectory class YAML; '' = the package's "
