@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import copy
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -132,27 +133,33 @@ def test_the_recorder_records_the_projects_type_of_a_name_an_outsider_shares(
     assert kinds == {"tail_ilc_msgs/msg/FeedforwardServed"} and count == 100
 
 
-def test_the_recorder_stops_cleanly_at_a_file_size_limit(ros_node, tmp_path):
+FAILING_FLUSH = """
+import errno, sys
+from tail_ilc_common.bag_writer import BagWriter
+from tail_ilc_bringup.recorder import main
+real, calls = BagWriter.flush, [0]
+def flush(self):
+    calls[0] += 1
+    if calls[0] > 2:      # the file has reached the file-size limit (or the disk is full)
+        raise OSError(errno.EFBIG, "File too large")
+    real(self)
+BagWriter.flush = flush
+sys.exit(main(["record", "-o", {out!r}, "--flush-period", "0.2", "/big_signals"]))
+"""
+
+
+def test_the_recorder_stops_cleanly_when_a_flush_fails(ros_node, tmp_path):
     import os
-    import resource
 
     from tail_ilc_msgs.msg import FeedforwardSignal
-
-    def limit():
-        resource.setrlimit(resource.RLIMIT_FSIZE, (300_000, 300_000))
     publisher = ros_node.create_publisher(FeedforwardSignal, "/big_signals", 10)
-    recorder = subprocess.Popen(
-        ["ros2", "run", "tail_ilc_bringup", "record", "-o", str(tmp_path / "bag"),
-         "/big_signals"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-        preexec_fn=limit, env=os.environ)
+    recorder = subprocess.Popen([sys.executable, "-c", FAILING_FLUSH.format(
+        out=str(tmp_path / "bag"))], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+        text=True, env=os.environ)
     try:
         assert spin_until(ros_node, lambda: publisher.get_subscription_count() > 0, 60)
-        noise = np.random.default_rng(0).normal(size=20000)   # 160 kB, not compressible
-        big = FeedforwardSignal(force=to_float64_array(noise))
-        for _ in range(10):
-            publisher.publish(big)
-            spin_until(ros_node, lambda: recorder.poll() is not None, 0.5)
-        spin_until(ros_node, lambda: recorder.poll() is not None, 30)
+        publisher.publish(FeedforwardSignal(force=[0.5] * 1000))
+        spin_until(ros_node, lambda: recorder.poll() is not None, 30)   # the timer flushes
     finally:
         if recorder.poll() is None:
             recorder.send_signal(2)
