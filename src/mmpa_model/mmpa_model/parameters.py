@@ -5,6 +5,7 @@ The defaults live in this package's ``config/mmpa.yaml`` (a ROS params file);
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import math
@@ -81,7 +82,7 @@ class MMPAParameters:
         values.update(changes)
         return MMPAParameters.from_mapping(values)
 
-    @property
+    @functools.cached_property   # frozen: every value is fixed, computed once per plant
     def fingerprint(self) -> str:
         """12 hex digits of SHA-256 over every value: the same plant, the same string
         (a record's provenance says which plant learned it)."""
