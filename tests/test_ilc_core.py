@@ -145,3 +145,52 @@ def test_the_learned_signal_has_no_edge_transients(traj):
     for end in (f[:n50], f[-n50:]):
         assert np.sqrt(np.mean(end**2)) < 1.5 * inside, (np.sqrt(np.mean(end**2)), inside)
         assert np.max(np.abs(end)) < 6 * inside
+
+
+class _Pool:
+    """Sims for a GoalQueue: ``free`` of them lendable, ``up`` whether any answers."""
+
+    def __init__(self, free: int, up: bool = True):
+        self.free, self.up = free, up
+
+    def try_acquire(self):
+        if self.free and self.up:
+            self.free -= 1
+            return "sim"
+        return None
+
+    def usable(self):
+        return self.up
+
+
+def test_goal_queue_starts_goals_in_order_as_sims_free_and_ends_cancelled_and_stranded():
+    from ilc_expert.goal_queue import GoalQueue
+    pool, started, cancelled = _Pool(free=1), [], set()
+    queue = GoalQueue(pool, lambda goal, sim: started.append((goal, sim)), max_running=6,
+                      max_waiting=3, is_cancelled=lambda goal: goal in cancelled)
+    for goal in "abcd":
+        queue.submit(goal)
+    assert started == [("a", "sim")] and len(queue) == 3 and queue.full()
+    cancelled.add("c")
+    queue.dispatch(sim_wait=0.0)  # a sim answers (busy): nobody is given up
+    assert started[1:] == [("c", None)] and list(w.goal for w in queue.waiting) == ["b", "d"]
+    pool.free += 1
+    queue.finished()  # "a" ended and released its sim: "b" is next
+    assert started[2:] == [("b", "sim")]
+    pool.up = False
+    queue.dispatch(sim_wait=3600.0)
+    assert len(queue) == 1  # not yet given up
+    queue.dispatch(sim_wait=0.0)
+    assert started[3:] == [("d", None)] and len(queue) == 0 and not queue.full()
+
+
+def test_goal_queue_runs_at_most_max_running_goals():
+    from ilc_expert.goal_queue import GoalQueue
+    started = []
+    queue = GoalQueue(_Pool(free=10), lambda goal, sim: started.append(goal), max_running=2,
+                      max_waiting=10)
+    for goal in range(5):
+        queue.submit(goal)
+    assert started == [0, 1] and len(queue) == 3
+    queue.finished()
+    assert started == [0, 1, 2]

@@ -15,7 +15,9 @@
     patience: 2              # trials without improvement > tolerance before stopping
     force: false             # run even when the convergence certificate is >= 1
     trial_timeout: 10.0      # [s] a sim that does not answer within this is taken as gone
-    sim_wait: 5.0            # [s] a goal waits this long for a free sim
+    sim_wait: 30.0           # [s] a goal waits this long while no sim answers (a sim starting with the graph);
+                             # for a busy sim it waits in turn as long as it takes
+    max_waiting_goals: 64    # goals waiting for a sim at most; another is rejected (busy)
     noise_seed: 0            # trial k of trajectory i gets noise seeded by (noise_seed, i, k): the dataset does
                              # not depend on which sim ran what; -1 = each sim's own noise sequence
     feedforward_service: tail_ilc_ff/get_feedforward  # a goal with warm_start asks this server for trial 0's feedforward

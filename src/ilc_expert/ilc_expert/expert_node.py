@@ -20,6 +20,7 @@ from rclpy.node import Node
 
 from ilc_expert.certificate import convergence_certificate
 from ilc_expert.dataset import ExpertDatasetWriter, expert_record
+from ilc_expert.goal_queue import GoalQueue
 from ilc_expert.learning import Learner, policy_label
 from ilc_expert.settings import (
     ILC_MANIFEST_KEYS,
@@ -47,6 +48,8 @@ from tail_ilc_common.trajectory import AXES
 from tail_ilc_msgs.action import LearnFeedforward
 from tail_ilc_msgs.msg import FeedforwardSignal
 from tail_ilc_msgs.srv import GetFeedforward
+
+EXECUTOR_THREADS = 8  # goals running at once: all but two (sims' answers, services, timers)
 
 
 def validate_goal(goal, max_samples: int) -> str | None:
@@ -85,15 +88,19 @@ class ExpertNode(Node):
                                               callback_group=MutuallyExclusiveCallbackGroup())
         self.writers: dict[str, ExpertDatasetWriter] = {}
         self.writers_lock = threading.Lock()
+        self.queue = GoalQueue(self.pool, self.start_goal, EXECUTOR_THREADS - 2,
+                               int(self.values["max_waiting_goals"]),
+                               is_cancelled=lambda handle: handle.is_cancel_requested)
+        self.assigned: dict[bytes, str | None] = {}  # goal id -> the sim it was started on
         self.action = ActionServer(
             self, LearnFeedforward, "~/learn", execute_callback=self.execute,
-            goal_callback=self.on_goal,
+            goal_callback=self.on_goal, handle_accepted_callback=self.on_accepted,
             cancel_callback=lambda _goal: CancelResponse.ACCEPT,
             callback_group=ReentrantCallbackGroup(),
             result_timeout=int(self.values["result_timeout"]))  # finished goals not kept longer
         self.get_logger().info(f"serving {self.get_fully_qualified_name()}/learn; sims: "
                                f"{', '.join(self.pool.names()) or 'discovered per goal'}")
-        self.create_timer(0.2, self.log_sim_readiness)
+        self.create_timer(0.2, self.on_timer)
         self.goals = {"running": 0, "succeeded": 0, "aborted": 0, "canceled": 0}
         self.last_goal: dict = {}
         NodeDiagnostics(self, self.health)
@@ -105,21 +112,39 @@ class ExpertNode(Node):
                                                                   settings).value
                  for d in (0, 1)}
         level = OK if all(v < 1 for v in certs.values()) else WARN
-        return Health(level, f"{self.goals['running']} goals running; sims: "
-                      f"{', '.join(self.pool.names()) or 'none found'}",
-                      {**certs, **self.goals, **self.last_goal})
+        return Health(level, f"{self.goals['running']} goals running, {len(self.queue)} "
+                      f"waiting; sims: {', '.join(self.pool.names()) or 'none found'}",
+                      {**certs, **self.goals, "waiting": len(self.queue), **self.last_goal})
 
     def on_goal(self, goal) -> GoalResponse:
         """A malformed goal is rejected here (ROS convention), with the reason logged;
         one that fails later (certificate, a sim that refuses it) ends aborted."""
         problem = validate_goal(goal, self.params.max_samples)
+        if problem is None and self.queue.full():
+            problem = (f"busy: {len(self.queue)} goals wait for a sim "
+                       f"(max_waiting_goals {self.queue.max_waiting})")
         if problem is not None:
             self.get_logger().warning(f"goal rejected: {problem}")
             return GoalResponse.REJECT
         return GoalResponse.ACCEPT
 
-    def log_sim_readiness(self) -> None:
-        """Say when a named sim becomes usable (or stops being so)."""
+    def on_accepted(self, goal_handle) -> None:
+        """An accepted goal waits in the queue (holding no thread) until a sim is free."""
+        self.queue.submit(goal_handle)
+        if self.queue.waits(goal_handle):
+            self.get_logger().info(
+                f"goal {goal_handle.request.references[0].id} waits for a sim "
+                f"({len(self.queue)} waiting; sims: {', '.join(self.pool.names()) or 'none yet'})")
+
+    def start_goal(self, goal_handle, sim: str | None) -> None:
+        """Run a goal on its sim (None: it ends at once, cancelled or with no sim)."""
+        self.assigned[bytes(goal_handle.goal_id.uuid)] = sim
+        goal_handle.execute()
+
+    def on_timer(self) -> None:
+        """Start waiting goals on sims that became free or ready; say when a named sim
+        becomes usable (or stops being so)."""
+        self.queue.dispatch(self.value("sim_wait"))
         for name, ready in self.pool.readiness_changes():
             self.get_logger().info(f"sim {name}: {'ready' if ready else 'not available'}")
 
@@ -129,14 +154,17 @@ class ExpertNode(Node):
     def execute(self, goal_handle):
         """The goal, learned; an unexpected failure aborts it with the reason and the
         node keeps serving."""
+        sim = self.assigned.pop(bytes(goal_handle.goal_id.uuid), None)
         try:
-            return self.learn_goal(goal_handle)
+            return self.learn_goal(goal_handle, sim)
         except Exception as exc:  # noqa: BLE001 - nothing a goal holds may kill the node
             self.get_logger().error(f"goal aborted on an unexpected {exc!r}\n"
                                     f"{traceback.format_exc()}")
             self.goals["aborted"] += 1
             goal_handle.abort()
             return LearnFeedforward.Result(message=f"internal error: {exc!r}")
+        finally:
+            self.queue.finished()
 
     def initial(self, goal) -> tuple[dict, str, str]:
         """(trial 0's feedforward per DOF, its policy, a note): the goal's signals, or the
@@ -157,27 +185,34 @@ class ExpertNode(Node):
             return {}, "", f"warm start failed ({exc}), started cold; "
         return initial, policy, ""
 
-    def prepare(self, goal) -> tuple[Learner, str]:
-        """The learner of a goal and a free sim; ValueError with the reason otherwise."""
+    def prepare(self, goal) -> Learner:
+        """The learner of a goal; ValueError with the reason otherwise."""
         problem = validate_goal(goal, self.params.max_samples)  # checked when accepted too
         if problem is not None:
             raise ValueError(problem)
-        learner = Learner(  # a refused certificate is a CertificateError, a ValueError
+        return Learner(  # a refused certificate is a CertificateError, a ValueError
             self.params, {AXES.index(r.axis): trajectory_from_msg(r) for r in goal.references},
             ilc_settings({n: self.value(n) for n in PARAMS}), self.value("mode"),
             force=self.value("force"))
-        sim = self.pool.acquire(self.value("sim_wait"))
-        if sim is None:
-            raise ValueError(f"no free sim within sim_wait = {self.value('sim_wait')} s "
-                             f"(known: {', '.join(self.pool.names()) or 'none'})")
-        return learner, sim
 
-    def learn_goal(self, goal_handle):
+    def learn_goal(self, goal_handle, sim: str | None):
         goal = goal_handle.request
         result = LearnFeedforward.Result()
-        try:   # the served answer first: the sim is not held while the server answers
-            initial, initial_policy, note = self.initial(goal)
-            learner, sim = self.prepare(goal)
+        if sim is None and goal_handle.is_cancel_requested:
+            result.message = "canceled while waiting for a sim"
+            goal_handle.canceled()
+            self.goals["canceled"] += 1
+            return result
+        try:
+            if sim is None:
+                raise ValueError(f"no sim answered within sim_wait = {self.value('sim_wait')}"
+                                 f" s (known: {', '.join(self.pool.names()) or 'none'})")
+            try:
+                learner = self.prepare(goal)
+                initial, initial_policy, note = self.initial(goal)
+            except BaseException:
+                self.pool.release(sim)
+                raise
         except ValueError as exc:
             result.message = str(exc)
             self.get_logger().warning(f"goal aborted: {exc}")
@@ -271,7 +306,8 @@ class ExpertNode(Node):
 
 def main(args=None) -> int:
     return run_node("ilc_expert", ExpertNode,
-                    executor=lambda: MultiThreadedExecutor(num_threads=8), args=args)
+                    executor=lambda: MultiThreadedExecutor(num_threads=EXECUTOR_THREADS),
+                    args=args)
 
 
 if __name__ == "__main__":

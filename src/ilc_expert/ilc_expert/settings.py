@@ -25,7 +25,10 @@ PARAMS = {
     "patience": ParamSpec("trials without improvement before stopping", 1, 100),
     "force": ParamSpec("run even when the certificate is >= 1", read_only=True),
     "trial_timeout": ParamSpec("seconds before a silent sim counts as gone", 0.1, 3600.0),
-    "sim_wait": ParamSpec("seconds a goal waits for a free sim", 0.0, 3600.0),
+    "sim_wait": ParamSpec("seconds a goal waits while no sim answers at all (a goal waits "
+                          "for a busy sim as long as it takes)", 0.0, 3600.0),
+    "max_waiting_goals": ParamSpec("goals waiting for a sim at most; more are rejected",
+                                   1, 10000, read_only=True),
     "noise_seed": ParamSpec("base of the trials' sensor-noise seeds, derived per (trajectory, "
                             "trial); -1 = each sim's own sequence", -1, 2**62),
     "feedforward_service": ParamSpec("GetFeedforward service a warm-started goal asks",

@@ -117,20 +117,29 @@ class SimPool:
                     RunTrial, name, callback_group=self.callback_group)
             return self.clients[name]
 
-    def acquire(self, timeout: float) -> str | None:
-        """A free sim whose service is ready, waiting up to ``timeout`` [s]."""
-        deadline = time.monotonic() + timeout
-        while True:
-            for name in self.names():
-                client = self.client(name)
-                with self.lock:
-                    if name in self.busy or not client.service_is_ready():
-                        continue
+    def try_acquire(self) -> str | None:
+        """A free sim whose service is ready, lent now, or None."""
+        for name in self.names():
+            client = self.client(name)
+            with self.lock:
+                if name not in self.busy and client.service_is_ready():
                     self.busy.add(name)
                     return name
+        return None
+
+    def usable(self) -> bool:
+        """Some sim answers (free or lent)."""
+        return any(self.client(name).service_is_ready() for name in self.names())
+
+    def acquire(self, timeout: float) -> str | None:
+        """A free sim, waiting up to ``timeout`` [s] (for a caller's own thread, never an
+        executor's: the expert's goals wait in a GoalQueue instead)."""
+        deadline = time.monotonic() + timeout
+        while (name := self.try_acquire()) is None:
             if time.monotonic() > deadline:
                 return None
             time.sleep(0.05)
+        return name
 
     def release(self, name: str) -> None:
         with self.lock:

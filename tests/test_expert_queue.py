@@ -1,0 +1,70 @@
+"""The expert under more goals than threads: goals wait for a sim in a queue, not on
+executor threads, so the running goal's trial answers are always delivered; a goal
+cancelled while waiting ends at once; with no sim at all a goal ends after sim_wait;
+a full queue rejects."""
+from __future__ import annotations
+
+import pytest
+from action_msgs.msg import GoalStatus
+from rclpy.action import ActionClient
+from ros_testing import spin_until
+from test_ilc_expert_node import goal_for, spin_future
+
+from tail_ilc_msgs.action import LearnFeedforward
+
+GOALS = 12  # more than the expert's 8 executor threads
+
+
+@pytest.fixture
+def one_sim_expert(ros2_run, ros_node):
+    ros2_run("mmpa_sim", "sim")
+    expert = ros2_run("ilc_expert", "expert", "--ros-args", "-p", "trial_timeout:=4.0",
+                      "-p", "sim_nodes:=mmpa_sim", "-p", "max_waiting_goals:=14")
+    client = ActionClient(ros_node, LearnFeedforward, "/ilc_expert/learn")
+    assert client.wait_for_server(timeout_sec=60), expert.output()
+    assert spin_until(ros_node, lambda: "sim /mmpa_sim/run_trial: ready" in expert.output(),
+                      60), expert.output()
+    return expert, client
+
+
+def test_more_goals_than_threads_all_learn_in_turn_on_one_sim(one_sim_expert, ros_node):
+    expert, client = one_sim_expert
+    pending = [client.send_goal_async(goal_for(f"train-{i:04d}", max_trials=2))
+               for i in range(GOALS)]
+    handles = [spin_future(ros_node, f, 30) for f in pending]
+    assert all(h.accepted for h in handles)
+    cancelled = handles[-1]  # still waiting: eleven goals are ahead of it on one sim
+    spin_future(ros_node, cancelled.cancel_goal_async(), 20)
+    results = [spin_future(ros_node, h.get_result_async(), 300) for h in handles]
+    assert results[-1].status == GoalStatus.STATUS_CANCELED
+    assert results[-1].result.message == "canceled while waiting for a sim"
+    for res in results[:-1]:
+        assert res.status == GoalStatus.STATUS_SUCCEEDED, (res.result.message,
+                                                            expert.output()[-3000:])
+        assert res.result.trials == 2
+    assert "waits for a sim" in expert.output()
+    assert "did not answer" not in expert.output()
+
+    # a full queue rejects, the reason logged
+    over = [client.send_goal_async(goal_for(f"test-{i:04d}", max_trials=2))
+            for i in range(16)]
+    handles = [spin_future(ros_node, f, 30) for f in over]
+    assert not all(h.accepted for h in handles)
+    assert spin_until(ros_node, lambda: "goal rejected: busy: 14 goals wait for a sim "
+                      "(max_waiting_goals 14)" in expert.output(), 10), expert.output()[-2000:]
+    for h in handles:
+        if h.accepted:
+            spin_future(ros_node, h.cancel_goal_async(), 20)
+            spin_future(ros_node, h.get_result_async(), 300)
+
+
+def test_with_no_sim_a_goal_ends_after_sim_wait(ros2_run, ros_node):
+    expert = ros2_run("ilc_expert", "expert", "--ros-args", "-p", "sim_wait:=1.0",
+                      "-p", "sim_nodes:=nosuch_sim")
+    client = ActionClient(ros_node, LearnFeedforward, "/ilc_expert/learn")
+    assert client.wait_for_server(timeout_sec=60), expert.output()
+    handle = spin_future(ros_node, client.send_goal_async(goal_for("train-0001")), 30)
+    res = spin_future(ros_node, handle.get_result_async(), 30)
+    assert res.status == GoalStatus.STATUS_ABORTED
+    assert res.result.message == ("no sim answered within sim_wait = 1.0 s "
+                                  "(known: /nosuch_sim/run_trial)")
