@@ -272,3 +272,33 @@ def test_restarted_under_load_answers_again(ros2_run, ros_node, small_model):
         executor.shutdown()
     assert ok["after"] >= 40, (ok, timeouts, proc.output())
     assert timeouts >= 1 and back_after is not None and back_after < 30
+
+
+def test_a_full_server_answers_busy_at_once_and_keeps_serving(ros2_run, ros_node, small_model):
+    """With room for one request, six maximal ones at once: those that find it taken are
+    answered "busy" (not queued without bound, not dropped), and the server serves on."""
+    proc = ros2_run("tail_ilc_ff", "server", "--ros-args", "-p", f"model:={small_model}",
+                    "-p", "record:=false", "-p", "max_pending_requests:=1",
+                    "-p", "compute_workers:=1")
+    clients = [ros_node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
+               for _ in range(6)]
+    assert all(c.wait_for_service(timeout_sec=60) for c in clients), proc.output()
+    longest = request(one_move((0.1, 0.3, 7.5, 250.0, 2e4), duration=23.9), "mass+nn_planar")
+    futures = [c.call_async(longest) for c in clients]
+    executor = SingleThreadedExecutor(context=ros_node.context)
+    executor.add_node(ros_node)
+    deadline = time.monotonic() + 120
+    try:
+        while not all(f.done() for f in futures) and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.1)
+    finally:
+        executor.remove_node(ros_node)
+        executor.shutdown()
+    answers = [f.result() for f in futures]
+    busy = [a for a in answers if not a.success]
+    assert busy and len(busy) < len(answers), [a.message for a in answers]
+    assert all(a.message == "busy: 1 requests in the server (max_pending_requests 1); "
+               "try again" for a in busy), [a.message for a in busy]
+    assert all(len(a.feedforward.force) == 199166 for a in answers if a.success)
+    assert call(ros_node, clients[0], request(task_msgs("test-0003"))).success
+    assert proc.alive()

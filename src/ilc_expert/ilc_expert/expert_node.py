@@ -306,7 +306,7 @@ class ExpertNode(Node):
 
 def main(args=None) -> int:
     return run_node("ilc_expert", ExpertNode,
-                    executor=lambda: MultiThreadedExecutor(num_threads=EXECUTOR_THREADS),
+                    executor=lambda _node: MultiThreadedExecutor(num_threads=EXECUTOR_THREADS),
                     args=args)
 
 

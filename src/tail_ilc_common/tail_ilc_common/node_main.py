@@ -70,7 +70,9 @@ def spin_until_signal(spinner: Executor, period: float = 0.2) -> None:
 
 def run_node(name: str, make_node: Callable[[], object],
              startup_errors: tuple[type[BaseException], ...] = (),
-             executor: Callable[[], Executor] = SingleThreadedExecutor, args=None) -> int:
+             executor: Callable[[object], Executor] = lambda _node: SingleThreadedExecutor(),
+             args=None) -> int:
+    """Init, build the node, spin it with ``executor(node)`` until SIGINT/SIGTERM."""
     init_without_signal_handlers(args)
     node = None
     try:
@@ -79,7 +81,7 @@ def run_node(name: str, make_node: Callable[[], object],
         except (ValueError, OSError, ParameterException, *startup_errors) as exc:
             print(f"{name}: cannot start: {exc}", flush=True)
             return 1
-        spinner = executor()
+        spinner = executor(node)
         spinner.add_node(node)
         spin_until_signal(spinner)
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -10,6 +10,8 @@
     record_signals: false      # also record every served signal (167 KB each; large under load)
     max_samples: 0             # longest reference served [samples] (read-only); 0 = the plant's max_samples (mmpa_model config/mmpa.yaml)
     compute_threads: 1         # BLAS/torch threads; 1 leaves the other cores to the rest of the graph (0 = library default)
+    compute_workers: 2         # requests computed at once (each with compute_threads); a long one never holds up the rest
+    max_pending_requests: 32   # requests in the server at most (computing or waiting their turn); one more is answered "busy: ..."
     # Learning in service (tail_ilc_ff refit.py, drift.py):
     dataset: ""                # expert dataset directory the model refits from as it grows (the expert's goals append to it); "" = no refit
     refit_period: 5.0          # [s] how often the dataset is looked at for new tasks

@@ -16,10 +16,13 @@ compared with what the model expects (drift.py): ``plant_warning`` in the answer
 WARN on /diagnostics when they track worse by ``drift_factor``."""
 from __future__ import annotations
 
+import threading
 import time
 
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
@@ -37,6 +40,7 @@ from tail_ilc_ff.model import ModelError, rest_refs
 from tail_ilc_ff.model_keeper import ModelKeeper, Served
 from tail_ilc_ff.model_set import ModelSet, load_models
 from tail_ilc_ff.refit import RefitSettings
+from tail_ilc_ff.request_gate import Busy, RequestGate
 from tail_ilc_msgs.msg import FeedforwardServed, FeedforwardSignal, TrialMetrics
 from tail_ilc_msgs.srv import GetFeedforward
 
@@ -56,6 +60,10 @@ PARAMS = {
                                 read_only=True),
     "compute_threads": ParamSpec("threads of numpy's BLAS and torch (0 = their default)",
                                  min=0, max=64, read_only=True),
+    "compute_workers": ParamSpec("requests computed at once", 1, 64, read_only=True),
+    "max_pending_requests": ParamSpec("requests in the server at most (computing or "
+                                      "waiting); one more is answered busy", 1, 1024,
+                                      read_only=True),
     "max_samples": ParamSpec("longest reference served [samples]; 0 = the plant's "
                              "max_samples (mmpa_model config/mmpa.yaml)", 0, 10**8,
                              read_only=True),
@@ -132,6 +140,10 @@ class FeedforwardServer(Node):
         values = declare_parameters(self, "tail_ilc_ff", "server.yaml", PARAMS)
         limit_compute_threads(int(values["compute_threads"]))
         self.max_samples = int(values["max_samples"]) or load_parameters().max_samples
+        self.gate = RequestGate(int(values["compute_workers"]),
+                                int(values["max_pending_requests"]))
+        self.executor_threads = self.gate.max_pending + 2  # see request_gate.py
+        self.lock = threading.Lock()  # the drift monitor, the recent requests, the bag
         models = self.load(values["model"]) if values["model"] else None
         self.keeper = ModelKeeper(models, values["model"], self.get_logger().info)
         self.monitor = DriftMonitor.from_params(values)
@@ -156,7 +168,8 @@ class FeedforwardServer(Node):
                               values["refit_dir"], on_swap=self.on_swap)
             self.get_logger().info(f"refitting from {values['dataset']} as it grows")
         NodeDiagnostics(self, self.health)
-        self.create_service(GetFeedforward, "~/get_feedforward", self.on_request)
+        self.create_service(GetFeedforward, "~/get_feedforward", self.on_request,
+                            callback_group=ReentrantCallbackGroup())
         self.get_logger().info(f"serving {self.get_fully_qualified_name()}/get_feedforward")
 
     def load(self, path: str) -> ModelSet:
@@ -178,7 +191,8 @@ class FeedforwardServer(Node):
                     self.get_logger().error(f"model not reloaded, keeping the old one: {exc}")
                     return SetParametersResult(successful=False, reason=str(exc))
                 self.keeper.replace(models, p.value)
-                self.monitor.reset()
+                with self.lock:
+                    self.monitor.reset()
                 self.get_logger().info(f"model reloaded from {p.value!r}")
             elif p.name in ("stale_weights", "prior_tasks", "min_new_tasks",
                             "refit_tolerance", "adapt_since"):
@@ -189,9 +203,11 @@ class FeedforwardServer(Node):
             elif p.name in ("drift_factor", "drift_trials"):
                 values = {n: self.get_parameter(n).value for n in ("drift_factor", "drift_trials")}
                 try:
-                    self.monitor = DriftMonitor.from_params({**values, p.name: p.value})
+                    monitor = DriftMonitor.from_params({**values, p.name: p.value})
                 except (ValueError, TypeError) as exc:
                     return SetParametersResult(successful=False, reason=str(exc))
+                with self.lock:
+                    self.monitor = monitor
         return SetParametersResult(successful=True)
 
     def after_parameters(self, parameters) -> None:
@@ -209,7 +225,8 @@ class FeedforwardServer(Node):
     def on_swap(self, served: Served, settings: RefitSettings) -> None:
         """A kept refit: after an adaptation, the drift is measured afresh."""
         if settings.since > 0:
-            self.monitor.reset()
+            with self.lock:
+                self.monitor.reset()
         self.get_logger().info(f"serving {served.version}")
 
     def on_trial(self, msg: TrialMetrics) -> None:
@@ -217,7 +234,8 @@ class FeedforwardServer(Node):
         peaks = [p for p in msg.peak_error_constant_velocity if np.isfinite(p)]
         if not peaks:
             return
-        ratio = self.monitor.observe(msg.trajectory_id, msg.policy, max(peaks))
+        with self.lock:
+            ratio = self.monitor.observe(msg.trajectory_id, msg.policy, max(peaks))
         if ratio is not None and self.monitor.warning != self.warned:
             self.warned = self.monitor.warning
             if self.warned:
@@ -228,14 +246,21 @@ class FeedforwardServer(Node):
 
     @guarded_service
     def on_request(self, request, response):
-        started = time.perf_counter()
+        """Computed in its turn (request_gate.py): "busy" at once when the server holds
+        max_pending_requests already."""
         policy = request.policy or self.get_parameter("default_policy").value
         served = self.keeper.current
-        response = self.answer(request, response, policy, served.models)
+        try:
+            with self.gate.turn():
+                started = time.perf_counter()
+                response = self.answer(request, response, policy, served.models)
+                response.compute_time = time.perf_counter() - started
+        except Busy as exc:
+            response.success, response.message = False, str(exc)
         response.model_version, response.plant_warning = served.version, self.monitor.warning
-        response.compute_time = time.perf_counter() - started
-        self.recent = [*self.recent[-99:], (response.success, response.compute_time,
-                                            response.novelty)]
+        with self.lock:
+            self.recent = [*self.recent[-99:], (response.success, response.compute_time,
+                                                response.novelty)]
         self.log_served(request, response, response.feedforward.policy or policy)
         return response
 
@@ -286,24 +311,28 @@ class FeedforwardServer(Node):
             model_version=response.model_version, plant_warning=response.plant_warning)
         served.header.stamp = self.get_clock().now().to_msg()
         self.served.publish(served)
-        if self.bag is None:
-            return
-        try:  # under the names the topics resolve to (namespace, remaps)
-            self.bag.write(self.served.topic_name, served)
-            if self.record_signals and response.success:
-                for ff in response.feedforwards:
-                    self.bag.write(self.signals.topic_name, ff)
-        except OSError as exc:  # disk full, device gone: keep serving, stop recording
-            self.get_logger().error(f"recording stopped, {self.bag.directory}: {exc}")
-            self.bag = None
+        with self.lock:
+            if self.bag is None:
+                return
+            try:  # under the names the topics resolve to (namespace, remaps)
+                self.bag.write(self.served.topic_name, served)
+                if self.record_signals and response.success:
+                    for ff in response.feedforwards:
+                        self.bag.write(self.signals.topic_name, ff)
+            except OSError as exc:  # disk full, device gone: keep serving, stop recording
+                self.stop_recording(exc)
 
     def flush_bag(self) -> None:
-        try:
-            if self.bag is not None:
-                self.bag.flush()
-        except OSError as exc:
-            self.get_logger().error(f"recording stopped, {self.bag.directory}: {exc}")
-            self.bag = None
+        with self.lock:
+            try:
+                if self.bag is not None:
+                    self.bag.flush()
+            except OSError as exc:
+                self.stop_recording(exc)
+
+    def stop_recording(self, exc: OSError) -> None:
+        self.get_logger().error(f"recording stopped, {self.bag.directory}: {exc}")
+        self.bag = None
 
     def answer(self, request, response, policy: str, models: ModelSet | None):
         references = task_references(request)
@@ -340,8 +369,9 @@ class FeedforwardServer(Node):
         response.feedforward, response.feedforwards = signals[0], signals
         response.novelty, response.in_distribution = novelty, novelty <= 1.0
         response.success = True
-        self.monitor.answered(references[0].id, policy, expected_peak(first.metrics, policy)
-                              if novelty <= 1.0 else None)
+        with self.lock:
+            self.monitor.answered(references[0].id, policy, expected_peak(
+                first.metrics, policy) if novelty <= 1.0 else None)
         response.message = "ok" if novelty <= 1.0 else (
             f"served, but the task is unlike the training class (novelty {novelty:.3g} > 1)")
         if self.get_parameter("publish_feedforward").value:
@@ -359,7 +389,9 @@ class FeedforwardServer(Node):
 
 def main(args=None) -> int:
     return run_node("tail_ilc_ff", FeedforwardServer,
-                    startup_errors=(ModelError, RuntimeError), args=args)
+                    startup_errors=(ModelError, RuntimeError), args=args,
+                    executor=lambda node: MultiThreadedExecutor(
+                        num_threads=node.executor_threads))
 
 
 if __name__ == "__main__":
