@@ -1,12 +1,15 @@
-"""Load and a fault under load: 8 concurrent clients against /tail_ilc_ff/get_feedforward
-and 4 against /mmpa_sim/run_trial for --seconds (default 60); then the feedforward server
-is restarted while its clients keep calling: they get clear errors (timeouts) while it
-is down, then answers again.
+"""The graph under load, in one run: the feedforward server's unloaded latency, then for
+--seconds (default 120) 16 clients calling /tail_ilc_ff/get_feedforward back to back
+while 12 learn goals stay in flight on the expert with 2 sims; then the feedforward
+server restarted while its clients keep calling (clear errors while it is down, then
+answers again).
 
-    python bench/load.py --model models/paper [--seconds 60]
+    python bench/load.py --model reports/<run>/model [--seconds 120]
 
-Reports failed calls, latency percentiles per service, and the servers' memory at the
-start and the end of the load with its growth over the second half (flat = no leak)."""
+Reports failed calls and false timeouts (a call that timed out while its server lived)
+of both services, the goals (succeeded, aborted, and "did not answer" in the expert's
+log), latency percentiles, p99 under load / p99 unloaded (target <= 5), and the nodes'
+memory at the start and the end with its growth over the second half (flat = no leak)."""
 from __future__ import annotations
 
 import argparse
@@ -17,145 +20,264 @@ from pathlib import Path
 
 import numpy as np
 import rclpy
+from action_msgs.msg import GoalStatus
 from benchlib import node_memory_mb, percentile, report
+from rclpy.action import ActionClient
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile, QoSReliabilityPolicy
+from rclpy.task import Future
 
 from tail_ilc_common.conversions import trajectory_to_msg
 from tail_ilc_common.node_main import spin_until_done
 from tail_ilc_common.node_process import NodeProcess, use_private_domain
 from tail_ilc_common.service_call import ServiceTimeout, call_from_thread
 from tail_ilc_common.trajectory import MotionProfile
-from tail_ilc_msgs.srv import GetFeedforward, RunTrial
+from tail_ilc_msgs.action import LearnFeedforward
+from tail_ilc_msgs.srv import GetFeedforward
 from trajectory_server.generate import generate_trajectory
 
 REF = trajectory_to_msg(generate_trajectory(MotionProfile(0.2, 0.3, 7.5, 375.0, 3.5e4),
                                             start_time=0.1))
+UNLOADED_CALLS = 200
+GOAL_TIMEOUT_S = 60.0  # a goal's acceptance or result not received within this is lost
+FF_TIMEOUT_S = 10.0
+NODES = ("ff", "expert", "sim1", "sim2")
 
 
-def hammer(client, request, stop: threading.Event, out: dict, timeout: float) -> None:
+def hammer(client, request, stop: threading.Event, out: dict, proc: dict) -> None:
+    """Call back to back until ``stop``; a timeout while the server lives is false."""
     while not stop.is_set():
         t0 = time.perf_counter()
         try:
-            res = call_from_thread(client, request, timeout)
+            res = call_from_thread(client, request, FF_TIMEOUT_S)
             ok = res is not None and res.success
+            if not ok:
+                out["messages"].add(res.message if res is not None else "no answer")
         except ServiceTimeout:
             ok = False
             out["timeouts"] += 1
+            if proc["ff"].alive() and not proc.get("restarting"):
+                out["false_timeouts"] += 1
         (out["latency"] if ok else out["failed"]).append(time.perf_counter() - t0)
         out["last_ok" if ok else "last_error"] = time.monotonic()
 
 
-def growth(memory: list[tuple], name: str) -> float:
-    """Least-squares slope of a server's RSS over the second half of the load [MB/min]
+def goals(node, stop: threading.Event, out: dict, in_flight: int) -> None:
+    """Keep ``in_flight`` learn goals in flight (a new one for each that ends) until
+    ``stop``. On a node of its own spun in this thread: rclpy's ActionClient registers a
+    sent goal after sending it, so an executor in another thread can take the answer
+    first and drop it ("Ignoring unexpected goal response")."""
+    own = rclpy.create_node("bench_load_goals", context=node.context)
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(own)
+    client = ActionClient(own, LearnFeedforward, "/ilc_expert/learn")
+    try:
+        if not client.wait_for_server(timeout_sec=60):
+            raise RuntimeError("the expert did not come up")
+        keep_in_flight(executor, client, stop, out, in_flight)
+    finally:
+        executor.shutdown()
+        own.destroy_node()
+
+
+def keep_in_flight(executor, client, stop: threading.Event, out: dict, in_flight: int) -> None:
+    flying: list = []
+    k = 0
+    while not stop.is_set() or flying:
+        while not stop.is_set() and len(flying) < in_flight:
+            ref = trajectory_to_msg(generate_trajectory(MotionProfile(
+                0.05 + 0.01 * (k % 10), 0.3, 7.5, 375.0, 3.5e4), start_time=0.1))
+            ref.id = f"load-{k:04d}"
+            flying.append(["sent", client.send_goal_async(LearnFeedforward.Goal(
+                references=[ref], max_trials=3, tolerance=0.0)), time.monotonic()])
+            k += 1
+        for item in list(flying):
+            state, future, sent = item
+            if not future.done():
+                if time.monotonic() - sent > GOAL_TIMEOUT_S:  # its answer never came
+                    out[f"lost_{state}"] += 1
+                    flying.remove(item)
+                continue
+            if state == "sent":
+                handle = future.result()
+                if not handle.accepted:
+                    out["rejected"] += 1
+                    flying.remove(item)
+                else:
+                    item[:] = ["running", handle.get_result_async(), time.monotonic()]
+                continue
+            flying.remove(item)
+            res = future.result()
+            key = {GoalStatus.STATUS_SUCCEEDED: "succeeded",
+                   GoalStatus.STATUS_ABORTED: "aborted"}.get(res.status, "other")
+            out[key] += 1
+            if key != "succeeded":
+                out["messages"].add(res.result.message)
+        executor.spin_until_future_complete(Future(), timeout_sec=0.05)  # all callbacks due
+
+
+def growth(memory: list[dict], name: str) -> float:
+    """Least-squares slope of a node's RSS over the second half of the load [MB/min]
     (the first half includes warm-up: allocator pools, DDS buffers)."""
-    column = 1 if name == "ff" else 2
-    half = [m for m in memory if m[0] >= memory[-1][0] / 2]
-    t = np.array([m[0] for m in half])
-    rss = np.array([m[column] for m in half])
-    return float(np.polyfit(t, rss, 1)[0] * 60.0) if len(half) > 2 else float("nan")
+    half = [m for m in memory if m["t_s"] >= memory[-1]["t_s"] / 2]
+    if len(half) < 3:
+        return float("nan")
+    return float(np.polyfit([m["t_s"] for m in half], [m[name] for m in half], 1)[0] * 60.0)
 
 
-def run_load(node, servers: dict, ff_args: list[str], logs: Path, seconds: float,
-             stop: threading.Event, stats: dict) -> dict:
-    """The load, then the restart of the feedforward server under it; runs in a work
-    thread while the main thread spins ``node``. Returns the memory series and the
-    restart's numbers."""
-    ff_req = GetFeedforward.Request(reference=REF, policy="mass+nn_ilc")
-    ff_clients = [node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
-                  for _ in range(8)]
-    sim_clients = [node.create_client(RunTrial, "/mmpa_sim/run_trial") for _ in range(4)]
-    for c in ff_clients + sim_clients:
+def memory_now(proc: dict) -> dict:
+    return {k: node_memory_mb(proc[k], "VmRSS") for k in NODES}
+
+
+def run_load(node, proc: dict, ff_args: list[str], logs: Path, args, stop: threading.Event,
+             stats: dict) -> dict:
+    """Unloaded latency, the load, then the restart of the feedforward server under it;
+    runs in a work thread while the main thread spins ``node``."""
+    ff_req = GetFeedforward.Request(reference=REF)  # the default policy
+    # rmw_fastrtps delivers every response of a service to all its clients in a process,
+    # each keeps its own: a depth of 10 (rclpy's default) lets 16 busy clients lose theirs
+    qos = QoSProfile(depth=10 * args.clients, reliability=QoSReliabilityPolicy.RELIABLE)
+    clients = [node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward",
+                                  qos_profile=qos) for _ in range(args.clients)]
+    for c in clients:
         if not c.wait_for_service(timeout_sec=60):
-            raise RuntimeError("servers did not come up:\n"
-                               + "".join(p.output() for p in servers.values()))
-    ff_answer = call_from_thread(ff_clients[0], ff_req, 20)
-    sim_req = RunTrial.Request(references=[REF], feedforward=[ff_answer.feedforward])
-    mem0 = {k: node_memory_mb(p, "VmRSS") for k, p in servers.items()}
-    workers = [threading.Thread(target=hammer, args=(c, ff_req, stop, stats["ff"], 5.0))
-               for c in ff_clients]
-    workers += [threading.Thread(target=hammer, args=(c, sim_req, stop, stats["sim"], 10.0))
-                for c in sim_clients]
+            raise RuntimeError("the feedforward server did not come up:\n" + proc["ff"].output())
+    unloaded = []
+    for _ in range(UNLOADED_CALLS + 5):
+        t0 = time.perf_counter()
+        assert call_from_thread(clients[0], ff_req, FF_TIMEOUT_S).success
+        unloaded.append(time.perf_counter() - t0)
+    unloaded = unloaded[5:]
+    mem0 = memory_now(proc)
+    workers = [threading.Thread(target=hammer, args=(c, ff_req, stop, stats["ff"], proc))
+               for c in clients]
+    workers.append(threading.Thread(target=goals, args=(node, stop, stats["goals"],
+                                                        args.goals)))
     for w in workers:
         w.start()
+    memory = []
     try:
-        memory = []  # (t [s], ff RSS, sim RSS [MB]) once a second
         t_start = time.monotonic()
-        while (t := time.monotonic() - t_start) < seconds and not stop.is_set():
-            memory.append((t, node_memory_mb(servers["ff"], "VmRSS"),
-                           node_memory_mb(servers["sim"], "VmRSS")))
+        while (t := time.monotonic() - t_start) < args.seconds and not stop.is_set():
+            memory.append({"t_s": t, **memory_now(proc)})
             time.sleep(1.0)
-        mem1 = {k: node_memory_mb(p, "VmRSS") for k, p in servers.items()}
+        mem1 = memory_now(proc)
         ok_before = len(stats["ff"]["latency"])
-        failed_before = {k: len(v["failed"]) for k, v in stats.items()}
+        failed_before = len(stats["ff"]["failed"])
+        loaded = list(stats["ff"]["latency"])
+        goals_in_load = {k: v for k, v in stats["goals"].items() if k != "messages"}
         # Fault: the feedforward server restarted under load.
+        proc["restarting"] = True
         down_at = time.monotonic()
-        servers["ff"].stop()
+        proc["ff"].stop()
         time.sleep(3.0)
-        servers["ff"] = NodeProcess("tail_ilc_ff", "server", ff_args, logs / "ff2.log")
+        proc["ff"] = NodeProcess("tail_ilc_ff", "server", ff_args, logs / "ff2.log")
         deadline = time.monotonic() + 60
         while (time.monotonic() < deadline and not stop.is_set()
                and stats["ff"].get("last_ok", 0) < down_at + 3.0):
             time.sleep(0.1)
         back_after = stats["ff"].get("last_ok", 0) - down_at
-        time.sleep(2.0)
     finally:
         stop.set()
         for w in workers:
-            w.join(30)
+            w.join(120)
     return {"memory": memory, "mem0": mem0, "mem1": mem1, "ok_before": ok_before,
-            "failed_before": failed_before, "back_after": back_after}
+            "failed_before": failed_before, "back_after": back_after, "unloaded": unloaded,
+            "loaded": loaded, "goals": goals_in_load}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--model", default="models/paper")
-    parser.add_argument("--seconds", type=float, default=60.0)
+    parser.add_argument("--model", required=True, help="model directory (from train)")
+    parser.add_argument("--seconds", type=float, default=120.0)
+    parser.add_argument("--clients", type=int, default=16, help="get_feedforward clients")
+    parser.add_argument("--goals", type=int, default=12, help="learn goals in flight")
     args = parser.parse_args()
     domain, lock = use_private_domain()
     logs = Path(tempfile.mkdtemp())
-    ff_args = ["--ros-args", "-p", f"model:={args.model}", "-p", "publish_feedforward:=false"]
-    servers = {"ff": NodeProcess("tail_ilc_ff", "server", ff_args, logs / "ff.log"),
-               "sim": NodeProcess("mmpa_sim", "sim", [], logs / "sim.log")}
+    ff_args = ["--ros-args", "-p", f"model:={args.model}", "-p", "publish_feedforward:=false",
+               "-p", "record:=false"]
+    proc = {"ff": NodeProcess("tail_ilc_ff", "server", ff_args, logs / "ff.log"),
+            "sim1": NodeProcess("mmpa_sim", "sim", ["--ros-args", "-p",
+                                                    "publish_pose_wrench:=false"],
+                                logs / "sim1.log"),
+            "sim2": NodeProcess("mmpa_sim", "sim", ["--ros-args", "-r", "__node:=mmpa_sim_2",
+                                                    "-p", "publish_pose_wrench:=false"],
+                                logs / "sim2.log"),
+            "expert": NodeProcess("ilc_expert", "expert", ["--ros-args", "-p",
+                                                           "sim_nodes:=mmpa_sim,mmpa_sim_2"],
+                                  logs / "expert.log")}
     context = rclpy.context.Context()
     rclpy.init(context=context, domain_id=domain)
     node = rclpy.create_node("bench_load", context=context)
-    stats = {name: {"latency": [], "failed": [], "timeouts": 0} for name in ("ff", "sim")}
+    stats = {"ff": {"latency": [], "failed": [], "timeouts": 0, "false_timeouts": 0,
+                    "messages": set()},
+             "goals": {"succeeded": 0, "aborted": 0, "other": 0, "rejected": 0,
+                       "lost_sent": 0, "lost_running": 0, "messages": set()}}
     stop = threading.Event()
     try:
-        run = spin_until_done(node, lambda: run_load(node, servers, ff_args, logs,
-                                                     args.seconds, stop, stats),
-                              num_threads=6, on_interrupt=stop.set, grace=40.0)
+        run = spin_until_done(node, lambda: run_load(node, proc, ff_args, logs, args, stop,
+                                                     stats),
+                              num_threads=8, on_interrupt=stop.set, grace=120.0)
     except KeyboardInterrupt:
         raise SystemExit("bench/load.py: interrupted; nothing reported") from None
     finally:
         node.destroy_node()
         rclpy.try_shutdown(context=context)
-        for proc in servers.values():
-            proc.stop()
+        expert_log = proc["expert"].output()
+        ff_log = (logs / "ff.log").read_text()
+        for p in proc.values():
+            if isinstance(p, NodeProcess):
+                p.stop()
         lock.close()
-    memory, failed_before = run["memory"], run["failed_before"]
-    results = {"seconds": args.seconds}
-    for name in ("ff", "sim"):
-        lat = stats[name]["latency"]
-        results[name] = {"calls_ok": len(lat), "failed_during_load": failed_before[name],
-                         "rss_growth_mb_per_min_second_half": growth(memory, name),
-                         "median_ms": 1e3 * percentile(lat, 50),
-                         "p95_ms": 1e3 * percentile(lat, 95),
-                         "p99_ms": 1e3 * percentile(lat, 99), "rss_mb_start": run["mem0"][name],
-                         "rss_mb_end": run["mem1"][name]}
-    results["memory_mb"] = [{"t_s": t, "ff": a, "sim": b} for t, a, b in memory]
-    results["restart"] = {"errors_while_down": len(stats["ff"]["failed"]) - failed_before["ff"],
-                          "answers_again_after_s": run["back_after"],
-                          "ok_calls_before": run["ok_before"]}
-    rows = []
-    for name, label in (("ff", "get_feedforward, 8 clients"), ("sim", "run_trial, 4 clients")):
-        r = results[name]
-        rows.append((label, f"{r['calls_ok']} ok, {r['failed_during_load']} failed; "
-                     f"p50/p95/p99 {r['median_ms']:.0f}/{r['p95_ms']:.0f}/{r['p99_ms']:.0f} ms",
-                     "0 failed", "yes" if r["failed_during_load"] == 0 else "NO"))
-        slope = r["rss_growth_mb_per_min_second_half"]
-        rows.append((f"  {name} server memory start / end; growth in the 2nd half",
-                     f"{r['rss_mb_start']:.0f} / {r['rss_mb_end']:.0f} MB; {slope:+.1f} MB/min",
-                     "flat (< 5 MB/min)", "yes" if abs(slope) < 5 else "NO"))
+    ff = stats["ff"]
+    p99_unloaded, p99_loaded = (1e3 * percentile(run["unloaded"], 99),
+                                1e3 * percentile(run["loaded"], 99))
+    results = {
+        "seconds": args.seconds, "model": args.model, "ff_clients": args.clients,
+        "goals": args.goals,
+        "unloaded": {"calls": len(run["unloaded"]),
+                     "median_ms": 1e3 * percentile(run["unloaded"], 50),
+                     "p99_ms": p99_unloaded},
+        "ff": {"calls_ok": run["ok_before"], "failed_during_load": run["failed_before"],
+               "false_timeouts": ff["false_timeouts"],
+               "median_ms": 1e3 * percentile(run["loaded"], 50),
+               "p95_ms": 1e3 * percentile(run["loaded"], 95), "p99_ms": p99_loaded,
+               "p99_loaded_over_unloaded": p99_loaded / p99_unloaded,
+               "failure_messages": sorted(ff["messages"]),
+               "server_says": [ln for ln in ff_log.splitlines() if "answered" in ln]},
+        "learn": {**run["goals"], "did_not_answer_in_expert_log":
+                  expert_log.count("did not answer"),
+                  "failure_messages": sorted(stats["goals"]["messages"])},
+        "memory_mb": {"start": run["mem0"], "end": run["mem1"],
+                      "growth_mb_per_min_second_half": {k: growth(run["memory"], k)
+                                                        for k in NODES}},
+        "memory_series_mb": run["memory"],
+        "restart": {"errors_while_down": len(ff["failed"]) - run["failed_before"],
+                    "answers_again_after_s": run["back_after"]}}
+    r, g = results["ff"], results["learn"]
+    rows = [("get_feedforward unloaded, p50/p99",
+             f"{results['unloaded']['median_ms']:.1f}/{p99_unloaded:.1f} ms", "", ""),
+            (f"get_feedforward, {args.clients} clients under load",
+             f"{r['calls_ok']} ok, {r['failed_during_load']} failed, {r['false_timeouts']} "
+             "false timeouts", "0 failed, 0 false timeouts",
+             "yes" if r["failed_during_load"] == 0 and r["false_timeouts"] == 0 else "NO"),
+            ("  p50/p95/p99; p99 loaded / unloaded",
+             f"{r['median_ms']:.0f}/{r['p95_ms']:.0f}/{r['p99_ms']:.0f} ms; "
+             f"{r['p99_loaded_over_unloaded']:.1f}x", "<= 5x",
+             "yes" if r["p99_loaded_over_unloaded"] <= 5 else "NO"),
+            (f"learn goals, {args.goals} in flight on 2 sims",
+             f"{g['succeeded']} succeeded, {g['aborted']} aborted, {g['rejected']} rejected, "
+             f"{g['lost_sent'] + g['lost_running']} answers lost; "
+             f"'did not answer' x{g['did_not_answer_in_expert_log']}",
+             "0 aborted, 0 false timeouts",
+             "yes" if g["aborted"] == 0 and g["did_not_answer_in_expert_log"] == 0 else "NO")]
+    for name in NODES:
+        slope = results["memory_mb"]["growth_mb_per_min_second_half"][name]
+        rows.append((f"  {name} memory start / end; growth in the 2nd half",
+                     f"{run['mem0'][name]:.0f} / {run['mem1'][name]:.0f} MB; "
+                     f"{slope:+.1f} MB/min", "flat (< 5 MB/min)",
+                     "yes" if abs(slope) < 5 else "NO"))
     rs = results["restart"]
     rows.append(("feedforward server restarted under load",
                  f"{rs['errors_while_down']} clear errors while down, answers again after "

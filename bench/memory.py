@@ -1,13 +1,16 @@
-"""Memory of the trajectory server after large answers (issue 14).
+"""Memory of every node after oversized and maximal requests, in one run (issue 22).
 
-    python bench/memory.py [--samples 9166666] [--answers 3]   (after `source env.sh`)
+    python bench/memory.py --model reports/<run>/model [--repeat 10]   (after `source env.sh`)
 
-Asks ``/trajectory_server/generate`` for ``--answers`` trajectories of about
-``--samples`` samples each (a 0.1 m move held at rest; five float64 signals, so 40 bytes
-a sample: 367 MB at the default) and reads the node's resident memory (VmRSS) before,
-after each answer and 2 s after the last, and its peak (VmHWM); both for the server as
-env.sh starts it and with rmw's own history memory, in one run. The check: 2 s after the
-last answer the node is back within 50 MB of where it started.
+Each node is started with ``ros2 run`` as a user starts it, warmed up with one ordinary
+request, and its resident memory (VmRSS) read; then it gets ``--repeat`` oversized
+requests of each kind it serves (longer than its bound: each must be refused) and
+``--repeat`` maximal ones (at its bound: each must be answered); 2 s after the last its
+resident memory is read again, with its peak (VmHWM). The check: each node keeps at most
+50 MB more than after its warm-up. Kinds: the trajectory server's generate (10 M samples,
+400 MB an answer) and get_set with signals (its max_signals_per_request); the sim's
+run_trial and the feedforward server's get_feedforward (the plant's max_samples); the
+expert's learn goal (the same, one trial, on a sim of its own).
 """
 from __future__ import annotations
 
@@ -17,71 +20,183 @@ import time
 from pathlib import Path
 
 from benchlib import node_memory_mb, report, ros_session
+from rclpy.action import ActionClient
+from rclpy.executors import SingleThreadedExecutor
 
+from mmpa_model.parameters import load_parameters
+from tail_ilc_common.conversions import trajectory_to_msg
 from tail_ilc_common.node_process import NodeProcess
 from tail_ilc_common.service_call import call_service
+from tail_ilc_common.trajectory import MotionProfile
+from tail_ilc_msgs.action import LearnFeedforward
 from tail_ilc_msgs.msg import MotionProfile as MotionProfileMsg
-from tail_ilc_msgs.srv import GenerateTrajectory
+from tail_ilc_msgs.srv import GenerateTrajectory, GetFeedforward, GetTrajectorySet, RunTrial
+from trajectory_server.generate import generate_trajectory
 
-SAMPLE_TIME_S = 1.2e-4  # the server's default_sample_time
-# the server as env.sh starts it, and with rmw's own history memory (PREALLOCATED_WITH_
-# REALLOC: rmw_fastrtps ignores the profile's QoS unless the variable is "1")
-CASES = {"project_profile": {}, "rmw_memory": {"RMW_FASTRTPS_USE_QOS_FROM_XML": "0"}}
+SAMPLE_TIME_S = 1.2e-4  # the plant's and the trajectory server's default sample time
+TRAJECTORY_MAX_SAMPLES = 10_000_000  # trajectory_server config/server.yaml max_samples
+MAX_SIGNALS = 64                     # its max_signals_per_request
+KEPT_LIMIT_MB = 50.0
+PROFILE = MotionProfileMsg(displacement=0.1, max_velocity=0.2, max_acceleration=5.0,
+                           max_jerk=200.0, max_snap=2e4)
 
 
-def measure(node, request, answers: int, env: dict[str, str]) -> dict:
-    """Start a server with ``env`` added, ask it ``answers`` times, read its memory."""
-    log = Path(tempfile.mkdtemp()) / "trajectory_server.log"
-    server = NodeProcess("trajectory_server", "server",
-                         ["--ros-args", "-p", "publish_setpoints:=false"], log, env)
+def reference(samples: int):
+    """A 0.1 m move held at rest, ``samples`` long, as a Trajectory message."""
+    return trajectory_to_msg(generate_trajectory(MotionProfile(0.1, 0.2, 5.0, 200.0, 2e4),
+                                                 duration=(samples - 0.5) * SAMPLE_TIME_S))
+
+
+def spin_future(node, future, timeout: float):
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
     try:
-        client = node.create_client(GenerateTrajectory, "/trajectory_server/generate")
-        call_service(node, client, GenerateTrajectory.Request(profile=request.profile),
-                     timeout=60.0)  # started and warm
-        rss = [node_memory_mb(server, "VmRSS")]
-        samples, seconds = [], []
-        for _ in range(answers):
-            t0 = time.perf_counter()
-            answer = call_service(node, client, request, timeout=600.0)
-            seconds.append(time.perf_counter() - t0)
-            assert answer.success, answer.message
-            samples.append(len(answer.trajectory.position))
-            del answer
-            rss.append(node_memory_mb(server, "VmRSS"))
-        time.sleep(2.0)
-        settled, peak = node_memory_mb(server, "VmRSS"), node_memory_mb(server)
-        node.destroy_client(client)
+        executor.spin_until_future_complete(future, timeout_sec=timeout)
     finally:
-        code = server.stop()
-    assert code == 0, server.output()
-    return {"samples": samples, "message_mb": 40 * max(samples) / 2**20,
-            "answer_s": seconds, "rss_mb": rss, "rss_settled_mb": settled,
-            "peak_mb": peak, "kept_mb": settled - rss[0]}
+        executor.remove_node(node)
+        executor.shutdown()
+    if not future.done():
+        raise TimeoutError("no answer in time")
+    return future.result()
+
+
+def service(srv_type, name: str):
+    """A request function for a service: ``call(node, request) -> (success, message)``."""
+    clients = {}
+
+    def call(node, request):
+        if node not in clients:
+            clients[node] = node.create_client(srv_type, name)
+        answer = call_service(node, clients[node], request, timeout=600.0)
+        return answer.success, answer.message
+    return call
+
+
+def learn(node, goal):
+    """A learn goal: (True, message) when it succeeded, (False, why) when it was rejected
+    or did not succeed."""
+    client = ActionClient(node, LearnFeedforward, "/ilc_expert/learn")
+    try:
+        if not client.wait_for_server(timeout_sec=60):
+            raise TimeoutError("the expert did not come up")
+        handle = spin_future(node, client.send_goal_async(goal), 60)
+        if not handle.accepted:
+            return False, "rejected"
+        res = spin_future(node, handle.get_result_async(), 600)
+        return res.result.trials >= 1 and res.status == 4, res.result.message
+    finally:
+        client.destroy()
+
+
+def cases(model: str, max_samples: int) -> dict:
+    """Per node: how to start it, its warm-up, and per kind (call, oversized, maximal)."""
+    over, top = reference(10 * max_samples), reference(max_samples)
+    generate = service(GenerateTrajectory, "/trajectory_server/generate")
+    get_set = service(GetTrajectorySet, "/trajectory_server/get_set")
+    trial = service(RunTrial, "/mmpa_sim/run_trial")
+    feedforward = service(GetFeedforward, "/tail_ilc_ff/get_feedforward")
+
+    def generate_request(samples):
+        return GenerateTrajectory.Request(profile=PROFILE, duration=samples * SAMPLE_TIME_S,
+                                          sample_time=SAMPLE_TIME_S)
+    return {
+        "trajectory_server": {
+            "start": [("trajectory_server", "server", ["-p", "publish_setpoints:=false"])],
+            "warm": (generate, generate_request(20_000)),
+            "kinds": {
+                "generate": (generate, generate_request(2 * TRAJECTORY_MAX_SAMPLES),
+                             generate_request(TRAJECTORY_MAX_SAMPLES - 10)),
+                "get_set with signals": (
+                    get_set, GetTrajectorySet.Request(name="all", count=MAX_SIGNALS + 1,
+                                                      with_signals=True),
+                    GetTrajectorySet.Request(name="all", count=MAX_SIGNALS, with_signals=True)),
+            }},
+        "mmpa_sim": {
+            "start": [("mmpa_sim", "sim", ["-p", "publish_pose_wrench:=false"])],
+            "warm": (trial, RunTrial.Request(references=[reference(20_000)])),
+            "kinds": {"run_trial": (trial, RunTrial.Request(references=[over]),
+                                    RunTrial.Request(references=[top]))}},
+        "tail_ilc_ff": {
+            "start": [("tail_ilc_ff", "server", ["-p", f"model:={model}", "-p", "record:=false",
+                                                 "-p", "publish_feedforward:=false"])],
+            "warm": (feedforward, GetFeedforward.Request(reference=reference(20_000))),
+            "kinds": {"get_feedforward": (feedforward, GetFeedforward.Request(reference=over),
+                                          GetFeedforward.Request(reference=top))}},
+        "ilc_expert": {
+            "start": [("ilc_expert", "expert", ["-p", "sim_nodes:=mmpa_sim"]),
+                      ("mmpa_sim", "sim", ["-p", "publish_pose_wrench:=false"])],
+            "warm": (learn, LearnFeedforward.Goal(references=[reference(20_000)], max_trials=1)),
+            "kinds": {"learn": (learn, LearnFeedforward.Goal(references=[over], max_trials=1),
+                                LearnFeedforward.Goal(references=[top], max_trials=1))}},
+    }
+
+
+def measure(node, case: dict, repeat: int, logs: Path) -> dict:
+    """Start the node(s), warm up, read memory; the requests; memory 2 s after."""
+    procs = [NodeProcess(pkg, exe, ["--ros-args", *args], logs / f"{exe}_{i}.log")
+             for i, (pkg, exe, args) in enumerate(case["start"])]
+    measured = procs[0]
+    try:
+        call, request = case["warm"]
+        deadline = time.monotonic() + 120
+        while True:  # the first request also waits for the node (and its sim) to serve
+            try:
+                ok, message = call(node, request)
+                if ok:
+                    break
+            except TimeoutError as exc:
+                message = str(exc)
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"warm-up failed: {message}\n{measured.output()[-2000:]}")
+            time.sleep(1.0)
+        before = node_memory_mb(measured, "VmRSS")
+        kinds = {}
+        for kind, (call, oversized, maximal) in case["kinds"].items():
+            refused = [call(node, oversized) for _ in range(repeat)]
+            answered = [call(node, maximal) for _ in range(repeat)]
+            kinds[kind] = {"oversized_refused": sum(not ok for ok, _ in refused),
+                           "refusal": refused[0][1],
+                           "maximal_answered": sum(ok for ok, _ in answered),
+                           "rss_mb_after": node_memory_mb(measured, "VmRSS")}
+        time.sleep(2.0)
+        after, peak = node_memory_mb(measured, "VmRSS"), node_memory_mb(measured)
+    finally:
+        codes = [p.stop() for p in procs]
+    assert codes == [0] * len(procs), measured.output()[-2000:]
+    return {"rss_mb_before": before, "rss_mb_after": after, "kept_mb": after - before,
+            "peak_mb": peak, "kinds": kinds}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--samples", type=int, default=9_166_666)
-    parser.add_argument("--answers", type=int, default=3)
+    parser.add_argument("--model", required=True, help="model directory (from train)")
+    parser.add_argument("--repeat", type=int, default=10)
+    parser.add_argument("--nodes", default="", help="comma-separated subset of the nodes")
     args = parser.parse_args()
-    request = GenerateTrajectory.Request(
-        profile=MotionProfileMsg(displacement=0.1, max_velocity=0.2, max_acceleration=5.0,
-                                 max_jerk=200.0, max_snap=2e4),
-        duration=args.samples * SAMPLE_TIME_S, sample_time=SAMPLE_TIME_S)
+    logs = Path(tempfile.mkdtemp())
+    max_samples = load_parameters().max_samples
+    chosen = [n for n in args.nodes.split(",") if n]
+    results = {}
     with ros_session("bench_memory") as node:
-        results = {name: measure(node, request, args.answers, env)
-                   for name, env in CASES.items()}
+        for name, case in cases(args.model, max_samples).items():
+            if not chosen or name in chosen:
+                print(f"[memory] {name} ...", flush=True)
+                results[name] = measure(node, case, args.repeat, logs)
     rows = []
     for name, r in results.items():
-        rss = r["rss_mb"]
-        rows += [(f"{name}: resident before / after first / 2 s after last",
-                  f"{rss[0]:.0f} / {rss[1]:.0f} / {r['rss_settled_mb']:.0f} MB", "", ""),
-                 (f"{name}: kept after {args.answers} x {max(r['samples'])} samples "
-                  f"({r['message_mb']:.0f} MB each)", f"{r['kept_mb']:+.0f} MB",
-                  "< 50 MB" if name == "project_profile" else "",
-                  ("yes" if r["kept_mb"] < 50 else "NO") if name == "project_profile" else ""),
-                 (f"{name}: peak (VmHWM)", f"{r['peak_mb']:.0f} MB", "", "")]
-    report("memory", results, rows)
+        for kind, k in r["kinds"].items():
+            rows.append((f"{name} {kind}: {args.repeat} oversized refused / {args.repeat} "
+                         "maximal answered", f"{k['oversized_refused']} / "
+                         f"{k['maximal_answered']}", f"{args.repeat} / {args.repeat}",
+                         "yes" if k["oversized_refused"] == k["maximal_answered"] == args.repeat
+                         else "NO"))
+        rows.append((f"{name}: resident after warm-up / 2 s after the last; peak",
+                     f"{r['rss_mb_before']:.0f} / {r['rss_mb_after']:.0f} MB; "
+                     f"{r['peak_mb']:.0f} MB", "", ""))
+        rows.append((f"{name}: kept", f"{r['kept_mb']:+.0f} MB", f"<= {KEPT_LIMIT_MB:.0f} MB",
+                     "yes" if r["kept_mb"] <= KEPT_LIMIT_MB else "NO"))
+    report("memory", {"repeat": args.repeat, "max_samples": max_samples, "nodes": results},
+           rows)
 
 
 if __name__ == "__main__":

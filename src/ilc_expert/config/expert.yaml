@@ -22,5 +22,5 @@
                              # not depend on which sim ran what; -1 = each sim's own noise sequence
     feedforward_service: tail_ilc_ff/get_feedforward  # a goal with warm_start asks this server for trial 0's feedforward
     feedforward_timeout: 10.0  # [s] a warm start waits this long for the server's answer, then starts cold
-    result_timeout: 60       # [s] a finished goal's result is kept this long for its client (rclpy's default: 900)
+    result_timeout: 10       # [s] a finished goal's result is kept this long for a client that asks late (rclpy's default: 900)
     datasets_dir: datasets   # a goal's dataset NAME is appended to <datasets_dir>/NAME

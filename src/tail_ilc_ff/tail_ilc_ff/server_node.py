@@ -159,6 +159,7 @@ class FeedforwardServer(Node):
             self.get_logger().info(f"recording into {self.bag.directory}")
         self.record_signals = bool(values["record_signals"])
         self.recent: list[tuple[bool, float, float]] = []  # (success, compute s, novelty)
+        self.answered = 0  # requests answered since start
         self.warned = False
         for topic in filter(None, (t.strip() for t in values["trial_metrics_topics"].split(","))):
             self.create_subscription(TrialMetrics, topic, self.on_trial, QoSProfile(
@@ -168,7 +169,11 @@ class FeedforwardServer(Node):
                               values["refit_dir"], on_swap=self.on_swap)
             self.get_logger().info(f"refitting from {values['dataset']} as it grows")
         NodeDiagnostics(self, self.health)
+        # Requests are kept until taken (rclpy's depth of 10 drops the oldest when more
+        # clients than that call at once); the gate answers those beyond its bound.
         self.create_service(GetFeedforward, "~/get_feedforward", self.on_request,
+                            qos_profile=QoSProfile(depth=self.gate.max_pending + 2,
+                                                   reliability=QoSReliabilityPolicy.RELIABLE),
                             callback_group=ReentrantCallbackGroup())
         self.get_logger().info(f"serving {self.get_fully_qualified_name()}/get_feedforward")
 
@@ -261,6 +266,7 @@ class FeedforwardServer(Node):
         with self.lock:
             self.recent = [*self.recent[-99:], (response.success, response.compute_time,
                                                 response.novelty)]
+            self.answered += 1
         self.log_served(request, response, response.feedforward.policy or policy)
         return response
 
@@ -273,6 +279,7 @@ class FeedforwardServer(Node):
         values = {"model": self.keeper.path, "model_version": current.version,
                   "axes": ",".join(current.models.axes),
                   **{f"default_{a}": m.default_policy for a, m in current.models.models.items()},
+                  "requests_answered": self.answered, "answered_busy": self.gate.refused,
                   "requests_last_100": len(self.recent),
                   "refused_last_100": len(self.recent) - len(served),
                   "refits_kept": self.keeper.refits, "dataset_tasks": self.keeper.known_tasks,
@@ -380,6 +387,8 @@ class FeedforwardServer(Node):
         return response
 
     def destroy_node(self) -> None:
+        self.get_logger().info(f"answered {self.answered} requests, {self.gate.refused} of "
+                               "them busy")
         self.keeper.stop()
         if self.bag is not None:
             path = self.bag.close()
