@@ -1,14 +1,15 @@
-"""The graph under load, in one run: the feedforward server's unloaded latency, then for
---seconds (default 120) 16 clients calling /tail_ilc_ff/get_feedforward back to back
-while 12 learn goals stay in flight on the expert with 2 sims; then the feedforward
-server restarted while its clients keep calling (clear errors while it is down, then
-answers again).
+"""The graph under load, in one run: the feedforward server's unloaded latency; then,
+while 12 learn goals stay in flight on the expert with 2 sims, 16 clients calling
+/tail_ilc_ff/get_feedforward for --seconds (default 120) at --rate calls per second
+each (default 2), and as many again back to back (the server's throughput: their
+latency is 16 / throughput, Little's law); then the feedforward server restarted while
+4 clients keep calling (clear errors while it is down, then answers again).
 
     python bench/load.py --model reports/<run>/model [--seconds 120]
 
 Reports failed calls and false timeouts (a call that timed out while its server lived)
 of both services, the goals (succeeded, aborted, and "did not answer" in the expert's
-log), latency percentiles, p99 under load / p99 unloaded (target <= 5), and the nodes'
+log), latency percentiles, paced p99 / unloaded p99 (target <= 5), and the nodes'
 memory at the start and the end with its growth over the second half (flat = no leak)."""
 from __future__ import annotations
 
@@ -44,9 +45,14 @@ FF_TIMEOUT_S = 10.0
 NODES = ("ff", "expert", "sim1", "sim2")
 
 
-def hammer(client, request, stop: threading.Event, out: dict, proc: dict) -> None:
-    """Call back to back until ``stop``; a timeout while the server lives is false."""
+def hammer(client, request, stop: threading.Event, out: dict, proc: dict,
+           rate_hz: float = 0.0) -> None:
+    """Call until ``stop``: back to back, or one call per 1/``rate_hz`` s; a timeout while
+    the server lives is false."""
+    next_call = time.monotonic()
     while not stop.is_set():
+        if rate_hz > 0:
+            next_call += 1.0 / rate_hz
         t0 = time.perf_counter()
         try:
             res = call_from_thread(client, request, FF_TIMEOUT_S)
@@ -60,6 +66,13 @@ def hammer(client, request, stop: threading.Event, out: dict, proc: dict) -> Non
                 out["false_timeouts"] += 1
         (out["latency"] if ok else out["failed"]).append(time.perf_counter() - t0)
         out["last_ok" if ok else "last_error"] = time.monotonic()
+        if rate_hz > 0:
+            stop.wait(max(0.0, next_call - time.monotonic()))
+
+
+def new_stats() -> dict:
+    return {"latency": [], "failed": [], "timeouts": 0, "false_timeouts": 0,
+            "messages": set()}
 
 
 def goals(node, stop: threading.Event, out: dict, in_flight: int) -> None:
@@ -149,24 +162,37 @@ def run_load(node, proc: dict, ff_args: list[str], logs: Path, args, stop: threa
         unloaded.append(time.perf_counter() - t0)
     unloaded = unloaded[5:]
     mem0 = memory_now(proc)
-    workers = [threading.Thread(target=hammer, args=(c, ff_req, stop, stats["ff"], proc))
-               for c in clients]
-    workers.append(threading.Thread(target=goals, args=(node, stop, stats["goals"],
-                                                        args.goals)))
-    for w in workers:
-        w.start()
-    memory = []
+    goal_thread = threading.Thread(target=goals, args=(node, stop, stats["goals"],
+                                                       args.goals))
+    goal_thread.start()
+    memory, phases = [], {}
+    t_start = time.monotonic()
     try:
-        t_start = time.monotonic()
-        while (t := time.monotonic() - t_start) < args.seconds and not stop.is_set():
-            memory.append({"t_s": t, **memory_now(proc)})
-            time.sleep(1.0)
+        for phase, rate in (("paced", args.rate), ("back_to_back", 0.0)):
+            stats[phase] = new_stats()
+            done = threading.Event()
+            workers = [threading.Thread(target=hammer, args=(c, ff_req, done, stats[phase],
+                                                             proc, rate)) for c in clients]
+            for w in workers:
+                w.start()
+            t_phase = time.monotonic()
+            while time.monotonic() - t_phase < args.seconds and not stop.is_set():
+                memory.append({"t_s": time.monotonic() - t_start, **memory_now(proc)})
+                time.sleep(1.0)
+            done.set()
+            for w in workers:
+                w.join(60)
+            phases[phase] = time.monotonic() - t_phase
         mem1 = memory_now(proc)
-        ok_before = len(stats["ff"]["latency"])
-        failed_before = len(stats["ff"]["failed"])
-        loaded = list(stats["ff"]["latency"])
         goals_in_load = {k: v for k, v in stats["goals"].items() if k != "messages"}
         # Fault: the feedforward server restarted under load.
+        stats["restart"] = new_stats()
+        done = threading.Event()
+        workers = [threading.Thread(target=hammer, args=(c, ff_req, done, stats["restart"],
+                                                         proc)) for c in clients[:4]]
+        for w in workers:
+            w.start()
+        time.sleep(2.0)
         proc["restarting"] = True
         down_at = time.monotonic()
         proc["ff"].stop()
@@ -174,16 +200,17 @@ def run_load(node, proc: dict, ff_args: list[str], logs: Path, args, stop: threa
         proc["ff"] = NodeProcess("tail_ilc_ff", "server", ff_args, logs / "ff2.log")
         deadline = time.monotonic() + 60
         while (time.monotonic() < deadline and not stop.is_set()
-               and stats["ff"].get("last_ok", 0) < down_at + 3.0):
+               and stats["restart"].get("last_ok", 0) < down_at + 3.0):
             time.sleep(0.1)
-        back_after = stats["ff"].get("last_ok", 0) - down_at
+        back_after = stats["restart"].get("last_ok", 0) - down_at
+        done.set()
+        for w in workers:
+            w.join(60)
     finally:
         stop.set()
-        for w in workers:
-            w.join(120)
-    return {"memory": memory, "mem0": mem0, "mem1": mem1, "ok_before": ok_before,
-            "failed_before": failed_before, "back_after": back_after, "unloaded": unloaded,
-            "loaded": loaded, "goals": goals_in_load}
+        goal_thread.join(120)
+    return {"memory": memory, "mem0": mem0, "mem1": mem1, "back_after": back_after,
+            "unloaded": unloaded, "goals": goals_in_load, "phase_s": phases}
 
 
 def main() -> None:
@@ -192,6 +219,8 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=120.0)
     parser.add_argument("--clients", type=int, default=16, help="get_feedforward clients")
     parser.add_argument("--goals", type=int, default=12, help="learn goals in flight")
+    parser.add_argument("--rate", type=float, default=2.0,
+                        help="calls per second of each client in the paced phase")
     args = parser.parse_args()
     domain, lock = use_private_domain()
     logs = Path(tempfile.mkdtemp())
@@ -210,9 +239,7 @@ def main() -> None:
     context = rclpy.context.Context()
     rclpy.init(context=context, domain_id=domain)
     node = rclpy.create_node("bench_load", context=context)
-    stats = {"ff": {"latency": [], "failed": [], "timeouts": 0, "false_timeouts": 0,
-                    "messages": set()},
-             "goals": {"succeeded": 0, "aborted": 0, "other": 0, "rejected": 0,
+    stats = {"goals": {"succeeded": 0, "aborted": 0, "other": 0, "rejected": 0,
                        "lost_sent": 0, "lost_running": 0, "messages": set()}}
     stop = threading.Event()
     try:
@@ -230,22 +257,14 @@ def main() -> None:
             if isinstance(p, NodeProcess):
                 p.stop()
         lock.close()
-    ff = stats["ff"]
-    p99_unloaded, p99_loaded = (1e3 * percentile(run["unloaded"], 99),
-                                1e3 * percentile(run["loaded"], 99))
+    p99_unloaded = 1e3 * percentile(run["unloaded"], 99)
     results = {
-        "seconds": args.seconds, "model": args.model, "ff_clients": args.clients,
-        "goals": args.goals,
+        "seconds_per_phase": args.seconds, "model": args.model, "ff_clients": args.clients,
+        "rate_hz_per_client_paced": args.rate, "goals": args.goals,
         "unloaded": {"calls": len(run["unloaded"]),
                      "median_ms": 1e3 * percentile(run["unloaded"], 50),
                      "p99_ms": p99_unloaded},
-        "ff": {"calls_ok": run["ok_before"], "failed_during_load": run["failed_before"],
-               "false_timeouts": ff["false_timeouts"],
-               "median_ms": 1e3 * percentile(run["loaded"], 50),
-               "p95_ms": 1e3 * percentile(run["loaded"], 95), "p99_ms": p99_loaded,
-               "p99_loaded_over_unloaded": p99_loaded / p99_unloaded,
-               "failure_messages": sorted(ff["messages"]),
-               "server_says": [ln for ln in ff_log.splitlines() if "answered" in ln]},
+        "server_says": [ln for ln in ff_log.splitlines() if "answered" in ln],
         "learn": {**run["goals"], "did_not_answer_in_expert_log":
                   expert_log.count("did not answer"),
                   "failure_messages": sorted(stats["goals"]["messages"])},
@@ -253,25 +272,40 @@ def main() -> None:
                       "growth_mb_per_min_second_half": {k: growth(run["memory"], k)
                                                         for k in NODES}},
         "memory_series_mb": run["memory"],
-        "restart": {"errors_while_down": len(ff["failed"]) - run["failed_before"],
+        "restart": {"errors_while_down": len(stats["restart"]["failed"]),
                     "answers_again_after_s": run["back_after"]}}
-    r, g = results["ff"], results["learn"]
+    for phase in ("paced", "back_to_back"):
+        st, lat = stats[phase], stats[phase]["latency"]
+        results[phase] = {"calls_ok": len(lat), "failed": len(st["failed"]),
+                          "false_timeouts": st["false_timeouts"],
+                          "answers_per_s": len(lat) / run["phase_s"][phase],
+                          "median_ms": 1e3 * percentile(lat, 50),
+                          "p95_ms": 1e3 * percentile(lat, 95),
+                          "p99_ms": 1e3 * percentile(lat, 99),
+                          "p99_over_unloaded": 1e3 * percentile(lat, 99) / p99_unloaded,
+                          "failure_messages": sorted(st["messages"])}
+    g = results["learn"]
     rows = [("get_feedforward unloaded, p50/p99",
-             f"{results['unloaded']['median_ms']:.1f}/{p99_unloaded:.1f} ms", "", ""),
-            (f"get_feedforward, {args.clients} clients under load",
-             f"{r['calls_ok']} ok, {r['failed_during_load']} failed, {r['false_timeouts']} "
-             "false timeouts", "0 failed, 0 false timeouts",
-             "yes" if r["failed_during_load"] == 0 and r["false_timeouts"] == 0 else "NO"),
-            ("  p50/p95/p99; p99 loaded / unloaded",
-             f"{r['median_ms']:.0f}/{r['p95_ms']:.0f}/{r['p99_ms']:.0f} ms; "
-             f"{r['p99_loaded_over_unloaded']:.1f}x", "<= 5x",
-             "yes" if r["p99_loaded_over_unloaded"] <= 5 else "NO"),
-            (f"learn goals, {args.goals} in flight on 2 sims",
-             f"{g['succeeded']} succeeded, {g['aborted']} aborted, {g['rejected']} rejected, "
-             f"{g['lost_sent'] + g['lost_running']} answers lost; "
-             f"'did not answer' x{g['did_not_answer_in_expert_log']}",
-             "0 aborted, 0 false timeouts",
-             "yes" if g["aborted"] == 0 and g["did_not_answer_in_expert_log"] == 0 else "NO")]
+             f"{results['unloaded']['median_ms']:.1f}/{p99_unloaded:.1f} ms", "", "")]
+    for phase, label in (("paced", f"{args.clients} clients at {args.rate:g} Hz each"),
+                         ("back_to_back", f"{args.clients} clients back to back")):
+        r = results[phase]
+        rows.append((f"get_feedforward, {label}",
+                     f"{r['calls_ok']} ok ({r['answers_per_s']:.0f}/s), {r['failed']} failed, "
+                     f"{r['false_timeouts']} false timeouts", "0 failed, 0 false timeouts",
+                     "yes" if r["failed"] == 0 and r["false_timeouts"] == 0 else "NO"))
+        rows.append(("  p50/p95/p99; p99 / unloaded p99",
+                     f"{r['median_ms']:.0f}/{r['p95_ms']:.0f}/{r['p99_ms']:.0f} ms; "
+                     f"{r['p99_over_unloaded']:.1f}x", "<= 5x" if phase == "paced" else "",
+                     ("yes" if r["p99_over_unloaded"] <= 5 else "NO") if phase == "paced"
+                     else ""))
+    rows.append((f"learn goals, {args.goals} in flight on 2 sims",
+                 f"{g['succeeded']} succeeded, {g['aborted']} aborted, {g['rejected']} "
+                 f"rejected, {g['lost_sent'] + g['lost_running']} answers lost; "
+                 f"'did not answer' x{g['did_not_answer_in_expert_log']}",
+                 "0 aborted, 0 false timeouts",
+                 "yes" if g["aborted"] == 0 and g["did_not_answer_in_expert_log"] == 0
+                 else "NO"))
     for name in NODES:
         slope = results["memory_mb"]["growth_mb_per_min_second_half"][name]
         rows.append((f"  {name} memory start / end; growth in the 2nd half",
@@ -279,7 +313,7 @@ def main() -> None:
                      f"{slope:+.1f} MB/min", "flat (< 5 MB/min)",
                      "yes" if abs(slope) < 5 else "NO"))
     rs = results["restart"]
-    rows.append(("feedforward server restarted under load",
+    rows.append(("feedforward server restarted under 4 clients",
                  f"{rs['errors_while_down']} clear errors while down, answers again after "
                  f"{rs['answers_again_after_s']:.1f} s", "", ""))
     report("load", results, rows)

@@ -5,8 +5,9 @@
 Each node is started with ``ros2 run`` as a user starts it, warmed up with one ordinary
 request, and its resident memory (VmRSS) read; then it gets ``--repeat`` oversized
 requests of each kind it serves (longer than its bound: each must be refused) and
-``--repeat`` maximal ones (at its bound: each must be answered); 2 s after the last its
-resident memory is read again, with its peak (VmHWM). The check: each node keeps at most
+``--repeat`` maximal ones (at its bound: each must be answered); 2 s after the last (the
+expert: 2 s after its result_timeout, for which it keeps finished goals) its resident
+memory is read again, with its peak (VmHWM). The check: each node keeps at most
 50 MB more than after its warm-up. Kinds: the trajectory server's generate (10 M samples,
 400 MB an answer) and get_set with signals (its max_signals_per_request); the sim's
 run_trial and the feedforward server's get_feedforward (the plant's max_samples); the
@@ -23,7 +24,9 @@ from benchlib import node_memory_mb, report, ros_session
 from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 
+import ilc_expert.settings
 from mmpa_model.parameters import load_parameters
+from tail_ilc_common.config import config_file, load_defaults
 from tail_ilc_common.conversions import trajectory_to_msg
 from tail_ilc_common.node_process import NodeProcess
 from tail_ilc_common.service_call import call_service
@@ -88,6 +91,12 @@ def learn(node, goal):
         client.destroy()
 
 
+def expert_result_timeout() -> float:
+    """[s] how long the expert keeps a finished goal's result (config/expert.yaml)."""
+    return float(load_defaults(config_file("ilc_expert", "expert.yaml",
+                                           ilc_expert.settings.__file__))["result_timeout"])
+
+
 def cases(model: str, max_samples: int) -> dict:
     """Per node: how to start it, its warm-up, and per kind (call, oversized, maximal)."""
     over, top = reference(10 * max_samples), reference(max_samples)
@@ -123,6 +132,7 @@ def cases(model: str, max_samples: int) -> dict:
             "kinds": {"get_feedforward": (feedforward, GetFeedforward.Request(reference=over),
                                           GetFeedforward.Request(reference=top))}},
         "ilc_expert": {
+            "settle_s": expert_result_timeout() + 2.0,  # finished goals are kept that long
             "start": [("ilc_expert", "expert", ["-p", "sim_nodes:=mmpa_sim"]),
                       ("mmpa_sim", "sim", ["-p", "publish_pose_wrench:=false"])],
             "warm": (learn, LearnFeedforward.Goal(references=[reference(20_000)], max_trials=1)),
@@ -158,7 +168,7 @@ def measure(node, case: dict, repeat: int, logs: Path) -> dict:
                            "refusal": refused[0][1],
                            "maximal_answered": sum(ok for ok, _ in answered),
                            "rss_mb_after": node_memory_mb(measured, "VmRSS")}
-        time.sleep(2.0)
+        time.sleep(case.get("settle_s", 2.0))
         after, peak = node_memory_mb(measured, "VmRSS"), node_memory_mb(measured)
     finally:
         codes = [p.stop() for p in procs]

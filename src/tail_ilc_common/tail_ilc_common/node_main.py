@@ -24,6 +24,8 @@ from rclpy.executors import (
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
+from tail_ilc_common.heap import bound_heap
+
 T = TypeVar("T")
 
 
@@ -72,7 +74,9 @@ def run_node(name: str, make_node: Callable[[], object],
              startup_errors: tuple[type[BaseException], ...] = (),
              executor: Callable[[object], Executor] = lambda _node: SingleThreadedExecutor(),
              args=None) -> int:
-    """Init, build the node, spin it with ``executor(node)`` until SIGINT/SIGTERM."""
+    """Init, build the node, spin it with ``executor(node)`` until SIGINT/SIGTERM (its
+    heap bounded first: heap.py)."""
+    bound_heap()
     init_without_signal_handlers(args)
     node = None
     try:
