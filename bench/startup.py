@@ -5,11 +5,14 @@
 Each node is started ``--repeat`` times; a client in this process waits for the node's
 service, so the time includes the interpreter, the imports, the node's own start-up
 work and DDS discovery. Beside it, the seconds each node's module takes to import alone
-(``python -c 'import ...'`` in a fresh interpreter). Target: every node serves within
+(``python -c 'import ...'`` in a fresh interpreter). The first start finds an empty
+cache (``TAIL_ILC_CACHE``: the trajectory server draws its class and keeps it there;
+numba's kernels are cached beside the sim's code). Target: every node serves within
 5 s on an idle machine."""
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
 import sys
 import tempfile
@@ -78,6 +81,7 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
     logs = Path(tempfile.mkdtemp())
+    os.environ["TAIL_ILC_CACHE"] = str(logs / "cache")  # the first start finds no cache
     results = {}
     with ros_session("bench_startup") as node:
         for name, (package, executable, extra, module, waiter) in nodes(args.model).items():
@@ -87,10 +91,11 @@ def main() -> None:
             results[name] = {"serving_s": times, "import_s": import_seconds(module)}
     rows = []
     for name, r in results.items():
-        worst = max(r["serving_s"])
-        rows.append((f"{name}: ros2 run to serving, first / worst of {args.repeat}; import",
-                     f"{r['serving_s'][0]:.1f} / {worst:.1f} s; {r['import_s']:.1f} s",
-                     f"<= {TARGET_S:.0f} s", "yes" if worst <= TARGET_S else "NO"))
+        first, worst = r["serving_s"][0], max(r["serving_s"][1:] or r["serving_s"])
+        rows.append((f"{name}: ros2 run to serving, first / worst of the next "
+                     f"{args.repeat - 1}; import", f"{first:.1f} / {worst:.1f} s; "
+                     f"{r['import_s']:.1f} s", f"<= {TARGET_S:.0f} s",
+                     "yes" if max(first, worst) <= TARGET_S else "NO"))
     report("startup", results, rows)
 
 

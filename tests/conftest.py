@@ -26,6 +26,7 @@ def ros_domain_id(tmp_path_factory):
     domain, lock = use_private_domain()
     token = uuid.uuid4().hex
     os.environ["TAIL_ILC_BAGS"] = str(tmp_path_factory.mktemp("bags"))
+    os.environ["TAIL_ILC_CACHE"] = str(tmp_path_factory.mktemp("cache"))  # drawn classes
     os.environ[TOKEN_VAR] = token
     yield domain
     leftovers = processes_with_token(token)

@@ -68,3 +68,20 @@ def test_with_no_sim_a_goal_ends_after_sim_wait(ros2_run, ros_node):
     assert res.status == GoalStatus.STATUS_ABORTED
     assert res.result.message == ("no sim answered within sim_wait = 1.0 s "
                                   "(known: /nosuch_sim/run_trial)")
+
+
+def test_a_goal_sent_before_its_sim_has_started_waits_for_it(ros2_run, ros_node):
+    """A graph brought up at once: the goal is there before the sim serves (a sim needs
+    a few seconds to start); it waits, says so, and learns once the sim is up."""
+    expert = ros2_run("ilc_expert", "expert", "--ros-args", "-p", "sim_nodes:=mmpa_sim")
+    client = ActionClient(ros_node, LearnFeedforward, "/ilc_expert/learn")
+    assert client.wait_for_server(timeout_sec=60), expert.output()
+    handle = spin_future(ros_node, client.send_goal_async(goal_for("train-0002",
+                                                                   max_trials=2)), 30)
+    assert handle.accepted
+    assert spin_until(ros_node, lambda: "goal train-0002 waits for a sim (1 waiting; sims: "
+                      "/mmpa_sim/run_trial)" in expert.output(), 10), expert.output()
+    spin_until(ros_node, lambda: False, 6.0)  # a sim slow to start (more than 5 s)
+    ros2_run("mmpa_sim", "sim")
+    res = spin_future(ros_node, handle.get_result_async(), 120)
+    assert res.status == GoalStatus.STATUS_SUCCEEDED, res.result.message

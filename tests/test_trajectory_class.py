@@ -93,3 +93,26 @@ def test_the_planar_class_covers_the_stroke_both_signs_and_a_stages_speeds():
     assert np.array_equal(again.task("test-0003")[1].position, pc.task("test-0003")[1].position)
     smaller = PlanarClass.from_yaml(path, (-0.1, 0.1, -0.1, 0.1))
     assert np.max(np.abs(smaller.task("train-0000")[0].position)) <= 0.09 + 1e-12
+
+
+def test_a_drawn_planar_class_is_read_back_from_the_cache_the_same(tmp_path, monkeypatch):
+    """The second load of a class reads the sets the first drew (class_cache.py), equal
+    member by member; another stroke is another key; a corrupt cache file is drawn
+    again."""
+    from trajectory_server.planar_class import PlanarClass
+    monkeypatch.setenv("TAIL_ILC_CACHE", str(tmp_path))
+    path = ROOT / "src/trajectory_server/config/planar_class.yaml"
+    first = PlanarClass.from_yaml(path)
+    (cached,) = tmp_path.glob("planar_class-*.json")
+
+    def drawn(*_args):
+        raise AssertionError("drawn")
+    monkeypatch.setattr(PlanarClass, "_draw", drawn)
+    second = PlanarClass.from_yaml(path)
+    for name in first.set_names:
+        assert second.members(name) == first.members(name)
+    with pytest.raises(AssertionError, match="drawn"):
+        PlanarClass.from_yaml(path, stroke=(-0.2, 0.2, -0.2, 0.2))
+    cached.write_text("{not json")
+    with pytest.raises(AssertionError, match="drawn"):
+        PlanarClass.from_yaml(path)

@@ -177,7 +177,8 @@ class ExpertNode(Node):
             return {}, "", ""
         try:
             answer = call_from_thread(self.feedforward, served_request(goal.references),
-                                      self.value("feedforward_timeout"))
+                                      self.value("feedforward_timeout"),
+                                      say=self.get_logger().info)
             initial, policy = initial_from_answer(answer, goal.references)
         except (ServiceTimeout, ValueError) as exc:
             self.get_logger().warning(f"warm start of {goal.references[0].id}: {exc}; "

@@ -34,7 +34,7 @@ from tail_ilc_common.conversions import to_float64_array
 from tail_ilc_common.node_process import NodeProcess, use_private_domain
 from tail_ilc_common.params import package_config
 from tail_ilc_common.run_bag import BAGS_VAR
-from tail_ilc_common.service_call import call_service
+from tail_ilc_common.service_call import call_service, wait_for_service
 from tail_ilc_msgs.msg import MotionProfile
 from tail_ilc_msgs.srv import GenerateTrajectory, GetFeedforward
 from trajectory_server.trajectory_class import class_file
@@ -199,7 +199,7 @@ class Study:
                          f"model:={self.model_dir}", "-p",
                          f"record_dir:={self.bag_dir / 'tail_ilc_ff'}")
         ff = node.create_client(GetFeedforward, "tail_ilc_ff/get_feedforward")
-        if not ff.wait_for_service(timeout_sec=self.timeouts["node_start"]):
+        if not wait_for_service(ff, self.timeouts["node_start"], say):
             raise RuntimeError("the feedforward server did not come up within "
                                f"{self.timeouts['node_start']} s")
         wait_for_subscriber(node, "/tail_ilc_ff/served", self.timeouts["subscriber"])

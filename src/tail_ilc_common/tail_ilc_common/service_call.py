@@ -12,12 +12,23 @@ class ServiceTimeout(TimeoutError):
     """The service was not available, or did not answer, in time."""
 
 
+def wait_for_service(client, timeout: float, say=None) -> bool:
+    """``client.wait_for_service`` that says what it waits for (``say(text)``) when the
+    service is not there within a second: a graph started at once has nodes that serve
+    seconds after their clients start."""
+    if client.wait_for_service(timeout_sec=min(1.0, timeout)):
+        return True
+    if say is not None:
+        say(f"waiting for service {client.srv_name} (up to {timeout:g} s)")
+    return client.wait_for_service(timeout_sec=max(timeout - 1.0, 0.0))
+
+
 def call_service(node: Node, client, request, timeout: float = 10.0, retries: int = 1):
     """``client.call_async(request)`` spun on a private executor until answered or
     ``timeout`` [s] passes; then sent again up to ``retries`` times (a response can be
     lost when the client's response reader matches the server only after the request
     went out), and ServiceTimeout at the end. Never call from a callback."""
-    if not client.wait_for_service(timeout_sec=timeout):
+    if not wait_for_service(client, timeout, node.get_logger().info):
         raise ServiceTimeout(f"service {client.srv_name} not available within {timeout} s")
     executor = SingleThreadedExecutor(context=node.context)
     executor.add_node(node)
@@ -36,11 +47,12 @@ def call_service(node: Node, client, request, timeout: float = 10.0, retries: in
 
 
 def call_from_thread(client, request, timeout: float = 10.0,
-                     cancel: threading.Event | None = None):
+                     cancel: threading.Event | None = None, say=None):
     """A service call from a worker thread while an executor spins the node elsewhere;
     ServiceTimeout when the service is missing or does not answer in ``timeout`` [s], or
-    at once when ``cancel`` is set (the process is stopping)."""
-    if not client.service_is_ready() and not client.wait_for_service(timeout_sec=timeout):
+    at once when ``cancel`` is set (the process is stopping); ``say`` as in
+    wait_for_service."""
+    if not client.service_is_ready() and not wait_for_service(client, timeout, say):
         raise ServiceTimeout(f"service {client.srv_name} not available within {timeout} s")
     if cancel is not None and cancel.is_set():
         raise ServiceTimeout(f"service {client.srv_name}: call cancelled")

@@ -29,7 +29,7 @@ from rclpy.utilities import remove_ros_args
 
 from ilc_expert.dataset import ExpertDataset, dataset_ids, read_record
 from tail_ilc_common.conversions import trajectory_to_msg
-from tail_ilc_common.service_call import ServiceTimeout
+from tail_ilc_common.service_call import ServiceTimeout, wait_for_service
 from tail_ilc_ff.model_set import load_models
 from tail_ilc_ff.refit import excitation, informative_tasks
 from tail_ilc_msgs.action import LearnFeedforward
@@ -58,7 +58,7 @@ def parse_args(argv):
 def call(node, executor, srv_type, name: str, request, timeout: float):
     """A service call spun on ``executor``; ServiceTimeout when unanswered."""
     client = node.create_client(srv_type, name)
-    if not client.wait_for_service(timeout_sec=timeout):
+    if not wait_for_service(client, timeout, lambda text: print(f"adapt: {text}", flush=True)):
         raise ServiceTimeout(f"service {name} not available within {timeout} s")
     future = client.call_async(request)
     executor.spin_until_future_complete(future, timeout_sec=timeout)

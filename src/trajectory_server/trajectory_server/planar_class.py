@@ -14,7 +14,7 @@ the stroke (less ``stroke_margin``); a draw that does not fit is drawn again. Th
 (``sets``: train and test, ``evaluation_sets``: other kinds, move counts and
 durations) are drawn with seeds of their own: the test set is unseen, the evaluation
 sets go beyond it. Ids are ``<set>-0000``.. in the order drawn; the same file and
-stroke give the same tasks.
+stroke give the same tasks (read back from class_cache.py after the first draw).
 """
 from __future__ import annotations
 
@@ -26,6 +26,7 @@ import numpy as np
 import yaml
 
 from tail_ilc_common.trajectory import PLANAR_AXES, MotionProfile, Trajectory
+from trajectory_server.class_cache import class_key, load_sets, save_sets
 from trajectory_server.fourth_order import ProfileError, phase_timing
 from trajectory_server.generate import generate_sequence
 
@@ -130,7 +131,11 @@ class PlanarClass:
         if "train" not in specs or "test" not in specs:
             raise ValueError(f"{source}: sets must name train and test")
         self.axis = "x"
-        self._sets = {name: self._draw(name, spec) for name, spec in specs.items()}
+        key = class_key(config, stroke)
+        self._sets = load_sets(key, TaskMember, AxisPlan)
+        if self._sets is None or set(self._sets) != set(specs):
+            self._sets = {name: self._draw(name, spec) for name, spec in specs.items()}
+            save_sets(key, self._sets)
         self._sets["all"] = self._sets["train"] + self._sets["test"]
         self._by_id = {m.id: m for members in self._sets.values() for m in members}
 

@@ -52,7 +52,6 @@ class TrajectoryServer(Node):
         self.stroke = {"x": stroke[:2], "y": stroke[2:]}
         self.trajectory_class = load_class(params["class_config"]
                                            or class_file("planar_class.yaml"), stroke)
-        self.trajectory_class.validate()
         qos = QoSProfile(depth=params["setpoints_depth"],
                          reliability=QoSReliabilityPolicy.RELIABLE,
                          durability=QoSDurabilityPolicy.VOLATILE)
