@@ -231,6 +231,23 @@ def test_a_tampered_dataset_is_refused_in_one_line_naming_the_file(small_dataset
          "holds task 'someone-else'"),
         (tampered("bool_learned", lambda a, m: a.update(learned_x=a["learned_x"] > 0)),
          "x learned has shape .* dtype bool"),
+        (tampered("f32_position", lambda a, m: a.update(
+            ref_x_position=a["ref_x_position"].astype(np.float32))),
+         "x position has shape .* dtype float32, the task .* float64 samples"),
+        (tampered("str_position", lambda a, m: a.update(
+            ref_x_position=a["ref_x_position"].astype(str))), "x position .* dtype <U"),
+        (tampered("complex_error", lambda a, m: a.update(error_x=a["error_x"] + 0j)),
+         "x error .* dtype complex128"),
+        (tampered("short_velocity", lambda a, m: a.update(
+            ref_x_velocity=a["ref_x_velocity"][:-5])), "x velocity has shape"),
+        (tampered("pickled", lambda a, m: a.update(learned_x=np.array([None], dtype=object))),
+         "Object arrays cannot be loaded"),
+        (tampered("profile_abc", lambda a, m: m["references"][0].update(profile="abc")),
+         "not a record of an expert dataset"),
+        (tampered("sample_time_fast", lambda a, m: m["references"][0].update(
+            sample_time="fast")), "could not convert string to float: 'fast'"),
+        (tampered("axis_q", lambda a, m: m["references"][0].update(axis="q")),
+         "not a record of an expert dataset"),
     ]
     for root, needle in cases:
         with pytest.raises(ValueError, match=needle):
@@ -241,4 +258,32 @@ def test_a_tampered_dataset_is_refused_in_one_line_naming_the_file(small_dataset
                              timeout=120)
         assert res.returncode == 2 and "Traceback" not in res.stderr, res.stderr
         assert res.stderr.strip().startswith("train: error:") and str(root) in res.stderr
+        assert not (tmp_path / "never").exists()
+
+
+def test_a_bag_whose_record_does_not_decode_is_refused_in_one_line(small_datasets, tmp_path):
+    """A garbage ExpertRecord message (cut short, or lengths overwritten) in a bag read as
+    a dataset: train says which bag, in one line, and writes nothing."""
+    from rclpy.serialization import serialize_message
+
+    from tail_ilc_common.bag_writer import BagWriter
+    record = load_expert_dataset(small_datasets[0]).records[0]
+    refs = [trajectory_to_msg(record.references[a]) for a in record.axes]
+    best = TrialResult(axes=[AxisResult(axis=a, feedback=to_float64_array(
+        np.zeros(record.n_samples))) for a in record.axes])
+    raw = serialize_message(record_message(record, refs, best, MANIFEST))
+    garbage = {"cut": raw[:len(raw) // 2], "lengths": raw[:60] + b"\xff" * 8 + raw[68:]}
+    for label, data in garbage.items():
+        bag = BagWriter(tmp_path / label)
+        bag.add_topic("/" + DATASET_TOPIC, "tail_ilc_msgs/msg/ExpertRecord")
+        bag.write("/" + DATASET_TOPIC, data, 1)
+        bag.close()
+        with pytest.raises(ValueError, match="does not decode as this ExpertRecord"):
+            expert_dataset_from_bag(tmp_path / label)
+        res = subprocess.run(["ros2", "run", "tail_ilc_ff", "train", "--dataset",
+                              str(tmp_path / label), "--students", "basis_ff", "--no-progress",
+                              "--output", str(tmp_path / "never")], capture_output=True,
+                             text=True, timeout=120)
+        assert res.returncode == 2 and "Traceback" not in res.stderr, res.stderr
+        assert res.stderr.strip().startswith("train: error:") and label in res.stderr
         assert not (tmp_path / "never").exists()

@@ -76,3 +76,22 @@ def test_a_model_the_loader_refuses_replaces_nothing(small_model, tmp_path):
         save_models(target, models)
     assert json.loads((target / "x" / "model.json").read_text())["config"]["axis"] == "x"
     assert not list(tmp_path.glob(".model.*"))
+
+
+def test_a_full_disk_while_saving_is_an_oserror_naming_the_file_and_replaces_nothing(
+        small_model, tmp_path, monkeypatch):
+    """torch's writer on a full disk raises RuntimeError; saving says OSError with the
+    file (train's one-line error) and the model at the path is the old one."""
+    import torch
+    target = tmp_path / "model"
+    shutil.copytree(small_model, target)
+    before = (target / "x" / "tensors.pt").read_bytes()
+    models = load_models(small_model).models
+
+    def full_disk(*_args, **_kwargs):
+        raise RuntimeError("[enforce fail at inline_container.cc:603] . unexpected pos")
+    monkeypatch.setattr(torch, "save", full_disk)
+    with pytest.raises(OSError, match=r"tensors\.pt: not written \(\[enforce fail"):
+        save_models(target, models)
+    assert (target / "x" / "tensors.pt").read_bytes() == before
+    assert not list(tmp_path.glob(".model.*"))

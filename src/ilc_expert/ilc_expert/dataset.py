@@ -121,10 +121,10 @@ class ExpertRecord:
                 if values is None:
                     raise ValueError(f"{where}{self.id}: axis {axis} has no {name}")
                 values = np.asarray(values)
-                if values.shape != (n,) or values.dtype.kind != "f":
+                if values.shape != (n,) or values.dtype != np.float64:
                     raise ValueError(f"{where}{self.id}: {axis} {name} has shape "
                                      f"{values.shape} and dtype {values.dtype}, the task "
-                                     f"{n} float samples")
+                                     f"{n} float64 samples")
                 bad = ~np.isfinite(values) | (np.abs(values) > ABSURD)
                 if bad.any():
                     k = int(np.argmax(bad))

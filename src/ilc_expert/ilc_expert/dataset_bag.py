@@ -16,6 +16,10 @@ This module is the one place that converts between the dataset and those message
 from __future__ import annotations
 
 import json
+import os
+import sys
+import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 
 from ilc_expert.dataset import FORMAT, VERSION, ExpertDataset, ExpertRecord, check_manifest
@@ -85,6 +89,19 @@ def provenance_of(msg: ExpertRecordMsg) -> dict:
     return value
 
 
+@contextmanager
+def stderr_to(stream):
+    """File descriptor 2 of this process into ``stream`` for a block."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    os.dup2(stream.fileno(), 2)
+    try:
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
 def is_topic(resolved: str, relative: str) -> bool:
     """Whether a recorded (resolved) topic name is ``relative`` in some namespace."""
     return resolved == "/" + relative or resolved.endswith("/" + relative)
@@ -108,12 +125,15 @@ def expert_dataset_from_bag(path: str | Path) -> ExpertDataset:
     manifest: dict | None = None
     names = {t for t in read_topics(path) if is_topic(t, DATASET_TOPIC)}
     for m in read_messages(path, names):
-        try:
-            msg = deserialize_message(m.data, ExpertRecordMsg)
-        except Exception as exc:  # noqa: BLE001 - rclpy raises several types for bad CDR
-            raise ValueError(f"{path}: a {DATASET_TOPIC} message does not decode as this "
-                             f"ExpertRecord (a task with every axis, dataset format "
-                             f"{VERSION}): recorded by another version? ({exc})") from exc
+        with tempfile.TemporaryFile() as complaint, stderr_to(complaint):
+            try:  # the C layer writes why to fd 2: kept for the message, not printed
+                msg = deserialize_message(m.data, ExpertRecordMsg)
+            except Exception as exc:  # noqa: BLE001 - rclpy raises several types for bad CDR
+                complaint.seek(0)
+                why = complaint.read().decode(errors="replace").strip() or str(exc)
+                raise ValueError(f"{path}: a {DATASET_TOPIC} message does not decode as "
+                                 f"this ExpertRecord (a task with every axis, dataset format "
+                                 f"{VERSION}): recorded by another version? ({why})") from exc
         this = {"format": FORMAT, "version": VERSION, "set": msg.dataset, "mode": msg.mode,
                 "sample_time": msg.references[0].sample_time if msg.references else None,
                 **{k: getattr(msg, k) for k in MANIFEST_FIELDS}}

@@ -119,7 +119,10 @@ class FeedforwardModel:
                    "dpca_f.sv": torch.as_tensor(self.dpca_f.singular_values[:c["n_l_f"]])}
         for name, student in self.students.items():
             tensors.update(student.tensors(name))
-        torch.save(tensors, directory / "tensors.pt")
+        try:
+            torch.save(tensors, directory / "tensors.pt")
+        except RuntimeError as exc:  # torch's writer on a full disk, a failed write
+            raise OSError(f"{directory / 'tensors.pt'}: not written ({exc})") from exc
         digest = hashlib.sha256((directory / "tensors.pt").read_bytes()).hexdigest()
         doc = {"format": FORMAT, "version": VERSION,
                "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
