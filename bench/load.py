@@ -83,7 +83,10 @@ def goals(node, stop: threading.Event, out: dict, in_flight: int) -> None:
     own = rclpy.create_node("bench_load_goals", context=node.context)
     executor = SingleThreadedExecutor(context=node.context)
     executor.add_node(own)
-    client = ActionClient(own, LearnFeedforward, "/ilc_expert/learn")
+    deep = QoSProfile(depth=10 * in_flight + 10, reliability=QoSReliabilityPolicy.RELIABLE)
+    client = ActionClient(own, LearnFeedforward, "/ilc_expert/learn",  # answers kept: see
+                          goal_service_qos_profile=deep, result_service_qos_profile=deep,
+                          cancel_service_qos_profile=deep)  # the clients' comment below
     try:
         if not client.wait_for_server(timeout_sec=60):
             raise RuntimeError("the expert did not come up")

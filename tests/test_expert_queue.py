@@ -7,6 +7,7 @@ from __future__ import annotations
 import pytest
 from action_msgs.msg import GoalStatus
 from rclpy.action import ActionClient
+from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 from ros_testing import spin_until
 from test_ilc_expert_node import goal_for, spin_future
 
@@ -20,7 +21,12 @@ def one_sim_expert(ros2_run, ros_node):
     ros2_run("mmpa_sim", "sim")
     expert = ros2_run("ilc_expert", "expert", "--ros-args", "-p", "trial_timeout:=4.0",
                       "-p", "sim_nodes:=mmpa_sim", "-p", "max_waiting_goals:=14")
-    client = ActionClient(ros_node, LearnFeedforward, "/ilc_expert/learn")
+    # many goals answered at once: the goal and result answers are kept until taken
+    # (rclpy's depth of 10 drops those beyond while this test is not spinning)
+    deep = QoSProfile(depth=100, reliability=QoSReliabilityPolicy.RELIABLE)
+    client = ActionClient(ros_node, LearnFeedforward, "/ilc_expert/learn",
+                          goal_service_qos_profile=deep, result_service_qos_profile=deep,
+                          cancel_service_qos_profile=deep)
     assert client.wait_for_server(timeout_sec=60), expert.output()
     assert spin_until(ros_node, lambda: "sim /mmpa_sim/run_trial: ready" in expert.output(),
                       60), expert.output()

@@ -1,0 +1,159 @@
+"""Where a get_feedforward round trip goes, in one run (issue 22, item 7).
+
+    python bench/round_trip.py --model reports/<run>/model [--calls 200]
+
+For a planar task (x and y, 20833 samples each) and the default policy, median and p99
+of: the server's own steps in this process (the request's signals read and checked,
+novelty, prediction of each axis, the answer's messages built), the CDR
+(de)serialization of request and answer, the round trip to a null server of the same
+interface that answers a ready answer of the same size (DDS transfer and rclpy, no
+compute), and the round trip to the real server. The target: the real round trip's p99
+within 2x of (compute + the null round trip), medians."""
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from benchlib import report, ros_session, summary_ms, timings
+from rclpy.serialization import deserialize_message, serialize_message
+
+from tail_ilc_common.conversions import to_float64_array, trajectory_to_msg
+from tail_ilc_common.node_process import NodeProcess
+from tail_ilc_common.service_call import call_service
+from tail_ilc_ff.model_set import load_models
+from tail_ilc_ff.server_node import field_names, task_references, task_signals
+from tail_ilc_msgs.msg import FeedforwardSignal
+from tail_ilc_msgs.srv import GetFeedforward
+from trajectory_server.planar_class import PlanarClass
+from trajectory_server.trajectory_class import class_file
+
+NULL_SERVER = """
+import sys, numpy as np, rclpy
+from tail_ilc_common.conversions import to_float64_array
+from tail_ilc_msgs.msg import FeedforwardSignal
+from tail_ilc_msgs.srv import GetFeedforward
+rclpy.init()
+node = rclpy.create_node("null_feedforward")
+n, axes = int(sys.argv[1]), sys.argv[2].split(",")
+signals = [FeedforwardSignal(axis=a, force=to_float64_array(np.zeros(n))) for a in axes]
+def answer(_request, response):
+    response.success, response.feedforward, response.feedforwards = True, signals[0], signals
+    return response
+node.create_service(GetFeedforward, "/null_feedforward/get_feedforward", answer)
+print("serving", flush=True)
+try:
+    rclpy.spin(node)
+except KeyboardInterrupt:
+    pass
+"""
+
+
+def planar_task() -> list:
+    """The first planar task of the test set (both axes move), as Trajectory messages."""
+    tasks = PlanarClass.from_yaml(class_file("planar_class.yaml"))
+    member = next(m for m in tasks.members("test") if m.kind == "planar")
+    return [trajectory_to_msg(t) for t in tasks.task(member)]
+
+
+def steps(model_dir: str, request, calls: int) -> dict:
+    """The server's steps on ``request``, in this process [s each call]."""
+    models = load_models(model_dir)
+    for model in models.models.values():
+        model.warm_up()
+    refs_msgs, names = task_references(request), field_names(request)
+    first = models.for_axis(refs_msgs[0].axis)
+    policy = first.resolve("")
+    refs = task_signals(refs_msgs, models, names, 200_000)
+    forces = [models.for_axis(r.axis).predict(policy, refs)[0] for r in refs_msgs]
+
+    def build():
+        return [FeedforwardSignal(trajectory_id=r.id, axis=r.axis, sample_time=r.sample_time,
+                                  force=to_float64_array(f), policy=policy)
+                for r, f in zip(refs_msgs, forces, strict=True)]
+    response = GetFeedforward.Response(success=True, feedforward=build()[0],
+                                       feedforwards=build())
+    request_cdr, response_cdr = serialize_message(request), serialize_message(response)
+    return {
+        "read_and_check": timings(lambda: task_signals(refs_msgs, models, names, 200_000),
+                                  calls),
+        "novelty": timings(lambda: (first.novelty_score(refs), first.novelty.range_score(refs)),
+                           calls),
+        "predict": timings(lambda: [models.for_axis(r.axis).predict(policy, refs)
+                                    for r in refs_msgs], calls),
+        "build_answer": timings(build, calls),
+        "cdr_request": timings(lambda: (serialize_message(request),
+                                        deserialize_message(request_cdr,
+                                                            GetFeedforward.Request)), calls),
+        "cdr_answer": timings(lambda: (serialize_message(response),
+                                       deserialize_message(response_cdr,
+                                                           GetFeedforward.Response)), calls),
+        "policy": policy, "request_bytes": len(request_cdr), "answer_bytes": len(response_cdr),
+    }
+
+
+def round_trips(node, name: str, request, calls: int) -> list[float]:
+    client = node.create_client(GetFeedforward, name)
+    for _ in range(5):
+        assert call_service(node, client, request, timeout=60.0).success
+    out = []
+    for _ in range(calls):
+        t0 = time.perf_counter()
+        call_service(node, client, request, timeout=60.0)
+        out.append(time.perf_counter() - t0)
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--model", required=True, help="model directory (from train)")
+    parser.add_argument("--calls", type=int, default=200)
+    args = parser.parse_args()
+    request = GetFeedforward.Request(references=planar_task())
+    n, axes = len(request.references[0].position), [r.axis for r in request.references]
+    parts = steps(args.model, request, args.calls)
+    with ros_session("bench_round_trip") as node:
+        null = subprocess.Popen([sys.executable, "-c", NULL_SERVER, str(n), ",".join(axes)],
+                                stdout=subprocess.PIPE, text=True)
+        try:
+            assert null.stdout.readline().strip() == "serving"
+            null_rtt = round_trips(node, "/null_feedforward/get_feedforward", request,
+                                   args.calls)
+        finally:
+            null.terminate()
+            null.wait(10)
+        server = NodeProcess("tail_ilc_ff", "server", [
+            "--ros-args", "-p", f"model:={args.model}", "-p", "record:=false"],
+            Path(tempfile.mkdtemp()) / "ff.log")
+        try:
+            real_rtt = round_trips(node, "/tail_ilc_ff/get_feedforward", request, args.calls)
+        finally:
+            server.stop()
+    compute_keys = ("read_and_check", "novelty", "predict", "build_answer")
+    results = {k: summary_ms(v) for k, v in parts.items() if isinstance(v, list)}
+    results.update(policy=parts["policy"], request_bytes=parts["request_bytes"],
+                   answer_bytes=parts["answer_bytes"], null_round_trip=summary_ms(null_rtt),
+                   round_trip=summary_ms(real_rtt))
+    compute = sum(results[k]["median_ms"] for k in compute_keys)
+    bound = compute + results["null_round_trip"]["median_ms"]
+    results["compute_median_ms"], results["bound_ms"] = compute, bound
+    results["p99_over_bound"] = results["round_trip"]["p99_ms"] / bound
+    rows = [(f"{k}, median / p99", f"{results[k]['median_ms']:.2f} / "
+             f"{results[k]['p99_ms']:.2f} ms", "", "")
+            for k in (*compute_keys, "cdr_request", "cdr_answer")]
+    rows += [("null server round trip (transfer, rclpy), median / p99",
+              f"{results['null_round_trip']['median_ms']:.2f} / "
+              f"{results['null_round_trip']['p99_ms']:.2f} ms", "", ""),
+             (f"server round trip ({parts['policy']}, x and y), median / p99",
+              f"{results['round_trip']['median_ms']:.2f} / "
+              f"{results['round_trip']['p99_ms']:.2f} ms", "", ""),
+             ("p99 / (compute + null round trip)", f"{results['p99_over_bound']:.2f}x "
+              f"({bound:.2f} ms)", "<= 2x", "yes" if results["p99_over_bound"] <= 2 else "NO")]
+    report("round_trip", results, rows)
+
+
+if __name__ == "__main__":
+    main()
