@@ -17,6 +17,7 @@ from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
+from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
 from ilc_expert.certificate import convergence_certificate
 from ilc_expert.dataset import ExpertDatasetWriter, expert_record
@@ -92,11 +93,16 @@ class ExpertNode(Node):
                                int(self.values["max_waiting_goals"]),
                                is_cancelled=lambda handle: handle.is_cancel_requested)
         self.assigned: dict[bytes, str | None] = {}  # goal id -> the sim it was started on
+        burst = QoSProfile(depth=self.queue.max_waiting + EXECUTOR_THREADS,
+                           reliability=QoSReliabilityPolicy.RELIABLE)
         self.action = ActionServer(
             self, LearnFeedforward, "~/learn", execute_callback=self.execute,
             goal_callback=self.on_goal, handle_accepted_callback=self.on_accepted,
             cancel_callback=lambda _goal: CancelResponse.ACCEPT,
             callback_group=ReentrantCallbackGroup(),
+            # a burst of goals is kept until taken (rclpy's depth of 10 loses the rest)
+            goal_service_qos_profile=burst, result_service_qos_profile=burst,
+            cancel_service_qos_profile=burst,
             result_timeout=int(self.values["result_timeout"]))  # finished goals not kept longer
         self.get_logger().info(f"serving {self.get_fully_qualified_name()}/learn; sims: "
                                f"{', '.join(self.pool.names()) or 'discovered per goal'}")

@@ -169,10 +169,12 @@ class FeedforwardServer(Node):
                               values["refit_dir"], on_swap=self.on_swap)
             self.get_logger().info(f"refitting from {values['dataset']} as it grows")
         NodeDiagnostics(self, self.health)
-        # rclpy's service QoS (depth 10): the executor takes each request as it comes (a
-        # thread is free for it, see request_gate.py); a deeper history would keep that
-        # many more answers resident in the response writer (1.6 MB each at max_samples)
+        # Requests kept until taken: with rclpy's depth of 10, a burst of more clients than
+        # that loses the oldest before the executor takes them (answers leave the writer
+        # once acknowledged: no memory kept for them, bench/memory.py)
         self.create_service(GetFeedforward, "~/get_feedforward", self.on_request,
+                            qos_profile=QoSProfile(depth=self.gate.max_pending + 2,
+                                                   reliability=QoSReliabilityPolicy.RELIABLE),
                             callback_group=ReentrantCallbackGroup())
         self.get_logger().info(f"serving {self.get_fully_qualified_name()}/get_feedforward")
 
