@@ -8,7 +8,8 @@ novelty, prediction of each axis, the answer's messages built), the CDR
 (de)serialization of request and answer, the round trip to a null server of the same
 interface that answers a ready answer of the same size (DDS transfer and rclpy, no
 compute), and the round trip to the real server. The target: the real round trip's p99
-within 2x of (compute + the null round trip), medians."""
+within 2x of (compute + the null round trip), medians. ``compute`` is the sum of the
+server's steps of one call, measured as a whole."""
 from __future__ import annotations
 
 import argparse
@@ -22,8 +23,10 @@ from benchlib import report, ros_session, summary_ms, timings
 from rclpy.serialization import deserialize_message, serialize_message
 
 from tail_ilc_common.conversions import to_float64_array, trajectory_to_msg
+from tail_ilc_common.heap import bound_heap
 from tail_ilc_common.node_process import NodeProcess
 from tail_ilc_common.service_call import call_service
+from tail_ilc_common.threads import limit_compute_threads
 from tail_ilc_ff.model_set import load_models
 from tail_ilc_ff.server_node import field_names, task_references, task_signals
 from tail_ilc_msgs.msg import FeedforwardSignal
@@ -60,39 +63,44 @@ def planar_task() -> list:
 
 
 def steps(model_dir: str, request, calls: int) -> dict:
-    """The server's steps on ``request``, in this process [s each call]."""
+    """The server's steps on ``request``, in this process [s each call], one compute
+    thread and the heap bounded as in the server; each call reads the request afresh
+    (new arrays: the features the x model computed are reused by the y model of the same
+    request only, planar_features.py)."""
+    bound_heap()
+    limit_compute_threads(1)
     models = load_models(model_dir)
     for model in models.models.values():
         model.warm_up()
     refs_msgs, names = task_references(request), field_names(request)
     first = models.for_axis(refs_msgs[0].axis)
     policy = first.resolve("")
-    refs = task_signals(refs_msgs, models, names, 200_000)
-    forces = [models.for_axis(r.axis).predict(policy, refs)[0] for r in refs_msgs]
-
-    def build():
-        return [FeedforwardSignal(trajectory_id=r.id, axis=r.axis, sample_time=r.sample_time,
-                                  force=to_float64_array(f), policy=policy)
-                for r, f in zip(refs_msgs, forces, strict=True)]
-    response = GetFeedforward.Response(success=True, feedforward=build()[0],
-                                       feedforwards=build())
+    out = {k: [] for k in ("read_and_check", "novelty", "predict", "build_answer", "compute")}
+    for _ in range(calls + 2):
+        t0 = time.perf_counter()
+        refs = task_signals(refs_msgs, models, names, 200_000)
+        t1 = time.perf_counter()
+        first.novelty_score(refs), first.novelty.range_score(refs)
+        t2 = time.perf_counter()
+        forces = [models.for_axis(r.axis).predict(policy, refs)[0] for r in refs_msgs]
+        t3 = time.perf_counter()
+        signals = [FeedforwardSignal(trajectory_id=r.id, axis=r.axis,
+                                     sample_time=r.sample_time, force=to_float64_array(f),
+                                     policy=policy)
+                   for r, f in zip(refs_msgs, forces, strict=True)]
+        t4 = time.perf_counter()
+        for key, value in zip(out, (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t4 - t0), strict=True):
+            out[key].append(value)
+    out = {k: v[2:] for k, v in out.items()}  # the first two warm up
+    response = GetFeedforward.Response(success=True, feedforward=signals[0],
+                                       feedforwards=signals)
     request_cdr, response_cdr = serialize_message(request), serialize_message(response)
-    return {
-        "read_and_check": timings(lambda: task_signals(refs_msgs, models, names, 200_000),
-                                  calls),
-        "novelty": timings(lambda: (first.novelty_score(refs), first.novelty.range_score(refs)),
-                           calls),
-        "predict": timings(lambda: [models.for_axis(r.axis).predict(policy, refs)
-                                    for r in refs_msgs], calls),
-        "build_answer": timings(build, calls),
-        "cdr_request": timings(lambda: (serialize_message(request),
-                                        deserialize_message(request_cdr,
-                                                            GetFeedforward.Request)), calls),
-        "cdr_answer": timings(lambda: (serialize_message(response),
-                                       deserialize_message(response_cdr,
-                                                           GetFeedforward.Response)), calls),
-        "policy": policy, "request_bytes": len(request_cdr), "answer_bytes": len(response_cdr),
-    }
+    out["cdr_request"] = timings(lambda: (serialize_message(request), deserialize_message(
+        request_cdr, GetFeedforward.Request)), calls)
+    out["cdr_answer"] = timings(lambda: (serialize_message(response), deserialize_message(
+        response_cdr, GetFeedforward.Response)), calls)
+    return {**out, "policy": policy, "request_bytes": len(request_cdr),
+            "answer_bytes": len(response_cdr)}
 
 
 def round_trips(node, name: str, request, calls: int) -> list[float]:
@@ -111,6 +119,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--model", required=True, help="model directory (from train)")
     parser.add_argument("--calls", type=int, default=200)
+    parser.add_argument("-p", dest="params", action="append", default=[],
+                        metavar="NAME:=VALUE", help="a parameter of the server (repeat it)")
     args = parser.parse_args()
     request = GetFeedforward.Request(references=planar_task())
     n, axes = len(request.references[0].position), [r.axis for r in request.references]
@@ -126,7 +136,8 @@ def main() -> None:
             null.terminate()
             null.wait(10)
         server = NodeProcess("tail_ilc_ff", "server", [
-            "--ros-args", "-p", f"model:={args.model}", "-p", "record:=false"],
+            "--ros-args", "-p", f"model:={args.model}", "-p", "record:=false",
+            *(a for p in args.params for a in ("-p", p))],
             Path(tempfile.mkdtemp()) / "ff.log")
         try:
             real_rtt = round_trips(node, "/tail_ilc_ff/get_feedforward", request, args.calls)
@@ -137,13 +148,13 @@ def main() -> None:
     results.update(policy=parts["policy"], request_bytes=parts["request_bytes"],
                    answer_bytes=parts["answer_bytes"], null_round_trip=summary_ms(null_rtt),
                    round_trip=summary_ms(real_rtt))
-    compute = sum(results[k]["median_ms"] for k in compute_keys)
+    compute = results["compute"]["median_ms"]
     bound = compute + results["null_round_trip"]["median_ms"]
     results["compute_median_ms"], results["bound_ms"] = compute, bound
     results["p99_over_bound"] = results["round_trip"]["p99_ms"] / bound
     rows = [(f"{k}, median / p99", f"{results[k]['median_ms']:.2f} / "
              f"{results[k]['p99_ms']:.2f} ms", "", "")
-            for k in (*compute_keys, "cdr_request", "cdr_answer")]
+            for k in (*compute_keys, "compute", "cdr_request", "cdr_answer")]
     rows += [("null server round trip (transfer, rclpy), median / p99",
               f"{results['null_round_trip']['median_ms']:.2f} / "
               f"{results['null_round_trip']['p99_ms']:.2f} ms", "", ""),

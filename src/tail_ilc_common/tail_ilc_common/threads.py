@@ -43,3 +43,27 @@ def compute_threads(n: int) -> Iterator[None]:
             yield
         finally:
             torch.set_num_threads(before)
+
+
+def free_cores(samples: int = 5, period_s: float = 0.05) -> tuple[int, int]:
+    """(cores this process may use that no other process keeps busy, its cores): the
+    running tasks of /proc/loadavg, the median of ``samples`` readings ``period_s``
+    apart, less this process's own one; at least 1. A training with one thread per core
+    on cores that other work holds runs several times slower than with one thread (the
+    pools' threads wait on each other: bench/train_threads.py)."""
+    import os
+    import statistics
+    import time
+
+    cores = len(os.sched_getaffinity(0))
+    readings = []
+    for k in range(samples):
+        try:
+            with open("/proc/loadavg", encoding="ascii") as stream:
+                readings.append(int(stream.read().split()[3].split("/")[0]) - 1)
+        except (OSError, ValueError, IndexError):
+            return cores, cores
+        if k + 1 < samples:
+            time.sleep(period_s)
+    busy = int(statistics.median(readings))
+    return max(1, min(cores, cores - busy)), cores

@@ -21,6 +21,7 @@ from tqdm import tqdm
 from ilc_expert.dataset import ExpertDataset, load_expert_dataset, merge_datasets
 from mmpa_model.parameters import MMPAParameters, load_parameters
 from tail_ilc_common.config import config_file
+from tail_ilc_common.threads import free_cores, limit_compute_threads
 from tail_ilc_common.trajectory import AXES
 from tail_ilc_ff.model import FeedforwardModel, ModelError
 from tail_ilc_ff.model_set import save_models
@@ -54,8 +55,13 @@ def parse_args(argv):
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    type=setting, help="any setting of config/train.yaml (a YAML value: "
                    "--set seq_epochs=5 --set planar_hidden=[64,64]); repeatable")
+    p.add_argument("--threads", type=int, default=0, help="torch's compute threads "
+                   "(default 0: the cores no other process keeps busy, at least 1)")
     p.add_argument("--no-progress", action="store_true")
-    return p.parse_args(argv)
+    args = p.parse_args(argv)
+    if args.threads < 0:
+        p.error(f"--threads {args.threads} must be >= 0")
+    return args
 
 
 def setting(text: str) -> tuple[str, object]:
@@ -140,6 +146,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"train: error: {exc}", file=sys.stderr)
         return 2
     which = STUDENTS if args.students == "all" else tuple(args.students.split(","))
+    threads, cores = (args.threads, 0) if args.threads else free_cores()
+    limit_compute_threads(threads)  # torch's, BLAS's and numba's pools
+    print(f"train: {threads} compute thread(s)"
+          + (f" ({cores} cores, {cores - threads} kept busy by other work)" if cores else ""),
+          flush=True)
     models, reports = {}, {}
     try:
         for axis, data in train.items():

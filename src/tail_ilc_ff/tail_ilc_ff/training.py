@@ -178,20 +178,28 @@ def prediction_errors(model: FeedforwardModel, data: ExpertDataset, n: int, seed
     return out
 
 
+def fresh_copy(refs: dict[str, dict[str, np.ndarray]]) -> dict[str, dict[str, np.ndarray]]:
+    """The references {axis: {signal: array}} in new arrays."""
+    return {a: {k: v.copy() for k, v in signals.items()} for a, signals in refs.items()}
+
+
 def prediction_times(model: FeedforwardModel, data: ExpertDataset, repeat: int = 20
                      ) -> dict[str, dict[str, float]]:
     """T_predict of every policy: the full signal, and per sample (full / n_d), with one
-    compute thread as the server runs them (compute_threads: 1)."""
+    compute thread as the server runs them (compute_threads: 1). Each call gets a fresh
+    copy of the references, as each request brings its own (the features of the last
+    references are kept for the other axis of the same request: planar_features.py)."""
     refs = data.task_signals([0])
     n_d = data.records[0].n_samples
     out = {}
     with compute_threads(1):
         for name in model.policies:
-            model.predict(name, refs)
+            model.predict(name, fresh_copy(refs))
             times = []
             for _ in range(repeat):
+                request = fresh_copy(refs)
                 t0 = time.perf_counter()
-                model.predict(name, refs)
+                model.predict(name, request)
                 times.append(time.perf_counter() - t0)
             full = float(np.median(times))
             out[name] = {"full_signal_s": full, "per_sample_s": full / n_d}
