@@ -22,14 +22,13 @@ from pathlib import Path
 
 from benchlib import node_memory_mb, report, ros_session
 from rclpy.action import ActionClient
-from rclpy.executors import SingleThreadedExecutor
 
 import ilc_expert.settings
 from mmpa_model.parameters import load_parameters
 from tail_ilc_common.config import config_file, load_defaults
 from tail_ilc_common.conversions import trajectory_to_msg
 from tail_ilc_common.node_process import NodeProcess
-from tail_ilc_common.service_call import call_service
+from tail_ilc_common.service_call import call_service, spin_future
 from tail_ilc_common.trajectory import MotionProfile
 from tail_ilc_msgs.action import LearnFeedforward
 from tail_ilc_msgs.msg import MotionProfile as MotionProfileMsg
@@ -48,19 +47,6 @@ def reference(samples: int):
     """A 0.1 m move held at rest, ``samples`` long, as a Trajectory message."""
     return trajectory_to_msg(generate_trajectory(MotionProfile(0.1, 0.2, 5.0, 200.0, 2e4),
                                                  duration=(samples - 0.5) * SAMPLE_TIME_S))
-
-
-def spin_future(node, future, timeout: float):
-    executor = SingleThreadedExecutor(context=node.context)
-    executor.add_node(node)
-    try:
-        executor.spin_until_future_complete(future, timeout_sec=timeout)
-    finally:
-        executor.remove_node(node)
-        executor.shutdown()
-    if not future.done():
-        raise TimeoutError("no answer in time")
-    return future.result()
 
 
 def service(srv_type, name: str):

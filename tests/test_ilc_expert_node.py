@@ -11,11 +11,12 @@ import pytest
 from action_msgs.msg import GoalStatus
 from conftest import ROOT
 from rclpy.action import ActionClient
-from rclpy.executors import SingleThreadedExecutor
 from ros_testing import spin_until
 
 from ilc_expert.dataset import load_expert_dataset
 from tail_ilc_common.conversions import trajectory_to_msg
+from tail_ilc_common.service_call import ServiceTimeout
+from tail_ilc_common.service_call import spin_future as wait_future
 from tail_ilc_common.trajectory import MotionProfile
 from tail_ilc_msgs.action import LearnFeedforward
 from trajectory_server.generate import generate_trajectory
@@ -25,15 +26,11 @@ CLASS = TrajectoryClass.from_yaml(ROOT / "src/trajectory_server/config/trajector
 
 
 def spin_future(node, future, timeout):
-    executor = SingleThreadedExecutor(context=node.context)
-    executor.add_node(node)
+    """The future's result; the test fails when it does not come in ``timeout`` [s]."""
     try:
-        executor.spin_until_future_complete(future, timeout_sec=timeout)
-    finally:
-        executor.remove_node(node)
-        executor.shutdown()
-    assert future.done(), "no answer in time"
-    return future.result()
+        return wait_future(node, future, timeout)
+    except ServiceTimeout as exc:
+        raise AssertionError(str(exc)) from exc
 
 
 def send(node, client, goal, feedback=None, timeout=60.0):

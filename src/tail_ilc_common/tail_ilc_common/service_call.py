@@ -23,6 +23,21 @@ def wait_for_service(client, timeout: float, say=None) -> bool:
     return client.wait_for_service(timeout_sec=max(timeout - 1.0, 0.0))
 
 
+def spin_future(node: Node, future, timeout: float):
+    """The result of ``future`` (a goal's acceptance, its result), ``node`` spun on a
+    private executor until it is done; ServiceTimeout after ``timeout`` [s]."""
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+    try:
+        executor.spin_until_future_complete(future, timeout_sec=timeout)
+    finally:
+        executor.remove_node(node)
+        executor.shutdown()
+    if not future.done():
+        raise ServiceTimeout(f"no answer within {timeout} s")
+    return future.result()
+
+
 def call_service(node: Node, client, request, timeout: float = 10.0, retries: int = 1):
     """``client.call_async(request)`` spun on a private executor until answered or
     ``timeout`` [s] passes; then sent again up to ``retries`` times (a response can be
