@@ -14,6 +14,7 @@ memory at the start and the end with its growth over the second half (flat = no 
 from __future__ import annotations
 
 import argparse
+import random
 import tempfile
 import threading
 import time
@@ -47,9 +48,13 @@ NODES = ("ff", "expert", "sim1", "sim2")
 
 def hammer(client, request, stop: threading.Event, out: dict, proc: dict,
            rate_hz: float = 0.0) -> None:
-    """Call until ``stop``: back to back, or one call per 1/``rate_hz`` s; a timeout while
+    """Call until ``stop``: back to back, or one call per 1/``rate_hz`` s from a random
+    phase (clients started together would otherwise call in bursts); a timeout while
     the server lives is false."""
     next_call = time.monotonic()
+    if rate_hz > 0:
+        stop.wait(random.uniform(0.0, 1.0 / rate_hz))
+        next_call = time.monotonic()
     while not stop.is_set():
         if rate_hz > 0:
             next_call += 1.0 / rate_hz
