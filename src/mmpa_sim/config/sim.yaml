@@ -5,4 +5,3 @@
     publish_pose_wrench: false      # every trial's pose (PoseStamped) and wrench (WrenchStamped) on ~/pose, ~/wrench
     pose_wrench_rate: 1000.0        # [Hz] their rate within a trial (decimated from 8.33 kHz)
     exposure_time: 0.01             # [s] window of the moving average / standard deviation of the true error (a scan's exposure)
-    niceness: 10                    # CPU priority of the sim's process (os.nice; 0 = normal): trials are batch work, the feedforward server's answers are waited for

@@ -12,7 +12,6 @@ calls of ``ClosedLoopSimulator`` and back.
 """
 from __future__ import annotations
 
-import os
 import time
 
 import numpy as np
@@ -83,8 +82,6 @@ NODE_PARAMS = {  # mmpa_sim's config/sim.yaml
                                   1e5),
     "exposure_time": ParamSpec("window of the moving average and moving standard deviation "
                                "of the true error [s]", 1e-6, 10.0),
-    "niceness": ParamSpec("CPU priority of the process (added with os.nice at start; 0 = "
-                          "normal)", 0, 19, read_only=True),
 }
 
 
@@ -109,8 +106,7 @@ class SimNode(Node):
         super().__init__("mmpa_sim")
         self.params = MMPAParameters.from_mapping(
             declare_parameters(self, "mmpa_model", "mmpa.yaml", PLANT_PARAMS))
-        node_values = declare_parameters(self, "mmpa_sim", "sim.yaml", NODE_PARAMS)
-        os.nice(int(node_values["niceness"]))  # trials yield to the servers that are waited on
+        declare_parameters(self, "mmpa_sim", "sim.yaml", NODE_PARAMS)
         limit_compute_threads(self.params.compute_threads)
         self.sim = ClosedLoopSimulator(self.params)
         self.margins = {"nominal": nominal_margins(self.params),
