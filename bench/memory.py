@@ -5,7 +5,8 @@
 Each node is started with ``ros2 run`` as a user starts it, warmed up with one ordinary
 request, and its resident memory (VmRSS) read; then it gets ``--repeat`` oversized
 requests of each kind it serves (longer than its bound: each must be refused) and
-``--repeat`` maximal ones (at its bound: each must be answered); 2 s after the last (the
+``--repeat`` maximal ones (at its bound, each 100 samples shorter than the one before:
+lengths a per-length cache would keep; each must be answered); 2 s after the last (the
 expert: 2 s after its result_timeout, for which it keeps finished goals) its resident
 memory is read again, with its peak (VmHWM). The check: each node keeps at most
 50 MB more than after its warm-up. Kinds: the trajectory server's generate (10 M samples,
@@ -85,7 +86,10 @@ def expert_result_timeout() -> float:
 
 def cases(model: str, max_samples: int) -> dict:
     """Per node: how to start it, its warm-up, and per kind (call, oversized, maximal)."""
-    over, top = reference(10 * max_samples), reference(max_samples)
+    over = reference(10 * max_samples)
+
+    def top(k: int):  # the k-th maximal reference: each a few samples shorter (new lengths)
+        return reference(max_samples - 100 * k)
     generate = service(GenerateTrajectory, "/trajectory_server/generate")
     get_set = service(GetTrajectorySet, "/trajectory_server/get_set")
     trial = service(RunTrial, "/mmpa_sim/run_trial")
@@ -100,30 +104,32 @@ def cases(model: str, max_samples: int) -> dict:
             "warm": (generate, generate_request(20_000)),
             "kinds": {
                 "generate": (generate, generate_request(2 * TRAJECTORY_MAX_SAMPLES),
-                             generate_request(TRAJECTORY_MAX_SAMPLES - 10)),
+                             lambda k: generate_request(TRAJECTORY_MAX_SAMPLES - 10 - 100 * k)),
                 "get_set with signals": (
                     get_set, GetTrajectorySet.Request(name="all", count=MAX_SIGNALS + 1,
                                                       with_signals=True),
-                    GetTrajectorySet.Request(name="all", count=MAX_SIGNALS, with_signals=True)),
+                    lambda k: GetTrajectorySet.Request(name="all", count=MAX_SIGNALS,
+                                                       with_signals=True)),
             }},
         "mmpa_sim": {
             "start": [("mmpa_sim", "sim", ["-p", "publish_pose_wrench:=false"])],
             "warm": (trial, RunTrial.Request(references=[reference(20_000)])),
             "kinds": {"run_trial": (trial, RunTrial.Request(references=[over]),
-                                    RunTrial.Request(references=[top]))}},
+                                    lambda k: RunTrial.Request(references=[top(k)]))}},
         "tail_ilc_ff": {
             "start": [("tail_ilc_ff", "server", ["-p", f"model:={model}", "-p", "record:=false",
                                                  "-p", "publish_feedforward:=false"])],
             "warm": (feedforward, GetFeedforward.Request(reference=reference(20_000))),
             "kinds": {"get_feedforward": (feedforward, GetFeedforward.Request(reference=over),
-                                          GetFeedforward.Request(reference=top))}},
+                                          lambda k: GetFeedforward.Request(reference=top(k)))}},
         "ilc_expert": {
             "settle_s": expert_result_timeout() + 2.0,  # finished goals are kept that long
             "start": [("ilc_expert", "expert", ["-p", "sim_nodes:=mmpa_sim"]),
                       ("mmpa_sim", "sim", ["-p", "publish_pose_wrench:=false"])],
             "warm": (learn, LearnFeedforward.Goal(references=[reference(20_000)], max_trials=1)),
             "kinds": {"learn": (learn, LearnFeedforward.Goal(references=[over], max_trials=1),
-                                LearnFeedforward.Goal(references=[top], max_trials=1))}},
+                                lambda k: LearnFeedforward.Goal(references=[top(k)],
+                                                                max_trials=1))}},
     }
 
 
@@ -149,7 +155,7 @@ def measure(node, case: dict, repeat: int, logs: Path) -> dict:
         kinds = {}
         for kind, (call, oversized, maximal) in case["kinds"].items():
             refused = [call(node, oversized) for _ in range(repeat)]
-            answered = [call(node, maximal) for _ in range(repeat)]
+            answered = [call(node, maximal(k)) for k in range(repeat)]
             kinds[kind] = {"oversized_refused": sum(not ok for ok, _ in refused),
                            "refusal": refused[0][1],
                            "maximal_answered": sum(ok for ok, _ in answered),

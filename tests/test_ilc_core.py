@@ -194,3 +194,16 @@ def test_goal_queue_runs_at_most_max_running_goals():
     assert started == [0, 1] and len(queue) == 3
     queue.finished()
     assert started == [0, 1, 2]
+
+
+def test_the_zero_phase_filter_keeps_the_grids_of_a_few_lengths_only():
+    """A server asked for references of every length keeps no grid per length: the
+    last GRIDS_KEPT, and each filtered signal is what a fresh filter gives."""
+    from tail_ilc_common.signals import q_filter
+    q = q_filter(300.0, 4, 1.2e-4, pad=256)
+    rng = np.random.default_rng(3)
+    for n in range(1000, 1000 + 3 * q.GRIDS_KEPT):
+        x = rng.standard_normal(n)
+        assert np.allclose(q(x), q_filter(300.0, 4, 1.2e-4, pad=256)(x))
+        assert len(q._grids) <= q.GRIDS_KEPT
+    assert list(q._grids)[-1] == 1000 + 3 * q.GRIDS_KEPT - 1

@@ -14,6 +14,8 @@ delay advance of setpoint derivatives and the zero-phase robustness filter Q.
 """
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
 from math import factorial
 
 import numpy as np
@@ -65,19 +67,30 @@ def q_magnitude(freqs_hz: np.ndarray, cutoff_hz: float, order: int,
 class ZeroPhaseFilter:
     """y = IFFT(H(f) FFT(x)) for a response H given as a function of frequency [Hz];
     signals are padded by ``pad`` samples on both sides (with their edge values, or with
-    zeros) to a fast FFT length, so nothing wraps around. Grids are made once per length."""
+    zeros) to a fast FFT length, so nothing wraps around. The grids of the last
+    ``GRIDS_KEPT`` lengths are kept (a server asked for every length would otherwise keep
+    one per length: 0.8 MB each at 200 000 samples)."""
+
+    GRIDS_KEPT = 8
 
     def __init__(self, response, sample_time: float, pad: int = 4096):
         self.response, self.sample_time, self.pad = response, float(sample_time), int(pad)
-        self._grids: dict[int, tuple[int, np.ndarray]] = {}
+        self._grids: OrderedDict[int, tuple[int, np.ndarray]] = OrderedDict()
+        self._lock = threading.Lock()  # a server's workers filter at once
 
     def grid(self, n: int) -> tuple[int, np.ndarray]:
         """(n_fft, H on its rfft bins) for signals of n samples."""
-        if n not in self._grids:
-            n_fft = next_fast_len(n + 2 * self.pad, real=True)
-            freqs = np.fft.rfftfreq(n_fft, self.sample_time)
-            self._grids[n] = (n_fft, np.asarray(self.response(freqs)))
-        return self._grids[n]
+        with self._lock:
+            if n in self._grids:
+                self._grids.move_to_end(n)
+                return self._grids[n]
+        n_fft = next_fast_len(n + 2 * self.pad, real=True)
+        grid = (n_fft, np.asarray(self.response(np.fft.rfftfreq(n_fft, self.sample_time))))
+        with self._lock:
+            self._grids[n] = grid
+            while len(self._grids) > self.GRIDS_KEPT:
+                self._grids.popitem(last=False)
+        return grid
 
     def padded(self, x: np.ndarray, edges: bool = True) -> np.ndarray:
         """x (..., n) in the middle of n_fft samples, held at its edge values or zero."""
