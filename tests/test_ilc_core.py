@@ -207,3 +207,18 @@ def test_the_zero_phase_filter_keeps_the_grids_of_a_few_lengths_only():
         assert np.allclose(q(x), q_filter(300.0, 4, 1.2e-4, pad=256)(x))
         assert len(q._grids) <= q.GRIDS_KEPT
     assert list(q._grids)[-1] == 1000 + 3 * q.GRIDS_KEPT - 1
+
+
+def test_a_goal_that_waited_behind_a_busy_sim_gets_sim_wait_after_the_sim_is_gone():
+    from ilc_expert.goal_queue import GoalQueue
+    pool, started = _Pool(free=0), []
+    queue = GoalQueue(pool, lambda goal, sim: started.append((goal, sim)), max_running=6,
+                      max_waiting=8)
+    queue.submit("late")
+    queue.waiting[0].since -= 100.0  # waited 100 s behind a busy sim
+    pool.up = False                  # the sim is gone now
+    queue.dispatch(sim_wait=10.0)
+    assert not started               # 10 s from now, not from when it came
+    queue.unusable_since -= 11.0
+    queue.dispatch(sim_wait=10.0)
+    assert started == [("late", None)]

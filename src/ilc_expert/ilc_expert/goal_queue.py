@@ -34,6 +34,7 @@ class GoalQueue:
         self.is_cancelled = is_cancelled
         self.waiting: deque[Waiting] = deque()
         self.running = 0
+        self.unusable_since: float | None = None  # [s] monotonic, since no sim answers
         self.lock = threading.Lock()
 
     def full(self) -> bool:
@@ -54,7 +55,8 @@ class GoalQueue:
 
     def dispatch(self, sim_wait: float) -> None:
         """Start the first waiting goals for the free sims; end those cancelled, and all
-        of them when no sim has been usable for ``sim_wait`` [s] since they came."""
+        of them when no sim has been usable for ``sim_wait`` [s] (counted from when they
+        came or from when the last sim stopped answering, the later)."""
         starts: list[tuple[object, str | None]] = []
         with self.lock:
             for item in [w for w in self.waiting if self.is_cancelled(w.goal)]:
@@ -67,8 +69,13 @@ class GoalQueue:
                 starts.append((self.waiting.popleft().goal, sim))
                 self.running += 1
             now = time.monotonic()
-            if self.waiting and not self.pool.usable():
-                while self.waiting and now - self.waiting[0].since > sim_wait:
+            if not self.waiting or self.pool.usable():
+                self.unusable_since = None
+            else:
+                if self.unusable_since is None:
+                    self.unusable_since = now
+                while self.waiting and now - max(self.waiting[0].since,
+                                                 self.unusable_since) > sim_wait:
                     starts.append((self.waiting.popleft().goal, None))
             self.running += sum(1 for _goal, sim in starts if sim is None)
         for goal, sim in starts:  # outside the lock: start may call back into the queue
