@@ -86,6 +86,9 @@ PARAMS = {
 }
 
 
+BURST = 100  # requests that may arrive at once, kept until the executor takes them
+
+
 def task_references(request) -> list:
     """The request's references: ``references``, or ``reference`` alone."""
     return list(request.references) or [request.reference]
@@ -170,10 +173,11 @@ class FeedforwardServer(Node):
             self.get_logger().info(f"refitting from {values['dataset']} as it grows")
         NodeDiagnostics(self, self.health)
         # Requests kept until taken: with rclpy's depth of 10, a burst of more clients than
-        # that loses the oldest before the executor takes them (answers leave the writer
-        # once acknowledged: no memory kept for them, bench/memory.py)
+        # that loses the oldest before the executor takes them, unanswered (those beyond
+        # max_pending_requests are taken and answered busy). A request leaves the history
+        # when taken, an answer once acknowledged: no memory is kept for them.
         self.create_service(GetFeedforward, "~/get_feedforward", self.on_request,
-                            qos_profile=QoSProfile(depth=self.gate.max_pending + 2,
+                            qos_profile=QoSProfile(depth=max(BURST, self.gate.max_pending + 2),
                                                    reliability=QoSReliabilityPolicy.RELIABLE),
                             callback_group=ReentrantCallbackGroup())
         self.get_logger().info(f"serving {self.get_fully_qualified_name()}/get_feedforward")
