@@ -25,7 +25,11 @@ def wait_for_service(client, timeout: float, say=None) -> bool:
 
 def spin_future(node: Node, future, timeout: float):
     """The result of ``future`` (a goal's acceptance, its result), ``node`` spun on a
-    private executor until it is done; ServiceTimeout after ``timeout`` [s]."""
+    private executor until it is done; ServiceTimeout after ``timeout`` [s]. A future
+    already done (its answer taken while another one was awaited) is not spun again: its
+    done callback would go to the executor that completed it, shut down since."""
+    if future.done():
+        return future.result()
     executor = SingleThreadedExecutor(context=node.context)
     executor.add_node(node)
     try:
