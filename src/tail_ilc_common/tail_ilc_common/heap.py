@@ -4,9 +4,9 @@ glibc serves an allocation above its mmap threshold (128 KiB) from its own mappi
 returned to the system when freed, but it raises that threshold to the size of each such
 block freed (up to 32 MiB): after one answer, the megabyte signals of the next requests
 (1.6 MB per signal at the plant's 200 000 samples) come from the heap arenas, one per
-thread that allocates, and stay resident there. Measured with bench/memory.py: a
-feedforward server kept +435 MB after 10 maximal requests, +55 MB with the threshold
-fixed at 1 MiB and two arenas. ``bound_heap()`` does that (as MALLOC_MMAP_THRESHOLD_ and
+thread that allocates, and stay resident there (bench/memory.py measures what each
+node keeps). ``bound_heap()`` fixes the threshold at 128 KiB and the arenas at two (as
+MALLOC_MMAP_THRESHOLD_ and
 MALLOC_ARENA_MAX would, without depending on the environment); elsewhere than glibc it
 does nothing."""
 from __future__ import annotations
