@@ -2,21 +2,32 @@
 
     python bench/bags.py      (after `source env.sh`; or `make bench`)
 
-Target (issue 5): recording at >= 50 MB/s with no message dropped. Measured: the bag
-writer alone; a live recorder (`ros2 run tail_ilc_bringup record`) fed by a reliable
-publisher, every message checked in the bag; reading a bag back; bag size per trial.
+Targets: recording at >= 50 MB/s with no message dropped; bursts of 5 000 PoseStamped
+at full speed from 3 publishers (other processes) on a loaded machine (one busy process
+per core), 0 lost: the bag holds every message a KEEP_ALL probe subscription in the
+same run received, and the recorder's own count says so. Measured: the bag writer
+alone; a live recorder (`ros2 bag record`) fed by a reliable publisher, every message
+checked in the bag; the bursts; reading a bag back; bag size per trial.
 """
 from __future__ import annotations
 
+import collections
+import multiprocessing
+import os
 import shutil
+import subprocess
+import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
 import numpy as np
 from benchlib import report, ros_session
-from rclpy.qos import QoSProfile, ReliabilityPolicy
-from rclpy.serialization import serialize_message
+from geometry_msgs.msg import PoseStamped
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message, serialize_message
 
 from tail_ilc_common.bag_reader import read_messages
 from tail_ilc_common.bag_writer import BagWriter
@@ -25,6 +36,7 @@ from tail_ilc_common.node_process import NodeProcess
 from tail_ilc_msgs.msg import AxisResult, TrialResult
 
 N_SAMPLES = 20833
+BURST, PUBLISHERS = 5000, 3
 
 
 def trial_message(i: int, rng) -> TrialResult:
@@ -92,10 +104,77 @@ def bench_live(tmp: Path, n: int = 300) -> dict:
             "live_record_msgs_per_s": len(got) / span}
 
 
+def busy(stop) -> None:
+    while not stop.is_set():
+        pass
+
+
+def bench_bursts(tmp: Path) -> dict:
+    """3 publishers x 5 000 PoseStamped at full speed, one busy process per core; the
+    bag against a KEEP_ALL probe in this process (both count per publisher)."""
+    topic = "/bench/burst"
+    with ros_session("bench_bursts") as node:
+        probe = collections.Counter()
+        node.create_subscription(
+            PoseStamped, topic, lambda m: probe.update([m.header.frame_id]),
+            QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1,
+                       reliability=ReliabilityPolicy.RELIABLE))
+        executor = SingleThreadedExecutor(context=node.context)
+        executor.add_node(node)
+        done = threading.Event()
+
+        def spin() -> None:
+            while not done.is_set():
+                executor.spin_once(timeout_sec=0.05)
+
+        spinner = threading.Thread(target=spin, daemon=True)
+        bag = tmp / "bursts"
+        rec = NodeProcess("tail_ilc_bringup", "record", ["-o", str(bag), "--topics", topic],
+                          tmp / "bursts.log")
+        stop = multiprocessing.Event()
+        load = [multiprocessing.Process(target=busy, args=(stop,))
+                for _ in range(os.cpu_count() or 1)]
+        pubs = []
+        try:
+            spinner.start()
+            for p in load:
+                p.start()
+            pubs = [subprocess.Popen([sys.executable, str(Path(__file__).with_name(
+                "burst_publisher.py")), topic, str(BURST), "--id", str(k)],
+                stdout=subprocess.PIPE, text=True) for k in range(PUBLISHERS)]
+            said = [p.communicate(timeout=300)[0].strip() for p in pubs]
+            # every message is acknowledged: let the probe take what DDS holds for it
+            last, quiet = -1, time.monotonic()
+            while time.monotonic() - quiet < 1.0:
+                time.sleep(0.1)
+                if sum(probe.values()) != last:
+                    last, quiet = sum(probe.values()), time.monotonic()
+        finally:
+            stop.set()
+            for p in load:
+                p.join()
+            for p in pubs:
+                p.poll() is None and p.kill()
+            code = rec.stop()
+            done.set()
+            spinner.join()
+    assert code == 0, rec.output()
+    in_bag = collections.Counter(
+        deserialize_message(m.data, PoseStamped).header.frame_id for m in read_messages(bag))
+    published = BURST * PUBLISHERS
+    lines = [line.strip() for line in rec.output().splitlines() if line.strip().startswith(
+        f"{topic}:")]
+    return {"burst_published": published, "burst_publishers": said,
+            "burst_probe_received": sum(probe.values()),
+            "burst_in_bag": sum(in_bag.values()),
+            "burst_lost_vs_probe": sum(max(probe[k] - in_bag[k], 0) for k in probe),
+            "burst_recorder_counts": lines, "burst_load_processes": len(load)}
+
+
 def main() -> None:
     tmp = Path(tempfile.mkdtemp())
     try:
-        results = {**bench_writer(tmp), **bench_live(tmp)}
+        results = {**bench_writer(tmp), **bench_live(tmp), **bench_bursts(tmp)}
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     rows = [
@@ -108,6 +187,11 @@ def main() -> None:
          "yes" if results["live_record_mb_per_s"] >= 50 else "NO"),
         ("messages dropped", f"{results['live_dropped']} of {results['live_published']}", "0",
          "yes" if results["live_dropped"] == 0 else "NO"),
+        (f"bursts {PUBLISHERS}x{BURST} PoseStamped, loaded: in bag / probe / published",
+         f"{results['burst_in_bag']} / {results['burst_probe_received']} / "
+         f"{results['burst_published']}", "0 lost",
+         "yes" if results["burst_lost_vs_probe"] == 0
+         and results["burst_in_bag"] == results["burst_published"] else "NO"),
         ("reading a bag back", f"{results['read_mb_per_s']:.0f} MB/s", "", ""),
         ("bag size per trial (zstd)", f"{results['bag_bytes_per_trial'] / 1e3:.0f} kB "
          f"({results['compression_ratio']:.2f}x)", "", ""),

@@ -225,3 +225,102 @@ def test_replay_a_rosbags_bag_into_a_live_subscriber(ros2_run, ros_node, tmp_pat
     assert abs((got[-1][1] - got[0][1]) - 19 * expected) < 0.2 * 19 * expected + 0.02
     assert np.all(np.abs(gaps - expected) < 0.025)
     play.proc.wait(20)
+
+
+BURST_PUBLISHER = Path(__file__).parents[1] / "bench" / "burst_publisher.py"
+
+
+def test_bursts_from_three_publishers_are_all_recorded_and_counted(ros2_run, tmp_path):
+    """3 x 5000 PoseStamped at full speed: every one in the bag, and the recorder's
+    count line says so (a KEEP_LAST 1000 subscription written on the executor's
+    thread kept about a quarter of them, silently)."""
+    import subprocess
+    import sys
+
+    from geometry_msgs.msg import PoseStamped
+    from rclpy.serialization import deserialize_message
+
+    from tail_ilc_common.bag_reader import read_messages
+    bag = tmp_path / "bursts"
+    rec = ros2_run("tail_ilc_bringup", "record", "-o", str(bag), "--topics", "/burst")
+    pubs = [subprocess.Popen([sys.executable, str(BURST_PUBLISHER), "/burst", "5000",
+                              "--subscribers", "1", "--id", str(k)],
+                             stdout=subprocess.PIPE, text=True) for k in range(3)]
+    said = [p.communicate(timeout=240)[0] for p in pubs]
+    assert all(p.returncode == 0 for p in pubs), said
+    time.sleep(1.0)
+    assert rec.stop() == 0, rec.output()
+    got = {}
+    for m in read_messages(bag):
+        pose = deserialize_message(m.data, PoseStamped)
+        got.setdefault(pose.header.frame_id, []).append(pose.header.stamp.nanosec)
+    assert {k: len(v) for k, v in got.items()} == {"0": 5000, "1": 5000, "2": 5000}
+    assert all(v == list(range(5000)) for v in got.values())  # in order, none twice
+    assert "/burst: received 15000, written 15000, lost in transport 0" in rec.output()
+    assert "[WARN]" not in rec.output()
+    from tail_ilc_bringup.bag_info import info
+    assert "Recorded:          /burst: received 15000, written 15000, lost in transport 0" \
+        in info(str(bag))
+
+
+def test_topic_selection_follows_rosbag2():
+    from tail_ilc_bringup.topic_selection import TopicSelection, is_hidden
+    assert is_hidden("/ilc_expert/learn/_action/feedback") and not is_hidden("/mmpa_sim/pose")
+    every = TopicSelection(all_topics=True)
+    assert every.takes("/mmpa_sim/pose") and not every.takes("/x/_action/status")
+    assert TopicSelection(all_topics=True, include_hidden=True).takes("/x/_action/status")
+    named = TopicSelection(topics=frozenset({"/a", "/_hidden"}))
+    assert named.takes("/a") and not named.takes("/b") and not named.takes("/_hidden")
+    some = TopicSelection(regex="^/mmpa", exclude_topics=frozenset({"/mmpa_sim/wrench"}),
+                          exclude_regex="pose$")
+    assert some.takes("/mmpa_sim/trials") and not some.takes("/mmpa_sim/wrench")
+    assert not some.takes("/mmpa_sim/pose") and not some.takes("/tail_ilc_ff/served")
+    with pytest.raises(ValueError, match=r"--regex '\(' is not a regular expression"):
+        TopicSelection(regex="(")
+
+
+@pytest.mark.parametrize("argv, message", [
+    ([], "Need to specify at least one option out of --all"),
+    (["--topics", "/a", "--exclude-regex", "x"], "--exclude-regex argument requires"),
+    (["--topics", "/a", "--exclude-topics", "/b"], "--exclude-topics argument requires"),
+    (["-a", "-s", "sqlite3"], "invalid choice: 'sqlite3'"),
+    (["-a", "-b", "-1"], "--max-bag-size must be >= 0"),
+    (["-a", "--custom-data", "novalue"], "--custom-data 'novalue' is not KEY=VALUE"),
+    (["-e", "("], "is not a regular expression"),
+])
+def test_record_refuses_what_rosbag2_refuses(argv, message, capsys):
+    from tail_ilc_bringup.recorder import parse_args
+    with pytest.raises(SystemExit) as exc:
+        parse_args(argv)
+    assert exc.value.code == 2 and message in capsys.readouterr().err
+
+
+def test_bag_info_is_laid_out_as_rosbag2_prints_it(tmp_path):
+    from tail_ilc_bringup.bag_info import info
+    from tail_ilc_common.bag_writer import BagWriter
+    writer = BagWriter(tmp_path / "two", max_file_bytes=1)
+    writer.add_topic("/b", "std_msgs/msg/String")
+    writer.add_topic("/a", "std_msgs/msg/String")
+    from rclpy.serialization import serialize_message
+    for i, t in enumerate((1_700_000_000_000_000_001, 1_700_000_002_500_000_000)):
+        writer.write("/b" if i else "/a", serialize_message(String(data="x" * 100)), t)
+    writer.close()
+    lines = info(str(tmp_path / "two")).splitlines()
+    stamp = time.strftime("%b %e %Y %H:%M:%S", time.localtime(1_700_000_000))
+    assert lines[:12] == [
+        "",
+        "Files:             two_0.mcap",
+        "                   two_1.mcap",
+        lines[3],
+        "Storage id:        mcap",
+        "ROS Distro:        jazzy",
+        "Duration:          2.499999999s",
+        f"Start:             {stamp}.000000001 (1700000000.000000001)",
+        lines[8],
+        "Messages:          2",
+        "Topic information: Topic: /b | Type: std_msgs/msg/String | Count: 1 | "
+        "Serialization Format: cdr",
+        "                   Topic: /a | Type: std_msgs/msg/String | Count: 1 | "
+        "Serialization Format: cdr"]
+    assert lines[3].startswith("Bag size:          ") and lines[3].endswith(" KiB")
+    assert lines[12:14] == ["Service:           0", "Service information: "]

@@ -6,6 +6,7 @@ from __future__ import annotations
 import copy
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -158,8 +159,10 @@ def test_the_recorder_stops_cleanly_when_a_flush_fails(ros_node, tmp_path):
         text=True, env=os.environ)
     try:
         assert spin_until(ros_node, lambda: publisher.get_subscription_count() > 0, 60)
-        publisher.publish(FeedforwardSignal(force=[0.5] * 1000))
-        spin_until(ros_node, lambda: recorder.poll() is not None, 30)   # the timer flushes
+        deadline = time.monotonic() + 30
+        while recorder.poll() is None and time.monotonic() < deadline:  # each one flushed
+            publisher.publish(FeedforwardSignal(force=[0.5] * 1000))
+            spin_until(ros_node, lambda: recorder.poll() is not None, 0.3)
     finally:
         if recorder.poll() is None:
             recorder.send_signal(2)

@@ -47,7 +47,20 @@
   <data_writer profile_name="tail_ilc_writer" is_default_profile="true">
     <historyMemoryPolicy>DYNAMIC</historyMemoryPolicy>
   </data_writer>
+  <!-- A reader keeps up to 100 000 samples not yet taken (Fast DDS's default: 5 000), so a
+       KEEP_ALL subscription (the recorder's) takes bursts from several publishers whole:
+       with 5 000 it refused the rest, and each refused sample waited for a
+       retransmission (3 bursts of 5 000 PoseStamped: 300-500 messages/s instead of
+       2 500-3 500, 20 s instead of 2 s; bench/bags.py). Memory only for samples waiting. -->
   <data_reader profile_name="tail_ilc_reader" is_default_profile="true">
+    <topic>
+      <resourceLimitsQos>
+        <max_samples>100000</max_samples>
+        <max_instances>1</max_instances>  <!-- ROS topics have no keys: one instance -->
+        <max_samples_per_instance>100000</max_samples_per_instance>
+        <allocated_samples>100</allocated_samples>
+      </resourceLimitsQos>
+    </topic>
     <historyMemoryPolicy>DYNAMIC</historyMemoryPolicy>
   </data_reader>
 </profiles>

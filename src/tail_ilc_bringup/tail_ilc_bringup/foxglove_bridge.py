@@ -16,6 +16,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.utilities import remove_ros_args
 
 from tail_ilc_bringup.recorder import Recorder
+from tail_ilc_bringup.topic_selection import TopicSelection
 from tail_ilc_common.node_main import init_without_signal_handlers, spin_until_signal
 from tail_ilc_common.ros2msg import message_definition
 
@@ -62,6 +63,8 @@ def parse_args(argv):
     p.add_argument("--host", default="127.0.0.1", help="address to listen on (127.0.0.1: "
                    "this machine only; 0.0.0.0: every interface)")
     p.add_argument("--port", type=int, default=8765, help="WebSocket port (0 = any free)")
+    p.add_argument("--include-hidden-topics", action="store_true",
+                   help="serve hidden topics (a name token starting with '_') too")
     p.add_argument("--discovery-period", type=float, default=0.5, help="[s]")
     args = p.parse_args(argv)
     if not args.topics and not args.all:
@@ -80,8 +83,9 @@ def main(argv: list[str] | None = None) -> int:
     init_without_signal_handlers(argv)
     node = None
     try:
-        node = Recorder(sink, args.topics, args.all, args.discovery_period,
-                        name="tail_ilc_foxglove")
+        selection = TopicSelection(frozenset(args.topics), args.all,
+                                   include_hidden=args.include_hidden_topics)
+        node = Recorder(sink, selection, args.discovery_period, name="tail_ilc_foxglove")
         print(f"serving on ws://{args.host}:{sink.port}", flush=True)
         spinner = SingleThreadedExecutor()
         spinner.add_node(node)
@@ -89,6 +93,8 @@ def main(argv: list[str] | None = None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        if node is not None:
+            node.queue.close()
         sink.close()
         if node is not None:
             node.destroy_node()

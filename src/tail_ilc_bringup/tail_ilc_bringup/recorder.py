@@ -1,17 +1,26 @@
-"""``ros2 run tail_ilc_bringup record [-o bags/NAME] [TOPIC ... | --all]``: every message of
-the chosen topics, as serialized CDR (``raw=True``, no deserialization), into a rosbag2
-bag directory. Topics that appear later are discovered; SIGINT/SIGTERM close the bag
-with its summary and metadata.yaml; chunks reach the disk as they fill and at least
-every --flush-period seconds, so a SIGKILL loses at most that much."""
+"""``ros2 bag record`` (``ros2 run tail_ilc_bringup record``) with rosbag2's options:
+every message of the chosen topics, as serialized CDR (``raw=True``, no
+deserialization), into a rosbag2 bag directory (MCAP). Topics that appear later are
+discovered. Nothing is dropped on the way: each subscription keeps all (KEEP_ALL) and a
+writer thread takes the messages off the executor (write_queue.py); what DDS itself
+reports lost (a best-effort or KEEP_LAST publisher outrun) is counted. At the end each
+topic's received, written and lost counts are printed, kept in metadata.yaml's
+custom_data, and a loss is a WARN. SIGINT/SIGTERM end the recording once what DDS
+already holds for the subscriptions is taken (--drain-time), and close the bag with its
+summary and metadata.yaml; chunks reach the disk as they fill and at least every
+--flush-period seconds, so a SIGKILL loses at most that much."""
 from __future__ import annotations
 
 import argparse
+import collections
 import functools
+import json
 import sys
 import time
 from pathlib import Path
 
 import rclpy
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import (
@@ -22,6 +31,8 @@ from rclpy.qos import (
 )
 from rclpy.utilities import remove_ros_args
 
+from tail_ilc_bringup.topic_selection import TopicSelection
+from tail_ilc_bringup.write_queue import WriteQueue
 from tail_ilc_common.bag_writer import BagWriter, qos_profile
 from tail_ilc_common.node_main import init_without_signal_handlers, spin_until_signal
 from tail_ilc_common.ros2msg import UnknownType
@@ -29,79 +40,132 @@ from tail_ilc_common.run_bag import default_bag_dir
 
 
 class Recorder(Node):
-    """Subscribes (raw CDR) to the wanted topics as they appear and hands every message
-    to ``writer``: a BagWriter, or any sink with add_topic, write, flush and
-    flush_period (the Foxglove bridge's)."""
+    """Subscribes (raw CDR, KEEP_ALL) to the selected topics as they appear and queues
+    every message for ``writer``: a BagWriter, or any sink with add_topic, write, flush
+    and flush_period (the Foxglove bridge's)."""
 
-    def __init__(self, writer: BagWriter, topics: list[str], record_all: bool,
-                 discovery_period: float, name: str = "tail_ilc_recorder"):
+    def __init__(self, writer, selection: TopicSelection, discovery_period: float,
+                 name: str = "rosbag2_recorder", max_cache_bytes: int = 100 * 2**20,
+                 discover: bool = True):
         super().__init__(name)
-        self.writer, self.wanted, self.record_all = writer, set(topics), record_all
+        self.writer, self.selection = writer, selection
+        self.queue = WriteQueue(writer, max_cache_bytes, writer.flush_period)
         self.subs = {}
         self.skipped: set[str] = set()
+        self.seen: dict[str, set[str]] = {}               # last pass: topic -> types
+        self.recorded_types: dict[str, str] = {}
+        self.warned: dict[str, set[str]] = {}
+        self.received: collections.Counter[str] = collections.Counter()
+        self.lost: collections.Counter[str] = collections.Counter()
         self.failure: Exception | None = None
-        self.create_timer(discovery_period, self.discover)
-        self.create_timer(max(writer.flush_period, 0.05), self.flush)
+        if discover:
+            self.create_timer(discovery_period, self.discover)
+        self.create_timer(0.1, self.check_writer)
         self.discover()
+        time.sleep(min(discovery_period, 0.5))
+        self.discover()  # the topics already there, also with --no-discovery
 
     def discover(self) -> None:
+        """Subscribe to each selected topic seen in two passes in a row (its publishers'
+        types settle for a polling interval first: one type listed late would otherwise
+        decide which is recorded); a type that appears after is warned about once."""
+        seen_before, self.seen = self.seen, {}
         for name, types in self.get_topic_names_and_types():
-            if name in self.subs or name in self.skipped:
+            if name in self.skipped or not self.selection.takes(name):
                 continue
-            if not self.record_all and name not in self.wanted:
+            if name in self.subs:
+                self.warn_other_types(name, types)
                 continue
             pubs = self.get_publishers_info_by_topic(name)
             if not pubs:
                 continue
+            self.seen[name] = set(types)
+            if seen_before.get(name) != set(types):
+                continue
             type_name = chosen_type(types, [p.topic_type for p in pubs])
-            others = sorted(set(types) - {type_name})
-            if others:
-                self.get_logger().warning(
-                    f"{name} is published with {len(types)} types: recording {type_name}, "
-                    f"not {', '.join(others)} (a publisher of another type on this name)")
+            self.recorded_types[name] = type_name
+            self.warn_other_types(name, types)
             pubs = [p for p in pubs if p.topic_type == type_name] or pubs
-            reliable = all(p.qos_profile.reliability == ReliabilityPolicy.RELIABLE
-                           for p in pubs)
-            latched = all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
-                          for p in pubs)
             try:
-                self.writer.add_topic(name, type_name, [offered_qos(p.qos_profile)
-                                                        for p in pubs])
+                with self.queue.lock:
+                    self.writer.add_topic(name, type_name, [offered_qos(p.qos_profile)
+                                                            for p in pubs])
                 msg_type = message_class(type_name)
             except (UnknownType, ImportError, AttributeError) as exc:
                 self.get_logger().warning(f"not recording {name} ({type_name}): {exc}")
                 self.skipped.add(name)
                 continue
-            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                             reliability=ReliabilityPolicy.RELIABLE if reliable
-                             else ReliabilityPolicy.BEST_EFFORT,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
-                             else DurabilityPolicy.VOLATILE)
+            events = SubscriptionEventCallbacks(
+                message_lost=functools.partial(self.on_lost, name))
             self.subs[name] = self.create_subscription(  # with MessageInfo: two arguments
-                msg_type, name, functools.partial(self.on_message, name), qos, raw=True)
+                msg_type, name, functools.partial(self.on_message, name),
+                subscription_qos(pubs), raw=True, event_callbacks=events)
             self.get_logger().info(f"recording {name} ({type_name})")
+
+    def warn_other_types(self, name: str, types: list[str]) -> None:
+        others = sorted(set(types) - {self.recorded_types[name]} - self.warned.get(name, set()))
+        if others:
+            self.warned.setdefault(name, set()).update(others)
+            self.get_logger().warning(
+                f"{name} is published with {len(set(types))} types: recording "
+                f"{self.recorded_types[name]}, not {', '.join(others)} (a publisher of "
+                "another type on this name)")
 
     def on_message(self, topic: str, data: bytes, info: dict) -> None:
         """A serialized message and its MessageInfo (the publisher's source timestamp
         becomes the bag's publish time, the receipt its log time, as rosbag2 does)."""
-        if self.failure is not None:
-            return
-        try:
-            self.writer.write(topic, data, time.time_ns(), info.get("source_timestamp") or None)
-        except OSError as exc:  # disk full, device gone: stop cleanly, say why
-            self.failure = exc
-            raise SystemExit(f"recorder: cannot write to {self.writer.directory}: {exc}") \
-                from exc
+        self.received[topic] += 1
+        self.queue.put(topic, data, time.time_ns(), info.get("source_timestamp") or None)
 
-    def flush(self) -> None:
-        if self.failure is not None:
-            return
-        try:
-            self.writer.flush()
-        except OSError as exc:  # a file-size limit, a full disk: stop cleanly, say why
-            self.failure = exc
-            raise SystemExit(f"recorder: cannot write to {self.writer.directory}: {exc}") \
-                from exc
+    def on_lost(self, topic: str, status) -> None:
+        """DDS's message-lost event: samples this subscription will never get."""
+        self.lost[topic] += status.total_count_change
+
+    def check_writer(self) -> None:
+        """The writer thread's failure (disk full, device gone) stops the recording."""
+        if self.queue.failure is not None and self.failure is None:
+            self.failure = self.queue.failure
+            raise SystemExit(f"recorder: cannot write to "
+                             f"{getattr(self.writer, 'directory', 'the sink')}: {self.failure}")
+
+    def drain(self, spinner, idle: float = 0.25, limit: float = 5.0) -> None:
+        """After the stop: take what DDS already holds for the subscriptions (what a
+        reliable publisher was told was received), until ``idle`` [s] pass without a
+        message or ``limit`` [s] in all."""
+        deadline = time.monotonic() + limit
+        last, quiet_since = sum(self.received.values()), time.monotonic()
+        while time.monotonic() < deadline and time.monotonic() - quiet_since < idle:
+            spinner.spin_once(timeout_sec=0.05)
+            now = sum(self.received.values())
+            if now != last:
+                last, quiet_since = now, time.monotonic()
+
+    def counts(self) -> dict[str, dict[str, int]]:
+        """Per topic: messages received from DDS, written, and reported lost by DDS."""
+        return {t: {"received": self.received[t], "written": self.queue.written[t],
+                    "lost": self.lost[t]} for t in sorted(self.subs)}
+
+
+def subscription_qos(pubs) -> QoSProfile:
+    """KEEP_ALL (nothing dropped between DDS and the callback), reliable when every
+    publisher is, transient-local when every publisher is (so a latched value comes)."""
+    reliable = all(p.qos_profile.reliability == ReliabilityPolicy.RELIABLE for p in pubs)
+    latched = all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in pubs)
+    return QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1,
+                      reliability=ReliabilityPolicy.RELIABLE if reliable
+                      else ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
+                      else DurabilityPolicy.VOLATILE)
+
+
+def count_lines(counts: dict[str, dict[str, int]]) -> list[str]:
+    """One line per topic: received, written, lost in transport."""
+    return [f"  {topic}: received {c['received']}, written {c['written']}, lost in "
+            f"transport {c['lost']}" for topic, c in counts.items()]
+
+
+def losses(counts: dict[str, dict[str, int]]) -> int:
+    return sum(c["lost"] + c["received"] - c["written"] for c in counts.values())
 
 
 def chosen_type(types: list[str], publisher_types: list[str]) -> str:
@@ -136,20 +200,87 @@ def message_class(type_name: str):
     return getattr(importlib.import_module(f"{package}.{kind}"), name)
 
 
+def parser() -> argparse.ArgumentParser:
+    """rosbag2 jazzy's record options (ros2bag/verb/record.py) that apply to one MCAP
+    writer, with rosbag2's names, defaults and help; three of this recorder's own."""
+    p = argparse.ArgumentParser(prog="ros2 bag record", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("-o", "--output", default=None, help="Destination of the bag to create "
+                   "(default: a timestamped folder under $TAIL_ILC_BAGS or bags/).")
+    p.add_argument("-s", "--storage", default="mcap", choices=["mcap"],
+                   help="Storage identifier to be used, defaults to '%(default)s'.")
+    topics = p.add_mutually_exclusive_group()
+    topics.add_argument("topics_positional", default=[], metavar="[Topic ...]", nargs="*",
+                        help="Space-delimited list of topics to record. (deprecated)")
+    topics.add_argument("--topics", default=[], metavar="Topic", nargs="+",
+                        help="Space-delimited list of topics to record.")
+    p.add_argument("-a", "--all", action="store_true",
+                   help="Record all topics (Exclude hidden topic).")
+    p.add_argument("--all-topics", action="store_true",
+                   help="Record all topics (Exclude hidden topic).")
+    p.add_argument("-e", "--regex", default="", help="Record only topics containing "
+                   "provided regular expression. Note: --all overrides --regex.")
+    p.add_argument("--exclude-regex", default="", help="Exclude topics containing provided "
+                   "regular expression. Works on top of --all, --topics or --regex.")
+    p.add_argument("--exclude-topics", default=[], metavar="Topic", nargs="+",
+                   help="Space-delimited list of topics not being recorded. Works on top of "
+                   "--all or --regex.")
+    p.add_argument("--include-hidden-topics", action="store_true",
+                   help="Discover and record hidden topics as well.")
+    p.add_argument("--no-discovery", action="store_true", help="Disables topic auto "
+                   "discovery during recording: only topics present at startup will be "
+                   "recorded.")
+    p.add_argument("-p", "--polling-interval", type=int, default=100, help="Time in ms to "
+                   "wait between querying available topics for recording.")
+    p.add_argument("-b", "--max-bag-size", type=int, default=0, help="Maximum size in bytes "
+                   "before the bagfile will be split. Default: %(default)d (no splitting).")
+    p.add_argument("-d", "--max-bag-duration", type=int, default=0, help="Maximum duration "
+                   "in seconds before the bagfile will be split. Default: %(default)d.")
+    p.add_argument("--max-cache-size", type=int, default=100 * 1024 * 1024, help="Maximum "
+                   "size (in bytes) of messages waiting for the writer thread, double "
+                   "buffered. Default: %(default)d.")
+    p.add_argument("--node-name", default="rosbag2_recorder",
+                   help="Specify the recorder node name. Default is %(default)s.")
+    p.add_argument("--custom-data", metavar="KEY=VALUE", nargs="*", default=[],
+                   help="key=value pairs stored in metadata's custom_data.")
+    p.add_argument("--chunk-kb", type=int, default=1024, help="MCAP chunk size [KiB] "
+                   "(this recorder's)")
+    p.add_argument("--flush-period", type=float, default=1.0, help="a partial chunk reaches "
+                   "the disk at least this often [s] (this recorder's)")
+    p.add_argument("--label", default="run", help="label of the default bag name "
+                   "(this recorder's)")
+    p.add_argument("--drain-time", type=float, default=5.0, help="after a stop, take what "
+                   "DDS already holds for at most this long [s] (this recorder's)")
+    return p
+
+
 def parse_args(argv):
-    p = argparse.ArgumentParser(prog="ros2 run tail_ilc_bringup record", description=__doc__)
-    p.add_argument("topics", nargs="*", help="topics to record (or --all)")
-    p.add_argument("-a", "--all", action="store_true", help="every topic, also later ones")
-    p.add_argument("-o", "--output", default=None, help="bag directory "
-                   "(default $TAIL_ILC_BAGS or bags/, then <UTC time>_<label>)")
-    p.add_argument("--label", default="run", help="label of the default name")
-    p.add_argument("--max-file-mb", type=float, default=0.0, help="split files at this size")
-    p.add_argument("--chunk-kb", type=int, default=1024, help="MCAP chunk size [KiB]")
-    p.add_argument("--flush-period", type=float, default=1.0, help="[s]")
-    p.add_argument("--discovery-period", type=float, default=0.5, help="[s]")
+    """Parsed and checked as rosbag2 checks them (validate_parsed_arguments)."""
+    p = parser()
     args = p.parse_args(argv)
-    if not args.topics and not args.all:
-        p.error("name topics to record, or --all")
+    args.topics = args.topics or args.topics_positional
+    args.all = args.all or args.all_topics
+    if not (args.all or args.topics or args.regex):
+        p.error("Need to specify at least one option out of --all, --all-topics, --topics "
+                "or --regex")
+    if args.exclude_regex and not (args.all or args.regex):
+        p.error("--exclude-regex argument requires either --all, --all-topics or --regex")
+    if args.exclude_topics and not (args.all or args.regex):
+        p.error("--exclude-topics argument requires either --all, --all-topics or --regex")
+    for flag in ("polling_interval", "max_bag_size", "max_bag_duration", "max_cache_size",
+                 "chunk_kb"):
+        if getattr(args, flag) < (1 if flag in ("polling_interval", "chunk_kb") else 0):
+            p.error(f"--{flag.replace('_', '-')} must be "
+                    f"{'>= 1' if flag in ('polling_interval', 'chunk_kb') else '>= 0'}")
+    for pair in args.custom_data:
+        if "=" not in pair:
+            p.error(f"--custom-data {pair!r} is not KEY=VALUE")
+    try:
+        args.selection = TopicSelection(
+            frozenset(args.topics), args.all, args.regex, frozenset(args.exclude_topics),
+            args.exclude_regex, args.include_hidden_topics)
+    except ValueError as exc:
+        p.error(str(exc))
     return args
 
 
@@ -159,8 +290,10 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.output) if args.output else default_bag_dir(args.label)
     try:
         writer = BagWriter(out, chunk_size=args.chunk_kb * 1024,
-                           max_file_bytes=int(args.max_file_mb * 1e6),
-                           flush_period=args.flush_period)
+                           max_file_bytes=args.max_bag_size,
+                           max_file_ns=args.max_bag_duration * 10**9,
+                           flush_period=args.flush_period,
+                           custom_data=dict(p.split("=", 1) for p in args.custom_data))
     except OSError as exc:
         print(f"recorder: cannot record into {out}: {exc}", file=sys.stderr, flush=True)
         return 2
@@ -168,28 +301,49 @@ def main(argv: list[str] | None = None) -> int:
     node = None
     code = 0
     try:
-        node = Recorder(writer, args.topics, args.all, args.discovery_period)
+        node = Recorder(writer, args.selection, args.polling_interval / 1000,
+                        name=args.node_name, max_cache_bytes=args.max_cache_size,
+                        discover=not args.no_discovery)
         print(f"recording into {out}", flush=True)
         spinner = SingleThreadedExecutor()
         spinner.add_node(node)
         spin_until_signal(spinner)
+        node.drain(spinner, limit=args.drain_time)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except SystemExit as exc:
         print(exc, file=sys.stderr, flush=True)
         code = 3
     finally:
-        try:
-            writer.close()
-            print(f"closed {out}: {sum(t.count for t in writer.topics.values())} messages",
-                  flush=True)
-        except OSError as exc:
-            print(f"recorder: could not close {out} cleanly: {exc}", file=sys.stderr)
-            code = 3
+        code = max(code, close(node, writer, out))
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
     return code
+
+
+def close(node: Recorder | None, writer: BagWriter, out: Path) -> int:
+    """Drain the writer thread, keep the counts in custom_data, close the bag; print
+    what was received, written and lost (a WARN when anything is missing)."""
+    counts = {}
+    if node is not None:
+        node.queue.close()
+        counts = node.counts()
+        writer.custom_data["tail_ilc.recorder.counts"] = json.dumps(counts, sort_keys=True)
+    try:
+        writer.close()
+    except OSError as exc:
+        print(f"recorder: could not close {out} cleanly: {exc}", file=sys.stderr)
+        return 3
+    print(f"closed {out}: {sum(t.count for t in writer.topics.values())} messages",
+          flush=True)
+    print("\n".join(count_lines(counts)), flush=True)
+    missing = losses(counts)
+    if missing:
+        print(f"[WARN] [recorder]: {missing} messages of the recorded topics are not in the "
+              "bag (lost in transport: a best-effort or KEEP_LAST publisher outran the "
+              "recorder; or received but not written)", file=sys.stderr, flush=True)
+    return 0
 
 
 if __name__ == "__main__":

@@ -67,9 +67,11 @@ class BagWriter:
     directory: Path
     chunk_size: int = 1 << 20           # bytes of uncompressed messages per chunk
     max_file_bytes: int = 0              # split threshold; 0 = one file
+    max_file_ns: int = 0                 # split after this span of log time [ns]; 0 = never
     flush_period: float = 1.0            # [s] a partial chunk is written at least this often
     topics: dict[str, TopicInfo] = field(default_factory=dict)
     files: list[FileInfo] = field(default_factory=list)
+    custom_data: dict[str, str] = field(default_factory=dict)  # metadata's custom_data
 
     def __post_init__(self) -> None:
         self.directory = Path(self.directory)
@@ -140,8 +142,9 @@ class BagWriter:
         ``publish_time_ns`` (the publisher's source timestamp; default the receipt)."""
         info = self.topics[topic]
         current = self.files[-1]
-        if (self.max_file_bytes and current.count and
-                self._stream.tell() >= self.max_file_bytes):
+        if current.count and (
+                (self.max_file_bytes and self._stream.tell() >= self.max_file_bytes)
+                or (self.max_file_ns and log_time_ns - current.start_ns >= self.max_file_ns)):
             self._open_next()
             current = self.files[-1]
         self._writer.add_message(self._channel(info), log_time=log_time_ns, data=data,
@@ -192,4 +195,5 @@ class BagWriter:
             "files": [{"path": f.path, "starting_time": {"nanoseconds_since_epoch": f.start_ns},
                        "duration": {"nanoseconds": f.end_ns - f.start_ns},
                        "message_count": f.count} for f in files],
-            "custom_data": {}, "ros_distro": "jazzy"}}
+            "custom_data": {str(k): str(v) for k, v in self.custom_data.items()},
+            "ros_distro": "jazzy"}}
