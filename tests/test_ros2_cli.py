@@ -17,8 +17,10 @@ def test_front_end_is_on_path_and_says_what_it_is():
     assert path and path.endswith(".venv/bin/ros2")
     out = ros2("--help")
     assert out.returncode == 0 and "NOT ros2cli" in out.stdout and "run" in out.stdout
-    out = ros2("launch", "x", "y.launch.py")
+    out = ros2("doctor")
     assert out.returncode == 2 and "not available in this front end" in out.stderr
+    out = ros2("launch", "tail_ilc_bringup", "testbed.launch.py")
+    assert out.returncode == 1 and "file 'testbed.launch.py' was not found" in out.stderr
 
 
 def test_unknown_package_and_executable_are_clear_errors():

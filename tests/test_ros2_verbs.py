@@ -63,22 +63,33 @@ def test_node_topic_and_interface(graph):
     assert missing.returncode == 1 and "Unable to find node '/nobody'" in missing.stderr
 
 
-def test_service_call_and_echo_with_field(graph):
+def still_reference(samples: int, ident: str = "still") -> dict:
+    return {"id": ident, "axis": "x", "sample_time": 0.00012,
+            **{k: [0.0] * samples for k in ("position", "velocity", "acceleration", "jerk",
+                                             "snap")},
+            "constant_velocity_start": 0.0, "constant_velocity_end": samples * 0.00012 / 2}
+
+
+def test_service_call_and_echo_print_as_ros2cli(graph):
     types = ros2("service", "list", "-t").stdout
     assert "/trajectory_server/generate [tail_ilc_msgs/srv/GenerateTrajectory]" in types
     res = ros2("service", "call", "/trajectory_server/generate",
-               "tail_ilc_msgs/srv/GenerateTrajectory", PROFILE, "--no-arr").stdout
-    answer = yaml.safe_load(res.split("response:\n", 1)[1])
-    assert answer["success"] is True and answer["trajectory"]["profile"]["displacement"] == 0.1
-    echo = subprocess.Popen(["ros2", "topic", "echo", "/mmpa_sim/trials", "--once",
-                             "--field", "axes", "--no-arr"], stdout=subprocess.PIPE, text=True)
-    time.sleep(3.0)
-    trial = ("{references: [{axis: x, sample_time: 0.00012, position: [0.0, 0.0, 0.0, 0.0],"
-             " constant_velocity_start: 0.0, constant_velocity_end: 0.0004}]}")
-    ros2("service", "call", "/mmpa_sim/run_trial", "tail_ilc_msgs/srv/RunTrial", trial)
-    out, _ = echo.communicate(timeout=30)
-    axes = yaml.safe_load(out.split("---")[0])
-    assert axes[0]["axis"] == "x" and axes[0]["peak_error_constant_velocity"] > 0
+               "tail_ilc_msgs/srv/GenerateTrajectory", PROFILE).stdout
+    # ros2cli prints the request and the response as their repr
+    assert res.startswith("requester: making request: tail_ilc_msgs.srv.GenerateTrajectory_"
+                          "Request(profile=tail_ilc_msgs.msg.MotionProfile(displacement=0.1")
+    response = res.split("response:\n", 1)[1]
+    assert response.startswith("tail_ilc_msgs.srv.GenerateTrajectory_Response(success=True")
+    echoes = [subprocess.Popen(["ros2", "topic", "echo", "/mmpa_sim/trials", *flags],
+                               stdout=subprocess.PIPE, text=True)
+              for flags in (["--once"], ["--once", "--no-arr"],
+                            ["--once", "--field", "trajectory_id"])]
+    try:
+        check_trial_echoes(echoes)
+    finally:
+        for e in echoes:
+            e.poll() is None and e.kill()
+            e.communicate()
     bad = ros2("service", "call", "/mmpa_sim/run_trial", "tail_ilc_msgs/srv/RunTrial",
                "{referencs: []}", check=False)
     assert bad.returncode == 1 and "has no field 'referencs'" in bad.stderr
@@ -86,9 +97,36 @@ def test_service_call_and_echo_with_field(graph):
     assert "average rate:" in hz
 
 
+def check_trial_echoes(echoes) -> None:
+    time.sleep(4.0)
+    # a request larger than the kernel's argument limit (128 KiB) goes through --stdin
+    request = yaml.safe_dump({"references": [still_reference(20000, "stdin-trial")]},
+                             default_flow_style=True, width=10**9)
+    assert len(request) > 128 * 1024
+    called = subprocess.run(["ros2", "service", "call", "/mmpa_sim/run_trial",
+                             "tail_ilc_msgs/srv/RunTrial", "--stdin"], input=request,
+                            capture_output=True, text=True, timeout=120)
+    assert called.returncode == 0 and "RunTrial_Response(success=True" in called.stdout, \
+        called.stderr[-2000:]
+    full, no_arr, scalar = [e.communicate(timeout=60)[0] for e in echoes]
+    first = yaml.safe_load(full.split("\n---\n")[0])
+    error = first["axes"][0]["error"]  # truncated at 128 elements, as ros2cli does
+    assert first["trajectory_id"] == "stdin-trial" and len(error) == 129 and error[-1] == "..."
+    assert "axes: '<sequence type: tail_ilc_msgs/msg/AxisResult, length: 1>'" in no_arr
+    assert scalar == "stdin-trial\n---\n"  # a field that is not a message: printed as is
+
+
 def test_params(graph):
     assert "  mass" in ros2("param", "list", "/mmpa_sim").stdout.splitlines()
     assert ros2("param", "get", "/mmpa_sim", "mass").stdout.strip() == "Double value is: 8.0"
+    assert ros2("param", "get", "mmpa_sim", "mass").stdout.strip() == "Double value is: 8.0"
+    assert ros2("param", "get", "mmpa_sim", "mode_frequencies").stdout.strip() == \
+        "Double values are: [720.0, 1150.0]"
+    assert ros2("param", "get", "mmpa_sim", "mass", "--hide-type").stdout.strip() == "8.0"
+    unknown = ros2("param", "get", "/mmpa_sim", "nosuch", check=False)
+    assert unknown.returncode == 1 and "Parameter not set" in unknown.stderr
+    nobody = ros2("param", "get", "/nobody", "mass", check=False)
+    assert nobody.returncode == 1 and "Node not found" in nobody.stderr
     assert "Set parameter successful" in ros2("param", "set", "/trajectory_server",
                                               "settling_time", "0.3").stdout
     refused = ros2("param", "set", "/mmpa_sim", "mass", "9.0", check=False)
@@ -101,17 +139,41 @@ def test_action_list_and_send_goal(graph):
     assert "/ilc_expert/learn [tail_ilc_msgs/action/LearnFeedforward]" in ros2(
         "action", "list", "-t").stdout.splitlines()
     rejected = ros2("action", "send_goal", "/ilc_expert/learn",
-                    "tail_ilc_msgs/action/LearnFeedforward", "{max_trials: 0}", check=False)
-    assert rejected.returncode == 1 and "Goal was rejected." in rejected.stdout
-    rest = [0.0] * 200
-    ref = {"id": "still", "axis": "x", "sample_time": 0.00012, "position": rest,
-           "velocity": rest, "acceleration": rest, "jerk": rest, "snap": rest,
-           "constant_velocity_start": 0.0, "constant_velocity_end": 0.02}
-    goal = yaml.safe_dump({"references": [ref], "max_trials": 3, "tolerance": 1e-10},
-                          default_flow_style=True, width=100000)
+                    "tail_ilc_msgs/action/LearnFeedforward", "{max_trials: 0}")
+    assert "Goal was rejected." in rejected.stdout  # exit 0, as ros2cli
+    goal = yaml.safe_dump({"references": [still_reference(200)], "max_trials": 3,
+                           "tolerance": 1e-10}, default_flow_style=True, width=100000)
     done = ros2("action", "send_goal", "/ilc_expert/learn",
-                "tail_ilc_msgs/action/LearnFeedforward", goal, "--feedback", "--no-arr")
-    assert "Feedback:" in done.stdout and "Goal finished with status: SUCCEEDED" in done.stdout
+                "tail_ilc_msgs/action/LearnFeedforward", goal, "--feedback")
+    assert "Feedback:\n    " in done.stdout and "Result:\n    " in done.stdout
+    assert "Goal finished with status: SUCCEEDED" in done.stdout
+
+
+def test_send_goal_cancels_its_goal_on_ctrl_c(graph):
+    from tail_ilc_bringup.ros2cli.message_yaml import message_to_ordered
+    from tail_ilc_common.conversions import trajectory_to_msg
+    from tail_ilc_common.trajectory import MotionProfile
+    from trajectory_server.generate import generate_trajectory
+    move = trajectory_to_msg(generate_trajectory(MotionProfile(0.1, 0.2, 5.0, 200.0, 2e4),
+                                                 start_time=0.05))
+    goal = yaml.safe_dump({"references": [message_to_ordered(move)], "max_trials": 40,
+                           "tolerance": 1e-15}, default_flow_style=True, width=10**9)
+    proc = subprocess.Popen(["ros2", "action", "send_goal", "/ilc_expert/learn",
+                             "tail_ilc_msgs/action/LearnFeedforward", "--stdin", "-f"],
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    proc.stdin.write(goal)
+    proc.stdin.close()
+    proc.stdin = None  # communicate() below has nothing more to send
+    lines, deadline = [], time.monotonic() + 90
+    while time.monotonic() < deadline:  # the goal is printed whole first, as ros2cli does
+        lines.append(proc.stdout.readline())
+        if lines[-1].startswith("Feedback:") or not lines[-1]:
+            break
+    proc.send_signal(signal.SIGINT)
+    out = "".join(lines) + proc.communicate(timeout=60)[0]
+    assert "Goal accepted with ID:" in out and "Canceling goal..." in out, out[-2000:]
+    assert "Goal canceled." in out, out[-2000:]
 
 
 def test_bag_record_info_play(graph, tmp_path):

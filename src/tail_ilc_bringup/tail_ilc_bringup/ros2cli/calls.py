@@ -2,7 +2,12 @@
 requests built from YAML on the command line, answers printed as ros2cli prints them."""
 from __future__ import annotations
 
+import math
+import sys
+import time
+
 import yaml
+from action_msgs.msg import GoalStatus
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
 from rclpy.action import ActionClient
@@ -16,52 +21,86 @@ from tail_ilc_bringup.ros2cli.message_yaml import (
 )
 
 
-def _wait(executor, future, timeout: float, what: str):
-    if not spin(executor, timeout, future.done):
+def _wait(executor, future, timeout: float | None, what: str):
+    if not spin(executor, math.inf if timeout is None else timeout, future.done):
         raise TimeoutError(f"{what}: no answer within {timeout} s")
     return future.result()
 
 
+def _values(args, positional: str) -> str:
+    """The YAML of the request or goal: the argument, or all of stdin with --stdin (for
+    requests longer than the kernel's argument limit)."""
+    return sys.stdin.read() if args.stdin else getattr(args, positional)
+
+
+def _wait_ready(executor, ready, timeout: float | None, what: str) -> None:
+    if not ready():
+        print(what, flush=True)
+        if not spin(executor, math.inf if timeout is None else timeout, ready):
+            raise TimeoutError(f"not available within {timeout} s (--wait-timeout)")
+
+
 def service_call(node, executor, args) -> int:
-    cls = message_class(args.type)
+    """ros2cli's call: the request and the response printed as their repr; -r repeats."""
+    if args.rate is not None and args.rate <= 0:
+        raise ValueError("rate must be greater than zero")
+    cls = message_class(args.service_type)
     request = cls.Request()
-    set_message_fields(request, parse_values(args.values))
-    client = node.create_client(cls, args.service)
-    if not spin(executor, args.timeout, client.service_is_ready):
-        raise TimeoutError(f"service {args.service!r} not available within {args.timeout} s")
-    print(f"requester: making request: {type(request).__module__}.{type(request).__name__}\n"
-          + message_to_yaml(request, True), flush=True)
-    response = _wait(executor, client.call_async(request), args.timeout, args.service)
-    print("response:\n" + message_to_yaml(response, args.no_arr, args.truncate_length))
-    return 0
+    set_message_fields(request, parse_values(_values(args, "values")))
+    client = node.create_client(cls, args.service_name)
+    _wait_ready(executor, client.service_is_ready, args.wait_timeout,
+                "waiting for service to become available...")
+    while True:
+        print(f"requester: making request: {request!r}\n", flush=True)
+        last = time.monotonic()
+        response = _wait(executor, client.call_async(request), None, args.service_name)
+        print(f"response:\n{response!r}\n", flush=True)
+        if args.rate is None:
+            return 0
+        spin(executor, max(last + 1.0 / args.rate - time.monotonic(), 0.0))
 
 
 def send_goal(node, executor, args) -> int:
-    cls = message_class(args.type)
+    """ros2cli's send_goal: goal, feedback (-f) and result as YAML; a goal still running
+    when this ends (Ctrl-C) is canceled, as ros2cli does in its ``finally``."""
+    cls = message_class(args.action_type)
     goal = cls.Goal()
-    set_message_fields(goal, parse_values(args.goal))
-    client = ActionClient(node, cls, args.action)
-    if not spin(executor, args.timeout, client.server_is_ready):
-        raise TimeoutError(f"action {args.action!r} not available within {args.timeout} s")
-    print("Waiting for an action server to become available...\nSending goal:\n"
-          + message_to_yaml(goal, True), flush=True)
+    set_message_fields(goal, parse_values(_values(args, "goal")))
+    client = ActionClient(node, cls, args.action_name)
+    print("Waiting for an action server to become available...", flush=True)
+    _wait_ready(executor, client.server_is_ready, args.wait_timeout, "")
 
     def on_feedback(msg) -> None:
-        print("Feedback:\n" + message_to_yaml(msg.feedback, args.no_arr), flush=True)
+        print(f"Feedback:\n    {message_to_yaml(msg.feedback)}", flush=True)
 
-    handle = _wait(executor, client.send_goal_async(
-        goal, feedback_callback=on_feedback if args.feedback else None), args.timeout,
-        args.action)
-    if not handle.accepted:
-        print("Goal was rejected.")
-        return 1
-    print(f"Goal accepted with ID: {bytes(handle.goal_id.uuid).hex()}\n", flush=True)
-    result = _wait(executor, handle.get_result_async(), args.result_timeout, args.action)
-    print("Result:\n" + message_to_yaml(result.result, args.no_arr, args.truncate_length))
-    status = {4: "SUCCEEDED", 5: "CANCELED", 6: "ABORTED"}.get(result.status,
-                                                              str(result.status))
-    print(f"Goal finished with status: {status}")
-    return 0 if status == "SUCCEEDED" else 1
+    print(f"Sending goal:\n     {message_to_yaml(goal)}", flush=True)
+    handle = None
+    try:
+        handle = _wait(executor, client.send_goal_async(
+            goal, feedback_callback=on_feedback if args.feedback else None), None,
+            args.action_name)
+        if not handle.accepted:
+            print("Goal was rejected.")
+            handle = None
+            return 0
+        print(f"Goal accepted with ID: {bytes(handle.goal_id.uuid).hex()}\n", flush=True)
+        result = _wait(executor, handle.get_result_async(), None, args.action_name)
+        handle = None
+        print(f"Result:\n    {message_to_yaml(result.result)}")
+        print(f"Goal finished with status: {STATUS.get(result.status, 'UNKNOWN')}")
+        return 0
+    finally:
+        if handle is not None:
+            print("Canceling goal...", flush=True)
+            answer = _wait(executor, handle.cancel_goal_async(), 10.0, args.action_name)
+            canceling = [g.goal_id for g in answer.goals_canceling]
+            print("Goal canceled." if canceling == [handle.goal_id] else
+                  "Failed to cancel goal", flush=True)
+
+
+STATUS = {GoalStatus.STATUS_ACCEPTED: "ACCEPTED", GoalStatus.STATUS_EXECUTING: "EXECUTING",
+          GoalStatus.STATUS_CANCELING: "CANCELING", GoalStatus.STATUS_SUCCEEDED: "SUCCEEDED",
+          GoalStatus.STATUS_CANCELED: "CANCELED", GoalStatus.STATUS_ABORTED: "ABORTED"}
 
 
 # ---- parameters ---------------------------------------------------------------------
@@ -124,7 +163,47 @@ def get_parameters(node, executor, target: str, names: list[str], timeout: float
     return {n: _value(v) for n, v in zip(names, res.values, strict=True)}
 
 
+LABELS = {ParameterType.PARAMETER_BOOL: ("Boolean value is:", "bool_value"),
+          ParameterType.PARAMETER_INTEGER: ("Integer value is:", "integer_value"),
+          ParameterType.PARAMETER_DOUBLE: ("Double value is:", "double_value"),
+          ParameterType.PARAMETER_STRING: ("String value is:", "string_value"),
+          ParameterType.PARAMETER_BYTE_ARRAY: ("Byte values are:", "byte_array_value"),
+          ParameterType.PARAMETER_BOOL_ARRAY: ("Boolean values are:", "bool_array_value"),
+          ParameterType.PARAMETER_INTEGER_ARRAY: ("Integer values are:", "integer_array_value"),
+          ParameterType.PARAMETER_DOUBLE_ARRAY: ("Double values are:", "double_array_value"),
+          ParameterType.PARAMETER_STRING_ARRAY: ("String values are:", "string_array_value")}
+
+
+def absolute(node_name: str) -> str:
+    """ros2cli's get_absolute_node_name: 'mmpa_sim' is '/mmpa_sim'."""
+    return node_name if node_name.startswith("/") else "/" + node_name
+
+
+def param_get(node, executor, args) -> int:
+    """ros2 param get: the value with ros2cli's label ('Double values are: [...]'),
+    'Parameter not set' for a name the node does not have."""
+    target = absolute(args.node)
+    if not spin(executor, args.timeout, lambda: target in node_names(node)):
+        raise LookupError("Node not found")
+    client = _param_service(node, executor, target, "get_parameters", GetParameters, 10.0)
+    res = _wait(executor, client.call_async(GetParameters.Request(names=[args.name])), 10.0,
+                target)
+    if not res.values or res.values[0].type == ParameterType.PARAMETER_NOT_SET:
+        print("Parameter not set." if res.values else "Parameter not set", file=sys.stderr)
+        return 1
+    value = res.values[0]
+    if value.type not in LABELS:
+        raise ValueError(f"Unknown parameter type '{value.type}'")
+    label, attr = LABELS[value.type]
+    shown = getattr(value, attr)
+    shown = shown.tolist() if hasattr(shown, "tolist") else shown
+    print(shown if args.hide_type else f"{label} {shown}")
+    return 0
+
+
 def param(node, executor, args) -> int:
+    if getattr(args, "node", None):
+        args.node = absolute(args.node)
     targets = [args.node] if getattr(args, "node", None) else node_names(node)
     if args.param_verb == "list":
         for target in targets:
@@ -133,14 +212,7 @@ def param(node, executor, args) -> int:
                 print(f"  {name}")
         return 0
     if args.param_verb == "get":
-        value = get_parameters(node, executor, args.node, [args.name], args.timeout)[args.name]
-        if value is None:
-            print("Parameter not set.")
-            return 1
-        kind = {bool: "Boolean", int: "Integer", float: "Double", str: "String",
-                list: "List"}[type(value)]
-        print(f"{kind} value is: {value}")
-        return 0
+        return param_get(node, executor, args)
     if args.param_verb == "set":
         client = _param_service(node, executor, args.node, "set_parameters", SetParameters,
                                 args.timeout)

@@ -1,10 +1,12 @@
 """Any ROS message as YAML and back, from its fields (what ros2cli does with
-rosidl_runtime_py, which has no PyPI wheel): ``message_to_ordered`` for echo,
+rosidl_runtime_py, which has no PyPI wheel; its convert.py, jazzy, field by field):
+``message_to_yaml`` and ``message_to_csv`` for echo, send_goal's feedback and result,
 ``set_message_fields`` for call and send_goal, ``message_class`` to import a type."""
 from __future__ import annotations
 
 import array
 import importlib
+import sys
 from typing import Any
 
 import numpy as np
@@ -25,47 +27,108 @@ def message_class(type_name: str):
         raise ValueError(f"type {type_name!r} is not installed ({exc})") from exc
 
 
-def _plain(value, no_arr: bool, truncate: int | None):
-    if hasattr(value, "get_fields_and_field_types"):
-        return message_to_ordered(value, no_arr, truncate)
-    if isinstance(value, (array.array, np.ndarray, list, tuple)):
-        of_messages = len(value) and hasattr(value[0], "get_fields_and_field_types")
-        if no_arr and not of_messages:
-            return f"<sequence type: {type(value).__name__}, length: {len(value)}>"
-        items = list(value.tolist() if hasattr(value, "tolist") else value)
-        if truncate is not None and len(items) > truncate:
-            items = items[:truncate] + ["..."]
-        return [_plain(v, no_arr, truncate) for v in items]
-    if isinstance(value, bytes):  # a byte / uint8 field: its value
-        return value[0] if len(value) == 1 else list(value)
-    if isinstance(value, str) and truncate is not None and len(value) > truncate:
-        return value[:truncate] + "..."
+def _type_name(t) -> str:
+    """rosidl_runtime_py's name of a field's element type (double, string, pkg/msg/T)."""
+    from rosidl_parser import definition as d
+    if isinstance(t, d.BasicType):
+        return t.typename
+    if isinstance(t, d.AbstractString):
+        return "string"
+    if isinstance(t, d.AbstractWString):
+        return "wstring"
+    if isinstance(t, d.NamespacedType):
+        return "/".join(t.namespaced_name())
+    return getattr(t, "name", "unknown")
+
+
+def _abbreviated(value, field_type) -> str:
+    """--no-arr's text for an array field, as rosidl_runtime_py writes it."""
+    from rosidl_parser import definition as d
+    name = _type_name(field_type.value_type)
+    if isinstance(field_type, d.Array):
+        return f"<array type: {name}[{field_type.size}]>"
+    if isinstance(field_type, d.BoundedSequence):
+        return f"<sequence type: {name}[{field_type.maximum_size}], length: {len(value)}>"
+    return f"<sequence type: {name}, length: {len(value)}>"
+
+
+def _convert(value, field_type=None, truncate: int | None = None, no_arr: bool = False,
+             no_str: bool = False):
+    """rosidl_runtime_py.convert._convert_value: a field's value for YAML."""
+    if isinstance(value, bytes):
+        cut = truncate is not None and len(value) > truncate
+        text = "".join(chr(c) for c in (value[:truncate] if cut else value))
+        return text + "..." if cut else text
+    if isinstance(value, str):
+        if no_str:
+            return f"<string length: <{len(value)}>>"
+        return value[:truncate] + "..." if truncate is not None and len(value) > truncate \
+            else value
+    if isinstance(value, (list, tuple, array.array, np.ndarray)):
+        if no_arr and field_type is not None:
+            return _abbreviated(value, field_type)
+        cut = truncate is not None and len(value) > truncate
+        items = [_convert(v, None, truncate, no_arr, no_str)
+                 for v in (value[:truncate] if cut else value)]
+        return items + ["..."] if cut else items
     if isinstance(value, np.generic):
         return value.item()
+    if not isinstance(value, (bool, float, int)):
+        return message_to_ordered(value, truncate, no_arr, no_str)
     return value
 
 
-def message_to_ordered(msg, no_arr: bool = False, truncate: int | None = None) -> dict:
-    """{field: value} in declaration order, nested messages as mappings."""
-    return {name: _plain(getattr(msg, name), no_arr, truncate)
-            for name in msg.get_fields_and_field_types()}
+def message_to_ordered(msg, truncate: int | None = None, no_arr: bool = False,
+                       no_str: bool = False) -> dict:
+    """{field: value} in declaration order, nested messages as mappings
+    (rosidl_runtime_py's message_to_ordereddict)."""
+    return {name: _convert(getattr(msg, name), t, truncate, no_arr, no_str)
+            for name, t in zip(msg.get_fields_and_field_types(), msg.SLOT_TYPES,
+                               strict=True)}
 
 
-def message_to_yaml(msg, no_arr: bool = False, truncate: int | None = None) -> str:
-    """A message, or any field value of one (a nested message, a sequence, a number), as
-    YAML."""
-    return yaml.safe_dump(_plain(msg, no_arr, truncate), sort_keys=False,
-                          default_flow_style=False, width=1000)
+def message_to_yaml(msg, truncate: int | None = None, no_arr: bool = False,
+                    no_str: bool = False, flow_style: bool = False) -> str:
+    """A message as ros2cli prints it (rosidl_runtime_py's message_to_yaml)."""
+    return yaml.safe_dump(message_to_ordered(msg, truncate, no_arr, no_str),
+                          sort_keys=False, allow_unicode=True, width=sys.maxsize,
+                          default_flow_style=flow_style)
+
+
+def message_to_csv(msg, truncate: int | None = None, no_arr: bool = False,
+                   no_str: bool = False) -> str:
+    """``--csv``: every field, recursively, comma separated (rosidl_runtime_py)."""
+    def text(value, field_type=None) -> str:
+        if isinstance(value, (list, tuple, array.array, np.ndarray)):
+            if no_arr and field_type is not None:
+                return _abbreviated(value, field_type)
+            parts = []
+            for i, v in enumerate(value):
+                if truncate is not None and i >= truncate:
+                    parts.append("...")
+                    break
+                parts.append(text(v))
+            return ",".join(parts)
+        if isinstance(value, (bool, bytes, float, int, str, np.number)):
+            if no_str and isinstance(value, str):
+                return f"<string length: <{len(value)}>>"
+            if isinstance(value, (bytes, str)) and truncate is not None and \
+                    len(value) > truncate:
+                value = value[:truncate] + (b"..." if isinstance(value, bytes) else "...")
+            return str(value)
+        return message_to_csv(value, truncate, no_arr, no_str)
+    return ",".join(text(getattr(msg, name), t) for name, t in zip(
+        msg.get_fields_and_field_types(), msg.SLOT_TYPES, strict=True))
 
 
 def field(msg, path: str):
-    """The value at 'a.b.c' (KeyError naming the part that is not a field)."""
+    """The value at 'a.b.c' (LookupError as ros2cli words it: "Invalid field")."""
     value = msg
     for part in path.split("."):
-        if not hasattr(value, "get_fields_and_field_types") or \
-                part not in value.get_fields_and_field_types():
-            raise KeyError(f"--field {path!r}: {part!r} is not a field here")
-        value = getattr(value, part)
+        try:
+            value = getattr(value, part)
+        except AttributeError as exc:
+            raise LookupError(f"Invalid field '{path}': {exc}") from exc
     return value
 
 

@@ -6,11 +6,28 @@ import statistics
 import sys
 import time
 
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+import yaml
+from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+    qos_profile_parameter_events,
+    qos_profile_parameters,
+    qos_profile_sensor_data,
+    qos_profile_services_default,
+    qos_profile_system_default,
+)
 from rclpy.serialization import deserialize_message
 
 from tail_ilc_bringup.ros2cli.graph import spin
-from tail_ilc_bringup.ros2cli.message_yaml import field, message_class, message_to_yaml
+from tail_ilc_bringup.ros2cli.message_yaml import (
+    field,
+    message_class,
+    message_to_csv,
+    message_to_yaml,
+)
 
 
 def topic_type(node, executor, topic: str, given: str | None, wait: float) -> str:
@@ -29,70 +46,127 @@ def topic_type(node, executor, topic: str, given: str | None, wait: float) -> st
     return found[0]
 
 
-def qos_for(node, topic: str, reliability: str | None, durability: str | None) -> QoSProfile:
-    """As ros2cli: reliable / transient-local when every publisher offers it."""
+PRESETS = {"sensor_data": qos_profile_sensor_data, "system_default": qos_profile_system_default,
+           "services_default": qos_profile_services_default,
+           "parameters": qos_profile_parameters,
+           "parameter_events": qos_profile_parameter_events}
+
+
+def qos_for(node, topic: str, args=None) -> QoSProfile:
+    """ros2cli's choose_qos: the --qos-profile preset (sensor_data), reliable and
+    transient-local when every publisher offers it, unless a --qos-* option says."""
+    base = PRESETS[getattr(args, "qos_profile", None) or "sensor_data"]
+    given = {k: getattr(args, f"qos_{k}", None) for k in ("depth", "history", "reliability",
+                                                          "durability")}
+    qos = QoSProfile(history=base.history, depth=base.depth, reliability=base.reliability,
+                     durability=base.durability)
+    if any(v is not None for v in given.values()):
+        if given["depth"] is not None:
+            qos.depth = given["depth"]
+        for key, policy in (("history", HistoryPolicy), ("reliability", ReliabilityPolicy),
+                            ("durability", DurabilityPolicy)):
+            if given[key] is not None:
+                setattr(qos, key, policy[given[key].upper()])
+        return qos
     pubs = node.get_publishers_info_by_topic(topic)
-    rel = reliability or ("reliable" if pubs and all(
-        p.qos_profile.reliability == ReliabilityPolicy.RELIABLE for p in pubs)
-        else "best_effort")
-    dur = durability or ("transient_local" if pubs and all(
-        p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in pubs)
-        else "volatile")
-    return QoSProfile(depth=100,
-                      reliability=ReliabilityPolicy.RELIABLE if rel == "reliable"
-                      else ReliabilityPolicy.BEST_EFFORT,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL if dur == "transient_local"
-                      else DurabilityPolicy.VOLATILE)
+    if not pubs:
+        return qos
+    reliable = [p.qos_profile.reliability == ReliabilityPolicy.RELIABLE for p in pubs]
+    latched = [p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in pubs]
+    if all(reliable):
+        qos.reliability = ReliabilityPolicy.RELIABLE
+    else:
+        if any(reliable):
+            print("Some, but not all, publishers are offering QoSReliabilityPolicy.RELIABLE. "
+                  "Falling back to QoSReliabilityPolicy.BEST_EFFORT as it will connect to all "
+                  "publishers")
+        qos.reliability = ReliabilityPolicy.BEST_EFFORT
+    if all(latched):
+        qos.durability = DurabilityPolicy.TRANSIENT_LOCAL
+    else:
+        if any(latched):
+            print("Some, but not all, publishers are offering "
+                  "QoSDurabilityPolicy.TRANSIENT_LOCAL. Falling back to "
+                  "QoSDurabilityPolicy.VOLATILE as it will connect to all publishers")
+        qos.durability = DurabilityPolicy.VOLATILE
+    return qos
 
 
 def echo(node, executor, args) -> int:
-    type_name = topic_type(node, executor, args.topic, args.type, args.timeout)
+    """ros2cli's echo: YAML (or --csv, --raw) of each message or of --field, '---' after
+    each; --once, --timeout, --filter, -i; lost messages reported."""
+    type_name = topic_type(node, executor, args.topic_name, args.message_type, 10.0)
     cls = message_class(type_name)
-    limit = 1 if args.once else args.times
-    count = [0]
+    truncate = None if args.full_length else args.truncate_length
+    keep = eval(f"lambda m: ({args.filter_expr})") if args.filter_expr else None  # noqa: S307
+    done = [False]
 
-    def on_message(raw: bytes) -> None:
-        if limit and count[0] >= limit:
+    def on_message(raw: bytes, info: dict) -> None:
+        if done[0]:
             return
-        msg = deserialize_message(raw, cls)
-        value = field(msg, args.field) if args.field else msg
-        text = message_to_yaml(value, args.no_arr, args.truncate_length)
-        sys.stdout.write(text + "---\n")
+        msg = raw if args.raw else deserialize_message(raw, cls)
+        value = msg if args.raw or not args.field else field(msg, args.field)
+        if keep is not None and not keep(value):
+            return
+        done[0] = bool(args.once)
+        if args.include_message_info:
+            sys.stdout.write(yaml.dump(info) + "---\n" if not args.csv and
+                             hasattr(value, "get_fields_and_field_types") else
+                             f"---Got new message, message info:---\n{info}\n"
+                             "---Message data:---\n")
+        if not hasattr(value, "get_fields_and_field_types"):
+            sys.stdout.write(f"{value}\n---\n")
+        elif args.csv:
+            text = message_to_csv(value, truncate, args.no_arr, args.no_str)
+            if args.include_message_info:
+                text = ",".join(str(x) for x in info.values()) + "," + text
+            sys.stdout.write(text + "\n")
+        else:
+            sys.stdout.write(message_to_yaml(value, truncate, args.no_arr, args.no_str,
+                                             args.flow_style) + "---\n")
         sys.stdout.flush()
-        count[0] += 1
 
-    node.create_subscription(cls, args.topic, on_message,
-                             qos_for(node, args.topic, args.qos_reliability,
-                                     args.qos_durability), raw=True)
-    deadline = time.monotonic() + args.duration if args.duration else None
-    while not (limit and count[0] >= limit):
-        if deadline is not None and time.monotonic() > deadline:
-            break
+    def on_lost(status) -> None:
+        print(f"A message was lost!!!\n\ttotal count change:{status.total_count_change}"
+              f"\n\ttotal count: {status.total_count}", end="---\n", flush=True)
+
+    events = None if args.no_lost_messages else SubscriptionEventCallbacks(message_lost=on_lost)
+    node.create_subscription(cls, args.topic_name, on_message,
+                             qos_for(node, args.topic_name, args), raw=True,
+                             event_callbacks=events)
+    deadline = time.monotonic() + args.timeout if args.timeout else None
+    while not done[0] and (deadline is None or time.monotonic() < deadline):
         executor.spin_once(timeout_sec=0.1)
     return 0
 
 
 def hz(node, executor, args) -> int:
-    """Every second: the average rate and the min, max, std dev of the gaps over the
-    last ``window`` messages."""
-    type_name = topic_type(node, executor, args.topic, args.type, args.timeout)
+    """ros2cli's hz: every second with new messages, the average rate and the min, max,
+    std dev of the gaps over the last ``--window`` messages (nothing when none came)."""
+    cls = message_class(topic_type(node, executor, args.topic_name, None, 10.0))
+    keep = eval(f"lambda m: ({args.filter_expr})") if args.filter_expr else None  # noqa: S307
     stamps: list[float] = []
-    node.create_subscription(message_class(type_name), args.topic,
-                             lambda _raw: stamps.append(time.monotonic()),
-                             qos_for(node, args.topic, None, None), raw=True)
+
+    def on_message(raw: bytes) -> None:
+        if keep is None or keep(deserialize_message(raw, cls)):
+            stamps.append(time.monotonic())
+
+    node.create_subscription(cls, args.topic_name, on_message, qos_for(node, args.topic_name),
+                             raw=True)
     end = time.monotonic() + args.duration if args.duration else None
-    next_print = time.monotonic() + 1.0
+    next_print, printed = time.monotonic() + 1.0, 0
     while end is None or time.monotonic() < end:
         executor.spin_once(timeout_sec=0.05)
-        if time.monotonic() >= next_print:
-            next_print += 1.0
-            recent = stamps[-(args.window + 1):]
-            if len(recent) < 2:
-                print("no new messages", flush=True)
-                continue
-            gaps = [b - a for a, b in zip(recent[:-1], recent[1:], strict=True)]
-            mean = sum(gaps) / len(gaps)
-            print(f"average rate: {1.0 / mean:.3f}\n\tmin: {min(gaps):.3f}s max: "
-                  f"{max(gaps):.3f}s std dev: {statistics.pstdev(gaps):.5f}s window: "
-                  f"{len(gaps) + 1}", flush=True)
+        if time.monotonic() < next_print:
+            continue
+        next_print += 1.0
+        recent = stamps[-(args.window_size + 1):]
+        if len(stamps) == printed or len(recent) < 2:
+            continue  # no new message since the last line
+        printed = len(stamps)
+        gaps = [b - a for a, b in zip(recent[:-1], recent[1:], strict=True)]
+        mean = sum(gaps) / len(gaps)
+        print(f"average rate: {1.0 / mean:.3f}\n\tmin: {min(gaps):.3f}s max: "
+              f"{max(gaps):.3f}s std dev: {statistics.pstdev(gaps):.5f}s window: "
+              f"{len(gaps) + 1}", flush=True)
     return 0
