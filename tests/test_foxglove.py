@@ -83,3 +83,52 @@ def test_every_topic_type_reaches_a_websocket_client(ros2_run, ros_node):
     assert decoded[f"{ns}/mmpa_sim/trials"].axes[0].axis == "x"
     assert decoded[f"{ns}/mmpa_sim/pose"].header.frame_id == "mmpa_stator"
     assert decoded["/diagnostics"].status[0].name
+
+
+def test_a_websocket_v1_client_subscribes_and_the_bridge_subscribes_only_then(ros2_run,
+                                                                              ros_node):
+    """A client of the ws-protocol spec's name (Lichtblick, older Foxglove Studio) is
+    served; the bridge's ROS subscription exists only while a client subscribes, and a
+    hidden topic is not offered."""
+    from std_msgs.msg import String
+    topic = f"/fxv1_{uuid.uuid4().hex[:8]}"
+    pub = ros_node.create_publisher(String, topic, 10)
+    hidden = ros_node.create_publisher(String, f"{topic}/_hidden", 10)
+    bridge = ros2_run("tail_ilc_bringup", "foxglove", "--all", "--port", "0")
+    assert spin_until(ros_node, lambda: f"offering {topic} " in bridge.output(), 60), \
+        bridge.output()
+    port = int(re.search(r"ws://127\.0\.0\.1:(\d+)", bridge.output()).group(1))
+    assert pub.get_subscription_count() == 0  # offered, not subscribed: no client yet
+    with websockets.connect(f"ws://127.0.0.1:{port}",
+                            subprotocols=["foxglove.websocket.v1"]) as ws:
+        assert ws.subprotocol == "foxglove.websocket.v1"
+        channel, got = None, None
+        deadline = time.monotonic() + 60
+        while got is None and time.monotonic() < deadline:
+            try:
+                frame = ws.recv(timeout=0.2)
+            except TimeoutError:
+                frame = None
+            if isinstance(frame, str):
+                msg = json.loads(frame)
+                for ch in msg.get("channels", []) if msg.get("op") == "advertise" else []:
+                    assert not ch["topic"].endswith("/_hidden")
+                    if ch["topic"] == topic:
+                        channel = ch["id"]
+                        ws.send(json.dumps({"op": "subscribe", "subscriptions": [
+                            {"id": 7, "channelId": channel}]}))
+            elif isinstance(frame, bytes) and frame[0] == 0x01:
+                assert struct.unpack_from("<I", frame, 1)[0] == 7
+                got = frame[13:]
+            if channel is not None and pub.get_subscription_count():
+                pub.publish(String(data="over v1"))
+            spin_until(ros_node, lambda: False, 0.01)
+        assert got is not None, bridge.output()[-2000:]
+        ws.send(json.dumps({"op": "unsubscribe", "subscriptionIds": [7]}))
+        assert spin_until(ros_node, lambda: pub.get_subscription_count() == 0, 30), \
+            bridge.output()[-2000:]
+    from rclpy.serialization import deserialize_message
+    assert deserialize_message(got, String).data == "over v1"
+    assert f"a client subscribed: {topic}" in bridge.output()
+    assert f"no client subscribed: {topic}" in bridge.output()
+    assert hidden.get_subscription_count() == 0

@@ -4,17 +4,23 @@ topics, live, to Foxglove (or Lichtblick) over the Foxglove WebSocket protocol, 
 definition, nested types appended, as in the project's bags), each message the CDR
 bytes as they come off DDS (no deserialization). In Foxglove: Open connection ->
 Foxglove WebSocket -> ws://localhost:8765. Topics that appear later are discovered (the
-recorder's discovery, with this sink instead of a bag)."""
+recorder's discovery, with this sink instead of a bag). A topic is subscribed to only
+while a client subscribes to its channel; hidden topics only with
+--include-hidden-topics. Clients may speak ``foxglove.sdk.v1`` or the ws-protocol
+spec's ``foxglove.websocket.v1`` (foxglove_relay.py)."""
 from __future__ import annotations
 
 import argparse
+import collections
 import sys
+import threading
 
 import foxglove
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.utilities import remove_ros_args
 
+from tail_ilc_bringup.foxglove_relay import ProtocolRelay
 from tail_ilc_bringup.recorder import Recorder
 from tail_ilc_bringup.topic_selection import TopicSelection
 from tail_ilc_common.node_main import init_without_signal_handlers, spin_until_signal
@@ -22,19 +28,45 @@ from tail_ilc_common.ros2msg import message_definition
 
 
 class FoxgloveSink:
-    """What the recorder writes to: a foxglove channel per topic, on a WebSocket server."""
+    """What the recorder writes to: a foxglove channel per topic, on the SDK's WebSocket
+    server (loopback, a port of its own) behind the relay that speaks both protocol
+    names on the user's port; which topics clients subscribe to (``wanted``)."""
 
     flush_period = 1.0
 
     def __init__(self, host: str, port: int):
         self.context = foxglove.Context()
-        self.server = foxglove.start_server(name="tail_ilc_testbed", host=host, port=port,
-                                            context=self.context)
+        self._lock = threading.Lock()
+        self._subscribers: collections.Counter[str] = collections.Counter()
+        self.server = foxglove.start_server(name="tail_ilc_testbed", host="127.0.0.1",
+                                            port=0, context=self.context,
+                                            server_listener=self)
+        try:
+            self.relay = ProtocolRelay(host, port, self.server.port)
+        except OSError:
+            self.server.stop()
+            raise
         self.channels: dict[str, foxglove.Channel] = {}
 
     @property
     def port(self) -> int:
-        return self.server.port
+        return self.relay.port
+
+    # foxglove.websocket.ServerListener (called on the SDK's threads)
+    def on_subscribe(self, client, channel) -> None:
+        with self._lock:
+            self._subscribers[channel.topic] += 1
+
+    def on_unsubscribe(self, client, channel) -> None:
+        with self._lock:
+            self._subscribers[channel.topic] -= 1
+            if self._subscribers[channel.topic] <= 0:
+                del self._subscribers[channel.topic]
+
+    def wanted(self) -> set[str]:
+        """Topics at least one client subscribes to now."""
+        with self._lock:
+            return set(self._subscribers)
 
     def add_topic(self, name: str, type_name: str, qos=None) -> None:
         if name not in self.channels:
@@ -52,6 +84,7 @@ class FoxgloveSink:
         pass
 
     def close(self) -> None:
+        self.relay.stop()
         self.server.stop()
 
 
@@ -77,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(remove_ros_args(argv)[1:])
     try:
         sink = FoxgloveSink(args.host, args.port)
-    except RuntimeError as exc:
+    except (RuntimeError, OSError) as exc:
         print(f"foxglove: cannot serve on {args.host}:{args.port}: {exc}", file=sys.stderr)
         return 2
     init_without_signal_handlers(argv)
@@ -85,7 +118,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         selection = TopicSelection(frozenset(args.topics), args.all,
                                    include_hidden=args.include_hidden_topics)
-        node = Recorder(sink, selection, args.discovery_period, name="tail_ilc_foxglove")
+        node = Recorder(sink, selection, args.discovery_period, name="tail_ilc_foxglove",
+                        on_demand=True)
         print(f"serving on ws://{args.host}:{sink.port}", flush=True)
         spinner = SingleThreadedExecutor()
         spinner.add_node(node)

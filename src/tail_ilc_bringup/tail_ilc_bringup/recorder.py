@@ -46,8 +46,12 @@ class Recorder(Node):
 
     def __init__(self, writer, selection: TopicSelection, discovery_period: float,
                  name: str = "rosbag2_recorder", max_cache_bytes: int = 100 * 2**20,
-                 discover: bool = True):
+                 discover: bool = True, on_demand: bool = False):
+        """``on_demand``: subscribe to a topic only while ``writer.wanted()`` (a set of
+        topic names: the Foxglove clients' subscriptions) names it."""
         super().__init__(name)
+        self.on_demand = on_demand
+        self.available: dict[str, tuple] = {}   # on demand: topic -> (type, QoS)
         self.writer, self.selection = writer, selection
         self.queue = WriteQueue(writer, max_cache_bytes, writer.flush_period)
         self.subs = {}
@@ -61,6 +65,8 @@ class Recorder(Node):
         if discover:
             self.create_timer(discovery_period, self.discover)
         self.create_timer(0.1, self.check_writer)
+        if on_demand:
+            self.create_timer(0.1, self.follow_demand)
         self.discover()
         time.sleep(min(discovery_period, 0.5))
         self.discover()  # the topics already there, also with --no-discovery
@@ -73,7 +79,7 @@ class Recorder(Node):
         for name, types in self.get_topic_names_and_types():
             if name in self.skipped or not self.selection.takes(name):
                 continue
-            if name in self.subs:
+            if name in self.subs or name in self.available:
                 self.warn_other_types(name, types)
                 continue
             pubs = self.get_publishers_info_by_topic(name)
@@ -95,14 +101,32 @@ class Recorder(Node):
                 self.get_logger().warning(f"not recording {name} ({type_name}): {exc}")
                 self.skipped.add(name)
                 continue
-            events = SubscriptionEventCallbacks(
-                message_lost=functools.partial(self.on_lost, name))
-            self.subs[name] = self.create_subscription(  # with MessageInfo: two arguments
-                msg_type, name, functools.partial(self.on_message, name),
-                subscription_qos(pubs), raw=True, event_callbacks=events)
+            if self.on_demand:
+                self.available[name] = (msg_type, subscription_qos(pubs))
+                self.get_logger().info(f"offering {name} ({type_name})")
+                continue
+            self.subscribe(name, msg_type, subscription_qos(pubs))
             self.get_logger().info(f"recording {name} ({type_name})")
 
+    def subscribe(self, name: str, msg_type, qos: QoSProfile) -> None:
+        events = SubscriptionEventCallbacks(message_lost=functools.partial(self.on_lost, name))
+        self.subs[name] = self.create_subscription(  # with MessageInfo: two arguments
+            msg_type, name, functools.partial(self.on_message, name), qos, raw=True,
+            event_callbacks=events)
+
+    def follow_demand(self) -> None:
+        """On demand: subscribe to what clients want now, unsubscribe from the rest."""
+        wanted = self.writer.wanted()
+        for name in sorted(set(self.available) & wanted - set(self.subs)):
+            self.subscribe(name, *self.available[name])
+            self.get_logger().info(f"a client subscribed: {name}")
+        for name in sorted(set(self.subs) - wanted):
+            self.destroy_subscription(self.subs.pop(name))
+            self.get_logger().info(f"no client subscribed: {name}")
+
     def warn_other_types(self, name: str, types: list[str]) -> None:
+        if name not in self.recorded_types:
+            return
         others = sorted(set(types) - {self.recorded_types[name]} - self.warned.get(name, set()))
         if others:
             self.warned.setdefault(name, set()).update(others)
