@@ -1,7 +1,11 @@
-"""The package boundaries: every package declares in package.xml the project packages it
-imports, nothing imports a package above it, and the ROS-free cores stay ROS-free."""
+"""The package boundaries: every package declares in package.xml the packages it imports
+(project, ROS and Python ones), nothing imports a package above it, and the ROS-free
+cores stay ROS-free."""
 import ast
+import os
+import sys
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import pytest
 from conftest import ROOT
@@ -31,6 +35,30 @@ def imported_top_levels(package: str) -> dict[str, set[str]]:
 def declared(package: str) -> set[str]:
     root = ET.parse(SRC / package / "package.xml").getroot()
     return {e.text.strip() for e in root if e.tag.endswith("depend") and e.text}
+
+
+# rosdep keys whose Python module has another name than python3-<module>
+ROSDEP_KEYS = {"yaml": "python3-yaml", "foxglove": "python3-foxglove-sdk"}
+
+
+def rosdep_key(module: str) -> str:
+    """The package.xml key of an imported top-level module: a ROS package (registered in
+    the ament index) by its name, a Python package as python3-<name>."""
+    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
+        if prefix and (Path(prefix) / "share/ament_index/resource_index/packages" /
+                       module).is_file():
+            return module
+    return ROSDEP_KEYS.get(module, f"python3-{module}")
+
+
+@pytest.mark.parametrize("package", PYTHON_PACKAGES)
+def test_every_imported_package_is_declared(package):
+    """ROS and Python packages too: colcon, rosdep and a binary build see what it needs."""
+    imports = imported_top_levels(package)
+    outside = set(imports) - set(sys.stdlib_module_names) - PROJECT - {"__future__"}
+    missing = {rosdep_key(m): sorted(imports[m]) for m in outside
+               if rosdep_key(m) not in declared(package)}
+    assert not missing, f"{package}/package.xml does not declare {missing}"
 
 
 @pytest.mark.parametrize("package", PYTHON_PACKAGES)

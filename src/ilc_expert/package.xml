@@ -17,6 +17,7 @@
   <exec_depend>trajectory_server</exec_depend>  <!-- the convergence report's class -->
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
 
   <export>
     <build_type>ament_python</build_type>

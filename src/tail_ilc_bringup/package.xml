@@ -21,6 +21,10 @@
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>python3-mcap</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-foxglove-sdk</exec_depend>
+  <exec_depend>python3-websockets</exec_depend>
+  <exec_depend>rosidl_parser</exec_depend>
+  <exec_depend>action_msgs</exec_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -17,6 +17,9 @@
   <exec_depend>mmpa_model</exec_depend>
   <exec_depend>ilc_expert</exec_depend>  <!-- the expert dataset it trains from -->
   <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>  <!-- adapt waits for the refit on /diagnostics -->
 
   <export>
