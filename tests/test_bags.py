@@ -324,3 +324,52 @@ def test_bag_info_is_laid_out_as_rosbag2_prints_it(tmp_path):
         "Serialization Format: cdr"]
     assert lines[3].startswith("Bag size:          ") and lines[3].endswith(" KiB")
     assert lines[12:14] == ["Service:           0", "Service information: "]
+
+
+def test_the_playback_clock_runs_at_the_rate_and_stands_still_while_paused():
+    from tail_ilc_bringup.playback_clock import PlaybackClock
+    wall = [100.0]
+    clock = PlaybackClock(5_000_000_000, rate=2.0, paused=True, wall=lambda: wall[0])
+    wall[0] += 3.0
+    assert clock.now_ns() == 5_000_000_000 and clock.wait_s(6_000_000_000) == float("inf")
+    assert clock.toggle() is False          # resumed
+    wall[0] += 1.5
+    assert clock.now_ns() == 8_000_000_000  # 1.5 s of wall time at rate 2
+    assert clock.wait_s(9_000_000_000) == pytest.approx(0.5)
+    clock.pause()
+    wall[0] += 10.0
+    assert clock.now_ns() == 8_000_000_000
+    with pytest.raises(ValueError, match="rate 0 must be > 0"):
+        PlaybackClock(0, rate=0)
+
+
+def test_play_cuts_remaps_and_publishes_the_bags_clock(ros2_run, ros_node, tmp_path):
+    """--start-offset 2 --playback-duration 3 of a bag with one message a second: the
+    messages of seconds 2..5, on the remapped topic, with /clock in the bag's time."""
+    from rclpy.serialization import serialize_message
+    from rosgraph_msgs.msg import Clock
+
+    from tail_ilc_common.bag_writer import BagWriter
+    t0 = 1_700_000_000_000_000_000
+    writer = BagWriter(tmp_path / "seconds")
+    writer.add_topic("/count", "std_msgs/msg/String")
+    writer.add_topic("/other", "std_msgs/msg/String")
+    for i in range(10):
+        writer.write("/count", serialize_message(String(data=str(i))), t0 + i * 10**9)
+        writer.write("/other", serialize_message(String(data="x")), t0 + i * 10**9)
+    writer.close()
+    got, clocks = [], []
+    ros_node.create_subscription(String, "/count_again", lambda m: got.append(m.data), QOS)
+    ros_node.create_subscription(String, "/other", lambda m: got.append("other"), QOS)
+    ros_node.create_subscription(Clock, "/clock", lambda m: clocks.append(
+        m.clock.sec * 10**9 + m.clock.nanosec), 10)
+    play = ros2_run("tail_ilc_bringup", "replay", str(tmp_path / "seconds"), "-r", "5",
+                    "--topics", "/count", "--start-offset", "2", "--playback-duration", "3",
+                    "--remap", "/count:=/count_again", "--clock", "50",
+                    "--wait-subscribers", "2")
+    assert spin_until(ros_node, lambda: play.proc.poll() is not None, 60), play.output()
+    spin_until(ros_node, lambda: False, 0.5)
+    assert play.proc.returncode == 0 and "replayed 4 messages" in play.output()
+    assert got == ["2", "3", "4", "5"]
+    assert clocks and all(t0 + 2 * 10**9 <= c <= t0 + 6 * 10**9 for c in clocks)
+    assert clocks == sorted(clocks)

@@ -63,6 +63,51 @@ def test_node_topic_and_interface(graph):
     assert missing.returncode == 1 and "Unable to find node '/nobody'" in missing.stderr
 
 
+def test_the_graph_verbs_answer_as_ros2cli(graph):
+    assert ros2("topic", "type", "/mmpa_sim/trials").stdout == \
+        "tail_ilc_msgs/msg/TrialResult\n"
+    assert ros2("topic", "type", "/nothing", check=False).returncode == 1
+    assert ros2("topic", "find", "tail_ilc_msgs/msg/TrialResult").stdout.split() == \
+        ["/mmpa_sim/trials"]
+    assert ros2("topic", "find", "tail_ilc_msgs/msg/TrialResult", "-c").stdout == "1\n"
+    assert "/mmpa_sim/run_trial" in ros2("service", "find",
+                                         "tail_ilc_msgs/srv/RunTrial").stdout.split()
+    assert ros2("action", "type", "/ilc_expert/learn").stdout == \
+        "tail_ilc_msgs/action/LearnFeedforward\n"
+    info = ros2("action", "info", "/ilc_expert/learn", "-t").stdout.splitlines()
+    assert info[:2] == ["Action: /ilc_expert/learn", "Action clients: 0"]
+    assert info[2:] == ["Action servers: 1",
+                        "    /ilc_expert [tail_ilc_msgs/action/LearnFeedforward]"]
+    assert int(ros2("node", "list", "-c").stdout) >= 3
+    node = ros2("node", "info", "/ilc_expert").stdout
+    assert "  Action Servers:\n    /ilc_expert/learn: tail_ilc_msgs/action/LearnFeedforward" \
+        in node and "  Action Clients:" in node
+    verbose = ros2("topic", "info", "/mmpa_sim/trials", "-v").stdout
+    assert "Topic type hash: RIHS01_" in verbose and "GID: " in verbose
+    shown = ros2("interface", "show", "geometry_msgs/msg/PoseStamped").stdout.splitlines()
+    assert len(shown) == 17 and shown[0].startswith("# A Pose")  # nested: no comments
+    assert shown[2:4] == ["std_msgs/Header header", "\tbuiltin_interfaces/Time stamp"]
+    bare = ros2("interface", "show", "geometry_msgs/msg/PoseStamped", "--no-comments").stdout
+    assert "#" not in bare and "" not in bare.splitlines()
+    assert len(ros2("interface", "show", "geometry_msgs/msg/PoseStamped",
+                    "--all-comments").stdout.splitlines()) > 17
+    assert "    tail_ilc_msgs/msg/TrialResult" in ros2("interface", "list", "-m").stdout
+    assert "tail_ilc_msgs" in ros2("interface", "packages").stdout.split()
+    assert "tail_ilc_msgs/srv/RunTrial" in ros2("interface", "package",
+                                                "tail_ilc_msgs").stdout.split()
+    echo = subprocess.Popen(["ros2", "topic", "echo", "/verbs_chatter", "std_msgs/msg/String",
+                             "--once", "--qos-reliability", "reliable"],
+                            stdout=subprocess.PIPE, text=True)
+    try:
+        pub = ros2("topic", "pub", "/verbs_chatter", "std_msgs/msg/String", "{data: hi}",
+                   "--once", "-w", "1", "--qos-reliability", "reliable")
+        assert "publisher: beginning loop\npublishing #1: std_msgs.msg.String(data='hi')" \
+            in pub.stdout
+        assert echo.communicate(timeout=30)[0] == "data: hi\n---\n"
+    finally:
+        echo.poll() is None and echo.kill()
+
+
 def still_reference(samples: int, ident: str = "still") -> dict:
     return {"id": ident, "axis": "x", "sample_time": 0.00012,
             **{k: [0.0] * samples for k in ("position", "velocity", "acceleration", "jerk",

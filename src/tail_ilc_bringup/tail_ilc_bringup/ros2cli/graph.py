@@ -64,12 +64,13 @@ def hidden(name: str) -> bool:
     return any(part.startswith("_") for part in name.split("/") if part)
 
 
-def node_names(node) -> list[str]:
-    """Fully qualified names of the graph's nodes, this one left out."""
+def node_names(node, include_hidden: bool = True) -> list[str]:
+    """Fully qualified names of the graph's nodes, this one left out (and hidden ones,
+    whose name starts with '_', unless ``include_hidden``)."""
     out = []
     for name, ns in node.get_node_names_and_namespaces():
         full = (ns.rstrip("/") + "/" + name) if ns != "/" else "/" + name
-        if not name.startswith("_ros2cli_"):
+        if not name.startswith("_ros2cli_") and (include_hidden or not name.startswith("_")):
             out.append(full)
     return sorted(set(out))
 
@@ -92,63 +93,80 @@ def services(node, include_hidden: bool = False) -> list[tuple[str, list[str]]]:
 
 
 def actions(node) -> list[tuple[str, list[str]]]:
-    """Actions from their hidden topics '<action>/_action/feedback' (their types are
-    '<pkg>/action/<Name>_FeedbackMessage')."""
-    out = []
-    for name, types in node.get_topic_names_and_types():
-        if name.endswith("/_action/feedback"):
-            out.append((name[:-len("/_action/feedback")],
-                        [t.replace("_FeedbackMessage", "") for t in types]))
-    return sorted(out)
+    """rclpy's get_action_names_and_types."""
+    from rclpy.action import get_action_names_and_types
+    return sorted((n, list(t)) for n, t in get_action_names_and_types(node))
 
 
-def node_info(node, full: str) -> str:
-    """ros2 node info: subscribers, publishers, service servers and clients, actions."""
+def node_info(node, full: str, include_hidden: bool = False) -> str:
+    """ros2 node info: subscribers, publishers, service servers and clients, action
+    servers and clients (rclpy's graph queries; hidden names with --include-hidden)."""
+    from rclpy.action.graph import (
+        get_action_client_names_and_types_by_node,
+        get_action_server_names_and_types_by_node,
+    )
     name, ns = split_node_name(full)
     if full not in node_names(node):
         raise LookupError(f"Unable to find node '{full}'")
 
     def block(title, pairs):
         lines = [f"  {title}:"]
-        lines += [f"    {n}: {', '.join(t)}" for n, t in sorted(pairs) if not hidden(n)]
+        lines += [f"    {n}: {', '.join(t)}" for n, t in sorted(pairs)
+                  if include_hidden or not hidden(n)]
         return lines
 
-    acts = [(n, t) for n, t in actions(node)
-            if any(s == f"{n}/_action/send_goal" for s, _ in
-                   node.get_service_names_and_types_by_node(name, ns))]
     lines = [full,
              *block("Subscribers", node.get_subscriber_names_and_types_by_node(name, ns)),
              *block("Publishers", node.get_publisher_names_and_types_by_node(name, ns)),
              *block("Service Servers", node.get_service_names_and_types_by_node(name, ns)),
              *block("Service Clients", node.get_client_names_and_types_by_node(name, ns)),
-             *block("Action Servers", acts)]
+             *block("Action Servers", get_action_server_names_and_types_by_node(node, name,
+                                                                                ns)),
+             *block("Action Clients", get_action_client_names_and_types_by_node(node, name,
+                                                                                ns))]
     return "\n".join(lines)
 
 
 def topic_info(node, topic: str, verbose: bool = False) -> str:
-    """ros2 topic info [-v]: type, publisher and subscription counts (and endpoints)."""
+    """ros2 topic info [-v]: type, publisher and subscription counts, and with -v each
+    endpoint as rclpy's TopicEndpointInfo prints it (type hash, GID, QoS)."""
     types = dict(node.get_topic_names_and_types()).get(topic)
     if types is None:
         raise LookupError(f"Unknown topic '{topic}'")
-    pubs = node.get_publishers_info_by_topic(topic)
-    subs = node.get_subscriptions_info_by_topic(topic)
-    lines = [f"Type: {', '.join(types)}"]
-    for title, endpoints in (("Publisher", pubs), ("Subscription", subs)):
-        lines += ["", f"{title} count: {len(endpoints)}"] if verbose else \
-            [f"{title} count: {len(endpoints)}"]
-        if verbose:
-            for e in endpoints:
-                q = e.qos_profile
-                lines += ["", f"Node name: {e.node_name}", f"Node namespace: {e.node_namespace}",
-                          f"Topic type: {e.topic_type}",
-                          f"Endpoint type: {e.endpoint_type.name}",
-                          "QoS profile:",
-                          f"  Reliability: {q.reliability.name}",
-                          f"  History (Depth): {q.history.name} ({q.depth})",
-                          f"  Durability: {q.durability.name}",
-                          f"  Lifespan: {q.lifespan.nanoseconds} nanoseconds",
-                          f"  Deadline: {q.deadline.nanoseconds} nanoseconds",
-                          f"  Liveliness: {q.liveliness.name}",
-                          f"  Liveliness lease duration: "
-                          f"{q.liveliness_lease_duration.nanoseconds} nanoseconds"]
+    end = "\n\n" if verbose else "\n"
+    text = f"Type: {types[0] if len(types) == 1 else types}{end}"
+    text += f"Publisher count: {node.count_publishers(topic)}{end}"
+    if verbose:
+        text += "".join(f"{info}{end}" for info in node.get_publishers_info_by_topic(topic))
+    text += f"Subscription count: {node.count_subscribers(topic)}{end}"
+    if verbose:
+        text += "".join(f"{info}{end}" for info in node.get_subscriptions_info_by_topic(topic))
+    return text.rstrip("\n")
+
+
+def names_of_type(pairs, type_name: str) -> list[str]:
+    """topic find / service find: the names one of whose types is ``type_name``."""
+    return [n for n, types in pairs if type_name in types]
+
+
+def action_info(node, action: str, show_types: bool, count_only: bool) -> str:
+    """ros2 action info: the action's clients and servers."""
+    from rclpy.action.graph import (
+        get_action_client_names_and_types_by_node,
+        get_action_server_names_and_types_by_node,
+    )
+    clients, servers = [], []
+    for name, ns in node.get_node_names_and_namespaces():
+        full = (ns.rstrip("/") + "/" + name) if ns != "/" else "/" + name
+        for found, query in ((clients, get_action_client_names_and_types_by_node),
+                             (servers, get_action_server_names_and_types_by_node)):
+            for a, types in query(node, name, ns):
+                if a == action:
+                    found.append((full, types))
+    lines = [f"Action: {action}"]
+    for title, found in (("Action clients", clients), ("Action servers", servers)):
+        lines.append(f"{title}: {len(found)}")
+        if not count_only:
+            lines += [f"    {n} [{', '.join(t)}]" if show_types else f"    {n}"
+                      for n, t in sorted(found)]
     return "\n".join(lines)

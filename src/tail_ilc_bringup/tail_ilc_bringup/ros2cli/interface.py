@@ -1,13 +1,33 @@
-"""``ros2 interface show TYPE``: the interface file as installed (share/PKG/msg|srv|action),
-every field of a nested message type expanded below it, indented by a tab."""
+"""``ros2 interface show TYPE`` (the interface file as installed, share/PKG/msg|srv|action,
+every field of a nested message type expanded below it, indented by a tab), and
+``interface list|packages|package`` from the ament index (resource type
+rosidl_interfaces, as ros2interface reads it)."""
 from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
 
 from tail_ilc_common.ros2msg import UnknownType, interface_file, nested_type
 
 SUFFIX = {"msg": ".msg", "srv": ".srv", "action": ".action"}
 
 
-def show(type_name: str, indent: str = "", seen: tuple = ()) -> str:
+def _without_comment(line: str) -> str | None:
+    """A line with its comment taken away (None: nothing left, as for a comment line or
+    a blank one; ros2cli's --no-comments)."""
+    text = line.strip()
+    if not text or text.startswith("#"):
+        return None
+    cut = text.find(" #") if " #" in text else text.find("\t#")
+    return (text[:cut].rstrip() if cut >= 0 else text) or None
+
+
+def show(type_name: str, comments: bool = True, nested_comments: bool = False,
+         indent: str = "", seen: tuple = ()) -> str:
+    """ros2cli's show: the file, each nested type expanded below its field one tab in;
+    comments of the top level only by default (--all-comments: also nested ones;
+    --no-comments: none, and no blank lines)."""
     parts = type_name.split("/")
     if len(parts) == 2:
         parts = [parts[0], "msg", parts[1]]
@@ -19,8 +39,56 @@ def show(type_name: str, indent: str = "", seen: tuple = ()) -> str:
         raise LookupError(f"Unknown interface {type_name!r} ({exc})") from exc
     lines = []
     for line in path.read_text().splitlines():
-        lines.append(indent + line)
+        text = line.rstrip() if comments else _without_comment(line)
+        if text is not None:
+            lines.append(indent + text if text else "")
         nested = nested_type(line, parts[0])
         if nested and nested not in seen:
-            lines.append(show(nested, indent + "\t", (*seen, nested)))
+            inner = show(nested, nested_comments, nested_comments, indent + "\t",
+                         (*seen, nested))
+            if inner:
+                lines.append(inner)
     return "\n".join(lines)
+
+
+def interfaces() -> dict[str, list[str]]:
+    """Package -> its interface types 'pkg/msg/Name', sorted (first prefix wins)."""
+    found: dict[str, list[str]] = {}
+    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
+        index = Path(prefix, "share", "ament_index", "resource_index", "rosidl_interfaces")
+        if not prefix or not index.is_dir():
+            continue
+        for entry in sorted(index.iterdir()):
+            if entry.name in found:
+                continue
+            names = {line.strip().rsplit(".", 1)[0] for line in entry.read_text().splitlines()
+                     if line.strip()}
+            found[entry.name] = sorted(f"{entry.name}/{n}" for n in names)
+    return found
+
+
+def main(args) -> int:
+    if args.sub == "show":
+        name = sys.stdin.readline().strip() if args.type == "-" else args.type
+        print(show(name, not args.no_comments, args.all_comments))
+        return 0
+    known = interfaces()
+    if args.sub == "packages":
+        print("\n".join(sorted(known)))
+        return 0
+    if args.sub == "package":
+        if args.package_name not in known:
+            raise LookupError(f"Unknown package '{args.package_name}'")
+        print("\n".join(known[args.package_name]))
+        return 0
+    kinds = [(flag, title, kind) for flag, title, kind in (
+        (args.only_msgs, "Messages:", "msg"), (args.only_srvs, "Services:", "srv"),
+        (args.only_actions, "Actions:", "action"))]
+    chosen = [k for k in kinds if k[0]] or kinds
+    for _flag, title, kind in chosen:
+        print(title)
+        for package in sorted(known):
+            for name in known[package]:
+                if name.split("/")[1] == kind:
+                    print(f"    {name}")
+    return 0

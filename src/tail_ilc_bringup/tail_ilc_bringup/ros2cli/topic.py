@@ -170,3 +170,44 @@ def hz(node, executor, args) -> int:
               f"{max(gaps):.3f}s std dev: {statistics.pstdev(gaps):.5f}s window: "
               f"{len(gaps) + 1}", flush=True)
     return 0
+
+
+def pub(node, executor, args) -> int:
+    """ros2cli's pub: 'publisher: beginning loop', then 'publishing #N: <repr>' for every
+    --print-th message, at --rate, --once or --times, after -w matching subscriptions."""
+    from tail_ilc_bringup.ros2cli.message_yaml import parse_values, set_message_fields
+    cls = message_class(args.message_type)
+    msg = cls()
+    set_message_fields(msg, parse_values(sys.stdin.read() if args.stdin else args.values))
+    base = PRESETS[args.qos_profile]
+    qos = QoSProfile(history=base.history, depth=args.qos_depth or base.depth or 1,
+                     reliability=base.reliability, durability=base.durability)
+    for key, policy in (("history", HistoryPolicy), ("reliability", ReliabilityPolicy),
+                        ("durability", DurabilityPolicy)):
+        if getattr(args, f"qos_{key}"):
+            setattr(qos, key, policy[getattr(args, f"qos_{key}").upper()])
+    publisher = node.create_publisher(cls, args.topic_name, qos)
+    times = 1 if args.once else args.times
+    wait_for = args.wait_matching_subscriptions
+    wait_for = (1 if times else 0) if wait_for is None else wait_for
+    if wait_for:
+        print(f"Waiting for at least {wait_for} matching subscription(s)...", flush=True)
+        limit = args.max_wait_time_secs
+        if not spin(executor, float("inf") if limit is None else limit,
+                    lambda: publisher.get_subscription_count() >= wait_for):
+            raise TimeoutError(f"Timed out waiting for subscribers: Expected {wait_for} "
+                               f"subcribers but only got {publisher.get_subscription_count()} "
+                               "subscribers")
+    print("publisher: beginning loop", flush=True)
+    count, period = 0, 1.0 / args.rate
+    while not times or count < times:
+        started = time.monotonic()
+        count += 1
+        if args.print and count % args.print == 0:
+            print(f"publishing #{count}: {msg!r}\n", flush=True)
+        publisher.publish(msg)
+        if times and count >= times:
+            break
+        spin(executor, max(started + period - time.monotonic(), 0.0))
+    spin(executor, args.keep_alive)
+    return 0
