@@ -132,3 +132,39 @@ def test_a_websocket_v1_client_subscribes_and_the_bridge_subscribes_only_then(ro
     assert f"a client subscribed: {topic}" in bridge.output()
     assert f"no client subscribed: {topic}" in bridge.output()
     assert hidden.get_subscription_count() == 0
+
+
+def test_foxglove_clients_get_and_set_the_graphs_parameters(ros2_run, ros_node):
+    """The parameters capability: a ROS parameter as '<node>.<name>', read and set."""
+    from rclpy.parameter import Parameter
+    ros_node.declare_parameter("gain", 2.5)
+    full = f"{ros_node.get_fully_qualified_name()}.gain"
+    bridge = ros2_run("tail_ilc_bringup", "foxglove", "--all", "--port", "0")
+    assert spin_until(ros_node, lambda: "serving on ws://" in bridge.output(), 60)
+    port = int(re.search(r"ws://127\.0\.0\.1:(\d+)", bridge.output()).group(1))
+
+    def answer(ws, request: dict) -> dict:
+        ws.send(json.dumps(request))
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline:
+            spin_until(ros_node, lambda: False, 0.05)  # this node answers its services
+            try:
+                frame = ws.recv(timeout=0.05)
+            except TimeoutError:
+                continue
+            if isinstance(frame, str) and json.loads(frame).get("id") == request["id"]:
+                return json.loads(frame)
+        raise AssertionError(f"no answer to {request}: {bridge.output()[-2000:]}")
+
+    with websockets.connect(f"ws://127.0.0.1:{port}",
+                            subprotocols=["foxglove.websocket.v1"]) as ws:
+        info = json.loads(ws.recv(timeout=10))
+        assert info["op"] == "serverInfo" and "parameters" in info["capabilities"]
+        got = answer(ws, {"op": "getParameters", "parameterNames": [full], "id": "g1"})
+        assert [(p["name"], p["value"]) for p in got["parameters"]] == [(full, 2.5)]
+        every = answer(ws, {"op": "getParameters", "parameterNames": [], "id": "g2"})
+        assert full in {p["name"] for p in every["parameters"]}
+        answer(ws, {"op": "setParameters", "parameters": [{"name": full, "value": 3.75}],
+                    "id": "s1"})
+    assert ros_node.get_parameter("gain").value == 3.75
+    assert ros_node.get_parameter("gain").type_ == Parameter.Type.DOUBLE

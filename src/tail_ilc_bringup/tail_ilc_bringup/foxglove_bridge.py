@@ -7,7 +7,8 @@ Foxglove WebSocket -> ws://localhost:8765. Topics that appear later are discover
 recorder's discovery, with this sink instead of a bag). A topic is subscribed to only
 while a client subscribes to its channel; hidden topics only with
 --include-hidden-topics. Clients may speak ``foxglove.sdk.v1`` or the ws-protocol
-spec's ``foxglove.websocket.v1`` (foxglove_relay.py)."""
+spec's ``foxglove.websocket.v1`` (foxglove_relay.py). The parameters capability shows
+and sets the graph's ROS parameters as ``<node>.<name>`` (foxglove_parameters.py)."""
 from __future__ import annotations
 
 import argparse
@@ -16,10 +17,12 @@ import sys
 import threading
 
 import foxglove
+import foxglove.websocket
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.utilities import remove_ros_args
 
+from tail_ilc_bringup.foxglove_parameters import RosParameters
 from tail_ilc_bringup.foxglove_relay import ProtocolRelay
 from tail_ilc_bringup.recorder import Recorder
 from tail_ilc_bringup.topic_selection import TopicSelection
@@ -38,9 +41,10 @@ class FoxgloveSink:
         self.context = foxglove.Context()
         self._lock = threading.Lock()
         self._subscribers: collections.Counter[str] = collections.Counter()
-        self.server = foxglove.start_server(name="tail_ilc_testbed", host="127.0.0.1",
-                                            port=0, context=self.context,
-                                            server_listener=self)
+        self.parameters = None  # RosParameters, once the bridge's node exists
+        self.server = foxglove.start_server(
+            name="tail_ilc_testbed", host="127.0.0.1", port=0, context=self.context,
+            server_listener=self, capabilities=[foxglove.websocket.Capability.Parameters])
         try:
             self.relay = ProtocolRelay(host, port, self.server.port)
         except OSError:
@@ -62,6 +66,12 @@ class FoxgloveSink:
             self._subscribers[channel.topic] -= 1
             if self._subscribers[channel.topic] <= 0:
                 del self._subscribers[channel.topic]
+
+    def on_get_parameters(self, client, param_names, request_id=None):
+        return self.parameters.get(list(param_names)) if self.parameters else []
+
+    def on_set_parameters(self, client, parameters, request_id=None):
+        return self.parameters.set(list(parameters)) if self.parameters else []
 
     def wanted(self) -> set[str]:
         """Topics at least one client subscribes to now."""
@@ -120,6 +130,7 @@ def main(argv: list[str] | None = None) -> int:
                                    include_hidden=args.include_hidden_topics)
         node = Recorder(sink, selection, args.discovery_period, name="tail_ilc_foxglove",
                         on_demand=True)
+        sink.parameters = RosParameters(node)
         print(f"serving on ws://{args.host}:{sink.port}", flush=True)
         spinner = SingleThreadedExecutor()
         spinner.add_node(node)
