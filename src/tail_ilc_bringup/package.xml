@@ -25,6 +25,8 @@
   <exec_depend>python3-websockets</exec_depend>
   <exec_depend>rosidl_parser</exec_depend>
   <exec_depend>action_msgs</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
 
   <export>
     <build_type>ament_python</build_type>
