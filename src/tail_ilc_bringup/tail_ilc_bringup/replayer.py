@@ -20,7 +20,6 @@ import tty
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.utilities import remove_ros_args
 
 from tail_ilc_bringup.playback_clock import PlaybackClock
 from tail_ilc_bringup.recorder import message_class
@@ -188,7 +187,9 @@ def play_once(args, node, publishers, clock_pub, start_ns: int) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv if argv is None else argv
-    args = parse_args(remove_ros_args(argv)[1:])
+    # the player's own options end at --ros-args (rcl would take --remap's old:=new)
+    own = argv[1:argv.index("--ros-args")] if "--ros-args" in argv else argv[1:]
+    args = parse_args(own)
     try:
         topics = read_topics(args.bag)
         first = min((s.start_ns for s in map(file_summary, bag_files(args.bag))
@@ -196,7 +197,7 @@ def main(argv: list[str] | None = None) -> int:
     except (OSError, ValueError) as exc:
         print(f"replay: {exc}", file=sys.stderr)
         return 2
-    rclpy.init(args=argv)
+    rclpy.init(args=argv[:1] + argv[1 + len(own):])
     node = rclpy.create_node("rosbag2_player")
     publishers = {}
     for name, topic in topics.items():
