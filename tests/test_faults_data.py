@@ -115,6 +115,8 @@ def test_the_recorder_records_the_projects_type_of_a_name_an_outsider_shares(
     stranger = rclpy.create_node("outsider", context=context)
     outsider = stranger.create_publisher(String, topic, 10)
     ours = ros_node.create_publisher(FeedforwardServed, topic, 10)
+    assert spin_until(ros_node, lambda: len(dict(ros_node.get_topic_names_and_types()).get(
+        topic, [])) == 2, 30)  # both publishers are in the graph before the recorder starts
     recorder = ros2_run("tail_ilc_bringup", "record", "-o", str(tmp_path / "bag"), topic)
     assert spin_until(ros_node, lambda: "recording /tail_ilc_ff/served" in recorder.output(),
                       60), recorder.output()

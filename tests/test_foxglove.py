@@ -66,11 +66,10 @@ def test_every_topic_type_reaches_a_websocket_client(ros2_run, ros_node):
                 decoded.setdefault(ch["topic"], deserialize_message(
                     frame[13:], message_class(ch["schemaName"])))
             topics = {channels[c]["topic"] for c in subscribed}
-            if wanted <= topics and time.monotonic() - triggered > 3.0 and not (
-                    {f"{ns}/mmpa_sim/trials", f"{ns}/trajectory_server/setpoints"}
-                    <= set(decoded)):
-                # again every 3 s until seen: the bridge's subscriptions take a while to
-                # match the publishers on a loaded machine, and these topics are volatile
+            if wanted <= topics and time.monotonic() - triggered > 3.0:
+                # again every 3 s until every topic is seen: the bridge subscribes only
+                # once the client has, its subscriptions take a while to match the
+                # publishers on a loaded machine, and these topics are volatile
                 answers.append(call(ros_node, run_trial, RunTrial.Request(references=[traj]),
                                     timeout=30).message)
                 answers.append(call(ros_node, gen, GenerateTrajectory.Request(

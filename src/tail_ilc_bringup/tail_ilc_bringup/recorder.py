@@ -46,9 +46,10 @@ class Recorder(Node):
 
     def __init__(self, writer, selection: TopicSelection, discovery_period: float,
                  name: str = "rosbag2_recorder", max_cache_bytes: int = 100 * 2**20,
-                 discover: bool = True, on_demand: bool = False):
+                 discover: bool = True, on_demand: bool = False, settle: float = 1.0):
         """``on_demand``: subscribe to a topic only while ``writer.wanted()`` (a set of
-        topic names: the Foxglove clients' subscriptions) names it."""
+        topic names: the Foxglove clients' subscriptions) names it. ``settle`` [s]: how
+        long a topic's types must stay the same before it is subscribed to."""
         super().__init__(name)
         self.on_demand = on_demand
         self.available: dict[str, tuple] = {}   # on demand: topic -> (type, QoS)
@@ -56,7 +57,8 @@ class Recorder(Node):
         self.queue = WriteQueue(writer, max_cache_bytes, writer.flush_period)
         self.subs = {}
         self.skipped: set[str] = set()
-        self.seen: dict[str, set[str]] = {}               # last pass: topic -> types
+        self.settle = settle
+        self.seen: dict[str, tuple[set[str], float]] = {}  # topic -> (types, since [s])
         self.recorded_types: dict[str, str] = {}
         self.warned: dict[str, set[str]] = {}
         self.received: collections.Counter[str] = collections.Counter()
@@ -68,14 +70,18 @@ class Recorder(Node):
         if on_demand:
             self.create_timer(0.1, self.follow_demand)
         self.discover()
-        time.sleep(min(discovery_period, 0.5))
-        self.discover()  # the topics already there, also with --no-discovery
+        if not discover:  # the topics there now, once their types have settled
+            deadline = time.monotonic() + settle + discovery_period
+            while time.monotonic() < deadline:
+                time.sleep(discovery_period)
+                self.discover()
 
     def discover(self) -> None:
-        """Subscribe to each selected topic seen in two passes in a row (its publishers'
-        types settle for a polling interval first: one type listed late would otherwise
-        decide which is recorded); a type that appears after is warned about once."""
-        seen_before, self.seen = self.seen, {}
+        """Subscribe to each selected topic whose publishers' types have stayed the same
+        for ``settle`` seconds (participants are discovered one by one: a type listed
+        late would otherwise let the first one decide which is recorded); a type that
+        appears after is warned about once."""
+        seen_before, self.seen, now = self.seen, {}, time.monotonic()
         for name, types in self.get_topic_names_and_types():
             if name in self.skipped or not self.selection.takes(name):
                 continue
@@ -85,8 +91,9 @@ class Recorder(Node):
             pubs = self.get_publishers_info_by_topic(name)
             if not pubs:
                 continue
-            self.seen[name] = set(types)
-            if seen_before.get(name) != set(types):
+            before, since = seen_before.get(name, (None, now))
+            self.seen[name] = (set(types), since if before == set(types) else now)
+            if now - self.seen[name][1] < self.settle:
                 continue
             type_name = chosen_type(types, [p.topic_type for p in pubs])
             self.recorded_types[name] = type_name
@@ -273,6 +280,9 @@ def parser() -> argparse.ArgumentParser:
                    "the disk at least this often [s] (this recorder's)")
     p.add_argument("--label", default="run", help="label of the default bag name "
                    "(this recorder's)")
+    p.add_argument("--settle-time", type=float, default=1.0, help="a topic is subscribed "
+                   "to once its publishers' types have stayed the same this long [s] (this "
+                   "recorder's)")
     p.add_argument("--drain-time", type=float, default=5.0, help="after a stop, take what "
                    "DDS already holds for at most this long [s] (this recorder's)")
     return p
@@ -327,7 +337,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         node = Recorder(writer, args.selection, args.polling_interval / 1000,
                         name=args.node_name, max_cache_bytes=args.max_cache_size,
-                        discover=not args.no_discovery)
+                        discover=not args.no_discovery, settle=args.settle_time)
         print(f"recording into {out}", flush=True)
         spinner = SingleThreadedExecutor()
         spinner.add_node(node)
