@@ -46,10 +46,10 @@
     <historyMemoryPolicy>DYNAMIC</historyMemoryPolicy>
   </data_writer>
   <!-- A reader keeps up to 100 000 samples not yet taken (Fast DDS's default: 5 000), so a
-       KEEP_ALL subscription (the recorder's) takes bursts from several publishers whole:
-       with 5 000 it refused the rest, and each refused sample waited for a
-       retransmission (3 bursts of 5 000 PoseStamped: 300-500 messages/s instead of
-       2 500-3 500, 20 s instead of 2 s; bench/bags.py). Memory only for samples waiting. -->
+       KEEP_ALL subscription (the recorder's) takes bursts from several publishers whole;
+       past the limit a reader refuses samples, and each refused one waits for a
+       retransmission (bench/bags.py: 3 bursts of 5 000 PoseStamped). Memory is taken only
+       for samples waiting. -->
   <data_reader profile_name="tail_ilc_reader" is_default_profile="true">
     <topic>
       <resourceLimitsQos>
