@@ -193,14 +193,10 @@ def test_action_list_and_send_goal(graph):
 
 
 def test_send_goal_cancels_its_goal_on_ctrl_c(graph):
-    from tail_ilc_bringup.ros2cli.message_yaml import message_to_ordered
-    from tail_ilc_common.conversions import trajectory_to_msg
-    from tail_ilc_common.trajectory import MotionProfile
-    from trajectory_server.generate import generate_trajectory
-    move = trajectory_to_msg(generate_trajectory(MotionProfile(0.1, 0.2, 5.0, 200.0, 2e4),
-                                                 start_time=0.05))
-    goal = yaml.safe_dump({"references": [message_to_ordered(move)], "max_trials": 40,
-                           "tolerance": 1e-15}, default_flow_style=True, width=10**9)
+    # a warm start with no feedforward server in the graph: the goal executes, waiting
+    # feedforward_timeout (10 s) for it, when Ctrl-C comes
+    goal = yaml.safe_dump({"references": [still_reference(200, "long")], "max_trials": 3,
+                           "warm_start": True}, default_flow_style=True, width=10**9)
     proc = subprocess.Popen(["ros2", "action", "send_goal", "/ilc_expert/learn",
                              "tail_ilc_msgs/action/LearnFeedforward", "--stdin", "-f"],
                             stdin=subprocess.PIPE, stdout=subprocess.PIPE,
@@ -216,7 +212,7 @@ def test_send_goal_cancels_its_goal_on_ctrl_c(graph):
         seen = len(lines)
         accepted = any(line.startswith("Goal accepted") for line in lines[looked:seen])
         looked = seen
-    proc.send_signal(signal.SIGINT)  # trial 0 of many is running now
+    proc.send_signal(signal.SIGINT)
     proc.wait(timeout=60)
     reader.join(timeout=10)
     out = "".join(lines)
