@@ -141,30 +141,36 @@ def test_the_model_is_swapped_under_load_and_no_request_fails(lab, ros_node):
     writer.start()
     executor = SingleThreadedExecutor(context=ros_node.context)
     executor.add_node(ros_node)
-    versions, failed = [], []
-    pending = {i: c.call_async(GetFeedforward.Request(references=refs))
+    # (version, whether the request was sent after a model@1 answer had come back)
+    versions, after_swap, failed = [], [], []
+    pending = {i: (c.call_async(GetFeedforward.Request(references=refs)), False)
                for i, c in enumerate(clients)}
     deadline = time.monotonic() + 120
     try:
         while time.monotonic() < deadline and (
                 len(set(versions)) < 2 or versions[-40:].count(versions[-1]) < 40):
             executor.spin_once(timeout_sec=0.5)
-            for i, fut in list(pending.items()):
+            for i, (fut, late) in list(pending.items()):
                 if fut.done():
                     res = fut.result()
                     if res is None or not res.success:
                         failed.append(res)
                     else:
                         versions.append(res.model_version)
-                    pending[i] = clients[i].call_async(GetFeedforward.Request(references=refs))
+                        after_swap += [res.model_version] if late else []
+                    pending[i] = (clients[i].call_async(GetFeedforward.Request(
+                        references=refs)), "model@1" in versions)
     finally:
         executor.remove_node(ros_node)
         executor.shutdown()
         writer.join()
     assert not failed
     assert versions[0] == "model@0" and versions[-1] == "model@1", lab["server"].output()
-    swap = versions.index("model@1")
-    assert set(versions[swap:]) == {"model@1"}     # atomic: never back, nothing between
+    # atomic: nothing between the two, and a request that starts after the swap (sent once
+    # a model@1 answer came back) never gets the old model; answers to requests already
+    # computing when it swapped may still arrive after that first model@1 answer
+    assert set(versions) == {"model@0", "model@1"}
+    assert after_swap and set(after_swap) == {"model@1"}
     assert (lab["model"].parent / "model.refits" / "v1" / "models.json").exists()
     status = server_status(ros_node)
     values = {kv.key: kv.value for kv in status.values}

@@ -6,6 +6,7 @@ with ros2cli's arguments and output formats as far as they apply. ``tools/ros2``
 ``ros2`` front end) hands them here; ``run``, ``pkg`` and ``bag`` it does itself."""
 from __future__ import annotations
 
+import signal
 import sys
 
 from tail_ilc_bringup.ros2cli.arguments import parser
@@ -14,6 +15,9 @@ VERBS = ("topic", "service", "action", "param", "node", "interface")
 
 
 def main(argv: list[str]) -> int:
+    # Ctrl-C (or a SIGINT sent by a script) ends a verb with KeyboardInterrupt, also when
+    # the process was started with SIGINT ignored (a background job of a shell script)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     args = parser().parse_args(argv)
     try:
         return dispatch(args)

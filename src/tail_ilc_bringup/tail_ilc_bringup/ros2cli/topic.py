@@ -52,43 +52,41 @@ PRESETS = {"sensor_data": qos_profile_sensor_data, "system_default": qos_profile
            "parameter_events": qos_profile_parameter_events}
 
 
+def qos_from_options(args, preset: str) -> tuple[QoSProfile, bool]:
+    """The --qos-profile preset with the --qos-depth/history/reliability/durability
+    options applied, and whether any of those four was given."""
+    base = PRESETS[getattr(args, "qos_profile", None) or preset]
+    qos = QoSProfile(history=base.history, depth=base.depth or 1,
+                     reliability=base.reliability, durability=base.durability)
+    given = False
+    if getattr(args, "qos_depth", None) is not None:
+        qos.depth, given = args.qos_depth, True
+    for key, policy in (("history", HistoryPolicy), ("reliability", ReliabilityPolicy),
+                        ("durability", DurabilityPolicy)):
+        value = getattr(args, f"qos_{key}", None)
+        if value is not None:
+            setattr(qos, key, policy[value.upper()])
+            given = True
+    return qos, given
+
+
 def qos_for(node, topic: str, args=None) -> QoSProfile:
     """ros2cli's choose_qos: the --qos-profile preset (sensor_data), reliable and
     transient-local when every publisher offers it, unless a --qos-* option says."""
-    base = PRESETS[getattr(args, "qos_profile", None) or "sensor_data"]
-    given = {k: getattr(args, f"qos_{k}", None) for k in ("depth", "history", "reliability",
-                                                          "durability")}
-    qos = QoSProfile(history=base.history, depth=base.depth, reliability=base.reliability,
-                     durability=base.durability)
-    if any(v is not None for v in given.values()):
-        if given["depth"] is not None:
-            qos.depth = given["depth"]
-        for key, policy in (("history", HistoryPolicy), ("reliability", ReliabilityPolicy),
-                            ("durability", DurabilityPolicy)):
-            if given[key] is not None:
-                setattr(qos, key, policy[given[key].upper()])
-        return qos
+    qos, given = qos_from_options(args, "sensor_data")
     pubs = node.get_publishers_info_by_topic(topic)
-    if not pubs:
+    if given or not pubs:
         return qos
-    reliable = [p.qos_profile.reliability == ReliabilityPolicy.RELIABLE for p in pubs]
-    latched = [p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in pubs]
-    if all(reliable):
-        qos.reliability = ReliabilityPolicy.RELIABLE
-    else:
-        if any(reliable):
-            print("Some, but not all, publishers are offering QoSReliabilityPolicy.RELIABLE. "
-                  "Falling back to QoSReliabilityPolicy.BEST_EFFORT as it will connect to all "
-                  "publishers")
-        qos.reliability = ReliabilityPolicy.BEST_EFFORT
-    if all(latched):
-        qos.durability = DurabilityPolicy.TRANSIENT_LOCAL
-    else:
-        if any(latched):
-            print("Some, but not all, publishers are offering "
-                  "QoSDurabilityPolicy.TRANSIENT_LOCAL. Falling back to "
-                  "QoSDurabilityPolicy.VOLATILE as it will connect to all publishers")
-        qos.durability = DurabilityPolicy.VOLATILE
+    for attr, best, fallback, names in (
+            ("reliability", ReliabilityPolicy.RELIABLE, ReliabilityPolicy.BEST_EFFORT,
+             ("QoSReliabilityPolicy.RELIABLE", "QoSReliabilityPolicy.BEST_EFFORT")),
+            ("durability", DurabilityPolicy.TRANSIENT_LOCAL, DurabilityPolicy.VOLATILE,
+             ("QoSDurabilityPolicy.TRANSIENT_LOCAL", "QoSDurabilityPolicy.VOLATILE"))):
+        offering = [getattr(p.qos_profile, attr) == best for p in pubs]
+        if not all(offering) and any(offering):
+            print(f"Some, but not all, publishers are offering {names[0]}. Falling back to "
+                  f"{names[1]} as it will connect to all publishers")
+        setattr(qos, attr, best if all(offering) else fallback)
     return qos
 
 
@@ -179,14 +177,8 @@ def pub(node, executor, args) -> int:
     cls = message_class(args.message_type)
     msg = cls()
     set_message_fields(msg, parse_values(sys.stdin.read() if args.stdin else args.values))
-    base = PRESETS[args.qos_profile]
-    qos = QoSProfile(history=base.history, depth=args.qos_depth or base.depth or 1,
-                     reliability=base.reliability, durability=base.durability)
-    for key, policy in (("history", HistoryPolicy), ("reliability", ReliabilityPolicy),
-                        ("durability", DurabilityPolicy)):
-        if getattr(args, f"qos_{key}"):
-            setattr(qos, key, policy[getattr(args, f"qos_{key}").upper()])
-    publisher = node.create_publisher(cls, args.topic_name, qos)
+    publisher = node.create_publisher(cls, args.topic_name,
+                                      qos_from_options(args, "system_default")[0])
     times = 1 if args.once else args.times
     wait_for = args.wait_matching_subscriptions
     wait_for = (1 if times else 0) if wait_for is None else wait_for
