@@ -11,8 +11,11 @@ setup:  ## venv + pinned ROS 2 Jazzy wheels + colcon build (idempotent, ~2 s whe
 test: setup  ## ruff + the whole pytest suite (sets up first when needed)
 	@bash scripts/test.sh
 
+test-fast: setup  ## the core tests only (no ROS graph, nothing slow): under a minute
+	@bash scripts/test.sh -m "core and not slow"
+
 lint: setup  ## ruff only
-	@source env.sh && ruff check src tests bench tools/ros2
+	@source env.sh && ruff check src tests bench
 
 demo: setup  ## the whole study through the ROS graph, with report (PRESET=default|paper, SIM_PARAMS=plant.yaml, LAB_DAY=1)
 	@source env.sh && ros2 run tail_ilc_bringup demo --preset $(or $(PRESET),default) $(if $(SIM_PARAMS),--sim-params $(SIM_PARAMS)) $(if $(LAB_DAY),--lab-day)
@@ -20,8 +23,12 @@ demo: setup  ## the whole study through the ROS graph, with report (PRESET=defau
 datasets: setup  ## expert datasets of the class (train + test) through the ROS graph
 	@bash scripts/build_datasets.sh
 
-bench: setup  ## every benchmark, JSON + table (bench/feedforward.py needs `make datasets`)
-	@source env.sh && for b in bench/*.py; do python "$$b" || exit 1; done
+bench: setup  ## every benchmark, JSON + table (bench/feedforward.py needs `make datasets`), then docs
+	@source env.sh && for b in bench/*.py; do case "$$b" in */benchlib.py|*/burst_publisher.py) continue;; esac; \
+	  python "$$b" || exit 1; done && python scripts/benchmarks_page.py
+
+docs: setup  ## docs/benchmarks.md from bench/results/*.json
+	@source env.sh && python scripts/benchmarks_page.py
 
 clean:  ## remove build products (keeps the venv)
 	rm -rf build install log
@@ -29,4 +36,4 @@ clean:  ## remove build products (keeps the venv)
 distclean: clean  ## remove build products and the venv
 	rm -rf .venv
 
-.PHONY: help setup test lint demo datasets bench clean distclean
+.PHONY: help setup test test-fast lint demo datasets bench docs clean distclean

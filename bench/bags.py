@@ -29,8 +29,8 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
 
-from tail_ilc_common.bag_reader import read_messages
-from tail_ilc_common.bag_writer import BagWriter
+from tail_ilc_bags.bag_reader import read_messages
+from tail_ilc_bags.bag_writer import BagWriter
 from tail_ilc_common.conversions import to_float64_array
 from tail_ilc_common.node_process import NodeProcess
 from tail_ilc_msgs.msg import AxisResult, TrialResult
@@ -74,7 +74,7 @@ def bench_writer(tmp: Path, n: int = 200) -> dict:
 def bench_live(tmp: Path, n: int = 300) -> dict:
     with ros_session("bench_bags") as node:
         bag = tmp / "live"
-        rec = NodeProcess("tail_ilc_bringup", "record", ["-o", str(bag), "/bench/trials"],
+        rec = NodeProcess("tail_ilc_bags", "record", ["-o", str(bag), "/bench/trials"],
                           tmp / "rec.log")
         rng = np.random.default_rng(1)
         msgs = [trial_message(i, rng) for i in range(20)]
@@ -129,7 +129,7 @@ def bench_bursts(tmp: Path) -> dict:
 
         spinner = threading.Thread(target=spin, daemon=True)
         bag = tmp / "bursts"
-        rec = NodeProcess("tail_ilc_bringup", "record", ["-o", str(bag), "--topics", topic],
+        rec = NodeProcess("tail_ilc_bags", "record", ["-o", str(bag), "--topics", topic],
                           tmp / "bursts.log")
         stop = multiprocessing.Event()
         load = [multiprocessing.Process(target=busy, args=(stop,))

@@ -58,7 +58,7 @@ def report(name: str, results: dict, rows: list[tuple[str, str, str, str]]) -> N
     doc = {"benchmark": name, "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
            "machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0],
                        "platform": platform.platform(), "cpu": cpu_model()},
-           "results": results}
+           "results": results, "table": [list(row) for row in rows]}
     text = json.dumps(doc, indent=2)
     print(text)
     RESULTS.mkdir(exist_ok=True)

@@ -31,7 +31,7 @@ def probe(calls: int) -> dict:
     from tail_ilc_common.conversions import trajectory_to_msg
     from tail_ilc_common.node_process import NodeProcess
     from tail_ilc_common.service_call import call_service
-    from tail_ilc_common.trajectory import MotionProfile
+    from tail_ilc_core.trajectory import MotionProfile
     from tail_ilc_msgs.srv import GetFeedforward
     from trajectory_server.generate import generate_trajectory
 

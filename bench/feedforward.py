@@ -21,12 +21,12 @@ from pathlib import Path
 import torch
 from benchlib import node_memory_mb, report, ros_session, summary_ms, timings
 
-from ilc_expert.dataset import load_expert_dataset
+from ilc_expert.dataset_loader import load_expert_dataset
 from mmpa_model.parameters import load_parameters
 from tail_ilc_common.conversions import trajectory_to_msg
 from tail_ilc_common.node_process import NodeProcess
 from tail_ilc_common.service_call import call_service
-from tail_ilc_common.trajectory import MotionProfile
+from tail_ilc_core.trajectory import MotionProfile
 from tail_ilc_ff.model_set import save_models
 from tail_ilc_ff.train_cli import default_config_path, model_config
 from tail_ilc_ff.training import TrainingConfig, prediction_times, train_students

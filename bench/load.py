@@ -33,7 +33,7 @@ from tail_ilc_common.conversions import trajectory_to_msg
 from tail_ilc_common.node_main import spin_until_done
 from tail_ilc_common.node_process import NodeProcess, use_private_domain
 from tail_ilc_common.service_call import ServiceTimeout, call_from_thread
-from tail_ilc_common.trajectory import MotionProfile
+from tail_ilc_core.trajectory import MotionProfile
 from tail_ilc_msgs.action import LearnFeedforward
 from tail_ilc_msgs.srv import GetFeedforward
 from trajectory_server.generate import generate_trajectory

@@ -26,11 +26,11 @@ from rclpy.action import ActionClient
 
 import ilc_expert.settings
 from mmpa_model.parameters import load_parameters
-from tail_ilc_common.config import config_file, load_defaults
 from tail_ilc_common.conversions import trajectory_to_msg
 from tail_ilc_common.node_process import NodeProcess
 from tail_ilc_common.service_call import call_service, spin_future
-from tail_ilc_common.trajectory import MotionProfile
+from tail_ilc_core.config import config_file, load_defaults
+from tail_ilc_core.trajectory import MotionProfile
 from tail_ilc_msgs.action import LearnFeedforward
 from tail_ilc_msgs.msg import MotionProfile as MotionProfileMsg
 from tail_ilc_msgs.srv import GenerateTrajectory, GetFeedforward, GetTrajectorySet, RunTrial

@@ -25,7 +25,7 @@ from mmpa_model.parameters import load_parameters
 from tail_ilc_common.conversions import to_float64_array, trajectory_to_msg
 from tail_ilc_common.node_process import NodeProcess
 from tail_ilc_common.service_call import call_service
-from tail_ilc_common.trajectory import MotionProfile
+from tail_ilc_core.trajectory import MotionProfile
 from tail_ilc_msgs.msg import FeedforwardSignal
 from tail_ilc_msgs.srv import RunTrial
 from trajectory_server.generate import generate_trajectory

@@ -15,7 +15,7 @@ from benchlib import report, ros_session, summary_ms, timings
 
 from tail_ilc_common.node_process import NodeProcess
 from tail_ilc_common.service_call import call_service
-from tail_ilc_common.trajectory import MotionProfile
+from tail_ilc_core.trajectory import MotionProfile
 from tail_ilc_msgs.msg import MotionProfile as MotionProfileMsg
 from tail_ilc_msgs.srv import GenerateTrajectory
 from trajectory_server.generate import generate_trajectory

@@ -15,6 +15,18 @@ from ros_testing import TOKEN_VAR, new_context, processes_with_token
 from tail_ilc_common.node_process import NodeProcess, use_private_domain
 
 ROOT = Path(__file__).resolve().parents[1]
+GRAPH_FIXTURES = {"ros_context", "ros_node", "ros2_run"}
+
+
+def pytest_collection_modifyitems(items):
+    """Every test is ``graph`` (real nodes, DDS: it asks for a ROS fixture or is marked)
+    or ``core`` (numpy, torch, files; no ROS graph). ``slow`` ones are marked in place."""
+    for item in items:
+        if item.get_closest_marker("graph") is None and GRAPH_FIXTURES & set(
+                item.fixturenames):
+            item.add_marker(pytest.mark.graph)
+        if item.get_closest_marker("graph") is None:
+            item.add_marker(pytest.mark.core)
 
 
 @pytest.fixture(scope="session", autouse=True)

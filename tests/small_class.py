@@ -11,8 +11,8 @@ from ilc_expert.offline import core_trial_runner
 from ilc_expert.settings import ilc_manifest
 from mmpa_model.closed_loop import ClosedLoopSimulator
 from mmpa_model.parameters import load_parameters
-from tail_ilc_common.config import load_defaults
-from tail_ilc_common.trajectory import AXES
+from tail_ilc_core.config import load_defaults
+from tail_ilc_core.trajectory import AXES
 from trajectory_server.planar_class import PlanarClass
 from trajectory_server.trajectory_class import TrajectoryClass
 

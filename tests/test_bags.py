@@ -17,8 +17,8 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 from std_msgs.msg import String
 
+from tail_ilc_bags.ros2msg import type_hash
 from tail_ilc_common.conversions import to_float64_array
-from tail_ilc_common.ros2msg import type_hash
 from tail_ilc_msgs.msg import AxisResult, FeedforwardSignal, TrialResult
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
@@ -91,7 +91,7 @@ def check_bag_metadata(doc: dict) -> None:
 def test_record_a_live_graph_and_read_it_back_independently(ros2_run, ros_node, tmp_path):
     from rclpy.duration import Duration
     bag = tmp_path / "live"
-    rec = ros2_run("tail_ilc_bringup", "record", "-o", str(bag), "/chatter", "/trials",
+    rec = ros2_run("tail_ilc_bags", "record", "-o", str(bag), "/chatter", "/trials",
                    "/ff", "/late", "/silent")
     short_lived = QoSProfile(depth=7, reliability=ReliabilityPolicy.RELIABLE,
                              lifespan=Duration(seconds=10))
@@ -153,7 +153,7 @@ def test_record_a_live_graph_and_read_it_back_independently(ros2_run, ros_node, 
         stamps = [(m.publish_time, m.log_time) for _, _, m in reader.iter_messages()]
         assert all(0 < p <= t for p, t in stamps) and any(p < t for p, t in stamps)
 
-    from tail_ilc_bringup.bag_info import info
+    from tail_ilc_bags.bag_info import info
     text = info(str(bag))
     assert "Messages:          37" in text and "Topic: /silent" in text
     start = in_file["starting_time"]["nanoseconds_since_epoch"]
@@ -173,7 +173,7 @@ def test_record_a_live_graph_and_read_it_back_independently(ros2_run, ros_node, 
 
 def test_sigkill_leaves_recoverable_chunks(ros2_run, ros_node, tmp_path):
     bag = tmp_path / "killed"
-    rec = ros2_run("tail_ilc_bringup", "record", "-o", str(bag), "/trials",
+    rec = ros2_run("tail_ilc_bags", "record", "-o", str(bag), "/trials",
                    "--flush-period", "0.2")
     pub = ros_node.create_publisher(TrialResult, "/trials", QOS)
     wait_recording(rec, ["/trials"])
@@ -194,7 +194,7 @@ def test_sigkill_leaves_recoverable_chunks(ros2_run, ros_node, tmp_path):
         except EndOfFile:
             pass
     assert len(recovered) == 10
-    from tail_ilc_common.bag_reader import read_messages
+    from tail_ilc_bags.bag_reader import read_messages
     assert [m.topic for m in read_messages(bag / "killed_0.mcap")] == ["/trials"] * 10
 
 
@@ -215,7 +215,7 @@ def test_replay_a_rosbags_bag_into_a_live_subscriber(ros2_run, ros_node, tmp_pat
     got = []
     ros_node.create_subscription(String, "/played",
                                  lambda m: got.append((m.data, time.monotonic())), QOS)
-    play = ros2_run("tail_ilc_bringup", "replay", str(bag), "--rate", str(rate),
+    play = ros2_run("tail_ilc_bags", "replay", str(bag), "--rate", str(rate),
                     "--wait-subscribers", "2.0")
     assert spin_until(ros_node, lambda: len(got) == 20, 30), (got, play.output())
     assert [d for d, _ in got] == [str(i) for i in range(20)]
@@ -240,9 +240,9 @@ def test_bursts_from_three_publishers_are_all_recorded_and_counted(ros2_run, tmp
     from geometry_msgs.msg import PoseStamped
     from rclpy.serialization import deserialize_message
 
-    from tail_ilc_common.bag_reader import read_messages
+    from tail_ilc_bags.bag_reader import read_messages
     bag = tmp_path / "bursts"
-    rec = ros2_run("tail_ilc_bringup", "record", "-o", str(bag), "--topics", "/burst")
+    rec = ros2_run("tail_ilc_bags", "record", "-o", str(bag), "--topics", "/burst")
     pubs = [subprocess.Popen([sys.executable, str(BURST_PUBLISHER), "/burst", "5000",
                               "--subscribers", "1", "--id", str(k)],
                              stdout=subprocess.PIPE, text=True) for k in range(3)]
@@ -258,13 +258,13 @@ def test_bursts_from_three_publishers_are_all_recorded_and_counted(ros2_run, tmp
     assert all(v == list(range(5000)) for v in got.values())  # in order, none twice
     assert "/burst: received 15000, written 15000, lost in transport 0" in rec.output()
     assert "[WARN]" not in rec.output()
-    from tail_ilc_bringup.bag_info import info
+    from tail_ilc_bags.bag_info import info
     assert "Recorded:          /burst: received 15000, written 15000, lost in transport 0" \
         in info(str(bag))
 
 
 def test_topic_selection_follows_rosbag2():
-    from tail_ilc_bringup.topic_selection import TopicSelection, is_hidden
+    from tail_ilc_bags.topic_selection import TopicSelection, is_hidden
     assert is_hidden("/ilc_expert/learn/_action/feedback") and not is_hidden("/mmpa_sim/pose")
     every = TopicSelection(all_topics=True)
     assert every.takes("/mmpa_sim/pose") and not every.takes("/x/_action/status")
@@ -289,15 +289,15 @@ def test_topic_selection_follows_rosbag2():
     (["-e", "("], "is not a regular expression"),
 ])
 def test_record_refuses_what_rosbag2_refuses(argv, message, capsys):
-    from tail_ilc_bringup.recorder import parse_args
+    from tail_ilc_bags.recorder import parse_args
     with pytest.raises(SystemExit) as exc:
         parse_args(argv)
     assert exc.value.code == 2 and message in capsys.readouterr().err
 
 
 def test_bag_info_is_laid_out_as_rosbag2_prints_it(tmp_path):
-    from tail_ilc_bringup.bag_info import info
-    from tail_ilc_common.bag_writer import BagWriter
+    from tail_ilc_bags.bag_info import info
+    from tail_ilc_bags.bag_writer import BagWriter
     writer = BagWriter(tmp_path / "two", max_file_bytes=1)
     writer.add_topic("/b", "std_msgs/msg/String")
     writer.add_topic("/a", "std_msgs/msg/String")
@@ -327,7 +327,7 @@ def test_bag_info_is_laid_out_as_rosbag2_prints_it(tmp_path):
 
 
 def test_the_playback_clock_runs_at_the_rate_and_stands_still_while_paused():
-    from tail_ilc_bringup.playback_clock import PlaybackClock
+    from tail_ilc_bags.playback_clock import PlaybackClock
     wall = [100.0]
     clock = PlaybackClock(5_000_000_000, rate=2.0, paused=True, wall=lambda: wall[0])
     wall[0] += 3.0
@@ -349,7 +349,7 @@ def test_play_cuts_remaps_and_publishes_the_bags_clock(ros2_run, ros_node, tmp_p
     from rclpy.serialization import serialize_message
     from rosgraph_msgs.msg import Clock
 
-    from tail_ilc_common.bag_writer import BagWriter
+    from tail_ilc_bags.bag_writer import BagWriter
     t0 = 1_700_000_000_000_000_000
     writer = BagWriter(tmp_path / "seconds")
     writer.add_topic("/count", "std_msgs/msg/String")
@@ -363,7 +363,7 @@ def test_play_cuts_remaps_and_publishes_the_bags_clock(ros2_run, ros_node, tmp_p
     ros_node.create_subscription(String, "/other", lambda m: got.append("other"), QOS)
     ros_node.create_subscription(Clock, "/clock", lambda m: clocks.append(
         m.clock.sec * 10**9 + m.clock.nanosec), 10)
-    play = ros2_run("tail_ilc_bringup", "replay", str(tmp_path / "seconds"), "-r", "5",
+    play = ros2_run("tail_ilc_bags", "replay", str(tmp_path / "seconds"), "-r", "5",
                     "--topics", "/count", "--start-offset", "2", "--playback-duration", "3",
                     "--remap", "/count:=/count_again", "--clock", "50",
                     "--wait-subscribers", "2")

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from small_class import PARAMS, PLANAR, build_planar
 
-from ilc_expert.dataset import load_expert_dataset
+from ilc_expert.dataset_loader import load_expert_dataset
 from tail_ilc_ff.basis_ff import BasisFF, BasisSettings
 from tail_ilc_ff.position_basis import search_pitch
 from tail_ilc_ff.train_cli import default_config_path, model_config

@@ -4,8 +4,12 @@ import json
 import os
 import subprocess
 
-from ilc_expert.dataset import load_expert_dataset
-from tail_ilc_common.bag_reader import read_topics
+import pytest
+
+from ilc_expert.dataset_loader import load_expert_dataset
+from tail_ilc_bags.bag_reader import read_topics
+
+pytestmark = pytest.mark.graph
 
 
 def test_demo_smoke_preset_writes_the_report(tmp_path):

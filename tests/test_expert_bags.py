@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
 
-from ilc_expert.dataset import load_expert_dataset
-from tail_ilc_common.bag_reader import read_topics
+from ilc_expert.dataset_loader import load_expert_dataset
+from tail_ilc_bags.bag_reader import read_topics
 from tail_ilc_common.node_process import NodeProcess
 
 BUILD = ["ros2", "run", "ilc_expert", "build_dataset", "--no-progress", "--set", "train"]
@@ -123,7 +123,7 @@ def test_an_interrupted_build_keeps_its_bag(graph, tmp_path, crash):
 
 def test_default_bags_of_runs_started_in_the_same_second_do_not_collide(tmp_path,
                                                                         monkeypatch):
-    from tail_ilc_common.run_bag import RunBag, default_bag_dir
+    from tail_ilc_bags.run_bag import RunBag, default_bag_dir
     monkeypatch.setenv("TAIL_ILC_BAGS", str(tmp_path))
     first = RunBag(default_bag_dir("tail_ilc_ff"))
     second = RunBag(default_bag_dir("tail_ilc_ff"))

@@ -13,10 +13,10 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from ros_testing import spin_until
 
-from ilc_expert.dataset import load_expert_dataset
 from ilc_expert.dataset_bag import DATASET_TOPIC, expert_dataset_from_bag, record_message
+from ilc_expert.dataset_loader import load_expert_dataset
+from tail_ilc_bags.run_bag import RunBag
 from tail_ilc_common.conversions import to_float64_array, trajectory_to_msg
-from tail_ilc_common.run_bag import RunBag
 from tail_ilc_msgs.msg import AxisResult, TrialResult
 
 MANIFEST = {"set": "train", "mode": "correction", "q_cutoff_hz": 300.0, "q_order": 4,
@@ -71,7 +71,7 @@ def test_a_metadata_yaml_that_does_not_describe_the_bag_is_refused(small_dataset
 
     import yaml
 
-    from tail_ilc_common.bag_reader import CorruptBag, bag_files, read_topics
+    from tail_ilc_bags.bag_reader import CorruptBag, bag_files, read_topics
     record = load_expert_dataset(small_datasets[0]).records[0]
     bag_of(tmp_path / "good", [record])
     assert read_topics(tmp_path / "good")["/" + DATASET_TOPIC].count == 1
@@ -95,7 +95,7 @@ def test_a_metadata_yaml_that_does_not_describe_the_bag_is_refused(small_dataset
                         (tampered("short", [name], extra_file=True), "not listed: other_0")]:
         with pytest.raises(CorruptBag, match=needle):
             bag_files(bag)
-        info_cmd = subprocess.run(["ros2", "run", "tail_ilc_bringup", "info", str(bag)],
+        info_cmd = subprocess.run(["ros2", "run", "tail_ilc_bags", "info", str(bag)],
                                   capture_output=True, text=True, timeout=60)
         assert info_cmd.returncode != 0 and "metadata.yaml" in info_cmd.stderr, \
             info_cmd.stdout + info_cmd.stderr
@@ -117,7 +117,7 @@ def test_the_recorder_records_the_projects_type_of_a_name_an_outsider_shares(
     ours = ros_node.create_publisher(FeedforwardServed, topic, 10)
     assert spin_until(ros_node, lambda: len(dict(ros_node.get_topic_names_and_types()).get(
         topic, [])) == 2, 30)  # both publishers are in the graph before the recorder starts
-    recorder = ros2_run("tail_ilc_bringup", "record", "-o", str(tmp_path / "bag"), topic)
+    recorder = ros2_run("tail_ilc_bags", "record", "-o", str(tmp_path / "bag"), topic)
     assert spin_until(ros_node, lambda: "recording /tail_ilc_ff/served" in recorder.output(),
                       60), recorder.output()
     assert spin_until(ros_node, lambda: ours.get_subscription_count() > 0, 30)
@@ -138,8 +138,8 @@ def test_the_recorder_records_the_projects_type_of_a_name_an_outsider_shares(
 
 FAILING_FLUSH = """
 import errno, sys
-from tail_ilc_common.bag_writer import BagWriter
-from tail_ilc_bringup.recorder import main
+from tail_ilc_bags.bag_writer import BagWriter
+from tail_ilc_bags.recorder import main
 real, calls = BagWriter.flush, [0]
 def flush(self):
     calls[0] += 1
@@ -271,7 +271,7 @@ def test_a_bag_whose_record_does_not_decode_is_refused_in_one_line(small_dataset
     a dataset: train says which bag, in one line, and writes nothing."""
     from rclpy.serialization import serialize_message
 
-    from tail_ilc_common.bag_writer import BagWriter
+    from tail_ilc_bags.bag_writer import BagWriter
     record = load_expert_dataset(small_datasets[0]).records[0]
     refs = [trajectory_to_msg(record.references[a]) for a in record.axes]
     best = TrialResult(axes=[AxisResult(axis=a, feedback=to_float64_array(

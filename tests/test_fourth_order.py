@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize
 
-from tail_ilc_common.trajectory import MotionProfile
+from tail_ilc_core.trajectory import MotionProfile
 from trajectory_server.fourth_order import (
     ProfileError,
     continuous_phase_durations,

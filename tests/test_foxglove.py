@@ -1,4 +1,4 @@
-"""``ros2 run tail_ilc_bringup foxglove --all`` serves the live graph over the Foxglove
+"""``ros2 run tail_ilc_bags foxglove --all`` serves the live graph over the Foxglove
 WebSocket protocol: a client subscribes to every channel and decodes a message of each
 type from its ros2msg schema name and the CDR bytes."""
 import json
@@ -11,7 +11,7 @@ import pytest
 from ros_testing import call, spin_until
 
 from tail_ilc_common.conversions import trajectory_to_msg
-from tail_ilc_common.trajectory import MotionProfile
+from tail_ilc_core.trajectory import MotionProfile
 from tail_ilc_msgs.srv import GenerateTrajectory, RunTrial
 from trajectory_server.generate import generate_trajectory
 
@@ -21,11 +21,11 @@ websockets = pytest.importorskip("websockets.sync.client")
 def test_every_topic_type_reaches_a_websocket_client(ros2_run, ros_node):
     from rclpy.serialization import deserialize_message
 
-    from tail_ilc_bringup.ros2cli.message_yaml import message_class
+    from tail_ilc_cli.message_yaml import message_class
     # A namespace of this test's own: no endpoint another test left in the domain's
     # discovery data (a killed node's lingers for its lease) shares these names.
     ns = f"/fx{uuid.uuid4().hex[:8]}"
-    bridge = ros2_run("tail_ilc_bringup", "foxglove", "--all", "--port", "0")
+    bridge = ros2_run("tail_ilc_bags", "foxglove", "--all", "--port", "0")
     ros2_run("trajectory_server", "server", "--ros-args", "-r", f"__ns:={ns}")
     sim = ros2_run("mmpa_sim", "sim", "--ros-args", "-r", f"__ns:={ns}", "-p",
                    "publish_pose_wrench:=true", "-p", "pose_wrench_rate:=50.0")
@@ -93,7 +93,7 @@ def test_a_websocket_v1_client_subscribes_and_the_bridge_subscribes_only_then(ro
     topic = f"/fxv1_{uuid.uuid4().hex[:8]}"
     pub = ros_node.create_publisher(String, topic, 10)
     hidden = ros_node.create_publisher(String, f"{topic}/_hidden", 10)
-    bridge = ros2_run("tail_ilc_bringup", "foxglove", "--all", "--port", "0")
+    bridge = ros2_run("tail_ilc_bags", "foxglove", "--all", "--port", "0")
     assert spin_until(ros_node, lambda: f"offering {topic} " in bridge.output(), 60), \
         bridge.output()
     port = int(re.search(r"ws://127\.0\.0\.1:(\d+)", bridge.output()).group(1))
@@ -138,7 +138,7 @@ def test_foxglove_clients_get_and_set_the_graphs_parameters(ros2_run, ros_node):
     from rclpy.parameter import Parameter
     ros_node.declare_parameter("gain", 2.5)
     full = f"{ros_node.get_fully_qualified_name()}.gain"
-    bridge = ros2_run("tail_ilc_bringup", "foxglove", "--all", "--port", "0")
+    bridge = ros2_run("tail_ilc_bags", "foxglove", "--all", "--port", "0")
     assert spin_until(ros_node, lambda: "serving on ws://" in bridge.output(), 60)
     port = int(re.search(r"ws://127\.0\.0\.1:(\d+)", bridge.output()).group(1))
 

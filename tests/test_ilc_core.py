@@ -12,7 +12,7 @@ from ilc_expert.learning import CertificateError, Learner
 from ilc_expert.offline import core_trial_runner
 from mmpa_model.closed_loop import ClosedLoopSimulator
 from mmpa_model.parameters import load_parameters
-from tail_ilc_common.metrics import error_metrics
+from tail_ilc_core.metrics import error_metrics
 from trajectory_server.trajectory_class import TrajectoryClass
 
 PARAMS = load_parameters(ROOT / "src/mmpa_model/config/mmpa.yaml")
@@ -114,7 +114,7 @@ def test_bad_settings_and_modes(traj):
 def test_trial_seeds_depend_on_the_task_and_the_trial_only():
     """What makes a dataset independent of which sim ran which trajectory."""
     from ilc_expert.sim_client import SimTrialRunner
-    from tail_ilc_common.seeds import derived_seed
+    from tail_ilc_core.seeds import derived_seed
     from tail_ilc_msgs.msg import Trajectory
 
     def seeds(traj_id, base=0, client=None):
@@ -199,7 +199,7 @@ def test_goal_queue_runs_at_most_max_running_goals():
 def test_the_zero_phase_filter_keeps_the_grids_of_a_few_lengths_only():
     """A server asked for references of every length keeps no grid per length: the
     last GRIDS_KEPT, and each filtered signal is what a fresh filter gives."""
-    from tail_ilc_common.signals import q_filter
+    from tail_ilc_core.signals import q_filter
     q = q_filter(300.0, 4, 1.2e-4, pad=256)
     rng = np.random.default_rng(3)
     for n in range(1000, 1000 + 3 * q.GRIDS_KEPT):

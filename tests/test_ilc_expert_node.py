@@ -13,11 +13,11 @@ from conftest import ROOT
 from rclpy.action import ActionClient
 from ros_testing import spin_until
 
-from ilc_expert.dataset import load_expert_dataset
+from ilc_expert.dataset_loader import load_expert_dataset
 from tail_ilc_common.conversions import trajectory_to_msg
 from tail_ilc_common.service_call import ServiceTimeout
 from tail_ilc_common.service_call import spin_future as wait_future
-from tail_ilc_common.trajectory import MotionProfile
+from tail_ilc_core.trajectory import MotionProfile
 from tail_ilc_msgs.action import LearnFeedforward
 from trajectory_server.generate import generate_trajectory
 from trajectory_server.trajectory_class import TrajectoryClass

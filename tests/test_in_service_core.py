@@ -15,13 +15,14 @@ import numpy as np
 import pytest
 from small_class import PARAMS, PLANAR, ROOT, learn
 
-from ilc_expert.dataset import DuplicateTask, ExpertDatasetWriter, load_expert_dataset, read_record
+from ilc_expert.dataset import DuplicateTask, ExpertDatasetWriter, read_record
+from ilc_expert.dataset_loader import load_expert_dataset
 from ilc_expert.learning import Learner
 from ilc_expert.offline import core_trial_runner
 from mmpa_model.closed_loop import ClosedLoopSimulator
 from tail_ilc_bringup.lab_day import Lab, changed_plant, task_refs, trials_to
-from tail_ilc_common.config import load_defaults
-from tail_ilc_common.trajectory import AXES
+from tail_ilc_core.config import load_defaults
+from tail_ilc_core.trajectory import AXES
 from tail_ilc_ff.drift import DriftMonitor
 from tail_ilc_ff.model_set import load_models
 from tail_ilc_ff.refit import RefitSettings, Refitter, excitation, informative_tasks

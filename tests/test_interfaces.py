@@ -6,7 +6,7 @@ from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 from ros_testing import spin_until
 
 from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_to_msg
-from tail_ilc_common.trajectory import MotionProfile
+from tail_ilc_core.trajectory import MotionProfile
 from tail_ilc_msgs import action, msg, srv
 from trajectory_server.generate import generate_trajectory
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from ros_testing import spin_until
 
-from tail_ilc_bringup.ros2cli.launch_file import Launch, LaunchError, join_namespace
+from tail_ilc_cli.launch_file import Launch, LaunchError, join_namespace
 
 XML = """<launch>
   <arg name="count" default="2" description="how many"/>

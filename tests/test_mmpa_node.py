@@ -13,7 +13,7 @@ from ros_testing import call, spin_until
 from mmpa_model.feedforward import mass_feedforward
 from mmpa_model.parameters import load_parameters
 from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_to_msg
-from tail_ilc_common.trajectory import MotionProfile
+from tail_ilc_core.trajectory import MotionProfile
 from tail_ilc_msgs.msg import FeedforwardSignal, TrialResult
 from tail_ilc_msgs.srv import RunTrial
 from trajectory_server.generate import generate_trajectory
@@ -221,7 +221,7 @@ def test_the_node_declares_the_plant_and_its_own_parameters_from_their_packages(
 
     from mmpa_model.parameters import SIM_NODE_PARAMETERS, MMPAParameters, write_parameters
     from mmpa_sim.sim_node import NODE_PARAMS, PLANT_PARAMS
-    from tail_ilc_common.config import load_defaults
+    from tail_ilc_core.config import load_defaults
 
     assert set(PLANT_PARAMS) == {f.name for f in fields(MMPAParameters)}
     node_file = ROOT / "src/mmpa_sim/config/sim.yaml"

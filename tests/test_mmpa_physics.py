@@ -11,7 +11,7 @@ from mmpa_model.parameters import load_parameters
 from mmpa_model.plant import actuation_coupling, true_plant
 from mmpa_model.stability import UnstableLoopError
 from mmpa_sim.error_budget import MODEL_GAP, peak_cv_error, without_gap
-from tail_ilc_common.metrics import error_metrics
+from tail_ilc_core.metrics import error_metrics
 from trajectory_server.trajectory_class import TrajectoryClass
 
 PARAMS = load_parameters(ROOT / "src/mmpa_model/config/mmpa.yaml")

@@ -15,7 +15,9 @@ from pathlib import Path
 import pytest
 from conftest import ROOT
 
-from ilc_expert.dataset import load_expert_dataset
+from ilc_expert.dataset_loader import load_expert_dataset
+
+pytestmark = pytest.mark.graph
 
 NS = {"exp": "10.77.1.1", "sim1": "10.77.1.2", "sim2": "10.77.2.2"}
 
@@ -141,7 +143,7 @@ def test_a_build_survives_a_network_split(hosts, tmp_path):
     # which sim learned what: from the recorded bag (ExpertRecord.sim), in order
     from rclpy.serialization import deserialize_message
 
-    from tail_ilc_common.bag_reader import read_messages
+    from tail_ilc_bags.bag_reader import read_messages
     from tail_ilc_msgs.msg import ExpertRecord
     sims = [deserialize_message(m.data, ExpertRecord).sim
             for m in read_messages(tmp_path / "bag") if m.topic.endswith("ilc_expert/dataset")]

@@ -6,6 +6,8 @@ import textwrap
 
 import pytest
 
+pytestmark = pytest.mark.graph
+
 SCRIPT = textwrap.dedent("""
     import os, signal, sys, time
     import rclpy.node

@@ -13,7 +13,10 @@ from conftest import ROOT
 SRC = ROOT / "src"
 PYTHON_PACKAGES = sorted(p.name for p in SRC.iterdir() if (p / "setup.py").exists())
 PROJECT = set(PYTHON_PACKAGES) | {"tail_ilc_msgs"}
-ROS_FREE = {"mmpa_model"}  # the whole package; other packages keep ROS in their node modules
+ROS_FREE = {"tail_ilc_core", "mmpa_model"}  # whole packages; others keep ROS in node modules
+ROS = {"rclpy", "rcl_interfaces", "tail_ilc_msgs", "geometry_msgs", "builtin_interfaces",
+       "ament_index_python", "rosidl_runtime_py", "tail_ilc_common", "tail_ilc_bags"}
+HEAVY = {"torch", "mcap", "matplotlib"}
 
 
 def imported_top_levels(package: str) -> dict[str, set[str]]:
@@ -77,18 +80,95 @@ def test_the_packages_form_layers_without_cycles():
             "tail_ilc_msgs"})
         assert ready, f"an import cycle among {sorted(set(deps) - set(order))}: {deps}"
         order += ready
+    assert order[0] == "tail_ilc_core"
+    assert order.index("tail_ilc_common") < order.index("tail_ilc_bags") < order.index(
+        "tail_ilc_cli")
     assert order.index("mmpa_model") < order.index("mmpa_sim")
     assert order.index("ilc_expert") < order.index("tail_ilc_ff") < order.index(
         "tail_ilc_bringup")
 
 
+def module_imports() -> dict[str, set[str]]:
+    """Project module (``pkg.mod``) -> the project modules it imports at any depth of its
+    code (function-level imports count: a circle through them is still a circle)."""
+    graph: dict[str, set[str]] = {}
+    for package in PYTHON_PACKAGES:
+        for path in sorted((SRC / package / package).rglob("*.py")):
+            name = f"{package}.{path.stem}"
+            targets = set()
+            for node in ast.walk(ast.parse(path.read_text(), str(path))):
+                if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                    mods = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+                elif isinstance(node, ast.Import):
+                    mods = [a.name for a in node.names]
+                else:
+                    continue
+                targets |= {m for m in mods if m.count(".") == 1
+                            and m.split(".")[0] in PYTHON_PACKAGES and m != name}
+            graph[name] = targets
+    return {m: {t for t in ts if t in graph} for m, ts in graph.items()}
+
+
+def test_no_module_imports_itself_in_a_circle():
+    graph = module_imports()
+    state: dict[str, int] = {}
+
+    def visit(module: str, path: list[str]) -> None:
+        state[module] = 1
+        for target in sorted(graph[module]):
+            assert state.get(target) != 1, "import circle: " + " -> ".join(
+                path[path.index(target):] + [target]) if target in path else target
+            if target not in state:
+                visit(target, path + [target])
+        state[module] = 2
+
+    for module in sorted(graph):
+        if module not in state:
+            visit(module, [module])
+
+
 @pytest.mark.parametrize("package", sorted(ROS_FREE))
-def test_the_model_package_needs_no_ros(package):
-    ros = {"rclpy", "rcl_interfaces", "tail_ilc_msgs", "geometry_msgs", "builtin_interfaces",
-           "ament_index_python"}
+def test_the_ros_free_packages_import_no_ros(package):
     imports = imported_top_levels(package)
-    assert not {name: sorted(imports[name]) for name in ros & set(imports)}
-    assert "rclpy" not in declared(package)
+    assert not {name: sorted(imports[name]) for name in (ROS | HEAVY) & set(imports)}
+    assert not declared(package) & {"rclpy", "python3-torch", "python3-mcap"}
+
+
+BLOCKER = """
+import importlib.abc, sys
+class Absent(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name.split('.')[0] in BLOCKED:
+            raise ModuleNotFoundError(f'No module named {name!r} (not installed here)')
+sys.meta_path.insert(0, Absent())
+"""
+
+
+def test_mmpa_model_runs_a_trial_without_ros_torch_or_mcap(tmp_path):
+    """The source trees of tail_ilc_core and mmpa_model alone on the path, no ament index,
+    and every ROS package, torch and mcap absent (numpy, scipy, control with its
+    matplotlib, numba and PyYAML are there): the model loads its parameters and
+    simulates a trial."""
+    import subprocess
+    script = "BLOCKED = " + repr(sorted(ROS | {"torch", "mcap",
+        "rclpy", "ilc_expert", "tail_ilc_ff", "mmpa_sim", "trajectory_server"})) + BLOCKER + """
+import numpy as np
+from mmpa_model.closed_loop import ClosedLoopSimulator
+from mmpa_model.parameters import load_parameters
+params = load_parameters()
+t = np.arange(0, 0.5, params.sample_time)
+r = np.zeros((6, t.size))
+r[0] = 0.01 * (1 - np.cos(2 * np.pi * t / 0.5)) / 2
+signals = ClosedLoopSimulator(params).run(r, None, 0)
+assert signals.diverged_at is None and np.isfinite(signals.error).all()
+print(sorted(m for m in sys.modules if m.split('.')[0] in BLOCKED), int(signals.error.size))
+"""
+    env = {k: v for k, v in os.environ.items() if k not in ("AMENT_PREFIX_PATH", "PYTHONPATH")}
+    env["PYTHONPATH"] = os.pathsep.join(str(SRC / p) for p in ROS_FREE)
+    out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split()[0] == "[]" and int(out.stdout.split()[1]) > 0
 
 
 def layout_rows() -> dict[str, str]:

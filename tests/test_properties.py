@@ -12,9 +12,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from mmpa_sim.trial_request import TrialInputError, parse_trial_request
-from tail_ilc_common.bag_reader import CorruptBag, bag_files, read_messages, read_topics
+from tail_ilc_bags.bag_reader import CorruptBag, bag_files, read_messages, read_topics
 from tail_ilc_common.conversions import to_float64_array
-from tail_ilc_common.trajectory import MotionProfile
+from tail_ilc_core.trajectory import MotionProfile
 from tail_ilc_ff.model import ModelError
 from tail_ilc_ff.model_set import load_models
 from tail_ilc_msgs.msg import FeedforwardSignal, Trajectory
@@ -149,7 +149,7 @@ def test_bag_reader_reads_or_says_corrupt(tmp_path_factory, blob, meta):
 
 def test_a_flipped_chunk_is_refused_naming_it(tmp_path):
     """64 bytes flipped inside a chunk: the CRC says so, nothing of it is read as data."""
-    from tail_ilc_common.bag_writer import BagWriter
+    from tail_ilc_bags.bag_writer import BagWriter
     writer = BagWriter(tmp_path / "flip")
     writer.add_topic("/t", "std_msgs/msg/String")
     from rclpy.serialization import serialize_message

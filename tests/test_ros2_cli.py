@@ -5,7 +5,10 @@ import signal
 import subprocess
 import time
 
+import pytest
 from ros_testing import processes_with_token
+
+pytestmark = pytest.mark.graph
 
 
 def ros2(*args, timeout=30):

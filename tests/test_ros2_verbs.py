@@ -12,6 +12,8 @@ import time
 import pytest
 import yaml
 
+pytestmark = pytest.mark.graph
+
 PROFILE = "{profile: {displacement: 0.1, max_velocity: 0.2, max_acceleration: 5.0, " \
     "max_jerk: 200.0, max_snap: 20000.0}}"
 
@@ -279,7 +281,7 @@ def test_ros2_run_from_a_terminal_reads_it_and_gets_ctrl_c_once():
             "while time.time() - t < 3: time.sleep(0.05)\n"
             "print('sigints', len(hits), flush=True)\n")
     proc, fd = _terminal_ros2(["run", "--prefix", f"python3 -c \"{node}\"",
-                               "tail_ilc_bringup", "info"])
+                               "tail_ilc_bags", "info"])
     term = Terminal(fd)
     try:
         assert b"ready" in term.wait_for(b"ready")

@@ -4,7 +4,7 @@ sample or two, the stroke."""
 import numpy as np
 import pytest
 
-from tail_ilc_common.trajectory import MotionProfile, task_windows
+from tail_ilc_core.trajectory import MotionProfile, task_windows
 from trajectory_server.fourth_order import ProfileError
 from trajectory_server.generate import generate_sequence, generate_trajectory
 

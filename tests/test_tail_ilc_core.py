@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from small_class import PARAMS
 
-from ilc_expert.dataset import load_expert_dataset
-from tail_ilc_common.trajectory import MotionProfile
+from ilc_expert.dataset_loader import load_expert_dataset
+from tail_ilc_core.trajectory import MotionProfile
 from tail_ilc_ff.dpca import DPCA
 from tail_ilc_ff.model import ModelError
 from tail_ilc_ff.model_set import load_models

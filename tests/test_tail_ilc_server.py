@@ -14,7 +14,7 @@ from ros_testing import call
 from small_class import PLANAR
 
 from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_to_msg
-from tail_ilc_common.trajectory import MotionProfile
+from tail_ilc_core.trajectory import MotionProfile
 from tail_ilc_ff.model_set import load_models
 from tail_ilc_msgs.srv import GetFeedforward
 from trajectory_server.generate import generate_trajectory

@@ -7,15 +7,15 @@
   <maintainer email="tail-ilc@example.org">TAIL-ILC testbed developers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>tail_ilc_bags</exec_depend>
+  <exec_depend>tail_ilc_core</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>tail_ilc_common</exec_depend>
   <exec_depend>tail_ilc_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>mmpa_model</exec_depend>
   <exec_depend>trajectory_server</exec_depend>  <!-- the convergence report's class -->
-  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
 

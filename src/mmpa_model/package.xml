@@ -7,11 +7,10 @@
   <maintainer email="tail-ilc@example.org">TAIL-ILC testbed developers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>tail_ilc_common</exec_depend>  <!-- config files, axes, metrics, the delay advance -->
+  <exec_depend>tail_ilc_core</exec_depend>  <!-- config files, axes, metrics, the delay advance -->
   <exec_depend>python3-control</exec_depend>
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
 
   <export>

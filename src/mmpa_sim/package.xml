@@ -7,6 +7,7 @@
   <maintainer email="tail-ilc@example.org">TAIL-ILC testbed developers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>tail_ilc_core</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>mmpa_model</exec_depend>
   <exec_depend>tail_ilc_common</exec_depend>

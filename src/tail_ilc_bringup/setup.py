@@ -19,14 +19,10 @@ setup(
     zip_safe=True,
     maintainer="TAIL-ILC testbed developers",
     maintainer_email="tail-ilc@example.org",
-    description="Recording, replay and bag info for the TAIL-ILC testbed",
+    description="The end-to-end study of the TAIL-ILC testbed, its launch files and configuration",
     license="Apache-2.0",
     entry_points={"console_scripts": [
-        "record = tail_ilc_bringup.recorder:main",
-        "replay = tail_ilc_bringup.replayer:main",
-        "info = tail_ilc_bringup.bag_info:main",
         "demo = tail_ilc_bringup.demo:main",
         "lab_day = tail_ilc_bringup.lab_day_cli:main",
-        "foxglove = tail_ilc_bringup.foxglove_bridge:main",
     ]},
 )

@@ -3,21 +3,18 @@
 <package format="3">
   <name>tail_ilc_common</name>
   <version>0.1.0</version>
-  <description>What several TAIL-ILC packages share: signal containers, numpy/message conversion, parameter declaration from config files.</description>
+  <description>The ROS plumbing the nodes share: parameters declared from config files, one node main, node processes, service calls, diagnostics, handler guards, thread pools, message conversions, the heap bound.</description>
   <maintainer email="tail-ilc@example.org">TAIL-ILC testbed developers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>tail_ilc_core</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>tail_ilc_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
-  <exec_depend>python3-mcap</exec_depend>
   <exec_depend>python3-torch</exec_depend>  <!-- compute_threads sets torch's pool (threads.py) -->
   <exec_depend>python3-threadpoolctl</exec_depend>
-  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
-  <exec_depend>python3-zstandard</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
 
   <export>

@@ -45,13 +45,13 @@ from ilc_expert.settings import (
     sim_names,
 )
 from ilc_expert.sim_client import SimPool, SimTrialRunner, SimUnavailable
+from tail_ilc_bags.run_bag import RunBag, default_bag_dir
 from tail_ilc_common.conversions import trajectory_from_msg, trial_metrics
 from tail_ilc_common.guards import safe_id
 from tail_ilc_common.node_main import spin_until_done
 from tail_ilc_common.params import declare_parameters
-from tail_ilc_common.run_bag import RunBag, default_bag_dir
 from tail_ilc_common.service_call import ServiceTimeout, call_from_thread
-from tail_ilc_common.trajectory import AXES
+from tail_ilc_core.trajectory import AXES
 from tail_ilc_msgs.msg import ExpertRecord as ExpertRecordMsg
 from tail_ilc_msgs.msg import TrialMetrics, TrialResult
 from tail_ilc_msgs.srv import GetTrajectorySet

@@ -16,7 +16,7 @@ from ilc_expert.learning import Learner
 from ilc_expert.offline import core_trial_runner
 from mmpa_model.closed_loop import ClosedLoopSimulator
 from mmpa_model.parameters import load_parameters
-from tail_ilc_common.trajectory import AXES, task_windows, windows_mask
+from tail_ilc_core.trajectory import AXES, task_windows, windows_mask
 
 
 def noise_floor(sim: ClosedLoopSimulator, task, seeds=range(10)) -> float:

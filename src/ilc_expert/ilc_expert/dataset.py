@@ -10,7 +10,8 @@ On disk, one directory per dataset:
 
 A rerun of the builder skips every id that has its .npz: the build resumes. This module
 is the one place that reads and writes the format (tail_ilc_ff trains from it); the
-same dataset recorded as a bag is read by dataset_bag.py.
+same dataset recorded as a bag is read by dataset_bag.py, and dataset_loader.py reads
+either.
 """
 from __future__ import annotations
 
@@ -25,12 +26,11 @@ from pathlib import Path
 import numpy as np
 
 from tail_ilc_common.guards import safe_id
-from tail_ilc_common.trajectory import AXES, DERIVATIVES, PLANAR_AXES, MotionProfile, Trajectory
-from tail_ilc_common.trajectory import task_windows as _task_windows
+from tail_ilc_core.trajectory import AXES, DERIVATIVES, PLANAR_AXES, MotionProfile, Trajectory
+from tail_ilc_core.trajectory import task_windows as _task_windows
 
 FORMAT = "tail_ilc_expert_dataset"
 VERSION = 2       # 2: a record is a task (every axis of a trial); 1 was one axis
-SIGNALS = DERIVATIVES
 ABSURD = 1e12   # no signal of a stage (m .. m/s^4, N, m) is this large
 RESULTS = ("learned", "applied", "error")
 
@@ -88,7 +88,7 @@ class ExpertRecord:
         """position..snap of ``axis``; a planar axis the task does not reference rests at 0."""
         if axis in self.references:
             return self.references[axis].signals()
-        return {k: np.zeros(self.n_samples) for k in SIGNALS}
+        return {k: np.zeros(self.n_samples) for k in DERIVATIVES}
 
     def same_as(self, other: ExpertRecord) -> bool:
         """Whether ``other`` holds the same task learned the same way (every signal and
@@ -293,7 +293,7 @@ def _read_record(path: str | Path) -> ExpertRecord:
         for ref_meta in meta["references"]:
             axis = str(ref_meta["axis"])
             refs[axis] = reference_from(
-                ref_meta, {k: data[f"ref_{axis}_{k}"].copy() for k in SIGNALS}, meta["id"])
+                ref_meta, {k: data[f"ref_{axis}_{k}"].copy() for k in DERIVATIVES}, meta["id"])
         results = {k: {a: data[f"{k}_{a}"].copy() for a in refs} for k in RESULTS}
         return ExpertRecord(
             id=meta["id"], references=refs, **results,
@@ -331,14 +331,14 @@ class ExpertDataset:
     def stack(self, name: str, axis: str) -> np.ndarray:
         """(n_t, n_d) array of ``axis``: a reference signal (position..snap; a planar axis
         a task does not reference rests at 0), or learned, applied, error."""
-        if name in SIGNALS:
+        if name in DERIVATIVES:
             return np.stack([r.signals(axis)[name] for r in self.records])
         return np.stack([getattr(r, name)[axis] for r in self.records])
 
     def task_signals(self, idx=slice(None), axes=PLANAR_AXES) -> dict[str, dict[str, np.ndarray]]:
         """{axis: {position..snap: (n_t, n)}} of the records ``idx``, every planar axis."""
         records = np.asarray(self.records, dtype=object)[idx]
-        return {a: {k: np.stack([r.signals(a)[k] for r in records]) for k in SIGNALS}
+        return {a: {k: np.stack([r.signals(a)[k] for r in records]) for k in DERIVATIVES}
                 for a in axes}
 
 
@@ -382,21 +382,14 @@ def merge_datasets(a: ExpertDataset, b: ExpertDataset, what: str = "datasets") -
     return ExpertDataset(manifest, [by_id[i] for i in sorted(by_id)])
 
 
-def load_expert_dataset(root: str | Path) -> ExpertDataset:
-    """Read a dataset directory, or the bag of an expert run (see dataset_bag.py); a
-    missing or foreign manifest is a clear error."""
-    root = Path(root)
-    path = root / "manifest.json"
-    if not path.exists():
-        from ilc_expert.dataset_bag import expert_dataset_from_bag, is_bag
-        if is_bag(root):
-            return expert_dataset_from_bag(root)
-        raise FileNotFoundError(f"{root}: no manifest.json and no bag: not an expert "
-                                "dataset")
+def read_dataset_directory(root: str | Path) -> ExpertDataset:
+    """Read a dataset directory (manifest.json and trajectories/); a missing or foreign
+    manifest is a clear error. ``dataset_loader.load_expert_dataset`` also reads bags."""
+    path = Path(root) / "manifest.json"
     try:
         manifest = json.loads(path.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ValueError(f"{path}: not JSON ({exc})") from exc
     check_manifest(manifest, str(path))
-    records = [read_record(p) for p in sorted((root / "trajectories").glob("*.npz"))]
+    records = [read_record(p) for p in sorted((Path(root) / "trajectories").glob("*.npz"))]
     return ExpertDataset(manifest, records)

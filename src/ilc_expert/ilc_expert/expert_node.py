@@ -45,7 +45,7 @@ from tail_ilc_common.guards import safe_id
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import declare_parameters
 from tail_ilc_common.service_call import ServiceTimeout, call_from_thread
-from tail_ilc_common.trajectory import AXES
+from tail_ilc_core.trajectory import AXES
 from tail_ilc_msgs.action import LearnFeedforward
 from tail_ilc_msgs.msg import FeedforwardSignal
 from tail_ilc_msgs.srv import GetFeedforward

@@ -29,8 +29,8 @@ from scipy.signal import lfilter
 
 from mmpa_model.controller import design_controller
 from mmpa_model.parameters import MMPAParameters
-from tail_ilc_common.config import config_file, load_defaults
-from tail_ilc_common.signals import ZeroPhaseFilter, q_filter, q_magnitude
+from tail_ilc_core.config import config_file, load_defaults
+from tail_ilc_core.signals import ZeroPhaseFilter, q_filter, q_magnitude
 
 __all__ = ["FrequencyILC", "ILCSettings", "inverse_plant_response",
            "learning_filter_response", "q_magnitude"]

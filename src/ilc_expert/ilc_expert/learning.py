@@ -16,7 +16,7 @@ from ilc_expert.certificate import Certificate, convergence_certificate
 from ilc_expert.frequency_ilc import FrequencyILC, ILCSettings
 from mmpa_model.feedforward import mass_feedforward
 from mmpa_model.parameters import MMPAParameters
-from tail_ilc_common.trajectory import AXES, Trajectory
+from tail_ilc_core.trajectory import AXES, Trajectory
 
 MODES = ("correction", "total")
 """correction: the ILC learns a signal on top of mass feedforward (applied = mass + f);

@@ -6,7 +6,7 @@ import numpy as np
 
 from ilc_expert.learning import TrialFailed, TrialOutcome
 from mmpa_model.closed_loop import ClosedLoopSimulator
-from tail_ilc_common.trajectory import AXES, Trajectory, task_windows, windows_mask
+from tail_ilc_core.trajectory import AXES, Trajectory, task_windows, windows_mask
 
 
 def core_trial_runner(sim: ClosedLoopSimulator, traj: Trajectory | list[Trajectory],

@@ -11,9 +11,9 @@ import numpy as np
 
 from ilc_expert.learning import TrialFailed, TrialOutcome
 from tail_ilc_common.conversions import from_float64_field, to_float64_array
-from tail_ilc_common.seeds import trial_noise_seed
 from tail_ilc_common.service_call import ServiceTimeout, call_from_thread
-from tail_ilc_common.trajectory import AXES
+from tail_ilc_core.seeds import trial_noise_seed
+from tail_ilc_core.trajectory import AXES
 from tail_ilc_msgs.msg import FeedforwardSignal
 from tail_ilc_msgs.srv import RunTrial
 

@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from tail_ilc_common.conversions import from_float64_field
-from tail_ilc_common.trajectory import AXES
+from tail_ilc_core.trajectory import AXES
 from tail_ilc_msgs.srv import GetFeedforward
 
 

@@ -32,7 +32,7 @@ from mmpa_model.parameters import N_DOF, MMPAParameters
 from mmpa_model.plant import true_plant_discrete
 from mmpa_model.stability import check_closed_loop_stable
 from mmpa_model.wrench_error import KernelTerms, wrench_error_matrix
-from tail_ilc_common.metrics import ErrorMetrics, error_metrics
+from tail_ilc_core.metrics import ErrorMetrics, error_metrics
 
 
 @numba.njit(cache=True, fastmath=False)

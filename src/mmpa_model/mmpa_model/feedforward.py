@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from mmpa_model.parameters import MMPAParameters
-from tail_ilc_common.signals import advance
+from tail_ilc_core.signals import advance
 
 
 def advanced_acceleration(acceleration: np.ndarray, jerk: np.ndarray, snap: np.ndarray,

@@ -21,8 +21,8 @@ from mmpa_model.wrench_error import (
     commutation_terms,
     parse_terms,
 )
-from tail_ilc_common.config import config_file, load_defaults
-from tail_ilc_common.trajectory import AXES
+from tail_ilc_core.config import config_file, load_defaults
+from tail_ilc_core.trajectory import AXES
 
 N_DOF = len(AXES)
 SIM_NODE_PARAMETERS = ("publish_pose_wrench", "pose_wrench_rate", "exposure_time")

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tail_ilc_common.trajectory import AXES
+from tail_ilc_core.trajectory import AXES
 
 STANDARD_GRAVITY = 9.80665    # [m/s^2]
 TERM_FIELDS = ("out_dof", "in_dof", "n_x", "n_y", "amplitude", "phase")

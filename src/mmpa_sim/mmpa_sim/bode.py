@@ -17,7 +17,7 @@ from mmpa_model.frequency_response import (
     true_margins,
 )
 from mmpa_model.parameters import load_parameters
-from tail_ilc_common.trajectory import AXES
+from tail_ilc_core.trajectory import AXES
 
 
 def model_table(params) -> str:

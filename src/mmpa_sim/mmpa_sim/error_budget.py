@@ -10,7 +10,7 @@ import sys
 from mmpa_model.closed_loop import ClosedLoopSimulator
 from mmpa_model.feedforward import mass_feedforward
 from mmpa_model.parameters import MMPAParameters, load_parameters
-from tail_ilc_common.trajectory import AXES, task_windows, windows_mask
+from tail_ilc_core.trajectory import AXES, task_windows, windows_mask
 
 # What separates the true plant from the nominal model, and the value that removes it.
 MODEL_GAP = {"mass_error": 0.0, "inertia_error": 0.0, "damping": (0.0,) * 6,

@@ -27,12 +27,12 @@ from mmpa_sim.trial_request import TrialInputError, TrialInputs, parse_trial_req
 from tail_ilc_common.conversions import to_float64_array, trial_metrics
 from tail_ilc_common.diagnostics import OK, Health, NodeDiagnostics
 from tail_ilc_common.guards import guarded_service
-from tail_ilc_common.metrics import error_metrics, exposure_metrics
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import ParamSpec, declare_parameters
-from tail_ilc_common.seeds import derived_seed
 from tail_ilc_common.threads import limit_compute_threads
-from tail_ilc_common.trajectory import AXES, windows_mask
+from tail_ilc_core.metrics import error_metrics, exposure_metrics
+from tail_ilc_core.seeds import derived_seed
+from tail_ilc_core.trajectory import AXES, windows_mask
 from tail_ilc_msgs.msg import AxisResult, TrialMetrics, TrialResult
 from tail_ilc_msgs.srv import RunTrial
 

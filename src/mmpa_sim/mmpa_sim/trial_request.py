@@ -8,7 +8,7 @@ import numpy as np
 
 from mmpa_model.parameters import N_DOF
 from tail_ilc_common.conversions import from_float64_field
-from tail_ilc_common.trajectory import AXES
+from tail_ilc_core.trajectory import AXES, DERIVATIVES
 
 
 class TrialInputError(ValueError):
@@ -68,7 +68,7 @@ def _references(refs: list, sample_time: float, max_samples: int
                                   f"references[0] has {n}")
         reference[dof] = from_float64_field(ref.position)
         _finite(f"{name}.position", reference[dof])
-        for signal in ("velocity", "acceleration", "jerk", "snap"):
+        for signal in DERIVATIVES[1:]:
             values = from_float64_field(getattr(ref, signal))
             if len(values) not in (0, n):  # the derivatives are optional for the sim
                 raise TrialInputError(f"{name}.{signal}: {len(values)} samples, position "

@@ -38,5 +38,5 @@
     <param name="model" value="$(var model)"/>
   </node>
 
-  <node pkg="tail_ilc_bringup" exec="record" name="rosbag2_recorder" namespace="$(var namespace)" args="--all" if="$(var record)"/>
+  <node pkg="tail_ilc_bags" exec="record" name="rosbag2_recorder" namespace="$(var namespace)" args="--all" if="$(var record)"/>
 </launch>

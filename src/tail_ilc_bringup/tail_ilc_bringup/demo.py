@@ -26,15 +26,17 @@ import numpy as np
 import rclpy
 import yaml
 
-from ilc_expert.dataset import dataset_ids, load_expert_dataset
+from ilc_expert.dataset import dataset_ids
+from ilc_expert.dataset_loader import load_expert_dataset
 from mmpa_model.parameters import load_parameters, write_parameters
+from tail_ilc_bags.run_bag import BAGS_VAR
 from tail_ilc_bringup.evaluate import Evaluation, GraphEvaluator
 from tail_ilc_bringup.report import StudyResults, write_report
 from tail_ilc_common.conversions import to_float64_array
 from tail_ilc_common.node_process import NodeProcess, use_private_domain
 from tail_ilc_common.params import package_config
-from tail_ilc_common.run_bag import BAGS_VAR
 from tail_ilc_common.service_call import call_service, wait_for_service
+from tail_ilc_core.trajectory import DERIVATIVES
 from tail_ilc_msgs.msg import MotionProfile
 from tail_ilc_msgs.srv import GenerateTrajectory, GetFeedforward
 from trajectory_server.trajectory_class import class_file
@@ -241,7 +243,7 @@ class Study:
         return next(s for s in self.specs if s.key == key)
 
     def start_graph(self) -> None:
-        self.graph.start("tail_ilc_bringup", "record", "-o", str(self.bag_dir / "graph"),
+        self.graph.start("tail_ilc_bags", "record", "-o", str(self.bag_dir / "graph"),
                          "/tail_ilc_ff/served", "/rosout")
         self.graph.start("trajectory_server", "server", "--ros-args", "-p",
                          "publish_setpoints:=false", "-p",
@@ -347,7 +349,7 @@ def noise_floor(ev: GraphEvaluator, spec: DatasetSpec, task_id: str) -> float:
     for ref in refs:
         n = len(ref.position)
         ref.position = to_float64_array(np.full(n, ref.position[0]))
-        for name in ("velocity", "acceleration", "jerk", "snap"):
+        for name in DERIVATIVES[1:]:
             setattr(ref, name, to_float64_array(np.zeros(n)))
     zero = {r.axis: np.zeros(len(r.position)) for r in refs}
     peaks = [ev.trial(refs, zero, "none", ev.seed("rest", i))[0]["peak"] for i in range(5)]

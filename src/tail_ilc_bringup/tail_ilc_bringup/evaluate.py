@@ -16,9 +16,9 @@ import numpy as np
 
 from ilc_expert.dataset import ExpertDataset
 from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_from_msg
-from tail_ilc_common.seeds import trial_noise_seed
 from tail_ilc_common.service_call import call_service
-from tail_ilc_common.trajectory import task_windows
+from tail_ilc_core.seeds import trial_noise_seed
+from tail_ilc_core.trajectory import task_windows
 from tail_ilc_msgs.msg import FeedforwardSignal
 from tail_ilc_msgs.srv import GetFeedforward, GetTrajectorySet, RunTrial
 

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tail_ilc_common.trajectory import windows_mask
+from tail_ilc_core.trajectory import windows_mask
 
 
 def _plt():

@@ -33,7 +33,7 @@ from ilc_expert.learning import Learner, LearnResult
 from ilc_expert.offline import core_trial_runner
 from mmpa_model.closed_loop import ClosedLoopSimulator
 from mmpa_model.parameters import MMPAParameters
-from tail_ilc_common.trajectory import AXES, Trajectory, task_windows, windows_mask
+from tail_ilc_core.trajectory import AXES, Trajectory, task_windows, windows_mask
 from tail_ilc_ff.drift import DriftMonitor, expected_peak
 from tail_ilc_ff.model import FeedforwardModel, rest_refs
 from tail_ilc_ff.refit import RefitSettings, Refitter, excitation, informative_tasks

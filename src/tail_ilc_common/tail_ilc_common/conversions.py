@@ -9,7 +9,7 @@ import array
 
 import numpy as np
 
-from tail_ilc_common.trajectory import DERIVATIVES, MotionProfile, Trajectory
+from tail_ilc_core.trajectory import DERIVATIVES, MotionProfile, Trajectory
 from tail_ilc_msgs.msg import MotionProfile as MotionProfileMsg
 from tail_ilc_msgs.msg import Trajectory as TrajectoryMsg
 from tail_ilc_msgs.msg import TrialMetrics, TrialResult

@@ -15,7 +15,7 @@ from typing import Any
 from ament_index_python.packages import get_package_share_directory
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
-from tail_ilc_common.config import load_defaults
+from tail_ilc_core.config import load_defaults
 
 
 @dataclass(frozen=True)

@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from tail_ilc_common.signals import advance
-from tail_ilc_common.trajectory import DERIVATIVES, PLANAR_AXES
+from tail_ilc_core.signals import advance
+from tail_ilc_core.trajectory import DERIVATIVES, PLANAR_AXES
 from tail_ilc_ff.dpca import DPCA
 from tail_ilc_ff.novelty import NoveltyModel
 from tail_ilc_ff.students import REGISTRY
@@ -145,7 +145,7 @@ def check_config(c) -> dict:
     (ValueError naming it): a hand-edited or foreign file is refused, never half-used."""
     import math
 
-    from tail_ilc_common.trajectory import AXES
+    from tail_ilc_core.trajectory import AXES
 
     if not isinstance(c, dict):
         raise ValueError(f"config: a mapping, got {type(c).__name__}")

@@ -22,7 +22,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from tail_ilc_common.trajectory import PLANAR_AXES
+from tail_ilc_core.trajectory import PLANAR_AXES
 
 RANGE_FEATURES = ("position", "velocity", "acceleration", "jerk", "snap")
 SIGNS = ("+", "-")

@@ -26,8 +26,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from tail_ilc_common.signals import advance, q_filter, shift_ahead
-from tail_ilc_common.trajectory import PLANAR_AXES
+from tail_ilc_core.signals import advance, q_filter, shift_ahead
+from tail_ilc_core.trajectory import PLANAR_AXES
 
 BASE = ("velocity", "acceleration", "jerk", "snap")
 MODULATED = ("velocity", "acceleration")   # the commanded force's parts E multiplies

@@ -27,14 +27,14 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
 from mmpa_model.parameters import load_parameters
+from tail_ilc_bags.run_bag import RunBag, default_bag_dir
 from tail_ilc_common.conversions import from_float64_field, to_float64_array
 from tail_ilc_common.diagnostics import OK, WARN, Health, NodeDiagnostics
 from tail_ilc_common.guards import guarded_service
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import ParamSpec, declare_parameters
-from tail_ilc_common.run_bag import RunBag, default_bag_dir
 from tail_ilc_common.threads import limit_compute_threads
-from tail_ilc_common.trajectory import DERIVATIVES as SIGNALS
+from tail_ilc_core.trajectory import DERIVATIVES
 from tail_ilc_ff.drift import DriftMonitor, expected_peak
 from tail_ilc_ff.model import ModelError, rest_refs
 from tail_ilc_ff.model_keeper import ModelKeeper, Served
@@ -124,7 +124,7 @@ def task_signals(references: list, models: ModelSet, names: list[str], max_sampl
             raise ValueError(f"{name}.sample_time: {ref.sample_time!r} s, the model is "
                              f"trained at {ts} s")
         signals = {}
-        for signal in SIGNALS:
+        for signal in DERIVATIVES:
             values = from_float64_field(getattr(ref, signal))
             if len(values) != n:
                 raise ValueError(f"{name}.{signal}: {len(values)} samples, "

@@ -235,7 +235,7 @@ def _valid(value, rule: tuple) -> bool:
     if kind == "bool":
         return isinstance(value, bool)
     if kind == "axis":
-        from tail_ilc_common.trajectory import AXES
+        from tail_ilc_core.trajectory import AXES
         return value in AXES
     if kind == "waves":
         return isinstance(value, list) and len(value) <= 10**4 and all(

@@ -18,11 +18,12 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from ilc_expert.dataset import ExpertDataset, load_expert_dataset, merge_datasets
+from ilc_expert.dataset import ExpertDataset, merge_datasets
+from ilc_expert.dataset_loader import load_expert_dataset
 from mmpa_model.parameters import MMPAParameters, load_parameters
-from tail_ilc_common.config import config_file
 from tail_ilc_common.threads import free_cores, limit_compute_threads
-from tail_ilc_common.trajectory import AXES
+from tail_ilc_core.config import config_file
+from tail_ilc_core.trajectory import AXES
 from tail_ilc_ff.model import FeedforwardModel, ModelError
 from tail_ilc_ff.model_set import save_models
 from tail_ilc_ff.plots import plot_curves, plot_reconstruction

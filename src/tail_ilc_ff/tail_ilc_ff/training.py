@@ -21,7 +21,7 @@ from ilc_expert.dataset import ExpertDataset
 from mmpa_model.closed_loop import ClosedLoopSimulator
 from mmpa_model.parameters import MMPAParameters
 from tail_ilc_common.threads import compute_threads
-from tail_ilc_common.trajectory import AXES, windows_mask
+from tail_ilc_core.trajectory import AXES, windows_mask
 from tail_ilc_ff.dpca import DPCA
 from tail_ilc_ff.model import FeedforwardModel
 from tail_ilc_ff.novelty import NoveltyModel

@@ -15,7 +15,7 @@ import os
 import tempfile
 from pathlib import Path
 
-from tail_ilc_common.trajectory import MotionProfile
+from tail_ilc_core.trajectory import MotionProfile
 
 CODE = ("planar_class.py", "generate.py", "fourth_order.py")  # what the draw depends on
 

@@ -24,6 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from tail_ilc_core.trajectory import DERIVATIVES
+
 # Snap sign and phase (0: t1, 1: t2, 2: t3, 3: t4) of the 15 segments.
 SEGMENT_SNAP_SIGN = np.array([+1, 0, -1, 0, -1, 0, +1, 0, -1, 0, +1, 0, +1, 0, -1], dtype=float)
 SEGMENT_PHASE = np.array([0, 1, 0, 2, 0, 1, 0, 3, 0, 1, 0, 2, 0, 1, 0])
@@ -166,8 +168,7 @@ def sample_profile(timing: PhaseTiming, displacement: float, n_samples: int,
     tau = (km - seg_start[seg]) * ts
     x0, v0, a0, j0 = state[seg].T
     d = seg_snap[seg]
-    out = {name: np.zeros(n_samples) for name in ("position", "velocity", "acceleration",
-                                                  "jerk", "snap")}
+    out = {name: np.zeros(n_samples) for name in DERIVATIVES}
     out["position"][moving] = x0 + v0 * tau + a0 * tau**2 / 2 + j0 * tau**3 / 6 + d * tau**4 / 24
     out["velocity"][moving] = v0 + a0 * tau + j0 * tau**2 / 2 + d * tau**3 / 6
     out["acceleration"][moving] = a0 + j0 * tau + d * tau**2 / 2

@@ -17,8 +17,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from tail_ilc_common.config import config_file, load_defaults
-from tail_ilc_common.trajectory import AXES, DERIVATIVES, MotionProfile, Trajectory
+from tail_ilc_core.config import config_file, load_defaults
+from tail_ilc_core.trajectory import AXES, DERIVATIVES, MotionProfile, Trajectory
 from trajectory_server.fourth_order import PhaseTiming, ProfileError, phase_timing, sample_profile
 
 SAMPLE_TIME_RANGE = (1e-7, 1.0)    # [s] accepted sample times

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from tail_ilc_common.trajectory import PLANAR_AXES, MotionProfile, Trajectory
+from tail_ilc_core.trajectory import PLANAR_AXES, MotionProfile, Trajectory
 from trajectory_server.class_cache import class_key, load_sets, save_sets
 from trajectory_server.fourth_order import ProfileError, phase_timing
 from trajectory_server.generate import generate_sequence

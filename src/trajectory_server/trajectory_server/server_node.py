@@ -18,7 +18,7 @@ from tail_ilc_common.diagnostics import OK, Health, NodeDiagnostics
 from tail_ilc_common.guards import guarded_service
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import ParamSpec, declare_parameters
-from tail_ilc_common.trajectory import AXES
+from tail_ilc_core.trajectory import AXES
 from tail_ilc_msgs.msg import Trajectory as TrajectoryMsg
 from tail_ilc_msgs.srv import GenerateSequence, GenerateTrajectory, GetTrajectorySet
 from trajectory_server.fourth_order import ProfileError

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from tail_ilc_common.trajectory import MotionProfile, Trajectory
+from tail_ilc_core.trajectory import MotionProfile, Trajectory
 from trajectory_server.fourth_order import ProfileError, phase_timing
 from trajectory_server.generate import generate_trajectory, sample_count
 
@@ -158,7 +158,7 @@ def load_class(path: str | Path, stroke=None):
 
 def class_file(name: str) -> Path:
     """config/<name> of the installed trajectory_server (or of the source tree)."""
-    from tail_ilc_common.config import config_file
+    from tail_ilc_core.config import config_file
 
     return config_file("trajectory_server", name, __file__)
 

@@ -17,7 +17,7 @@ import threading
 import time
 from pathlib import Path
 
-from tail_ilc_bringup.ros2cli.launch_file import (
+from tail_ilc_cli.launch_file import (
     Launch,
     LaunchError,
     Process,

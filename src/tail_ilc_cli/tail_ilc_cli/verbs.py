@@ -2,14 +2,14 @@
 have no ros2cli): ``topic list|info|echo|hz|pub|type|find``, ``service
 list|type|call|find``, ``action list|info|type|send_goal``, ``param list|get|set|dump``,
 ``node list|info``, ``interface show|list|packages|package``,
-with ros2cli's arguments and output formats as far as they apply. ``tools/ros2`` (the
-``ros2`` front end) hands them here; ``run``, ``pkg`` and ``bag`` it does itself."""
+with ros2cli's arguments and output formats as far as they apply. ``front_end.py`` (the
+``ros2`` command) hands them here; ``run``, ``pkg`` and ``bag`` it does itself."""
 from __future__ import annotations
 
 import signal
 import sys
 
-from tail_ilc_bringup.ros2cli.arguments import parser
+from tail_ilc_cli.arguments import parser
 
 VERBS = ("topic", "service", "action", "param", "node", "interface")
 
@@ -42,9 +42,10 @@ def _print_found(names: list[str], count_only: bool) -> None:
 
 def dispatch(args) -> int:
     if args.verb == "interface":
-        from tail_ilc_bringup.ros2cli import interface
+        from tail_ilc_cli import interface
         return interface.main(args)
-    from tail_ilc_bringup.ros2cli import calls, graph, topic
+    from tail_ilc_cli import calls, graph, topic
+    from tail_ilc_common.graph_names import node_names
     with graph.cli_node(args.spin_time) as (node, executor):
         if args.verb == "param":
             return calls.param(node, executor, args)
@@ -90,7 +91,7 @@ def dispatch(args) -> int:
         elif key == ("action", "send_goal"):
             return calls.send_goal(node, executor, args)
         elif key == ("node", "list"):
-            names = graph.node_names(node, args.all)
+            names = node_names(node, args.all)
             print(len(names) if args.count_nodes else "\n".join(names))
         elif key == ("node", "info"):
             print(graph.node_info(node, args.node_name, args.include_hidden))

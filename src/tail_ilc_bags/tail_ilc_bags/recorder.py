@@ -1,4 +1,4 @@
-"""``ros2 bag record`` (``ros2 run tail_ilc_bringup record``) with rosbag2's options:
+"""``ros2 bag record`` (``ros2 run tail_ilc_bags record``) with rosbag2's options:
 every message of the chosen topics, as serialized CDR (``raw=True``, no
 deserialization), into a rosbag2 bag directory (MCAP). Topics that appear later are
 discovered. Nothing is dropped on the way: each subscription keeps all (KEEP_ALL) and a
@@ -31,12 +31,12 @@ from rclpy.qos import (
 )
 from rclpy.utilities import remove_ros_args
 
-from tail_ilc_bringup.topic_selection import TopicSelection
-from tail_ilc_bringup.write_queue import WriteQueue
-from tail_ilc_common.bag_writer import BagWriter, qos_profile
+from tail_ilc_bags.bag_writer import BagWriter, qos_profile
+from tail_ilc_bags.ros2msg import UnknownType
+from tail_ilc_bags.run_bag import default_bag_dir
+from tail_ilc_bags.topic_selection import TopicSelection
+from tail_ilc_bags.write_queue import WriteQueue
 from tail_ilc_common.node_main import init_without_signal_handlers, spin_until_signal
-from tail_ilc_common.ros2msg import UnknownType
-from tail_ilc_common.run_bag import default_bag_dir
 
 
 class Recorder(Node):

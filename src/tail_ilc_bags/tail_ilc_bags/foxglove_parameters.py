@@ -13,7 +13,7 @@ from rclpy.parameter import Parameter as RosParameter
 from rclpy.parameter import parameter_value_to_python
 from rclpy.parameter_client import AsyncParameterClient
 
-from tail_ilc_bringup.ros2cli.graph import node_names
+from tail_ilc_common.graph_names import node_names
 
 
 class RosParameters:

@@ -21,8 +21,8 @@ from rclpy.qos import (
 )
 from rclpy.serialization import deserialize_message
 
-from tail_ilc_bringup.ros2cli.graph import spin
-from tail_ilc_bringup.ros2cli.message_yaml import (
+from tail_ilc_cli.graph import spin
+from tail_ilc_cli.message_yaml import (
     field,
     message_class,
     message_to_csv,
@@ -173,7 +173,7 @@ def hz(node, executor, args) -> int:
 def pub(node, executor, args) -> int:
     """ros2cli's pub: 'publisher: beginning loop', then 'publishing #N: <repr>' for every
     --print-th message, at --rate, --once or --times, after -w matching subscriptions."""
-    from tail_ilc_bringup.ros2cli.message_yaml import parse_values, set_message_fields
+    from tail_ilc_cli.message_yaml import parse_values, set_message_fields
     cls = message_class(args.message_type)
     msg = cls()
     set_message_fields(msg, parse_values(sys.stdin.read() if args.stdin else args.values))

@@ -1,4 +1,4 @@
-"""``ros2 bag info BAG`` (``ros2 run tail_ilc_bringup info``): the layout of rosbag2
+"""``ros2 bag info BAG`` (``ros2 run tail_ilc_bags info``): the layout of rosbag2
 jazzy's format_bag_metadata.cpp (files, size, storage, ROS distro, duration, start and
 end in local time, messages, topics with type, count and serialization, services), with
 exact integer times and counts from the files' summaries; then this project's lines: the
@@ -15,7 +15,7 @@ from pathlib import Path
 import yaml
 from mcap.reader import make_reader
 
-from tail_ilc_common.bag_reader import bag_files, file_summary, read_topics, verify
+from tail_ilc_bags.bag_reader import bag_files, file_summary, read_topics, verify
 
 INDENT = " " * 19  # rosbag2: the longest field name ("Topic information: ") less one
 

@@ -18,7 +18,7 @@ from pathlib import Path
 import yaml
 from mcap.writer import CompressionType, Writer
 
-from tail_ilc_common.ros2msg import message_definition, type_hash
+from tail_ilc_bags.ros2msg import message_definition, type_hash
 
 INFINITE_NS = 9223372036854775807   # RMW_DURATION_INFINITE
 

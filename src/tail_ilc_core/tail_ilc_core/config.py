@@ -6,16 +6,17 @@ from typing import Any
 
 import yaml
 
+from tail_ilc_core.ament_index import package_prefix
+
 
 def config_file(package: str, filename: str, module_file: str) -> Path:
     """config/<filename> of ``package``: the installed share folder's, or (no ament
     index, e.g. a test run from the source tree) the one beside the package's modules
     (``module_file`` is the caller's ``__file__``)."""
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        return Path(get_package_share_directory(package)) / "config" / filename
-    except (ImportError, LookupError, ValueError):
-        return Path(module_file).resolve().parents[1] / "config" / filename
+    prefix = package_prefix(package)
+    if prefix is not None:
+        return Path(prefix) / "share" / package / "config" / filename
+    return Path(module_file).resolve().parents[1] / "config" / filename
 
 
 def load_defaults(path: str | Path) -> dict[str, Any]:

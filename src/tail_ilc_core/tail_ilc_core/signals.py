@@ -21,7 +21,7 @@ from math import factorial
 import numpy as np
 from scipy.fft import irfft, next_fast_len, rfft
 
-from tail_ilc_common.trajectory import DERIVATIVES
+from tail_ilc_core.trajectory import DERIVATIVES
 
 
 def shift_ahead(x: np.ndarray, samples: int) -> np.ndarray:

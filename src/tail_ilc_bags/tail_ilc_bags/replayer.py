@@ -1,4 +1,4 @@
-"""``ros2 bag play BAG`` (``ros2 run tail_ilc_bringup replay``) with rosbag2's options:
+"""``ros2 bag play BAG`` (``ros2 run tail_ilc_bags replay``) with rosbag2's options:
 the recorded serialized messages at their recorded timing (scaled by --rate), with the
 recorded QoS, on the recorded topics (--remap old:=new, or --ros-args -r); --topics,
 --regex, --exclude-topics, --exclude-regex choose them; --start-offset and
@@ -21,15 +21,15 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from tail_ilc_bringup.playback_clock import PlaybackClock
-from tail_ilc_bringup.recorder import message_class
-from tail_ilc_common.bag_reader import (
+from tail_ilc_bags.bag_reader import (
     CorruptBag,
     bag_files,
     file_summary,
     read_messages,
     read_topics,
 )
+from tail_ilc_bags.playback_clock import PlaybackClock
+from tail_ilc_bags.recorder import message_class
 
 
 def recorded_qos(profiles: list[dict]) -> QoSProfile:

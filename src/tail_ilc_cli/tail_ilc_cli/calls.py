@@ -12,13 +12,14 @@ from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
 from rclpy.action import ActionClient
 
-from tail_ilc_bringup.ros2cli.graph import node_names, spin
-from tail_ilc_bringup.ros2cli.message_yaml import (
+from tail_ilc_cli.graph import spin
+from tail_ilc_cli.message_yaml import (
     message_class,
     message_to_yaml,
     parse_values,
     set_message_fields,
 )
+from tail_ilc_common.graph_names import node_names
 
 
 def _wait(executor, future, timeout: float | None, what: str):

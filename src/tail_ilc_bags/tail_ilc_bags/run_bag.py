@@ -17,7 +17,7 @@ from pathlib import Path
 
 from rclpy.serialization import serialize_message
 
-from tail_ilc_common.bag_writer import BagWriter, qos_profile
+from tail_ilc_bags.bag_writer import BagWriter, qos_profile
 
 BAGS_VAR = "TAIL_ILC_BAGS"
 

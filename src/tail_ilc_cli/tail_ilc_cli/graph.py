@@ -10,6 +10,8 @@ from contextlib import contextmanager
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 
+from tail_ilc_common.graph_names import node_names, split_node_name
+
 
 def settle(node, executor, spin_time: float, quiet: float = 0.8) -> None:
     """Spin ``spin_time`` s, then on until the graph (nodes, topics, services) has not
@@ -62,24 +64,6 @@ def spin(executor, seconds: float, until=None) -> bool:
 def hidden(name: str) -> bool:
     """A name with a part that starts with '_' (ros2cli hides those by default)."""
     return any(part.startswith("_") for part in name.split("/") if part)
-
-
-def node_names(node, include_hidden: bool = True) -> list[str]:
-    """Fully qualified names of the graph's nodes, this one left out (and hidden ones,
-    whose name starts with '_', unless ``include_hidden``)."""
-    out = []
-    for name, ns in node.get_node_names_and_namespaces():
-        full = (ns.rstrip("/") + "/" + name) if ns != "/" else "/" + name
-        if not name.startswith("_ros2cli_") and (include_hidden or not name.startswith("_")):
-            out.append(full)
-    return sorted(set(out))
-
-
-def split_node_name(full: str) -> tuple[str, str]:
-    """'/ns/name' -> ('name', '/ns')."""
-    full = full if full.startswith("/") else "/" + full
-    ns, _, name = full.rpartition("/")
-    return name, ns or "/"
 
 
 def topics(node, include_hidden: bool = False) -> list[tuple[str, list[str]]]:

@@ -1,8 +1,8 @@
-#!/usr/bin/env python3
 """ros2 -- the TAIL-ILC testbed's stand-in for ros2cli (``ros2 run`` and the everyday verbs).
 
-The ROS 2 Jazzy PyPI wheels carry no ros2cli, so ``scripts/setup.sh`` installs this file
-as ``.venv/bin/ros2`` (never where a real ros2cli is present). It implements ``run``
+The ROS 2 Jazzy PyPI wheels carry no ros2cli, so this package installs the console script
+``ros2`` (``scripts/setup.sh`` skips the package where a real ros2cli is present); run and
+pkg import the standard library only. It implements ``run``
 exactly as ros2run resolves executables: the package's prefix from the ament index
 (``share/ament_index/resource_index/packages/PKG`` on AMENT_PREFIX_PATH), then the one
 executable file named EXE under ``<prefix>/lib/PKG`` (dot folders skipped). Arguments
@@ -13,7 +13,7 @@ directly; otherwise (scripts, tests) in a group of its own, SIGINT, SIGTERM, SIG
 SIGQUIT forwarded. If this process dies, the node gets SIGTERM. ``pkg executables`` and
 ``bag record|play|info`` (the project's recorder, replayer and info) are done here;
 ``topic``, ``service``, ``action``, ``param``, ``node``, ``interface`` and ``launch`` by
-``tail_ilc_bringup.ros2cli`` (source env.sh first).
+``tail_ilc_cli.verbs`` and ``tail_ilc_cli.launch``.
 """
 import argparse
 import ctypes
@@ -23,11 +23,13 @@ import signal
 import subprocess
 import sys
 
+from tail_ilc_core.ament_index import package_prefix
+
 HELP = """\
 usage: ros2 <verb> ...
 
-This is NOT ros2cli. It is the `ros2` front end of the TAIL-ILC testbed, installed into
-the project's virtual environment because ROS 2 Jazzy's PyPI wheels have no ros2cli.
+This is NOT ros2cli. It is the `ros2` front end of the TAIL-ILC testbed (package
+tail_ilc_cli), built where no ros2cli exists: ROS 2 Jazzy's PyPI wheels have none.
 It implements, with ros2cli's arguments and output as far as they apply:
 
   ros2 run [--prefix PREFIX] PKG EXE [args ...]     (resolution as in ros2run)
@@ -49,15 +51,6 @@ RCLPY_VERBS = ("topic", "service", "action", "param", "node", "interface")
 
 FORWARDED_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGQUIT)
 PR_SET_PDEATHSIG = 1
-
-
-def package_prefix(package: str) -> str | None:
-    """First prefix on AMENT_PREFIX_PATH whose ament index registers ``package``."""
-    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
-        marker = os.path.join(prefix, "share", "ament_index", "resource_index", "packages", package)
-        if prefix and os.path.isfile(marker):
-            return prefix
-    return None
 
 
 def executable_paths(prefix: str, package: str) -> list[str]:
@@ -161,7 +154,7 @@ def bag(argv: list[str]) -> int:
               file=sys.stderr)
         return 2
     executable = {"record": "record", "play": "replay", "info": "info"}[argv[0]]
-    return run("tail_ilc_bringup", executable, argv[1:], None)
+    return run("tail_ilc_bags", executable, argv[1:], None)
 
 
 def main() -> int:
@@ -171,7 +164,7 @@ def main() -> int:
         return 0 if args else 2
     if args[0] in RCLPY_VERBS:
         try:
-            from tail_ilc_bringup.ros2cli import main as verbs
+            from tail_ilc_cli.verbs import main as verbs
         except ImportError as exc:
             print(f"ros2 {args[0]}: the workspace is not sourced ({exc}); run "
                   "`source env.sh`", file=sys.stderr)
@@ -179,7 +172,7 @@ def main() -> int:
         return verbs(args)
     if args[0] == "launch":
         try:
-            from tail_ilc_bringup.ros2cli.launch import main as launch
+            from tail_ilc_cli.launch import main as launch
         except ImportError as exc:
             print(f"ros2 launch: the workspace is not sourced ({exc}); run `source env.sh`",
                   file=sys.stderr)

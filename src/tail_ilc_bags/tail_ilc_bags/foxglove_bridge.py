@@ -1,4 +1,4 @@
-"""``ros2 run tail_ilc_bringup foxglove [--port 8765] [TOPIC ... | --all]``: the graph's
+"""``ros2 run tail_ilc_bags foxglove [--port 8765] [TOPIC ... | --all]``: the graph's
 topics, live, to Foxglove (or Lichtblick) over the Foxglove WebSocket protocol, with the
 ``foxglove-sdk`` package: each topic a channel with its ``ros2msg`` schema (the full
 definition, nested types appended, as in the project's bags), each message the CDR
@@ -22,12 +22,12 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.utilities import remove_ros_args
 
-from tail_ilc_bringup.foxglove_parameters import RosParameters
-from tail_ilc_bringup.foxglove_relay import ProtocolRelay
-from tail_ilc_bringup.recorder import Recorder
-from tail_ilc_bringup.topic_selection import TopicSelection
+from tail_ilc_bags.foxglove_parameters import RosParameters
+from tail_ilc_bags.foxglove_relay import ProtocolRelay
+from tail_ilc_bags.recorder import Recorder
+from tail_ilc_bags.ros2msg import message_definition
+from tail_ilc_bags.topic_selection import TopicSelection
 from tail_ilc_common.node_main import init_without_signal_handlers, spin_until_signal
-from tail_ilc_common.ros2msg import message_definition
 
 
 class FoxgloveSink:
@@ -99,7 +99,7 @@ class FoxgloveSink:
 
 
 def parse_args(argv):
-    p = argparse.ArgumentParser(prog="ros2 run tail_ilc_bringup foxglove", description=__doc__,
+    p = argparse.ArgumentParser(prog="ros2 run tail_ilc_bags foxglove", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("topics", nargs="*", help="topics to serve (or --all)")
     p.add_argument("-a", "--all", action="store_true", help="every topic, also later ones")

@@ -8,7 +8,7 @@ import os
 import sys
 from pathlib import Path
 
-from tail_ilc_common.ros2msg import UnknownType, interface_file, nested_type
+from tail_ilc_bags.ros2msg import UnknownType, interface_file, nested_type
 
 SUFFIX = {"msg": ".msg", "srv": ".srv", "action": ".action"}
 

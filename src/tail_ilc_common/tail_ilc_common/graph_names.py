@@ -1,0 +1,20 @@
+"""Node names of the running graph, as ros2cli writes them (``/ns/name``)."""
+from __future__ import annotations
+
+
+def node_names(node, include_hidden: bool = True) -> list[str]:
+    """Fully qualified names of the graph's nodes, this one left out (and hidden ones,
+    whose name starts with '_', unless ``include_hidden``)."""
+    out = []
+    for name, ns in node.get_node_names_and_namespaces():
+        full = (ns.rstrip("/") + "/" + name) if ns != "/" else "/" + name
+        if not name.startswith("_ros2cli_") and (include_hidden or not name.startswith("_")):
+            out.append(full)
+    return sorted(set(out))
+
+
+def split_node_name(full: str) -> tuple[str, str]:
+    """'/ns/name' -> ('name', '/ns')."""
+    full = full if full.startswith("/") else "/" + full
+    ns, _, name = full.rpartition("/")
+    return name, ns or "/"

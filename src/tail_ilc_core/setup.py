@@ -1,0 +1,19 @@
+from setuptools import find_packages, setup
+
+package_name = "tail_ilc_core"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="TAIL-ILC testbed developers",
+    maintainer_email="tail-ilc@example.org",
+    description="ROS-free numerics of the TAIL-ILC testbed",
+    license="Apache-2.0",
+)
