@@ -15,7 +15,7 @@ test-fast: setup  ## the core tests only (no ROS graph, nothing slow): under a m
 	@bash scripts/test.sh -m "core and not slow"
 
 lint: setup  ## ruff only
-	@source env.sh && ruff check src tests bench
+	@source env.sh && ruff check src tests bench scripts
 
 demo: setup  ## the whole study through the ROS graph, with report (PRESET=default|paper, SIM_PARAMS=plant.yaml, LAB_DAY=1)
 	@source env.sh && ros2 run tail_ilc_bringup demo --preset $(or $(PRESET),default) $(if $(SIM_PARAMS),--sim-params $(SIM_PARAMS)) $(if $(LAB_DAY),--lab-day)
@@ -27,6 +27,9 @@ bench: setup  ## every benchmark, JSON + table (bench/feedforward.py needs `make
 	@source env.sh && for b in bench/*.py; do case "$$b" in */benchlib.py|*/burst_publisher.py) continue;; esac; \
 	  python "$$b" || exit 1; done && python scripts/benchmarks_page.py
 
+config: setup  ## the config files generated from declared settings (mmpa.yaml, expert.yaml, train.yaml)
+	@source env.sh && python scripts/config_files.py
+
 docs: setup  ## docs/benchmarks.md from bench/results/*.json
 	@source env.sh && python scripts/benchmarks_page.py
 
@@ -36,4 +39,4 @@ clean:  ## remove build products (keeps the venv)
 distclean: clean  ## remove build products and the venv
 	rm -rf .venv
 
-.PHONY: help setup test test-fast lint demo datasets bench docs clean distclean
+.PHONY: help setup test test-fast lint demo datasets bench config docs clean distclean

@@ -29,7 +29,8 @@ from tail_ilc_common.service_call import call_service
 from tail_ilc_core.trajectory import MotionProfile
 from tail_ilc_ff.model_set import save_models
 from tail_ilc_ff.train_cli import default_config_path, model_config
-from tail_ilc_ff.training import TrainingConfig, prediction_times, train_students
+from tail_ilc_ff.training import prediction_times, train_students
+from tail_ilc_ff.training_config import TrainingConfig
 from tail_ilc_msgs.srv import GetFeedforward
 from trajectory_server.generate import generate_trajectory
 

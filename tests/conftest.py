@@ -16,12 +16,16 @@ from tail_ilc_common.node_process import NodeProcess, use_private_domain
 
 ROOT = Path(__file__).resolve().parents[1]
 GRAPH_FIXTURES = {"ros_context", "ros_node", "ros2_run"}
+SLOW_FIXTURES = {"small_datasets", "small_model"}  # an ILC-built dataset, a trained model
 
 
 def pytest_collection_modifyitems(items):
     """Every test is ``graph`` (real nodes, DDS: it asks for a ROS fixture or is marked)
-    or ``core`` (numpy, torch, files; no ROS graph). ``slow`` ones are marked in place."""
+    or ``core`` (numpy, torch, files; no ROS graph). ``slow``: it needs the session's
+    datasets or model, or is marked in place."""
     for item in items:
+        if SLOW_FIXTURES & set(item.fixturenames):
+            item.add_marker(pytest.mark.slow)
         if item.get_closest_marker("graph") is None and GRAPH_FIXTURES & set(
                 item.fixturenames):
             item.add_marker(pytest.mark.graph)

@@ -11,7 +11,8 @@ from ilc_expert.dataset_loader import load_expert_dataset
 from tail_ilc_ff.basis_ff import BasisFF, BasisSettings
 from tail_ilc_ff.position_basis import search_pitch
 from tail_ilc_ff.train_cli import default_config_path, model_config
-from tail_ilc_ff.training import TrainingConfig, tracking_errors, train_students
+from tail_ilc_ff.training import tracking_errors, train_students
+from tail_ilc_ff.training_config import TrainingConfig
 
 OTHER = PARAMS.replace(
     magnet_pitch=0.0183, mass_error=-0.045, damping=(5.0, 3.5, 2.0, 0.02, 0.02, 0.02),
@@ -29,6 +30,7 @@ def other_plant_datasets(tmp_path_factory):
     return load_expert_dataset(train), load_expert_dataset(test)
 
 
+@pytest.mark.slow
 def test_basis_ff_on_another_plant(other_plant_datasets):
     train, test = other_plant_datasets
     cfg = TrainingConfig.from_yaml(default_config_path())
@@ -46,6 +48,7 @@ def test_basis_ff_on_another_plant(other_plant_datasets):
     assert basis_peak < mass / 100, (basis_peak, mass)
 
 
+@pytest.mark.slow
 def test_the_held_out_choice_keeps_position_terms_only_where_they_are():
     """A correction c v + dM a + noise has no position dependence: basis_ff keeps no
     wavevector and fits c and dM; modulate it by cos(2 pi x / 21 mm) and a harmonic in

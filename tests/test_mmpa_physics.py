@@ -62,6 +62,7 @@ def test_modes_appear_at_their_frequencies_in_the_true_frf(dof, modes):
         assert shaped.max() > 1.5 * np.median(shaped)  # a resonance, not a ripple
 
 
+@pytest.mark.slow
 def test_closed_loop_stable_with_margins_and_bad_designs_refused():
     for m in nominal_margins(PARAMS)[:2]:
         assert m.crossover_hz == pytest.approx(100.0, rel=0.01)
@@ -193,6 +194,7 @@ def test_batches_match_single_trials_and_divergence_stops(traj):
     assert out.diverged_at is not None and 5000 <= out.diverged_at < traj.n_samples
 
 
+@pytest.mark.slow
 def test_compute_threads_limit_the_kernel_pool_and_are_validated():
     """The sim node's compute_threads reach numba's pool (its OpenMP threads spin after a
     trial and doubled a trial's CPU time); torch is not imported for it."""

@@ -61,6 +61,7 @@ def test_a_class_that_breaks_the_scan_window_is_refused(config):
         TrajectoryClass(broken)
 
 
+@pytest.mark.slow
 def test_the_planar_class_covers_the_stroke_both_signs_and_a_stages_speeds():
     """Tasks of every kind, drawn over the plant's stroke: starts and the other axis'
     offsets spread over it, moves of both signs up to 1 m/s and 20 m/s^2, every scan at

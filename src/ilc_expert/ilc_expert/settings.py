@@ -1,43 +1,77 @@
-"""The expert's ROS parameters: specs, and their translation into ILC settings."""
+"""The expert's parameters, declared once, and their translation into ILC settings."""
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 from ilc_expert.frequency_ilc import ILCSettings
 from mmpa_model.parameters import MMPAParameters, load_parameters
-from tail_ilc_common.params import ParamSpec
+from tail_ilc_common.params import specs_from
+from tail_ilc_core.declared import declare
 
-PARAMS = {
-    "sim_nodes": ParamSpec("comma-separated sim node names; '' = discover RunTrial services "
-                           "in the node's namespace", read_only=True),
-    "mmpa_config": ParamSpec("plant/controller params file; '' = mmpa_model's config/mmpa.yaml",
-                             read_only=True),
-    "mode": ParamSpec("correction (on top of mass feedforward) or total", read_only=True),
-    "q_cutoff_hz": ParamSpec("robustness filter cutoff [Hz]", 1.0, 4000.0, read_only=True),
-    "q_order": ParamSpec("Butterworth order of Q", 1, 12, read_only=True),
-    "learning_gain": ParamSpec("learning gain alpha", 0.01, 1.99, read_only=True),
-    "pad_samples": ParamSpec("FFT edge padding [samples]", 64, 10**6, read_only=True),
-    "edge_taper_samples": ParamSpec("L e tapered to zero over this at both ends [samples]",
-                                    0, 10**5, read_only=True),
-    "max_trials": ParamSpec("build_dataset: trials per trajectory at most", 1, 1000),
-    "tolerance": ParamSpec("build_dataset: stop when the peak error improves less [m]",
-                           0.0, 1.0),
-    "patience": ParamSpec("trials without improvement before stopping", 1, 100),
-    "force": ParamSpec("run even when the certificate is >= 1", read_only=True),
-    "trial_timeout": ParamSpec("seconds before a silent sim counts as gone", 0.1, 3600.0),
-    "sim_wait": ParamSpec("seconds a goal waits while no sim answers at all (a goal waits "
-                          "for a busy sim as long as it takes)", 0.0, 3600.0),
-    "max_waiting_goals": ParamSpec("goals waiting for a sim at most; more are rejected",
-                                   1, 10000, read_only=True),
-    "noise_seed": ParamSpec("base of the trials' sensor-noise seeds, derived per (trajectory, "
-                            "trial); -1 = each sim's own sequence", -1, 2**62),
-    "feedforward_service": ParamSpec("GetFeedforward service a warm-started goal asks",
-                                     read_only=True),
-    "feedforward_timeout": ParamSpec("seconds a warm start waits for the server", 0.1, 600.0),
-    "datasets_dir": ParamSpec("folder of the named datasets goals append to", read_only=True),
-    "result_timeout": ParamSpec("seconds a finished goal's result is kept", 1, 86400,
-                                read_only=True),
-}
+HEADER = """\
+Defaults of `ros2 run ilc_expert expert` and `ros2 run ilc_expert build_dataset`
+(override with --ros-args -p name:=value). Generated from the declarations in
+ilc_expert/settings.py by `make config`: edit them there, not this file."""
+
+
+@dataclass(frozen=True)
+class ExpertSettings:
+    """The expert's parameters, each declared once (``config/expert.yaml`` is generated
+    from these declarations; the nodes declare their ROS parameters from it)."""
+
+    sim_nodes: str = declare("", "comma-separated sim node names (mmpa_sim,mmpa_sim_2); '' = "
+                             "every RunTrial service found in the node's namespace",
+                             read_only=True)
+    mmpa_config: str = declare("", "plant/controller params file the ILC designs from; '' = "
+                               "mmpa_model's config/mmpa.yaml", read_only=True)
+    mode: str = declare("correction", "correction: learn on top of mass feedforward; total: "
+                        "learn the whole feedforward", "", "correction or total",
+                        lambda v, p: v in ("correction", "total"), read_only=True)
+    q_cutoff_hz: float = declare(300.0, "robustness filter Q cutoff (below the first "
+                                 "|1 - J L| = 1 crossing)", "Hz", ros_range=(1.0, 4000.0),
+                                 read_only=True)
+    q_order: int = declare(4, "Butterworth order of Q (zero phase: effective order 2N)",
+                           ros_range=(1, 12), read_only=True)
+    learning_gain: float = declare(1.0, "alpha in f_{k+1} = Q (f_k + alpha L e_k)",
+                                   ros_range=(0.01, 1.99), read_only=True)
+    pad_samples: int = declare(4096, "edge padding of the FFT filtering", "samples",
+                               ros_range=(64, 10**6), read_only=True)
+    edge_taper_samples: int = declare(128, "L e tapered to zero over this at both ends (no "
+                                      "edge transients)", "samples", ros_range=(0, 10**5),
+                                      read_only=True)
+    max_trials: int = declare(12, "build_dataset: trials per trajectory at most (a goal "
+                              "names its own)", ros_range=(1, 1000))
+    tolerance: float = declare(1.0e-10, "build_dataset: stop when the peak error improves "
+                               "less (a goal names its own)", "m", ros_range=(0.0, 1.0))
+    patience: int = declare(2, "trials without improvement > tolerance before stopping",
+                            ros_range=(1, 100))
+    force: bool = declare(False, "run even when the convergence certificate is >= 1",
+                          read_only=True)
+    trial_timeout: float = declare(10.0, "a sim that does not answer within this is taken "
+                                   "as gone", "s", ros_range=(0.1, 3600.0))
+    sim_wait: float = declare(30.0, "a goal waits this long while no sim answers at all (a "
+                              "sim starting with the graph); for a busy sim it waits in turn "
+                              "as long as it takes", "s", ros_range=(0.0, 3600.0))
+    max_waiting_goals: int = declare(64, "goals waiting for a sim at most; another is "
+                                     "rejected (busy)", ros_range=(1, 10000), read_only=True)
+    noise_seed: int = declare(0, "trial k of trajectory i gets noise seeded by (noise_seed, "
+                              "i, k): the dataset does not depend on which sim ran what; -1 = "
+                              "each sim's own noise sequence", ros_range=(-1, 2**62))
+    feedforward_service: str = declare("tail_ilc_ff/get_feedforward", "a goal with "
+                                       "warm_start asks this server for trial 0's "
+                                       "feedforward", read_only=True)
+    feedforward_timeout: float = declare(10.0, "a warm start waits this long for the "
+                                         "server's answer, then starts cold", "s",
+                                         ros_range=(0.1, 600.0))
+    result_timeout: int = declare(10, "a finished goal's result is kept this long for a "
+                                  "client that asks late (rclpy's default: 900)", "s",
+                                  ros_range=(1, 86400), read_only=True)
+    datasets_dir: str = declare("datasets", "a goal's dataset NAME is appended to "
+                                "<datasets_dir>/NAME", read_only=True)
+
+
+PARAMS = specs_from(ExpertSettings)
 
 
 def ilc_settings(values: dict) -> ILCSettings:

@@ -1,14 +1,15 @@
 """All numbers of the MMPA and its controller, in one validated dataclass.
 
-The defaults live in this package's ``config/mmpa.yaml`` (a ROS params file);
-``load_parameters`` reads them without ROS, the sim node declares them as ROS parameters.
+Each field is declared once, with its default, unit, description and range
+(``tail_ilc_core.declared``); ``config/mmpa.yaml``, the ROS params file the sim node
+declares its parameters from, is generated from the declarations (``make config``), and
+``load_parameters`` reads it without ROS.
 """
 from __future__ import annotations
 
 import functools
 import hashlib
 import json
-import math
 from dataclasses import dataclass, fields
 from pathlib import Path
 
@@ -22,6 +23,7 @@ from mmpa_model.wrench_error import (
     parse_terms,
 )
 from tail_ilc_core.config import config_file, load_defaults
+from tail_ilc_core.declared import check_declared, declare, finite
 from tail_ilc_core.trajectory import AXES
 
 N_DOF = len(AXES)
@@ -30,47 +32,147 @@ SIM_NODE_PARAMETERS = ("publish_pose_wrench", "pose_wrench_rate", "exposure_time
 carry them beside the plant's; ``load_parameters`` skips them (tests check the list)."""
 
 
+HEADER = """\
+The moving-magnet planar actuator (MMPA) and its feedback controller: the plant model
+every package designs and simulates from (mmpa_model.parameters.load_parameters), and
+the defaults of `ros2 run mmpa_sim sim` (override with --ros-args -p name:=value; the
+node's own publishing options are in mmpa_sim's config/sim.yaml). No published
+parameter set of the TU/e MMPA exists; these are values typical of precision planar
+stages. DOF order everywhere: x y z rx ry rz (m, rad; N, N m).
+Generated from the declarations in mmpa_model/parameters.py by `make config`: edit
+them there, not this file."""
+
+
+def _six(v, p) -> bool:
+    return len(v) == N_DOF and finite(v)
+
+
+def _below_nyquist(v, p) -> bool:
+    return len(v) >= 1 and finite(v) and all(0 < f < 0.5 / p.sample_time for f in v)
+
+
 @dataclass(frozen=True)
 class MMPAParameters:
-    sample_time: float
-    delay_samples: int
-    mass: float
-    plate_size: tuple[float, ...]
-    negative_stiffness: tuple[float, ...]
-    mass_error: float
-    inertia_error: float
-    damping: tuple[float, ...]
-    mode_frequencies: tuple[float, ...]
-    mode_damping: tuple[float, ...]
-    mode_input: tuple[float, ...]
-    mode_output: tuple[float, ...]
-    commutation_eps: float
-    magnet_pitch: float
-    wrench_error_terms: tuple[float, ...]
-    stroke: tuple[float, ...]
-    force_to_torque_lever: float
-    noise_rms: tuple[float, ...]
-    seed: int
-    crossover: tuple[float, ...]
-    integrator_ratio: float
-    derivative_ratio: float
-    lowpass_ratio: float
-    lowpass_damping: float
-    notch: bool
-    notch_frequencies: tuple[float, ...]
-    notch_depth: float
-    notch_width: float
-    divergence_limit: float
-    max_samples: int
-    compute_threads: int
+    """Every number of the plant, its controller and the simulator (defaults: the
+    shipped plant; ``config/mmpa.yaml`` is generated from these declarations)."""
+
+    sample_time: float = declare(0.00012, "sample time Ts (8.33 kHz)", "s", "in (0, 0.1) s",
+                                 lambda v, p: finite(v) and 0 < v < 0.1)
+    delay_samples: int = declare(1, "computation delay", "samples", "an integer in 0..10",
+                                 lambda v, p: 0 <= int(v) <= 10)
+    mass: float = declare(8.0, "nominal mover mass", "kg", "> 0 kg",
+                          lambda v, p: finite(v) and v > 0,
+                          section="nominal rigid body (what the engineer knows)")
+    plate_size: tuple[float, ...] = declare(
+        (0.24, 0.24, 0.03), "mover plate length, width, height (the inertias)", "m",
+        "3 sizes > 0 m", lambda v, p: len(v) == 3 and finite(v) and min(v) > 0)
+    negative_stiffness: tuple[float, ...] = declare(
+        (0.0, 0.0, 20000.0, 60.0, 60.0, 0.0), "levitation negative stiffness per DOF "
+        "(> 0 = unstable)", "N/m | N m/rad", f"{N_DOF} finite values", _six)
+    mass_error: float = declare(0.03, "true mass / nominal - 1", "", "in (-0.5, 0.5)",
+                                lambda v, p: finite(v) and -0.5 < v < 0.5,
+                                section="what the true plant has on top (the gap ILC learns)")
+    inertia_error: float = declare(0.04, "true inertia / nominal - 1", "", "in (-0.5, 0.5)",
+                                   lambda v, p: finite(v) and -0.5 < v < 0.5)
+    damping: tuple[float, ...] = declare(
+        (2.0, 2.0, 2.0, 0.02, 0.02, 0.02), "viscous (eddy-current) damping per DOF",
+        "N s/m | N m s/rad", f"{N_DOF} finite values >= 0", lambda v, p: _six(v, p)
+        and min(v) >= 0)
+    mode_frequencies: tuple[float, ...] = declare(
+        (720.0, 1150.0), "internal flexible-mode frequencies", "Hz", "in (0, Nyquist) Hz",
+        lambda v, p: finite(v) and all(0 < f < 0.5 / p.sample_time for f in v))
+    mode_damping: tuple[float, ...] = declare(
+        (0.008, 0.005), "flexible-mode relative damping", "", "one value in (0, 1) per mode",
+        lambda v, p: len(v) == p.n_modes and finite(v) and all(0 < z < 1 for z in v))
+    mode_input: tuple[float, ...] = declare(
+        (0.30, 0.15, 0.50, 0.40, 0.40, 0.05, 0.10, 0.25, 0.05, 0.05, 0.05, 0.50),
+        "modal participation of the actuation, 6 per mode (output * input < 0: "
+        "non-collocated)", "", f"{N_DOF} values per mode",
+        lambda v, p: len(v) == N_DOF * p.n_modes and finite(v), row=N_DOF)
+    mode_output: tuple[float, ...] = declare(
+        (-0.60, -0.40, -0.80, -0.80, -0.80, -0.10, -0.30, -0.60, -0.10, -0.10, -0.10, -0.80),
+        "modal participation in the sensors, 6 per mode", "", f"{N_DOF} values per mode",
+        lambda v, p: len(v) == N_DOF * p.n_modes and finite(v), row=N_DOF)
+    magnet_pitch: float = declare(
+        0.025, "magnet pitch tau of the wrench error", "m", "> 0 m",
+        lambda v, p: finite(v) and v > 0, section="position-dependent wrench error: w_true = "
+        "(I + E(x, y)) w_cmd, w_cmd including the levitation force m g in z (wrench_error.py)")
+    commutation_eps: float = declare(
+        0.0, "shorthand for two wrench-error terms: force gains 1 + eps cos(2 pi x / pitch) "
+        "on Fx, its y twin on Fy", "", "in [0, 0.2)", lambda v, p: finite(v) and 0 <= v < 0.2)
+    wrench_error_terms: tuple[float, ...] = declare(
+        (0.0, 0.0, 1.0, 1.0, 0.004, 0.0,     # Fx -> Fx, (x + y)
+         0.0, 0.0, 1.0, -1.0, 0.003, 0.9,    # Fx -> Fx, (x - y)
+         0.0, 0.0, 3.0, 3.0, 0.001, 0.4,     # Fx -> Fx, third harmonic of (x + y)
+         1.0, 1.0, 1.0, 1.0, 0.003, 1.7,     # Fy -> Fy, (x + y)
+         1.0, 1.0, 1.0, -1.0, 0.004, -0.6,   # Fy -> Fy, (x - y)
+         1.0, 1.0, 3.0, -3.0, 0.001, 2.2,    # Fy -> Fy, third harmonic of (x - y)
+         1.0, 0.0, 1.0, -1.0, 0.002, 1.2,    # Fx -> Fy
+         5.0, 0.0, 1.0, 1.0, 0.0005, 0.3,    # Fx -> Tz [m]
+         0.0, 2.0, 1.0, 1.0, 0.002, 0.7,     # Fz (levitation) -> Fx
+         1.0, 2.0, 1.0, -1.0, 0.002, 2.1,    # Fz (levitation) -> Fy
+         2.0, 2.0, 1.0, 1.0, 0.003, 0.0),    # Fz -> Fz (levitation ripple)
+        "the terms of E(x, y), 6 numbers each: out_dof, in_dof, n_x, n_y, amplitude, "
+        "phase: amplitude cos(2 pi (n_x x + n_y y) / pitch + phase) in entry (out, in); DOF "
+        "0..5 = x y z rx ry rz; amplitude [-], [m] for a force-to-torque entry; phase [rad]. "
+        "The default: a Halbach array rotated 45 degrees (fundamentals in x + y and x - y, a "
+        "third harmonic), Fx -> Fy and Fx -> Tz coupling, and the levitation force leaking "
+        "into x, y and z", "", "6 numbers per term, |E| small (parse_terms names a bad term)",
+        lambda v, p: check_total_amplitude(p.wrench_errors()) is None, row=6)
+    stroke: tuple[float, ...] = declare(
+        (-0.25, 0.25, -0.25, 0.25), "x_min, x_max, y_min, y_max: references outside are "
+        "refused; the trajectory server reads it too", "m",
+        "[x_min, x_max, y_min, y_max] with min < max, within +-10 m",
+        lambda v, p: len(v) == 4 and finite(v) and v[0] < v[1] and v[2] < v[3]
+        and max(map(abs, v)) <= 10.0)
+    force_to_torque_lever: float = declare(
+        0.0005, "Fx -> Ty and Fy -> -Tx lever arm", "m", "|.| < 0.1 m",
+        lambda v, p: finite(v) and abs(v) < 0.1)
+    noise_rms: tuple[float, ...] = declare(
+        (3.0e-10, 3.0e-10, 3.0e-10, 2.0e-9, 2.0e-9, 2.0e-9), "sensor noise rms per DOF",
+        "m | rad", f"{N_DOF} finite values >= 0", lambda v, p: _six(v, p) and min(v) >= 0)
+    seed: int = declare(1, "noise seed: trial n of a node uses (seed, node name, n)", "",
+                        "in 0..2^62", lambda v, p: 0 <= int(v) <= 2**62)
+    crossover: tuple[float, ...] = declare(
+        (100.0, 100.0, 80.0, 80.0, 80.0, 80.0), "feedback bandwidth per DOF", "Hz",
+        "> 0 and < 0.2 / sample_time Hz", lambda v, p: _six(v, p) and min(v) > 0
+        and max(v) < 0.2 / p.sample_time,
+        section="feedback: rigid-body decoupling + PID with 2nd-order lowpass per DOF")
+    integrator_ratio: float = declare(10.0, "crossover / integrator corner", "", "> 1",
+                                      lambda v, p: finite(v) and v > 1)
+    derivative_ratio: float = declare(3.0, "crossover / derivative (lead) corner", "", "> 1",
+                                      lambda v, p: finite(v) and v > 1)
+    lowpass_ratio: float = declare(5.0, "lowpass corner / crossover", "", "> 1",
+                                   lambda v, p: finite(v) and v > 1)
+    lowpass_damping: float = declare(0.5, "lowpass relative damping", "", "in (0, 2)",
+                                     lambda v, p: finite(v) and 0 < v < 2)
+    notch: bool = declare(False, "notches at notch_frequencies in every DOF's controller",
+                          "", "true or false", lambda v, p: isinstance(v, bool))
+    notch_frequencies: tuple[float, ...] = declare(
+        (720.0,), "the flexible modes to notch (from an FRF measurement)", "Hz",
+        "one or more frequencies in (0, Nyquist) Hz", _below_nyquist)
+    notch_depth: float = declare(0.1, "|N| at the notch frequency (0.1 = -20 dB)", "",
+                                 "in [0, 1)", lambda v, p: finite(v) and 0 <= v < 1)
+    notch_width: float = declare(0.2, "relative damping of the notch's poles (its width)",
+                                 "", "in (0, 2)", lambda v, p: finite(v) and 0 < v < 2)
+    divergence_limit: float = declare(
+        0.001, "|error| that stops a trial as diverged", "m | rad", "> 0",
+        lambda v, p: finite(v) and v > 0, section="the trial simulator's limits")
+    max_samples: int = declare(200000, "cap on the samples of one trial", "",
+                               "in 2..1e8 (safety limit)", lambda v, p: 2 <= int(v) <= 10**8)
+    compute_threads: int = declare(
+        1, "threads of the trial kernel (numba) and BLAS in the node; 1 leaves the other "
+        "cores to the graph (0 = library default)", "", "in 0..64",
+        lambda v, p: 0 <= int(v) <= 64, ros_range=(0, 64))
 
     @classmethod
     def from_mapping(cls, values: dict) -> MMPAParameters:
-        """Build from a name -> value mapping (lists become tuples); then validate."""
+        """Build from a name -> value mapping (lists become tuples; a name not given keeps
+        its default); then validate."""
         names = {f.name for f in fields(cls)}
-        unknown, missing = sorted(set(values) - names), sorted(names - set(values))
-        if unknown or missing:
-            raise ValueError(f"MMPA parameters: unknown {unknown}, missing {missing}")
+        unknown = sorted(set(values) - names)
+        if unknown:
+            raise ValueError(f"MMPA parameters: unknown {unknown} (known: {sorted(names)})")
         params = cls(**{k: tuple(float(x) for x in v) if isinstance(v, (list, tuple)) else v
                         for k, v in values.items()})
         params.validate()
@@ -126,65 +228,8 @@ class MMPAParameters:
         return self.nominal_inertia() * scale
 
     def validate(self) -> None:
-        def check(name: str, ok: bool, limit: str) -> None:
-            if not ok:
-                raise ValueError(f"parameter {name} = {getattr(self, name)!r}: must be {limit}")
-
-        def finite(values) -> bool:
-            return all(math.isfinite(float(v)) for v in np.ravel(values))
-
-        check("sample_time", finite([self.sample_time]) and 0 < self.sample_time < 0.1,
-              "in (0, 0.1) s")
-        check("delay_samples", 0 <= int(self.delay_samples) <= 10, "an integer in 0..10")
-        check("mass", finite([self.mass]) and self.mass > 0, "> 0 kg")
-        check("plate_size", len(self.plate_size) == 3 and finite(self.plate_size)
-              and min(self.plate_size) > 0, "3 sizes > 0 m")
-        for name in ("negative_stiffness", "damping", "noise_rms", "crossover"):
-            values = getattr(self, name)
-            check(name, len(values) == N_DOF and finite(values), f"{N_DOF} finite values")
-        check("damping", min(self.damping) >= 0, ">= 0")
-        check("noise_rms", min(self.noise_rms) >= 0, ">= 0")
-        check("crossover", min(self.crossover) > 0
-              and max(self.crossover) < 0.2 / self.sample_time, "> 0 and < 0.2 / sample_time Hz")
-        check("mass_error", finite([self.mass_error]) and -0.5 < self.mass_error < 0.5,
-              "in (-0.5, 0.5)")
-        check("inertia_error", finite([self.inertia_error]) and -0.5 < self.inertia_error < 0.5,
-              "in (-0.5, 0.5)")
-        nm = self.n_modes
-        check("mode_frequencies", finite(self.mode_frequencies) and all(
-            0 < f < 0.5 / self.sample_time for f in self.mode_frequencies), "in (0, Nyquist) Hz")
-        check("mode_damping", len(self.mode_damping) == nm and finite(self.mode_damping)
-              and all(0 < z < 1 for z in self.mode_damping), "one value in (0, 1) per mode")
-        for name in ("mode_input", "mode_output"):
-            check(name, len(getattr(self, name)) == N_DOF * nm and finite(getattr(self, name)),
-                  f"{N_DOF} values per mode ({N_DOF * nm})")
-        check("commutation_eps", finite([self.commutation_eps])
-              and 0 <= self.commutation_eps < 0.2, "in [0, 0.2)")
-        check("magnet_pitch", finite([self.magnet_pitch]) and self.magnet_pitch > 0, "> 0 m")
-        check_total_amplitude(self.wrench_errors())  # parse_terms names a bad term
-        x0, x1, y0, y1 = (self.stroke + (0.0,) * 4)[:4]
-        check("stroke", len(self.stroke) == 4 and finite(self.stroke) and x0 < x1 and y0 < y1
-              and max(map(abs, self.stroke)) <= 10.0,
-              "[x_min, x_max, y_min, y_max] with min < max, within +-10 m")
-        check("force_to_torque_lever", finite([self.force_to_torque_lever])
-              and abs(self.force_to_torque_lever) < 0.1, "|.| < 0.1 m")
-        for name in ("integrator_ratio", "derivative_ratio", "lowpass_ratio"):
-            check(name, finite([getattr(self, name)]) and getattr(self, name) > 1, "> 1")
-        check("lowpass_damping", 0 < self.lowpass_damping < 2, "in (0, 2)")
-        check("notch", isinstance(self.notch, bool), "true or false")
-        check("notch_frequencies", len(self.notch_frequencies) >= 1
-              and finite(self.notch_frequencies) and all(
-                  0 < f < 0.5 / self.sample_time for f in self.notch_frequencies),
-              "one or more frequencies in (0, Nyquist) Hz")
-        check("notch_depth", finite([self.notch_depth]) and 0 <= self.notch_depth < 1,
-              "in [0, 1)")
-        check("notch_width", finite([self.notch_width]) and 0 < self.notch_width < 2,
-              "in (0, 2)")
-        check("divergence_limit", finite([self.divergence_limit]) and self.divergence_limit > 0,
-              "> 0")
-        check("max_samples", 2 <= int(self.max_samples) <= 10**8, "in 2..1e8 (safety limit)")
-        check("seed", 0 <= int(self.seed) <= 2**62, "in 0..2^62")
-        check("compute_threads", 0 <= int(self.compute_threads) <= 64, "in 0..64")
+        """Each field against its declaration (the first refused one is named)."""
+        check_declared(self)
 
 
 def default_config_path() -> Path:
@@ -214,3 +259,4 @@ def write_parameters(params: MMPAParameters, path: str | Path, section: str = "/
     path = Path(path)
     path.write_text(yaml.safe_dump({section: {"ros__parameters": values}}, sort_keys=False))
     return path
+

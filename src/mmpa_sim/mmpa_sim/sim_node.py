@@ -28,7 +28,7 @@ from tail_ilc_common.conversions import to_float64_array, trial_metrics
 from tail_ilc_common.diagnostics import OK, Health, NodeDiagnostics
 from tail_ilc_common.guards import guarded_service
 from tail_ilc_common.node_main import run_node
-from tail_ilc_common.params import ParamSpec, declare_parameters
+from tail_ilc_common.params import ParamSpec, declare_parameters, specs_from
 from tail_ilc_common.threads import limit_compute_threads
 from tail_ilc_core.metrics import error_metrics, exposure_metrics
 from tail_ilc_core.seeds import derived_seed
@@ -36,45 +36,7 @@ from tail_ilc_core.trajectory import AXES, windows_mask
 from tail_ilc_msgs.msg import AxisResult, TrialMetrics, TrialResult
 from tail_ilc_msgs.srv import RunTrial
 
-RO = {"read_only": True}  # the plant: its ranges live in MMPAParameters.validate
-PLANT_PARAMS = {  # mmpa_model's config/mmpa.yaml
-    "sample_time": ParamSpec("sample time Ts [s]", **RO),
-    "delay_samples": ParamSpec("computation delay [samples]", **RO),
-    "mass": ParamSpec("nominal mover mass [kg]", **RO),
-    "plate_size": ParamSpec("mover plate length, width, height [m] (inertias)", **RO),
-    "negative_stiffness": ParamSpec("levitation negative stiffness per DOF [N/m | N m/rad]",
-                                    **RO),
-    "mass_error": ParamSpec("true mass / nominal - 1", **RO),
-    "inertia_error": ParamSpec("true inertia / nominal - 1", **RO),
-    "damping": ParamSpec("viscous (eddy-current) damping per DOF [N s/m | N m s/rad]", **RO),
-    "mode_frequencies": ParamSpec("flexible-mode frequencies [Hz]", **RO),
-    "mode_damping": ParamSpec("flexible-mode relative damping", **RO),
-    "mode_input": ParamSpec("modal participation of the actuation, 6 per mode", **RO),
-    "mode_output": ParamSpec("modal participation in the sensors, 6 per mode", **RO),
-    "commutation_eps": ParamSpec("shorthand for two wrench-error terms: force gains 1 + eps "
-                                 "cos(2 pi x / pitch) on Fx, its y twin on Fy", **RO),
-    "magnet_pitch": ParamSpec("magnet pitch of the wrench error [m]", **RO),
-    "wrench_error_terms": ParamSpec("position-dependent wrench error E(x, y), 6 numbers per "
-                                    "term: out_dof, in_dof, n_x, n_y, amplitude, phase", **RO),
-    "stroke": ParamSpec("x_min, x_max, y_min, y_max [m]: references outside are refused",
-                        **RO),
-    "force_to_torque_lever": ParamSpec("Fx->Ty, Fy->-Tx lever arm [m]", **RO),
-    "noise_rms": ParamSpec("sensor noise rms per DOF [m | rad]", **RO),
-    "seed": ParamSpec("noise seed; trial n of this node uses (seed, node name, n)", **RO),
-    "crossover": ParamSpec("feedback bandwidth per DOF [Hz]", **RO),
-    "integrator_ratio": ParamSpec("crossover / integrator corner", **RO),
-    "derivative_ratio": ParamSpec("crossover / lead corner", **RO),
-    "lowpass_ratio": ParamSpec("lowpass corner / crossover", **RO),
-    "lowpass_damping": ParamSpec("lowpass relative damping", **RO),
-    "notch": ParamSpec("notches at notch_frequencies in every DOF's controller", **RO),
-    "notch_frequencies": ParamSpec("flexible-mode frequencies to notch [Hz]", **RO),
-    "notch_depth": ParamSpec("|N| at the notch frequency", **RO),
-    "notch_width": ParamSpec("relative damping of the notch poles", **RO),
-    "divergence_limit": ParamSpec("|error| that stops a trial as diverged [m | rad]", **RO),
-    "max_samples": ParamSpec("cap on the samples of one trial", **RO),
-    "compute_threads": ParamSpec("threads of the trial kernel (numba) and BLAS in this node "
-                                 "(0 = library default)", 0, 64, **RO),
-}
+PLANT_PARAMS = specs_from(MMPAParameters, read_only=True)  # mmpa_model's config/mmpa.yaml
 NODE_PARAMS = {  # mmpa_sim's config/sim.yaml
     "publish_pose_wrench": ParamSpec("publish every trial's pose and wrench on ~/pose, "
                                      "~/wrench (standard geometry_msgs)"),

@@ -2,7 +2,8 @@
 parameters named ``<node>.<parameter>`` (``/mmpa_sim.mass``), as ROS's foxglove_bridge
 names them; get and set go to each node's parameter services (rclpy's
 AsyncParameterClient). Called on the SDK's threads while the bridge's node spins on its
-own; every wait is bounded by ``timeout``."""
+own; every wait is bounded by ``timeout``, and a node that does not answer in it is
+logged."""
 from __future__ import annotations
 
 import threading
@@ -17,47 +18,53 @@ from tail_ilc_common.graph_names import node_names
 
 
 class RosParameters:
-    def __init__(self, node, timeout: float = 2.0):
+    def __init__(self, node, timeout: float = 5.0):
         self.node, self.timeout = node, timeout
         self._clients: dict[str, AsyncParameterClient] = {}
         self._lock = threading.Lock()
 
-    def _client(self, target: str) -> AsyncParameterClient:
-        """The node's parameter client, its services matched (a request sent before
-        would be lost)."""
+    def _client(self, target: str, deadline: float) -> AsyncParameterClient:
+        """The node's parameter client, its services matched by ``deadline`` (a request
+        sent before would be lost)."""
         with self._lock:
             if target not in self._clients:
                 self._clients[target] = AsyncParameterClient(self.node, target)
         client = self._clients[target]
-        client.wait_for_services(timeout_sec=self.timeout)
+        client.wait_for_services(timeout_sec=max(0.0, deadline - time.monotonic()))
         return client
 
-    def _result(self, future):
-        deadline = time.monotonic() + self.timeout
-        while not future.done() and time.monotonic() < deadline:
+    def _results(self, futures: dict, deadline: float) -> dict:
+        """target -> the answer of its future by ``deadline`` (None: no answer, logged)."""
+        while time.monotonic() < deadline and not all(f.done() for f in futures.values()):
             time.sleep(0.005)
-        return future.result() if future.done() else None
+        silent = sorted(t for t, f in futures.items() if not f.done())
+        if silent:
+            self.node.get_logger().warning(
+                f"parameters: no answer within {self.timeout:g} s from {', '.join(silent)}")
+        return {t: f.result() if f.done() else None for t, f in futures.items()}
 
     def _nodes(self) -> list[str]:
         own = self.node.get_fully_qualified_name()
         return [n for n in node_names(self.node, include_hidden=False) if n != own]
 
     def get(self, names: list[str]) -> list[fw.Parameter]:
-        """The named parameters (``[]``: every parameter of every node)."""
-        wanted: dict[str, list[str] | None] = {}
+        """The named parameters (``[]``: every parameter of every node). Every node is
+        asked at once, all within one ``timeout``."""
+        deadline = time.monotonic() + self.timeout
+        wanted: dict[str, list[str]] = {}
         for full in names:
             target, _, name = full.rpartition(".")
             wanted.setdefault(target, []).append(name)
+        clients = {t: self._client(t, deadline) for t in (wanted or self._nodes())}
         if not names:
-            wanted = dict.fromkeys(self._nodes())
+            listed = self._results({t: c.list_parameters() for t, c in clients.items()},
+                                   deadline)
+            wanted = {t: sorted(r.result.names) for t, r in listed.items() if r is not None}
+        got = self._results({t: clients[t].get_parameters(ps) for t, ps in wanted.items()
+                             if ps}, deadline)
         out = []
-        for target, params in wanted.items():
-            client = self._client(target)
-            if params is None:
-                listed = self._result(client.list_parameters())
-                params = sorted(listed.result.names) if listed is not None else []
-            got = self._result(client.get_parameters(params)) if params else None
-            for name, value in zip(params, got.values if got is not None else [],
+        for target, answer in got.items():
+            for name, value in zip(wanted[target], answer.values if answer else [],
                                    strict=False):
                 python = parameter_value_to_python(value)
                 if python is not None:
@@ -75,8 +82,9 @@ class RosParameters:
             elif p.type == fw.ParameterType.Float64Array:
                 value = [float(v) for v in value]
             by_node.setdefault(target, []).append(RosParameter(name, value=value))
-        for target, params in by_node.items():
-            self._result(self._client(target).set_parameters(params))
+        deadline = time.monotonic() + self.timeout
+        self._results({t: self._client(t, deadline).set_parameters(ps)
+                       for t, ps in by_node.items()}, deadline)
         return self.get([p.name for p in parameters])
 
 

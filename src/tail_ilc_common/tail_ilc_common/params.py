@@ -2,8 +2,10 @@
 
 The YAML file has the ``ros__parameters`` layout of a ROS params file (so it can also be
 passed with ``--ros-args --params-file``). Each parameter needs a ``ParamSpec`` (its
-description and range) in the node module; a parameter in one place and not the other
-is an error, so the two cannot drift apart. Command-line overrides
+description and range): written in the node module, or derived from a dataclass declared
+with ``tail_ilc_core.declared`` (``specs_from``; its YAML is generated from the same
+declarations). A parameter in one place and not the other is an error, so the two
+cannot drift apart. Command-line overrides
 (``--ros-args -p name:=value``) win over the file, as with any declared parameter.
 """
 from __future__ import annotations
@@ -16,6 +18,7 @@ from ament_index_python.packages import get_package_share_directory
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
 from tail_ilc_core.config import load_defaults
+from tail_ilc_core.declared import declared
 
 
 @dataclass(frozen=True)
@@ -26,6 +29,18 @@ class ParamSpec:
     min: float | None = None
     max: float | None = None
     read_only: bool = False
+
+
+def specs_from(cls, read_only: bool = False) -> dict[str, ParamSpec]:
+    """The ParamSpecs of a dataclass declared with ``tail_ilc_core.declared``: its
+    description with unit and limit, and the declared ROS range."""
+    specs = {}
+    for name, decl in declared(cls).items():
+        text = decl.description + (f" [{decl.unit}]" if decl.unit else "")
+        text += f"; {decl.limit}" if decl.limit else ""
+        lo, hi = decl.ros_range or (None, None)
+        specs[name] = ParamSpec(text, lo, hi, read_only or decl.read_only)
+    return specs
 
 
 def package_config(package: str, filename: str) -> Path:

@@ -28,7 +28,8 @@ from tail_ilc_ff.model import FeedforwardModel, ModelError
 from tail_ilc_ff.model_set import save_models
 from tail_ilc_ff.plots import plot_curves, plot_reconstruction
 from tail_ilc_ff.students import STUDENTS
-from tail_ilc_ff.training import TrainingConfig, axis_metrics, choose_default, train_students
+from tail_ilc_ff.training import axis_metrics, choose_default, train_students
+from tail_ilc_ff.training_config import TrainingConfig
 
 
 def default_config_path() -> Path:

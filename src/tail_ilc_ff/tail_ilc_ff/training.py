@@ -11,11 +11,8 @@ the training set (held-out training tasks): never on a set the report evaluates.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, fields
-from pathlib import Path
 
 import numpy as np
-import yaml
 
 from ilc_expert.dataset import ExpertDataset
 from mmpa_model.closed_loop import ClosedLoopSimulator
@@ -26,87 +23,10 @@ from tail_ilc_ff.dpca import DPCA
 from tail_ilc_ff.model import FeedforwardModel
 from tail_ilc_ff.novelty import NoveltyModel
 from tail_ilc_ff.students import REGISTRY, STUDENTS, FitContext, eta, take
+from tail_ilc_ff.training_config import TrainingConfig
 
-__all__ = ["TrainingConfig", "eta", "split", "train_students", "prediction_errors",
+__all__ = ["eta", "split", "train_students", "prediction_errors",
            "prediction_times", "tracking_errors", "axis_metrics", "choose_default"]
-
-
-@dataclass(frozen=True)
-class TrainingConfig:
-    """The settings of ``config/train.yaml`` (the one place their values live)."""
-
-    reconstruction_tolerance: float
-    n_l: int
-    max_n_l: int
-    tail_hidden: tuple
-    tail_epochs: int
-    tail_batch: int
-    learning_rate: float
-    nn_hidden: tuple
-    nn_epochs: int
-    nn_batch: int
-    ridge_alphas: tuple
-    lti_taps: int
-    lti_ridge: float
-    basis_pitch_range_m: tuple
-    basis_max_harmonic: int
-    basis_candidates: int
-    basis_min_gain: float
-    planar_hidden: tuple
-    planar_stride: int
-    planar_epochs: int
-    planar_batch: int
-    seq_channels: int
-    seq_kernel: int
-    seq_levels: int
-    seq_decimation: int
-    seq_window: int
-    seq_epochs: int
-    seq_batch: int
-    novelty_margin: float
-    novelty_place_margin: float
-    validation_fraction: float
-    eval_trajectories: int
-    tracking_seed: int
-    seed: int
-
-    @classmethod
-    def from_yaml(cls, path: str | Path, settings: dict | None = None,
-                  **overrides) -> TrainingConfig:
-        """The settings of ``path``, then ``settings`` (name -> value, from ``--set``:
-        unknown names and values of another type than the file's are refused by name),
-        then ``overrides`` (those that are not None)."""
-        values = yaml.safe_load(Path(path).read_text()) or {}
-        names = {f.name for f in fields(cls)}
-        unknown, missing = sorted(set(values) - names), sorted(names - set(values))
-        if unknown or missing:
-            raise ValueError(f"{path}: unknown training settings {unknown}, missing {missing}")
-        for name, value in (settings or {}).items():
-            if name not in names:
-                raise ValueError(f"--set {name}: unknown training setting; known: "
-                                 f"{', '.join(sorted(names))}")
-            values[name] = _same_kind(name, values[name], value)
-        values.update({k: v for k, v in overrides.items() if v is not None})
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
-
-    def as_dict(self) -> dict:
-        return {f.name: (list(v) if isinstance(v := getattr(self, f.name), tuple) else v)
-                for f in fields(self)}
-
-
-def _same_kind(name: str, default, value):
-    """``value`` if it is of the kind of ``default`` (an int is a float too), else
-    ValueError naming the setting."""
-    kind = type(default)
-    ok = (isinstance(value, bool) == isinstance(default, bool)
-          and (isinstance(value, kind) or (kind is float and isinstance(value, int))))
-    if isinstance(default, list):
-        ok = isinstance(value, list) and len(value) > 0 and all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
-    if not ok:
-        raise ValueError(f"--set {name}={value!r}: must be a {kind.__name__} like "
-                         f"{default!r}")
-    return float(value) if kind is float else value
 
 
 def split(n_t: int, cfg: TrainingConfig) -> tuple[np.ndarray, np.ndarray]:

@@ -1,0 +1,116 @@
+"""docs/develop.md stays true: its plant parameter added on a copy of mmpa_model is
+declared, generated, read, checked and described by that one change; the generated
+config files match their declarations; every registered executable and student is
+where the guide says."""
+import ast
+import os
+import re
+import shutil
+import subprocess
+import sys
+
+import pytest
+from conftest import ROOT
+
+GUIDE = (ROOT / "docs/develop.md").read_text()
+
+
+def guide_snippet(heading: str) -> str:
+    """The first python block under ``## heading``, dedented to class-body level."""
+    section = GUIDE[GUIDE.index(f"## {heading}"):]
+    block = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    lines = block.splitlines()
+    indent = min(len(line) - len(line.lstrip()) for line in lines if line.strip())
+    return "\n".join(line[indent - 4:] if line.strip() else "" for line in lines) + "\n"
+
+
+def test_the_generated_config_files_match_their_declarations():
+    out = subprocess.run([sys.executable, str(ROOT / "scripts/config_files.py"), "--check"],
+                         capture_output=True, text=True)
+    assert out.returncode == 0, out.stdout + out.stderr
+
+
+def test_a_plant_parameter_is_added_by_its_declaration_alone(tmp_path):
+    """The guide's snippet pasted after the last field of a copy of parameters.py, then
+    `make config`'s generation: the YAML has it, load_parameters gives its default, a
+    plant file may set it, a bad value is refused by name and limit, the node's
+    ParamSpec describes it."""
+    copy = tmp_path / "mmpa_model"
+    shutil.copytree(ROOT / "src/mmpa_model", copy, ignore=shutil.ignore_patterns(
+        "__pycache__", "*.egg-info"))
+    module = copy / "mmpa_model/parameters.py"
+    text = module.read_text()
+    anchor = "\n    @classmethod\n    def from_mapping"
+    assert anchor in text
+    module.write_text(text.replace(anchor, "\n" + guide_snippet("Add a plant parameter")
+                                   + anchor, 1))
+    script = f"""
+import sys
+from pathlib import Path
+from mmpa_model import parameters
+from tail_ilc_core.declared import yaml_reference
+from tail_ilc_common.params import specs_from
+config = Path({str(copy)!r}) / "config" / "mmpa.yaml"
+config.write_text(yaml_reference(parameters.MMPAParameters, parameters.HEADER))
+assert "    cable_stiffness: 0.0" in config.read_text()
+assert parameters.default_config_path() == config, parameters.default_config_path()
+p = parameters.load_parameters()
+assert p.cable_stiffness == 0.0 and p.mass == 8.0
+plant = Path({str(tmp_path)!r}) / "plant.yaml"
+plant.write_text("/**:\\n  ros__parameters:\\n    cable_stiffness: 50.0\\n")
+assert parameters.load_parameters(plant).cable_stiffness == 50.0
+try:
+    p.replace(cable_stiffness=-1.0)
+except ValueError as exc:
+    print(exc)
+spec = specs_from(parameters.MMPAParameters, read_only=True)["cable_stiffness"]
+print(spec.description, spec.read_only)
+"""
+    env = {k: v for k, v in os.environ.items() if k != "AMENT_PREFIX_PATH"}
+    env["PYTHONPATH"] = os.pathsep.join([str(copy), str(ROOT / "src/tail_ilc_core"),
+                                         str(ROOT / "src/tail_ilc_common")])
+    out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    assert lines[0] == "parameter cable_stiffness = -1.0: must be >= 0 N/m"
+    assert lines[1] == ("stiffness of the cable slab pulling the mover back to x = 0 [N/m]; "
+                        ">= 0 N/m True")
+
+
+def entry_points(package: str) -> dict[str, str]:
+    """console_scripts of a package's setup.py: executable -> 'module:function'."""
+    tree = ast.parse((ROOT / "src" / package / "setup.py").read_text())
+    out = {}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Constant) and isinstance(node.value, str) and " = " in \
+                node.value and ":" in node.value:
+            exe, target = (s.strip() for s in node.value.split("=", 1))
+            out[exe] = target
+    return out
+
+
+PACKAGES = sorted(p.name for p in (ROOT / "src").iterdir() if (p / "setup.py").exists())
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_every_executable_is_a_main_of_its_package(package):
+    """Each console script names a ``main`` that exists; a node's main is run_node's."""
+    for exe, target in entry_points(package).items():
+        module, _, function = target.partition(":")
+        path = ROOT / "src" / package / (module.replace(".", "/") + ".py")
+        assert module.split(".")[0] == package and path.exists(), f"{exe}: {target}"
+        source = path.read_text()
+        assert f"def {function}(" in source, f"{exe}: no {function} in {path.name}"
+        if path.name.endswith("_node.py"):
+            assert "return run_node(" in source, f"{path.name}: main is not run_node"
+
+
+def test_every_student_is_registered_with_a_schema_and_in_the_layout():
+    from tail_ilc_ff.students import REGISTRY, SPECS
+    readme = (ROOT / "README.md").read_text()
+    row = next(line for line in readme.splitlines() if line.startswith("| `src/tail_ilc_ff`"))
+    for name, kind in REGISTRY.items():
+        assert kind.fit is not None and kind.load is not None, name
+        assert name in SPECS or name.startswith("tail_ilc"), f"{name}: no schema in SPECS"
+    assert "`students.py`" in row
