@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import torch
@@ -100,7 +101,7 @@ def main() -> None:
     model, rep = train_students(train, cfg, base, which=which)
     n_l, t_train = rep["n_l_r"], rep["t_train_s"]
     served = "mass+tail_ilc" if "tail_ilc" in which else f"mass+{which[0]}"
-    model.config["default_policy"] = served
+    model.config = replace(model.config, default_policy=served)
     with tempfile.TemporaryDirectory() as tmp:
         save_models(Path(tmp) / "m", {"x": model})
         service = bench_service(Path(tmp) / "m", served)

@@ -201,7 +201,8 @@ def test_train_takes_the_parts_of_one_dataset_and_refuses_parts_that_differ(
         merge_datasets(a, b)
 
 
-def test_a_tampered_dataset_is_refused_in_one_line_naming_the_file(small_datasets, tmp_path):
+def test_a_tampered_dataset_is_refused_in_one_line_naming_the_file(small_datasets, tmp_path,
+                                                                   capsys):
     import json
     import shutil
 
@@ -254,15 +255,23 @@ def test_a_tampered_dataset_is_refused_in_one_line_naming_the_file(small_dataset
         (tampered("axis_q", lambda a, m: m["references"][0].update(axis="q")),
          "not a record of an expert dataset"),
     ]
-    for root, needle in cases:
+    from tail_ilc_ff.train_cli import main as train_main
+    for i, (root, needle) in enumerate(cases):
         with pytest.raises(ValueError, match=needle):
             load_expert_dataset(root)
-        res = subprocess.run(["ros2", "run", "tail_ilc_ff", "train", "--dataset", str(root),
-                              "--students", "basis_ff", "--no-progress", "--output",
-                              str(tmp_path / "never")], capture_output=True, text=True,
-                             timeout=120)
-        assert res.returncode == 2 and "Traceback" not in res.stderr, res.stderr
-        assert res.stderr.strip().startswith("train: error:") and str(root) in res.stderr
+        argv = ["--dataset", str(root), "--students", "basis_ff", "--no-progress",
+                "--output", str(tmp_path / "never")]
+        if i == 0:  # the command itself once; train's main in this process for the rest
+            res = subprocess.run(["ros2", "run", "tail_ilc_ff", "train", *argv],
+                                 capture_output=True, text=True, timeout=120)
+            code, err = res.returncode, res.stderr
+        else:
+            capsys.readouterr()
+            code, err = train_main(argv), capsys.readouterr().err
+        assert code == 2 and "Traceback" not in err, err
+        assert err.strip().startswith("train: error:") and str(root) in err
+        own = [line for line in err.strip().splitlines() if not line.startswith("[ros2run]")]
+        assert len(own) == 1, err
         assert not (tmp_path / "never").exists()
 
 

@@ -8,6 +8,7 @@ import shutil
 import signal
 import subprocess
 import sys
+from dataclasses import replace
 
 import pytest
 from small_class import ROOT
@@ -71,7 +72,7 @@ def test_a_model_the_loader_refuses_replaces_nothing(small_model, tmp_path):
     target = tmp_path / "model"
     shutil.copytree(small_model, target)
     models = load_models(small_model).models
-    models["x"].config["axis"] = "y"                    # x's directory with a y model
+    models["x"].config = replace(models["x"].config, axis="y")  # x's directory, a y model
     with pytest.raises(ModelError, match="a model of axis 'y'"):
         save_models(target, models)
     assert json.loads((target / "x" / "model.json").read_text())["config"]["axis"] == "x"

@@ -31,6 +31,7 @@ from ilc_expert.dataset_loader import load_expert_dataset
 from mmpa_model.parameters import load_parameters, write_parameters
 from tail_ilc_bags.run_bag import BAGS_VAR
 from tail_ilc_bringup.evaluate import Evaluation, GraphEvaluator
+from tail_ilc_bringup.presets import DatasetSpec, DemoPreset, Timeouts, load_presets
 from tail_ilc_bringup.report import StudyResults, write_report
 from tail_ilc_common.conversions import to_float64_array
 from tail_ilc_common.node_process import NodeProcess, use_private_domain
@@ -48,22 +49,6 @@ OUT_OF_CLASS = {  # label -> per axis (axis, start [m], displacement [m], v, a, 
     "fast: 0.4 m in y at 1.5 m/s, 30 m/s^2": [("y", -0.2, 0.4, 1.5, 30.0, 3000.0, 3e5)],
     "small: 0.01 m in x at 0.05 m/s": [("x", 0.0, 0.01, 0.05, 1.0, 40.0, 2e3)],
 }
-
-
-@dataclass(frozen=True)
-class DatasetSpec:
-    """An expert dataset the study builds: a set of the class on an axis."""
-
-    key: str        # train, test, single, ..., test-y
-    set: str
-    axis: str       # "" = the class's (a planar class: every axis of a task)
-    selection: list  # build_dataset arguments that pick the members
-
-    @classmethod
-    def all(cls, preset: dict) -> list[DatasetSpec]:
-        return [cls(key, str(d["set"]), str(d.get("axis", "")),
-                    [a for k in ("count", "stride") if k in d for a in (f"--{k}", str(d[k]))])
-                for key, d in preset["datasets"].items()]
 
 
 def say(msg: str) -> None:
@@ -126,8 +111,11 @@ def plant_file(user_file: str | None, run_dir: Path) -> tuple[Path, str]:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv if argv is not None else sys.argv[1:])
-    presets = yaml.safe_load(package_config("tail_ilc_bringup", "demo.yaml").read_text())
-    timeouts = presets.pop("timeouts")
+    try:
+        timeouts, presets = load_presets(package_config("tail_ilc_bringup", "demo.yaml"))
+    except (OSError, ValueError) as exc:
+        print(f"demo: {exc}", file=sys.stderr)
+        return 2
     if args.preset not in presets:
         print(f"demo: --preset {args.preset!r}: choose from {', '.join(presets)}",
               file=sys.stderr)
@@ -136,8 +124,8 @@ def main(argv: list[str] | None = None) -> int:
     run = args.run or time.strftime("demo-%Y%m%dT%H%M%SZ", time.gmtime())
     run_dir = Path("reports") / run
     (run_dir / "logs").mkdir(parents=True, exist_ok=True)
-    user_plant = args.sim_params or (str(package_config("tail_ilc_bringup", preset["plant"]))
-                                     if preset["plant"] else None)
+    user_plant = args.sim_params or (str(package_config("tail_ilc_bringup", preset.plant))
+                                     if preset.plant else None)
     try:
         plant, plant_note = plant_file(user_plant, run_dir)
     except (OSError, ValueError) as exc:
@@ -150,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
     rclpy.init(context=context, domain_id=domain)
     node = rclpy.create_node("tail_ilc_demo", context=context)
     try:
-        say(f"run {run}, preset {args.preset}: {preset}; ROS_DOMAIN_ID {domain}")
+        say(f"run {run}, preset {args.preset}: {preset.describe()}; ROS_DOMAIN_ID {domain}")
         path = study.run(node)
         if args.lab_day:
             study.lab_day(path)
@@ -174,18 +162,17 @@ class Study:
     name: str
     run_dir: Path
     bag_dir: Path
-    preset: dict
+    preset: DemoPreset
     preset_name: str
     plant: Path
     plant_note: str
     graph: Graph
-    timeouts: dict[str, float]   # config/demo.yaml: service, node_start, subscriber [s]
+    timeouts: Timeouts           # config/demo.yaml
 
     def __post_init__(self) -> None:
         self.t0 = time.monotonic()
         self.data_dir = self.run_dir / "datasets"
         self.model_dir = self.run_dir / "model"
-        self.specs = DatasetSpec.all(self.preset)
 
     def minutes(self) -> float:
         return (time.monotonic() - self.t0) / 60
@@ -201,27 +188,27 @@ class Study:
                          f"model:={self.model_dir}", "-p",
                          f"record_dir:={self.bag_dir / 'tail_ilc_ff'}")
         ff = node.create_client(GetFeedforward, "tail_ilc_ff/get_feedforward")
-        if not wait_for_service(ff, self.timeouts["node_start"], say):
+        if not wait_for_service(ff, self.timeouts.node_start, say):
             raise RuntimeError("the feedforward server did not come up within "
-                               f"{self.timeouts['node_start']} s")
-        wait_for_subscriber(node, "/tail_ilc_ff/served", self.timeouts["subscriber"])
-        evaluator = GraphEvaluator(node, timeout=self.timeouts["service"])
+                               f"{self.timeouts.node_start} s")
+        wait_for_subscriber(node, "/tail_ilc_ff/served", self.timeouts.subscriber)
+        evaluator = GraphEvaluator(node, timeout=self.timeouts.service)
         evaluations = self.evaluate(evaluator, data)
-        test_key = self.preset["test"][0]
+        test_key = self.preset.test[0]
         floor = noise_floor(evaluator, self.spec(test_key), evaluations[test_key].ids[0])
-        outside = out_of_class_novelty(node, ff, self.timeouts["service"])
+        outside = out_of_class_novelty(node, ff, self.timeouts.service)
         say("4/4 report")
-        notes = [f"preset `{self.preset_name}`: {describe(self.preset)}", self.plant_note,
+        notes = [f"preset `{self.preset_name}`: {self.preset.describe()}", self.plant_note,
                  "expert datasets: " + ", ".join(f"{k} {len(d.records)}"
                                                  for k, d in data.items())
                  + f" tasks ({self.data_dir})", f"model: {self.model_dir}",
                  f"recorded bags: {self.bag_dir}/ (expert-<dataset>, tail_ilc_ff, graph)",
                  f"noise floor: {floor * 1e9:.2f} nm",
                  f"wall time: {self.minutes():.1f} min"]
-        train_key = self.preset["train"][0]
+        train_key = self.preset.train[0]
         return write_report(self.run_dir, self.model_dir, StudyResults(
             evaluations, [r.peak_history for r in data[train_key].records], floor, outside,
-            notes, float(load_parameters(self.plant).sample_time), dict(self.preset["evaluate"]),
+            notes, float(load_parameters(self.plant).sample_time), dict(self.preset.evaluate),
             train_key, test_key, str(self.plant)))
 
     def lab_day(self, report: Path) -> None:
@@ -230,26 +217,26 @@ class Study:
         from tail_ilc_bringup.lab_day_cli import markdown, run_lab_day
         say("lab day: serving, learning in service, a plant change, adapting")
         cfg = yaml.safe_load(package_config("tail_ilc_bringup", "lab_day.yaml").read_text())
-        cfg.update(self.preset.get("lab_day") or {})   # a preset may make the day shorter
+        cfg.update(self.preset.lab_day or {})   # a preset may make the day shorter
         out_dir = self.run_dir / "lab_day"
         out_dir.mkdir(exist_ok=True)
-        out = run_lab_day(self.model_dir, self.data_dir / self.preset["train"][0],
-                          str(self.plant), out_dir, cfg, class_file(self.preset["class"]))
+        out = run_lab_day(self.model_dir, self.data_dir / self.preset.train[0],
+                          str(self.plant), out_dir, cfg, class_file(self.preset.class_file))
         with open(report, "a", encoding="utf-8") as stream:
             stream.write("\n## A day in the lab (learning in service)\n\n" + markdown(out)
                          + "\n\n![lab day](lab_day/lab_day.png)\n")
 
     def spec(self, key: str) -> DatasetSpec:
-        return next(s for s in self.specs if s.key == key)
+        return self.preset.dataset(key)
 
     def start_graph(self) -> None:
         self.graph.start("tail_ilc_bags", "record", "-o", str(self.bag_dir / "graph"),
                          "/tail_ilc_ff/served", "/rosout")
         self.graph.start("trajectory_server", "server", "--ros-args", "-p",
                          "publish_setpoints:=false", "-p",
-                         f"class_config:={class_file(self.preset['class'])}", "-p",
+                         f"class_config:={class_file(self.preset.class_file)}", "-p",
                          f"mmpa_config:={self.plant}")
-        self.sims = ["mmpa_sim"] + [f"mmpa_sim_{i + 1}" for i in range(1, self.preset["sims"])]
+        self.sims = ["mmpa_sim"] + [f"mmpa_sim_{i + 1}" for i in range(1, self.preset.sims)]
         for sim in self.sims:
             self.graph.start("mmpa_sim", "sim", "--ros-args", "-r", f"__node:={sim}",
                              "--params-file", str(self.plant))
@@ -258,7 +245,7 @@ class Study:
         """Every dataset of the study, through build_dataset; read back from its bag and
         checked against the builder's directory."""
         data = {}
-        for spec in self.specs:
+        for spec in self.preset.datasets:
             axis = ["--axis", spec.axis] if spec.axis else []
             step(["ros2", "run", "ilc_expert", "build_dataset", "--set", spec.set, *axis,
                   *spec.selection, "--output", str(self.data_dir / spec.key),
@@ -270,13 +257,13 @@ class Study:
         return data
 
     def train(self) -> None:
-        epochs = self.preset["net_epochs"]
+        epochs = self.preset.net_epochs
         cmd = ["ros2", "run", "tail_ilc_ff", "train", "--output", str(self.model_dir),
-               "--epochs", str(self.preset["tail_epochs"]), "--nn-epochs",
-               str(self.preset["nn_epochs"]), "--set", f"planar_epochs={epochs}", "--set",
+               "--epochs", str(self.preset.tail_epochs), "--nn-epochs",
+               str(self.preset.nn_epochs), "--set", f"planar_epochs={epochs}", "--set",
                f"seq_epochs={epochs}", "--sim-params", str(self.plant), "--no-progress"]
-        for flag, keys in (("--dataset", self.preset["train"]),
-                           ("--test-dataset", self.preset["test"])):
+        for flag, keys in (("--dataset", self.preset.train),
+                           ("--test-dataset", self.preset.test)):
             for key in keys:
                 cmd += [flag, str(self.bag_dir / f"expert-{key}")]
         step(cmd)
@@ -293,12 +280,12 @@ class Study:
             if done[0] % 20 == 0:
                 print(f"  evaluated {done[0]} tasks", flush=True)
 
-        n_train = self.preset["evaluate_train"]
-        train_key = self.preset["train"][0]
+        n_train = self.preset.evaluate_train
+        train_key = self.preset.train[0]
         train_ids = data[train_key].ids
         train_ids = train_ids[:: max(1, len(train_ids) // n_train)][:n_train]
         plan = {"train": (self.spec(train_key), train_ids)}
-        for key in self.preset["evaluate"]:
+        for key in self.preset.evaluate:
             plan[key] = (self.spec(key), data[key].ids)
         out = {}
         for key, (spec, ids) in plan.items():
@@ -330,16 +317,6 @@ def same_dataset(directory: Path, bag: Path):
         raise RuntimeError(f"{bag} holds {len(recorded.ids)} trajectories, {directory} "
                            f"{len(ids)}: the recording is incomplete")
     return recorded
-
-
-def describe(preset: dict) -> str:
-    sets = ", ".join(f"{k} ({d['set']}{' on ' + d['axis'] if d.get('axis') else ''}"
-                     f"{', ' + str(d['count']) if 'count' in d else ''}"
-                     f"{', every ' + str(d['stride']) + 'th' if 'stride' in d else ''})"
-                     for k, d in preset["datasets"].items())
-    return (f"class {preset['class']}; datasets {sets}; TAIL-ILC {preset['tail_epochs']} "
-            f"epochs (paper 5000), NN-ILC {preset['nn_epochs']} epochs, nn_planar and "
-            f"seq_ilc {preset['net_epochs']} epochs, {preset['sims']} sims")
 
 
 def noise_floor(ev: GraphEvaluator, spec: DatasetSpec, task_id: str) -> float:

@@ -15,6 +15,7 @@ import torch
 from tail_ilc_core.signals import advance
 from tail_ilc_core.trajectory import DERIVATIVES, PLANAR_AXES
 from tail_ilc_ff.dpca import DPCA
+from tail_ilc_ff.model_config import ModelConfig
 from tail_ilc_ff.novelty import NoveltyModel
 from tail_ilc_ff.students import REGISTRY
 from tail_ilc_ff.tail_ilc import LengthError
@@ -28,7 +29,7 @@ class ModelError(ValueError):
 
 @dataclass
 class FeedforwardModel:
-    config: dict      # axis, mode, sample_time, n_samples, mass, delay_samples, n_l_*, ...
+    config: ModelConfig
     dpca_r: DPCA
     dpca_f: DPCA
     students: dict    # name -> a Student (students.py)
@@ -40,21 +41,21 @@ class FeedforwardModel:
         """What this model serves: mass, each student, and (when the students learned a
         correction on top of mass feedforward) each sum mass+<student>."""
         names = ["mass", *self.students]
-        if self.config["mode"] == "correction":
+        if self.config.mode == "correction":
             names += [f"mass+{s}" for s in self.students]
         return names
 
     @property
     def applied_policies(self) -> list[str]:
         """The policies that are a whole feedforward, to apply as they are."""
-        if self.config["mode"] == "correction":
+        if self.config.mode == "correction":
             return ["mass", *(f"mass+{s}" for s in self.students)]
         return self.policies
 
     @property
     def default_policy(self) -> str:
         """The whole feedforward that training measured best on held-out trajectories."""
-        return str(self.config.get("default_policy") or self.applied_policies[-1])
+        return self.config.default_policy or self.applied_policies[-1]
 
     def resolve(self, policy: str) -> str:
         """The policy a request names, '' = the default; ModelError if unknown."""
@@ -67,10 +68,10 @@ class FeedforwardModel:
     def mass(self, refs: dict) -> np.ndarray:
         """m_hat times the delay-advanced acceleration setpoint of the model's axis [N]."""
         c = self.config
-        own = refs[c["axis"]]
+        own = refs[c.axis]
         adv = advance({k: np.atleast_2d(own[k]) for k in ("acceleration", "jerk", "snap")},
-                      c["sample_time"], c["delay_samples"])
-        return c["mass"] * adv["acceleration"]
+                      c.sample_time, c.delay_samples)
+        return c.mass * adv["acceleration"]
 
     def max_samples(self, policy: str) -> int | None:
         """The longest reference ``policy`` serves (None: any length)."""
@@ -82,7 +83,7 @@ class FeedforwardModel:
         """Feedforward (n_t, n) [N] of the model's axis by a policy, for the references
         of every planar axis {axis: {position..snap: (n_t, n)}}."""
         policy = self.resolve(policy)
-        axis = self.config["axis"]
+        axis = self.config.axis
         total = 0.0
         try:
             for part in policy.split("+"):
@@ -100,7 +101,7 @@ class FeedforwardModel:
         """One prediction of every policy and one novelty on a resting task: builds the
         lazily made operators before the first request, so that a served request never
         pays for them and the memory is flat from the start."""
-        rest = rest_refs(int(self.config["n_samples"]))
+        rest = rest_refs(self.config.n_samples)
         for policy in self.policies:
             self.predict(policy, rest)
         self.novelty_score(rest)
@@ -113,10 +114,10 @@ class FeedforwardModel:
     def write(self, directory: Path) -> None:
         """model.json + tensors.pt (+ metrics.json) into an existing directory."""
         c = self.config
-        tensors = {"dpca_r.basis": torch.as_tensor(self.dpca_r.basis[:, :c["n_l_r"]]),
-                   "dpca_r.sv": torch.as_tensor(self.dpca_r.singular_values[:c["n_l_r"]]),
-                   "dpca_f.basis": torch.as_tensor(self.dpca_f.basis[:, :c["n_l_f"]]),
-                   "dpca_f.sv": torch.as_tensor(self.dpca_f.singular_values[:c["n_l_f"]])}
+        tensors = {"dpca_r.basis": torch.as_tensor(self.dpca_r.basis[:, :c.n_l_r]),
+                   "dpca_r.sv": torch.as_tensor(self.dpca_r.singular_values[:c.n_l_r]),
+                   "dpca_f.basis": torch.as_tensor(self.dpca_f.basis[:, :c.n_l_f]),
+                   "dpca_f.sv": torch.as_tensor(self.dpca_f.singular_values[:c.n_l_f])}
         for name, student in self.students.items():
             tensors.update(student.tensors(name))
         try:
@@ -126,7 +127,7 @@ class FeedforwardModel:
         digest = hashlib.sha256((directory / "tensors.pt").read_bytes()).hexdigest()
         doc = {"format": FORMAT, "version": VERSION,
                "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-               "config": {**c, "students": list(self.students),
+               "config": {**c.as_json(), "students": list(self.students),
                           "student_specs": {n: s.spec() for n, s in self.students.items()}},
                "metrics": self.metrics, "tensors_sha256": digest,
                "novelty": self.novelty.spec()}
@@ -138,42 +139,6 @@ class FeedforwardModel:
 def rest_refs(n: int, n_t: int = 1) -> dict:
     """References of every planar axis at rest at 0, (n_t, n) each."""
     return {a: {k: np.zeros((n_t, n)) for k in DERIVATIVES} for a in PLANAR_AXES}
-
-
-def check_config(c) -> dict:
-    """The config of a model.json, each field of the type and range it must have
-    (ValueError naming it): a hand-edited or foreign file is refused, never half-used."""
-    import math
-
-    from tail_ilc_core.trajectory import AXES
-
-    if not isinstance(c, dict):
-        raise ValueError(f"config: a mapping, got {type(c).__name__}")
-
-    def need(name, ok, what):
-        if name not in c or not ok(c[name]):
-            raise ValueError(f"config.{name}: {c.get(name)!r}, must be {what}")
-
-    def number(lo, hi, integer=False):
-        def ok(v):
-            if isinstance(v, bool) or not isinstance(v, int if integer else (int, float)):
-                return False
-            return math.isfinite(v) and lo <= v <= hi
-        return ok
-
-    need("axis", lambda v: v in AXES, f"one of {' '.join(AXES)}")
-    need("mode", lambda v: v in ("correction", "total"), "correction or total")
-    need("sample_time", number(1e-7, 1.0), "a number in [1e-7, 1] s")
-    need("n_samples", number(2, 10**8, integer=True), "an integer in [2, 1e8]")
-    need("mass", number(1e-6, 1e6), "a number in [1e-6, 1e6] kg (or kg m^2)")
-    need("delay_samples", number(0, 10, integer=True), "an integer in 0..10")
-    for name in ("n_l_r", "n_l_f"):
-        need(name, number(1, 10**6, integer=True), "an integer >= 1")
-    need("students", lambda v: isinstance(v, list) and all(x in REGISTRY for x in v),
-         f"a list of {', '.join(REGISTRY)}")
-    need("student_specs", lambda v: isinstance(v, dict) and all(
-        isinstance(v.get(x), dict) for x in c["students"]), "a spec per student")
-    return c
 
 
 def read_model(directory: str | Path) -> FeedforwardModel:
@@ -201,13 +166,20 @@ def read_model(directory: str | Path) -> FeedforwardModel:
     except Exception as exc:  # torch raises many types for corrupt files
         raise ModelError(f"{path}: cannot load tensors ({exc})") from exc
     try:
-        c = check_config(doc.get("config"))
+        raw = doc.get("config")
+        c = ModelConfig.from_json(raw)
+        names, specs = raw.get("students"), raw.get("student_specs")
+        if not isinstance(names, list) or not all(x in REGISTRY for x in names):
+            raise ValueError(f"config.students: {names!r}, must be a list of "
+                             f"{', '.join(REGISTRY)}")
+        if not isinstance(specs, dict) or not all(isinstance(specs.get(x), dict)
+                                                  for x in names):
+            raise ValueError("config.student_specs: must be a spec per student")
         dpca_r = DPCA.from_basis(tensors["dpca_r.basis"].numpy(), tensors["dpca_r.sv"].numpy())
         dpca_f = DPCA.from_basis(tensors["dpca_f.basis"].numpy(), tensors["dpca_f.sv"].numpy())
         students = {}
-        for name in c["students"]:
-            student = REGISTRY[name].load(c["student_specs"][name], dpca_r, c["n_l_r"],
-                                          dpca_f, c["n_l_f"])
+        for name in names:
+            student = REGISTRY[name].load(specs[name], dpca_r, c.n_l_r, dpca_f, c.n_l_f)
             student.load_tensors(tensors, name)
             students[name] = student
         novelty = NoveltyModel.from_spec(doc["novelty"])

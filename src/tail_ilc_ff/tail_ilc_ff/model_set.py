@@ -58,7 +58,7 @@ def load_models(directory: str | Path) -> ModelSet:
     directory = Path(directory)
     if is_regular_file(directory / "model.json"):
         model = read_model(directory)
-        return ModelSet({model.config["axis"]: model})
+        return ModelSet({model.config.axis: model})
     # One answer for a path that does not exist, is a file, a FIFO or an unreadable or
     # other directory: the server says it to anyone who sets model:= over the domain,
     # who must not learn from it what exists on the host.
@@ -77,8 +77,8 @@ def load_models(directory: str | Path) -> ModelSet:
         raise ModelError(f"{directory}/{INDEX}: format {index.get('format')!r}, axes {axes}")
     models = {axis: read_model(directory / axis) for axis in axes}
     for axis, model in models.items():
-        if model.config.get("axis") != axis:
-            raise ModelError(f"{directory}/{axis}: a model of axis {model.config.get('axis')!r}")
+        if model.config.axis != axis:
+            raise ModelError(f"{directory}/{axis}: a model of axis {model.config.axis!r}")
     return ModelSet(models)
 
 

@@ -104,7 +104,7 @@ def task_signals(references: list, models: ModelSet, names: list[str], max_sampl
     """{axis: {signal: (1, n)}} of every planar axis (those not referenced at rest at 0);
     ValueError naming the field and the limit."""
     any_model = next(iter(models.models.values()))
-    ts = any_model.config["sample_time"]
+    ts = any_model.config.sample_time
     n = len(references[0].position)
     if n < 2:
         raise ValueError(f"{names[0]}.position: {n} samples, at least 2 are needed")

@@ -10,9 +10,11 @@ model's axis::
 
 A ``StudentKind`` says how to train one from the expert dataset (``fit(ctx)``) and how
 to rebuild it from its spec (``load(spec, dpca_r, n_l_r, dpca_f, n_l_f)``). The model,
-the trainer, the report and the demo read ``REGISTRY``; adding a student is a class, a
-kind here and its line in the registry. The order is the training order (nn_planar and
-seq_ilc use the pitch and wavevectors basis_ff found).
+the trainer, the report and the demo read ``REGISTRY``. Adding a student (docs/develop.md):
+its class in a module of its own, then here its ``_fit_<name>``, its schema in ``SPECS``
+and its line in ``REGISTRY``, and the settings it trains with declared in
+``training_config.py``. The order is the training order (nn_planar and seq_ilc use the
+pitch and wavevectors basis_ff found).
 """
 from __future__ import annotations
 
@@ -61,7 +63,7 @@ class FitContext:
     """What every student's training may use."""
 
     cfg: Any                               # TrainingConfig
-    settings: dict                         # model config: axis, sample_time, delay_samples, q_*
+    settings: Any                          # ModelConfig: axis, sample_time, delay_samples, q_*
     refs: Refs                             # references of every record, (n_t, n_d) each
     learned: np.ndarray                    # the expert's signals of the axis (n_t, n_d) [N]
     fit: np.ndarray                        # indices the students fit on
@@ -76,7 +78,7 @@ class FitContext:
 
     @property
     def axis(self) -> str:
-        return str(self.settings["axis"])
+        return self.settings.axis
 
     @property
     def own(self) -> dict[str, np.ndarray]:
@@ -167,12 +169,12 @@ def _fit_lti(ctx: FitContext) -> LtiIlc:
 
 def basis_settings(ctx: FitContext) -> BasisSettings:
     cfg, s = ctx.cfg, ctx.settings
-    missing = [k for k in ("q_cutoff_hz", "q_order") if s.get(k) is None]
+    missing = [k for k in ("q_cutoff_hz", "q_order") if getattr(s, k) is None]
     if missing:
         raise ValueError(f"basis_ff: the dataset's manifest has no {', '.join(missing)} "
                          "(the expert's Q, which the basis signals pass as its signal did)")
-    return BasisSettings(float(s["sample_time"]), int(s["delay_samples"]),
-                         float(s["q_cutoff_hz"]), int(s["q_order"]),
+    return BasisSettings(float(s.sample_time), int(s.delay_samples),
+                         float(s.q_cutoff_hz), int(s.q_order),
                          pitch_min_m=float(cfg.basis_pitch_range_m[0]),
                          pitch_max_m=float(cfg.basis_pitch_range_m[1]),
                          max_harmonic=int(cfg.basis_max_harmonic),

@@ -25,6 +25,7 @@ from tail_ilc_common.threads import free_cores, limit_compute_threads
 from tail_ilc_core.config import config_file
 from tail_ilc_core.trajectory import AXES
 from tail_ilc_ff.model import FeedforwardModel, ModelError
+from tail_ilc_ff.model_config import ModelConfig
 from tail_ilc_ff.model_set import save_models
 from tail_ilc_ff.plots import plot_curves, plot_reconstruction
 from tail_ilc_ff.students import STUDENTS
@@ -94,15 +95,16 @@ def by_axis(datasets: list[ExpertDataset], what: str) -> dict[str, ExpertDataset
     return dict(sorted(out.items(), key=lambda kv: AXES.index(kv[0])))
 
 
-def model_config(data: ExpertDataset, axis: str, plant: MMPAParameters, source: str) -> dict:
+def model_config(data: ExpertDataset, axis: str, plant: MMPAParameters, source: str
+                 ) -> ModelConfig:
     m = data.manifest
-    return {"axis": axis, "mode": m["mode"], "sample_time": plant.sample_time,
-            "n_samples": int(data.records[0].n_samples),
-            "mass": float(plant.nominal_inertia()[AXES.index(axis)]),
-            "delay_samples": int(plant.delay_samples),
-            "q_cutoff_hz": m.get("q_cutoff_hz"), "q_order": m.get("q_order"),
-            "dataset": source, "dataset_ids": len(data.records),
-            "dataset_fingerprint": fingerprint(data, axis)}
+    return ModelConfig(axis=axis, mode=m["mode"], sample_time=plant.sample_time,
+                       n_samples=int(data.records[0].n_samples),
+                       mass=float(plant.nominal_inertia()[AXES.index(axis)]),
+                       delay_samples=int(plant.delay_samples),
+                       q_cutoff_hz=m.get("q_cutoff_hz"), q_order=m.get("q_order"),
+                       dataset=source, dataset_ids=len(data.records),
+                       dataset_fingerprint=fingerprint(data, axis))
 
 
 def progress_bars(disabled: bool):
@@ -172,7 +174,7 @@ def main(argv: list[str] | None = None) -> int:
             model.metrics.update(tracking)
             bad = non_finite(model.metrics)
             if bad:
-                raise ValueError(f"axis {model.config['axis']}: non-finite metrics {bad[:5]}; "
+                raise ValueError(f"axis {model.config.axis}: non-finite metrics {bad[:5]}; "
                                  "no model written")
         out = Path(args.output or f"models/{time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())}")
 

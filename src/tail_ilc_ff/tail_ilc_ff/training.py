@@ -11,6 +11,7 @@ the training set (held-out training tasks): never on a set the report evaluates.
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -21,6 +22,7 @@ from tail_ilc_common.threads import compute_threads
 from tail_ilc_core.trajectory import AXES, windows_mask
 from tail_ilc_ff.dpca import DPCA
 from tail_ilc_ff.model import FeedforwardModel
+from tail_ilc_ff.model_config import ModelConfig
 from tail_ilc_ff.novelty import NoveltyModel
 from tail_ilc_ff.students import REGISTRY, STUDENTS, FitContext, eta, take
 from tail_ilc_ff.training_config import TrainingConfig
@@ -38,12 +40,12 @@ def split(n_t: int, cfg: TrainingConfig) -> tuple[np.ndarray, np.ndarray]:
     return np.sort(order[n_val:]), np.sort(order[:n_val])
 
 
-def train_students(data: ExpertDataset, cfg: TrainingConfig, model_config: dict,
+def train_students(data: ExpertDataset, cfg: TrainingConfig, model_config: ModelConfig,
                    progress=None, which=STUDENTS) -> tuple[FeedforwardModel, dict]:
     """The DPCA bases and every student of ``which`` (in registry order) of the axis
-    ``model_config["axis"]`` from the tasks that learned it; the default policy is set
+    ``model_config.axis`` from the tasks that learned it; the default policy is set
     by ``choose_default``."""
-    axis = model_config["axis"]
+    axis = model_config.axis
     n_t = len(data.records)
     if n_t < 4:
         raise ValueError(f"dataset has {n_t} tasks of axis {axis}; at least 4 are needed")
@@ -78,7 +80,7 @@ def train_students(data: ExpertDataset, cfg: TrainingConfig, model_config: dict,
         if name in which:
             ctx.trained[name] = REGISTRY[name].fit(ctx)
     novelty = NoveltyModel.fit(take(refs, fit), cfg.novelty_margin, cfg.novelty_place_margin)
-    config = {**model_config, "n_l_r": n_l_r, "n_l_f": n_l_f, "training": cfg.as_dict()}
+    config = replace(model_config, n_l_r=int(n_l_r), n_l_f=int(n_l_f), training=cfg.as_dict())
     return FeedforwardModel(config, dpca_r, dpca_f, dict(ctx.trained), novelty), report
 
 
@@ -88,7 +90,7 @@ def prediction_errors(model: FeedforwardModel, data: ExpertDataset, n: int, seed
     over the whole signal) [N], the per-sample rms [N] and the mean square [N^2] of
     f_i - f_hat_i of the model's axis."""
     idx = np.sort(np.random.default_rng(seed).permutation(len(data.records))[:n])
-    refs, F = data.task_signals(idx), data.stack("learned", model.config["axis"])[idx]
+    refs, F = data.task_signals(idx), data.stack("learned", model.config.axis)[idx]
     out = {}
     for name in model.students:
         pred = model.predict(name, refs)
@@ -189,7 +191,7 @@ def choose_default(models: dict[str, FeedforwardModel], sets: dict[str, tuple],
     medians = out[f"peak_tracking_{chosen_on}_median_m"]
     best = min(policies, key=lambda p: medians[p])
     for model in models.values():
-        model.config["default_policy"] = best
+        model.config = replace(model.config, default_policy=best)
     out["default_policy"] = {"policy": best, "chosen_on": chosen_on,
                              "median_peak_m": medians[best]}
     return out
