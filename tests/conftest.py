@@ -2,7 +2,9 @@
 started with ``ros2 run`` that are stopped (and checked for leftovers) afterwards."""
 from __future__ import annotations
 
+import fcntl
 import os
+import shutil
 import signal
 import time
 import uuid
@@ -99,22 +101,43 @@ def ros2_run(tmp_path):
     assert not failures, "\n".join(failures)
 
 
+def shared(tmp_path_factory, worker_id: str, name: str, build):
+    """``build(directory)`` once per test run: with pytest-xdist the workers of a run
+    share it (the first builds it under a lock, the others wait and reuse it)."""
+    if worker_id == "master":           # one process: nothing to share
+        out = tmp_path_factory.mktemp(name)
+        build(out)
+        return out
+    root = tmp_path_factory.getbasetemp().parent   # this run's, common to its workers
+    out, done = root / name, root / f"{name}.done"
+    with open(root / f"{name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not done.exists():
+            shutil.rmtree(out, ignore_errors=True)
+            out.mkdir()
+            build(out)
+            done.touch()
+    return out
+
+
 @pytest.fixture(scope="session")
-def small_datasets(tmp_path_factory):
+def small_datasets(tmp_path_factory, worker_id):
     """(train, test) expert datasets of planar tasks (see small_class.py)."""
     from small_class import build_planar
-    return build_planar(tmp_path_factory.mktemp("expert"))
+    root = shared(tmp_path_factory, worker_id, "expert", build_planar)
+    return root / "train", root / "test"
 
 
 @pytest.fixture(scope="session")
-def small_model(small_datasets, tmp_path_factory):
+def small_model(small_datasets, tmp_path_factory, worker_id):
     """A model of axes x and y trained on the small planar datasets with few epochs, its
     directory."""
     from tail_ilc_ff.train_cli import main as train_main
-    out = tmp_path_factory.mktemp("models") / "small"
-    code = train_main(["--dataset", str(small_datasets[0]), "--test-dataset",
-                       str(small_datasets[1]), "--output", str(out),
-                       "--epochs", "300", "--nn-epochs", "4", "--set", "planar_epochs=4",
-                       "--set", "seq_epochs=3", "--no-progress"])
-    assert code == 0
-    return out
+
+    def train(out):
+        code = train_main(["--dataset", str(small_datasets[0]), "--test-dataset",
+                           str(small_datasets[1]), "--output", str(out / "small"),
+                           "--epochs", "300", "--nn-epochs", "4", "--set", "planar_epochs=4",
+                           "--set", "seq_epochs=3", "--no-progress"])
+        assert code == 0
+    return shared(tmp_path_factory, worker_id, "models", train) / "small"

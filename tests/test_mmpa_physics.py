@@ -212,6 +212,7 @@ def test_compute_threads_limit_the_kernel_pool_and_are_validated():
         PARAMS.replace(compute_threads=-1)
 
 
+@pytest.mark.slow
 def test_controller_is_python_control_and_the_notch_buys_margin_at_the_mode():
     """The controller is the Tustin PID + lowpass of python-control, |L| = 1 at the
     crossover; the 720 Hz mode leaves little gain margin in x (|L| 0.86), a notch there

@@ -96,6 +96,7 @@ def test_the_planar_class_covers_the_stroke_both_signs_and_a_stages_speeds():
     assert np.max(np.abs(smaller.task("train-0000")[0].position)) <= 0.09 + 1e-12
 
 
+@pytest.mark.slow
 def test_a_drawn_planar_class_is_read_back_from_the_cache_the_same(tmp_path, monkeypatch):
     """The second load of a class reads the sets the first drew (class_cache.py), equal
     member by member; another stroke is another key; a corrupt cache file is drawn
