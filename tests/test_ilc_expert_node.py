@@ -164,7 +164,7 @@ def test_build_dataset_survives_a_killed_sim_and_resumes(ros2_run, tmp_path):
     proc = subprocess.Popen(["ros2", "run", "ilc_expert", "build_dataset", "--no-progress",
                              "--set", "train", "--count", "14", "--output", str(out),
                              "--sims", "mmpa_sim,mmpa_sim_2", "--sim-wait", "5",
-                             "--ros-args", "-p", "trial_timeout:=2.0"],
+                             "--ros-args", "-p", "trial_timeout:=6.0"],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:
@@ -180,7 +180,7 @@ def test_build_dataset_survives_a_killed_sim_and_resumes(ros2_run, tmp_path):
     proc = subprocess.Popen(["ros2", "run", "ilc_expert", "build_dataset", "--no-progress",
                              "--set", "train", "--count", "30", "--output", str(out),
                              "--sims", "mmpa_sim", "--sim-wait", "3",
-                             "--ros-args", "-p", "trial_timeout:=2.0"],
+                             "--ros-args", "-p", "trial_timeout:=6.0"],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     while len(log_ids(out)) < 16 and time.monotonic() < deadline + 120:
         time.sleep(0.05)

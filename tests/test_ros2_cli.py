@@ -17,7 +17,7 @@ def ros2(*args, timeout=30):
 
 def test_front_end_is_on_path_and_says_what_it_is():
     path = shutil.which("ros2")
-    assert path and path.endswith(".venv/bin/ros2")
+    assert path and path.endswith("install/tail_ilc_cli/bin/ros2")  # the package's script
     out = ros2("--help")
     assert out.returncode == 0 and "NOT ros2cli" in out.stdout and "run" in out.stdout
     out = ros2("doctor")

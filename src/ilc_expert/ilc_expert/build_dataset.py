@@ -123,22 +123,32 @@ class DatasetBuilder:
                            if args.record_trials else None)
 
     def on_trial(self, sim: str, result) -> None:
-        """Every trial: its metrics published and recorded (and all of it when asked)."""
+        """Every trial: its metrics recorded and published (and all of it when asked)."""
         metrics = trial_metrics(result, sim)
-        self.pub_metrics.publish(metrics)
-        if self.pub_trials is not None:
-            self.pub_trials.publish(result)
         if self.bag is not None:  # recorded under the names they resolve to (namespace, remaps)
             self.bag.write(self.pub_metrics.topic_name, metrics, depth=100)
             if self.pub_trials is not None:
                 self.bag.write(self.pub_trials.topic_name, result, depth=100)
+        self.publish(self.pub_metrics, metrics)
+        if self.pub_trials is not None:
+            self.publish(self.pub_trials, result)
 
     def on_record(self, sim: str, record: ExpertRecord, references, best) -> None:
+        """A learned task, just written to the directory: into the bag, then published."""
         msg = record_message(record, references, best, self.manifest, sim,
                              self.node.get_clock().now().to_msg())
-        self.pub_records.publish(msg)
         if self.bag is not None:
             self.bag.write(self.pub_records.topic_name, msg, depth=100)
+        self.publish(self.pub_records, msg)
+
+    def publish(self, publisher, msg) -> None:
+        """Publish for live listeners; after Ctrl-C has shut the context down there are
+        none to reach, and what the bag and the directory hold must still be written."""
+        try:
+            publisher.publish(msg)
+        except RuntimeError:  # rclpy's RCLError / InvalidHandle of a shut-down context
+            if self.node.context.ok():
+                raise
 
     def members(self) -> list[tuple[str, int]]:
         """(id, index in the set) of the requested members."""

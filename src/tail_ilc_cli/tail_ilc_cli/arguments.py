@@ -62,6 +62,17 @@ def _qos(p):
                    help="Quality of service durability setting to subscribe with")
 
 
+def _target(p, name: tuple[str, str], kind: tuple[str, str], values: tuple[str, str],
+            stdin_help: str) -> None:
+    """NAME TYPE [VALUES | --stdin]: what pub, service call and send_goal share (the
+    values as YAML, default '{}')."""
+    p.add_argument(name[0], help=name[1])
+    p.add_argument(kind[0], help=kind[1])
+    group = p.add_mutually_exclusive_group()
+    group.add_argument(values[0], nargs="?", default="{}", help=values[1])
+    group.add_argument("--stdin", action="store_true", help=stdin_help)
+
+
 def parser() -> argparse.ArgumentParser:
     root = argparse.ArgumentParser(prog="ros2")
     verbs = root.add_subparsers(dest="verb", required=True)
@@ -132,13 +143,10 @@ def parser() -> argparse.ArgumentParser:
                    help="Consider hidden topics as well")
     _common(p)
     p = topic.add_parser("pub")
-    p.add_argument("topic_name", help="Name of the ROS topic to publish to (e.g. '/chatter')")
-    p.add_argument("message_type", help="Type of the ROS message (e.g. "
-                   "'std_msgs/String')")
-    group = p.add_mutually_exclusive_group()
-    group.add_argument("values", nargs="?", default="{}", help="Values to fill the message "
-                       "with in YAML format (e.g. 'data: Hello World')")
-    group.add_argument("--stdin", action="store_true", help="Read values from standard input")
+    _target(p, ("topic_name", "Name of the ROS topic to publish to (e.g. '/chatter')"),
+            ("message_type", "Type of the ROS message (e.g. 'std_msgs/String')"),
+            ("values", "Values to fill the message with in YAML format (e.g. 'data: Hello "
+             "World')"), "Read values from standard input")
     p.add_argument("-r", "--rate", metavar="N", type=_positive, default=1.0,
                    help="Publishing rate in Hz (default: 1)")
     p.add_argument("-p", "--print", metavar="N", type=int, default=1,
@@ -186,14 +194,10 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("service_name")
     _common(p)
     p = service.add_parser("call")
-    p.add_argument("service_name", help="Name of the ROS service to call to (e.g. "
-                   "'/add_two_ints')")
-    p.add_argument("service_type", help="Type of the ROS service (e.g. "
-                   "'std_srvs/srv/Empty')")
-    group = p.add_mutually_exclusive_group()
-    group.add_argument("values", nargs="?", default="{}", help="Values to fill the service "
-                       "request with in YAML format (e.g. '{a: 1, b: 2}')")
-    group.add_argument("--stdin", action="store_true", help="Read values from standard input")
+    _target(p, ("service_name", "Name of the ROS service to call to (e.g. '/add_two_ints')"),
+            ("service_type", "Type of the ROS service (e.g. 'std_srvs/srv/Empty')"),
+            ("values", "Values to fill the service request with in YAML format (e.g. "
+             "'{a: 1, b: 2}')"), "Read values from standard input")
     p.add_argument("-r", "--rate", metavar="N", type=float,
                    help="Repeat the call at a specific rate in Hz")
     _common(p, wait=True)
@@ -215,13 +219,11 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("-t", "--show-types", action="store_true")
     _common(p)
     p = action.add_parser("send_goal")
-    p.add_argument("action_name", help="Name of the ROS action (e.g. '/fibonacci')")
-    p.add_argument("action_type", help="Type of the ROS action (e.g. "
-                   "'example_interfaces/action/Fibonacci')")
-    group = p.add_mutually_exclusive_group()
-    group.add_argument("goal", nargs="?", default="{}", help="Goal request values in YAML "
-                       "format (e.g. '{order: 10}')")
-    group.add_argument("--stdin", action="store_true", help="Read goal from standard input")
+    _target(p, ("action_name", "Name of the ROS action (e.g. '/fibonacci')"),
+            ("action_type", "Type of the ROS action (e.g. "
+             "'example_interfaces/action/Fibonacci')"),
+            ("goal", "Goal request values in YAML format (e.g. '{order: 10}')"),
+            "Read goal from standard input")
     p.add_argument("-f", "--feedback", action="store_true",
                    help="Echo feedback messages for the goal")
     _common(p, wait=True)
