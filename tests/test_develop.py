@@ -106,11 +106,22 @@ def test_every_executable_is_a_main_of_its_package(package):
             assert "return run_node(" in source, f"{path.name}: main is not run_node"
 
 
-def test_every_student_is_registered_with_a_schema_and_in_the_layout():
-    from tail_ilc_ff.students import REGISTRY, SPECS
+def test_every_student_lives_in_one_module_with_its_training_and_settings():
+    """The guide's promise: a student's class, fit, loader and declared settings are in
+    its own module; students.py only lists it; TrainingConfig has its settings."""
+    import inspect
+
+    from tail_ilc_core.declared import declared
+    from tail_ilc_ff.students import REGISTRY
+    from tail_ilc_ff.training_config import TrainingConfig
     readme = (ROOT / "README.md").read_text()
     row = next(line for line in readme.splitlines() if line.startswith("| `src/tail_ilc_ff`"))
+    settings = set(declared(TrainingConfig))
     for name, kind in REGISTRY.items():
-        assert kind.fit is not None and kind.load is not None, name
-        assert name in SPECS or name.startswith("tail_ilc"), f"{name}: no schema in SPECS"
-    assert "`students.py`" in row
+        home = inspect.getmodule(kind.fit)
+        assert home is inspect.getmodule(kind.settings), name
+        assert home.__name__ != "tail_ilc_ff.students", name
+        assert f"`{home.__name__.rsplit('.', 1)[1]}.py`" in row, name
+        assert set(declared(kind.settings)) <= settings, name
+    students = (ROOT / "src/tail_ilc_ff/tail_ilc_ff/students.py").read_text()
+    assert "def " not in students and "declare(" not in students

@@ -27,8 +27,18 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import torch
 
+from tail_ilc_core.declared import declare, finite
 from tail_ilc_ff.planar_features import FeatureSettings, PlanarFeatures, lattice
 from tail_ilc_ff.position_basis import search_pitch
+from tail_ilc_ff.student_api import (
+    FEATURES,
+    POSITIVE,
+    FitContext,
+    StudentKind,
+    fraction,
+    loader,
+    positive,
+)
 
 DIRECTIONS = ((1, 0), (0, 1), (1, 1), (1, -1))
 RIDGE = 1e-10          # relative to each column's norm
@@ -358,3 +368,53 @@ class BasisFF:
         if self.coefficients.shape != (expected,):
             raise ValueError(f"{prefix}.coefficients: shape {tuple(self.coefficients.shape)}, "
                              f"expected ({expected},)")
+
+
+# ---- training (registered in students.py) -------------------------------------------
+@dataclass(frozen=True)
+class BasisTraining:
+    basis_pitch_range_m: tuple = declare(
+        (0.004, 0.2), "basis_ff: candidate pitches of the position dependence", "m",
+        "[min, max] with 0 < min < max", lambda v, p: len(v) == 2 and finite(v)
+        and 0 < v[0] < v[1], section="basis_ff")
+    basis_max_harmonic: int = declare(5, "basis_ff: wavevectors max(|n_x|, |n_y|) <= this "
+                                      "tried on held-out data", "", POSITIVE, positive)
+    basis_candidates: int = declare(2, "basis_ff: periodogram peaks per direction tried on "
+                                    "held-out data", "", POSITIVE, positive)
+    basis_min_gain: float = declare(0.0005, "basis_ff: keep the fewest wavevectors within "
+                                    "this share of the best held-out error", "", "in [0, 1)",
+                                    fraction)
+
+
+def basis_settings(ctx: FitContext) -> BasisSettings:
+    """The model's sample time, delay and the expert's Q, with the training's search."""
+    cfg, s = ctx.cfg, ctx.settings
+    missing = [k for k in ("q_cutoff_hz", "q_order") if getattr(s, k) is None]
+    if missing:
+        raise ValueError(f"basis_ff: the dataset's manifest has no {', '.join(missing)} "
+                         "(the expert's Q, which the basis signals pass as its signal did)")
+    return BasisSettings(float(s.sample_time), int(s.delay_samples),
+                         float(s.q_cutoff_hz), int(s.q_order),
+                         pitch_min_m=float(cfg.basis_pitch_range_m[0]),
+                         pitch_max_m=float(cfg.basis_pitch_range_m[1]),
+                         max_harmonic=int(cfg.basis_max_harmonic),
+                         candidates=int(cfg.basis_candidates),
+                         min_gain=float(cfg.basis_min_gain))
+
+
+def fit_basis(ctx: FitContext) -> BasisFF:
+    t0 = time.perf_counter()
+    basis = BasisFF(basis_settings(ctx), ctx.axis).fit(*ctx.part(ctx.fit), ctx.held_out())
+    ctx.log("basis_ff", time.perf_counter() - t0, **basis.report)
+    return basis
+
+
+SPEC = {**FEATURES, "pitch_min_m": ("float", 1e-6, 1e3), "pitch_max_m": ("float", 1e-6, 1e3),
+        "max_harmonic": ("int", 0, 50), "score_harmonic": ("int", 0, 50),
+        "refined_peaks": ("int", 0, 100), "candidates": ("int", 0, 100),
+        "max_waves": ("int", 0, 10**4), "min_gain": ("float", 0.0, 1.0),
+        "select_stride": ("int", 1, 10**6), "fit_stride": ("int", 1, 10**6),
+        "axis": ("axis",)}
+KIND = StudentKind("basis_ff", "basis functions of every axis, modulated by a 2-D Fourier "
+                   "basis of the position (pitch and wavevectors found from the data)",
+                   fit_basis, loader("basis_ff", BasisFF, SPEC), BasisTraining)

@@ -15,9 +15,15 @@ never saw, where the latent maps only span the training references.
 """
 from __future__ import annotations
 
+import time
+from dataclasses import dataclass
+
 import numpy as np
 import torch
 from scipy.fft import irfft, next_fast_len, rfft
+
+from tail_ilc_core.declared import declare, finite
+from tail_ilc_ff.student_api import POSITIVE, FitContext, StudentKind, loader, positive
 
 
 class LtiIlc:
@@ -66,3 +72,25 @@ class LtiIlc:
             raise ValueError(f"{prefix}.g: shape {tuple(g.shape)}, expected "
                              f"({2 * self.taps + 1},)")
         self.g = g
+
+
+# ---- training (registered in students.py) -------------------------------------------
+@dataclass(frozen=True)
+class LtiSettings:
+    lti_taps: int = declare(4096, "lti_ilc: impulse response kept for lags |m| <= this",
+                            "samples", POSITIVE, positive, section="LTI-ILC")
+    lti_ridge: float = declare(1.0e-9, "lti_ilc: ridge, relative to the largest bin power",
+                               "", ">= 0", lambda v, p: finite(v) and v >= 0)
+
+
+def fit_lti(ctx: FitContext) -> LtiIlc:
+    t0 = time.perf_counter()
+    lti = LtiIlc(ctx.cfg.lti_taps, ctx.cfg.lti_ridge).fit(ctx.own["velocity"][ctx.fit],
+                                                          ctx.learned[ctx.fit])
+    ctx.log("lti_ilc", time.perf_counter() - t0)
+    return lti
+
+
+SPEC = {"taps": ("int", 1, 10**6), "ridge": ("float", 0.0, 1.0)}
+KIND = StudentKind("lti_ilc", "one non-causal LTI filter of the velocity setpoint", fit_lti,
+                   loader("lti_ilc", LtiIlc, SPEC), LtiSettings)

@@ -6,8 +6,12 @@ every axis and the 2-D position features, is planar_nets.NnPlanar.
 """
 from __future__ import annotations
 
+import time
+from dataclasses import dataclass
+
 import numpy as np
 
+from tail_ilc_core.declared import declare
 from tail_ilc_ff.mlp import (
     StandardizedNet,
     Standardizer,
@@ -16,6 +20,15 @@ from tail_ilc_ff.mlp import (
     mlp,
     predict,
     train,
+)
+from tail_ilc_ff.student_api import (
+    LAYERS,
+    POSITIVE,
+    FitContext,
+    StudentKind,
+    layers,
+    loader,
+    positive,
 )
 
 INPUTS = ("position", "velocity", "acceleration", "jerk")
@@ -57,3 +70,29 @@ class NnIlc(StandardizedNet):
     @classmethod
     def from_spec(cls, spec: dict) -> NnIlc:
         return cls(tuple(spec["hidden"]))
+
+
+# ---- training (registered in students.py) -------------------------------------------
+@dataclass(frozen=True)
+class NnSettings:
+    nn_hidden: tuple = declare((6, 6, 6), "nn_ilc: hidden layers", "", LAYERS, layers,
+                               section="NN-ILC")
+    nn_epochs: int = declare(60, "nn_ilc: epochs", "", POSITIVE, positive)
+    nn_batch: int = declare(16384, "nn_ilc: minibatch", "", POSITIVE, positive)
+
+
+def fit_nn(ctx: FitContext) -> NnIlc:
+    cfg = ctx.cfg
+    nn = NnIlc(cfg.nn_hidden)
+    t0 = time.perf_counter()
+    held = ctx.held_out()
+    own = ctx.axis
+    log = nn.fit({k: v[ctx.fit] for k, v in ctx.own.items()}, ctx.learned[ctx.fit],
+                 ctx.train_config(cfg.nn_epochs, cfg.nn_batch),
+                 (held[0][own], held[1]) if held else None, ctx.progress("nn_ilc", cfg.nn_epochs))
+    ctx.log("nn_ilc", time.perf_counter() - t0, log)
+    return nn
+
+
+KIND = StudentKind("nn_ilc", "NN-ILC (the paper's baseline): sample-wise MLP of (p, v, a, j)",
+                   fit_nn, loader("nn_ilc", NnIlc, {"hidden": ("layers",)}), NnSettings)

@@ -15,15 +15,30 @@ levitation part). Both nets learn the expert's signal of one axis from them.
 """
 from __future__ import annotations
 
+import time
+from dataclasses import dataclass
+
 import numpy as np
 import torch
 from scipy.signal import resample_poly
 from torch import nn
 
+from tail_ilc_core.declared import declare
+from tail_ilc_ff.basis_ff import basis_settings, fit_basis
 from tail_ilc_ff.mlp import StandardizedNet, Standardizer, TrainConfig, TrainLog, mlp
 from tail_ilc_ff.mlp import predict as mlp_predict
 from tail_ilc_ff.mlp import train as mlp_train
 from tail_ilc_ff.planar_features import FeatureSettings, PlanarFeatures
+from tail_ilc_ff.student_api import (
+    FEATURES,
+    LAYERS,
+    POSITIVE,
+    FitContext,
+    StudentKind,
+    layers,
+    loader,
+    positive,
+)
 
 
 class PlanarInputs:
@@ -217,3 +232,71 @@ def _settings(spec: dict) -> FeatureSettings:
     return FeatureSettings(float(spec["sample_time"]), int(spec["delay_samples"]),
                            float(spec["q_cutoff_hz"]), int(spec["q_order"]),
                            int(spec["q_pad_samples"]))
+
+
+# ---- training: nn_planar and seq_ilc (registered in students.py) --------------------
+@dataclass(frozen=True)
+class PlanarSettings:
+    planar_hidden: tuple = declare((32, 32, 32), "nn_planar: hidden layers", "", LAYERS,
+                                   layers, section="nn_planar")
+    planar_stride: int = declare(4, "nn_planar: every n-th sample of every task is a "
+                                 "training sample", "", POSITIVE, positive)
+    planar_epochs: int = declare(20, "nn_planar: epochs", "", POSITIVE, positive)
+    planar_batch: int = declare(4096, "nn_planar: minibatch", "", POSITIVE, positive)
+
+
+@dataclass(frozen=True)
+class SeqSettings:
+    seq_channels: int = declare(16, "seq_ilc: channels of the temporal convolutional "
+                                "network", "", POSITIVE, positive, section="seq_ilc")
+    seq_kernel: int = declare(5, "seq_ilc: kernel of its dilated convolutions (dilations "
+                              "1, 2, 4, ...)", "", POSITIVE, positive)
+    seq_levels: int = declare(6, "seq_ilc: residual blocks", "", POSITIVE, positive)
+    seq_decimation: int = declare(4, "seq_ilc: it runs at decimation x Ts (f is "
+                                  "band-limited by Q)", "", POSITIVE, positive)
+    seq_window: int = declare(1024, "seq_ilc: training windows", "decimated samples",
+                              POSITIVE, positive)
+    seq_epochs: int = declare(20, "seq_ilc: epochs", "", POSITIVE, positive)
+    seq_batch: int = declare(16, "seq_ilc: minibatch", "", POSITIVE, positive)
+
+
+def _positions(ctx: FitContext) -> tuple[float, list]:
+    """The pitch and wavevectors basis_ff found (trained first if it was not)."""
+    basis = ctx.trained.get("basis_ff") or fit_basis(ctx)
+    return basis.wavenumber, list(basis.waves)
+
+
+def fit_nn_planar(ctx: FitContext) -> NnPlanar:
+    cfg = ctx.cfg
+    k, waves = _positions(ctx)
+    nn = NnPlanar(basis_settings(ctx).features(), k, waves, cfg.planar_hidden,
+                  cfg.planar_stride)
+    t0 = time.perf_counter()
+    log = nn.fit(*ctx.part(ctx.fit), ctx.train_config(cfg.planar_epochs, cfg.planar_batch),
+                 ctx.held_out(), ctx.progress("nn_planar", cfg.planar_epochs))
+    ctx.log("nn_planar", time.perf_counter() - t0, log)
+    return nn
+
+
+def fit_seq(ctx: FitContext) -> SeqIlc:
+    cfg = ctx.cfg
+    k, waves = _positions(ctx)
+    seq = SeqIlc(basis_settings(ctx).features(), k, waves, cfg.seq_channels, cfg.seq_kernel,
+                 cfg.seq_levels, cfg.seq_decimation, cfg.seq_window)
+    t0 = time.perf_counter()
+    log = seq.fit(*ctx.part(ctx.fit), ctx.train_config(cfg.seq_epochs, cfg.seq_batch),
+                  ctx.held_out(), ctx.progress("seq_ilc", cfg.seq_epochs))
+    ctx.log("seq_ilc", time.perf_counter() - t0, log)
+    return seq
+
+
+NN_PLANAR_SPEC = {**FEATURES, "hidden": ("layers",), "stride": ("int", 1, 10**6)}
+SEQ_SPEC = {**FEATURES, "channels": ("int", 1, 4096), "kernel": ("int", 1, 1025),
+            "levels": ("int", 1, 24), "decimation": ("int", 1, 1024),
+            "window": ("int", 1, 10**7)}
+NN_PLANAR = StudentKind("nn_planar", "sample-wise MLP of every axis' derivatives and the 2-D "
+                        "position features", fit_nn_planar,
+                        loader("nn_planar", NnPlanar, NN_PLANAR_SPEC), PlanarSettings)
+SEQ_ILC = StudentKind("seq_ilc", "temporal convolutional network over the whole reference, "
+                      "every axis and the 2-D position features", fit_seq,
+                      loader("seq_ilc", SeqIlc, SEQ_SPEC), SeqSettings)

@@ -15,9 +15,13 @@ cutting the prediction back; a longer one is refused (``LengthError``).
 """
 from __future__ import annotations
 
+import time
+from dataclasses import dataclass
+
 import numpy as np
 import torch
 
+from tail_ilc_core.declared import declare, finite
 from tail_ilc_ff.dpca import DPCA
 from tail_ilc_ff.mlp import (
     Standardizer,
@@ -28,6 +32,16 @@ from tail_ilc_ff.mlp import (
     net_tensors,
     predict,
     train,
+)
+from tail_ilc_ff.student_api import (
+    LAYERS,
+    POSITIVE,
+    FitContext,
+    StudentKind,
+    checked,
+    eta,
+    layers,
+    positive,
 )
 
 
@@ -136,3 +150,73 @@ class TailIlc:
         self.residual_scale = float(tensors[f"{prefix}.residual_scale"][0])
         self.norm_r = Standardizer.from_tensors(tensors, f"{prefix}.norm_r")
         self.norm_f = Standardizer.from_tensors(tensors, f"{prefix}.norm_f")
+
+
+# ---- training: TAIL-ILC and its latent-linear variant (registered in students.py) ----
+@dataclass(frozen=True)
+class TailSettings:
+    tail_hidden: tuple = declare((800, 800, 800), "tail_ilc: hidden layers", "", LAYERS,
+                                 layers, section="TAIL-ILC (tail_ilc, tail_ilc_lin)")
+    tail_epochs: int = declare(5000, "tail_ilc: epochs", "", POSITIVE, positive)
+    tail_batch: int = declare(128, "tail_ilc: minibatch", "", POSITIVE, positive)
+    ridge_alphas: tuple = declare(
+        (1.0e-6, 1.0e-4, 1.0e-2, 1.0), "tail_ilc_lin: ridges tried, chosen on held-out "
+        "trajectories", "", "one or more values > 0", lambda v, p: len(v) > 0 and finite(v)
+        and min(v) > 0)
+
+
+def fit_tail(ctx: FitContext, name: str = "tail_ilc") -> TailIlc:
+    cfg = ctx.cfg
+    R, F = ctx.own["position"], ctx.learned
+    tail = TailIlc(ctx.dpca_r, ctx.n_l_r, ctx.dpca_f, ctx.n_l_f, cfg.tail_hidden)
+    t0 = time.perf_counter()
+    log = tail.fit(R[ctx.fit], F[ctx.fit], ctx.train_config(cfg.tail_epochs, cfg.tail_batch),
+                   (R[ctx.val], F[ctx.val]) if len(ctx.val) else None,
+                   ctx.progress(name, cfg.tail_epochs))
+    ctx.log(name, time.perf_counter() - t0, log)
+    return tail
+
+
+def fit_tail_lin(ctx: FitContext) -> TailIlc:
+    """Ridge map between the latent spaces (alpha chosen on held-out data), then the MLP
+    on its residual, kept only where it lowers the held-out eta."""
+    cfg, name = ctx.cfg, "tail_ilc_lin"
+    R, F, fit, sel = ctx.own["position"], ctx.learned, ctx.fit, ctx.sel
+    lin = TailIlc(ctx.dpca_r, ctx.n_l_r, ctx.dpca_f, ctx.n_l_f, cfg.tail_hidden, linear=True)
+    t0 = time.perf_counter()
+    rl_fit, fl_fit = ctx.dpca_r.encode(R[fit], ctx.n_l_r), ctx.dpca_f.encode(F[fit], ctx.n_l_f)
+    mean_r, std_r = rl_fit.mean(0), np.where(rl_fit.std(0) > 0, rl_fit.std(0), 1.0)
+    mean_f, std_f = fl_fit.mean(0), np.where(fl_fit.std(0) > 0, fl_fit.std(0), 1.0)
+    Xf, Yf = (rl_fit - mean_r) / std_r, (fl_fit - mean_f) / std_f
+    Xv = (ctx.dpca_r.encode(R[sel], ctx.n_l_r) - mean_r) / std_r
+    scores = {alpha: eta(F[sel], ctx.dpca_f.decode(apply_ridge(ridge(Xf, Yf, alpha), Xv)
+                                                    * std_f + mean_f))
+              for alpha in cfg.ridge_alphas}
+    lin.ridge_alpha = min(scores, key=scores.get)
+    log = lin.fit(R[fit], F[fit], ctx.train_config(cfg.tail_epochs, cfg.tail_batch),
+                  (R[ctx.val], F[ctx.val]) if len(ctx.val) else None,
+                  ctx.progress(name, cfg.tail_epochs))
+    kept = {}
+    for scale in (0.0, 1.0):  # keep the residual MLP only if it helps on held-out data
+        lin.residual_scale = scale
+        kept[scale] = eta(F[sel], lin.predict_signals(R[sel]))
+    lin.residual_scale = min(kept, key=kept.get)
+    ctx.log(name, time.perf_counter() - t0, log, ridge_alpha=lin.ridge_alpha,
+            residual_mlp_kept=lin.residual_scale == 1.0,
+            val_eta_by_residual_scale={str(k): v for k, v in kept.items()})
+    return lin
+
+
+def load_tail(linear: bool):
+    def load(spec, dpca_r, n_l_r, dpca_f, n_l_f) -> TailIlc:
+        spec = checked("tail_ilc", spec, {"hidden": ("layers",),
+                                          "ridge_alpha": ("float", 0.0, 1e12)})
+        return TailIlc(dpca_r, n_l_r, dpca_f, n_l_f, tuple(spec["hidden"]), linear=linear,
+                       ridge_alpha=float(spec["ridge_alpha"]))
+    return load
+
+
+TAIL_ILC = StudentKind("tail_ilc", "TAIL-ILC (paper eq. 10): DPCA encoder, MLP in latent "
+                       "space, DPCA decoder", fit_tail, load_tail(False), TailSettings)
+TAIL_ILC_LIN = StudentKind("tail_ilc_lin", "TAIL-ILC with a ridge map between the latent "
+                           "spaces", fit_tail_lin, load_tail(True), TailSettings)

@@ -24,7 +24,8 @@ from tail_ilc_ff.dpca import DPCA
 from tail_ilc_ff.model import FeedforwardModel
 from tail_ilc_ff.model_config import ModelConfig
 from tail_ilc_ff.novelty import NoveltyModel
-from tail_ilc_ff.students import REGISTRY, STUDENTS, FitContext, eta, take
+from tail_ilc_ff.student_api import FitContext, eta, take
+from tail_ilc_ff.students import REGISTRY, STUDENTS
 from tail_ilc_ff.training_config import TrainingConfig
 
 __all__ = ["eta", "split", "train_students", "prediction_errors",
