@@ -162,7 +162,7 @@ def test_foxglove_clients_get_and_set_the_graphs_parameters(ros2_run, ros_node):
         got = answer(ws, {"op": "getParameters", "parameterNames": [full], "id": "g1"})
         assert [(p["name"], p["value"]) for p in got["parameters"]] == [(full, 2.5)]
         every = answer(ws, {"op": "getParameters", "parameterNames": [], "id": "g2"})
-        assert full in {p["name"] for p in every["parameters"]}
+        assert full in {p["name"] for p in every["parameters"]}, bridge.output()[-3000:]
         answer(ws, {"op": "setParameters", "parameters": [{"name": full, "value": 3.75}],
                     "id": "s1"})
     assert ros_node.get_parameter("gain").value == 3.75

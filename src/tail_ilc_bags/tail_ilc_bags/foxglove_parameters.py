@@ -20,18 +20,27 @@ from tail_ilc_common.graph_names import node_names
 class RosParameters:
     def __init__(self, node, timeout: float = 5.0):
         self.node, self.timeout = node, timeout
-        self._clients: dict[str, AsyncParameterClient] = {}
+        self._by_node: dict[str, AsyncParameterClient] = {}
         self._lock = threading.Lock()
 
-    def _client(self, target: str, deadline: float) -> AsyncParameterClient:
-        """The node's parameter client, its services matched by ``deadline`` (a request
-        sent before would be lost)."""
+    def _clients(self, targets, deadline: float) -> dict[str, AsyncParameterClient]:
+        """The parameter clients of the nodes whose services are matched by ``deadline``
+        (a request sent before would be lost), all waited for at once: a node that is
+        gone but still in the graph costs the others nothing."""
         with self._lock:
-            if target not in self._clients:
-                self._clients[target] = AsyncParameterClient(self.node, target)
-        client = self._clients[target]
-        client.wait_for_services(timeout_sec=max(0.0, deadline - time.monotonic()))
-        return client
+            for target in targets:
+                if target not in self._by_node:
+                    self._by_node[target] = AsyncParameterClient(self.node, target)
+            clients = {t: self._by_node[t] for t in targets}
+        pending = dict(clients)
+        while pending and time.monotonic() < deadline:
+            pending = {t: c for t, c in pending.items() if not c.services_are_ready()}
+            time.sleep(0.01)
+        if pending:
+            self.node.get_logger().warning(
+                f"parameters: no parameter services of {', '.join(sorted(pending))} "
+                f"within {self.timeout:g} s")
+        return {t: c for t, c in clients.items() if t not in pending}
 
     def _results(self, futures: dict, deadline: float) -> dict:
         """target -> the answer of its future by ``deadline`` (None: no answer, logged)."""
@@ -44,8 +53,17 @@ class RosParameters:
         return {t: f.result() if f.done() else None for t, f in futures.items()}
 
     def _nodes(self) -> list[str]:
+        """The graph's nodes with parameter services (this one and hidden ones left out):
+        by their nodes' names, and by the ``<node>/list_parameters`` services seen, which
+        discovery can deliver before the node's name."""
         own = self.node.get_fully_qualified_name()
-        return [n for n in node_names(self.node, include_hidden=False) if n != own]
+        by_service = {name.removesuffix("/list_parameters")
+                      for name, types in self.node.get_service_names_and_types()
+                      if name.endswith("/list_parameters")
+                      and "rcl_interfaces/srv/ListParameters" in types}
+        names = set(node_names(self.node, include_hidden=False)) | {
+            n for n in by_service if not n.rsplit("/", 1)[-1].startswith("_")}
+        return sorted(names - {own})
 
     def get(self, names: list[str]) -> list[fw.Parameter]:
         """The named parameters (``[]``: every parameter of every node). Every node is
@@ -55,13 +73,13 @@ class RosParameters:
         for full in names:
             target, _, name = full.rpartition(".")
             wanted.setdefault(target, []).append(name)
-        clients = {t: self._client(t, deadline) for t in (wanted or self._nodes())}
+        clients = self._clients(list(wanted) or self._nodes(), deadline)
         if not names:
             listed = self._results({t: c.list_parameters() for t, c in clients.items()},
                                    deadline)
             wanted = {t: sorted(r.result.names) for t, r in listed.items() if r is not None}
         got = self._results({t: clients[t].get_parameters(ps) for t, ps in wanted.items()
-                             if ps}, deadline)
+                             if ps and t in clients}, deadline)
         out = []
         for target, answer in got.items():
             for name, value in zip(wanted[target], answer.values if answer else [],
@@ -83,8 +101,8 @@ class RosParameters:
                 value = [float(v) for v in value]
             by_node.setdefault(target, []).append(RosParameter(name, value=value))
         deadline = time.monotonic() + self.timeout
-        self._results({t: self._client(t, deadline).set_parameters(ps)
-                       for t, ps in by_node.items()}, deadline)
+        clients = self._clients(list(by_node), deadline)
+        self._results({t: c.set_parameters(by_node[t]) for t, c in clients.items()}, deadline)
         return self.get([p.name for p in parameters])
 
 
