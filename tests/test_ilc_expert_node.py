@@ -156,10 +156,13 @@ def log_ids(path):
     return [json.loads(line)["id"] for line in (path / "log.jsonl").read_text().splitlines()]
 
 
-def test_build_dataset_survives_a_killed_sim_and_resumes(ros2_run, tmp_path):
+def test_build_dataset_survives_a_killed_sim_and_resumes(ros2_run, ros_node, tmp_path):
     ros2_run("trajectory_server", "server")
     sims = [ros2_run("mmpa_sim", "sim"),
             ros2_run("mmpa_sim", "sim", "--ros-args", "-r", "__node:=mmpa_sim_2")]
+    served = {"/trajectory_server/get_set", "/mmpa_sim/run_trial", "/mmpa_sim_2/run_trial"}
+    assert spin_until(ros_node, lambda: served <= {  # the nodes are up: --sim-wait is short
+        name for name, _ in ros_node.get_service_names_and_types()}, 60)
     out = tmp_path / "ds"
     proc = subprocess.Popen(["ros2", "run", "ilc_expert", "build_dataset", "--no-progress",
                              "--set", "train", "--count", "14", "--output", str(out),
