@@ -113,7 +113,7 @@ def test_cancel_bad_goals_and_a_sim_that_dies(graph, ros_node):
         generate_trajectory(MotionProfile(0.1, 0.3, 7.5, 250.0, 2e4), duration=24.01))])
     for goal, needle in [(LearnFeedforward.Goal(max_trials=3), "references: at least one"),
                          (too_long, "references[0].position: 200083 samples, more than "
-                                    "max_samples 200000"),
+                                    "max_samples = 200000"),
                          (goal_for("train-0011", max_trials=0), "max_trials"),
                          (goal_for("train-0011", tolerance=math.nan), "tolerance")]:
         handle = spin_future(ros_node, client.send_goal_async(goal), 20)

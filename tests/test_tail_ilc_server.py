@@ -135,7 +135,7 @@ def test_bad_inputs_reload_and_no_model(server, ros_node, small_model, tmp_path,
                                               * 1e299)
     cases = [(request(long, "mass+tail_ilc"), "at most their trained length 20833"),
              (request(too_long), "reference.position: 200083 samples, more than max_samples "
-                                 "200000"),
+                                 "= 200000"),
              (request(absurd), "anything trained (> max_novelty 1000): a bound or a signal "
                                "is absurd"),
              (request(z_axis), "reference.axis: 'z' has no model; this model serves axis x, y"),

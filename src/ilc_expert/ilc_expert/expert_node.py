@@ -45,7 +45,7 @@ from tail_ilc_common.guards import safe_id
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import declare_parameters
 from tail_ilc_common.service_call import ServiceTimeout, call_from_thread
-from tail_ilc_core.trajectory import AXES
+from tail_ilc_core.trajectory import AXES, sample_count_problem
 from tail_ilc_msgs.action import LearnFeedforward
 from tail_ilc_msgs.msg import FeedforwardSignal
 from tail_ilc_msgs.srv import GetFeedforward
@@ -59,9 +59,9 @@ def validate_goal(goal, max_samples: int) -> str | None:
     if not goal.references:
         return "references: at least one Trajectory is needed"
     for i, ref in enumerate(goal.references):
-        if len(ref.position) > max_samples:
-            return (f"references[{i}].position: {len(ref.position)} samples, more than "
-                    f"max_samples {max_samples} (the plant's longest trial)")
+        if problem := sample_count_problem(f"references[{i}].position", len(ref.position),
+                                           max_samples, "the plant's longest trial"):
+            return problem
     if goal.max_trials < 1:
         return f"max_trials: {goal.max_trials} must be >= 1"
     if not (math.isfinite(goal.tolerance) and goal.tolerance >= 0):

@@ -8,7 +8,7 @@ import numpy as np
 
 from mmpa_model.parameters import N_DOF
 from tail_ilc_common.conversions import from_float64_field
-from tail_ilc_core.trajectory import AXES, DERIVATIVES
+from tail_ilc_core.trajectory import AXES, DERIVATIVES, sample_count_problem
 
 
 class TrialInputError(ValueError):
@@ -52,11 +52,8 @@ def _references(refs: list, sample_time: float, max_samples: int
                 ) -> tuple[np.ndarray, list[int]]:
     """The (6, n) setpoints of the references and their DOFs, in request order."""
     n = len(refs[0].position)
-    if n < 2:
-        raise TrialInputError(f"references[0].position: {n} samples, at least 2 are needed")
-    if n > max_samples:
-        raise TrialInputError(f"references[0].position: {n} samples exceed the limit "
-                              f"max_samples = {max_samples}")
+    if problem := sample_count_problem("references[0].position", n, max_samples):
+        raise TrialInputError(problem)
     reference = np.zeros((N_DOF, n))
     moving: list[int] = []
     for i, ref in enumerate(refs):

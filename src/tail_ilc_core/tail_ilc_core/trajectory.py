@@ -101,3 +101,15 @@ def constant_velocity_mask(n_samples: int, sample_time: float, start: float,
     k0 = int(np.ceil(start / sample_time - 0.5))
     k1 = int(np.ceil(end / sample_time - 0.5))
     return (k >= k0) & (k < k1)
+
+
+def sample_count_problem(field: str, n: int, max_samples: int, why: str = "") -> str | None:
+    """None when a signal of ``n`` samples may be taken, else why not, naming ``field``
+    and the limit: at least 2 samples, at most ``max_samples`` (``why`` says what that
+    limit is)."""
+    if n < 2:
+        return f"{field}: {n} samples, at least 2 are needed"
+    if n > max_samples:
+        return (f"{field}: {n} samples, more than max_samples = {max_samples}"
+                + (f" ({why})" if why else ""))
+    return None

@@ -34,7 +34,7 @@ from tail_ilc_common.guards import guarded_service
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import ParamSpec, declare_parameters
 from tail_ilc_common.threads import limit_compute_threads
-from tail_ilc_core.trajectory import DERIVATIVES
+from tail_ilc_core.trajectory import DERIVATIVES, sample_count_problem
 from tail_ilc_ff.drift import DriftMonitor, expected_peak
 from tail_ilc_ff.model import ModelError, rest_refs
 from tail_ilc_ff.model_keeper import ModelKeeper, Served
@@ -106,11 +106,9 @@ def task_signals(references: list, models: ModelSet, names: list[str], max_sampl
     any_model = next(iter(models.models.values()))
     ts = any_model.config.sample_time
     n = len(references[0].position)
-    if n < 2:
-        raise ValueError(f"{names[0]}.position: {n} samples, at least 2 are needed")
-    if n > max_samples:
-        raise ValueError(f"{names[0]}.position: {n} samples, more than max_samples "
-                         f"{max_samples} (the longest trial of the plant)")
+    if problem := sample_count_problem(f"{names[0]}.position", n, max_samples,
+                                       "the longest trial of the plant"):
+        raise ValueError(problem)
     out = rest_refs(n)
     seen: set[str] = set()
     for name, ref in zip(names, references, strict=True):
