@@ -74,7 +74,8 @@ class RosParameters:
             target, _, name = full.rpartition(".")
             wanted.setdefault(target, []).append(name)
         clients = self._clients(list(wanted) or self._nodes(), deadline)
-        if not names:
+        deadline = time.monotonic() + self.timeout  # the answers' own time (a node gone
+        if not names:                                # but still listed used the first)
             listed = self._results({t: c.list_parameters() for t, c in clients.items()},
                                    deadline)
             wanted = {t: sorted(r.result.names) for t, r in listed.items() if r is not None}
@@ -102,6 +103,7 @@ class RosParameters:
             by_node.setdefault(target, []).append(RosParameter(name, value=value))
         deadline = time.monotonic() + self.timeout
         clients = self._clients(list(by_node), deadline)
+        deadline = time.monotonic() + self.timeout
         self._results({t: c.set_parameters(by_node[t]) for t, c in clients.items()}, deadline)
         return self.get([p.name for p in parameters])
 
