@@ -62,7 +62,9 @@ def hammer(client, request, stop: threading.Event, out: dict, proc: dict,
         try:
             res = call_from_thread(client, request, FF_TIMEOUT_S)
             ok = res is not None and res.success
-            if not ok:
+            if ok:
+                out["compute"].append(res.compute_time)
+            else:
                 out["messages"].add(res.message if res is not None else "no answer")
         except ServiceTimeout:
             ok = False
@@ -76,7 +78,7 @@ def hammer(client, request, stop: threading.Event, out: dict, proc: dict,
 
 
 def new_stats() -> dict:
-    return {"latency": [], "failed": [], "timeouts": 0, "false_timeouts": 0,
+    return {"latency": [], "compute": [], "failed": [], "timeouts": 0, "false_timeouts": 0,
             "messages": set()}
 
 
@@ -291,6 +293,8 @@ def main() -> None:
                           "p95_ms": 1e3 * percentile(lat, 95),
                           "p99_ms": 1e3 * percentile(lat, 99),
                           "p99_over_unloaded": 1e3 * percentile(lat, 99) / p99_unloaded,
+                          "server_compute_p50_ms": 1e3 * percentile(st["compute"], 50),
+                          "server_compute_p99_ms": 1e3 * percentile(st["compute"], 99),
                           "failure_messages": sorted(st["messages"])}
     g = results["learn"]
     rows = [("get_feedforward unloaded, p50/p99",
@@ -307,6 +311,9 @@ def main() -> None:
                      f"{r['p99_over_unloaded']:.1f}x", "<= 5x" if phase == "paced" else "",
                      ("yes" if r["p99_over_unloaded"] <= 5 else "NO") if phase == "paced"
                      else ""))
+        rows.append(("  server's compute p50/p99 (compute_time)",
+                     f"{r['server_compute_p50_ms']:.0f}/{r['server_compute_p99_ms']:.0f} ms",
+                     "", ""))
     rows.append((f"learn goals, {args.goals} in flight on 2 sims",
                  f"{g['succeeded']} succeeded, {g['aborted']} aborted, {g['rejected']} "
                  f"rejected, {g['lost_sent'] + g['lost_running']} answers lost; "

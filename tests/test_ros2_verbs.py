@@ -3,6 +3,7 @@ action, param, interface, pkg and bag; and `ros2 run` from a terminal (the node 
 Ctrl-C reaches it once)."""
 import os
 import pty
+import re
 import select
 import signal
 import subprocess
@@ -43,7 +44,8 @@ def graph(tmp_path_factory):
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
         out = ros2("node", "list").stdout.split()
-        if {"/trajectory_server", "/mmpa_sim", "/ilc_expert"} <= set(out):
+        if {"/trajectory_server", "/mmpa_sim", "/ilc_expert"} <= set(out) and \
+                "/mmpa_sim/run_trial" in ros2("service", "list").stdout.split():
             break
     yield procs
     codes = [p.stop() for p in procs]
@@ -178,6 +180,55 @@ def test_params(graph):
     assert refused.returncode == 1 and "read-only" in refused.stdout
     dump = yaml.safe_load(ros2("param", "dump", "/trajectory_server").stdout)
     assert dump["/trajectory_server"]["ros__parameters"]["settling_time"] == 0.3
+
+
+def test_param_describe_delete_and_load(graph, tmp_path):
+    described = ros2("param", "describe", "mmpa_sim", "mass", "compute_threads").stdout
+    assert described.startswith("Parameter name: mass\n  Type: double\n  Description: ")
+    assert "  Constraints:\n    Read only: true\n" in described
+    assert "Parameter name: compute_threads\n  Type: integer\n" in described
+    assert "    Min value: 0\n    Max value: 64\n" in described
+    refused = ros2("param", "delete", "/mmpa_sim", "mass", check=False)
+    assert refused.returncode == 1 and refused.stderr.startswith("Deleting parameter failed")
+    assert "Node not found" in ros2("param", "describe", "/nobody", "mass",
+                                    check=False).stderr
+    params = tmp_path / "ts.yaml"
+    params.write_text("/trajectory_server:\n  ros__parameters:\n    settling_time: 0.25\n"
+                      "/**:\n  ros__parameters:\n    use_sim_time: false\n")
+    loaded = ros2("param", "load", "/trajectory_server", str(params)).stdout.splitlines()
+    assert sorted(loaded) == ["Set parameter settling_time successful",
+                              "Set parameter use_sim_time successful"]
+    assert ros2("param", "load", "/trajectory_server", str(params),
+                "--no-use-wildcard").stdout == "Set parameter settling_time successful\n"
+    assert ros2("param", "get", "/trajectory_server", "settling_time").stdout.strip() == \
+        "Double value is: 0.25"
+
+
+def test_service_info_and_stamped_topics(graph):
+    info = ros2("service", "info", "/mmpa_sim/run_trial").stdout.splitlines()
+    assert info[0] == "Type: tail_ilc_msgs/srv/RunTrial" and info[2] == "Services count: 1"
+    assert re.fullmatch(r"Clients count: \d+", info[1]) and len(info) == 3
+    unknown = ros2("service", "info", "/nosuch", check=False)
+    assert unknown.returncode == 1 and "Unknown service '/nosuch'" in unknown.stderr
+    pub = subprocess.Popen(["ros2", "topic", "pub", "/verbs_pose", "geometry_msgs/msg/"
+                            "PoseStamped", "{header: auto, pose: {position: {x: 0.5}}}",
+                            "-r", "20", "-p", "0"], stdout=subprocess.DEVNULL)
+    try:
+        echo = ros2("topic", "echo", "/verbs_pose", "--once", "--field", "header.stamp.sec",
+                    "--no-lost-messages")
+        assert abs(int(echo.stdout.split()[0]) - time.time()) < 60  # 'auto': stamped now
+        delay = ros2("topic", "delay", "/verbs_pose", "--duration", "4").stdout
+        assert delay.startswith("average delay: ") and "\tmin: " in delay
+        seconds = [float(v) for v in delay.split("average delay: ")[1].split()[:1]]
+        assert 0 <= seconds[0] < 1.0  # stamped at publish, received a moment later
+        bw = ros2("topic", "bw", "/verbs_pose", "--duration", "4").stdout.splitlines()
+        assert bw[0] == "Subscribed to [/verbs_pose]"
+        assert re.fullmatch(r"\d+\.\d\d KB/s from \d+ messages", bw[1]), bw  # 20 x 84 B/s
+        assert re.fullmatch(r"\tMessage size mean: 0\.\d\d KB min: 0\.\d\d KB max: 0\.\d\d KB",
+                            bw[2]), bw
+    finally:
+        pub.terminate()
+        pub.wait(10)
 
 
 def test_action_list_and_send_goal(graph):

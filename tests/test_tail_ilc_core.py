@@ -224,3 +224,26 @@ def test_training_is_deterministic_for_a_seed(small_datasets):
     a, b, c = fit(0), fit(0), fit(1)
     np.testing.assert_array_equal(a, b)
     assert not np.allclose(a, c)
+
+
+def test_planar_features_are_kept_for_the_other_axis_while_their_references_live():
+    """The models of x and y of one request filter its references once; once the
+    request's references are gone, so are their features (a server at rest keeps none)."""
+    import gc
+    import weakref
+
+    from tail_ilc_core.trajectory import DERIVATIVES, PLANAR_AXES
+    from tail_ilc_ff.planar_features import FeatureSettings, PlanarFeatures
+    rng = np.random.default_rng(5)
+    x_model, y_model = (PlanarFeatures(FeatureSettings(1.2e-4, 1, 300.0, 4, 256))
+                        for _ in range(2))
+    refs = {a: {k: rng.standard_normal((1, 3000)) for k in DERIVATIVES} for a in PLANAR_AXES}
+    first = x_model.signals(refs)
+    assert y_model.signals(refs)[0] is first[0]           # computed once for the request
+    other = {a: {k: v.copy() for k, v in s.items()} for a, s in refs.items()}
+    assert x_model.signals(other)[0] is not first[0]      # equal values, another request
+    assert np.allclose(x_model.signals(other)[0], first[0])
+    kept = weakref.ref(PlanarFeatures._last[1][0])
+    del first, other
+    gc.collect()
+    assert kept() is None and PlanarFeatures._last[1] is None

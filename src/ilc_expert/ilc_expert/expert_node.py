@@ -40,6 +40,7 @@ from ilc_expert.warm_start import (
     signal_problem,
 )
 from tail_ilc_common.conversions import to_float64_array, trajectory_from_msg
+from tail_ilc_common.cpu_priority import lower_cpu_priority
 from tail_ilc_common.diagnostics import OK, WARN, Health, NodeDiagnostics
 from tail_ilc_common.guards import safe_id
 from tail_ilc_common.node_main import run_node
@@ -83,6 +84,7 @@ class ExpertNode(Node):
     def __init__(self) -> None:
         super().__init__("ilc_expert")
         self.values = declare_parameters(self, "ilc_expert", "expert.yaml", PARAMS)
+        lower_cpu_priority(int(self.values["cpu_nice"]))
         self.params = model_parameters(self.values)
         self.pool = SimPool(self, sim_names(self.values), MutuallyExclusiveCallbackGroup())
         self.feedforward = self.create_client(GetFeedforward, self.values["feedforward_service"],

@@ -67,6 +67,10 @@ class ExpertSettings:
     result_timeout: int = declare(10, "a finished goal's result is kept this long for a "
                                   "client that asks late (rclpy's default: 900)", "s",
                                   ros_range=(1, 86400), read_only=True)
+    cpu_nice: int = declare(10, "nice value of the expert node's threads: learning is batch "
+                            "work and yields the cores to the feedforward server's answers "
+                            "(tail_ilc_common/cpu_priority.py)", ros_range=(0, 19),
+                            read_only=True)
     datasets_dir: str = declare("datasets", "a goal's dataset NAME is appended to "
                                 "<datasets_dir>/NAME", read_only=True)
 

@@ -35,7 +35,7 @@ from mmpa_model.wrench_error import KernelTerms, wrench_error_matrix
 from tail_ilc_core.metrics import ErrorMetrics, error_metrics
 
 
-@numba.njit(cache=True, fastmath=False)
+@numba.njit(cache=True, fastmath=False, nogil=True)  # the node serves while a trial runs
 def _trial_kernel(A, B, C, cA, cB, cC, cD, delay, kx, ky, wave, out_dof, in_dof, a_cos,
                   a_sin, w_lev, limit, x0, xc0, u0, r, f, noise, e_out, y_out, fb_out, u_out):
     """One trial from the rest state (x0, xc0, u0); returns the sample at which
@@ -103,7 +103,7 @@ def _trial_kernel(A, B, C, cA, cB, cC, cD, delay, kx, ky, wave, out_dof, in_dof,
     return -1
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True, parallel=True, nogil=True)
 def _batch_kernel(A, B, C, cA, cB, cC, cD, delay, kx, ky, wave, out_dof, in_dof, a_cos,
                   a_sin, w_lev, limit, x0, xc0, u0, r, f, noise, e_out, y_out, fb_out, u_out,
                   diverged):

@@ -25,6 +25,7 @@ from mmpa_model.parameters import MMPAParameters
 from mmpa_sim.pose_wrench import pose_wrench_messages
 from mmpa_sim.trial_request import TrialInputError, TrialInputs, parse_trial_request
 from tail_ilc_common.conversions import to_float64_array, trial_metrics
+from tail_ilc_common.cpu_priority import lower_cpu_priority
 from tail_ilc_common.diagnostics import OK, Health, NodeDiagnostics
 from tail_ilc_common.guards import guarded_service
 from tail_ilc_common.node_main import run_node
@@ -44,6 +45,9 @@ NODE_PARAMS = {  # mmpa_sim's config/sim.yaml
                                   1e5),
     "exposure_time": ParamSpec("window of the moving average and moving standard deviation "
                                "of the true error [s]", 1e-6, 10.0),
+    "cpu_nice": ParamSpec("nice value of the node's threads (0..19): trials are batch work "
+                          "and yield the cores to the feedforward server's answers", 0, 19,
+                          read_only=True),
 }
 
 
@@ -68,7 +72,8 @@ class SimNode(Node):
         super().__init__("mmpa_sim")
         self.params = MMPAParameters.from_mapping(
             declare_parameters(self, "mmpa_model", "mmpa.yaml", PLANT_PARAMS))
-        declare_parameters(self, "mmpa_sim", "sim.yaml", NODE_PARAMS)
+        node_values = declare_parameters(self, "mmpa_sim", "sim.yaml", NODE_PARAMS)
+        lower_cpu_priority(int(node_values["cpu_nice"]))
         limit_compute_threads(self.params.compute_threads)
         self.sim = ClosedLoopSimulator(self.params)
         self.margins = {"nominal": nominal_margins(self.params),

@@ -73,6 +73,19 @@ def _target(p, name: tuple[str, str], kind: tuple[str, str], values: tuple[str, 
     group.add_argument("--stdin", action="store_true", help=stdin_help)
 
 
+def _node_argument(p) -> None:
+    """node_name and --include-hidden-nodes of the param verbs that name one node."""
+    p.add_argument("node", metavar="node_name", help="Name of the ROS node")
+    p.add_argument("--include-hidden-nodes", action="store_true",
+                   help="Consider hidden nodes as well")
+
+
+def _node_timeout(p) -> None:
+    p.add_argument("--timeout", metavar="N", type=int, default=1, help="Wait for N seconds "
+                   "until node becomes available (default %(default)s sec)")
+    _common(p)
+
+
 def parser() -> argparse.ArgumentParser:
     root = argparse.ArgumentParser(prog="ros2")
     verbs = root.add_subparsers(dest="verb", required=True)
@@ -129,6 +142,22 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=float, default=0.0, help=argparse.SUPPRESS)
     _common(p)
 
+    p = topic.add_parser("bw")
+    p.add_argument("topic_name", metavar="topic",
+                   help="Topic name to monitor for bandwidth utilization")
+    p.add_argument("--window", "-w", type=_positive_int, default=100, metavar="WINDOW",
+                   help="maximum window size, in # of messages, for calculating rate "
+                   "(default: 100)")
+    p.add_argument("--duration", type=float, default=0.0, help=argparse.SUPPRESS)
+    _common(p)
+    p = topic.add_parser("delay")
+    p.add_argument("topic_name", metavar="topic",
+                   help="Topic name to calculate the delay for")
+    p.add_argument("--window", "-w", type=_positive_int, default=10000,
+                   help="window size, in # of messages, for calculating rate, string to "
+                   "(default: 10000)")
+    p.add_argument("--duration", type=float, default=0.0, help=argparse.SUPPRESS)
+    _common(p)
     p = topic.add_parser("type")
     p.add_argument("topic_name", help="Name of the ROS topic to get type (e.g. '/chatter')")
     p.add_argument("--include-hidden-topics", action="store_true",
@@ -186,6 +215,12 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--include-hidden-services", action="store_true",
                    help="Consider hidden services as well")
     _common(p)
+    p = service.add_parser("info")
+    p.add_argument("service_name", help="Name of the ROS service to get info (e.g. "
+                   "'/add_two_ints')")
+    p.add_argument("--include-hidden-services", action="store_true",
+                   help="Consider hidden services as well")
+    _common(p)
     p = service.add_parser("list")
     p.add_argument("-t", "--show-types", action="store_true")
     p.add_argument("--include-hidden-services", action="store_true")
@@ -233,19 +268,30 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("node", nargs="?", default=None)
     _common(p)
     p = param.add_parser("get")
-    p.add_argument("node", metavar="node_name", help="Name of the ROS node")
-    p.add_argument("--include-hidden-nodes", action="store_true",
-                   help="Consider hidden nodes as well")
+    _node_argument(p)
     p.add_argument("name", metavar="parameter_name", help="Name of the parameter")
     p.add_argument("--hide-type", action="store_true", help="Hide the type information")
-    p.add_argument("--timeout", metavar="N", type=int, default=1, help="Wait for N seconds "
-                   "until node becomes available (default %(default)s sec)")
-    _common(p)
+    _node_timeout(p)
     p = param.add_parser("set")
     p.add_argument("node", metavar="node_name", help="Name of the ROS node")
     p.add_argument("name", metavar="parameter_name", help="Name of the parameter")
     p.add_argument("value", help="Value of the parameter")
     _common(p)
+    p = param.add_parser("describe")
+    _node_argument(p)
+    p.add_argument("names", metavar="parameter_names", nargs="+",
+                   help="Names of the parameters")
+    _node_timeout(p)
+    p = param.add_parser("delete")
+    _node_argument(p)
+    p.add_argument("name", metavar="parameter_name", help="Name of the parameter")
+    _node_timeout(p)
+    p = param.add_parser("load")
+    _node_argument(p)
+    p.add_argument("parameter_file", help="Parameter file")
+    p.add_argument("--no-use-wildcard", action="store_true",
+                   help="Do not load parameters in the '/**' namespace into the node")
+    _node_timeout(p)
     p = param.add_parser("dump")
     p.add_argument("node")
     _common(p)

@@ -1,4 +1,5 @@
-"""``ros2 service call``, ``ros2 action send_goal`` and ``ros2 param list|get|set|dump``:
+"""``ros2 service call``, ``ros2 action send_goal`` and ``ros2 param
+list|get|set|dump|describe|delete|load``:
 requests built from YAML on the command line, answers printed as ros2cli prints them."""
 from __future__ import annotations
 
@@ -11,6 +12,8 @@ from action_msgs.msg import GoalStatus
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
 from rclpy.action import ActionClient
+from rclpy.parameter import parameter_dict_from_yaml_file
+from rclpy.parameter_client import AsyncParameterClient
 
 from tail_ilc_cli.graph import spin
 from tail_ilc_cli.message_yaml import (
@@ -202,6 +205,94 @@ def param_get(node, executor, args) -> int:
     return 0
 
 
+TYPE_NAMES = {ParameterType.PARAMETER_BOOL: "boolean", ParameterType.PARAMETER_INTEGER:
+              "integer", ParameterType.PARAMETER_DOUBLE: "double",
+              ParameterType.PARAMETER_STRING: "string",
+              ParameterType.PARAMETER_BYTE_ARRAY: "byte array",
+              ParameterType.PARAMETER_BOOL_ARRAY: "boolean array",
+              ParameterType.PARAMETER_INTEGER_ARRAY: "integer array",
+              ParameterType.PARAMETER_DOUBLE_ARRAY: "double array",
+              ParameterType.PARAMETER_STRING_ARRAY: "string array",
+              ParameterType.PARAMETER_NOT_SET: "not set"}
+
+
+def _parameter_client(node, executor, args) -> AsyncParameterClient:
+    """rclpy's AsyncParameterClient of the node ``args.node`` (waited for --timeout s, as
+    ros2cli's wait_for_node; its services 5 s)."""
+    target = absolute(args.node)
+    if not spin(executor, args.timeout, lambda: target in node_names(
+            node, args.include_hidden_nodes)):
+        raise LookupError("Node not found")
+    client = AsyncParameterClient(node, target)
+    if not client.wait_for_services(timeout_sec=5.0):
+        raise TimeoutError("Wait for service timed out waiting for parameter services for "
+                           f"node {target}")
+    return client
+
+
+def param_describe(node, executor, args) -> int:
+    """ros2 param describe: each parameter's type, description and constraints."""
+    client = _parameter_client(node, executor, args)
+    res = _wait(executor, client.describe_parameters(args.names), 10.0, args.node)
+    for d in res.descriptors:
+        print("Parameter name:", d.name)
+        print("  Type:", TYPE_NAMES.get(d.type, str(d.type)))
+        if d.description:
+            print("  Description:", d.description)
+        print("  Constraints:")
+        if d.read_only:
+            print("    Read only: true")
+        ranges = list(d.floating_point_range) + list(d.integer_range)
+        if ranges:
+            print("    Min value:", ranges[0].from_value)
+            print("    Max value:", ranges[0].to_value)
+            if ranges[0].step:
+                print("    Step:", ranges[0].step)
+        if d.additional_constraints:
+            print("    Additional constraints:", d.additional_constraints)
+    return 0
+
+
+def _print_result(result, done: str, failed: str) -> bool:
+    """ros2cli's line for one set result: '<done>[: reason]' or, on stderr, '<failed>..'."""
+    text = (done if result.successful else failed) + (f": {result.reason}" if result.reason
+                                                      else "")
+    print(text, file=sys.stdout if result.successful else sys.stderr)
+    return bool(result.successful)
+
+
+def param_delete(node, executor, args) -> int:
+    """ros2 param delete: the parameter undeclared (a node refuses it for a declared,
+    statically typed one, and says why)."""
+    client = _parameter_client(node, executor, args)
+    res = _wait(executor, client.delete_parameters([args.name]), 10.0, args.node)
+    ok = _print_result(res.results[0], "Deleted parameter successfully",
+                       "Deleting parameter failed")
+    return 0 if ok else 1
+
+
+def param_load(node, executor, args) -> int:
+    """ros2 param load: a parameter file's values for the node (its own name's section,
+    and '/**' unless --no-use-wildcard), one line per parameter."""
+    client = _parameter_client(node, executor, args)
+    try:
+        names = list(parameter_dict_from_yaml_file(args.parameter_file,
+                                                   not args.no_use_wildcard,
+                                                   target_nodes=[absolute(args.node)]))
+    except (OSError, RuntimeError, yaml.YAMLError) as exc:
+        raise ValueError(f"{args.parameter_file}: {exc}") from exc
+    res = _wait(executor, client.load_parameter_file(args.parameter_file,
+                                                     not args.no_use_wildcard), 10.0,
+                args.node)
+    ok = [_print_result(r, f"Set parameter {name} successful", f"Set parameter {name} failed")
+          for name, r in zip(names, res.results, strict=True)]
+    return 0 if all(ok) else 1
+
+
+PARAM_VERBS = {"describe": param_describe, "delete": param_delete, "load": param_load,
+               "get": None, "list": None, "set": None, "dump": None}
+
+
 def param(node, executor, args) -> int:
     if getattr(args, "node", None):
         args.node = absolute(args.node)
@@ -214,6 +305,8 @@ def param(node, executor, args) -> int:
         return 0
     if args.param_verb == "get":
         return param_get(node, executor, args)
+    if PARAM_VERBS.get(args.param_verb):
+        return PARAM_VERBS[args.param_verb](node, executor, args)
     if args.param_verb == "set":
         client = _param_service(node, executor, args.node, "set_parameters", SetParameters,
                                 args.timeout)

@@ -7,6 +7,7 @@ from __future__ import annotations
 import array
 import importlib
 import sys
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -141,28 +142,38 @@ def _element_class(type_string: str):
     return message_class(inner) if "/" in inner else None
 
 
-def set_message_fields(msg, values: dict[str, Any]) -> None:
+def set_message_fields(msg, values: dict[str, Any], stamps: bool = False) -> list:
     """Set the fields named in ``values`` (a mapping from YAML), recursively; ValueError
-    naming a field that does not exist or a value of the wrong kind."""
+    naming a field that does not exist or a value of the wrong kind. With ``stamps``
+    (``topic pub``: rosidl_runtime_py's expand_header_auto and expand_time_now), a
+    std_msgs/Header given as ``auto`` and a builtin_interfaces/Time given as ``now`` are
+    left for the returned setters, each to be called with the time of every publish."""
     if not isinstance(values, dict):
         raise ValueError(f"{type(msg).__name__}: expected a mapping of fields, got "
                          f"{values!r}")
     types = msg.get_fields_and_field_types()
+    setters: list = []
     for name, value in values.items():
         if name not in types:
             raise ValueError(f"{type(msg).__name__} has no field {name!r} (fields: "
                              f"{', '.join(types)})")
         current = getattr(msg, name)
+        if stamps and types[name] == "std_msgs/Header" and value == "auto":
+            setters.append(partial(setattr, current, "stamp"))
+            continue
+        if stamps and types[name] == "builtin_interfaces/Time" and value == "now":
+            setters.append(partial(setattr, msg, name))
+            continue
         try:
             if hasattr(current, "get_fields_and_field_types"):
-                set_message_fields(current, value)
+                setters += set_message_fields(current, value, stamps)
                 continue
             element = _element_class(types[name])
             if element is not None:
                 items = []
                 for v in value:
                     item = element()
-                    set_message_fields(item, v)
+                    setters += set_message_fields(item, v, stamps)
                     items.append(item)
                 setattr(msg, name, items)
             else:
@@ -170,6 +181,7 @@ def set_message_fields(msg, values: dict[str, Any]) -> None:
         except (TypeError, AssertionError, AttributeError) as exc:
             raise ValueError(f"field {name!r} ({types[name]}): cannot take {value!r} "
                              f"({exc})") from exc
+    return setters
 
 
 def parse_values(text: str | None) -> dict:

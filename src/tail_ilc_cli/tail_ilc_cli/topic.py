@@ -1,7 +1,8 @@
-"""``ros2 topic echo`` and ``ros2 topic hz``: a subscription of the topic's type (found in
-the graph when not given), printed as ros2cli prints it."""
+"""``ros2 topic echo|hz|bw|delay|pub``: a subscription (or a publisher) of the topic's
+type (found in the graph when not given), printed as ros2cli prints it."""
 from __future__ import annotations
 
+import math
 import statistics
 import sys
 import time
@@ -20,6 +21,7 @@ from rclpy.qos import (
     qos_profile_system_default,
 )
 from rclpy.serialization import deserialize_message
+from rclpy.time import Time
 
 from tail_ilc_cli.graph import spin
 from tail_ilc_cli.message_yaml import (
@@ -151,32 +153,119 @@ def hz(node, executor, args) -> int:
 
     node.create_subscription(cls, args.topic_name, on_message, qos_for(node, args.topic_name),
                              raw=True)
-    end = time.monotonic() + args.duration if args.duration else None
-    next_print, printed = time.monotonic() + 1.0, 0
-    while end is None or time.monotonic() < end:
-        executor.spin_once(timeout_sec=0.05)
-        if time.monotonic() < next_print:
-            continue
-        next_print += 1.0
+    printed = [0]
+
+    def report() -> None:
         recent = stamps[-(args.window_size + 1):]
-        if len(stamps) == printed or len(recent) < 2:
-            continue  # no new message since the last line
-        printed = len(stamps)
+        if len(stamps) == printed[0] or len(recent) < 2:
+            return  # no new message since the last line
+        printed[0] = len(stamps)
         gaps = [b - a for a, b in zip(recent[:-1], recent[1:], strict=True)]
         mean = sum(gaps) / len(gaps)
         print(f"average rate: {1.0 / mean:.3f}\n\tmin: {min(gaps):.3f}s max: "
               f"{max(gaps):.3f}s std dev: {statistics.pstdev(gaps):.5f}s window: "
               f"{len(gaps) + 1}", flush=True)
+
+    _every_second(executor, args.duration, report)
+    return 0
+
+
+def _every_second(executor, duration: float, report) -> None:
+    """Spin; call ``report()`` once a second (until --duration, when given)."""
+    end = time.monotonic() + duration if duration else None
+    next_print = time.monotonic() + 1.0
+    while end is None or time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.05)
+        if time.monotonic() >= next_print:
+            next_print += 1.0
+            report()
+
+
+def _size(num_bytes: float, unit: int) -> str:
+    return {1: f"{num_bytes:.0f} B", 1000: f"{num_bytes / 1000:.2f} KB",
+            1000_000: f"{num_bytes / 1e6:.2f} MB"}[unit]
+
+
+def bw(node, executor, args) -> int:
+    """ros2cli's bw: every second, bytes per second of the serialized messages over the
+    last ``--window`` ones (since the first of them), and their mean, min and max size."""
+    cls = message_class(topic_type(node, executor, args.topic_name, None, 10.0))
+    clock = node.get_clock()
+    window: list[tuple[int, int]] = []  # (receive time [ns], bytes)
+
+    def on_message(raw: bytes) -> None:
+        window.append((clock.now().nanoseconds, len(raw)))
+        del window[:-args.window]
+
+    node.create_subscription(cls, args.topic_name, on_message, qos_profile_sensor_data,
+                             raw=True)
+    print(f"Subscribed to [{args.topic_name}]", flush=True)
+
+    def report() -> None:
+        if len(window) < 2:
+            return
+        elapsed = (clock.now().nanoseconds - window[0][0]) * 1e-9
+        sizes = [n for _, n in window]
+        rate = sum(sizes) / elapsed
+        unit = 1 if rate < 1000 else 1000 if rate < 1e6 else 1000_000
+        mean, low, high = (_size(v, unit) for v in (sum(sizes) / len(sizes), min(sizes),
+                                                    max(sizes)))
+        print(f"{_size(rate, unit)}/s from {len(sizes)} messages\n\tMessage size mean: "
+              f"{mean} min: {low} max: {high}", flush=True)
+
+    _every_second(executor, args.duration, report)
+    return 0
+
+
+def delay(node, executor, args) -> int:
+    """ros2cli's delay: every second, the mean, min, max and std dev of now - header.stamp
+    over the last ``--window`` messages (the first message only starts the count), or
+    'no new messages'."""
+    type_name = topic_type(node, executor, args.topic_name, None, 10.0)
+    cls = message_class(type_name)
+    if "header" not in cls.get_fields_and_field_types():
+        raise ValueError(f"{args.topic_name} ({type_name}): msg does not have header")
+    clock = node.get_clock()
+    delays: list[int] = []  # [ns]
+    state = {"started": False, "seen": 0, "reported": 0}
+
+    def on_message(msg) -> None:
+        now = clock.now()
+        if not state["started"]:
+            state["started"] = True
+            return
+        delays.append((now - Time.from_msg(msg.header.stamp)).nanoseconds)
+        del delays[:-args.window]
+        state["seen"] += 1
+
+    node.create_subscription(cls, args.topic_name, on_message, qos_profile_sensor_data)
+
+    def report() -> None:
+        if not delays:
+            return
+        if state["seen"] == state["reported"]:
+            print("no new messages", flush=True)
+            return
+        state["reported"] = state["seen"]
+        mean = sum(delays) / len(delays)
+        std = math.sqrt(sum((d - mean) ** 2 for d in delays) / len(delays))
+        print(f"average delay: {mean * 1e-9:.3f}\n\tmin: {min(delays) * 1e-9:.3f}s max: "
+              f"{max(delays) * 1e-9:.3f}s std dev: {std * 1e-9:.5f}s window: {len(delays)}",
+              flush=True)
+
+    _every_second(executor, args.duration, report)
     return 0
 
 
 def pub(node, executor, args) -> int:
     """ros2cli's pub: 'publisher: beginning loop', then 'publishing #N: <repr>' for every
-    --print-th message, at --rate, --once or --times, after -w matching subscriptions."""
+    --print-th message, at --rate, --once or --times, after -w matching subscriptions; a
+    Header given as ``auto`` and a Time as ``now`` stamped at each publish."""
     from tail_ilc_cli.message_yaml import parse_values, set_message_fields
     cls = message_class(args.message_type)
     msg = cls()
-    set_message_fields(msg, parse_values(sys.stdin.read() if args.stdin else args.values))
+    stamps = set_message_fields(msg, parse_values(sys.stdin.read() if args.stdin else
+                                                  args.values), stamps=True)
     publisher = node.create_publisher(cls, args.topic_name,
                                       qos_from_options(args, "system_default")[0])
     times = 1 if args.once else args.times
@@ -195,6 +284,9 @@ def pub(node, executor, args) -> int:
     while not times or count < times:
         started = time.monotonic()
         count += 1
+        now = node.get_clock().now().to_msg()  # header: auto, stamp: now
+        for set_stamp in stamps:
+            set_stamp(now)
         if args.print and count % args.print == 0:
             print(f"publishing #{count}: {msg!r}\n", flush=True)
         publisher.publish(msg)

@@ -1,6 +1,7 @@
 """The everyday ros2cli verbs for the project's pip environment (the ROS 2 Jazzy wheels
-have no ros2cli): ``topic list|info|echo|hz|pub|type|find``, ``service
-list|type|call|find``, ``action list|info|type|send_goal``, ``param list|get|set|dump``,
+have no ros2cli): ``topic list|info|echo|hz|bw|delay|pub|type|find``, ``service
+list|info|type|call|find``, ``action list|info|type|send_goal``, ``param
+list|get|set|dump|describe|delete|load``,
 ``node list|info``, ``interface show|list|packages|package``,
 with ros2cli's arguments and output formats as far as they apply. ``front_end.py`` (the
 ``ros2`` command) hands them here; ``run``, ``pkg`` and ``bag`` it does itself."""
@@ -58,6 +59,10 @@ def dispatch(args) -> int:
             return topic.echo(node, executor, args)
         elif key == ("topic", "hz"):
             return topic.hz(node, executor, args)
+        elif key == ("topic", "bw"):
+            return topic.bw(node, executor, args)
+        elif key == ("topic", "delay"):
+            return topic.delay(node, executor, args)
         elif key == ("topic", "pub"):
             return topic.pub(node, executor, args)
         elif key == ("topic", "type"):
@@ -84,6 +89,14 @@ def dispatch(args) -> int:
             if not types:
                 raise LookupError(f"Unknown service {args.service_name!r}")
             print("\n".join(types))
+        elif key == ("service", "info"):
+            types = dict(graph.services(node, args.include_hidden_services)).get(
+                args.service_name)
+            if not types:
+                raise LookupError(f"Unknown service '{args.service_name}'")
+            print(f"Type: {types[0] if len(types) == 1 else types}")
+            print(f"Clients count: {node.count_clients(args.service_name)}")
+            print(f"Services count: {node.count_services(args.service_name)}")
         elif key == ("service", "call"):
             return calls.service_call(node, executor, args)
         elif key == ("action", "list"):

@@ -73,10 +73,10 @@ def spin_until_signal(spinner: Executor, period: float = 0.2) -> None:
 def run_node(name: str, make_node: Callable[[], object],
              startup_errors: tuple[type[BaseException], ...] = (),
              executor: Callable[[object], Executor] = lambda _node: SingleThreadedExecutor(),
-             args=None) -> int:
+             args=None, reuse_heap_pages: bool = False) -> int:
     """Init, build the node, spin it with ``executor(node)`` until SIGINT/SIGTERM (its
-    heap bounded first: heap.py)."""
-    bound_heap()
+    heap bounded first: ``heap.bound_heap(reuse_heap_pages)``)."""
+    bound_heap(reuse_heap_pages)
     init_without_signal_handlers(args)
     node = None
     try:

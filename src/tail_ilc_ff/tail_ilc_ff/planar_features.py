@@ -21,6 +21,7 @@ wavevectors are chosen from data (basis_ff.py).
 """
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numba
@@ -83,8 +84,9 @@ def _harmonics(phase: np.ndarray, n: int) -> tuple[list, list]:
 class PlanarFeatures:
     """The columns of the feedforward of one axis, for references of every planar axis.
 
-    The signals of the last references are kept (``_last``): the models of x and y of
-    one request filter the same references once."""
+    The signals of the last references are kept (``_last``) while those references live:
+    the models of x and y of one request filter the same references once, and a server
+    at rest keeps no request's signals (weak references: 12 MB at 200 000 samples)."""
 
     _last: tuple = ((), None)
 
@@ -112,7 +114,7 @@ class PlanarFeatures:
         arrays = tuple(refs[a][k] for a in self.axes for k in ("position", *BASE))
         key, cached = PlanarFeatures._last
         if cached is not None and key[0] == (s, self.axes, chunk) and len(key[1]) == len(
-                arrays) and all(a is b for a, b in zip(key[1], arrays, strict=True)):
+                arrays) and all(a() is b for a, b in zip(key[1], arrays, strict=True)):
             return cached
         sig = {a: {k: np.atleast_2d(refs[a][k]) for k in ("position", *BASE)}
                for a in self.axes}
@@ -127,8 +129,17 @@ class PlanarFeatures:
             base[i:i + chunk] = np.moveaxis(self.Q(np.stack(rows, axis=1)), 1, -1)
         x, y = (shift_ahead(sig[a]["position"], int(s.delay_samples)) for a in self.axes)
         if n_t == 1:  # a request: worth keeping for the other axis' model
-            PlanarFeatures._last = (((s, self.axes, chunk), arrays), (base, x, y))
+            entry = (((s, self.axes, chunk), tuple(weakref.ref(a) for a in arrays)),
+                     (base, x, y))
+            PlanarFeatures._last = entry
+            weakref.finalize(arrays[0], PlanarFeatures._forget, entry)
         return base, x, y
+
+    @staticmethod
+    def _forget(entry: tuple) -> None:
+        """Drop the kept signals once the references they came from are gone."""
+        if PlanarFeatures._last is entry:
+            PlanarFeatures._last = ((), None)
 
     def design(self, base: np.ndarray, x: np.ndarray, y: np.ndarray, wavenumber: float,
                waves) -> np.ndarray:
@@ -172,7 +183,7 @@ class PlanarFeatures:
         return out.reshape(shape)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)  # the server's other threads run meanwhile
 def _combine_kernel(base, cos_x, sin_x, cos_y, sin_y, waves, idx, theta, out):
     """out[t, j] = the design's columns of sample j of task t times theta: the base
     columns, then per wavevector (v, a of every axis) x (cos, sin) and the levitation's

@@ -402,6 +402,7 @@ class FeedforwardServer(Node):
 def main(args=None) -> int:
     return run_node("tail_ilc_ff", FeedforwardServer,
                     startup_errors=(ModelError, RuntimeError), args=args,
+                    reuse_heap_pages=True,  # many answers a second: heap.py
                     executor=lambda node: MultiThreadedExecutor(
                         num_threads=node.executor_threads))
 
