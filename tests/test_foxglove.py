@@ -167,3 +167,66 @@ def test_foxglove_clients_get_and_set_the_graphs_parameters(ros2_run, ros_node):
                     "id": "s1"})
     assert ros_node.get_parameter("gain").value == 3.75
     assert ros_node.get_parameter("gain").type_ == Parameter.Type.DOUBLE
+
+
+def test_foxglove_clients_call_the_graphs_services(ros2_run, ros_node):
+    """The services capability: a ROS service advertised with its ros2msg schemas, a
+    client's CDR request answered with the service's CDR response; a garbage request is
+    a call failure naming the service, and the bridge keeps serving."""
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    from tail_ilc_core.trajectory import DERIVATIVES
+    from tail_ilc_msgs.msg import MotionProfile as MotionProfileMsg
+    ns = f"/fx{uuid.uuid4().hex[:8]}"
+    name = f"{ns}/trajectory_server/generate"
+    bridge = ros2_run("tail_ilc_bags", "foxglove", "--all", "--port", "0")
+    ros2_run("trajectory_server", "server", "--ros-args", "-r", f"__ns:={ns}")
+    assert spin_until(ros_node, lambda: "serving on ws://" in bridge.output(), 60)
+    port = int(re.search(r"ws://127\.0\.0\.1:(\d+)", bridge.output()).group(1))
+    request = GenerateTrajectory.Request(
+        profile=MotionProfileMsg(displacement=0.1, max_velocity=0.2, max_acceleration=5.0,
+                                 max_jerk=200.0, max_snap=2e4), sample_time=1.2e-4)
+
+    def call(ws, service_id: int, call_id: int, payload: bytes):
+        ws.send(struct.pack("<BIII", 2, service_id, call_id, 3) + b"cdr" + payload)
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline:
+            try:
+                frame = ws.recv(timeout=0.5)
+            except TimeoutError:
+                continue
+            if isinstance(frame, bytes) and frame[0] == 3:
+                sid, cid, n = struct.unpack_from("<III", frame, 1)
+                if cid == call_id:
+                    return frame[13 + n:]
+            elif isinstance(frame, str) and json.loads(frame).get("callId") == call_id:
+                return json.loads(frame)
+        raise AssertionError(f"no answer to call {call_id}: {bridge.output()[-2000:]}")
+
+    with websockets.connect(f"ws://127.0.0.1:{port}",
+                            subprotocols=["foxglove.websocket.v1"]) as ws:
+        info = json.loads(ws.recv(timeout=10))
+        assert info["op"] == "serverInfo" and "services" in info["capabilities"]
+        assert "cdr" in info.get("supportedEncodings", [])
+        service, deadline = None, time.monotonic() + 60
+        while service is None and time.monotonic() < deadline:
+            try:
+                frame = ws.recv(timeout=0.5)
+            except TimeoutError:
+                continue
+            if isinstance(frame, str) and json.loads(frame).get("op") == "advertiseServices":
+                service = next((s for s in json.loads(frame)["services"]
+                                if s["name"] == name), None)
+        assert service is not None, bridge.output()[-2000:]
+        assert service["type"] == "tail_ilc_msgs/srv/GenerateTrajectory"
+        assert "MSG: tail_ilc_msgs/MotionProfile" in service["request"]["schema"]
+        answer = deserialize_message(call(ws, service["id"], 1, serialize_message(request)),
+                                     GenerateTrajectory.Response)
+        assert answer.success, answer.message
+        n = len(answer.trajectory.position)
+        assert n > 100 and all(len(getattr(answer.trajectory, k)) == n for k in DERIVATIVES)
+        failure = call(ws, service["id"], 2, b"\x00\x01garbage")
+        assert failure["op"] == "serviceCallFailure" and name in failure["message"]
+        again = deserialize_message(call(ws, service["id"], 3, serialize_message(request)),
+                                    GenerateTrajectory.Response)
+        assert again.success and len(again.trajectory.position) == n

@@ -8,7 +8,8 @@ recorder's discovery, with this sink instead of a bag). A topic is subscribed to
 while a client subscribes to its channel; hidden topics only with
 --include-hidden-topics. Clients may speak ``foxglove.sdk.v1`` or the ws-protocol
 spec's ``foxglove.websocket.v1`` (foxglove_relay.py). The parameters capability shows
-and sets the graph's ROS parameters as ``<node>.<name>`` (foxglove_parameters.py)."""
+and sets the graph's ROS parameters as ``<node>.<name>`` (foxglove_parameters.py); the
+services capability calls the graph's ROS services (foxglove_services.py)."""
 from __future__ import annotations
 
 import argparse
@@ -24,6 +25,7 @@ from rclpy.utilities import remove_ros_args
 
 from tail_ilc_bags.foxglove_parameters import RosParameters
 from tail_ilc_bags.foxglove_relay import ProtocolRelay
+from tail_ilc_bags.foxglove_services import RosServices
 from tail_ilc_bags.recorder import Recorder
 from tail_ilc_bags.ros2msg import message_definition
 from tail_ilc_bags.topic_selection import TopicSelection
@@ -44,7 +46,9 @@ class FoxgloveSink:
         self.parameters = None  # RosParameters, once the bridge's node exists
         self.server = foxglove.start_server(
             name="tail_ilc_testbed", host="127.0.0.1", port=0, context=self.context,
-            server_listener=self, capabilities=[foxglove.websocket.Capability.Parameters])
+            server_listener=self, supported_encodings=["cdr"],
+            capabilities=[foxglove.websocket.Capability.Parameters,
+                          foxglove.websocket.Capability.Services])
         try:
             self.relay = ProtocolRelay(host, port, self.server.port)
         except OSError:
@@ -131,6 +135,8 @@ def main(argv: list[str] | None = None) -> int:
         node = Recorder(sink, selection, args.discovery_period, name="tail_ilc_foxglove",
                         on_demand=True)
         sink.parameters = RosParameters(node)
+        services = RosServices(node, sink.server, args.include_hidden_topics)
+        node.create_timer(args.discovery_period, services.refresh)
         print(f"serving on ws://{args.host}:{sink.port}", flush=True)
         spinner = SingleThreadedExecutor()
         spinner.add_node(node)

@@ -225,7 +225,8 @@ def offered_qos(profile) -> dict:
 
 
 def message_class(type_name: str):
-    """The Python class of 'pkg/msg/Type' (ImportError when not installed)."""
+    """The Python class of 'pkg/msg/Type' or 'pkg/srv/Type' (ImportError when not
+    installed)."""
     import importlib
     package, kind, name = type_name.split("/")
     return getattr(importlib.import_module(f"{package}.{kind}"), name)

@@ -61,13 +61,11 @@ def _nested(text: str, package: str) -> list[str]:
     return [t for t in (nested_type(line, package) for line in text.splitlines()) if t]
 
 
-@cache
-def message_definition(type_name: str) -> str:
-    """The ros2msg schema text: the type's definition, then each nested type once as
-    '====...\\nMSG: pkg/Type\\n<definition>' (depth-first, as rosbag2 does)."""
-    main = _strip(interface_file(type_name, ".msg").read_text())
-    parts, seen = [main], {type_name}
-    stack = list(reversed(_nested(main, type_name.split("/")[0])))
+def _with_nested(main: str, package: str, seen: set[str]) -> str:
+    """``main`` (a stripped definition), then each nested type once as
+    '====...\nMSG: pkg/Type\n<definition>' (depth-first, as rosbag2 does)."""
+    parts = [main]
+    stack = list(reversed(_nested(main, package)))
     while stack:
         dep = stack.pop()
         if dep in seen:
@@ -78,6 +76,25 @@ def message_definition(type_name: str) -> str:
         parts.append(f"{SEPARATOR}\nMSG: {pkg}/{name}\n{text}")
         stack.extend(reversed(_nested(text, pkg)))
     return "\n".join(parts) + "\n"
+
+
+@cache
+def message_definition(type_name: str) -> str:
+    """The ros2msg schema text of a message type: its definition and its nested types."""
+    main = _strip(interface_file(type_name, ".msg").read_text())
+    return _with_nested(main, type_name.split("/")[0], {type_name})
+
+
+@cache
+def service_definitions(type_name: str) -> tuple[str, str]:
+    """The ros2msg schema texts of a service type's request and response ('pkg/srv/Name':
+    the two halves of Name.srv, each with its nested types)."""
+    text = interface_file(type_name, ".srv").read_text()
+    halves = re.split(r"^---\s*$", text, maxsplit=1, flags=re.MULTILINE)
+    if len(halves) != 2:
+        raise UnknownType(f"{type_name}: no '---' between request and response")
+    package = type_name.split("/")[0]
+    return tuple(_with_nested(_strip(h), package, set()) for h in halves)
 
 
 @cache
