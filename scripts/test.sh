@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
 # The test command behind `make test`: ruff (as a test) and pytest over tests/, in the
 # project's environment, on every core (pytest-xdist: TEST_WORKERS workers, default one
-# per core; a test file stays on one worker). Extra arguments go to pytest (-n 0: one
-# process).
+# per core; a test file stays on one worker; the 20 slowest tests listed at the end).
+# Extra arguments go to pytest (-n 0: one process).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 # shellcheck disable=SC1091
 source env.sh
 export PYTHONUNBUFFERED=1
-exec python -m pytest tests -q -n "${TEST_WORKERS:-auto}" --dist loadfile "$@"
+exec python -m pytest tests -q -n "${TEST_WORKERS:-auto}" --dist loadfile --durations=20 "$@"
