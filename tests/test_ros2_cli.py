@@ -26,6 +26,16 @@ def test_front_end_is_on_path_and_says_what_it_is():
     assert out.returncode == 1 and "file 'testbed.launch.py' was not found" in out.stderr
 
 
+def test_interface_proto_prints_a_default_message_as_ros2cli():
+    assert ros2("interface", "proto", "geometry_msgs/msg/Point").stdout == \
+        '"x: 0.0\ny: 0.0\nz: 0.0\n"\n'
+    goal = ros2("interface", "proto", "tail_ilc_msgs/action/LearnFeedforward",
+                "--no-quotes").stdout
+    assert goal.startswith("references: []\n") and goal.endswith("\n\n")
+    request = ros2("interface", "proto", "tail_ilc_msgs/srv/GenerateTrajectory").stdout
+    assert request.startswith('"profile:\n  displacement: 0.0\n')
+
+
 def test_unknown_package_and_executable_are_clear_errors():
     out = ros2("run", "nope", "nope")
     assert out.returncode == 1 and "Package 'nope' not found" in out.stderr

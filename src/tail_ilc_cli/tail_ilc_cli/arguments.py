@@ -327,6 +327,11 @@ def parser() -> argparse.ArgumentParser:
                    help="Print out only the service types")
     p.add_argument("-a", "--only-actions", action="store_true",
                    help="Print out only the action types")
+    p = interface.add_parser("proto")
+    p.add_argument("type", help="Show an interface definition (e.g. "
+                   "'example_interfaces/msg/String')")
+    p.add_argument("--no-quotes", action="store_true",
+                   help="if true output has no outer quotes.")
     interface.add_parser("packages")
     p = interface.add_parser("package")
     p.add_argument("package_name", help="Name of the ROS package")

@@ -1,7 +1,8 @@
 """``ros2 interface show TYPE`` (the interface file as installed, share/PKG/msg|srv|action,
 every field of a nested message type expanded below it, indented by a tab), and
 ``interface list|packages|package`` from the ament index (resource type
-rosidl_interfaces, as ros2interface reads it)."""
+rosidl_interfaces, as ros2interface reads it), ``interface proto`` (a default message's
+YAML)."""
 from __future__ import annotations
 
 import os
@@ -67,10 +68,24 @@ def interfaces() -> dict[str, list[str]]:
     return found
 
 
+def prototype(type_name: str) -> str:
+    """ros2interface's interface_to_yaml: the YAML of a default message (a service's
+    request, an action's goal), ready to edit into a ``pub``, ``call`` or ``send_goal``."""
+    from tail_ilc_cli.message_yaml import message_class, message_to_yaml
+    cls = message_class(type_name)
+    instance = cls.Goal() if hasattr(cls, "Goal") else cls.Request() if hasattr(
+        cls, "Request") else cls()
+    return message_to_yaml(instance)
+
+
 def main(args) -> int:
     if args.sub == "show":
         name = sys.stdin.readline().strip() if args.type == "-" else args.type
         print(show(name, not args.no_comments, args.all_comments))
+        return 0
+    if args.sub == "proto":
+        text = prototype(args.type)
+        print(text if args.no_quotes else f'"{text}"')
         return 0
     known = interfaces()
     if args.sub == "packages":

@@ -2,7 +2,7 @@
 have no ros2cli): ``topic list|info|echo|hz|bw|delay|pub|type|find``, ``service
 list|info|type|call|find``, ``action list|info|type|send_goal``, ``param
 list|get|set|dump|describe|delete|load``,
-``node list|info``, ``interface show|list|packages|package``,
+``node list|info``, ``interface show|list|packages|package|proto``,
 with ros2cli's arguments and output formats as far as they apply. ``front_end.py`` (the
 ``ros2`` command) hands them here; ``run``, ``pkg`` and ``bag`` it does itself."""
 from __future__ import annotations
