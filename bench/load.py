@@ -1,5 +1,6 @@
 """The graph under load, in one run: the feedforward server's unloaded latency; then,
-while 12 learn goals stay in flight on the expert with 2 sims, 16 clients calling
+while 12 learn goals stay in flight on the expert with 2 sims (at cpu_nice 10, sent by
+a process of their own, as a learning client would be), 16 clients calling
 /tail_ilc_ff/get_feedforward for --seconds (default 120) at --rate calls per second
 each (default 2), and as many again back to back (the server's throughput: their
 latency is 16 / throughput, Little's law); then the feedforward server restarted while
@@ -14,6 +15,7 @@ memory at the start and the end with its growth over the second half (flat = no 
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import random
 import tempfile
 import threading
@@ -44,6 +46,7 @@ UNLOADED_CALLS = 200
 GOAL_TIMEOUT_S = 60.0  # a goal's acceptance or result not received within this is lost
 FF_TIMEOUT_S = 10.0
 NODES = ("ff", "expert", "sim1", "sim2")
+LEARNER = ("-p", "cpu_nice:=10")  # learning beside a serving server (docs/faults.md)
 
 
 def hammer(client, request, stop: threading.Event, out: dict, proc: dict,
@@ -101,6 +104,23 @@ def goals(node, stop: threading.Event, out: dict, in_flight: int) -> None:
     finally:
         executor.shutdown()
         own.destroy_node()
+
+
+def goal_process(domain_id: int, in_flight: int, stop, results) -> None:
+    """``goals`` in a process of its own (the learning client is not one of the
+    feedforward clients: in their process it would hold their GIL); its counts go to
+    ``results`` when ``stop`` is set."""
+    context = rclpy.context.Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    node = rclpy.create_node("bench_load_learner", context=context)
+    out = {"succeeded": 0, "aborted": 0, "other": 0, "rejected": 0, "lost_sent": 0,
+           "lost_running": 0, "messages": set()}
+    try:
+        goals(node, stop, out, in_flight)
+    finally:
+        results.put({**out, "messages": sorted(out["messages"])})
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
 
 
 def keep_in_flight(executor, client, stop: threading.Event, out: dict, in_flight: int) -> None:
@@ -172,9 +192,11 @@ def run_load(node, proc: dict, ff_args: list[str], logs: Path, args, stop: threa
         unloaded.append(time.perf_counter() - t0)
     unloaded = unloaded[5:]
     mem0 = memory_now(proc)
-    goal_thread = threading.Thread(target=goals, args=(node, stop, stats["goals"],
-                                                       args.goals))
-    goal_thread.start()
+    spawn = multiprocessing.get_context("spawn")
+    goals_stop, goals_out = spawn.Event(), spawn.Queue()
+    learner = spawn.Process(target=goal_process, args=(args.domain, args.goals, goals_stop,
+                                                       goals_out))
+    learner.start()
     memory, phases = [], {}
     t_start = time.monotonic()
     try:
@@ -194,6 +216,8 @@ def run_load(node, proc: dict, ff_args: list[str], logs: Path, args, stop: threa
                 w.join(60)
             phases[phase] = time.monotonic() - t_phase
         mem1 = memory_now(proc)
+        goals_stop.set()
+        stats["goals"] = goals_out.get(timeout=GOAL_TIMEOUT_S + 60)
         goals_in_load = {k: v for k, v in stats["goals"].items() if k != "messages"}
         # Fault: the feedforward server restarted under load.
         stats["restart"] = new_stats()
@@ -218,7 +242,10 @@ def run_load(node, proc: dict, ff_args: list[str], logs: Path, args, stop: threa
             w.join(60)
     finally:
         stop.set()
-        goal_thread.join(120)
+        goals_stop.set()
+        learner.join(GOAL_TIMEOUT_S + 60)
+        if learner.is_alive():
+            learner.kill()
     return {"memory": memory, "mem0": mem0, "mem1": mem1, "back_after": back_after,
             "unloaded": unloaded, "goals": goals_in_load, "phase_s": phases}
 
@@ -233,18 +260,20 @@ def main() -> None:
                         help="calls per second of each client in the paced phase")
     args = parser.parse_args()
     domain, lock = use_private_domain()
+    args.domain = domain
     logs = Path(tempfile.mkdtemp())
     ff_args = ["--ros-args", "-p", f"model:={args.model}", "-p", "publish_feedforward:=false",
                "-p", "record:=false"]
     proc = {"ff": NodeProcess("tail_ilc_ff", "server", ff_args, logs / "ff.log"),
             "sim1": NodeProcess("mmpa_sim", "sim", ["--ros-args", "-p",
-                                                    "publish_pose_wrench:=false"],
+                                                    "publish_pose_wrench:=false", *LEARNER],
                                 logs / "sim1.log"),
             "sim2": NodeProcess("mmpa_sim", "sim", ["--ros-args", "-r", "__node:=mmpa_sim_2",
-                                                    "-p", "publish_pose_wrench:=false"],
-                                logs / "sim2.log"),
+                                                    "-p", "publish_pose_wrench:=false",
+                                                    *LEARNER], logs / "sim2.log"),
             "expert": NodeProcess("ilc_expert", "expert", ["--ros-args", "-p",
-                                                           "sim_nodes:=mmpa_sim,mmpa_sim_2"],
+                                                           "sim_nodes:=mmpa_sim,mmpa_sim_2",
+                                                           *LEARNER],
                                   logs / "expert.log")}
     context = rclpy.context.Context()
     rclpy.init(context=context, domain_id=domain)

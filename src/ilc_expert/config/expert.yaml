@@ -60,10 +60,10 @@
     # result_timeout: a finished goal's result is kept this long for a client that
     #   asks late (rclpy's default: 900) [s]; in [1, 86400] (read-only)
     result_timeout: 10
-    # cpu_nice: nice value of the expert node's threads: learning is batch work and
-    #   yields the cores to the feedforward server's answers
+    # cpu_nice: nice value of the expert node's threads; 10 beside a serving
+    #   feedforward server: learning yields the cores to its answers
     #   (tail_ilc_common/cpu_priority.py); in [0, 19] (read-only)
-    cpu_nice: 10
+    cpu_nice: 0
     # datasets_dir: a goal's dataset NAME is appended to <datasets_dir>/NAME
     #   (read-only)
     datasets_dir: datasets

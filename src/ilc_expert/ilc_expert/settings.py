@@ -67,8 +67,8 @@ class ExpertSettings:
     result_timeout: int = declare(10, "a finished goal's result is kept this long for a "
                                   "client that asks late (rclpy's default: 900)", "s",
                                   ros_range=(1, 86400), read_only=True)
-    cpu_nice: int = declare(10, "nice value of the expert node's threads: learning is batch "
-                            "work and yields the cores to the feedforward server's answers "
+    cpu_nice: int = declare(0, "nice value of the expert node's threads; 10 beside a serving "
+                            "feedforward server: learning yields the cores to its answers "
                             "(tail_ilc_common/cpu_priority.py)", ros_range=(0, 19),
                             read_only=True)
     datasets_dir: str = declare("datasets", "a goal's dataset NAME is appended to "

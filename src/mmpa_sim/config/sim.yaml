@@ -5,4 +5,4 @@
     publish_pose_wrench: false      # every trial's pose (PoseStamped) and wrench (WrenchStamped) on ~/pose, ~/wrench
     pose_wrench_rate: 1000.0        # [Hz] their rate within a trial (decimated from 8.33 kHz)
     exposure_time: 0.01             # [s] window of the moving average / standard deviation of the true error (a scan's exposure)
-    cpu_nice: 10                    # nice value of its threads: trials are batch work and yield the cores to the feedforward server (0 = as started)
+    cpu_nice: 0                     # nice value of its threads (0..19); 10 when it learns beside a serving feedforward server: trials yield the cores to its answers

@@ -45,8 +45,8 @@ NODE_PARAMS = {  # mmpa_sim's config/sim.yaml
                                   1e5),
     "exposure_time": ParamSpec("window of the moving average and moving standard deviation "
                                "of the true error [s]", 1e-6, 10.0),
-    "cpu_nice": ParamSpec("nice value of the node's threads (0..19): trials are batch work "
-                          "and yield the cores to the feedforward server's answers", 0, 19,
+    "cpu_nice": ParamSpec("nice value of the node's threads (0..19); 10 beside a serving "
+                          "feedforward server: trials yield the cores to its answers", 0, 19,
                           read_only=True),
 }
 
