@@ -18,6 +18,22 @@ from trajectory_server.generate import generate_trajectory
 websockets = pytest.importorskip("websockets.sync.client")
 
 
+def first_frame(ws, pick, what: str, bridge, timeout: float = 30.0, between=None):
+    """``pick(frame)`` of the first frame for which it is not None, within ``timeout``;
+    ``between()`` runs while no frame comes."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if between is not None:
+            between()
+        try:
+            frame = ws.recv(timeout=0.05 if between else 0.5)
+        except TimeoutError:
+            continue
+        if (picked := pick(frame)) is not None:
+            return picked
+    raise AssertionError(f"no {what} within {timeout:g} s: {bridge.output()[-2000:]}")
+
+
 def test_every_topic_type_reaches_a_websocket_client(ros2_run, ros_node):
     from rclpy.serialization import deserialize_message
 
@@ -143,17 +159,12 @@ def test_foxglove_clients_get_and_set_the_graphs_parameters(ros2_run, ros_node):
     port = int(re.search(r"ws://127\.0\.0\.1:(\d+)", bridge.output()).group(1))
 
     def answer(ws, request: dict) -> dict:
-        ws.send(json.dumps(request))
-        deadline = time.monotonic() + 30
-        while time.monotonic() < deadline:
-            spin_until(ros_node, lambda: False, 0.05)  # this node answers its services
-            try:
-                frame = ws.recv(timeout=0.05)
-            except TimeoutError:
-                continue
-            if isinstance(frame, str) and json.loads(frame).get("id") == request["id"]:
-                return json.loads(frame)
-        raise AssertionError(f"no answer to {request}: {bridge.output()[-2000:]}")
+        def reply(frame):
+            msg = json.loads(frame) if isinstance(frame, str) else {}
+            return msg if msg.get("id") == request["id"] else None
+        ws.send(json.dumps(request))  # between frames, this node answers its services
+        return first_frame(ws, reply, f"an answer to {request}", bridge,
+                           between=lambda: spin_until(ros_node, lambda: False, 0.05))
 
     with websockets.connect(f"ws://127.0.0.1:{port}",
                             subprotocols=["foxglove.websocket.v1"]) as ws:
@@ -188,36 +199,27 @@ def test_foxglove_clients_call_the_graphs_services(ros2_run, ros_node):
                                  max_jerk=200.0, max_snap=2e4), sample_time=1.2e-4)
 
     def call(ws, service_id: int, call_id: int, payload: bytes):
-        ws.send(struct.pack("<BIII", 2, service_id, call_id, 3) + b"cdr" + payload)
-        deadline = time.monotonic() + 30
-        while time.monotonic() < deadline:
-            try:
-                frame = ws.recv(timeout=0.5)
-            except TimeoutError:
-                continue
-            if isinstance(frame, bytes) and frame[0] == 3:
-                sid, cid, n = struct.unpack_from("<III", frame, 1)
-                if cid == call_id:
-                    return frame[13 + n:]
-            elif isinstance(frame, str) and json.loads(frame).get("callId") == call_id:
+        """The response payload (CDR) or the serviceCallFailure of call ``call_id``."""
+        def pick(frame):
+            if isinstance(frame, bytes) and frame[0] == 3:  # service call response
+                _, cid, n = struct.unpack_from("<III", frame, 1)
+                return frame[13 + n:] if cid == call_id else None
+            if isinstance(frame, str) and json.loads(frame).get("callId") == call_id:
                 return json.loads(frame)
-        raise AssertionError(f"no answer to call {call_id}: {bridge.output()[-2000:]}")
+            return None
+        ws.send(struct.pack("<BIII", 2, service_id, call_id, 3) + b"cdr" + payload)
+        return first_frame(ws, pick, f"an answer to call {call_id}", bridge)
 
     with websockets.connect(f"ws://127.0.0.1:{port}",
                             subprotocols=["foxglove.websocket.v1"]) as ws:
         info = json.loads(ws.recv(timeout=10))
         assert info["op"] == "serverInfo" and "services" in info["capabilities"]
         assert "cdr" in info.get("supportedEncodings", [])
-        service, deadline = None, time.monotonic() + 60
-        while service is None and time.monotonic() < deadline:
-            try:
-                frame = ws.recv(timeout=0.5)
-            except TimeoutError:
-                continue
-            if isinstance(frame, str) and json.loads(frame).get("op") == "advertiseServices":
-                service = next((s for s in json.loads(frame)["services"]
-                                if s["name"] == name), None)
-        assert service is not None, bridge.output()[-2000:]
+        def advertised(frame):
+            msg = json.loads(frame) if isinstance(frame, str) else {}
+            return next((s for s in msg.get("services", []) if s["name"] == name), None) \
+                if msg.get("op") == "advertiseServices" else None
+        service = first_frame(ws, advertised, f"{name} advertised", bridge, timeout=60)
         assert service["type"] == "tail_ilc_msgs/srv/GenerateTrajectory"
         assert "MSG: tail_ilc_msgs/MotionProfile" in service["request"]["schema"]
         answer = deserialize_message(call(ws, service["id"], 1, serialize_message(request)),
