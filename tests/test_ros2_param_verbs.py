@@ -91,7 +91,8 @@ def test_param_describe_delete_and_load(graph, tmp_path):
                                     check=False).stderr
     params = tmp_path / "ts.yaml"
     params.write_text("/trajectory_server:\n  ros__parameters:\n    settling_time: 0.25\n"
-                      "/**:\n  ros__parameters:\n    use_sim_time: false\n")
+                      "/**:\n  ros__parameters:\n    use_sim_time: false\n"
+                      "/mmpa_sim:\n  ros__parameters:\n    mass: 9.0\n")  # not this node's
     loaded = ros2("param", "load", "/trajectory_server", str(params)).stdout.splitlines()
     assert sorted(loaded) == ["Set parameter settling_time successful",
                               "Set parameter use_sim_time successful"]

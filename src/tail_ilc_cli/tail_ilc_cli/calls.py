@@ -273,19 +273,17 @@ def param_delete(node, executor, args) -> int:
 
 def param_load(node, executor, args) -> int:
     """ros2 param load: a parameter file's values for the node (its own name's section,
-    and '/**' unless --no-use-wildcard), one line per parameter."""
+    and '/**' unless --no-use-wildcard; another node's section is left out, where
+    ros2cli would apply it too), one line per parameter."""
     client = _parameter_client(node, executor, args)
-    try:
-        names = list(parameter_dict_from_yaml_file(args.parameter_file,
-                                                   not args.no_use_wildcard,
-                                                   target_nodes=[absolute(args.node)]))
+    try:  # the node's own section only (rclpy's load_parameter_file takes every node's)
+        values = parameter_dict_from_yaml_file(args.parameter_file, not args.no_use_wildcard,
+                                               target_nodes=[absolute(args.node)])
     except (OSError, RuntimeError, yaml.YAMLError) as exc:
         raise ValueError(f"{args.parameter_file}: {exc}") from exc
-    res = _wait(executor, client.load_parameter_file(args.parameter_file,
-                                                     not args.no_use_wildcard), 10.0,
-                args.node)
+    res = _wait(executor, client.set_parameters(list(values.values())), 10.0, args.node)
     ok = [_print_result(r, f"Set parameter {name} successful", f"Set parameter {name} failed")
-          for name, r in zip(names, res.results, strict=True)]
+          for name, r in zip(values, res.results, strict=True)]
     return 0 if all(ok) else 1
 
 
