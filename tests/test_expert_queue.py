@@ -51,8 +51,9 @@ def test_more_goals_than_threads_all_learn_in_turn_on_one_sim(one_sim_expert, ro
     assert "waits for a sim" in expert.output()
     assert "did not answer" not in expert.output()
 
-    # a full queue rejects, the reason logged
-    over = [client.send_goal_async(goal_for(f"test-{i:04d}", max_trials=2))
+    # a full queue rejects, the reason logged: long goals (up to 100 trials), so that
+    # none ends while the burst arrives (16: within the goal service's burst of 14 + 8)
+    over = [client.send_goal_async(goal_for(f"test-{i:04d}", max_trials=100, tolerance=0.0))
             for i in range(16)]
     handles = [spin_future(ros_node, f, 30) for f in over]
     assert not all(h.accepted for h in handles)
