@@ -48,17 +48,19 @@ class RosServices:
             gone = [n for n in self._clients if n not in found]
             new = [(n, t) for n, t in found.items() if n not in self._clients]
         if gone:
-            self.server.remove_services(gone)
             with self._lock:
-                for name in gone:
-                    self.node.destroy_client(self._clients.pop(name))
+                clients = [self._clients.pop(name) for name in gone]
+            self.server.remove_services([n for n, c in zip(gone, clients, strict=True) if c])
+            for client in filter(None, clients):  # None: a service that was never served
+                self.node.destroy_client(client)
         added = []
         for name, type_name in new:
             try:
                 cls, schema = message_class(type_name), foxglove_schema(type_name)
             except (UnknownType, ImportError, AttributeError, ValueError) as exc:
                 self.node.get_logger().warning(f"services: {name} not served: {exc}")
-                self._clients[name] = None  # not retried
+                with self._lock:
+                    self._clients[name] = None  # not retried while it stays in the graph
                 continue
             with self._lock:
                 self._clients[name] = self.node.create_client(cls, name)
