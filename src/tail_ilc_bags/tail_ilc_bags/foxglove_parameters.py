@@ -74,8 +74,9 @@ class RosParameters:
             target, _, name = full.rpartition(".")
             wanted.setdefault(target, []).append(name)
         clients = self._clients(list(wanted) or self._nodes(), deadline)
-        deadline = time.monotonic() + self.timeout  # the answers' own time (a node gone
-        if not names:                                # but still listed used the first)
+        # the answers' own timeout: a node gone but still listed may have used the first
+        deadline = time.monotonic() + self.timeout
+        if not names:
             listed = self._results({t: c.list_parameters() for t, c in clients.items()},
                                    deadline)
             wanted = {t: sorted(r.result.names) for t, r in listed.items() if r is not None}

@@ -63,7 +63,7 @@ def _nested(text: str, package: str) -> list[str]:
 
 def _with_nested(main: str, package: str, seen: set[str]) -> str:
     """``main`` (a stripped definition), then each nested type once as
-    '====...\nMSG: pkg/Type\n<definition>' (depth-first, as rosbag2 does)."""
+    '====...\\nMSG: pkg/Type\\n<definition>' (depth-first, as rosbag2 does)."""
     parts = [main]
     stack = list(reversed(_nested(main, package)))
     while stack:

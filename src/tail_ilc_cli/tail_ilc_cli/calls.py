@@ -183,12 +183,19 @@ def absolute(node_name: str) -> str:
     return node_name if node_name.startswith("/") else "/" + node_name
 
 
+def _wait_for_node(node, executor, name: str, timeout: float, include_hidden: bool) -> str:
+    """The absolute name of node ``name`` once the graph lists it (ros2cli's
+    wait_for_node), LookupError 'Node not found' after ``timeout`` s."""
+    target = absolute(name)
+    if not spin(executor, timeout, lambda: target in node_names(node, include_hidden)):
+        raise LookupError("Node not found")
+    return target
+
+
 def param_get(node, executor, args) -> int:
     """ros2 param get: the value with ros2cli's label ('Double values are: [...]'),
     'Parameter not set' for a name the node does not have."""
-    target = absolute(args.node)
-    if not spin(executor, args.timeout, lambda: target in node_names(node)):
-        raise LookupError("Node not found")
+    target = _wait_for_node(node, executor, args.node, args.timeout, include_hidden=True)
     client = _param_service(node, executor, target, "get_parameters", GetParameters, 10.0)
     res = _wait(executor, client.call_async(GetParameters.Request(names=[args.name])), 10.0,
                 target)
@@ -219,10 +226,7 @@ TYPE_NAMES = {ParameterType.PARAMETER_BOOL: "boolean", ParameterType.PARAMETER_I
 def _parameter_client(node, executor, args) -> AsyncParameterClient:
     """rclpy's AsyncParameterClient of the node ``args.node`` (waited for --timeout s, as
     ros2cli's wait_for_node; its services 5 s)."""
-    target = absolute(args.node)
-    if not spin(executor, args.timeout, lambda: target in node_names(
-            node, args.include_hidden_nodes)):
-        raise LookupError("Node not found")
+    target = _wait_for_node(node, executor, args.node, args.timeout, args.include_hidden_nodes)
     client = AsyncParameterClient(node, target)
     if not client.wait_for_services(timeout_sec=5.0):
         raise TimeoutError("Wait for service timed out waiting for parameter services for "
@@ -287,8 +291,8 @@ def param_load(node, executor, args) -> int:
     return 0 if all(ok) else 1
 
 
-PARAM_VERBS = {"describe": param_describe, "delete": param_delete, "load": param_load,
-               "get": None, "list": None, "set": None, "dump": None}
+PARAM_VERBS = {"get": param_get, "describe": param_describe, "delete": param_delete,
+               "load": param_load}  # list, set and dump: in param()
 
 
 def param(node, executor, args) -> int:
@@ -301,9 +305,7 @@ def param(node, executor, args) -> int:
             for name in list_parameters(node, executor, target, args.timeout):
                 print(f"  {name}")
         return 0
-    if args.param_verb == "get":
-        return param_get(node, executor, args)
-    if PARAM_VERBS.get(args.param_verb):
+    if args.param_verb in PARAM_VERBS:
         return PARAM_VERBS[args.param_verb](node, executor, args)
     if args.param_verb == "set":
         client = _param_service(node, executor, args.node, "set_parameters", SetParameters,

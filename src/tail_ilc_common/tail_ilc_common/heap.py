@@ -48,32 +48,35 @@ def _libc():
         libc.mallopt, libc.malloc_trim  # noqa: B018 - glibc's, or AttributeError
     except (OSError, AttributeError):
         return None
+    if hasattr(libc, "mallinfo2"):
+        libc.mallinfo2.restype = _MallInfo2
     return libc
 
 
 def heap_bytes(libc) -> tuple[int, int] | None:
     """(bytes in use, bytes free) inside the arenas (mallinfo2's uordblks, fordblks);
     None without mallinfo2."""
-    try:
-        mallinfo2 = libc.mallinfo2
-    except AttributeError:
+    if not hasattr(libc, "mallinfo2"):
         return None
-    mallinfo2.restype = _MallInfo2
-    info = mallinfo2()
+    info = libc.mallinfo2()
     return int(info.uordblks), int(info.fordblks)
 
 
 def _trim_loop(libc) -> None:
     """Trim when the heap has been at rest for a period (the bytes in use unchanged)
     with more than TRIM_ABOVE_BYTES free: under load, trimming would only hand back the
-    pages the next request faults in again."""
-    last = None
+    pages the next request faults in again. Without mallinfo2: every period."""
+    last_in_use = None
     while True:
         time.sleep(TRIM_PERIOD_S)
         now = heap_bytes(libc)
-        if now is None or (now[0] == (last or (None,))[0] and now[1] > TRIM_ABOVE_BYTES):
+        if now is None:
             libc.malloc_trim(0)
-        last = now
+            continue
+        in_use, free = now
+        if in_use == last_in_use and free > TRIM_ABOVE_BYTES:
+            libc.malloc_trim(0)
+        last_in_use = in_use
 
 
 _TRIMMING = threading.Event()  # set once the trim thread runs
