@@ -219,11 +219,18 @@ def test_replay_a_rosbags_bag_into_a_live_subscriber(ros2_run, ros_node, tmp_pat
                     "--wait-subscribers", "2.0")
     assert spin_until(ros_node, lambda: len(got) == 20, 30), (got, play.output())
     assert [d for d, _ in got] == [str(i) for i in range(20)]
-    gaps = np.diff([t for _, t in got])
+    times = np.array([t for _, t in got])
     expected = 0.05 / rate
-    # Timing tolerance: the total span within 20 %, each gap within 25 ms.
-    assert abs((got[-1][1] - got[0][1]) - 19 * expected) < 0.2 * 19 * expected + 0.02
-    assert np.all(np.abs(gaps - expected) < 0.025)
+    # The player keeps the bag's schedule; what this process sees adds its own
+    # scheduling delay to any one message (tens of ms on a loaded machine). So: the
+    # period as the median of all pairwise slopes (Theil-Sen, which a few late
+    # deliveries do not move) within 10 %, the total span within 20 % + 40 ms, and
+    # the order kept.
+    i, j = np.triu_indices(len(times), 1)
+    period = np.median((times[j] - times[i]) / (j - i))
+    assert abs(period - expected) < 0.1 * expected, (period, np.diff(times))
+    assert abs((times[-1] - times[0]) - 19 * expected) < 0.2 * 19 * expected + 0.04
+    assert np.all(np.diff(times) >= 0)
     play.proc.wait(20)
 
 

@@ -22,6 +22,19 @@ import os
 from pathlib import Path
 
 
+AUTOGROUP = Path("/proc/self/autogroup")
+
+
+def autogroup_nice() -> int | None:
+    """This session's autogroup nice value (``/autogroup-N nice K``), or None where the
+    kernel has no autogroups or the file does not read as one."""
+    try:
+        fields = AUTOGROUP.read_text().split()
+        return int(fields[-1]) if len(fields) == 3 and fields[1] == "nice" else None
+    except (OSError, ValueError):
+        return None
+
+
 def _session_is_own() -> bool:
     """True when this session was made for this node: led by it or by its parent (a
     ``ros2 run`` front end started with ``setsid``) and holding no other process. A
@@ -35,7 +48,7 @@ def _session_is_own() -> bool:
             try:
                 if os.getsid(int(entry.name)) == sid:
                     return False
-            except OSError:  # gone meanwhile
+            except (OSError, OverflowError):  # gone meanwhile, or not ours to ask
                 continue
     return True
 
@@ -61,10 +74,11 @@ def lower_cpu_priority(nice: int) -> int:
                 changed += 1
         except OSError:  # the thread ended meanwhile
             continue
-    group = Path("/proc/self/autogroup")
+    group_nice = autogroup_nice()
     try:
-        if group.exists() and int(group.read_text().split()[-1]) < nice and _session_is_own():
-            group.write_text(str(nice))
-    except (OSError, ValueError):  # no autogroups, or not allowed: the threads' nice stays
-        pass
+        if group_nice is not None and group_nice < nice and _session_is_own():
+            AUTOGROUP.write_text(str(nice))
+    except Exception:  # noqa: BLE001 - best effort: a /proc that reads otherwise, or a
+        pass           # write not allowed, leaves the session alone; the threads' nice stays
     return changed
+
