@@ -1,10 +1,11 @@
 """The graph under load, in one run: the feedforward server's unloaded latency; then,
 while 12 learn goals stay in flight on the expert with 2 sims (at cpu_nice 10, sent by
-a process of their own, as a learning client would be), 16 clients calling
-/tail_ilc_ff/get_feedforward for --seconds (default 120) at --rate calls per second
-each (default 2), and as many again back to back (the server's throughput: their
-latency is 16 / throughput, Little's law); then the feedforward server restarted while
-4 clients keep calling (clear errors while it is down, then answers again).
+a process of their own, as a learning client would be), 16 clients in 4 processes
+(--client-processes) calling /tail_ilc_ff/get_feedforward for --seconds (default 120)
+at --rate calls per second each (default 2), and as many again back to back (the
+server's throughput: their latency is 16 / throughput, Little's law); then the
+feedforward server restarted while 4 clients keep calling (clear errors while it is
+down, then answers again).
 
     python bench/load.py --model reports/<run>/model [--seconds 120]
 
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import multiprocessing
+import os
 import random
 import tempfile
 import threading
@@ -49,11 +51,11 @@ NODES = ("ff", "expert", "sim1", "sim2")
 LEARNER = ("-p", "cpu_nice:=10")  # learning beside a serving server (docs/faults.md)
 
 
-def hammer(client, request, stop: threading.Event, out: dict, proc: dict,
+def hammer(client, request, stop: threading.Event, out: dict, server_up,
            rate_hz: float = 0.0) -> None:
     """Call until ``stop``: back to back, or one call per 1/``rate_hz`` s from a random
     phase (clients started together would otherwise call in bursts); a timeout while
-    the server lives is false."""
+    ``server_up()`` is false."""
     next_call = time.monotonic()
     if rate_hz > 0:
         stop.wait(random.uniform(0.0, 1.0 / rate_hz))
@@ -72,12 +74,79 @@ def hammer(client, request, stop: threading.Event, out: dict, proc: dict,
         except ServiceTimeout:
             ok = False
             out["timeouts"] += 1
-            if proc["ff"].alive() and not proc.get("restarting"):
+            if server_up():
                 out["false_timeouts"] += 1
         (out["latency"] if ok else out["failed"]).append(time.perf_counter() - t0)
         out["last_ok" if ok else "last_error"] = time.monotonic()
         if rate_hz > 0:
             stop.wait(max(0.0, next_call - time.monotonic()))
+
+
+def ff_clients(node, n: int) -> list:
+    """``n`` get_feedforward clients of ``node``, once the server is there."""
+    # rmw_fastrtps delivers every response of a service to all its clients in a process,
+    # each keeps its own: a depth of 10 (rclpy's default) lets 16 busy clients lose theirs
+    qos = QoSProfile(depth=10 * n, reliability=QoSReliabilityPolicy.RELIABLE)
+    clients = [node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward",
+                                  qos_profile=qos) for _ in range(n)]
+    for c in clients:
+        if not c.wait_for_service(timeout_sec=60):
+            raise RuntimeError("the feedforward server did not come up")
+    return clients
+
+
+def client_process(domain_id: int, n: int, phases: list, ff_pid: int, ready, results
+                   ) -> None:
+    """``n`` clients in a process of their own (users of the server are processes of
+    their own, each with its own interpreter and executor): for each (rate, start,
+    stop) of ``phases`` they call from ``start`` until ``stop`` is set, and put their
+    stats on ``results``."""
+    context = rclpy.context.Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    node = rclpy.create_node(f"bench_load_clients_{os.getpid()}", context=context)
+
+    def server_up() -> bool:
+        try:
+            os.kill(ff_pid, 0)
+            return True
+        except OSError:
+            return False
+
+    def work() -> None:
+        clients = ff_clients(node, n)
+        request = GetFeedforward.Request(reference=REF)
+        ready.put(os.getpid())
+        for rate, start, stop in phases:
+            start.wait()
+            out, done = new_stats(), threading.Event()
+            workers = [threading.Thread(target=hammer, args=(c, request, done, out,
+                                                             server_up, rate))
+                       for c in clients]
+            for w in workers:
+                w.start()
+            stop.wait()
+            done.set()
+            for w in workers:
+                w.join(60)
+            results.put({**out, "messages": sorted(out["messages"])})
+
+    try:
+        spin_until_done(node, work, num_threads=8)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+def merged(parts: list[dict]) -> dict:
+    """The stats of every client process as one."""
+    out = new_stats()
+    for part in parts:
+        for key in ("latency", "compute", "failed"):
+            out[key] += part[key]
+        out["timeouts"] += part["timeouts"]
+        out["false_timeouts"] += part["false_timeouts"]
+        out["messages"] |= set(part["messages"])
+    return out
 
 
 def new_stats() -> dict:
@@ -177,14 +246,10 @@ def run_load(node, proc: dict, ff_args: list[str], logs: Path, args, stop: threa
     """Unloaded latency, the load, then the restart of the feedforward server under it;
     runs in a work thread while the main thread spins ``node``."""
     ff_req = GetFeedforward.Request(reference=REF)  # the default policy
-    # rmw_fastrtps delivers every response of a service to all its clients in a process,
-    # each keeps its own: a depth of 10 (rclpy's default) lets 16 busy clients lose theirs
-    qos = QoSProfile(depth=10 * args.clients, reliability=QoSReliabilityPolicy.RELIABLE)
-    clients = [node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward",
-                                  qos_profile=qos) for _ in range(args.clients)]
-    for c in clients:
-        if not c.wait_for_service(timeout_sec=60):
-            raise RuntimeError("the feedforward server did not come up:\n" + proc["ff"].output())
+    try:
+        clients = ff_clients(node, 4)  # the unloaded calls and the restart
+    except RuntimeError as exc:
+        raise RuntimeError(f"{exc}:\n{proc['ff'].output()}") from None
     unloaded = []
     for _ in range(UNLOADED_CALLS + 5):
         t0 = time.perf_counter()
@@ -197,23 +262,30 @@ def run_load(node, proc: dict, ff_args: list[str], logs: Path, args, stop: threa
     learner = spawn.Process(target=goal_process, args=(args.domain, args.goals, goals_stop,
                                                        goals_out))
     learner.start()
+    rates = {"paced": args.rate, "back_to_back": 0.0}
+    signals = {phase: (spawn.Event(), spawn.Event()) for phase in rates}
+    ready, results = spawn.Queue(), spawn.Queue()
+    sizes = [len(part) for part in np.array_split(np.arange(args.clients),
+                                                  args.client_processes)]
+    users = [spawn.Process(target=client_process, args=(
+        args.domain, size, [(rates[p], *signals[p]) for p in rates], proc["ff"].pid(),
+        ready, results)) for size in sizes]
+    for user in users:
+        user.start()
     memory, phases = [], {}
     t_start = time.monotonic()
     try:
-        for phase, rate in (("paced", args.rate), ("back_to_back", 0.0)):
-            stats[phase] = new_stats()
-            done = threading.Event()
-            workers = [threading.Thread(target=hammer, args=(c, ff_req, done, stats[phase],
-                                                             proc, rate)) for c in clients]
-            for w in workers:
-                w.start()
+        for _ in users:
+            ready.get(timeout=120)
+        for phase in rates:
+            start, end = signals[phase]
+            start.set()
             t_phase = time.monotonic()
             while time.monotonic() - t_phase < args.seconds and not stop.is_set():
                 memory.append({"t_s": time.monotonic() - t_start, **memory_now(proc)})
                 time.sleep(1.0)
-            done.set()
-            for w in workers:
-                w.join(60)
+            end.set()
+            stats[phase] = merged([results.get(timeout=120) for _ in users])
             phases[phase] = time.monotonic() - t_phase
         mem1 = memory_now(proc)
         goals_stop.set()
@@ -222,8 +294,9 @@ def run_load(node, proc: dict, ff_args: list[str], logs: Path, args, stop: threa
         # Fault: the feedforward server restarted under load.
         stats["restart"] = new_stats()
         done = threading.Event()
-        workers = [threading.Thread(target=hammer, args=(c, ff_req, done, stats["restart"],
-                                                         proc)) for c in clients[:4]]
+        workers = [threading.Thread(target=hammer, args=(
+            c, ff_req, done, stats["restart"],
+            lambda: proc["ff"].alive() and not proc.get("restarting"))) for c in clients]
         for w in workers:
             w.start()
         time.sleep(2.0)
@@ -243,6 +316,13 @@ def run_load(node, proc: dict, ff_args: list[str], logs: Path, args, stop: threa
     finally:
         stop.set()
         goals_stop.set()
+        for start, end in signals.values():
+            start.set()
+            end.set()
+        for user in users:
+            user.join(120)
+            if user.is_alive():
+                user.kill()
         learner.join(GOAL_TIMEOUT_S + 60)
         if learner.is_alive():
             learner.kill()
@@ -258,6 +338,8 @@ def main() -> None:
     parser.add_argument("--goals", type=int, default=12, help="learn goals in flight")
     parser.add_argument("--rate", type=float, default=2.0,
                         help="calls per second of each client in the paced phase")
+    parser.add_argument("--client-processes", type=int, default=4,
+                        help="processes the clients are shared among")
     args = parser.parse_args()
     domain, lock = use_private_domain()
     args.domain = domain
@@ -300,6 +382,7 @@ def main() -> None:
     results = {
         "seconds_per_phase": args.seconds, "model": args.model, "ff_clients": args.clients,
         "rate_hz_per_client_paced": args.rate, "goals": args.goals,
+        "client_processes": args.client_processes,
         "unloaded": {"calls": len(run["unloaded"]),
                      "median_ms": 1e3 * percentile(run["unloaded"], 50),
                      "p99_ms": p99_unloaded},
@@ -328,8 +411,9 @@ def main() -> None:
     g = results["learn"]
     rows = [("get_feedforward unloaded, p50/p99",
              f"{results['unloaded']['median_ms']:.1f}/{p99_unloaded:.1f} ms", "", "")]
-    for phase, label in (("paced", f"{args.clients} clients at {args.rate:g} Hz each"),
-                         ("back_to_back", f"{args.clients} clients back to back")):
+    procs = f" in {args.client_processes} processes"
+    for phase, label in (("paced", f"{args.clients} clients{procs} at {args.rate:g} Hz each"),
+                         ("back_to_back", f"{args.clients} clients{procs} back to back")):
         r = results[phase]
         rows.append((f"get_feedforward, {label}",
                      f"{r['calls_ok']} ok ({r['answers_per_s']:.0f}/s), {r['failed']} failed, "

@@ -8,6 +8,7 @@ import shutil
 import signal
 import time
 import uuid
+from collections import defaultdict
 from pathlib import Path
 
 import pytest
@@ -33,6 +34,21 @@ def pytest_collection_modifyitems(items):
             item.add_marker(pytest.mark.graph)
         if item.get_closest_marker("graph") is None:
             item.add_marker(pytest.mark.core)
+
+
+FILE_SECONDS: dict[str, float] = defaultdict(float)  # test file: setup + call + teardown
+
+
+def pytest_runtest_logreport(report):
+    FILE_SECONDS[report.nodeid.split("::")[0]] += report.duration
+
+
+def pytest_terminal_summary(terminalreporter):
+    """The 10 slowest test files (with xdist: a file runs on one worker, so the run
+    lasts at least its slowest file)."""
+    terminalreporter.write_sep("=", "slowest 10 test files (setup + call + teardown)")
+    for path, seconds in sorted(FILE_SECONDS.items(), key=lambda kv: -kv[1])[:10]:
+        terminalreporter.write_line(f"{seconds:8.1f}s {path}")
 
 
 @pytest.fixture(scope="session", autouse=True)

@@ -21,7 +21,6 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-
 AUTOGROUP = Path("/proc/self/autogroup")
 
 
