@@ -1,11 +1,11 @@
 """The graph under load, in one run: the feedforward server's unloaded latency; then,
 while 12 learn goals stay in flight on the expert with 2 sims (at cpu_nice 10, sent by
-a process of their own, as a learning client would be), 16 clients in 4 processes
-(--client-processes) calling /tail_ilc_ff/get_feedforward for --seconds (default 120)
-at --rate calls per second each (default 2), and as many again back to back (the
-server's throughput: their latency is 16 / throughput, Little's law); then the
-feedforward server restarted while 4 clients keep calling (clear errors while it is
-down, then answers again).
+a process of their own, as a learning client would be), 16 clients (in one process;
+--client-processes shares them among more) calling /tail_ilc_ff/get_feedforward for
+--seconds (default 120) at --rate calls per second each (default 2), and as many again
+back to back (the server's throughput: their latency is 16 / throughput, Little's
+law); then the feedforward server restarted while 4 clients keep calling (clear errors
+while it is down, then answers again).
 
     python bench/load.py --model reports/<run>/model [--seconds 120]
 
@@ -34,6 +34,7 @@ from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 from rclpy.task import Future
 
 from tail_ilc_common.conversions import trajectory_to_msg
+from tail_ilc_common.cpu_priority import lower_cpu_priority
 from tail_ilc_common.node_main import spin_until_done
 from tail_ilc_common.node_process import NodeProcess, use_private_domain
 from tail_ilc_common.service_call import ServiceTimeout, call_from_thread
@@ -48,7 +49,8 @@ UNLOADED_CALLS = 200
 GOAL_TIMEOUT_S = 60.0  # a goal's acceptance or result not received within this is lost
 FF_TIMEOUT_S = 10.0
 NODES = ("ff", "expert", "sim1", "sim2")
-LEARNER = ("-p", "cpu_nice:=10")  # learning beside a serving server (docs/faults.md)
+LEARNER_NICE = 10  # learning beside a serving server (docs/faults.md)
+LEARNER = ("-p", f"cpu_nice:={LEARNER_NICE}")
 
 
 def hammer(client, request, stop: threading.Event, out: dict, server_up,
@@ -63,12 +65,16 @@ def hammer(client, request, stop: threading.Event, out: dict, server_up,
     while not stop.is_set():
         if rate_hz > 0:
             next_call += 1.0 / rate_hz
-        t0 = time.perf_counter()
+        t0, sent = time.perf_counter(), time.time()
         try:
             res = call_from_thread(client, request, FF_TIMEOUT_S)
             ok = res is not None and res.success
-            if ok:
+            if ok:  # the answer's stamp is taken when its signal is ready (same clock)
+                stamp = res.feedforward.header.stamp
+                ready = stamp.sec + 1e-9 * stamp.nanosec
                 out["compute"].append(res.compute_time)
+                out["to_ready"].append(ready - sent)
+                out["back"].append(time.time() - ready)
             else:
                 out["messages"].add(res.message if res is not None else "no answer")
         except ServiceTimeout:
@@ -141,7 +147,7 @@ def merged(parts: list[dict]) -> dict:
     """The stats of every client process as one."""
     out = new_stats()
     for part in parts:
-        for key in ("latency", "compute", "failed"):
+        for key in ("latency", "compute", "to_ready", "back", "failed"):
             out[key] += part[key]
         out["timeouts"] += part["timeouts"]
         out["false_timeouts"] += part["false_timeouts"]
@@ -150,7 +156,8 @@ def merged(parts: list[dict]) -> dict:
 
 
 def new_stats() -> dict:
-    return {"latency": [], "compute": [], "failed": [], "timeouts": 0, "false_timeouts": 0,
+    return {"latency": [], "compute": [], "to_ready": [], "back": [], "failed": [],
+            "timeouts": 0, "false_timeouts": 0,
             "messages": set()}
 
 
@@ -177,8 +184,10 @@ def goals(node, stop: threading.Event, out: dict, in_flight: int) -> None:
 
 def goal_process(domain_id: int, in_flight: int, stop, results) -> None:
     """``goals`` in a process of its own (the learning client is not one of the
-    feedforward clients: in their process it would hold their GIL); its counts go to
-    ``results`` when ``stop`` is set."""
+    feedforward clients: in their process it would hold their GIL), at the learners'
+    nice value (it is batch work as they are); its counts go to ``results`` when
+    ``stop`` is set."""
+    lower_cpu_priority(LEARNER_NICE)
     context = rclpy.context.Context()
     rclpy.init(context=context, domain_id=domain_id)
     node = rclpy.create_node("bench_load_learner", context=context)
@@ -228,6 +237,19 @@ def keep_in_flight(executor, client, stop: threading.Event, out: dict, in_flight
         executor.spin_until_future_complete(Future(), timeout_sec=0.05)  # all callbacks due
 
 
+def cpu_times() -> list[int]:
+    """The machine's CPU time counters (/proc/stat: user nice system idle iowait irq
+    softirq steal) [clock ticks]."""
+    with open("/proc/stat") as stat:
+        return [int(v) for v in stat.readline().split()[1:9]]
+
+
+def steal_share(before: list[int], after: list[int]) -> float:
+    """Share of the CPU time the host took for other guests between two cpu_times()."""
+    delta = [b - a for a, b in zip(before, after, strict=True)]
+    return delta[7] / max(sum(delta), 1)
+
+
 def growth(memory: list[dict], name: str) -> float:
     """Least-squares slope of a node's RSS over the second half of the load [MB/min]
     (the first half includes warm-up: allocator pools, DDS buffers)."""
@@ -261,30 +283,31 @@ def run_load(node, proc: dict, ff_args: list[str], logs: Path, args, stop: threa
     goals_stop, goals_out = spawn.Event(), spawn.Queue()
     learner = spawn.Process(target=goal_process, args=(args.domain, args.goals, goals_stop,
                                                        goals_out))
-    learner.start()
     rates = {"paced": args.rate, "back_to_back": 0.0}
     signals = {phase: (spawn.Event(), spawn.Event()) for phase in rates}
     ready, results = spawn.Queue(), spawn.Queue()
     sizes = [len(part) for part in np.array_split(np.arange(args.clients),
                                                   args.client_processes)]
     users = [spawn.Process(target=client_process, args=(
-        args.domain, size, [(rates[p], *signals[p]) for p in rates], proc["ff"].pid(),
+        args.domain, size, [(rates[p], *signals[p]) for p in rates], proc["ff"].pid,
         ready, results)) for size in sizes]
-    for user in users:
-        user.start()
-    memory, phases = [], {}
+    memory, phases, steal = [], {}, {}
     t_start = time.monotonic()
     try:
+        learner.start()
+        for user in users:
+            user.start()
         for _ in users:
             ready.get(timeout=120)
         for phase in rates:
             start, end = signals[phase]
             start.set()
-            t_phase = time.monotonic()
+            t_phase, cpu0 = time.monotonic(), cpu_times()
             while time.monotonic() - t_phase < args.seconds and not stop.is_set():
                 memory.append({"t_s": time.monotonic() - t_start, **memory_now(proc)})
                 time.sleep(1.0)
             end.set()
+            steal[phase] = steal_share(cpu0, cpu_times())
             stats[phase] = merged([results.get(timeout=120) for _ in users])
             phases[phase] = time.monotonic() - t_phase
         mem1 = memory_now(proc)
@@ -319,15 +342,13 @@ def run_load(node, proc: dict, ff_args: list[str], logs: Path, args, stop: threa
         for start, end in signals.values():
             start.set()
             end.set()
-        for user in users:
-            user.join(120)
-            if user.is_alive():
-                user.kill()
-        learner.join(GOAL_TIMEOUT_S + 60)
-        if learner.is_alive():
-            learner.kill()
+        for child in (*users, learner):
+            if child.pid is not None:  # started
+                child.join(GOAL_TIMEOUT_S + 60)
+                if child.is_alive():
+                    child.kill()
     return {"memory": memory, "mem0": mem0, "mem1": mem1, "back_after": back_after,
-            "unloaded": unloaded, "goals": goals_in_load, "phase_s": phases}
+            "unloaded": unloaded, "goals": goals_in_load, "phase_s": phases, "steal": steal}
 
 
 def main() -> None:
@@ -338,7 +359,7 @@ def main() -> None:
     parser.add_argument("--goals", type=int, default=12, help="learn goals in flight")
     parser.add_argument("--rate", type=float, default=2.0,
                         help="calls per second of each client in the paced phase")
-    parser.add_argument("--client-processes", type=int, default=4,
+    parser.add_argument("--client-processes", type=int, default=1,
                         help="processes the clients are shared among")
     args = parser.parse_args()
     domain, lock = use_private_domain()
@@ -401,23 +422,28 @@ def main() -> None:
         results[phase] = {"calls_ok": len(lat), "failed": len(st["failed"]),
                           "false_timeouts": st["false_timeouts"],
                           "answers_per_s": len(lat) / run["phase_s"][phase],
+                          "cpu_steal_share": run["steal"][phase],
                           "median_ms": 1e3 * percentile(lat, 50),
                           "p95_ms": 1e3 * percentile(lat, 95),
                           "p99_ms": 1e3 * percentile(lat, 99),
                           "p99_over_unloaded": 1e3 * percentile(lat, 99) / p99_unloaded,
                           "server_compute_p50_ms": 1e3 * percentile(st["compute"], 50),
                           "server_compute_p99_ms": 1e3 * percentile(st["compute"], 99),
+                          "sent_to_signal_ready_p99_ms": 1e3 * percentile(st["to_ready"], 99),
+                          "signal_ready_to_received_p99_ms": 1e3 * percentile(st["back"], 99),
                           "failure_messages": sorted(st["messages"])}
     g = results["learn"]
     rows = [("get_feedforward unloaded, p50/p99",
              f"{results['unloaded']['median_ms']:.1f}/{p99_unloaded:.1f} ms", "", "")]
-    procs = f" in {args.client_processes} processes"
+    procs = (f" in {args.client_processes} processes" if args.client_processes > 1
+             else " in one process")
     for phase, label in (("paced", f"{args.clients} clients{procs} at {args.rate:g} Hz each"),
                          ("back_to_back", f"{args.clients} clients{procs} back to back")):
         r = results[phase]
         rows.append((f"get_feedforward, {label}",
                      f"{r['calls_ok']} ok ({r['answers_per_s']:.0f}/s), {r['failed']} failed, "
-                     f"{r['false_timeouts']} false timeouts", "0 failed, 0 false timeouts",
+                     f"{r['false_timeouts']} false timeouts; host steal "
+                     f"{100 * r['cpu_steal_share']:.1f} %", "0 failed, 0 false timeouts",
                      "yes" if r["failed"] == 0 and r["false_timeouts"] == 0 else "NO"))
         rows.append(("  p50/p95/p99; p99 / unloaded p99",
                      f"{r['median_ms']:.0f}/{r['p95_ms']:.0f}/{r['p99_ms']:.0f} ms; "
@@ -427,6 +453,9 @@ def main() -> None:
         rows.append(("  server's compute p50/p99 (compute_time)",
                      f"{r['server_compute_p50_ms']:.0f}/{r['server_compute_p99_ms']:.0f} ms",
                      "", ""))
+        rows.append(("  p99 sent -> signal ready; ready -> received",
+                     f"{r['sent_to_signal_ready_p99_ms']:.0f}; "
+                     f"{r['signal_ready_to_received_p99_ms']:.0f} ms", "", ""))
     rows.append((f"learn goals, {args.goals} in flight on 2 sims",
                  f"{g['succeeded']} succeeded, {g['aborted']} aborted, {g['rejected']} "
                  f"rejected, {g['lost_sent'] + g['lost_running']} answers lost; "

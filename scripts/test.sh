@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The test command behind `make test`: ruff (as a test) and pytest over tests/, in the
 # project's environment, on every core (pytest-xdist: TEST_WORKERS workers, default one
-# per core; a test file stays on one worker; the 20 slowest tests listed at the end).
+# per core; a test file stays on one worker, the longest files first (tests/conftest.py);
+# the 20 slowest tests and the 10 slowest files listed at the end).
 # Extra arguments go to pytest (-n 0: one process).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -9,4 +10,5 @@ cd "$ROOT"
 # shellcheck disable=SC1091
 source env.sh
 export PYTHONUNBUFFERED=1
-exec python -m pytest tests -q -n "${TEST_WORKERS:-auto}" --dist loadfile --durations=20 "$@"
+exec python -m pytest tests -q -n "${TEST_WORKERS:-auto}" --dist loadfile \
+    --no-loadscope-reorder --durations=20 "$@"

@@ -22,11 +22,21 @@ GRAPH_FIXTURES = {"ros_context", "ros_node", "ros2_run"}
 SLOW_FIXTURES = {"small_datasets", "small_model"}  # an ILC-built dataset, a trained model
 
 
+# Files that take a minute or more (the run's "slowest 10 test files"), longest first:
+# pytest-xdist hands out files in collection order, and a long file started last keeps
+# one worker busy while the others are done. Only the schedule depends on this list.
+LONGEST_FIRST = ("test_demo.py", "test_ros2_param_verbs.py", "test_network_split.py",
+                 "test_ros2_verbs.py", "test_in_service_core.py", "test_ilc_expert_node.py",
+                 "test_tail_ilc_core.py")
+
+
 def pytest_collection_modifyitems(items):
     """Every test is ``graph`` (real nodes, DDS: it asks for a ROS fixture or is marked)
     or ``core`` (numpy, torch, files; no ROS graph). ``slow``: it needs the session's
-    datasets or model, or is marked in place."""
-    for item in items:
+    datasets or model, or is marked in place. The longest files go first."""
+    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: the rest
+    for item in items:                                                # keep their order
         if SLOW_FIXTURES & set(item.fixturenames):
             item.add_marker(pytest.mark.slow)
         if item.get_closest_marker("graph") is None and GRAPH_FIXTURES & set(

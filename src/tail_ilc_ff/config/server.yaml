@@ -11,6 +11,7 @@
     max_samples: 0             # longest reference served [samples] (read-only); 0 = the plant's max_samples (mmpa_model config/mmpa.yaml)
     compute_threads: 1         # BLAS/torch threads; 1 leaves the other cores to the rest of the graph (0 = library default)
     compute_workers: 2         # requests computed at once (each with compute_threads); a long one never holds up the rest
+    switch_interval: 0.0005    # [s] Python's thread switch interval (read-only; Python's default 0.005): how long the executor and the answers wait for the interpreter a computing request holds (bench/load.py: the tail under load)
     max_pending_requests: 32   # requests in the server at most (computing or waiting their turn); one more is answered "busy: ..."
     # Learning in service (tail_ilc_ff refit.py, drift.py):
     dataset: ""                # expert dataset directory the model refits from as it grows (the expert's goals append to it); "" = no refit

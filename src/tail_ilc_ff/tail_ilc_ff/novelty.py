@@ -107,7 +107,12 @@ class NoveltyModel:
 
     def score(self, refs: dict) -> np.ndarray:
         """Novelty of tasks {axis: {signal: (n_t, n)}}: the largest view."""
-        return np.max(list(self.views(refs).values()), axis=0)
+        return self.largest(self.views(refs))
+
+    @staticmethod
+    def largest(views: dict[str, np.ndarray]) -> np.ndarray:
+        """The novelty of each task from its ``views``: the largest."""
+        return np.max(list(views.values()), axis=0)
 
     def spec(self) -> dict:
         return asdict(self)

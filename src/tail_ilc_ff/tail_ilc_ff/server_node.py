@@ -16,6 +16,7 @@ compared with what the model expects (drift.py): ``plant_warning`` in the answer
 WARN on /diagnostics when they track worse by ``drift_factor``."""
 from __future__ import annotations
 
+import sys
 import threading
 import time
 
@@ -61,6 +62,8 @@ PARAMS = {
     "compute_threads": ParamSpec("threads of numpy's BLAS and torch (0 = their default)",
                                  min=0, max=64, read_only=True),
     "compute_workers": ParamSpec("requests computed at once", 1, 64, read_only=True),
+    "switch_interval": ParamSpec("Python's thread switch interval [s] (sys.setswitchinterval)",
+                                 1e-5, 0.1, read_only=True),
     "max_pending_requests": ParamSpec("requests in the server at most (computing or "
                                       "waiting); one more is answered busy", 1, 1024,
                                       read_only=True),
@@ -140,6 +143,11 @@ class FeedforwardServer(Node):
         super().__init__("tail_ilc_ff")
         values = declare_parameters(self, "tail_ilc_ff", "server.yaml", PARAMS)
         limit_compute_threads(int(values["compute_threads"]))
+        # The executor's dispatch, the waiting requests' turns and the answers all need
+        # the interpreter a computing request holds; a thread that wants it waits up to
+        # the switch interval (Python's default 5 ms) for each handover. Under load
+        # (bench/load.py) that wait is most of an answer's tail.
+        sys.setswitchinterval(float(values["switch_interval"]))
         self.max_samples = int(values["max_samples"]) or load_parameters().max_samples
         self.gate = RequestGate(int(values["compute_workers"]),
                                 int(values["max_pending_requests"]))
@@ -352,8 +360,9 @@ class FeedforwardServer(Node):
             refs = task_signals(references, models, field_names(request), self.max_samples)
             first = models.for_axis(references[0].axis)
             policy = first.resolve(policy)
-            novelty = float(first.novelty_score(refs)[0])
-            size = float(first.novelty.range_score(refs)[0])
+            views = first.novelty.views(refs)  # once: both scores are of these views
+            novelty = float(first.novelty.largest(views)[0])
+            size = float(views["range"][0])
             limit = self.get_parameter("max_novelty").value
             if not size <= limit:
                 raise ValueError(f"references: {size:.3g} times larger than anything trained "
