@@ -361,12 +361,16 @@ def main() -> None:
                         help="calls per second of each client in the paced phase")
     parser.add_argument("--client-processes", type=int, default=1,
                         help="processes the clients are shared among")
+    parser.add_argument("--ff-param", action="append", default=[], metavar="NAME:=VALUE",
+                        help="a parameter of the feedforward server (repeatable), e.g. "
+                             "switch_interval:=0.005 (Python's default)")
     args = parser.parse_args()
     domain, lock = use_private_domain()
     args.domain = domain
     logs = Path(tempfile.mkdtemp())
     ff_args = ["--ros-args", "-p", f"model:={args.model}", "-p", "publish_feedforward:=false",
-               "-p", "record:=false"]
+               "-p", "record:=false",
+               *(arg for param in args.ff_param for arg in ("-p", param))]
     proc = {"ff": NodeProcess("tail_ilc_ff", "server", ff_args, logs / "ff.log"),
             "sim1": NodeProcess("mmpa_sim", "sim", ["--ros-args", "-p",
                                                     "publish_pose_wrench:=false", *LEARNER],
@@ -403,7 +407,7 @@ def main() -> None:
     results = {
         "seconds_per_phase": args.seconds, "model": args.model, "ff_clients": args.clients,
         "rate_hz_per_client_paced": args.rate, "goals": args.goals,
-        "client_processes": args.client_processes,
+        "client_processes": args.client_processes, "ff_params": args.ff_param,
         "unloaded": {"calls": len(run["unloaded"]),
                      "median_ms": 1e3 * percentile(run["unloaded"], 50),
                      "p99_ms": p99_unloaded},
