@@ -25,9 +25,10 @@ SLOW_FIXTURES = {"small_datasets", "small_model"}  # an ILC-built dataset, a tra
 # Files that take a minute or more (the run's "slowest 10 test files"), longest first:
 # pytest-xdist hands out files in collection order, and a long file started last keeps
 # one worker busy while the others are done. Only the schedule depends on this list.
-LONGEST_FIRST = ("test_demo.py", "test_ros2_param_verbs.py", "test_network_split.py",
-                 "test_ros2_verbs.py", "test_in_service_core.py", "test_ilc_expert_node.py",
-                 "test_tail_ilc_core.py")
+LONGEST_FIRST = ("test_ros2_param_verbs.py", "test_in_service_core.py", "test_demo.py",
+                 "test_in_service.py", "test_ilc_expert_node.py", "test_ros2_verbs.py",
+                 "test_network_split.py", "test_expert_bags.py", "test_tail_ilc_server.py",
+                 "test_mmpa_node.py")
 
 
 def pytest_collection_modifyitems(items):
