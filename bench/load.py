@@ -157,8 +157,7 @@ def merged(parts: list[dict]) -> dict:
 
 def new_stats() -> dict:
     return {"latency": [], "compute": [], "to_ready": [], "back": [], "failed": [],
-            "timeouts": 0, "false_timeouts": 0,
-            "messages": set()}
+            "timeouts": 0, "false_timeouts": 0, "messages": set()}
 
 
 def goals(node, stop: threading.Event, out: dict, in_flight: int) -> None:

@@ -80,4 +80,3 @@ def lower_cpu_priority(nice: int) -> int:
     except Exception:  # noqa: BLE001 - best effort: a /proc that reads otherwise, or a
         pass           # write not allowed, leaves the session alone; the threads' nice stays
     return changed
-
