@@ -17,6 +17,7 @@ SCRIPT = textwrap.dedent("""
     gate = threading.Event()
     before = threading.Thread(target=gate.wait, daemon=True)  # a DDS thread, running
     before.start()
+    group_before = autogroup_nice()
     try:
         lower_cpu_priority(10)
         after = threading.Thread(target=gate.wait, daemon=True)  # started later: inherits
@@ -24,27 +25,31 @@ SCRIPT = textwrap.dedent("""
         nice = {os.getpriority(os.PRIO_PROCESS, int(t)) for t in os.listdir("/proc/self/task")}
     finally:
         gate.set()
-    print(sorted(nice), autogroup_nice())
+    print(sorted(nice), group_before, autogroup_nice())
 """)
 
 
-def run(new_session: bool) -> tuple[str, str]:
+def run(new_session: bool) -> tuple[str, str, str]:
+    """The child's threads' nice values, and its session's autogroup nice before and
+    after ``lower_cpu_priority(10)``."""
     done = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True,
                           timeout=60, start_new_session=new_session)
     assert done.returncode == 0, done.stderr
-    threads, group = done.stdout.rsplit(" ", 1)
-    return threads, group.strip()
+    threads, before, after = done.stdout.rsplit(" ", 2)
+    return threads, before, after.strip()
 
 
 @pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="Linux threads")
 def test_every_thread_and_an_own_session_get_the_nice_value():
-    ours = autogroup_nice()  # None: no autogroups here, nothing to set
-    threads, group = run(new_session=True)
+    # An own session has an autogroup of its own where the kernel makes them (None: it
+    # does not, or the session is in a cgroup, which the file then does not name).
+    threads, before, after = run(new_session=True)
     assert threads == "[10]"
-    assert group == ("None" if ours is None else "10")
-    shared_threads, shared_group = run(new_session=False)  # this session: pytest's too
+    assert after == ("None" if before == "None" else "10")
+    ours = autogroup_nice()  # this session: pytest's too, and left alone
+    shared_threads, shared_before, shared_after = run(new_session=False)
     assert shared_threads == "[10]"
-    assert shared_group == str(ours)
+    assert shared_before == shared_after == str(ours)
 
 
 def test_a_nice_value_outside_0_to_19_is_refused():

@@ -44,9 +44,13 @@ def test_the_graph_verbs_answer_as_ros2cli(graph):
     assert ros2("action", "type", "/ilc_expert/learn").stdout == \
         "tail_ilc_msgs/action/LearnFeedforward\n"
     info = ros2("action", "info", "/ilc_expert/learn", "-t").stdout.splitlines()
-    assert info[:2] == ["Action: /ilc_expert/learn", "Action clients: 0"]
-    assert info[2:] == ["Action servers: 1",
-                        "    /ilc_expert [tail_ilc_msgs/action/LearnFeedforward]"]
+    assert info[0] == "Action: /ilc_expert/learn" and info[1].startswith("Action clients: ")
+    clients = int(info[1].removeprefix("Action clients: "))  # the session's domain: an
+    for line in info[2:2 + clients]:                          # earlier test's may remain
+        assert line.startswith("    /") and line.endswith(
+            " [tail_ilc_msgs/action/LearnFeedforward]"), info
+    assert info[2 + clients:] == ["Action servers: 1",
+                                  "    /ilc_expert [tail_ilc_msgs/action/LearnFeedforward]"]
     assert int(ros2("node", "list", "-c").stdout) >= 3
     node = ros2("node", "info", "/ilc_expert").stdout
     assert "  Action Servers:\n    /ilc_expert/learn: tail_ilc_msgs/action/LearnFeedforward" \

@@ -18,7 +18,9 @@ lower the terminal for what runs there next); there a thread's nice weighs again
 other nodes started from the same terminal or launch file."""
 from __future__ import annotations
 
+import errno
 import os
+import time
 from pathlib import Path
 
 AUTOGROUP = Path("/proc/self/autogroup")
@@ -26,7 +28,8 @@ AUTOGROUP = Path("/proc/self/autogroup")
 
 def autogroup_nice() -> int | None:
     """This session's autogroup nice value (``/autogroup-N nice K``), or None where the
-    kernel has no autogroups or the file does not read as one."""
+    kernel has no autogroups, the session is in a cpu cgroup or the root group (the file
+    is then empty), or the file does not read as one."""
     try:
         fields = AUTOGROUP.read_text().split()
         return int(fields[-1]) if len(fields) == 3 and fields[1] == "nice" else None
@@ -76,7 +79,20 @@ def lower_cpu_priority(nice: int) -> int:
     group_nice = autogroup_nice()
     try:
         if group_nice is not None and group_nice < nice and _session_is_own():
-            AUTOGROUP.write_text(str(nice))
+            _write_autogroup_nice(nice)
     except Exception:  # noqa: BLE001 - best effort: a /proc that reads otherwise, or a
         pass           # write not allowed, leaves the session alone; the threads' nice stays
     return changed
+
+
+def _write_autogroup_nice(nice: int, tries: int = 5) -> None:
+    """The kernel takes one autogroup change per 100 ms from an unprivileged process,
+    machine-wide (EAGAIN otherwise): nodes started together retry for up to 0.5 s."""
+    for attempt in range(tries):
+        try:
+            AUTOGROUP.write_text(str(nice))
+            return
+        except OSError as error:
+            if error.errno != errno.EAGAIN or attempt == tries - 1:
+                raise
+            time.sleep(0.11)
