@@ -48,18 +48,52 @@ def pytest_collection_modifyitems(items):
 
 
 FILE_SECONDS: dict[str, float] = defaultdict(float)  # test file: setup + call + teardown
+FILE_CPU: dict[str, float] = defaultdict(float)  # its CPU seconds, with waited-for children
+
+
+def _cpu_seconds() -> float:
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
+def _measure_cpu(item, when: str):
+    start = _cpu_seconds()
+    yield
+    item.user_properties.append((f"cpu_{when}", _cpu_seconds() - start))  # to the report
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_setup(item):
+    yield from _measure_cpu(item, "setup")
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_call(item):
+    yield from _measure_cpu(item, "call")
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_teardown(item):
+    yield from _measure_cpu(item, "teardown")
 
 
 def pytest_runtest_logreport(report):
-    FILE_SECONDS[report.nodeid.split("::")[0]] += report.duration
+    path = report.nodeid.split("::")[0]
+    FILE_SECONDS[path] += report.duration
+    FILE_CPU[path] += dict(report.user_properties).get(f"cpu_{report.when}", 0.0)
 
 
 def pytest_terminal_summary(terminalreporter):
     """The 10 slowest test files (with xdist: a file runs on one worker, so the run
-    lasts at least its slowest file)."""
+    lasts at least its slowest file), with the CPU time they took (of the tests' process
+    and the processes it started and waited for): a file far below its wall time waits,
+    one near it computes."""
     terminalreporter.write_sep("=", "slowest 10 test files (setup + call + teardown)")
+    terminalreporter.write_line(f"{'wall':>9} {'CPU':>8}  file")
     for path, seconds in sorted(FILE_SECONDS.items(), key=lambda kv: -kv[1])[:10]:
-        terminalreporter.write_line(f"{seconds:8.1f}s {path}")
+        terminalreporter.write_line(f"{seconds:8.1f}s {FILE_CPU[path]:7.1f}s  {path}")
+    terminalreporter.write_line(f"{sum(FILE_SECONDS.values()):8.1f}s "
+                                f"{sum(FILE_CPU.values()):7.1f}s  all files")
 
 
 @pytest.fixture(scope="session", autouse=True)

@@ -3,10 +3,11 @@ import numpy as np
 import pytest
 from conftest import ROOT
 
+from mmpa_model import frequency_response
 from mmpa_model.closed_loop import ClosedLoopSimulator
 from mmpa_model.controller import design_controller
 from mmpa_model.feedforward import mass_feedforward
-from mmpa_model.frequency_response import nominal_frf, nominal_margins, true_frf, true_margins
+from mmpa_model.frequency_response import nominal_frf, plant_margins, true_frf, true_margins
 from mmpa_model.parameters import load_parameters
 from mmpa_model.plant import actuation_coupling, true_plant
 from mmpa_model.stability import UnstableLoopError
@@ -63,12 +64,23 @@ def test_modes_appear_at_their_frequencies_in_the_true_frf(dof, modes):
 
 
 @pytest.mark.slow
-def test_closed_loop_stable_with_margins_and_bad_designs_refused():
-    for m in nominal_margins(PARAMS)[:2]:
+def test_closed_loop_stable_with_margins_and_bad_designs_refused(tmp_path, monkeypatch):
+    monkeypatch.setenv("TAIL_ILC_CACHE", str(tmp_path))
+    margins = plant_margins(PARAMS)  # computed, and kept in the disk cache
+    for m in margins["nominal"][:2]:
         assert m.crossover_hz == pytest.approx(100.0, rel=0.01)
         assert m.phase_margin_deg > 35 and m.modulus_margin > 0.5
-    for m in true_margins(PARAMS):
+    for m in margins["true"]:
         assert m.phase_margin_deg > 30 and m.modulus_margin > 0.5
+
+    def computed(params):
+        raise AssertionError("computed again")
+    monkeypatch.setattr(frequency_response, "nominal_margins", computed)
+    assert plant_margins(PARAMS) == margins  # read back, equal to the last digit
+    (cached,) = tmp_path.glob("loop_margins-*.json")
+    cached.write_text('{"nominal": []}')  # a file that is not the margins: computed
+    with pytest.raises(AssertionError, match="computed again"):
+        plant_margins(PARAMS)
     with pytest.raises(UnstableLoopError, match="unstable"):
         ClosedLoopSimulator(PARAMS.replace(crossover=(600.0,) * 6))
     with pytest.raises(UnstableLoopError):  # z closed below its levitation pole

@@ -7,7 +7,7 @@ import time
 
 import pytest
 import yaml
-from verbs_graph import PROFILE, ros2, running_graph, still_reference
+from verbs_graph import PROFILE, ros2, ros2_all, running_graph, still_reference
 
 pytestmark = pytest.mark.graph
 
@@ -15,10 +15,11 @@ graph = pytest.fixture(scope="module")(running_graph)
 
 
 def test_service_call_and_echo_print_as_ros2cli(graph):
-    types = ros2("service", "list", "-t").stdout
+    types, res = [r.stdout for r in ros2_all(
+        ("service", "list", "-t"),
+        ("service", "call", "/trajectory_server/generate",
+         "tail_ilc_msgs/srv/GenerateTrajectory", PROFILE))]
     assert "/trajectory_server/generate [tail_ilc_msgs/srv/GenerateTrajectory]" in types
-    res = ros2("service", "call", "/trajectory_server/generate",
-               "tail_ilc_msgs/srv/GenerateTrajectory", PROFILE).stdout
     # ros2cli prints the request and the response as their repr
     assert res.startswith("requester: making request: tail_ilc_msgs.srv.GenerateTrajectory_"
                           "Request(profile=tail_ilc_msgs.msg.MotionProfile(displacement=0.1")
@@ -34,11 +35,11 @@ def test_service_call_and_echo_print_as_ros2cli(graph):
         for e in echoes:
             e.poll() is None and e.kill()
             e.communicate()
-    bad = ros2("service", "call", "/mmpa_sim/run_trial", "tail_ilc_msgs/srv/RunTrial",
-               "{referencs: []}", check=False)
+    bad, hz = ros2_all(("service", "call", "/mmpa_sim/run_trial",
+                        "tail_ilc_msgs/srv/RunTrial", "{referencs: []}", {"check": False}),
+                       ("topic", "hz", "/diagnostics", "--duration", "3.5"))
     assert bad.returncode == 1 and "has no field 'referencs'" in bad.stderr
-    hz = ros2("topic", "hz", "/diagnostics", "--duration", "3.5").stdout
-    assert "average rate:" in hz
+    assert "average rate:" in hz.stdout
 
 
 def check_trial_echoes(echoes) -> None:
@@ -61,15 +62,17 @@ def check_trial_echoes(echoes) -> None:
 
 
 def test_params(graph):
-    assert "  mass" in ros2("param", "list", "/mmpa_sim").stdout.splitlines()
-    assert ros2("param", "get", "/mmpa_sim", "mass").stdout.strip() == "Double value is: 8.0"
-    assert ros2("param", "get", "mmpa_sim", "mass").stdout.strip() == "Double value is: 8.0"
-    assert ros2("param", "get", "mmpa_sim", "mode_frequencies").stdout.strip() == \
-        "Double values are: [720.0, 1150.0]"
-    assert ros2("param", "get", "mmpa_sim", "mass", "--hide-type").stdout.strip() == "8.0"
-    unknown = ros2("param", "get", "/mmpa_sim", "nosuch", check=False)
+    listed, absolute, relative, array, bare, unknown, nobody = ros2_all(
+        ("param", "list", "/mmpa_sim"), ("param", "get", "/mmpa_sim", "mass"),
+        ("param", "get", "mmpa_sim", "mass"), ("param", "get", "mmpa_sim", "mode_frequencies"),
+        ("param", "get", "mmpa_sim", "mass", "--hide-type"),
+        ("param", "get", "/mmpa_sim", "nosuch", {"check": False}),
+        ("param", "get", "/nobody", "mass", {"check": False}))
+    assert "  mass" in listed.stdout.splitlines()
+    assert absolute.stdout.strip() == relative.stdout.strip() == "Double value is: 8.0"
+    assert array.stdout.strip() == "Double values are: [720.0, 1150.0]"
+    assert bare.stdout.strip() == "8.0"
     assert unknown.returncode == 1 and "Parameter not set" in unknown.stderr
-    nobody = ros2("param", "get", "/nobody", "mass", check=False)
     assert nobody.returncode == 1 and "Node not found" in nobody.stderr
     assert "Set parameter successful" in ros2("param", "set", "/trajectory_server",
                                               "settling_time", "0.3").stdout
@@ -80,15 +83,17 @@ def test_params(graph):
 
 
 def test_param_describe_delete_and_load(graph, tmp_path):
-    described = ros2("param", "describe", "mmpa_sim", "mass", "compute_threads").stdout
+    described, refused, nobody = ros2_all(
+        ("param", "describe", "mmpa_sim", "mass", "compute_threads"),
+        ("param", "delete", "/mmpa_sim", "mass", {"check": False}),
+        ("param", "describe", "/nobody", "mass", {"check": False}))
+    described = described.stdout
     assert described.startswith("Parameter name: mass\n  Type: double\n  Description: ")
     assert "  Constraints:\n    Read only: true\n" in described
     assert "Parameter name: compute_threads\n  Type: integer\n" in described
     assert "    Min value: 0\n    Max value: 64\n" in described
-    refused = ros2("param", "delete", "/mmpa_sim", "mass", check=False)
     assert refused.returncode == 1 and refused.stderr.startswith("Deleting parameter failed")
-    assert "Node not found" in ros2("param", "describe", "/nobody", "mass",
-                                    check=False).stderr
+    assert "Node not found" in nobody.stderr
     params = tmp_path / "ts.yaml"
     params.write_text("/trajectory_server:\n  ros__parameters:\n    settling_time: 0.25\n"
                       "/**:\n  ros__parameters:\n    use_sim_time: false\n"
@@ -103,23 +108,26 @@ def test_param_describe_delete_and_load(graph, tmp_path):
 
 
 def test_service_info_and_stamped_topics(graph):
-    info = ros2("service", "info", "/mmpa_sim/run_trial").stdout.splitlines()
+    info, unknown = ros2_all(("service", "info", "/mmpa_sim/run_trial"),
+                             ("service", "info", "/nosuch", {"check": False}))
+    info = info.stdout.splitlines()
     assert info[0] == "Type: tail_ilc_msgs/srv/RunTrial" and info[2] == "Services count: 1"
     assert re.fullmatch(r"Clients count: \d+", info[1]) and len(info) == 3
-    unknown = ros2("service", "info", "/nosuch", check=False)
     assert unknown.returncode == 1 and "Unknown service '/nosuch'" in unknown.stderr
     pub = subprocess.Popen(["ros2", "topic", "pub", "/verbs_pose", "geometry_msgs/msg/"
                             "PoseStamped", "{header: auto, pose: {position: {x: 0.5}}}",
                             "-r", "20", "-p", "0"], stdout=subprocess.DEVNULL)
     try:
-        echo = ros2("topic", "echo", "/verbs_pose", "--once", "--field", "header.stamp.sec",
-                    "--no-lost-messages")
-        assert abs(int(echo.stdout.split()[0]) - time.time()) < 60  # 'auto': stamped now
-        delay = ros2("topic", "delay", "/verbs_pose", "--duration", "4").stdout
+        echo, delay, bw = [r.stdout for r in ros2_all(
+            ("topic", "echo", "/verbs_pose", "--once", "--field", "header.stamp.sec",
+             "--no-lost-messages"),
+            ("topic", "delay", "/verbs_pose", "--duration", "4"),
+            ("topic", "bw", "/verbs_pose", "--duration", "4"))]
+        assert abs(int(echo.split()[0]) - time.time()) < 60  # 'auto': stamped now
         assert delay.startswith("average delay: ") and "\tmin: " in delay
         seconds = [float(v) for v in delay.split("average delay: ")[1].split()[:1]]
         assert 0 <= seconds[0] < 1.0  # stamped at publish, received a moment later
-        bw = ros2("topic", "bw", "/verbs_pose", "--duration", "4").stdout.splitlines()
+        bw = bw.splitlines()
         assert bw[0] == "Subscribed to [/verbs_pose]"
         assert re.fullmatch(r"\d+\.\d\d KB/s from \d+ messages", bw[1]), bw  # 20 x 84 B/s
         assert re.fullmatch(r"\tMessage size mean: 0\.\d\d KB min: 0\.\d\d KB max: 0\.\d\d KB",

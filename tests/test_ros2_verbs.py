@@ -12,7 +12,7 @@ import time
 
 import pytest
 import yaml
-from verbs_graph import ros2, running_graph, still_reference
+from verbs_graph import ros2, ros2_all, running_graph, still_reference
 
 pytestmark = pytest.mark.graph
 
@@ -20,30 +20,38 @@ graph = pytest.fixture(scope="module")(running_graph)
 
 
 def test_node_topic_and_interface(graph):
-    assert {"/trajectory_server", "/mmpa_sim", "/ilc_expert"} <= set(
-        ros2("node", "list").stdout.split())
-    info = ros2("node", "info", "/mmpa_sim").stdout
-    assert "/mmpa_sim/run_trial: tail_ilc_msgs/srv/RunTrial" in info
-    assert "/mmpa_sim/trials: tail_ilc_msgs/msg/TrialResult" in info
-    topics = ros2("topic", "list", "-t").stdout.splitlines()
-    assert "/mmpa_sim/trials [tail_ilc_msgs/msg/TrialResult]" in topics
-    assert "Publisher count: 1" in ros2("topic", "info", "/mmpa_sim/trials").stdout
-    shown = ros2("interface", "show", "tail_ilc_msgs/msg/MotionProfile").stdout
-    assert "float64 displacement" in shown
-    assert "mmpa_sim sim" in ros2("pkg", "executables", "mmpa_sim").stdout
-    missing = ros2("node", "info", "/nobody", check=False)
+    nodes, info, topics, topic_info, shown, executables, missing = ros2_all(
+        ("node", "list"), ("node", "info", "/mmpa_sim"), ("topic", "list", "-t"),
+        ("topic", "info", "/mmpa_sim/trials"),
+        ("interface", "show", "tail_ilc_msgs/msg/MotionProfile"),
+        ("pkg", "executables", "mmpa_sim"), ("node", "info", "/nobody", {"check": False}))
+    assert {"/trajectory_server", "/mmpa_sim", "/ilc_expert"} <= set(nodes.stdout.split())
+    assert "/mmpa_sim/run_trial: tail_ilc_msgs/srv/RunTrial" in info.stdout
+    assert "/mmpa_sim/trials: tail_ilc_msgs/msg/TrialResult" in info.stdout
+    assert "/mmpa_sim/trials [tail_ilc_msgs/msg/TrialResult]" in topics.stdout.splitlines()
+    assert "Publisher count: 1" in topic_info.stdout
+    assert "float64 displacement" in shown.stdout
+    assert "mmpa_sim sim" in executables.stdout
     assert missing.returncode == 1 and "Unable to find node '/nobody'" in missing.stderr
 
 
 def test_the_graph_verbs_answer_as_ros2cli(graph):
-    assert ros2("topic", "type", "/mmpa_sim/trials").stdout == \
-        "tail_ilc_msgs/msg/TrialResult\n"
-    assert ros2("topic", "find", "tail_ilc_msgs/msg/TrialResult", "-c").stdout == "1\n"
-    assert "/mmpa_sim/run_trial" in ros2("service", "find",
-                                         "tail_ilc_msgs/srv/RunTrial").stdout.split()
-    assert ros2("action", "type", "/ilc_expert/learn").stdout == \
-        "tail_ilc_msgs/action/LearnFeedforward\n"
-    info = ros2("action", "info", "/ilc_expert/learn", "-t").stdout.splitlines()
+    pose = "geometry_msgs/msg/PoseStamped"
+    (topic_type, found, services, action_type, action_info, count, node, verbose, shown,
+     bare, commented, interfaces, packages, package) = [r.stdout for r in ros2_all(
+        ("topic", "type", "/mmpa_sim/trials"),
+        ("topic", "find", "tail_ilc_msgs/msg/TrialResult", "-c"),
+        ("service", "find", "tail_ilc_msgs/srv/RunTrial"),
+        ("action", "type", "/ilc_expert/learn"),
+        ("action", "info", "/ilc_expert/learn", "-t"), ("node", "list", "-c"),
+        ("node", "info", "/ilc_expert"), ("topic", "info", "/mmpa_sim/trials", "-v"),
+        ("interface", "show", pose), ("interface", "show", pose, "--no-comments"),
+        ("interface", "show", pose, "--all-comments"), ("interface", "list", "-m"),
+        ("interface", "packages"), ("interface", "package", "tail_ilc_msgs"))]
+    assert topic_type == "tail_ilc_msgs/msg/TrialResult\n" and found == "1\n"
+    assert "/mmpa_sim/run_trial" in services.split()
+    assert action_type == "tail_ilc_msgs/action/LearnFeedforward\n"
+    info = action_info.splitlines()
     assert info[0] == "Action: /ilc_expert/learn" and info[1].startswith("Action clients: ")
     clients = int(info[1].removeprefix("Action clients: "))  # the session's domain: an
     for line in info[2:2 + clients]:                          # earlier test's may remain
@@ -51,23 +59,18 @@ def test_the_graph_verbs_answer_as_ros2cli(graph):
             " [tail_ilc_msgs/action/LearnFeedforward]"), info
     assert info[2 + clients:] == ["Action servers: 1",
                                   "    /ilc_expert [tail_ilc_msgs/action/LearnFeedforward]"]
-    assert int(ros2("node", "list", "-c").stdout) >= 3
-    node = ros2("node", "info", "/ilc_expert").stdout
+    assert int(count) >= 3
     assert "  Action Servers:\n    /ilc_expert/learn: tail_ilc_msgs/action/LearnFeedforward" \
         in node and "  Action Clients:" in node
-    verbose = ros2("topic", "info", "/mmpa_sim/trials", "-v").stdout
     assert "Topic type hash: RIHS01_" in verbose and "GID: " in verbose
-    shown = ros2("interface", "show", "geometry_msgs/msg/PoseStamped").stdout.splitlines()
+    shown = shown.splitlines()
     assert len(shown) == 17 and shown[0].startswith("# A Pose")  # nested: no comments
     assert shown[2:4] == ["std_msgs/Header header", "\tbuiltin_interfaces/Time stamp"]
-    bare = ros2("interface", "show", "geometry_msgs/msg/PoseStamped", "--no-comments").stdout
     assert "#" not in bare and "" not in bare.splitlines()
-    assert len(ros2("interface", "show", "geometry_msgs/msg/PoseStamped",
-                    "--all-comments").stdout.splitlines()) > 17
-    assert "    tail_ilc_msgs/msg/TrialResult" in ros2("interface", "list", "-m").stdout
-    assert "tail_ilc_msgs" in ros2("interface", "packages").stdout.split()
-    assert "tail_ilc_msgs/srv/RunTrial" in ros2("interface", "package",
-                                                "tail_ilc_msgs").stdout.split()
+    assert len(commented.splitlines()) > 17
+    assert "    tail_ilc_msgs/msg/TrialResult" in interfaces
+    assert "tail_ilc_msgs" in packages.split()
+    assert "tail_ilc_msgs/srv/RunTrial" in package.split()
     echo = subprocess.Popen(["ros2", "topic", "echo", "/verbs_chatter", "std_msgs/msg/String",
                              "--once", "--qos-reliability", "reliable"],
                             stdout=subprocess.PIPE, text=True)

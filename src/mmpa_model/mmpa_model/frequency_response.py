@@ -9,12 +9,14 @@ With u = K e + f applied after d samples of delay, e = S r - J f where
 knows); ``true_frf`` gives the MIMO ones of the true plant (modes, coupling, mass
 error) for robust-convergence certificates. ``loop_margins`` reads the margins of a
 loop's response with ``control.stability_margins`` (on its FRD over a dense grid, as one
-would from a measured FRF).
+would from a measured FRF); ``plant_margins`` keeps both sets of a plant in the disk
+cache, as a sim logs them at every start.
 """
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import control as ct
 import numpy as np
@@ -22,6 +24,7 @@ import numpy as np
 from mmpa_model.controller import delay, design_controller, evaluate, nominal_plant_discrete
 from mmpa_model.parameters import N_DOF, MMPAParameters
 from mmpa_model.plant import true_plant_discrete
+from tail_ilc_core.disk_cache import cache_key, read_cached, write_cached
 
 
 def unit_circle(freqs_hz: np.ndarray, sample_time: float) -> np.ndarray:
@@ -124,3 +127,24 @@ def true_margins(params: MMPAParameters) -> list[Margins]:
     freqs = margin_grid(params)
     loops = true_loops(params, freqs)
     return [loop_margins(loops[i], freqs) for i in range(N_DOF)]
+
+
+MARGIN_CODE = ("frequency_response.py", "controller.py", "plant.py", "parameters.py")
+
+
+def plant_margins(params: MMPAParameters) -> dict[str, list[Margins]]:
+    """``nominal_margins`` and ``true_margins`` of a plant, read from the disk cache when
+    this code computed them for the same parameters before (python-control's FRD margins
+    take about 3 s of CPU; a graph starts its sims often)."""
+    here = Path(__file__).resolve().parent
+    name = "loop_margins-" + cache_key([params.fingerprint, ct.__version__],
+                                       [here / f for f in MARGIN_CODE]) + ".json"
+    cached = read_cached(name)
+    try:
+        return {kind: [Margins(**m) for m in cached[kind]] for kind in ("nominal", "true")}
+    except (TypeError, KeyError):  # none cached, or not margins
+        pass
+    margins = {"nominal": nominal_margins(params), "true": true_margins(params)}
+    write_cached(name, {kind: [asdict(m) for m in ms] for kind, ms in margins.items()})
+    return margins
+

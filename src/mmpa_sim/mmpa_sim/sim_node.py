@@ -20,7 +20,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
 from mmpa_model.closed_loop import ClosedLoopSimulator, TrialSignals
-from mmpa_model.frequency_response import nominal_margins, true_margins
+from mmpa_model.frequency_response import plant_margins
 from mmpa_model.parameters import MMPAParameters
 from mmpa_sim.pose_wrench import pose_wrench_messages
 from mmpa_sim.trial_request import TrialInputError, TrialInputs, parse_trial_request
@@ -76,8 +76,7 @@ class SimNode(Node):
         lower_cpu_priority(int(node_values["cpu_nice"]))
         limit_compute_threads(self.params.compute_threads)
         self.sim = ClosedLoopSimulator(self.params)
-        self.margins = {"nominal": nominal_margins(self.params),
-                        "true": true_margins(self.params)}
+        self.margins = plant_margins(self.params)
         for name, margins in self.margins.items():
             for axis, m in zip(AXES, margins, strict=True):
                 self.get_logger().info(
