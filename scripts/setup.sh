@@ -64,7 +64,7 @@ if ! colcon --log-base log build --base-paths src --symlink-install "${skip[@]}"
       --cmake-args -DCMAKE_PROJECT_INCLUDE="$ROOT/tools/fix_wheel_include_dirs.cmake" \
                    -DTAIL_ILC_PYTHON_EXECUTABLE="$VENV/bin/python" \
                    -DPython3_EXECUTABLE="$VENV/bin/python" \
-                   -DBUILD_TESTING=OFF > log/setup-colcon.txt 2>&1; then
+                   -DBUILD_TESTING=ON > log/setup-colcon.txt 2>&1; then
   tail -n 60 log/setup-colcon.txt >&2
   die "colcon build failed (full output: log/setup-colcon.txt, per package: log/latest_build/)"
 fi

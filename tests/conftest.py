@@ -31,6 +31,22 @@ LONGEST_FIRST = ("test_ros2_param_verbs.py", "test_in_service_core.py", "test_de
                  "test_mmpa_node.py")
 
 
+MARKERS = (
+    "core: no ROS graph, no node processes (numpy, torch, files); `make test-fast`",
+    "graph: real nodes talking over DDS (given to every test that asks for a ROS fixture)",
+    "slow: over about 20 s on a 2-core machine; `make test-fast` leaves them out",
+)
+
+
+def pytest_configure(config):
+    """The markers and warning filters, here and not in one ini file: `make test` reads
+    pyproject.toml, `colcon test` each package's setup.cfg (its files of this suite)."""
+    for marker in MARKERS:
+        config.addinivalue_line("markers", marker)
+    config.addinivalue_line("filterwarnings",
+                            "ignore:module .sre_.* is deprecated:DeprecationWarning")
+
+
 def pytest_collection_modifyitems(items):
     """Every test is ``graph`` (real nodes, DDS: it asks for a ROS fixture or is marked)
     or ``core`` (numpy, torch, files; no ROS graph). ``slow``: it needs the session's

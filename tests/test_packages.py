@@ -194,3 +194,34 @@ def test_readme_layout_names_every_module_and_only_those(package):
     modules = {p.name for p in (SRC / package / package).rglob("*.py")} - {"__init__.py"}
     assert not modules - named, f"README's {package} row does not name {modules - named}"
     assert not named - modules, f"README's {package} row names missing {named - modules}"
+
+
+def package_test_files() -> dict[str, list[str]]:
+    """What `colcon test` runs per package: the test files its setup.cfg's testpaths
+    name (a Python package), or its CMakeLists' pytest test (tail_ilc_msgs)."""
+    import configparser
+    import re
+
+    files = {}
+    for package in PYTHON_PACKAGES:
+        cfg = configparser.ConfigParser()
+        cfg.read(SRC / package / "setup.cfg")
+        files[package] = [Path(p).name for p in cfg["tool:pytest"]["testpaths"].split()]
+        setup_py = (SRC / package / "setup.py").read_text()
+        assert 'extras_require={"test": ["pytest"]}' in setup_py, \
+            f"{package}/setup.py: colcon test runs pytest only with a test extra of pytest"
+    cmake = (SRC / "tail_ilc_msgs" / "CMakeLists.txt").read_text()
+    files["tail_ilc_msgs"] = re.findall(r"tests/(test_\w+\.py)", cmake)
+    return files
+
+
+def test_colcon_test_runs_every_file_of_the_suite_once():
+    """Each test file belongs to one package (its `colcon test`), and every package has
+    tests: together the packages' tests are `make test`'s suite."""
+    files = package_test_files()
+    assert set(files) == PROJECT and all(files.values()), files
+    claimed = [name for names in files.values() for name in names]
+    suite = sorted(p.name for p in (ROOT / "tests").glob("test_*.py"))
+    assert sorted(claimed) == suite, (set(suite) - set(claimed), len(claimed) - len(suite))
+    for package in PROJECT:
+        assert "python3-pytest" in declared(package), f"{package}/package.xml: test_depend"

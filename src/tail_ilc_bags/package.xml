@@ -18,6 +18,8 @@
   <exec_depend>python3-websockets</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
 
+  <test_depend>python3-pytest</test_depend>
+
   <export>
     <build_type>ament_python</build_type>
   </export>

@@ -21,6 +21,8 @@
   <exec_depend>trajectory_server</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
 
+  <test_depend>python3-pytest</test_depend>
+
   <export>
     <build_type>ament_python</build_type>
   </export>

@@ -11,6 +11,7 @@ setup(
         ("share/" + package_name, ["package.xml"]),
     ],
     install_requires=["setuptools"],
+    extras_require={"test": ["pytest"]},  # colcon test: pytest over setup.cfg's testpaths
     zip_safe=True,
     maintainer="TAIL-ILC testbed developers",
     maintainer_email="tail-ilc@example.org",

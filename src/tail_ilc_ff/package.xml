@@ -24,6 +24,8 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>  <!-- adapt waits for the refit on /diagnostics -->
 
+  <test_depend>python3-pytest</test_depend>
+
   <export>
     <build_type>ament_python</build_type>
   </export>

@@ -25,5 +25,15 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   DEPENDENCIES std_msgs action_msgs
 )
 
+if(BUILD_TESTING)
+  # `colcon test`: this package's file of the suite (tests/): the interfaces as users see them
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+  add_test(NAME interfaces
+    COMMAND ${Python3_EXECUTABLE} -m pytest -ra --strict-markers
+      --junit-xml=${CMAKE_BINARY_DIR}/test_results/${PROJECT_NAME}/interfaces.xunit.xml
+      ${CMAKE_CURRENT_SOURCE_DIR}/../../tests/test_interfaces.py
+    WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/../..)
+endif()
+
 ament_export_dependencies(rosidl_default_runtime)
 ament_package()
