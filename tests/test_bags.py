@@ -211,7 +211,7 @@ def write_timed_bag(path: Path, n=20, period_ns=50_000_000):
 @pytest.mark.parametrize("rate", [1.0, 10.0])
 def test_replay_a_rosbags_bag_into_a_live_subscriber(ros2_run, ros_node, tmp_path, rate):
     bag = tmp_path / f"rosbags_{int(rate)}"
-    write_timed_bag(bag)
+    write_timed_bag(bag, period_ns=int(50_000_000 * rate))  # played: every 50 ms
     got = []
     ros_node.create_subscription(String, "/played",
                                  lambda m: got.append((m.data, time.monotonic())), QOS)
@@ -220,7 +220,7 @@ def test_replay_a_rosbags_bag_into_a_live_subscriber(ros2_run, ros_node, tmp_pat
     assert spin_until(ros_node, lambda: len(got) == 20, 30), (got, play.output())
     assert [d for d, _ in got] == [str(i) for i in range(20)]
     times = np.array([t for _, t in got])
-    expected = 0.05 / rate
+    expected = 0.05  # the bag's period / rate
     # The player keeps the bag's schedule; what this process sees adds its own
     # scheduling delay to any one message (tens of ms on a loaded machine). So: the
     # period as the median of all pairwise slopes (Theil-Sen, which a few late

@@ -19,8 +19,10 @@ GOALS = 12  # more than the expert's 8 executor threads
 @pytest.fixture
 def one_sim_expert(ros2_run, ros_node):
     ros2_run("mmpa_sim", "sim")
+    # patience 100: a goal runs all its max_trials (the full queue below must stay full)
     expert = ros2_run("ilc_expert", "expert", "--ros-args", "-p", "trial_timeout:=4.0",
-                      "-p", "sim_nodes:=mmpa_sim", "-p", "max_waiting_goals:=14")
+                      "-p", "sim_nodes:=mmpa_sim", "-p", "max_waiting_goals:=14",
+                      "-p", "patience:=100")
     # many goals answered at once: the goal and result answers are kept until taken
     # (rclpy's depth of 10 drops those beyond while this test is not spinning)
     deep = QoSProfile(depth=100, reliability=QoSReliabilityPolicy.RELIABLE)
@@ -51,8 +53,9 @@ def test_more_goals_than_threads_all_learn_in_turn_on_one_sim(one_sim_expert, ro
     assert "waits for a sim" in expert.output()
     assert "did not answer" not in expert.output()
 
-    # a full queue rejects, the reason logged: long goals (up to 100 trials), so that
-    # none ends while the burst arrives (16: within the goal service's burst of 14 + 8)
+    # a full queue rejects, the reason logged: long goals (100 trials each, patience
+    # 100), so that none ends while the burst arrives (16: within the goal service's
+    # burst of 14 + 8)
     over = [client.send_goal_async(goal_for(f"test-{i:04d}", max_trials=100, tolerance=0.0))
             for i in range(16)]
     handles = [spin_future(ros_node, f, 30) for f in over]
