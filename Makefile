@@ -27,7 +27,7 @@ bench: setup  ## every benchmark, JSON + table (bench/feedforward.py needs `make
 	@source env.sh && for b in bench/*.py; do case "$$b" in */benchlib.py|*/burst_publisher.py) continue;; esac; \
 	  python "$$b" || exit 1; done && python scripts/benchmarks_page.py
 
-config: setup  ## the config files generated from declared settings (mmpa.yaml, expert.yaml, train.yaml)
+config: setup  ## the config files generated from declared settings (mmpa.yaml, expert.yaml, train.yaml, both server.yaml)
 	@source env.sh && python scripts/config_files.py
 
 docs: setup  ## docs/benchmarks.md from bench/results/*.json

@@ -17,6 +17,10 @@ GENERATED = [
     ("src/ilc_expert/config/expert.yaml", "ilc_expert.settings", "ExpertSettings", "/**"),
     ("src/tail_ilc_ff/config/train.yaml", "tail_ilc_ff.training_config", "TrainingConfig",
      None),
+    ("src/tail_ilc_ff/config/server.yaml", "tail_ilc_ff.server_settings", "ServerSettings",
+     "/**"),
+    ("src/trajectory_server/config/server.yaml", "trajectory_server.server_settings",
+     "ServerSettings", "/**"),
 ]
 
 

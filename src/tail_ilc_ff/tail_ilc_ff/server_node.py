@@ -33,7 +33,7 @@ from tail_ilc_common.conversions import from_float64_field, to_float64_array
 from tail_ilc_common.diagnostics import OK, WARN, Health, NodeDiagnostics
 from tail_ilc_common.guards import guarded_service
 from tail_ilc_common.node_main import run_node
-from tail_ilc_common.params import ParamSpec, declare_parameters
+from tail_ilc_common.params import declare_parameters, specs_from
 from tail_ilc_common.threads import limit_compute_threads
 from tail_ilc_core.trajectory import DERIVATIVES, sample_count_problem
 from tail_ilc_ff.drift import DriftMonitor, expected_peak
@@ -42,51 +42,11 @@ from tail_ilc_ff.model_keeper import ModelKeeper, Served
 from tail_ilc_ff.model_set import ModelSet, load_models
 from tail_ilc_ff.refit import RefitSettings
 from tail_ilc_ff.request_gate import Busy, RequestGate
+from tail_ilc_ff.server_settings import ServerSettings
 from tail_ilc_msgs.msg import FeedforwardServed, FeedforwardSignal, TrialMetrics
 from tail_ilc_msgs.srv import GetFeedforward
 
-PARAMS = {
-    "model": ParamSpec("model directory; '' = none (requests are refused until set)"),
-    "default_policy": ParamSpec("policy of a request that leaves it empty; '' = the whole "
-                                "feedforward training measured best (per axis)",
-                                read_only=True),
-    "max_novelty": ParamSpec("a reference this many times larger (or smaller) in some "
-                             "derivative than the training class is refused as absurd",
-                             1.0, 1e12, read_only=True),
-    "publish_feedforward": ParamSpec("publish every served signal on ~/feedforward"),
-    "record": ParamSpec("record every request answered into a bag", read_only=True),
-    "record_dir": ParamSpec("the bag; '' = $TAIL_ILC_BAGS or bags/, then <UTC>_tail_ilc_ff",
-                            read_only=True),
-    "record_signals": ParamSpec("also record every served signal (large: 167 KB each)",
-                                read_only=True),
-    "compute_threads": ParamSpec("threads of numpy's BLAS and torch (0 = their default)",
-                                 min=0, max=64, read_only=True),
-    "compute_workers": ParamSpec("requests computed at once", 1, 64, read_only=True),
-    "switch_interval": ParamSpec("Python's thread switch interval [s] (sys.setswitchinterval)",
-                                 1e-5, 0.1, read_only=True),
-    "max_pending_requests": ParamSpec("requests in the server at most (computing or "
-                                      "waiting); one more is answered busy", 1, 1024,
-                                      read_only=True),
-    "max_samples": ParamSpec("longest reference served [samples]; 0 = the plant's "
-                             "max_samples (mmpa_model config/mmpa.yaml)", 0, 10**8,
-                             read_only=True),
-    "dataset": ParamSpec("expert dataset directory to refit from as it grows; '' = none",
-                         read_only=True),
-    "refit_period": ParamSpec("seconds between looks at the dataset", 0.1, 3600.0),
-    "adapt_since": ParamSpec("tasks learned before this [s since the epoch] are of an old "
-                             "plant; setting it refits at once", 0.0, 1e11),
-    "stale_weights": ParamSpec("candidate least-squares weights of an old plant's task"),
-    "prior_tasks": ParamSpec("candidate pulls towards the current coefficients [old tasks]"),
-    "min_new_tasks": ParamSpec("new tasks needed before a refit", 2, 100000),
-    "refit_tolerance": ParamSpec("a refit is kept when at most (1 + this) x worse", 0.0, 1.0),
-    "refit_dir": ParamSpec("where kept refits are written; '' = <model>.refits",
-                           read_only=True),
-    "trial_metrics_topics": ParamSpec("comma-separated TrialMetrics topics of the sims",
-                                      read_only=True),
-    "drift_factor": ParamSpec("warn when measured / expected peak error exceeds this",
-                              1.01, 1e6),
-    "drift_trials": ParamSpec("over the median of this many trials", 1, 10000),
-}
+PARAMS = specs_from(ServerSettings)  # config/server.yaml: generated from them
 
 
 BURST = 100  # requests that may arrive at once, kept until the executor takes them

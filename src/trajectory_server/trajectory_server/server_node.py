@@ -17,31 +17,16 @@ from tail_ilc_common.conversions import profile_from_msg, profile_to_msg, trajec
 from tail_ilc_common.diagnostics import OK, Health, NodeDiagnostics
 from tail_ilc_common.guards import guarded_service
 from tail_ilc_common.node_main import run_node
-from tail_ilc_common.params import ParamSpec, declare_parameters
+from tail_ilc_common.params import declare_parameters, specs_from
 from tail_ilc_core.trajectory import AXES
 from tail_ilc_msgs.msg import Trajectory as TrajectoryMsg
 from tail_ilc_msgs.srv import GenerateSequence, GenerateTrajectory, GetTrajectorySet
 from trajectory_server.fourth_order import ProfileError
 from trajectory_server.generate import generate_sequence
+from trajectory_server.server_settings import ServerSettings
 from trajectory_server.trajectory_class import class_file, load_class
 
-PARAMS = {
-    "settling_time": ParamSpec("rest after the move [s] when a request's duration is 0 (the "
-                               "shortest trajectory that holds the move)", 0.0, 3600.0),
-    "default_sample_time": ParamSpec("sampling period [s] when a request says 0", 1e-7, 1.0),
-    "max_samples": ParamSpec("cap on the samples of one trajectory", 2, 10**9, read_only=True),
-    "max_signals_per_request": ParamSpec("cap on count for get_set with_signals", 1, 10000,
-                                         read_only=True),  # a memory bound
-    "min_scan_window": ParamSpec("a constant-velocity phase shorter than this is no scanning "
-                                 "window [s]", 0.0, 3600.0),
-    "class_config": ParamSpec("trajectory class YAML; '' = the package's "
-                              "config/planar_class.yaml", read_only=True),
-    "mmpa_config": ParamSpec("plant params file whose stroke bounds x and y; '' = "
-                             "mmpa_model's config/mmpa.yaml", read_only=True),
-    "publish_setpoints": ParamSpec("publish every handed-out trajectory on ~/setpoints"),
-    "setpoints_depth": ParamSpec("QoS depth of ~/setpoints (reliable, volatile)", 1, 1000,
-                                 read_only=True),
-}
+PARAMS = specs_from(ServerSettings)  # config/server.yaml: generated from them
 
 
 class TrajectoryServer(Node):
