@@ -78,7 +78,7 @@ def test_closed_loop_stable_with_margins_and_bad_designs_refused(tmp_path, monke
     monkeypatch.setattr(frequency_response, "nominal_margins", computed)
     assert plant_margins(PARAMS) == margins  # read back, equal to the last digit
     (cached,) = tmp_path.glob("loop_margins-*.json")
-    cached.write_text('{"nominal": []}')  # a file that is not the margins: computed
+    cached.write_text('{"nominal": [], "true": []}')  # not six loops' margins: computed
     with pytest.raises(AssertionError, match="computed again"):
         plant_margins(PARAMS)
     with pytest.raises(UnstableLoopError, match="unstable"):

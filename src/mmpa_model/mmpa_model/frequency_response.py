@@ -141,10 +141,12 @@ def plant_margins(params: MMPAParameters) -> dict[str, list[Margins]]:
                                        [here / f for f in MARGIN_CODE]) + ".json"
     cached = read_cached(name)
     try:
-        return {kind: [Margins(**m) for m in cached[kind]] for kind in ("nominal", "true")}
-    except (TypeError, KeyError):  # none cached, or not margins
+        margins = {kind: [Margins(**{k: float(v) for k, v in m.items()}) for m in cached[kind]]
+                   for kind in ("nominal", "true")}
+        if all(len(m) == N_DOF for m in margins.values()):
+            return margins
+    except (TypeError, KeyError, ValueError, AttributeError):  # none cached, or not margins
         pass
     margins = {"nominal": nominal_margins(params), "true": true_margins(params)}
     write_cached(name, {kind: [asdict(m) for m in ms] for kind, ms in margins.items()})
     return margins
-
