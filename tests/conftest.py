@@ -94,7 +94,7 @@ def pytest_runtest_teardown(item):
 
 
 def pytest_runtest_logreport(report):
-    path = report.nodeid.split("::")[0]
+    path = report.nodeid.split("::")[0] or report.location[0]  # '' outside the rootdir
     FILE_SECONDS[path] += report.duration
     FILE_CPU[path] += dict(report.user_properties).get(f"cpu_{report.when}", 0.0)
 
