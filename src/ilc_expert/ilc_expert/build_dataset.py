@@ -205,9 +205,19 @@ class DatasetBuilder:
                                        set=self.args.set, sim=sim)
         return record, best
 
+    def interrupted(self) -> bool:
+        """Ctrl-C: the stop flag, or the context rclpy's signal handler already shut down
+        (that can come before ``on_interrupt`` sets the flag)."""
+        return self.stop.is_set() or not self.node.context.ok()
+
     def worker(self, todo: queue.Queue, writer: ExpertDatasetWriter, bar, stop: threading.Event):
-        while not stop.is_set():
-            sim = self.pool.acquire(self.args.sim_wait)
+        while not self.interrupted():
+            try:
+                sim = self.pool.acquire(self.args.sim_wait)
+            except RuntimeError:  # rclpy's RCLError once the context is shut down
+                if self.interrupted():
+                    return
+                raise
             if sim is None:
                 return  # no sim came (back) in time
             try:
@@ -219,13 +229,15 @@ class DatasetBuilder:
                     references = self.fetch(index, traj_id)
                     record, best = self.learn_one(sim, references)
                 except (SimUnavailable, ServiceTimeout) as exc:
-                    if stop.is_set():
+                    if self.interrupted():
                         return  # interrupted: relearned on the rerun
                     todo.put((traj_id, index))  # back to the queue, learned from scratch
                     self.sim_lost(sim, bar, f"lost during {traj_id} ({exc}); requeued")
                     stop.wait(1.0)  # back off before this sim is tried again
                     continue
                 except (RuntimeError, ValueError, CertificateError) as exc:
+                    if self.interrupted():
+                        return  # the context went down under it: relearned on the rerun
                     self.failed[traj_id] = str(exc)
                     bar.write(f"[build_dataset] {traj_id} failed: {exc}")
                     bar.update(1)
@@ -292,7 +304,7 @@ class DatasetBuilder:
                 w.start()
             for w in workers:
                 w.join()
-        if self.stop.is_set():
+        if self.interrupted():
             return 130
         self.close_bag()
         left = todo.qsize()
