@@ -41,3 +41,30 @@ def test_a_signal_during_start_up_ends_the_start_up(ros_domain_id):
                          capture_output=True, text=True, timeout=30)
     assert out.returncode == 0, out.stdout + out.stderr
     assert "built" not in out.stdout  # the KeyboardInterrupt cut the build short
+
+
+def test_what_start_up_built_is_outside_the_collections_while_serving(ros_domain_id):
+    """A full collection while serving walks only what came after start-up (gc.freeze):
+    the libraries' and the node's objects are in the permanent generation."""
+    script = textwrap.dedent("""
+        import gc, os, signal, sys
+        import numpy, rclpy.node
+        from tail_ilc_common.node_main import run_node
+
+        def make_node():
+            node = rclpy.node.Node("frozen")
+            def report():
+                print("frozen", gc.get_freeze_count(), "walked", len(gc.get_objects()),
+                      flush=True)
+                os.kill(os.getpid(), signal.SIGINT)
+            node.create_timer(0.1, report)
+            return node
+
+        sys.exit(run_node("frozen", make_node))
+    """)
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         timeout=30)
+    assert out.returncode == 0, out.stdout + out.stderr
+    words = out.stdout.split()
+    frozen, walked = int(words[words.index("frozen") + 1]), int(words[words.index("walked") + 1])
+    assert frozen > 20_000 and walked < frozen / 10, out.stdout

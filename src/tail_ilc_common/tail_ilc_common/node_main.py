@@ -7,6 +7,7 @@ design) is printed as ``<name>: cannot start: ...`` with exit code 1.
 """
 from __future__ import annotations
 
+import gc
 import signal
 import threading
 import traceback
@@ -56,6 +57,17 @@ def init_without_signal_handlers(args=None) -> None:
         signal.signal(sig, _STOP)
 
 
+def freeze_startup_objects() -> None:
+    """Collect once, then move every object alive (the imported libraries and the built
+    node: about 250 000 in the feedforward server, torch's among them) into the garbage
+    collector's permanent generation (``gc.freeze``). A full collection while serving
+    then walks only what came after (it took ~140 ms, holding the GIL, over the server's
+    start-up objects), and the interpreter's last collection at exit skips them (the
+    server's exit after its bag is closed: ~1.1 s before, ~0.3 s after)."""
+    gc.collect()
+    gc.freeze()
+
+
 def spin_until_signal(spinner: Executor, period: float = 0.2) -> None:
     """Spin until SIGINT or SIGTERM (also one that came while the node was being built).
     The signal only sets a flag: the callback running when it comes (a service answer
@@ -87,6 +99,7 @@ def run_node(name: str, make_node: Callable[[], object],
             return 1
         spinner = executor(node)
         spinner.add_node(node)
+        freeze_startup_objects()
         spin_until_signal(spinner)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
