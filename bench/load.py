@@ -1,4 +1,5 @@
-"""The graph under load, in one run: the feedforward server's unloaded latency; then,
+"""The graph under load, in one run: the feedforward server's unloaded latency (1000
+calls one after another, once every node serves and the machine is at rest); then,
 while 12 learn goals stay in flight on the expert with 2 sims (at cpu_nice 10, sent by
 a process of their own, as a learning client would be), 16 clients (in one process;
 --client-processes shares them among more) calling /tail_ilc_ff/get_feedforward for
@@ -45,7 +46,7 @@ from trajectory_server.generate import generate_trajectory
 
 REF = trajectory_to_msg(generate_trajectory(MotionProfile(0.2, 0.3, 7.5, 375.0, 3.5e4),
                                             start_time=0.1))
-UNLOADED_CALLS = 200
+UNLOADED_CALLS = 1000  # p99 = the 10th largest (of 200: the 2nd, 14-28 ms between runs)
 GOAL_TIMEOUT_S = 60.0  # a goal's acceptance or result not received within this is lost
 FF_TIMEOUT_S = 10.0
 NODES = ("ff", "expert", "sim1", "sim2")
@@ -249,6 +250,26 @@ def steal_share(before: list[int], after: list[int]) -> float:
     return delta[7] / max(sum(delta), 1)
 
 
+def wait_for_rest(node, services: list[str], timeout_s: float = 120.0,
+                  busy_below: float = 0.25) -> None:
+    """Until every one of ``services`` is in the graph and the machine is at rest (its
+    busy share over one second below ``busy_below``): the unloaded calls come after the
+    other nodes' start-up (a sim computes its design's margins for seconds)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        names = {name for name, _ in node.get_service_names_and_types()}
+        if set(services) <= names:
+            before = cpu_times()
+            time.sleep(1.0)
+            delta = [b - a for a, b in zip(before, cpu_times(), strict=True)]
+            if 1 - (delta[3] + delta[4]) / max(sum(delta), 1) < busy_below:
+                return
+        else:
+            time.sleep(0.2)
+    raise RuntimeError(f"the graph did not come to rest within {timeout_s:.0f} s "
+                       f"(services {services})")
+
+
 def growth(memory: list[dict], name: str) -> float:
     """Least-squares slope of a node's RSS over the second half of the load [MB/min]
     (the first half includes warm-up: allocator pools, DDS buffers)."""
@@ -271,6 +292,8 @@ def run_load(node, proc: dict, ff_args: list[str], logs: Path, args, stop: threa
         clients = ff_clients(node, 4)  # the unloaded calls and the restart
     except RuntimeError as exc:
         raise RuntimeError(f"{exc}:\n{proc['ff'].output()}") from None
+    wait_for_rest(node, ["/mmpa_sim/run_trial", "/mmpa_sim_2/run_trial",
+                         "/ilc_expert/learn/_action/send_goal"])
     unloaded = []
     for _ in range(UNLOADED_CALLS + 5):
         t0 = time.perf_counter()
@@ -463,9 +486,9 @@ def main() -> None:
                  f"{g['succeeded']} succeeded, {g['aborted']} aborted, {g['rejected']} "
                  f"rejected, {g['lost_sent'] + g['lost_running']} answers lost; "
                  f"'did not answer' x{g['did_not_answer_in_expert_log']}",
-                 "0 aborted, 0 false timeouts",
-                 "yes" if g["aborted"] == 0 and g["did_not_answer_in_expert_log"] == 0
-                 else "NO"))
+                 "0 aborted, 0 lost, 0 false timeouts",
+                 "yes" if g["aborted"] == g["lost_sent"] == g["lost_running"] ==
+                 g["did_not_answer_in_expert_log"] == 0 else "NO"))
     for name in NODES:
         slope = results["memory_mb"]["growth_mb_per_min_second_half"][name]
         rows.append((f"  {name} memory start / end; growth in the 2nd half",

@@ -28,6 +28,26 @@ def test_loopback_profile_is_the_default_profile_restricted_to_loopback():
     assert without_comment_and_whitelist(default) == without_comment_and_whitelist(loopback)
 
 
+@pytest.mark.parametrize("name", ["fastdds.xml", "fastdds_localhost.xml"])
+def test_a_service_response_waits_for_its_client_to_be_discovered(name):
+    """rmw_fastrtps gives a service's response writer the profile named "service" (in
+    place of the default one): it waits max_blocking_time for the client's reader before
+    dropping the answer (rmw's 100 ms lost goal acceptances on a loaded machine), and
+    keeps the default profile's per-sample memory."""
+    import xml.etree.ElementTree as ET
+
+    q = "{http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles}"
+    root = ET.fromstring((CONFIG / name).read_text())
+    writers = {w.get("profile_name"): w for w in root.iter(f"{q}data_writer")}
+    service = writers["service"]
+    wait = service.find(f"{q}qos/{q}reliability/{q}max_blocking_time")
+    assert float(wait.findtext(f"{q}sec", "0")) + 1e-9 * float(
+        wait.findtext(f"{q}nanosec", "0")) >= 1.0
+    default = next(w for w in writers.values() if w.get("is_default_profile") == "true")
+    assert service.findtext(f"{q}historyMemoryPolicy") == \
+        default.findtext(f"{q}historyMemoryPolicy") == "DYNAMIC"
+
+
 @pytest.mark.parametrize("profile, expected", [
     (None, None),  # Fast DDS's defaults stay the defaults (bench/dds.py's first case)
     (str(CONFIG / "fastdds.xml"), str(CONFIG / "fastdds_localhost.xml")),

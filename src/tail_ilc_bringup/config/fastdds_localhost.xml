@@ -47,6 +47,21 @@
   <data_writer profile_name="tail_ilc_writer" is_default_profile="true">
     <historyMemoryPolicy>DYNAMIC</historyMemoryPolicy>
   </data_writer>
+  <!-- A service's response writer (rmw_fastrtps takes the profile named "service" for
+       them; it replaces the default profile, so the memory policy is repeated): a
+       response waits up to max_blocking_time for the client's response reader to be
+       discovered, then is dropped with "failed to send response (timeout): client will
+       not receive response". rmw's 100 ms lost 7 of 12 goal acceptances sent right after
+       wait_for_server by a client starting beside 16 others on a loaded machine
+       (bench/load.py counts lost answers). -->
+  <data_writer profile_name="service">
+    <qos>
+      <reliability>
+        <max_blocking_time><sec>2</sec></max_blocking_time>
+      </reliability>
+    </qos>
+    <historyMemoryPolicy>DYNAMIC</historyMemoryPolicy>
+  </data_writer>
   <!-- A reader keeps up to 100 000 samples not yet taken (Fast DDS's default: 5 000), so a
        KEEP_ALL subscription (the recorder's) takes bursts from several publishers whole;
        past the limit a reader refuses samples, and each refused one waits for a
