@@ -100,6 +100,9 @@ def start(names, profile, procs, host: str, peers: list[str], log: Path, *cmd: s
     return proc
 
 
+TASKS = 100  # 30 before the split, ~10 during it (8 s), the healed sim shares the rest
+
+
 def test_a_build_survives_a_network_split(hosts, tmp_path):
     names, links, profile, procs = hosts
     exp_peers = [NS["sim1"], NS["sim2"]]
@@ -113,7 +116,7 @@ def test_a_build_survives_a_network_split(hosts, tmp_path):
     out = tmp_path / "ds"
     build = start(names, profile, procs, "exp", exp_peers, tmp_path / "build.log",
                   "ros2", "run", "ilc_expert", "build_dataset", "--set", "train", "--count",
-                  "160", "--output", str(out), "--sims", "mmpa_sim,mmpa_sim_2",
+                  str(TASKS), "--output", str(out), "--sims", "mmpa_sim,mmpa_sim_2",
                   "--no-progress", "--sim-wait", "120", "--record", str(tmp_path / "bag"),
                   "--ros-args", "-p", "trial_timeout:=2.0")
 
@@ -137,9 +140,9 @@ def test_a_build_survives_a_network_split(hosts, tmp_path):
         assert "XMLPARSER" not in log.read_text(), log.read_text()[:2000]
     assert during > cut  # the other sim kept learning while the link was down
     ids = [r["id"] for r in learned()]
-    assert len(ids) == len(set(ids)) == 160  # nothing learned twice, nothing lost
+    assert len(ids) == len(set(ids)) == TASKS  # nothing learned twice, nothing lost
     data = load_expert_dataset(out)
-    assert len(data.records) == 160 and max(r.final_peak_error for r in data.records) < 5e-9
+    assert len(data.records) == TASKS and max(r.final_peak_error for r in data.records) < 5e-9
     # which sim learned what: from the recorded bag (ExpertRecord.sim), in order
     from rclpy.serialization import deserialize_message
 
@@ -147,7 +150,7 @@ def test_a_build_survives_a_network_split(hosts, tmp_path):
     from tail_ilc_msgs.msg import ExpertRecord
     sims = [deserialize_message(m.data, ExpertRecord).sim
             for m in read_messages(tmp_path / "bag") if m.topic.endswith("ilc_expert/dataset")]
-    assert len(sims) == 160
+    assert len(sims) == TASKS
     before, after = sims[:cut], sims[during + 5:]
     assert {"/mmpa_sim/run_trial", "/mmpa_sim_2/run_trial"} <= set(before)
     assert "/mmpa_sim/run_trial" in after, sims  # the healed sim is used again
