@@ -23,7 +23,7 @@ from mmpa_model.closed_loop import ClosedLoopSimulator
 from tail_ilc_bringup.lab_day import Lab, changed_plant, task_refs, trials_to
 from tail_ilc_core.config import load_defaults
 from tail_ilc_core.trajectory import AXES
-from tail_ilc_ff.drift import DriftMonitor
+from tail_ilc_ff.drift import DriftMonitor, watched_expectation
 from tail_ilc_ff.model_set import load_models
 from tail_ilc_ff.refit import RefitSettings, Refitter, excitation, informative_tasks
 
@@ -188,6 +188,20 @@ def test_the_monitor_warns_on_a_changed_plant_and_not_over_100_trials_of_the_sam
     assert day.monitor.warning and day.monitor.median_ratio > day.monitor.factor
     with pytest.raises(ValueError, match="drift_factor"):
         DriftMonitor(factor=0.5)
+
+
+def test_the_monitor_watches_the_default_policy_on_tasks_of_the_class(small_model):
+    """Another policy asked for by name is not watched: its held-out error says little of
+    a new task (the smoke model's tail_ilc tracks its test tasks 8x worse than its
+    held-out ones on the same plant)."""
+    model = load_models(small_model).models["x"]
+    default = model.default_policy
+    expected = watched_expectation(model, default, 0.5)
+    assert expected == model.metrics["peak_tracking_held_out_median_m"][default] > 0
+    others = [p for p in model.metrics["peak_tracking_held_out_median_m"] if p != default]
+    assert others and all(watched_expectation(model, p, 0.5) is None for p in others)
+    assert watched_expectation(model, default, 1.5) is None
+    assert watched_expectation(model, default, float("nan")) is None
 
 
 def test_the_keeper_refits_from_a_dataset_that_did_not_exist_when_it_began(small_model,

@@ -34,7 +34,7 @@ from ilc_expert.offline import core_trial_runner
 from mmpa_model.closed_loop import ClosedLoopSimulator
 from mmpa_model.parameters import MMPAParameters
 from tail_ilc_core.trajectory import AXES, Trajectory, task_windows, windows_mask
-from tail_ilc_ff.drift import DriftMonitor, expected_peak
+from tail_ilc_ff.drift import DriftMonitor, watched_expectation
 from tail_ilc_ff.model import FeedforwardModel, rest_refs
 from tail_ilc_ff.refit import RefitSettings, Refitter, excitation, informative_tasks
 
@@ -93,14 +93,14 @@ class Lab:
         self.plant, self.sim = plant, ClosedLoopSimulator(plant)
         self.events.append((len(self.log), "plant changed"))
 
-    def serve(self, task: list[Trajectory]) -> tuple[dict[int, np.ndarray], str, bool]:
-        """The default answer for every axis of the task, its policy, in distribution."""
+    def serve(self, task: list[Trajectory]) -> tuple[dict[int, np.ndarray], str, float]:
+        """The default answer for every axis of the task, its policy, its novelty."""
         refs = task_refs(task)
         first = self.models[task[0].axis]
         policy = first.default_policy
         forces = {AXES.index(t.axis): self.models[t.axis].predict(policy, refs)[0]
                   for t in task}
-        return forces, policy, bool(first.novelty_score(refs)[0] <= 1.0)
+        return forces, policy, float(first.novelty_score(refs)[0])
 
     def trial(self, task: list[Trajectory], forces: dict[int, np.ndarray], seed: int) -> float:
         window = windows_mask(task[0].n_samples, task[0].sample_time, task_windows(task))
@@ -111,10 +111,9 @@ class Lab:
     def serve_and_run(self, task: list[Trajectory], phase: str, seed: int) -> float:
         """A served answer applied in one trial, watched by the monitor (as the server
         watches the sims' trial_metrics)."""
-        forces, policy, inside = self.serve(task)
-        first = self.models[task[0].axis]
+        forces, policy, novelty = self.serve(task)
         self.monitor.answered(task[0].id, policy,
-                              expected_peak(first.metrics, policy) if inside else None)
+                              watched_expectation(self.models[task[0].axis], policy, novelty))
         peak = self.trial(task, forces, seed)
         ratio = self.monitor.observe(task[0].id, policy, peak)
         self.log.append({"index": len(self.log), "task": task[0].id, "phase": phase,

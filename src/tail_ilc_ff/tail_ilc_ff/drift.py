@@ -1,10 +1,11 @@
 """Noticing a changed plant from the trials run with served feedforward.
 
-Every answer the server gives for a task like its training class (novelty <= 1) is
-remembered with what the model expects of it: the validation error of that policy, the
-median peak error in the scanning windows of the held-out training tasks (metrics
-``peak_tracking_held_out_median_m``). Every trial then run with that feedforward (same
-task id and policy, as the sims report on ``trial_metrics``) gives the ratio
+Every answer the server gives with the model's default policy for a task like its
+training class (novelty <= 1) is remembered with what the model expects of it: the
+validation error of that policy, the median peak error in the scanning windows of the
+held-out training tasks (metrics ``peak_tracking_held_out_median_m``). Every trial then
+run with that feedforward (same task id and policy, as the sims report on
+``trial_metrics``) gives the ratio
 
     rho = measured peak error / expected peak error,
 
@@ -25,6 +26,17 @@ def expected_peak(metrics: dict, policy: str) -> float | None:
     table = metrics.get("peak_tracking_held_out_median_m") or {}
     value = table.get(policy)
     return float(value) if isinstance(value, (int, float)) and value > 0 else None
+
+
+def watched_expectation(model, policy: str, novelty: float) -> float | None:
+    """What the monitor expects of an answer of ``model`` (one axis) [m], or None when it
+    is not watched: only the default policy (chosen on the held-out tasks, its held-out
+    error carries to new tasks of the class; a weaker student asked for by name can track
+    a new task several times worse than its held-out median on an unchanged plant) and
+    only tasks like the training class (novelty <= 1)."""
+    if not novelty <= 1.0 or policy != model.default_policy:
+        return None
+    return expected_peak(model.metrics, policy)
 
 
 @dataclass

@@ -36,7 +36,7 @@ from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import declare_parameters, specs_from
 from tail_ilc_common.threads import limit_compute_threads
 from tail_ilc_core.trajectory import DERIVATIVES, sample_count_problem
-from tail_ilc_ff.drift import DriftMonitor, expected_peak
+from tail_ilc_ff.drift import DriftMonitor, watched_expectation
 from tail_ilc_ff.model import ModelError, rest_refs
 from tail_ilc_ff.model_keeper import ModelKeeper, Served
 from tail_ilc_ff.model_set import ModelSet, load_models
@@ -349,8 +349,8 @@ class FeedforwardServer(Node):
         response.novelty, response.in_distribution = novelty, novelty <= 1.0
         response.success = True
         with self.lock:
-            self.monitor.answered(references[0].id, policy, expected_peak(
-                first.metrics, policy) if novelty <= 1.0 else None)
+            self.monitor.answered(references[0].id, policy,
+                                  watched_expectation(first, policy, novelty))
         response.message = "ok" if novelty <= 1.0 else (
             f"served, but the task is unlike the training class (novelty {novelty:.3g} > 1)")
         if self.get_parameter("publish_feedforward").value:
