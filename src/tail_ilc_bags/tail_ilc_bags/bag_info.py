@@ -15,7 +15,13 @@ from pathlib import Path
 import yaml
 from mcap.reader import make_reader
 
-from tail_ilc_bags.bag_reader import bag_files, file_summary, read_topics, verify
+from tail_ilc_bags.bag_reader import (
+    bag_files,
+    file_summary,
+    merged_topics,
+    read_topics,
+    verify,
+)
 
 INDENT = " " * 19  # rosbag2: the longest field name ("Topic information: ") less one
 
@@ -65,7 +71,7 @@ def info(path: str) -> str:
     """``ros2 bag info``'s text for a bag, then the project's own lines."""
     files = bag_files(path)
     summaries = [file_summary(f) for f in files]
-    topics = read_topics(path)
+    topics = merged_topics(summaries)
     meta = metadata(Path(path))
     counted = [s for s in summaries if s.message_count]
     start = min((s.start_ns for s in counted), default=0)

@@ -197,9 +197,14 @@ def file_summary(file: Path) -> FileSummary:
 def read_topics(path: str | Path) -> dict[str, BagTopic]:
     """Topics of the bag with type, offered QoS and message count (from the files'
     summaries; every channel, also one without messages)."""
+    return merged_topics([file_summary(file) for file in bag_files(path)])
+
+
+def merged_topics(summaries: list[FileSummary]) -> dict[str, BagTopic]:
+    """The topics of a bag's files (their summaries), counts summed over the files."""
     out: dict[str, BagTopic] = {}
-    for file in bag_files(path):
-        for name, t in file_summary(file).topics.items():
+    for summary in summaries:
+        for name, t in summary.topics.items():
             if name in out:
                 out[name].count += t.count
             else:

@@ -25,8 +25,8 @@ from tail_ilc_bags.bag_reader import (
     CorruptBag,
     bag_files,
     file_summary,
+    merged_topics,
     read_messages,
-    read_topics,
 )
 from tail_ilc_bags.playback_clock import PlaybackClock
 from tail_ilc_bags.recorder import message_class
@@ -191,9 +191,9 @@ def main(argv: list[str] | None = None) -> int:
     own = argv[1:argv.index("--ros-args")] if "--ros-args" in argv else argv[1:]
     args = parse_args(own)
     try:
-        topics = read_topics(args.bag)
-        first = min((s.start_ns for s in map(file_summary, bag_files(args.bag))
-                     if s.message_count), default=0)
+        summaries = [file_summary(file) for file in bag_files(args.bag)]
+        topics = merged_topics(summaries)
+        first = min((s.start_ns for s in summaries if s.message_count), default=0)
     except (OSError, ValueError) as exc:
         print(f"replay: {exc}", file=sys.stderr)
         return 2
