@@ -63,7 +63,9 @@ def freeze_startup_objects() -> None:
     collector's permanent generation (``gc.freeze``). A full collection while serving
     then walks only what came after (it took ~140 ms, holding the GIL, over the server's
     start-up objects), and the interpreter's last collection at exit skips them (the
-    server's exit after its bag is closed: ~1.1 s before, ~0.3 s after)."""
+    server's exit after its bag is closed: ~1.1 s before, ~0.3 s after). The price: a
+    frozen object is never collected as part of a reference cycle (a start-up model
+    swapped out later is freed by reference counting alone)."""
     gc.collect()
     gc.freeze()
 
