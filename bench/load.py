@@ -244,10 +244,15 @@ def cpu_times() -> list[int]:
         return [int(v) for v in stat.readline().split()[1:9]]
 
 
+def cpu_shares(before: list[int], after: list[int]) -> list[float]:
+    """Each cpu_times() counter's share of the CPU time between two readings."""
+    delta = [b - a for a, b in zip(before, after, strict=True)]
+    return [d / max(sum(delta), 1) for d in delta]
+
+
 def steal_share(before: list[int], after: list[int]) -> float:
     """Share of the CPU time the host took for other guests between two cpu_times()."""
-    delta = [b - a for a, b in zip(before, after, strict=True)]
-    return delta[7] / max(sum(delta), 1)
+    return cpu_shares(before, after)[7]
 
 
 def wait_for_rest(node, services: list[str], timeout_s: float = 120.0,
@@ -261,8 +266,8 @@ def wait_for_rest(node, services: list[str], timeout_s: float = 120.0,
         if set(services) <= names:
             before = cpu_times()
             time.sleep(1.0)
-            delta = [b - a for a, b in zip(before, cpu_times(), strict=True)]
-            if 1 - (delta[3] + delta[4]) / max(sum(delta), 1) < busy_below:
+            shares = cpu_shares(before, cpu_times())
+            if 1 - shares[3] - shares[4] < busy_below:  # not idle, not waiting for I/O
                 return
         else:
             time.sleep(0.2)

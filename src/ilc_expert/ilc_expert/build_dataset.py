@@ -210,7 +210,7 @@ class DatasetBuilder:
         (that can come before ``on_interrupt`` sets the flag)."""
         return self.stop.is_set() or not self.node.context.ok()
 
-    def worker(self, todo: queue.Queue, writer: ExpertDatasetWriter, bar, stop: threading.Event):
+    def worker(self, todo: queue.Queue, writer: ExpertDatasetWriter, bar) -> None:
         while not self.interrupted():
             try:
                 sim = self.pool.acquire(self.args.sim_wait)
@@ -233,7 +233,7 @@ class DatasetBuilder:
                         return  # interrupted: relearned on the rerun
                     todo.put((traj_id, index))  # back to the queue, learned from scratch
                     self.sim_lost(sim, bar, f"lost during {traj_id} ({exc}); requeued")
-                    stop.wait(1.0)  # back off before this sim is tried again
+                    self.stop.wait(1.0)  # back off before this sim is tried again
                     continue
                 except (RuntimeError, ValueError, CertificateError) as exc:
                     if self.interrupted():
@@ -298,7 +298,7 @@ class DatasetBuilder:
         with tqdm(total=todo.qsize(), desc="learning", unit="task", file=sys.stderr,
                   disable=self.args.no_progress) as bar:
             workers = [threading.Thread(target=self.worker,
-                                        args=(todo, writer, bar, self.stop), daemon=True)
+                                        args=(todo, writer, bar), daemon=True)
                        for _ in sims]
             for w in workers:
                 w.start()
