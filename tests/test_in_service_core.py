@@ -192,8 +192,8 @@ def test_the_monitor_warns_on_a_changed_plant_and_not_over_100_trials_of_the_sam
 
 def test_the_monitor_watches_the_default_policy_on_tasks_of_the_class(small_model):
     """Another policy asked for by name is not watched: its held-out error says little of
-    a new task (the smoke model's tail_ilc tracks its test tasks 8x worse than its
-    held-out ones on the same plant)."""
+    a new task (the smoke model's tail_ilc tracks its test tasks several times worse
+    than its held-out ones on the same plant)."""
     model = load_models(small_model).models["x"]
     default = model.default_policy
     expected = watched_expectation(model, default, 0.5)

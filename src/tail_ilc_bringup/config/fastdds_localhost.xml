@@ -51,8 +51,8 @@
        them; it replaces the default profile, so the memory policy is repeated): a
        response waits up to max_blocking_time for the client's response reader to be
        discovered, then is dropped with "failed to send response (timeout): client will
-       not receive response". rmw's 100 ms lost 7 of 12 goal acceptances sent right after
-       wait_for_server by a client starting beside 16 others on a loaded machine
+       not receive response". With rmw's 100 ms, goals sent right after wait_for_server
+       by a client starting beside 16 others on a loaded machine lose their acceptances
        (bench/load.py counts lost answers). -->
   <data_writer profile_name="service">
     <qos>
