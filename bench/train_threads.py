@@ -5,7 +5,11 @@
 TAIL-ILC's network (137 -> 3 x 800 -> 137, minibatches of 128, Adam) trained for
 ``--epochs`` on 618 random tasks with one thread per core and with one thread, on the
 idle machine and with one busy process per core, and the thread count ``train`` chooses
-(tail_ilc_common.threads.free_cores) in each case. Reports seconds per epoch."""
+(tail_ilc_common.threads.free_cores) in each case. Reports seconds per epoch. On the idle
+machine also seq_ilc's network (the default's 16 channels, kernel 5, 6 levels, batches of
+16 windows of 1024): a training step with its Conv1d layers as they are and as it runs
+them (channels-last 2-D convolutions, planar_nets.conv_channels_last), both thread
+counts."""
 from __future__ import annotations
 
 import argparse
@@ -20,6 +24,7 @@ from benchlib import report
 
 from tail_ilc_common.threads import free_cores
 from tail_ilc_ff.mlp import TrainConfig, mlp, train
+from tail_ilc_ff.planar_nets import TemporalBlock, tcn
 
 BUSY = "while True: pass"
 
@@ -33,6 +38,37 @@ def epoch_seconds(threads: int, epochs: int) -> float:
     t0 = time.perf_counter()
     train(mlp(137, (800, 800, 800), 137), X, Y, TrainConfig(epochs=epochs))
     return (time.perf_counter() - t0) / epochs
+
+
+def conv1d_forward(net: torch.nn.Module, x: torch.Tensor) -> torch.Tensor:
+    """seq_ilc's network with each Conv1d applied as it is (N, C, L)."""
+    y = x
+    for layer in net:
+        y = y + layer.b(torch.relu(layer.a(torch.relu(y)))) if isinstance(
+            layer, TemporalBlock) else layer(y)
+    return y
+
+
+def tcn_step_ms(threads: int, channels_last: bool, steps: int = 20) -> float:
+    """ms per Adam step of seq_ilc's network on 16 random windows of 1024 samples."""
+    torch.set_num_threads(threads)
+    torch.manual_seed(0)
+    net = tcn(32, 16, 5, 6)
+    opt = torch.optim.Adam(net.parameters(), lr=1e-3, fused=True)
+    x, y = torch.randn(16, 32, 1024), torch.randn(16, 1024)
+    forward = net if channels_last else (lambda v: conv1d_forward(net, v))
+
+    def step():
+        opt.zero_grad(set_to_none=True)
+        loss = torch.mean((forward(x)[:, 0] - y) ** 2)
+        loss.backward()
+        opt.step()
+    for _ in range(3):
+        step()
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        step()
+    return (time.perf_counter() - t0) / steps * 1e3
 
 
 def main() -> None:
@@ -50,6 +86,10 @@ def main() -> None:
             results[case] = {"chosen_threads": chosen,
                              "per_core_s": epoch_seconds(cores, args.epochs),
                              "one_s": epoch_seconds(1, args.epochs)}
+            if case == "idle":
+                results["tcn_step_ms"] = {
+                    f"{path}_{n}": tcn_step_ms(n, path == "channels_last")
+                    for n in sorted({1, cores}) for path in ("conv1d", "channels_last")}
         finally:
             for proc in busy:
                 proc.kill()
@@ -62,6 +102,12 @@ def main() -> None:
         rows.append((f"{case}: s/epoch with {cores} threads / 1 thread; train chooses",
                      f"{r['per_core_s']:.3f} / {r['one_s']:.3f} s; {r['chosen_threads']}",
                      "the faster", "yes" if chosen == best or cores == 1 else "NO"))
+    tcn_ms = results["tcn_step_ms"]
+    for n in sorted({1, cores}):
+        ratio = tcn_ms[f"conv1d_{n}"] / tcn_ms[f"channels_last_{n}"]
+        rows.append((f"seq_ilc net step, {n} thread(s): Conv1d / channels-last",
+                     f"{tcn_ms[f'conv1d_{n}']:.0f} / {tcn_ms[f'channels_last_{n}']:.0f} ms "
+                     f"= {ratio:.2f}x", "> 1x", "yes" if ratio > 1 else "NO"))
     report("train_threads", results, rows)
 
 

@@ -22,6 +22,7 @@ import numpy as np
 import torch
 from scipy.signal import resample_poly
 from torch import nn
+from torch.nn import functional as F
 
 from tail_ilc_core.declared import declare
 from tail_ilc_ff.basis_ff import basis_settings, fit_basis
@@ -52,8 +53,11 @@ class PlanarInputs:
     def n_inputs(self) -> int:
         return self.features.n_base + 4 * len(self.waves)
 
-    def __call__(self, refs: dict) -> np.ndarray:
+    def __call__(self, refs: dict, stride: int = 1) -> np.ndarray:
+        """(n_t, ceil(n / stride), n_in): every ``stride``-th sample (the filtering at
+        the full rate, the position features only where they are kept)."""
         base, x, y = self.features.signals(refs)
+        base, x, y = base[:, ::stride], x[:, ::stride], y[:, ::stride]
         cols = [base]
         for nx, ny in self.waves:
             phase = self.wavenumber * (nx * x + ny * y)
@@ -76,14 +80,13 @@ class NnPlanar(StandardizedNet):
         self.norm_x = self.norm_y = None
 
     def fit(self, refs, feedforward, config: TrainConfig, val=None, on_epoch=None) -> TrainLog:
-        sub = slice(None, None, self.stride)
-        X = self.inputs(refs)[:, sub].reshape(-1, self.inputs.n_inputs)
-        Y = np.atleast_2d(feedforward)[:, sub].reshape(-1, 1)
+        X = self.inputs(refs, self.stride).reshape(-1, self.inputs.n_inputs)
+        Y = np.atleast_2d(feedforward)[:, ::self.stride].reshape(-1, 1)
         self.norm_x, self.norm_y = Standardizer.fit(X), Standardizer.fit(Y)
         Xv = Yv = None
         if val is not None:
-            Xv = self.norm_x.apply(self.inputs(val[0])[:, sub].reshape(-1, X.shape[1]))
-            Yv = self.norm_y.apply(np.atleast_2d(val[1])[:, sub].reshape(-1, 1))
+            Xv = self.norm_x.apply(self.inputs(val[0], self.stride).reshape(-1, X.shape[1]))
+            Yv = self.norm_y.apply(np.atleast_2d(val[1])[:, ::self.stride].reshape(-1, 1))
         return mlp_train(self.net, self.norm_x.apply(X).astype(np.float32),
                          self.norm_y.apply(Y).astype(np.float32), config, Xv, Yv, on_epoch)
 
@@ -104,8 +107,18 @@ class NnPlanar(StandardizedNet):
                    tuple(spec["hidden"]), int(spec["stride"]))
 
 
+def conv_channels_last(layer: nn.Conv1d, x: torch.Tensor) -> torch.Tensor:
+    """``layer`` applied to x (N, C, 1, L) stored channels-last, as the 2-D convolution
+    of kernel (1, k): oneDNN's fast path on CPU for a few channels (a training step of
+    the default net takes about half the time of nn.Conv1d's: bench/train_threads.py)."""
+    weight = layer.weight.unsqueeze(2).contiguous(memory_format=torch.channels_last)
+    return F.conv2d(x, weight, layer.bias, padding=(0, layer.padding[0]),
+                    dilation=(1, layer.dilation[0]))
+
+
 class TemporalBlock(nn.Module):
-    """x + conv(relu(conv(x))), two dilated non-causal convolutions ('same' length)."""
+    """x + conv(relu(conv(x))), two dilated non-causal convolutions ('same' length), on
+    x (N, C, 1, L) channels-last."""
 
     def __init__(self, channels: int, kernel: int, dilation: int):
         super().__init__()
@@ -114,14 +127,25 @@ class TemporalBlock(nn.Module):
         self.b = nn.Conv1d(channels, channels, kernel, padding=pad, dilation=dilation)
 
     def forward(self, x):
-        return x + self.b(torch.relu(self.a(torch.relu(x))))
+        return x + conv_channels_last(self.b, torch.relu(conv_channels_last(
+            self.a, torch.relu(x))))
 
 
-def tcn(n_in: int, channels: int, kernel: int, levels: int) -> nn.Sequential:
+class Tcn(nn.Sequential):
+    """(N, n_in, L) -> (N, 1, L): the layers of ``tcn`` run channels-last."""
+
+    def forward(self, x):
+        y = x.unsqueeze(2).contiguous(memory_format=torch.channels_last)
+        for layer in self:
+            y = conv_channels_last(layer, y) if isinstance(layer, nn.Conv1d) else layer(y)
+        return y.squeeze(2)
+
+
+def tcn(n_in: int, channels: int, kernel: int, levels: int) -> Tcn:
     """n_in -> channels, ``levels`` blocks of dilation 1, 2, 4, ..., -> 1 channel."""
-    return nn.Sequential(nn.Conv1d(n_in, channels, 1),
-                         *(TemporalBlock(channels, kernel, 2 ** i) for i in range(levels)),
-                         nn.ReLU(), nn.Conv1d(channels, 1, 1))
+    return Tcn(nn.Conv1d(n_in, channels, 1),
+               *(TemporalBlock(channels, kernel, 2 ** i) for i in range(levels)),
+               nn.ReLU(), nn.Conv1d(channels, 1, 1))
 
 
 class SeqIlc(StandardizedNet):
@@ -141,13 +165,13 @@ class SeqIlc(StandardizedNet):
 
     def _decimated(self, refs) -> np.ndarray:
         """(n_t, n_in, n / decimation) inputs, standardized."""
-        X = self.inputs(refs)[:, ::self.decimation]
+        X = self.inputs(refs, self.decimation)
         return np.moveaxis(self.norm_x.apply(X), -1, 1).astype(np.float32)
 
     def fit(self, refs, feedforward, config: TrainConfig, val=None, on_epoch=None) -> TrainLog:
         """Adam on random windows of ``window`` decimated samples (every task, every
         epoch ``n / window`` windows), seeded."""
-        X = self.inputs(refs)[:, ::self.decimation]
+        X = self.inputs(refs, self.decimation)
         Y = np.atleast_2d(feedforward)[:, ::self.decimation]
         self.norm_x = Standardizer.fit(X.reshape(-1, X.shape[-1]))
         self.norm_y = Standardizer.fit(Y.reshape(-1, 1))
@@ -155,7 +179,7 @@ class SeqIlc(StandardizedNet):
         Yt = torch.as_tensor(self.norm_y.apply(Y[..., None])[..., 0], dtype=torch.float32)
         val_t = None
         if val is not None:
-            Xv = self.inputs(val[0])[:, ::self.decimation]
+            Xv = self.inputs(val[0], self.decimation)
             val_t = (torch.as_tensor(np.moveaxis(self.norm_x.apply(Xv), -1, 1),
                                      dtype=torch.float32),
                      torch.as_tensor(self.norm_y.apply(
