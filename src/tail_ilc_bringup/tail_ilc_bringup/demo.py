@@ -192,8 +192,11 @@ class Study:
             raise RuntimeError("the feedforward server did not come up within "
                                f"{self.timeouts.node_start} s")
         wait_for_subscriber(node, "/tail_ilc_ff/served", self.timeouts.subscriber)
-        evaluator = GraphEvaluator(node, timeout=self.timeouts.service)
-        evaluations = self.evaluate(evaluator, data)
+        evaluator = GraphEvaluator(node, timeout=self.timeouts.service, sims=tuple(self.sims))
+        try:
+            evaluations = self.evaluate(evaluator, data)
+        finally:
+            evaluator.close()
         test_key = self.preset.test[0]
         floor = noise_floor(evaluator, self.spec(test_key), evaluations[test_key].ids[0])
         outside = out_of_class_novelty(node, ff, self.timeouts.service)

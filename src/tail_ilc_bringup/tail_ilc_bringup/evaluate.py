@@ -1,7 +1,9 @@
 """Every policy on a set of tasks, through the ROS graph: the feedforward of every axis
 of a task in one request to ``/tail_ilc_ff/get_feedforward`` (or the expert's own from
 its dataset), a trial on ``/mmpa_sim/run_trial``, the errors in the task's scanning
-windows.
+windows. With more than one sim, the tasks run side by side, one at a time on each sim
+(each sim with a node and clients of its own); the results are those of one sim, task
+after task (every sim has the plant, the seed is the task's), in the order of the ids.
 
 Every policy on a task sees the same sensor noise (seeded by ``noise_seed`` and the
 task id: common random numbers), so the policies' errors differ by what the policies
@@ -10,9 +12,12 @@ no policy is made too: what the server answers to it is the default, recorded un
 name it answers with (``Evaluation.default``)."""
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import queue
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field, fields
 
 import numpy as np
+from rclpy.node import Node
 
 from ilc_expert.dataset import ExpertDataset
 from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_from_msg
@@ -49,14 +54,37 @@ class Evaluation:
     def measure(self, name: str) -> dict[str, dict[str, float]]:
         return {"peak": self.peaks, "true": self.true, "ma": self.ma, "msd": self.msd}[name]
 
+    def add(self, part: Evaluation) -> None:
+        """The results of ``part`` (other tasks) added to these."""
+        for f in fields(self):
+            mine, theirs = getattr(self, f.name), getattr(part, f.name)
+            if f.name == "default":
+                self.default = theirs or mine
+            elif f.name in ("novelty", "windows", "lengths"):
+                mine.update(theirs)
+            else:
+                for key, values in theirs.items():
+                    mine.setdefault(key, {}).update(values)
+
 
 class GraphEvaluator:
-    def __init__(self, node, timeout: float = 30.0, noise_seed: int = 0):
+    """Trials through the graph; ``sims``: the sim nodes to run them on (each one after
+    the first gets a node of its own in ``node``'s context, ``close`` destroys them)."""
+
+    def __init__(self, node, timeout: float = 30.0, noise_seed: int = 0,
+                 sims: tuple[str, ...] = ("mmpa_sim",)):
         self.node, self.timeout = node, timeout
         self.noise_seed = noise_seed  # -1: the sim's own noise sequence
         self.sets = node.create_client(GetTrajectorySet, "trajectory_server/get_set")
         self.ff = node.create_client(GetFeedforward, "tail_ilc_ff/get_feedforward")
-        self.sim = node.create_client(RunTrial, "mmpa_sim/run_trial")
+        self.sim = node.create_client(RunTrial, f"{sims[0]}/run_trial")
+        self.others = [GraphEvaluator(_helper_node(node, i), timeout, noise_seed, (sim,))
+                       for i, sim in enumerate(sims[1:], 1)]
+
+    def close(self) -> None:
+        for other in self.others:
+            other.node.destroy_node()
+        self.others = []
 
     def task(self, set_name: str, index: int, axis: str = "") -> list:
         """Every axis' Trajectory message of member ``index`` of a set."""
@@ -109,36 +137,64 @@ class GraphEvaluator:
             expert: ExpertDataset | None, keep: set[str], out: Evaluation, axis: str = "",
             progress=None) -> Evaluation:
         """Trials of every policy (and the default, and the expert's own signal where the
-        dataset has it) on the members ``ids`` of a set (``axis``: a one-axis class's)."""
+        dataset has it) on the members ``ids`` of a set (``axis``: a one-axis class's),
+        on every sim at once."""
         by_id = {r.id: r for r in expert.records} if expert is not None else {}
         index = {tid: i for i, tid in enumerate(self.set_ids(set_name))}
-        for task_id in ids:
-            refs = self.task(set_name, index[task_id], axis)
-            out.windows[task_id] = task_windows([trajectory_from_msg(r) for r in refs])
-            out.lengths[task_id] = len(refs[0].position)
-            seed = self.seed(*(r.axis for r in refs), task_id)
-            answer = self.feedforward(refs, "")
-            out.default = answer.feedforward.policy
-            out.novelty[task_id] = answer.novelty
-            plan = [(out.default, signals_of(answer))]
-            plan += [(p, None) for p in policies if p != out.default]
-            if task_id in by_id:
-                plan.append(("ilc", by_id[task_id].applied))
-            for policy, forces in plan:
-                if forces is None:
-                    answer = self.feedforward(refs, policy, may_refuse=True)
-                    if answer is None:  # a whole-signal student, longer than it was trained
-                        out.refused.setdefault(policy, {})[task_id] = "length"
-                        continue
-                    forces = signals_of(answer)
-                measures, errors = self.trial(refs, forces, policy, seed)
-                for name, value in measures.items():
-                    out.measure(name).setdefault(policy, {})[task_id] = value
-                if task_id in keep:
-                    out.errors.setdefault(policy, {})[task_id] = errors
-            if progress is not None:
-                progress(task_id)
+        free: queue.Queue[GraphEvaluator] = queue.Queue()
+        for evaluator in (self, *self.others):
+            free.put(evaluator)
+
+        def one(task_id: str) -> Evaluation:
+            evaluator = free.get()
+            try:
+                return evaluator.task_trials(set_name, index[task_id], task_id, axis,
+                                             policies, by_id.get(task_id), task_id in keep)
+            finally:
+                free.put(evaluator)
+
+        with ThreadPoolExecutor(1 + len(self.others)) as pool:
+            for part in pool.map(one, ids):
+                out.add(part)
+                if progress is not None:
+                    progress(next(iter(part.windows)))
         return out
+
+    def task_trials(self, set_name: str, index: int, task_id: str, axis: str,
+                    policies: list[str], record, keep: bool) -> Evaluation:
+        """Every policy on member ``index`` of a set: the default (the request naming
+        none), the others, and the expert's own signal of ``record`` (if not None)."""
+        out = Evaluation()
+        refs = self.task(set_name, index, axis)
+        out.windows[task_id] = task_windows([trajectory_from_msg(r) for r in refs])
+        out.lengths[task_id] = len(refs[0].position)
+        seed = self.seed(*(r.axis for r in refs), task_id)
+        answer = self.feedforward(refs, "")
+        out.default = answer.feedforward.policy
+        out.novelty[task_id] = answer.novelty
+        plan = [(out.default, signals_of(answer))]
+        plan += [(p, None) for p in policies if p != out.default]
+        if record is not None:
+            plan.append(("ilc", record.applied))
+        for policy, forces in plan:
+            if forces is None:
+                answer = self.feedforward(refs, policy, may_refuse=True)
+                if answer is None:  # a whole-signal student, longer than it was trained
+                    out.refused.setdefault(policy, {})[task_id] = "length"
+                    continue
+                forces = signals_of(answer)
+            measures, errors = self.trial(refs, forces, policy, seed)
+            for name, value in measures.items():
+                out.measure(name).setdefault(policy, {})[task_id] = value
+            if keep:
+                out.errors.setdefault(policy, {})[task_id] = errors
+        return out
+
+
+def _helper_node(node, i: int):
+    """A node of its own for the evaluator of the i-th extra sim (call_service spins the
+    node it is given: one node per thread)."""
+    return Node(f"{node.get_name()}_evaluator_{i}", context=node.context)
 
 
 def signals_of(answer) -> dict[str, np.ndarray]:
