@@ -3,6 +3,7 @@ the tasks run on both at once, and the results are those of one sim, task after 
 import pytest
 
 from tail_ilc_bringup.evaluate import Evaluation, GraphEvaluator
+from tail_ilc_common.service_call import ServiceTimeout
 
 pytestmark = pytest.mark.graph
 
@@ -44,3 +45,15 @@ def test_two_sims_share_the_tasks_and_give_the_results_of_one(ros2_run, ros_node
     assert two.peaks == one.peaks and two.true == one.true and two.msd == one.msd
     assert two.novelty == one.novelty and list(two.errors) == list(one.errors)
     assert list(two.peaks) == list(one.peaks) == ["mass+basis_ff", "mass"]
+    # a sim that is not there: the set stops at its first failed task, the tasks not
+    # started are not run
+    served_by.clear()
+    ev = GraphEvaluator(ros_node, timeout=0.5, sims=("mmpa_sim", "no_such_sim"))
+    try:
+        ids = ev.set_ids("test")[:40]
+        with pytest.raises(ServiceTimeout, match="no_such_sim"):
+            ev.run("test", ids, ["mass"], None, set(), Evaluation())
+    finally:
+        ev.close()
+    # (every task run would make 2 trials on mmpa_sim or 1 attempt on the other each)
+    assert "no_such_sim/run_trial" in served_by and len(served_by) < len(ids)

@@ -154,7 +154,7 @@ class GraphEvaluator:
                 free.put(evaluator)
 
         with ThreadPoolExecutor(1 + len(self.others)) as pool:
-            for part in pool.map(one, ids):
+            for part in pool.map(one, ids):  # a failed task cancels those not started
                 out.add(part)
                 if progress is not None:
                     progress(next(iter(part.windows)))
