@@ -68,3 +68,37 @@ def test_what_start_up_built_is_outside_the_collections_while_serving(ros_domain
     words = out.stdout.split()
     frozen, walked = int(words[words.index("frozen") + 1]), int(words[words.index("walked") + 1])
     assert frozen > 20_000 and walked < frozen / 10, out.stdout
+
+
+def test_the_callbacks_in_flight_finish_before_the_node_is_destroyed(ros_context):
+    """run_node waits for what a MultiThreadedExecutor's threads still run when the spin
+    ends (an answer half computed) before it destroys the node under them."""
+    import threading
+    import time
+
+    import rclpy
+    from rclpy.executors import MultiThreadedExecutor
+
+    from tail_ilc_common.node_main import finish_callbacks
+
+    node = rclpy.create_node("in_flight", context=ros_context)
+    started, done = threading.Event(), threading.Event()
+
+    def slow():
+        timer.cancel()
+        started.set()
+        time.sleep(0.5)
+        done.set()
+
+    timer = node.create_timer(0.01, slow)
+    executor = MultiThreadedExecutor(num_threads=2, context=ros_context)
+    executor.add_node(node)
+    try:
+        while not started.is_set():
+            executor.spin_once(timeout_sec=0.1)
+        assert not done.is_set()
+        assert finish_callbacks(executor, grace=5.0)
+        assert done.is_set()
+    finally:
+        executor.shutdown()
+        node.destroy_node()

@@ -84,6 +84,16 @@ def spin_until_signal(spinner: Executor, period: float = 0.2) -> None:
         _STOP.spinning = False
 
 
+def finish_callbacks(spinner: Executor, grace: float = 10.0) -> bool:
+    """Wait up to ``grace`` [s] for the callbacks still running on the executor's threads
+    (a MultiThreadedExecutor's answers in flight) before the node is destroyed under
+    them: a publisher destroyed under a callback fails it with InvalidHandle, and its
+    client gets "internal error". rclpy's Executor.shutdown does not wait (it tests the
+    flag it has just set), so its work tracker is asked directly. True when none is left."""
+    tracker = getattr(spinner, "_work_tracker", None)
+    return tracker is None or tracker.wait(grace)
+
+
 def run_node(name: str, make_node: Callable[[], object],
              startup_errors: tuple[type[BaseException], ...] = (),
              executor: Callable[[object], Executor] = lambda _node: SingleThreadedExecutor(),
@@ -103,6 +113,7 @@ def run_node(name: str, make_node: Callable[[], object],
         spinner.add_node(node)
         freeze_startup_objects()
         spin_until_signal(spinner)
+        finish_callbacks(spinner)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception as exc:  # noqa: BLE001 - while serving: say so, with the traceback
