@@ -24,7 +24,7 @@ from benchlib import report
 
 from tail_ilc_common.threads import free_cores
 from tail_ilc_ff.mlp import TrainConfig, mlp, train
-from tail_ilc_ff.planar_nets import TemporalBlock, tcn
+from tail_ilc_ff.planar_nets import tcn
 
 BUSY = "while True: pass"
 
@@ -40,15 +40,6 @@ def epoch_seconds(threads: int, epochs: int) -> float:
     return (time.perf_counter() - t0) / epochs
 
 
-def conv1d_forward(net: torch.nn.Module, x: torch.Tensor) -> torch.Tensor:
-    """seq_ilc's network with each Conv1d applied as it is (N, C, L)."""
-    y = x
-    for layer in net:
-        y = y + layer.b(torch.relu(layer.a(torch.relu(y)))) if isinstance(
-            layer, TemporalBlock) else layer(y)
-    return y
-
-
 def tcn_step_ms(threads: int, channels_last: bool, steps: int = 20) -> float:
     """ms per Adam step of seq_ilc's network on 16 random windows of 1024 samples."""
     torch.set_num_threads(threads)
@@ -56,7 +47,7 @@ def tcn_step_ms(threads: int, channels_last: bool, steps: int = 20) -> float:
     net = tcn(32, 16, 5, 6)
     opt = torch.optim.Adam(net.parameters(), lr=1e-3, fused=True)
     x, y = torch.randn(16, 32, 1024), torch.randn(16, 1024)
-    forward = net if channels_last else (lambda v: conv1d_forward(net, v))
+    forward = net if channels_last else net.reference
 
     def step():
         opt.zero_grad(set_to_none=True)

@@ -42,7 +42,8 @@ def test_two_sims_share_the_tasks_and_give_the_results_of_one(ros2_run, ros_node
     two = evaluate(("mmpa_sim", "mmpa_sim_2"))
     assert set(served_by) == {"mmpa_sim/run_trial", "mmpa_sim_2/run_trial"}
     assert two.ids == one.ids and two.default == one.default == "mass+basis_ff"
-    assert two.peaks == one.peaks and two.true == one.true and two.msd == one.msd
+    assert two.peaks == one.peaks and two.true == one.true
+    assert two.ma == one.ma and two.msd == one.msd
     assert two.novelty == one.novelty and list(two.errors) == list(one.errors)
     assert list(two.peaks) == list(one.peaks) == ["mass+basis_ff", "mass"]
     # a sim that is not there: the set stops at its first failed task, the tasks not

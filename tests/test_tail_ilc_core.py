@@ -254,22 +254,12 @@ def test_seq_ilc_network_channels_last_is_its_1d_convolutions():
     fast path): the same function and gradients as the layers applied as they are."""
     import torch
 
-    from tail_ilc_ff.planar_nets import TemporalBlock, tcn
+    from tail_ilc_ff.planar_nets import tcn
 
     torch.manual_seed(0)
     net = tcn(n_in=7, channels=6, kernel=5, levels=3)
     x = torch.randn(3, 7, 200, requires_grad=True)
-
-    def plain(x):
-        y = x
-        for layer in net:
-            if isinstance(layer, TemporalBlock):
-                y = y + layer.b(torch.relu(layer.a(torch.relu(y))))
-            else:
-                y = layer(y)
-        return y
-
-    fast, ref = net(x), plain(x)
+    fast, ref = net(x), net.reference(x)
     assert fast.shape == (3, 1, 200)
     torch.testing.assert_close(fast, ref, rtol=1e-5, atol=1e-6)
     (g_fast,) = torch.autograd.grad(fast.square().sum(), x)

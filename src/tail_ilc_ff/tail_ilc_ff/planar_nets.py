@@ -140,6 +140,15 @@ class Tcn(nn.Sequential):
             y = conv_channels_last(layer, y) if isinstance(layer, nn.Conv1d) else layer(y)
         return y.squeeze(2)
 
+    def reference(self, x):
+        """The same function with each Conv1d applied by nn.Conv1d on (N, C, L): what
+        ``forward`` is checked and timed against."""
+        y = x
+        for layer in self:
+            y = y + layer.b(torch.relu(layer.a(torch.relu(y)))) if isinstance(
+                layer, TemporalBlock) else layer(y)
+        return y
+
 
 def tcn(n_in: int, channels: int, kernel: int, levels: int) -> Tcn:
     """n_in -> channels, ``levels`` blocks of dilation 1, 2, 4, ..., -> 1 channel."""
