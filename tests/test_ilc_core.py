@@ -1,6 +1,7 @@
 """ilc_expert core against the simulator core (no ROS): convergence, the noise floor,
 the certificate, a forced run past the first unmodelled mode, the two modes."""
 import math
+import threading
 
 import numpy as np
 import pytest
@@ -194,6 +195,32 @@ def test_goal_queue_runs_at_most_max_running_goals():
     assert started == [0, 1] and len(queue) == 3
     queue.finished()
     assert started == [0, 1, 2]
+
+
+def test_goal_queue_places_are_taken_at_acceptance_by_callbacks_running_at_once():
+    """Goal callbacks run side by side: of 32 threads asking for 5 places, exactly 5 get
+    one, however they interleave; a submit fills its place, and a place whose goal never
+    comes is given back after RESERVATION_S."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from ilc_expert import goal_queue
+    queue = goal_queue.GoalQueue(_Pool(free=0), lambda goal, sim: None, max_running=6,
+                                 max_waiting=5)
+    barrier = threading.Barrier(32)
+
+    def accept(_i):
+        barrier.wait()
+        return queue.reserve()
+
+    with ThreadPoolExecutor(32) as pool:
+        assert sum(pool.map(accept, range(32))) == 5
+    assert queue.full() and len(queue) == 0
+    for goal in "abc":
+        queue.submit(goal)
+    assert queue.full() and len(queue) == 3 and not queue.reserve()
+    queue.reserved = type(queue.reserved)(t - goal_queue.RESERVATION_S - 1
+                                          for t in queue.reserved)  # never came
+    assert not queue.full() and queue.reserve() and queue.reserve() and not queue.reserve()
 
 
 def test_the_zero_phase_filter_keeps_the_grids_of_a_few_lengths_only():

@@ -128,8 +128,8 @@ class ExpertNode(Node):
         """A malformed goal is rejected here (ROS convention), with the reason logged;
         one that fails later (certificate, a sim that refuses it) ends aborted."""
         problem = validate_goal(goal, self.params.max_samples)
-        if problem is None and self.queue.full():
-            problem = (f"busy: {len(self.queue)} goals wait for a sim "
+        if problem is None and not self.queue.reserve():  # taken here: callbacks run at once
+            problem = (f"busy: {self.queue.max_waiting} goals wait for a sim "
                        f"(max_waiting_goals {self.queue.max_waiting})")
         if problem is not None:
             self.get_logger().warning(f"goal rejected: {problem}")

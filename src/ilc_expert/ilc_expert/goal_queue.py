@@ -6,7 +6,14 @@ sims' answers are never all taken by goals that wait (the starvation a sleep loo
 waiting goal gives). A goal waits for a busy sim as long as it takes; it gives up after
 ``sim_wait`` [s] only while no sim is usable at all (none found, none answering), and a
 cancelled goal leaves the queue at once (``start(goal, None)`` in both cases: the
-starter ends it). ``dispatch`` is called on every release and from a timer."""
+starter ends it). ``dispatch`` is called on every release and from a timer.
+
+Room is taken when a goal is accepted (``reserve``), not when it is queued: goal
+callbacks run side by side on the executor's threads, and a check of the length alone
+let each of them see the same last free place (the queue then held more than
+``max_waiting``). A place whose goal never comes (rclpy drops an accepted goal whose
+client left before the answer, or whose id another request took) is given back after
+``RESERVATION_S``."""
 from __future__ import annotations
 
 import threading
@@ -14,6 +21,8 @@ import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
+
+RESERVATION_S = 10.0  # [s] a place taken by an accepted goal that never came is freed
 
 
 @dataclass
@@ -34,16 +43,35 @@ class GoalQueue:
         self.is_cancelled = is_cancelled
         self.waiting: deque[Waiting] = deque()
         self.running = 0
+        self.reserved: deque[float] = deque()  # [s] monotonic: accepted, not submitted yet
         self.unusable_since: float | None = None  # [s] monotonic, since no sim answers
         self.lock = threading.Lock()
 
     def full(self) -> bool:
         """No room for another waiting goal (a new one is rejected)."""
         with self.lock:
-            return len(self.waiting) >= self.max_waiting
+            return self._taken() >= self.max_waiting
+
+    def _taken(self) -> int:
+        """Places waiting or reserved (expired reservations dropped); under the lock."""
+        while self.reserved and time.monotonic() - self.reserved[0] > RESERVATION_S:
+            self.reserved.popleft()
+        return len(self.waiting) + len(self.reserved)
+
+    def reserve(self) -> bool:
+        """Take a place for a goal about to be accepted; False (nothing taken) when full.
+        The place is the goal's ``submit``."""
+        with self.lock:
+            if self._taken() >= self.max_waiting:
+                return False
+            self.reserved.append(time.monotonic())
+            return True
 
     def submit(self, goal) -> None:
+        """Queue a goal (in the place ``reserve`` took for it, if it did)."""
         with self.lock:
+            if self.reserved:
+                self.reserved.popleft()
             self.waiting.append(Waiting(goal))
         self.dispatch(sim_wait=float("inf"))
 
