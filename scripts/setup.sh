@@ -31,11 +31,15 @@ want="$(cat requirements.txt requirements.lock | sha256sum | cut -d' ' -f1)"
 if [[ "$(cat "$stamp" 2>/dev/null)" != "$want" ]]; then
   say "installing pinned requirements (first time: about a minute)"
   mkdir -p log
-  if ! "$VENV/bin/python" -m pip install --disable-pip-version-check \
+  if ! "$VENV/bin/python" -m pip install --disable-pip-version-check --no-compile \
         -r requirements.txt -c requirements.lock > log/setup-pip.txt 2>&1; then
     grep -v "^WARNING: Location" log/setup-pip.txt | tail -n 40 >&2
     die "pip install failed (full output: log/setup-pip.txt)"
   fi
+  # The bytecode pip would write one file after another, on every core at once (half
+  # the time of pip's); like pip, a file that does not compile is left as it is.
+  "$VENV/bin/python" -m compileall -q -j 0 "$("$VENV/bin/python" -c \
+    'import sysconfig; print(sysconfig.get_paths()["purelib"])')" > log/setup-compile.txt 2>&1 || true
   echo "$want" > "$stamp"
 fi
 
