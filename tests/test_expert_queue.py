@@ -59,7 +59,7 @@ def test_more_goals_than_threads_all_learn_in_turn_on_one_sim(one_sim_expert, ro
     over = [client.send_goal_async(goal_for(f"test-{i:04d}", max_trials=100, tolerance=0.0))
             for i in range(16)]
     handles = [spin_future(ros_node, f, 30) for f in over]
-    assert not all(h.accepted for h in handles)
+    assert sum(h.accepted for h in handles) <= 15  # one on the sim, 14 waiting
     assert spin_until(ros_node, lambda: "goal rejected: busy: 14 goals wait for a sim "
                       "(max_waiting_goals 14)" in expert.output(), 10), expert.output()[-2000:]
     for h in handles:

@@ -100,7 +100,7 @@ def start(names, profile, procs, host: str, peers: list[str], log: Path, *cmd: s
     return proc
 
 
-TASKS = 100  # 30 before the split, ~10 during it (8 s), the healed sim shares the rest
+TASKS = 100  # 30 before the split, ~10 during it (12 s), the healed sim shares the rest
 
 
 def test_a_build_survives_a_network_split(hosts, tmp_path):
@@ -118,7 +118,9 @@ def test_a_build_survives_a_network_split(hosts, tmp_path):
                   "ros2", "run", "ilc_expert", "build_dataset", "--set", "train", "--count",
                   str(TASKS), "--output", str(out), "--sims", "mmpa_sim,mmpa_sim_2",
                   "--no-progress", "--sim-wait", "120", "--record", str(tmp_path / "bag"),
-                  "--ros-args", "-p", "trial_timeout:=2.0")
+                  # 5 s: a trial's 2 MB over UDP can take seconds on a loaded machine (at
+                  # 2 s, with one busy process per core, most trials timed out)
+                  "--ros-args", "-p", "trial_timeout:=5.0")
 
     def learned() -> list[dict]:
         path = out / "log.jsonl"
@@ -132,7 +134,7 @@ def test_a_build_survives_a_network_split(hosts, tmp_path):
     a = links["sim1"][0]
     sh("ip", "-n", names["exp"], "link", "set", a, "down")          # the split
     cut = len(learned())
-    time.sleep(8.0)
+    time.sleep(12.0)
     during = len(learned())
     sh("ip", "-n", names["exp"], "link", "set", a, "up")            # healed
     assert build.wait(240) == 0, (tmp_path / "build.log").read_text()[-3000:]
