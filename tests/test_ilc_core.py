@@ -171,7 +171,7 @@ def test_goal_queue_starts_goals_in_order_as_sims_free_and_ends_cancelled_and_st
                       max_waiting=3, is_cancelled=lambda goal: goal in cancelled)
     for goal in "abcd":
         queue.submit(goal)
-    assert started == [("a", "sim")] and len(queue) == 3 and queue.full()
+    assert started == [("a", "sim")] and len(queue) == 3 and not queue.reserve()
     cancelled.add("c")
     queue.dispatch(sim_wait=0.0)  # a sim answers (busy): nobody is given up
     assert started[1:] == [("c", None)] and list(w.goal for w in queue.waiting) == ["b", "d"]
@@ -182,7 +182,7 @@ def test_goal_queue_starts_goals_in_order_as_sims_free_and_ends_cancelled_and_st
     queue.dispatch(sim_wait=3600.0)
     assert len(queue) == 1  # not yet given up
     queue.dispatch(sim_wait=0.0)
-    assert started[3:] == [("d", None)] and len(queue) == 0 and not queue.full()
+    assert started[3:] == [("d", None)] and len(queue) == 0 and queue.reserve()
 
 
 def test_goal_queue_runs_at_most_max_running_goals():
@@ -214,13 +214,13 @@ def test_goal_queue_places_are_taken_at_acceptance_by_callbacks_running_at_once(
 
     with ThreadPoolExecutor(32) as pool:
         assert sum(pool.map(accept, range(32))) == 5
-    assert queue.full() and len(queue) == 0
+    assert not queue.reserve() and len(queue) == 0
     for goal in "abc":
         queue.submit(goal)
-    assert queue.full() and len(queue) == 3 and not queue.reserve()
+    assert len(queue) == 3 and not queue.reserve()
     queue.reserved = type(queue.reserved)(t - goal_queue.RESERVATION_S - 1
                                           for t in queue.reserved)  # never came
-    assert not queue.full() and queue.reserve() and queue.reserve() and not queue.reserve()
+    assert queue.reserve() and queue.reserve() and not queue.reserve()
 
 
 def test_the_zero_phase_filter_keeps_the_grids_of_a_few_lengths_only():

@@ -47,11 +47,6 @@ class GoalQueue:
         self.unusable_since: float | None = None  # [s] monotonic, since no sim answers
         self.lock = threading.Lock()
 
-    def full(self) -> bool:
-        """No room for another waiting goal (a new one is rejected)."""
-        with self.lock:
-            return self._taken() >= self.max_waiting
-
     def _taken(self) -> int:
         """Places waiting or reserved (expired reservations dropped); under the lock."""
         while self.reserved and time.monotonic() - self.reserved[0] > RESERVATION_S:
