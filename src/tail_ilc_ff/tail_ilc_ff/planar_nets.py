@@ -116,9 +116,14 @@ def conv_channels_last(layer: nn.Conv1d, x: torch.Tensor) -> torch.Tensor:
                     dilation=(1, layer.dilation[0]))
 
 
+def conv_1d(layer: nn.Conv1d, x: torch.Tensor) -> torch.Tensor:
+    """``layer`` applied as it is, to x (N, C, L)."""
+    return layer(x)
+
+
 class TemporalBlock(nn.Module):
     """x + conv(relu(conv(x))), two dilated non-causal convolutions ('same' length), on
-    x (N, C, 1, L) channels-last."""
+    x (N, C, 1, L) channels-last (``conv_channels_last``) or (N, C, L) (``conv_1d``)."""
 
     def __init__(self, channels: int, kernel: int, dilation: int):
         super().__init__()
@@ -126,9 +131,8 @@ class TemporalBlock(nn.Module):
         self.a = nn.Conv1d(channels, channels, kernel, padding=pad, dilation=dilation)
         self.b = nn.Conv1d(channels, channels, kernel, padding=pad, dilation=dilation)
 
-    def forward(self, x):
-        return x + conv_channels_last(self.b, torch.relu(conv_channels_last(
-            self.a, torch.relu(x))))
+    def forward(self, x, conv=conv_channels_last):
+        return x + conv(self.b, torch.relu(conv(self.a, torch.relu(x))))
 
 
 class Tcn(nn.Sequential):
@@ -136,17 +140,22 @@ class Tcn(nn.Sequential):
 
     def forward(self, x):
         y = x.unsqueeze(2).contiguous(memory_format=torch.channels_last)
-        for layer in self:
-            y = conv_channels_last(layer, y) if isinstance(layer, nn.Conv1d) else layer(y)
-        return y.squeeze(2)
+        return self._layers(y, conv_channels_last).squeeze(2)
 
     def reference(self, x):
         """The same function with each Conv1d applied by nn.Conv1d on (N, C, L): what
         ``forward`` is checked and timed against."""
-        y = x
+        return self._layers(x, conv_1d)
+
+    def _layers(self, y, conv):
+        """The layers in turn, each convolution by ``conv(layer, y)``."""
         for layer in self:
-            y = y + layer.b(torch.relu(layer.a(torch.relu(y)))) if isinstance(
-                layer, TemporalBlock) else layer(y)
+            if isinstance(layer, nn.Conv1d):
+                y = conv(layer, y)
+            elif isinstance(layer, TemporalBlock):
+                y = layer(y, conv)
+            else:
+                y = layer(y)
         return y
 
 
