@@ -226,6 +226,37 @@ def test_training_is_deterministic_for_a_seed(small_datasets):
     assert not np.allclose(a, c)
 
 
+def test_early_stopping_keeps_the_best_held_out_epoch():
+    """Targets that are noise, unrelated to the inputs: the net overfits, its held-out
+    loss rises, training stops ``patience`` epochs after the best one and the net keeps
+    that epoch's weights (its held-out loss is the lowest logged); patience 0 trains
+    every epoch and keeps the last."""
+    import torch
+
+    from tail_ilc_ff.mlp import TrainConfig, mlp, train
+
+    rng = np.random.default_rng(3)
+    X, Y = rng.standard_normal((64, 4)), rng.standard_normal((64, 2))
+    Xv, Yv = rng.standard_normal((64, 4)), rng.standard_normal((64, 2))
+
+    def held_out_loss(net):
+        with torch.no_grad():
+            out = net(torch.as_tensor(Xv, dtype=torch.float32))
+            return float(torch.mean((out - torch.as_tensor(Yv, dtype=torch.float32)) ** 2))
+
+    net = mlp(4, (64, 64), 2)
+    log = train(net, X, Y, TrainConfig(400, 16, 1e-2, 0, patience=20), Xv, Yv, eval_every=5)
+    assert log.stopped_early and len(log.train_loss) < 400
+    assert len(log.train_loss) - 1 - log.best_epoch >= 20
+    assert held_out_loss(net) == pytest.approx(np.nanmin(log.val_loss), rel=1e-6)
+    assert log.val_loss[log.best_epoch] == np.nanmin(log.val_loss)
+
+    full = mlp(4, (64, 64), 2)
+    log = train(full, X, Y, TrainConfig(60, 16, 1e-2, 0), Xv, Yv, eval_every=5)
+    assert not log.stopped_early and log.best_epoch is None and len(log.train_loss) == 60
+    assert held_out_loss(full) == pytest.approx(log.val_loss[-1], rel=1e-6)
+
+
 def test_planar_features_are_kept_for_the_other_axis_while_their_references_live():
     """The models of x and y of one request filter its references once; once the
     request's references are gone, so are their features (a server at rest keeps none)."""

@@ -32,6 +32,7 @@ default:
     sequence: "(d) step-and-scan: 3 to 5 scans back and forth with dwells, steps between them"
     durations: "(e) other durations: 1.5 s and 4 s"
   tail_epochs: 1000
+  tail_patience: 300       # stop 300 epochs after the best held-out loss (ctx.val tasks)
   nn_epochs: 10
   net_epochs: 10           # nn_planar and seq_ilc
   sims: 2
@@ -54,6 +55,7 @@ paper:
     durations: "(c) other durations, x: 1.5 s and 4 s"
     test-y: "(d) test set, y"
   tail_epochs: 5000
+  tail_patience: 0         # the paper's: every epoch
   nn_epochs: 60
   net_epochs: 20
   sims: 2
@@ -73,6 +75,7 @@ smoke:
     sequence: "(d) step-and-scan sequences"
     durations: "(e) other durations"
   tail_epochs: 30
+  tail_patience: 300
   nn_epochs: 2
   net_epochs: 2
   sims: 2

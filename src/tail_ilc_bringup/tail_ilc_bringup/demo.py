@@ -262,7 +262,8 @@ class Study:
     def train(self) -> None:
         epochs = self.preset.net_epochs
         cmd = ["ros2", "run", "tail_ilc_ff", "train", "--output", str(self.model_dir),
-               "--epochs", str(self.preset.tail_epochs), "--nn-epochs",
+               "--epochs", str(self.preset.tail_epochs), "--set",
+               f"tail_patience={self.preset.tail_patience}", "--nn-epochs",
                str(self.preset.nn_epochs), "--set", f"planar_epochs={epochs}", "--set",
                f"seq_epochs={epochs}", "--sim-params", str(self.plant), "--no-progress"]
         for flag, keys in (("--dataset", self.preset.train),

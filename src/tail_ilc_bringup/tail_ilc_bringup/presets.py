@@ -47,6 +47,7 @@ class DemoPreset:
     test: tuple[str, ...]           # and report on
     evaluate: dict[str, str]        # the report's tables: dataset key -> title
     tail_epochs: int
+    tail_patience: int              # TAIL-ILC's early stopping on held-out tasks; 0 = off
     nn_epochs: int
     net_epochs: int                 # nn_planar and seq_ilc
     sims: int
@@ -64,8 +65,10 @@ class DemoPreset:
                     + (f", every {picks['--stride']}th" if "--stride" in picks else ""))
         sets = ", ".join(f"{d.key} ({d.set}{' on ' + d.axis if d.axis else ''}{selection(d)})"
                          for d in self.datasets)
+        stop = (f", stopped {self.tail_patience} epochs after its best held-out loss"
+                if self.tail_patience else "")
         return (f"class {self.class_file}; datasets {sets}; TAIL-ILC {self.tail_epochs} "
-                f"epochs (paper 5000), NN-ILC {self.nn_epochs} epochs, nn_planar and "
+                f"epochs (paper 5000{stop}), NN-ILC {self.nn_epochs} epochs, nn_planar and "
                 f"seq_ilc {self.net_epochs} epochs, {self.sims} sims")
 
 

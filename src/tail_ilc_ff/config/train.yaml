@@ -21,6 +21,9 @@ learning_rate: 0.001
 tail_hidden: [800, 800, 800]
 # tail_epochs: tail_ilc: epochs; an integer > 0
 tail_epochs: 5000
+# tail_patience: tail_ilc: stop once the held-out loss has not fallen for this many
+#   epochs, keeping the weights of its best epoch; 0 = train every epoch; an integer >= 0
+tail_patience: 300
 # tail_batch: tail_ilc: minibatch; an integer > 0
 tail_batch: 128
 # ridge_alphas: tail_ilc_lin: ridges tried, chosen on held-out trajectories; one or more

@@ -1,7 +1,9 @@
 """The networks of Table I and their training: Adam, minibatches, seeded, with train and
-validation loss curves (mean squared error on standardized targets)."""
+validation loss curves (mean squared error on standardized targets), and early stopping
+on the validation loss (``TrainConfig.patience``)."""
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -85,6 +87,7 @@ class TrainConfig:
     batch_size: int = 128
     learning_rate: float = 1e-3
     seed: int = 0
+    patience: int = 0     # epochs without a lower validation loss before stopping; 0: off
 
 
 @dataclass
@@ -92,6 +95,8 @@ class TrainLog:
     train_loss: list[float] = field(default_factory=list)
     val_loss: list[float] = field(default_factory=list)
     seconds: float = 0.0
+    best_epoch: int | None = None     # the epoch whose weights the net keeps (patience > 0)
+    stopped_early: bool = False
 
 
 def train(net: nn.Module, X: np.ndarray, Y: np.ndarray, config: TrainConfig,
@@ -100,7 +105,11 @@ def train(net: nn.Module, X: np.ndarray, Y: np.ndarray, config: TrainConfig,
           eval_every: int = 1) -> TrainLog:
     """Minimize mean ||net(X) - Y||^2 with Adam from a fresh initialization; deterministic
     for a given seed: the weights are initialized here from it (PyTorch's default
-    initialization), and the minibatches drawn from it."""
+    initialization), and the minibatches drawn from it.
+
+    With ``config.patience`` > 0 and validation data, the validation loss (computed every
+    ``eval_every`` epochs) is watched: training stops once it has not fallen below its
+    best for ``patience`` epochs, and the net keeps the weights of its best epoch."""
     torch.manual_seed(config.seed)
     for layer in net.modules():
         if isinstance(layer, nn.Linear):
@@ -114,6 +123,8 @@ def train(net: nn.Module, X: np.ndarray, Y: np.ndarray, config: TrainConfig,
         Yv = torch.as_tensor(Y_val, dtype=torch.float32)
     opt = torch.optim.Adam(net.parameters(), lr=config.learning_rate, fused=True)
     log = TrainLog()
+    watch = has_val and config.patience > 0
+    best_val, best_state = math.inf, None
     n = len(Xt)
     t0 = time.perf_counter()
     for epoch in range(config.epochs):
@@ -136,6 +147,14 @@ def train(net: nn.Module, X: np.ndarray, Y: np.ndarray, config: TrainConfig,
         log.val_loss.append(val)
         if on_epoch is not None:
             on_epoch(epoch, log.train_loss[-1], val)
+        if watch and val < best_val:
+            best_val, log.best_epoch = val, epoch
+            best_state = {k: v.detach().clone() for k, v in net.state_dict().items()}
+        elif watch and log.best_epoch is not None and epoch - log.best_epoch >= config.patience:
+            log.stopped_early = epoch < config.epochs - 1
+            break
+    if best_state is not None:
+        net.load_state_dict(best_state)
     log.seconds = time.perf_counter() - t0
     return log
 

@@ -89,14 +89,21 @@ class FitContext:
     def held_out(self):
         return self.part(self.val) if len(self.val) else None
 
-    def train_config(self, epochs: int, batch: int) -> TrainConfig:
-        return TrainConfig(epochs, batch, self.cfg.learning_rate, self.cfg.seed)
+    def train_config(self, epochs: int, batch: int, patience: int = 0) -> TrainConfig:
+        """Adam at the configured rate and seed; ``patience`` > 0 stops early on the
+        held-out loss (none without held-out tasks)."""
+        return TrainConfig(epochs, batch, self.cfg.learning_rate, self.cfg.seed,
+                           patience if len(self.val) else 0)
 
     def log(self, name: str, seconds: float, curves=None, **extra) -> None:
         self.report.setdefault("t_train_s", {})[name] = seconds
         if curves is not None:
             self.report.setdefault("curves", {})[name] = {"train": curves.train_loss,
                                                           "val": curves.val_loss}
+            if curves.best_epoch is not None:   # early stopping watched the held-out loss
+                extra = {"epochs_run": len(curves.train_loss),
+                         "best_epoch": curves.best_epoch,
+                         "stopped_early": curves.stopped_early, **extra}
         if extra:
             self.report[name] = extra
 
@@ -170,6 +177,10 @@ def positive(v, _p) -> bool:
 
 def layers(v, p) -> bool:
     return len(v) > 0 and all(positive(n, p) for n in v)
+
+
+def non_negative(v, _p) -> bool:
+    return not isinstance(v, bool) and int(v) == v and v >= 0
 
 
 def fraction(v, _p) -> bool:

@@ -41,6 +41,7 @@ from tail_ilc_ff.student_api import (
     checked,
     eta,
     layers,
+    non_negative,
     positive,
 )
 
@@ -158,6 +159,10 @@ class TailSettings:
     tail_hidden: tuple = declare((800, 800, 800), "tail_ilc: hidden layers", "", LAYERS,
                                  layers, section="TAIL-ILC (tail_ilc, tail_ilc_lin)")
     tail_epochs: int = declare(5000, "tail_ilc: epochs", "", POSITIVE, positive)
+    tail_patience: int = declare(
+        300, "tail_ilc: stop once the held-out loss has not fallen for this many "
+        "epochs, keeping the weights of its best epoch; 0 = train every epoch", "",
+        "an integer >= 0", non_negative)
     tail_batch: int = declare(128, "tail_ilc: minibatch", "", POSITIVE, positive)
     ridge_alphas: tuple = declare(
         (1.0e-6, 1.0e-4, 1.0e-2, 1.0), "tail_ilc_lin: ridges tried, chosen on held-out "
@@ -170,7 +175,8 @@ def fit_tail(ctx: FitContext, name: str = "tail_ilc") -> TailIlc:
     R, F = ctx.own["position"], ctx.learned
     tail = TailIlc(ctx.dpca_r, ctx.n_l_r, ctx.dpca_f, ctx.n_l_f, cfg.tail_hidden)
     t0 = time.perf_counter()
-    log = tail.fit(R[ctx.fit], F[ctx.fit], ctx.train_config(cfg.tail_epochs, cfg.tail_batch),
+    config = ctx.train_config(cfg.tail_epochs, cfg.tail_batch, cfg.tail_patience)
+    log = tail.fit(R[ctx.fit], F[ctx.fit], config,
                    (R[ctx.val], F[ctx.val]) if len(ctx.val) else None,
                    ctx.progress(name, cfg.tail_epochs))
     ctx.log(name, time.perf_counter() - t0, log)
@@ -193,7 +199,8 @@ def fit_tail_lin(ctx: FitContext) -> TailIlc:
                                                     * std_f + mean_f))
               for alpha in cfg.ridge_alphas}
     lin.ridge_alpha = min(scores, key=scores.get)
-    log = lin.fit(R[fit], F[fit], ctx.train_config(cfg.tail_epochs, cfg.tail_batch),
+    config = ctx.train_config(cfg.tail_epochs, cfg.tail_batch, cfg.tail_patience)
+    log = lin.fit(R[fit], F[fit], config,
                   (R[ctx.val], F[ctx.val]) if len(ctx.val) else None,
                   ctx.progress(name, cfg.tail_epochs))
     kept = {}
