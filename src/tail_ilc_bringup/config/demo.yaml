@@ -32,7 +32,7 @@ default:
     sequence: "(d) step-and-scan: 3 to 5 scans back and forth with dwells, steps between them"
     durations: "(e) other durations: 1.5 s and 4 s"
   tail_epochs: 1000
-  tail_patience: 300       # stop 300 epochs after the best held-out loss (ctx.val tasks)
+  tail_patience: 300       # stop 300 epochs after the best loss on held-out training tasks
   nn_epochs: 10
   net_epochs: 10           # nn_planar and seq_ilc
   sims: 2
@@ -75,7 +75,7 @@ smoke:
     sequence: "(d) step-and-scan sequences"
     durations: "(e) other durations"
   tail_epochs: 30
-  tail_patience: 300
+  tail_patience: 10        # short, so the suite's run goes through early stopping too
   nn_epochs: 2
   net_epochs: 2
   sims: 2

@@ -65,10 +65,11 @@ class DemoPreset:
                     + (f", every {picks['--stride']}th" if "--stride" in picks else ""))
         sets = ", ".join(f"{d.key} ({d.set}{' on ' + d.axis if d.axis else ''}{selection(d)})"
                          for d in self.datasets)
-        stop = (f", stopped {self.tail_patience} epochs after its best held-out loss"
-                if self.tail_patience else "")
-        return (f"class {self.class_file}; datasets {sets}; TAIL-ILC {self.tail_epochs} "
-                f"epochs (paper 5000{stop}), NN-ILC {self.nn_epochs} epochs, nn_planar and "
+        tail = (f"at most {self.tail_epochs} epochs (paper 5000), stopped "
+                f"{self.tail_patience} after its best held-out loss" if self.tail_patience
+                else f"{self.tail_epochs} epochs (paper 5000)")
+        return (f"class {self.class_file}; datasets {sets}; TAIL-ILC {tail}, "
+                f"NN-ILC {self.nn_epochs} epochs, nn_planar and "
                 f"seq_ilc {self.net_epochs} epochs, {self.sims} sims")
 
 
