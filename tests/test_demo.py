@@ -62,6 +62,12 @@ def test_demo_smoke_preset_writes_the_report(tmp_path):
         assert str(bags / "expert-train") in config["dataset"].split(",")
         assert config["dataset_ids"] == len(load_expert_dataset(run / "datasets" / "train").ids)
         assert config["axis"] == axis
+        # the preset's early stopping reached train: TAIL-ILC watched its held-out loss
+        # and ran no more than 30 epochs, its kept epoch among them
+        tail = json.loads((run / "model" / axis / "metrics.json").read_text())[
+            "students"]["tail_ilc"]
+        assert 0 <= tail["best_epoch"] < tail["epochs_run"] <= 30, tail
+        assert tail["stopped_early"] == (tail["epochs_run"] < 30), tail
     for name in ("train", "test", "sequence", "durations"):
         data = load_expert_dataset(run / "datasets" / name)
         topics = read_topics(bags / f"expert-{name}")
