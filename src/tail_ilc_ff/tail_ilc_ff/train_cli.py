@@ -163,6 +163,12 @@ def main(argv: list[str] | None = None) -> int:
             models[axis], reports[axis] = train_axis(
                 axis, data, test.get(axis), cfg, plant, ",".join(args.dataset), which,
                 progress_bars(args.no_progress))
+            for name in STUDENTS:
+                stop = reports[axis].get(name, {})
+                if stop.get("stopped_early"):
+                    print(f"train: axis {axis}: {name} stopped early after "
+                          f"{stop['epochs_run']} epochs, keeping epoch {stop['best_epoch']} "
+                          "(its lowest held-out loss)", flush=True)
         held_out = {r for rep in reports.values() for r in rep["val_ids"]}
         print("train: tracking of every applied policy through the simulator, default "
               "chosen on the held-out training tasks", flush=True)
