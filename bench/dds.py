@@ -30,7 +30,7 @@ def probe(calls: int) -> dict:
     """In this process (its DDS settings fixed at start): the round-trip times."""
     from tail_ilc_common.conversions import trajectory_to_msg
     from tail_ilc_common.node_process import NodeProcess
-    from tail_ilc_common.service_call import call_service
+    from tail_ilc_common.service_call import call_service, shared_service_qos
     from tail_ilc_core.trajectory import MotionProfile
     from tail_ilc_msgs.srv import GetFeedforward
     from trajectory_server.generate import generate_trajectory
@@ -41,7 +41,8 @@ def probe(calls: int) -> dict:
         server = NodeProcess("tail_ilc_ff", "server", ["--ros-args", "-p", "record:=false"],
                              Path(tempfile.mkdtemp()) / "ff.log")
         try:
-            client = node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
+            client = node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward",
+                                        qos_profile=shared_service_qos())
             if not client.wait_for_service(timeout_sec=60):
                 raise RuntimeError("server did not come up:\n" + server.output())
             req = GetFeedforward.Request(reference=ref)

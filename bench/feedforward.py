@@ -26,7 +26,7 @@ from ilc_expert.dataset_loader import load_expert_dataset
 from mmpa_model.parameters import load_parameters
 from tail_ilc_common.conversions import trajectory_to_msg
 from tail_ilc_common.node_process import NodeProcess
-from tail_ilc_common.service_call import call_service
+from tail_ilc_common.service_call import call_service, shared_service_qos
 from tail_ilc_core.trajectory import MotionProfile
 from tail_ilc_ff.model_set import save_models
 from tail_ilc_ff.train_cli import default_config_path, model_config
@@ -63,7 +63,8 @@ def bench_service(model_dir: Path, policy: str, calls: int = 500) -> dict:
                                                     start_position=-0.1, start_time=0.1,
                                                     duration=2.5))
         try:
-            client = node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
+            client = node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward",
+                                        qos_profile=shared_service_qos())
             if not client.wait_for_service(timeout_sec=60):
                 raise RuntimeError("server did not come up:\n" + server.output())
             req = GetFeedforward.Request(reference=ref, policy=policy)

@@ -38,7 +38,11 @@ from tail_ilc_common.conversions import trajectory_to_msg
 from tail_ilc_common.cpu_priority import lower_cpu_priority
 from tail_ilc_common.node_main import spin_until_done
 from tail_ilc_common.node_process import NodeProcess, use_private_domain
-from tail_ilc_common.service_call import ServiceTimeout, call_from_thread
+from tail_ilc_common.service_call import (
+    ServiceTimeout,
+    call_from_thread,
+    shared_service_qos,
+)
 from tail_ilc_core.trajectory import MotionProfile
 from tail_ilc_msgs.action import LearnFeedforward
 from tail_ilc_msgs.srv import GetFeedforward
@@ -90,12 +94,11 @@ def hammer(client, request, stop: threading.Event, out: dict, server_up,
 
 
 def ff_clients(node, n: int) -> list:
-    """``n`` get_feedforward clients of ``node``, once the server is there."""
-    # rmw_fastrtps delivers every response of a service to all its clients in a process,
-    # each keeps its own: a depth of 10 (rclpy's default) lets 16 busy clients lose theirs
-    qos = QoSProfile(depth=10 * n, reliability=QoSReliabilityPolicy.RELIABLE)
+    """``n`` get_feedforward clients of ``node``, once the server is there, with the
+    project's QoS for a service many clients share (every answer reaches every client of
+    the service, in every process: service_call.shared_service_qos)."""
     clients = [node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward",
-                                  qos_profile=qos) for _ in range(n)]
+                                  qos_profile=shared_service_qos()) for _ in range(n)]
     for c in clients:
         if not c.wait_for_service(timeout_sec=60):
             raise RuntimeError("the feedforward server did not come up")

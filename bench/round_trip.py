@@ -25,7 +25,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 from tail_ilc_common.conversions import to_float64_array, trajectory_to_msg
 from tail_ilc_common.heap import bound_heap
 from tail_ilc_common.node_process import NodeProcess
-from tail_ilc_common.service_call import call_service
+from tail_ilc_common.service_call import call_service, shared_service_qos
 from tail_ilc_common.threads import limit_compute_threads
 from tail_ilc_ff.model_set import load_models
 from tail_ilc_ff.server_node import field_names, task_references, task_signals
@@ -104,7 +104,7 @@ def steps(model_dir: str, request, calls: int) -> dict:
 
 
 def round_trips(node, name: str, request, calls: int) -> list[float]:
-    client = node.create_client(GetFeedforward, name)
+    client = node.create_client(GetFeedforward, name, qos_profile=shared_service_qos())
     for _ in range(5):
         assert call_service(node, client, request, timeout=60.0).success
     out = []

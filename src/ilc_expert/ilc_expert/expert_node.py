@@ -45,7 +45,7 @@ from tail_ilc_common.diagnostics import OK, WARN, Health, NodeDiagnostics
 from tail_ilc_common.guards import safe_id
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import declare_parameters
-from tail_ilc_common.service_call import ServiceTimeout, call_from_thread
+from tail_ilc_common.service_call import ServiceTimeout, call_from_thread, shared_service_qos
 from tail_ilc_core.trajectory import AXES, sample_count_problem
 from tail_ilc_msgs.action import LearnFeedforward
 from tail_ilc_msgs.msg import FeedforwardSignal
@@ -88,6 +88,7 @@ class ExpertNode(Node):
         self.params = model_parameters(self.values)
         self.pool = SimPool(self, sim_names(self.values), MutuallyExclusiveCallbackGroup())
         self.feedforward = self.create_client(GetFeedforward, self.values["feedforward_service"],
+                                              qos_profile=shared_service_qos(),
                                               callback_group=MutuallyExclusiveCallbackGroup())
         self.writers: dict[str, ExpertDatasetWriter] = {}
         self.writers_lock = threading.Lock()

@@ -36,7 +36,7 @@ from tail_ilc_bringup.report import StudyResults, write_report
 from tail_ilc_common.conversions import to_float64_array
 from tail_ilc_common.node_process import NodeProcess, use_private_domain
 from tail_ilc_common.params import package_config
-from tail_ilc_common.service_call import call_service, wait_for_service
+from tail_ilc_common.service_call import call_service, shared_service_qos, wait_for_service
 from tail_ilc_core.trajectory import DERIVATIVES
 from tail_ilc_msgs.msg import MotionProfile
 from tail_ilc_msgs.srv import GenerateTrajectory, GetFeedforward
@@ -187,7 +187,8 @@ class Study:
         self.graph.start("tail_ilc_ff", "server", "--ros-args", "-p",
                          f"model:={self.model_dir}", "-p",
                          f"record_dir:={self.bag_dir / 'tail_ilc_ff'}")
-        ff = node.create_client(GetFeedforward, "tail_ilc_ff/get_feedforward")
+        ff = node.create_client(GetFeedforward, "tail_ilc_ff/get_feedforward",
+                                qos_profile=shared_service_qos())
         if not wait_for_service(ff, self.timeouts.node_start, say):
             raise RuntimeError("the feedforward server did not come up within "
                                f"{self.timeouts.node_start} s")

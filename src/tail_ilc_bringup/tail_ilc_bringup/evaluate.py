@@ -21,7 +21,7 @@ from rclpy.node import Node
 
 from ilc_expert.dataset import ExpertDataset
 from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_from_msg
-from tail_ilc_common.service_call import call_service
+from tail_ilc_common.service_call import call_service, shared_service_qos
 from tail_ilc_core.seeds import trial_noise_seed
 from tail_ilc_core.trajectory import task_windows
 from tail_ilc_msgs.msg import FeedforwardSignal
@@ -76,7 +76,8 @@ class GraphEvaluator:
         self.node, self.timeout = node, timeout
         self.noise_seed = noise_seed  # -1: the sim's own noise sequence
         self.sets = node.create_client(GetTrajectorySet, "trajectory_server/get_set")
-        self.ff = node.create_client(GetFeedforward, "tail_ilc_ff/get_feedforward")
+        self.ff = node.create_client(GetFeedforward, "tail_ilc_ff/get_feedforward",
+                                     qos_profile=shared_service_qos())
         self.sim = node.create_client(RunTrial, f"{sims[0]}/run_trial")
         self.others = [GraphEvaluator(_helper_node(node, i), timeout, noise_seed, (sim,))
                        for i, sim in enumerate(sims[1:], 1)]

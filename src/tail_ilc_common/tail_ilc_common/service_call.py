@@ -6,6 +6,21 @@ import time
 
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.qos import QoSProfile, QoSReliabilityPolicy
+
+SHARED_SERVICE_DEPTH = 100
+"""Answers a client of a shared service keeps until its process takes them (below)."""
+
+
+def shared_service_qos(depth: int = SHARED_SERVICE_DEPTH) -> QoSProfile:
+    """The QoS of a client of a service that many clients call at once
+    (/tail_ilc_ff/get_feedforward). rmw_fastrtps sends every answer of a service to every
+    client of it, in every process, and each client's reader keeps the ``depth`` latest
+    until its process takes them and drops the rest: at rclpy's depth of 10, a client
+    whose process is not scheduled while more than 10 answers to others arrive loses its
+    own and times out. A deeper history costs nothing while the process keeps up (an
+    answer leaves it once taken)."""
+    return QoSProfile(depth=depth, reliability=QoSReliabilityPolicy.RELIABLE)
 
 
 class ServiceTimeout(TimeoutError):

@@ -20,7 +20,7 @@ import rclpy
 from rclpy.utilities import remove_ros_args
 
 from tail_ilc_common.conversions import from_float64_field
-from tail_ilc_common.service_call import ServiceTimeout, call_service
+from tail_ilc_common.service_call import ServiceTimeout, call_service, shared_service_qos
 from tail_ilc_msgs.msg import MotionProfile
 from tail_ilc_msgs.srv import GenerateSequence, GetFeedforward, RunTrial
 
@@ -229,7 +229,8 @@ def refine(node, refs, answer, args) -> None:
 
 def request(node, args) -> int:
     clients = (node.create_client(GenerateSequence, "trajectory_server/generate_sequence"),
-               node.create_client(GetFeedforward, "tail_ilc_ff/get_feedforward"))
+               node.create_client(GetFeedforward, "tail_ilc_ff/get_feedforward",
+                                  qos_profile=shared_service_qos()))
     try:
         refs, answer = task(node, clients, args)
         errors = run_trial(node, refs, answer, args.timeout) if args.run else None
