@@ -91,9 +91,8 @@ class FitContext:
 
     def train_config(self, epochs: int, batch: int, patience: int = 0) -> TrainConfig:
         """Adam at the configured rate and seed; ``patience`` > 0 stops early on the
-        held-out loss (none without held-out tasks)."""
-        return TrainConfig(epochs, batch, self.cfg.learning_rate, self.cfg.seed,
-                           patience if len(self.val) else 0)
+        held-out loss (mlp.train: only when it is given held-out tasks)."""
+        return TrainConfig(epochs, batch, self.cfg.learning_rate, self.cfg.seed, patience)
 
     def log(self, name: str, seconds: float, curves=None, **extra) -> None:
         self.report.setdefault("t_train_s", {})[name] = seconds
