@@ -236,6 +236,27 @@ def test_the_zero_phase_filter_keeps_the_grids_of_a_few_lengths_only():
     assert list(q._grids)[-1] == 1000 + 3 * q.GRIDS_KEPT - 1
 
 
+def test_the_zero_phase_filter_leaves_signals_at_rest_zero_and_untransformed(monkeypatch):
+    """Rows that are zero throughout (the axes a request leaves at rest) come out exactly
+    zero without an FFT; the others exactly as when filtered alone."""
+    import tail_ilc_core.signals as signals
+    q = signals.q_filter(300.0, 4, 1.2e-4, pad=256)
+    rng = np.random.default_rng(5)
+    x = np.zeros((2, 4, 1500))
+    x[0, 1], x[1, 3] = rng.standard_normal(1500), 1.0 + rng.standard_normal(1500)
+    transformed = []
+    rfft = signals.rfft
+    monkeypatch.setattr(signals, "rfft", lambda a, **kw: (transformed.append(a.shape[:-1]),
+                                                          rfft(a, **kw))[1])
+    y = q(x)
+    assert transformed == [(2,)]                 # the two moving rows, in one transform
+    assert not np.any(y[0, [0, 2, 3]]) and not np.any(y[1, :3])
+    assert np.array_equal(y[0, 1], q(x[0, 1])) and np.array_equal(y[1, 3], q(x[1, 3]))
+    calls = len(transformed)
+    assert np.array_equal(q(np.zeros((3, 1500))), np.zeros((3, 1500)))
+    assert len(transformed) == calls
+
+
 def test_a_goal_that_waited_behind_a_busy_sim_gets_sim_wait_after_the_sim_is_gone():
     from ilc_expert.goal_queue import GoalQueue
     pool, started = _Pool(free=0), []

@@ -111,8 +111,18 @@ class ZeroPhaseFilter:
         return y[..., self.pad:self.pad + n]
 
     def __call__(self, x: np.ndarray, edges: bool = True) -> np.ndarray:
+        """The filtered x (..., n). A signal that is zero throughout stays zero (H 0 = 0,
+        exactly) and is not transformed: the axes a request leaves at rest cost nothing."""
         x = np.asarray(x, dtype=float)
-        return self.apply_padded(self.padded(x, edges), x.shape[-1])
+        n = x.shape[-1]
+        rows = x.reshape(-1, n)
+        moving = np.flatnonzero(np.any(rows != 0.0, axis=1))
+        if len(moving) == len(rows):
+            return self.apply_padded(self.padded(x, edges), n)
+        out = np.zeros(rows.shape)
+        if len(moving):
+            out[moving] = self.apply_padded(self.padded(rows[moving], edges), n)
+        return out.reshape(x.shape)
 
 
 def q_filter(cutoff_hz: float, order: int, sample_time: float, pad: int = 4096
