@@ -106,8 +106,15 @@ def test_a_warm_goal_starts_at_the_served_answer_and_joins_the_dataset(lab, ros_
         first[kw.get("warm_start", False)] = max(feedback[0].peak_error_constant_velocity)
         return result
 
+    def expert_calls_the_server() -> bool:  # its warm-start client, while one waits
+        names = ros_node.get_client_names_and_types_by_node("ilc_expert", "/")
+        return any(name == "/tail_ilc_ff/get_feedforward" for name, _ in names)
+
     cold = goal()
+    assert not expert_calls_the_server()
     warm = goal(warm_start=True, dataset="lab")
+    # ... and none after: every answer of the server would reach it (ros2/rclcpp#2397)
+    assert spin_until(ros_node, lambda: not expert_calls_the_server(), 10)
     default = call(ros_node, lab["ff"], GetFeedforward.Request(references=msgs(task))).feedforward
     assert warm.initial_policy == default.policy and cold.initial_policy == "mass"
     assert first[True] < first[False] / 20, first

@@ -227,17 +227,24 @@ def test_colcon_test_runs_every_file_of_the_suite_once():
         assert "python3-pytest" in declared(package), f"{package}/package.xml: test_depend"
 
 
+def _creates_feedforward_client(call: ast.Call) -> bool:
+    """``x.create_client(GetFeedforward, ...)`` or ``OnDemandClient(x, GetFeedforward, ...)``."""
+    func = call.func
+    if isinstance(func, ast.Attribute) and func.attr == "create_client":
+        return bool(call.args) and getattr(call.args[0], "id", None) == "GetFeedforward"
+    return (getattr(func, "id", None) == "OnDemandClient" and len(call.args) > 1
+            and getattr(call.args[1], "id", None) == "GetFeedforward")
+
+
 def test_every_get_feedforward_client_keeps_its_answers_among_many():
     """Every answer of a service reaches every client of it (rmw_fastrtps); a client at
     rclpy's depth of 10 loses its own behind others' (docs/faults.md). Each
-    ``create_client(GetFeedforward, ...)`` of the project and its benchmarks passes
-    ``qos_profile=shared_service_qos()``."""
+    ``create_client(GetFeedforward, ...)`` and ``OnDemandClient(node, GetFeedforward,
+    ...)`` of the project and its benchmarks passes ``qos_profile=shared_service_qos()``."""
     calls, bare = 0, []
     for path in sorted([*SRC.rglob("*.py"), *(ROOT / "bench").glob("*.py")]):
         for node in ast.walk(ast.parse(path.read_text())):
-            if (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
-                    and node.func.attr == "create_client" and node.args
-                    and getattr(node.args[0], "id", None) == "GetFeedforward"):
+            if isinstance(node, ast.Call) and _creates_feedforward_client(node):
                 calls += 1
                 qos = next((k.value for k in node.keywords if k.arg == "qos_profile"), None)
                 if not (isinstance(qos, ast.Call)

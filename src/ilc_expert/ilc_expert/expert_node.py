@@ -45,7 +45,12 @@ from tail_ilc_common.diagnostics import OK, WARN, Health, NodeDiagnostics
 from tail_ilc_common.guards import safe_id
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import declare_parameters
-from tail_ilc_common.service_call import ServiceTimeout, call_from_thread, shared_service_qos
+from tail_ilc_common.service_call import (
+    OnDemandClient,
+    ServiceTimeout,
+    call_from_thread,
+    shared_service_qos,
+)
 from tail_ilc_core.trajectory import AXES, sample_count_problem
 from tail_ilc_msgs.action import LearnFeedforward
 from tail_ilc_msgs.msg import FeedforwardSignal
@@ -87,9 +92,10 @@ class ExpertNode(Node):
         lower_cpu_priority(int(self.values["cpu_nice"]))
         self.params = model_parameters(self.values)
         self.pool = SimPool(self, sim_names(self.values), MutuallyExclusiveCallbackGroup())
-        self.feedforward = self.create_client(GetFeedforward, self.values["feedforward_service"],
-                                              qos_profile=shared_service_qos(),
-                                              callback_group=MutuallyExclusiveCallbackGroup())
+        self.feedforward = OnDemandClient(self, GetFeedforward,  # for warm starts only
+                                          self.values["feedforward_service"],
+                                          qos_profile=shared_service_qos(),
+                                          callback_group=MutuallyExclusiveCallbackGroup())
         self.writers: dict[str, ExpertDatasetWriter] = {}
         self.writers_lock = threading.Lock()
         self.queue = GoalQueue(self.pool, self.start_goal, EXECUTOR_THREADS - 2,
@@ -185,9 +191,10 @@ class ExpertNode(Node):
         if not goal.warm_start:
             return {}, "", ""
         try:
-            answer = call_from_thread(self.feedforward, served_request(goal.references),
-                                      self.value("feedforward_timeout"),
-                                      say=self.get_logger().info)
+            with self.feedforward.client() as client:
+                answer = call_from_thread(client, served_request(goal.references),
+                                          self.value("feedforward_timeout"),
+                                          say=self.get_logger().info)
             initial, policy = initial_from_answer(answer, goal.references)
         except (ServiceTimeout, ValueError) as exc:
             self.get_logger().warning(f"warm start of {goal.references[0].id}: {exc}; "

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import threading
 import time
+from contextlib import contextmanager
 
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -21,6 +22,43 @@ def shared_service_qos(depth: int = SHARED_SERVICE_DEPTH) -> QoSProfile:
     own and times out. A deeper history costs nothing while the process keeps up (an
     answer leaves it once taken)."""
     return QoSProfile(depth=depth, reliability=QoSReliabilityPolicy.RELIABLE)
+
+
+class OnDemandClient:
+    """A client that exists only while calls use it: created for the first, destroyed
+    after the last. rmw_fastrtps sends every answer of a service to every client of it
+    (ros2/rclcpp#2397), so a node that holds a client it seldom calls takes, and drops,
+    every answer the service gives anyone: the expert beside a busy feedforward server
+    spent a fifth of a core on them (bench/load.py). A new client matches the server in
+    milliseconds; ``call_from_thread`` waits for that."""
+
+    def __init__(self, node: Node, srv_type, srv_name: str, **kwargs):
+        self.node, self.srv_type, self.srv_name, self.kwargs = node, srv_type, srv_name, kwargs
+        self._lock = threading.Lock()
+        self._client = None
+        self._users = 0
+
+    @property
+    def exists(self) -> bool:
+        return self._client is not None
+
+    @contextmanager
+    def client(self):
+        """The client, for the calls inside the ``with``."""
+        with self._lock:
+            if self._client is None:
+                self._client = self.node.create_client(self.srv_type, self.srv_name,
+                                                       **self.kwargs)
+            self._users += 1
+            client = self._client
+        try:
+            yield client
+        finally:
+            with self._lock:
+                self._users -= 1
+                if self._users == 0:
+                    self.node.destroy_client(self._client)
+                    self._client = None
 
 
 class ServiceTimeout(TimeoutError):
