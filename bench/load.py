@@ -6,7 +6,8 @@ a process of their own, as a learning client would be), 16 clients (in one proce
 --seconds (default 120) at --rate calls per second each (default 2), and as many again
 back to back (the server's throughput: their latency is 16 / throughput, Little's
 law); then the feedforward server restarted while 4 clients keep calling (clear errors
-while it is down, then answers again).
+while it is down, then answers again). During the load this process holds no client of
+the server: every answer reaches every client (service_call.OnDemandClient).
 
     python bench/load.py --model reports/<run>/model [--seconds 120]
 
@@ -297,7 +298,7 @@ def run_load(node, proc: dict, ff_args: list[str], logs: Path, args, stop: threa
     runs in a work thread while the main thread spins ``node``."""
     ff_req = GetFeedforward.Request(reference=REF)  # the default policy
     try:
-        clients = ff_clients(node, 4)  # the unloaded calls and the restart
+        (client,) = ff_clients(node, 1)  # the unloaded calls
     except RuntimeError as exc:
         raise RuntimeError(f"{exc}:\n{proc['ff'].output()}") from None
     wait_for_rest(node, ["/mmpa_sim/run_trial", "/mmpa_sim_2/run_trial",
@@ -305,9 +306,10 @@ def run_load(node, proc: dict, ff_args: list[str], logs: Path, args, stop: threa
     unloaded = []
     for _ in range(UNLOADED_CALLS + 5):
         t0 = time.perf_counter()
-        assert call_from_thread(clients[0], ff_req, FF_TIMEOUT_S).success
+        assert call_from_thread(client, ff_req, FF_TIMEOUT_S).success
         unloaded.append(time.perf_counter() - t0)
     unloaded = unloaded[5:]
+    node.destroy_client(client)  # it would take every answer of the load (OnDemandClient)
     mem0 = memory_now(proc)
     spawn = multiprocessing.get_context("spawn")
     goals_stop, goals_out = spawn.Event(), spawn.Queue()
@@ -345,6 +347,7 @@ def run_load(node, proc: dict, ff_args: list[str], logs: Path, args, stop: threa
         stats["goals"] = goals_out.get(timeout=GOAL_TIMEOUT_S + 60)
         goals_in_load = {k: v for k, v in stats["goals"].items() if k != "messages"}
         # Fault: the feedforward server restarted under load.
+        clients = ff_clients(node, 4)
         stats["restart"] = new_stats()
         done = threading.Event()
         workers = [threading.Thread(target=hammer, args=(
