@@ -67,7 +67,7 @@ def steps(model_dir: str, request, calls: int) -> dict:
     thread and the heap bounded as in the server; each call reads the request afresh
     (new arrays: the features the x model computed are reused by the y model of the same
     request only, planar_features.py)."""
-    bound_heap()
+    bound_heap(reuse_pages=True)  # the server's (server_node.main)
     limit_compute_threads(1)
     models = load_models(model_dir)
     for model in models.models.values():
