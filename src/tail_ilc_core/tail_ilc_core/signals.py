@@ -115,8 +115,8 @@ class ZeroPhaseFilter:
         exactly) and is not transformed: the axes a request leaves at rest cost nothing."""
         x = np.asarray(x, dtype=float)
         n = x.shape[-1]
-        rows = x.reshape(-1, n)
-        moving = np.flatnonzero(np.any(rows != 0.0, axis=1))
+        rows = x.reshape(-1, n) if x.size else x
+        moving = np.flatnonzero(np.any(rows != 0.0, axis=-1)) if x.size else ()
         if len(moving) == len(rows):
             return self.apply_padded(self.padded(x, edges), n)
         out = np.zeros(rows.shape)
