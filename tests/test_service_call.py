@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import threading
 
+import pytest
+
 from tail_ilc_common.service_call import OnDemandClient
 
 
@@ -11,6 +13,11 @@ class FakeNode:
 
     def __init__(self):
         self.created, self.destroyed, self.alive = [], [], set()
+
+    def resolve_service_name(self, name):
+        if not name or " " in name:
+            raise RuntimeError("failed to resolve name: invalid")
+        return "/" + name.lstrip("/")
 
     def create_client(self, srv_type, srv_name, **kwargs):
         client = object()
@@ -60,3 +67,10 @@ def test_each_call_after_the_last_one_ended_makes_a_new_client_even_when_it_rais
     with on_demand.client() as client:
         assert node.alive == {client}
     assert len(node.created) == 2 and not node.alive
+
+
+def test_a_bad_service_name_is_refused_when_made_not_at_the_first_call():
+    node = FakeNode()
+    with pytest.raises(ValueError, match="service name 'bad name'"):
+        OnDemandClient(node, "Srv", "bad name")
+    assert not node.created

@@ -33,6 +33,10 @@ class OnDemandClient:
     milliseconds; ``call_from_thread`` waits for that."""
 
     def __init__(self, node: Node, srv_type, srv_name: str, **kwargs):
+        try:  # a bad name is refused now, at start-up, not at the first call
+            node.resolve_service_name(srv_name)
+        except Exception as exc:  # noqa: BLE001 - rcl's RCLError for any invalid name
+            raise ValueError(f"service name {srv_name!r}: {exc}") from None
         self.node, self.srv_type, self.srv_name, self.kwargs = node, srv_type, srv_name, kwargs
         self._lock = threading.Lock()
         self._client = None
