@@ -114,9 +114,11 @@ class ZeroPhaseFilter:
         """The filtered x (..., n). A signal that is zero throughout stays zero (H 0 = 0,
         exactly) and is not transformed: the axes a request leaves at rest cost nothing."""
         x = np.asarray(x, dtype=float)
+        if not x.size:
+            return np.zeros(x.shape)
         n = x.shape[-1]
-        rows = x.reshape(-1, n) if x.size else x
-        moving = np.flatnonzero(np.any(rows != 0.0, axis=-1)) if x.size else ()
+        rows = x.reshape(-1, n)
+        moving = np.flatnonzero(np.any(rows != 0.0, axis=1))
         if len(moving) == len(rows):
             return self.apply_padded(self.padded(x, edges), n)
         out = np.zeros(rows.shape)
