@@ -28,9 +28,9 @@ class OnDemandClient:
     """A client that exists only while calls use it: created for the first, destroyed
     after the last. rmw_fastrtps sends every answer of a service to every client of it
     (ros2/rclcpp#2397), so a node that holds a client it seldom calls takes, and drops,
-    every answer the service gives anyone: the expert beside a busy feedforward server
-    spent a fifth of a core on them (bench/load.py). A new client matches the server in
-    milliseconds; ``call_from_thread`` waits for that."""
+    every answer the service gives anyone (the expert beside a busy feedforward server
+    in bench/load.py). A new client matches the server in milliseconds;
+    ``call_from_thread`` waits for that."""
 
     def __init__(self, node: Node, srv_type, srv_name: str, **kwargs):
         try:  # a bad name is refused now, at start-up, not at the first call
