@@ -9,7 +9,13 @@ from pathlib import Path
 import pytest
 from ros_testing import spin_until
 
-from tail_ilc_common.node_process import use_private_domain
+from tail_ilc_common import node_process
+from tail_ilc_common.node_process import (
+    claim_domain_id,
+    last_domain_below_ephemeral_ports,
+    private_domains,
+    use_private_domain,
+)
 
 CONFIG = Path(__file__).resolve().parents[1] / "src/tail_ilc_bringup/config"
 WHITELIST = "<interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList>"
@@ -67,6 +73,32 @@ def test_use_private_domain_picks_the_loopback_profile(monkeypatch, profile, exp
     assert os.environ.get("FASTRTPS_DEFAULT_PROFILES_FILE") == expected
 
 
+@pytest.mark.parametrize("ports, last", [
+    ("32768\t60999\n", 100),   # Linux's default: domain 100's ports end at 32649
+    ("32900 60999", 101),       # domain 101's 32650..32899 fit below 32900
+    ("32899 60999", 100),
+    ("49152 65535", 166),
+    ("1024 65535", -1),         # none fits
+    ("", 100),                  # unreadable: Linux's default assumed
+])
+def test_the_last_domain_below_the_ephemeral_ports(tmp_path, monkeypatch, ports, last):
+    (tmp_path / "range").write_text(ports)
+    monkeypatch.setattr(node_process, "EPHEMERAL_PORTS", tmp_path / "range")
+    assert last_domain_below_ephemeral_ports() == last
+
+
+def test_a_run_claims_a_domain_below_the_ephemeral_ports_first(monkeypatch, tmp_path):
+    """Runs claim domains whose ports the kernel never gives to a socket of its own
+    first, and the others only when those are all held."""
+    (tmp_path / "range").write_text("32768 60999")
+    monkeypatch.setattr(node_process, "EPHEMERAL_PORTS", tmp_path / "range")
+    order = private_domains()
+    assert order == [*range(50, 101), *range(101, 233)]
+    domain, lock = claim_domain_id()
+    lock.close()
+    assert domain in order
+
+
 def process_tree(pid: int) -> list[int]:
     pids, todo = [], [pid]
     while todo:
@@ -103,6 +135,9 @@ def test_node_listens_on_loopback_only_with_localhost_discovery(ros2_run, ros_no
     well-known DDS port of the domain (RTPS port base 7400 + 250 * domain, 250 ports)
     that the node opens is bound to 127.0.0.1, none to 0.0.0.0 or another interface."""
     assert os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"].endswith("fastdds_localhost.xml")
+    if int(os.environ["ROS_DOMAIN_ID"]) > last_domain_below_ephemeral_ports():
+        pytest.skip("the session's domain has ports among the ephemeral ones, where the "
+                    "node's send sockets can land (every domain below was taken)")
     sim = ros2_run("mmpa_sim", "sim")
     assert spin_until(ros_node, lambda: "/mmpa_sim" in {
         f"{ns.rstrip('/')}/{n}" for n, ns in ros_node.get_node_names_and_namespaces()}, 30)

@@ -131,7 +131,7 @@ def main(argv: list[str] | None = None) -> int:
     except (OSError, ValueError) as exc:
         print(f"demo: --sim-params: {exc}", file=sys.stderr)
         return 2
-    domain, lock = use_private_domain(200, 250)
+    domain, lock = use_private_domain()
     study = Study(run, run_dir, Path(os.environ.get(BAGS_VAR) or "bags") / run, preset,
                   args.preset, plant, plant_note, Graph(run_dir / "logs"), timeouts)
     context = rclpy.context.Context()

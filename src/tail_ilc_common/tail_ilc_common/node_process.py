@@ -12,26 +12,53 @@ import subprocess
 from pathlib import Path
 from typing import IO
 
+RTPS_PORT_BASE, RTPS_DOMAIN_GAIN = 7400, 250  # RTPS 9.6.1.1: domain d's ports 7400 + 250 d + ...
+LAST_DOMAIN = 232                                # Fast DDS: higher ids' ports pass 65535
+EPHEMERAL_PORTS = Path("/proc/sys/net/ipv4/ip_local_port_range")
 
-def claim_domain_id(first: int = 100, last: int = 199) -> tuple[int, IO]:
-    """A ROS_DOMAIN_ID in first..last that no other run on this machine holds.
+
+def last_domain_below_ephemeral_ports() -> int:
+    """The highest ROS_DOMAIN_ID whose 250 well-known RTPS ports all lie below the ports
+    the kernel hands out itself (Linux's default 32768-60999: domain 100). In a domain
+    above it, any socket numbered by the kernel (a DDS send socket, a DNS query) can sit
+    on one of the domain's well-known ports (ROS 2's domain-id guide: 0-101 on Linux).
+    -1 when no domain fits."""
+    try:
+        low = int(EPHEMERAL_PORTS.read_text().split()[0])
+    except (OSError, ValueError, IndexError):
+        low = 32768
+    return max(-1, min(LAST_DOMAIN, (low - RTPS_PORT_BASE) // RTPS_DOMAIN_GAIN - 1))
+
+
+def private_domains(first: int = 50) -> list[int]:
+    """The domains a run claims from, in order: first.. up to the last one below the
+    ephemeral ports, then the others up to LAST_DOMAIN (used only when those are taken)."""
+    safe = last_domain_below_ephemeral_ports()
+    return [*range(first, safe + 1), *range(max(first, safe + 1), LAST_DOMAIN + 1)]
+
+
+def claim_domain_id(first: int | None = None, last: int | None = None) -> tuple[int, IO]:
+    """A ROS_DOMAIN_ID that no other run on this machine holds: in first..last if given,
+    else from ``private_domains()``.
 
     Returns the id and the open lock file; the claim lasts while the file stays open.
     """
-    for domain in range(first, last + 1):
+    domains = (private_domains() if first is None
+               else range(first, (LAST_DOMAIN if last is None else last) + 1))
+    for domain in domains:
         lock = open(f"/tmp/tail_ilc_ros_domain_{domain}.lock", "w")
         try:
             fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
             return domain, lock
         except BlockingIOError:
             lock.close()
-    raise RuntimeError(f"no free ROS_DOMAIN_ID in {first}..{last}")
+    raise RuntimeError(f"no free ROS_DOMAIN_ID in {domains}")
 
 
 LOOPBACK_PROFILES = {"fastdds.xml": "fastdds_localhost.xml"}  # profile -> its loopback variant
 
 
-def use_private_domain(first: int = 100, last: int = 199) -> tuple[int, IO]:
+def use_private_domain(first: int | None = None, last: int | None = None) -> tuple[int, IO]:
     """Claim a free domain (``claim_domain_id``) and set this process's environment, which
     the nodes it starts inherit, to it: ROS_DOMAIN_ID, localhost discovery unless the
     caller chose another range, and then the loopback variant of the project's Fast DDS
