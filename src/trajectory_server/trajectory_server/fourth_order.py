@@ -24,8 +24,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tail_ilc_core.trajectory import DERIVATIVES
-
 # Snap sign and phase (0: t1, 1: t2, 2: t3, 3: t4) of the 15 segments.
 SEGMENT_SNAP_SIGN = np.array([+1, 0, -1, 0, -1, 0, +1, 0, -1, 0, +1, 0, +1, 0, -1], dtype=float)
 SEGMENT_PHASE = np.array([0, 1, 0, 2, 0, 1, 0, 3, 0, 1, 0, 2, 0, 1, 0])
@@ -146,33 +144,19 @@ def segment_states(timing: PhaseTiming, displacement: float
     return seg_start, seg_snap, state
 
 
-def sample_profile(timing: PhaseTiming, displacement: float, n_samples: int,
-                   start_sample: int) -> dict[str, np.ndarray]:
-    """Position..snap at samples k = 0..n_samples-1, the move starting at ``start_sample``.
-
-    Before the move the setpoint rests at 0, after it at ``displacement`` (exactly).
-    Each segment is evaluated as its exact quartic from the state at its start.
-    """
-    if start_sample < 0 or start_sample + timing.move_samples > n_samples - 1:
-        raise ProfileError(
-            f"move does not fit: start sample {start_sample} + {timing.move_samples} move "
-            f"samples > {n_samples - 1}")
+def sample_move(timing: PhaseTiming, displacement: float) -> dict[str, np.ndarray]:
+    """Position..snap at the move's own samples k = 0..move_samples-1 (k = 0 its first),
+    from rest at 0; from sample ``move_samples`` on the setpoint rests at
+    ``displacement`` (exactly). Each segment is evaluated as its exact quartic from the
+    state at its start."""
     seg_start, seg_snap, state = segment_states(timing, displacement)
-    seg_start = seg_start + start_sample
-    ts = timing.sample_time
-    k = np.arange(n_samples)
-    end = start_sample + timing.move_samples
-    moving = (k >= start_sample) & (k < end)
-    km = k[moving]
+    km = np.arange(timing.move_samples)
     seg = np.searchsorted(seg_start, km, side="right") - 1
-    tau = (km - seg_start[seg]) * ts
+    tau = (km - seg_start[seg]) * timing.sample_time
     x0, v0, a0, j0 = state[seg].T
     d = seg_snap[seg]
-    out = {name: np.zeros(n_samples) for name in DERIVATIVES}
-    out["position"][moving] = x0 + v0 * tau + a0 * tau**2 / 2 + j0 * tau**3 / 6 + d * tau**4 / 24
-    out["velocity"][moving] = v0 + a0 * tau + j0 * tau**2 / 2 + d * tau**3 / 6
-    out["acceleration"][moving] = a0 + j0 * tau + d * tau**2 / 2
-    out["jerk"][moving] = j0 + d * tau
-    out["snap"][moving] = d
-    out["position"][k >= end] = displacement
-    return out
+    return {"position": x0 + v0 * tau + a0 * tau**2 / 2 + j0 * tau**3 / 6 + d * tau**4 / 24,
+            "velocity": v0 + a0 * tau + j0 * tau**2 / 2 + d * tau**3 / 6,
+            "acceleration": a0 + j0 * tau + d * tau**2 / 2,
+            "jerk": j0 + d * tau,
+            "snap": d}

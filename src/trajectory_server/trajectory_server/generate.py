@@ -19,7 +19,7 @@ import numpy as np
 
 from tail_ilc_core.config import config_file, load_defaults
 from tail_ilc_core.trajectory import AXES, DERIVATIVES, MotionProfile, Trajectory
-from trajectory_server.fourth_order import PhaseTiming, ProfileError, phase_timing, sample_profile
+from trajectory_server.fourth_order import PhaseTiming, ProfileError, phase_timing, sample_move
 
 SAMPLE_TIME_RANGE = (1e-7, 1.0)    # [s] accepted sample times
 MAX_MOVES = 1000                   # moves of one sequence at most
@@ -147,9 +147,10 @@ def generate_sequence(moves: list[MotionProfile], dwell_times: list[float], *,
     for i, (t, p, k0) in enumerate(zip(timings, moves, starts, strict=True)):
         if t is None:
             continue
-        move = sample_profile(t, p.displacement, n, k0)
+        move, end = sample_move(t, p.displacement), k0 + t.move_samples
         for name in DERIVATIVES:
-            signals[name] += move[name]
+            signals[name][k0:end] += move[name]
+        signals["position"][end:] += p.displacement
         position += p.displacement
         n1, n2, n3, n4 = t.samples
         scan0 = k0 + 4 * n1 + 2 * n2 + n3
