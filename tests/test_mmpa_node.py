@@ -205,11 +205,16 @@ def test_standard_messages_pose_wrench_and_diagnostics(ros2_run, ros_node):
     assert poses[0].header.frame_id == "mmpa_stator"
     q = poses[-1].pose.orientation
     assert abs(q.x**2 + q.y**2 + q.z**2 + q.w**2 - 1) < 1e-12
-    assert spin_until(ros_node, lambda: any(s.name == "/mmpa_sim" for a in health
-                                            for s in a.status), 5)
-    status = next(s for a in health for s in a.status if s.name == "/mmpa_sim")
-    values = {kv.key: kv.value for kv in status.values}
+    def sim_health() -> list[dict]:
+        return [{kv.key: kv.value for kv in s.values} for a in health for s in a.status
+                if s.name == "/mmpa_sim"]
+
+    # the loops' margins are computed beside the serving: they reach /diagnostics after
+    assert spin_until(ros_node, lambda: any("x_crossover_hz" in v for v in sim_health()), 30)
+    values = next(v for v in sim_health() if "x_crossover_hz" in v)
     assert float(values["x_crossover_hz"]) == pytest.approx(97.65, abs=0.1)
+    log = proc.output()   # start-up does not wait for them
+    assert log.index("serving /mmpa_sim/run_trial") < log.index("true loop x: crossover 97.7 Hz")
     assert proc.stop() == 0, proc.output()
 
 

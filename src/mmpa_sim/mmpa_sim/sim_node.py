@@ -12,6 +12,7 @@ calls of ``ClosedLoopSimulator`` and back.
 """
 from __future__ import annotations
 
+import threading
 import time
 
 import numpy as np
@@ -76,12 +77,7 @@ class SimNode(Node):
         lower_cpu_priority(int(node_values["cpu_nice"]))
         limit_compute_threads(self.params.compute_threads)
         self.sim = ClosedLoopSimulator(self.params)
-        self.margins = plant_margins(self.params)
-        for name, margins in self.margins.items():
-            for axis, m in zip(AXES, margins, strict=True):
-                self.get_logger().info(
-                    f"{name} loop {axis}: crossover {m.crossover_hz:.1f} Hz, phase margin "
-                    f"{m.phase_margin_deg:.1f} deg, modulus margin {m.modulus_margin:.2f}")
+        self.margins: dict | None = None   # the loops' margins, once known (log_margins)
         self.trials_run = 0
         qos = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE)
         self.results = self.create_publisher(TrialResult, "~/trials", qos)
@@ -96,6 +92,23 @@ class SimNode(Node):
         self.create_service(RunTrial, "~/run_trial", self.on_run_trial)
         self.get_logger().info(f"closed loop stable; serving {self.get_fully_qualified_name()}"
                                "/run_trial")
+        # the margins only inform (the log, /diagnostics): computed beside the serving
+        # (python-control's FRD margins: about 3 s of CPU, unless the disk cache has them)
+        threading.Thread(target=self.log_margins, name="loop_margins", daemon=True).start()
+
+    def log_margins(self) -> None:
+        """The nominal and true loops' margins of every DOF, logged and kept for health."""
+        try:
+            margins = plant_margins(self.params)
+        except Exception as exc:  # noqa: BLE001 - they only inform; the sim serves on
+            self.get_logger().warning(f"loop margins not computed: {exc!r}")
+            return
+        for name, loops in margins.items():
+            for axis, m in zip(AXES, loops, strict=True):
+                self.get_logger().info(
+                    f"{name} loop {axis}: crossover {m.crossover_hz:.1f} Hz, phase margin "
+                    f"{m.phase_margin_deg:.1f} deg, modulus margin {m.modulus_margin:.2f}")
+        self.margins = margins
 
     @guarded_service
     def on_run_trial(self, request, response):
@@ -159,12 +172,18 @@ class SimNode(Node):
         """Margins of the true loops, trials run, trial rate and compute time."""
         now = time.monotonic()
         recent = [c for t, c in self.trial_times if now - t <= 10.0]
-        x = self.margins["true"][0]
-        return Health(OK, f"{self.trials_run} trials; {len(recent) / 10.0:.1f} trials/s", {
-            "trials_run": self.trials_run, "trials_per_s_last_10s": len(recent) / 10.0,
-            "compute_ms_last": 1e3 * self.trial_times[-1][1] if self.trial_times else 0.0,
-            "x_crossover_hz": x.crossover_hz, "x_phase_margin_deg": x.phase_margin_deg,
-            "x_modulus_margin": x.modulus_margin, "notch": self.params.notch})
+        values = {"trials_run": self.trials_run, "trials_per_s_last_10s": len(recent) / 10.0,
+                  "compute_ms_last": 1e3 * self.trial_times[-1][1] if self.trial_times else 0.0,
+                  "notch": self.params.notch}
+        note = ""
+        if self.margins is None:
+            note = "; loop margins being computed"
+        else:
+            x = self.margins["true"][0]
+            values.update(x_crossover_hz=x.crossover_hz, x_phase_margin_deg=x.phase_margin_deg,
+                          x_modulus_margin=x.modulus_margin)
+        return Health(OK, f"{self.trials_run} trials; {len(recent) / 10.0:.1f} trials/s{note}",
+                      values)
 
     def _next_seed(self) -> int:
         """Seed of this node's n-th trial, from (seed, node name, n): reproducible per
