@@ -118,3 +118,33 @@ def test_a_drawn_planar_class_is_read_back_from_the_cache_the_same(tmp_path, mon
     cached.write_text("{not json")
     with pytest.raises(AssertionError, match="drawn"):
         PlanarClass.from_yaml(path)
+
+
+def test_a_task_fits_by_its_timing_as_by_its_samples():
+    """The draw decides from the timing and the rest positions alone (``_fits``: nothing
+    sampled) what sampling every signal decides: candidates of every kind drawn for the
+    plant's stroke, judged against a narrower one (many leave it), agree one by one."""
+    from trajectory_server.fourth_order import ProfileError
+    from trajectory_server.planar_class import KINDS, Draw, PlanarClass, TaskMember
+
+    path = ROOT / "src/trajectory_server/config/planar_class.yaml"
+    wide = PlanarClass.from_yaml(path)
+    narrow = PlanarClass.from_yaml(path, (-0.2, 0.22, -0.18, 0.2))
+    spec = wide._spec(wide.config["sets"]["train"], wide.config)
+    draw = Draw(wide.config, np.random.default_rng(7))
+    outcomes = []
+    for i in range(240):
+        kind = KINDS[i % len(KINDS)]
+        member = TaskMember(f"c{i}", kind, wide.duration, getattr(wide, f"_{kind}")(draw, spec))
+        try:
+            task = narrow.task(member)
+            sampled = all(
+                not (member.axes[t.axis].moves and member.axes[t.axis].scanning)
+                or (not t.notes and np.min(np.diff(t.windows(), axis=1))
+                    >= narrow.min_constant_velocity - 1e-12) for t in task)
+            why = "fits" if sampled else "window"
+        except ProfileError as exc:
+            sampled, why = False, "stroke" if "stroke" in str(exc) else "timing"
+        assert narrow._fits(member) == sampled, (member, why)
+        outcomes.append(why)
+    assert set(outcomes) == {"fits", "stroke", "timing", "window"}, outcomes

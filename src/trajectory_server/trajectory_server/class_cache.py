@@ -1,7 +1,7 @@
 """The drawn sets of a planar class, kept on disk between starts.
 
-Drawing checks every task by sampling it (about 3 s for the default class's 2100
-tasks); the draw depends only on the class file, the stroke and the code that draws
+Drawing checks every candidate task's timing and rest positions (about 0.7 s for the
+default class); the draw depends only on the class file, the stroke and the code that draws
 and samples, so the sets are written once as JSON to the project's disk cache
 (``tail_ilc_core.disk_cache``) named by a sha256 of those three, and read back on the
 next start.

@@ -13,6 +13,7 @@ of the server's ``config/server.yaml``, read from there: one place for each valu
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
@@ -62,21 +63,37 @@ def generate_trajectory(profile: MotionProfile, *, axis: str = "x", duration: fl
         trajectory_id=trajectory_id, names=("profile",))
 
 
-def generate_sequence(moves: list[MotionProfile], dwell_times: list[float], *,
-                      axis: str = "x", duration: float = 0.0,
-                      sample_time: float | None = None, start_time: float = 0.0,
-                      start_position: float = 0.0, settling_time: float | None = None,
-                      max_samples: int | None = None, min_scan_window: float | None = None,
-                      stroke: tuple[float, float] | None = None, trajectory_id: str = "",
-                      names: tuple[str, ...] | None = None, scanning: bool = True
-                      ) -> Trajectory:
-    """The time-optimal 4th-order moves one after the other, each from where the last
-    ended, with ``dwell_times[i]`` [s] at rest after move i; raise ProfileError naming
-    the bad field. ``duration`` 0 gives the shortest trajectory that holds
-    ``start_time``, the moves, their dwells and ``settling_time`` at rest after the
-    last. ``stroke`` (lo, hi) [m]: every position must stay inside it. ``scanning``
-    False: the moves are steps between exposures, no scanning window. Every bound is
-    checked before any arithmetic that it could overflow."""
+@dataclass(frozen=True)
+class SequencePlan:
+    """Where the moves of a sequence lie, in whole samples, before any is sampled."""
+    n: int                                      # samples of the trajectory
+    timings: tuple[PhaseTiming | None, ...]     # per move; None: a hold
+    starts: tuple[int, ...]                     # first sample of each move
+    last_end: int                               # the sample the last move ends at
+    windows: tuple[tuple[float, float], ...]    # scanning windows [s]
+    notes: tuple[str, ...]
+    rest_positions: tuple[float, ...]           # at the start and after each move [m]
+
+    def check_stroke(self, stroke: tuple[float, float], axis: str, sample_time: float
+                     ) -> None:
+        """Raise ProfileError if a rest position lies outside the stroke. A move runs
+        monotonically from one rest position to the next (its velocity keeps one sign),
+        so this is the sampled check without sampling (used to draw classes)."""
+        ends = [0, *(k0 + (t.move_samples if t else 0)
+                     for k0, t in zip(self.starts, self.timings, strict=True))]
+        _check_stroke(np.array(self.rest_positions), stroke, axis, sample_time,
+                      np.array(ends))
+
+
+def plan_sequence(moves: list[MotionProfile], dwell_times: list[float], *,
+                  axis: str = "x", duration: float = 0.0,
+                  sample_time: float | None = None, start_time: float = 0.0,
+                  start_position: float = 0.0, settling_time: float | None = None,
+                  max_samples: int | None = None, min_scan_window: float | None = None,
+                  names: tuple[str, ...] | None = None, scanning: bool = True
+                  ) -> SequencePlan:
+    """Every check and the timing of ``generate_sequence`` (its arguments but the
+    stroke), without sampling a signal."""
     d = defaults()
     sample_time = float(d["default_sample_time"] if sample_time is None else sample_time)
     settling_time = float(d["settling_time"] if settling_time is None else settling_time)
@@ -139,19 +156,14 @@ def generate_sequence(moves: list[MotionProfile], dwell_times: list[float], *,
             f"the last move does not fit in duration: it ends at {last_end * sample_time:.6g} "
             f"s > duration {(n - 1) * sample_time:.6g} s (duration 0 = the shortest that "
             "fits)")
-    signals = {name: np.zeros(n) for name in DERIVATIVES}
-    position = float(start_position)
-    signals["position"][:] = position
     windows, notes = [], []
+    rest = [float(start_position)]
     min_samples = int(math.ceil(min_scan_window / sample_time - 1e-9))
     for i, (t, p, k0) in enumerate(zip(timings, moves, starts, strict=True)):
         if t is None:
+            rest.append(rest[-1])
             continue
-        move, end = sample_move(t, p.displacement), k0 + t.move_samples
-        for name in DERIVATIVES:
-            signals[name][k0:end] += move[name]
-        signals["position"][end:] += p.displacement
-        position += p.displacement
+        rest.append(rest[-1] + p.displacement)
         n1, n2, n3, n4 = t.samples
         scan0 = k0 + 4 * n1 + 2 * n2 + n3
         if not scanning:
@@ -170,27 +182,66 @@ def generate_sequence(moves: list[MotionProfile], dwell_times: list[float], *,
                 f"it in {duration} s: no window to measure; give a settling_time or a "
                 "longer duration")
         windows.append((last_end * sample_time, n * sample_time))
+    return SequencePlan(n, tuple(timings), tuple(starts), last_end, tuple(windows),
+                        tuple(notes), tuple(rest))
+
+
+def generate_sequence(moves: list[MotionProfile], dwell_times: list[float], *,
+                      axis: str = "x", duration: float = 0.0,
+                      sample_time: float | None = None, start_time: float = 0.0,
+                      start_position: float = 0.0, settling_time: float | None = None,
+                      max_samples: int | None = None, min_scan_window: float | None = None,
+                      stroke: tuple[float, float] | None = None, trajectory_id: str = "",
+                      names: tuple[str, ...] | None = None, scanning: bool = True
+                      ) -> Trajectory:
+    """The time-optimal 4th-order moves one after the other, each from where the last
+    ended, with ``dwell_times[i]`` [s] at rest after move i; raise ProfileError naming
+    the bad field. ``duration`` 0 gives the shortest trajectory that holds
+    ``start_time``, the moves, their dwells and ``settling_time`` at rest after the
+    last. ``stroke`` (lo, hi) [m]: every position must stay inside it. ``scanning``
+    False: the moves are steps between exposures, no scanning window. Every bound is
+    checked before any arithmetic that it could overflow (``plan_sequence``)."""
+    plan = plan_sequence(moves, dwell_times, axis=axis, duration=duration,
+                         sample_time=sample_time, start_time=start_time,
+                         start_position=start_position, settling_time=settling_time,
+                         max_samples=max_samples, min_scan_window=min_scan_window,
+                         names=names, scanning=scanning)
+    sample_time = float(defaults()["default_sample_time"] if sample_time is None
+                        else sample_time)
+    signals = {name: np.zeros(plan.n) for name in DERIVATIVES}
+    signals["position"][:] = float(start_position)
+    for t, p, k0 in zip(plan.timings, moves, plan.starts, strict=True):
+        if t is None:
+            continue
+        move, end = sample_move(t, p.displacement), k0 + t.move_samples
+        for name in DERIVATIVES:
+            signals[name][k0:end] += move[name]
+        signals["position"][end:] += p.displacement
     if stroke is not None:
         _check_stroke(signals["position"], stroke, axis, sample_time)
+    moving = [t for t in plan.timings if t is not None]
     first = moving[0] if moving else None
-    window_list = np.array(windows if windows else [(0.0, 0.0)], dtype=float)
+    window_list = np.array(plan.windows or [(0.0, 0.0)], dtype=float)
     return Trajectory(
         id=trajectory_id, axis=axis, profile=moves[0], sample_time=sample_time,
-        start_time=starts[0] * sample_time, **signals,
+        start_time=plan.starts[0] * sample_time, **signals,
         constant_velocity_start=float(window_list[0, 0]),
         constant_velocity_end=float(window_list[0, 1]),
         phase_durations=first.durations if first else np.zeros(4),
         snap_used=first.snap if first else 0.0,
-        move_time=(last_end - starts[0]) * sample_time if moving else 0.0,
-        constant_velocity_windows=window_list, notes=tuple(notes))
+        move_time=(plan.last_end - plan.starts[0]) * sample_time if moving else 0.0,
+        constant_velocity_windows=window_list, notes=plan.notes)
 
 
 def _check_stroke(position: np.ndarray, stroke: tuple[float, float], axis: str,
-                  sample_time: float) -> None:
+                  sample_time: float, samples: np.ndarray | None = None) -> None:
+    """Raise ProfileError at the first position outside the stroke; ``samples``: the
+    sample of each position (default: its index)."""
     lo, hi = stroke
     bad = (position < lo - 1e-12) | (position > hi + 1e-12)
     if bad.any():
-        k = int(np.argmax(bad))
-        raise ProfileError(f"position: {axis} reaches {position[k]:.6g} m at t = "
+        i = int(np.argmax(bad))
+        k = i if samples is None else int(samples[i])
+        raise ProfileError(f"position: {axis} reaches {position[i]:.6g} m at t = "
                            f"{k * sample_time:.4f} s, outside the stroke [{lo:g}, {hi:g}] m")
 

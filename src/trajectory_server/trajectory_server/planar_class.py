@@ -28,7 +28,7 @@ import yaml
 from tail_ilc_core.trajectory import PLANAR_AXES, MotionProfile, Trajectory
 from trajectory_server.class_cache import class_key, load_sets, save_sets
 from trajectory_server.fourth_order import ProfileError, phase_timing
-from trajectory_server.generate import generate_sequence
+from trajectory_server.generate import generate_sequence, plan_sequence
 
 KINDS = ("single", "planar", "sequence")
 PROFILE_FIELDS = ("displacement", "max_velocity", "max_acceleration", "max_jerk", "max_snap")
@@ -226,13 +226,20 @@ class PlanarClass:
         return {scan_axis: scan_plan, step_axis: step_plan}
 
     def _fits(self, member: TaskMember) -> bool:
+        """Every axis' plan passes generate_sequence's checks and the stroke, and every
+        scanning axis' windows last min_constant_velocity: decided from the timing alone
+        (``plan_sequence``), no signal sampled."""
         try:
-            task = self.task(member)
+            plans = [(name, plan_sequence(moves, dwells, **kwargs))
+                     for name, moves, dwells, kwargs in self._sequences(member)]
+            for name, plan in plans:
+                plan.check_stroke(self.stroke[name], name, self.sample_time)
         except ProfileError:
             return False
-        for traj in task:
-            if member.axes[traj.axis].moves and member.axes[traj.axis].scanning and (
-                    traj.notes or np.min(np.diff(traj.windows(), axis=1)) <
+        for name, plan in plans:
+            windows = np.array(plan.windows or [(0.0, 0.0)])
+            if member.axes[name].moves and member.axes[name].scanning and (
+                    plan.notes or np.min(np.diff(windows, axis=1)) <
                     self.min_constant_velocity - 1e-12):
                 return False
         return True
@@ -254,16 +261,20 @@ class PlanarClass:
             if member not in self._by_id:
                 raise KeyError(f"unknown trajectory id {member!r}")
             member = self._by_id[member]
-        out = []
+        return [generate_sequence(moves, dwells, stroke=self.stroke[name], trajectory_id=member.id,
+                                  **kwargs)
+                for name, moves, dwells, kwargs in self._sequences(member)]
+
+    def _sequences(self, member: TaskMember):
+        """(axis, moves, dwell_times, the other arguments of generate_sequence) of every
+        axis of a task, in PLANAR_AXES order."""
         for name in sorted(member.axes, key=PLANAR_AXES.index):
             plan = member.axes[name]
             moves = list(plan.moves) or [MotionProfile(0.0, 0.0, 0.0, 0.0, 0.0)]
-            out.append(generate_sequence(
-                moves, list(plan.dwell_times), axis=name, duration=member.duration,
-                sample_time=self.sample_time, start_time=plan.start_time,
-                start_position=plan.start_position, min_scan_window=self.min_constant_velocity,
-                stroke=self.stroke[name], trajectory_id=member.id, scanning=plan.scanning))
-        return out
+            yield name, moves, list(plan.dwell_times), {
+                "axis": name, "duration": member.duration, "sample_time": self.sample_time,
+                "start_time": plan.start_time, "start_position": plan.start_position,
+                "min_scan_window": self.min_constant_velocity, "scanning": plan.scanning}
 
     def validate(self) -> None:
         """Raise ProfileError unless every member fits (drawing guarantees it)."""
