@@ -61,6 +61,11 @@ def time_to_serving(node, package: str, executable: str, args: list[str], waiter
     client = (ActionClient(node, kind, name) if kind is LearnFeedforward
               else node.create_client(kind, name))
     ready = (client.server_is_ready if kind is LearnFeedforward else client.service_is_ready)
+    gone = time.monotonic()
+    while ready():  # the last start's server, not yet gone from the graph, would time 0 s
+        if time.monotonic() - gone > 10:
+            raise RuntimeError(f"{name} is served by another node: no start can be timed")
+        time.sleep(0.02)
     t0 = time.monotonic()
     proc = NodeProcess(package, executable, ["--ros-args", *args],
                        logs / f"{package}_{k}.log")
