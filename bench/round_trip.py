@@ -7,9 +7,10 @@ of: the server's own steps in this process (the request's signals read and check
 novelty, prediction of each axis, the answer's messages built), the CDR
 (de)serialization of request and answer, the round trip to a null server of the same
 interface that answers a ready answer of the same size (DDS transfer and rclpy, no
-compute), and the round trip to the real server. The target: the real round trip's p99
-within 2x of (compute + the null round trip), medians. ``compute`` is the sum of the
-server's steps of one call, measured as a whole."""
+compute), and the round trip to the real server, split by the compute time the server
+reports in each answer. The target: the real round trip's p99 within 2x of (compute +
+the null round trip), medians. ``compute`` is the sum of the server's steps of one call,
+measured as a whole."""
 from __future__ import annotations
 
 import argparse
@@ -103,16 +104,19 @@ def steps(model_dir: str, request, calls: int) -> dict:
             "answer_bytes": len(response_cdr)}
 
 
-def round_trips(node, name: str, request, calls: int) -> list[float]:
+def round_trips(node, name: str, request, calls: int) -> tuple[list[float], list[float]]:
+    """Round trips [s] of ``calls`` calls after 5 warm-up calls, and the compute time
+    the server reports in each answer [s] (0 from the null server)."""
     client = node.create_client(GetFeedforward, name, qos_profile=shared_service_qos())
     for _ in range(5):
         assert call_service(node, client, request, timeout=60.0).success
-    out = []
+    out, compute = [], []
     for _ in range(calls):
         t0 = time.perf_counter()
-        call_service(node, client, request, timeout=60.0)
+        response = call_service(node, client, request, timeout=60.0)
         out.append(time.perf_counter() - t0)
-    return out
+        compute.append(response.compute_time)
+    return out, compute
 
 
 def main() -> None:
@@ -130,8 +134,8 @@ def main() -> None:
                                 stdout=subprocess.PIPE, text=True)
         try:
             assert null.stdout.readline().strip() == "serving"
-            null_rtt = round_trips(node, "/null_feedforward/get_feedforward", request,
-                                   args.calls)
+            null_rtt, _ = round_trips(node, "/null_feedforward/get_feedforward", request,
+                                      args.calls)
         finally:
             null.terminate()
             null.wait(10)
@@ -140,14 +144,17 @@ def main() -> None:
             *(a for p in args.params for a in ("-p", p))],
             Path(tempfile.mkdtemp()) / "ff.log")
         try:
-            real_rtt = round_trips(node, "/tail_ilc_ff/get_feedforward", request, args.calls)
+            real_rtt, served = round_trips(node, "/tail_ilc_ff/get_feedforward", request,
+                                           args.calls)
         finally:
             server.stop()
     compute_keys = ("read_and_check", "novelty", "predict", "build_answer")
     results = {k: summary_ms(v) for k, v in parts.items() if isinstance(v, list)}
     results.update(policy=parts["policy"], request_bytes=parts["request_bytes"],
                    answer_bytes=parts["answer_bytes"], null_round_trip=summary_ms(null_rtt),
-                   round_trip=summary_ms(real_rtt))
+                   round_trip=summary_ms(real_rtt), server_compute=summary_ms(served),
+                   round_trip_less_compute=summary_ms(
+                       [r - c for r, c in zip(real_rtt, served, strict=True)]))
     compute = results["compute"]["median_ms"]
     bound = compute + results["null_round_trip"]["median_ms"]
     results["compute_median_ms"], results["bound_ms"] = compute, bound
@@ -161,6 +168,12 @@ def main() -> None:
              (f"server round trip ({parts['policy']}, x and y), median / p99",
               f"{results['round_trip']['median_ms']:.2f} / "
               f"{results['round_trip']['p99_ms']:.2f} ms", "", ""),
+             ("  of it the server's compute (its answers' compute_time), median / p99",
+              f"{results['server_compute']['median_ms']:.2f} / "
+              f"{results['server_compute']['p99_ms']:.2f} ms", "", ""),
+             ("  the rest (transfer, rclpy, queueing), median / p99",
+              f"{results['round_trip_less_compute']['median_ms']:.2f} / "
+              f"{results['round_trip_less_compute']['p99_ms']:.2f} ms", "", ""),
              ("p99 / (compute + null round trip)", f"{results['p99_over_bound']:.2f}x "
               f"({bound:.2f} ms)", "<= 2x", "yes" if results["p99_over_bound"] <= 2 else "NO")]
     report("round_trip", results, rows)
