@@ -7,7 +7,9 @@ a process of their own, as a learning client would be), 16 clients (in one proce
 back to back (the server's throughput: their latency is 16 / throughput, Little's
 law); then the feedforward server restarted while 4 clients keep calling (clear errors
 while it is down, then answers again). During the load this process holds no client of
-the server: every answer reaches every client (service_call.OnDemandClient).
+the server: every answer reaches every client (service_call.OnDemandClient). The
+processes that call freeze their start-up objects from the cyclic GC first, as the nodes
+do (node_main.freeze_startup_objects).
 
     python bench/load.py --model reports/<run>/model [--seconds 120]
 
@@ -37,7 +39,7 @@ from rclpy.task import Future
 
 from tail_ilc_common.conversions import trajectory_to_msg
 from tail_ilc_common.cpu_priority import lower_cpu_priority
-from tail_ilc_common.node_main import spin_until_done
+from tail_ilc_common.node_main import freeze_startup_objects, spin_until_done
 from tail_ilc_common.node_process import NodeProcess, use_private_domain
 from tail_ilc_common.service_call import (
     ServiceTimeout,
@@ -126,7 +128,8 @@ def client_process(domain_id: int, n: int, phases: list, ff_pid: int, ready, res
     def work() -> None:
         clients = ff_clients(node, n)
         request = GetFeedforward.Request(reference=REF)
-        ready.put(os.getpid())
+        freeze_startup_objects()  # as the nodes do: a full collection over this process's
+        ready.put(os.getpid())    # objects stopped all 16 clients for up to 140 ms
         for rate, start, stop in phases:
             start.wait()
             out, done = new_stats(), threading.Event()
@@ -303,6 +306,7 @@ def run_load(node, proc: dict, ff_args: list[str], logs: Path, args, stop: threa
         raise RuntimeError(f"{exc}:\n{proc['ff'].output()}") from None
     wait_for_rest(node, ["/mmpa_sim/run_trial", "/mmpa_sim_2/run_trial",
                          "/ilc_expert/learn/_action/send_goal"])
+    freeze_startup_objects()  # the same for the unloaded calls as for the clients
     unloaded = []
     for _ in range(UNLOADED_CALLS + 5):
         t0 = time.perf_counter()
