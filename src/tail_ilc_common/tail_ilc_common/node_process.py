@@ -52,7 +52,8 @@ def claim_domain_id(first: int | None = None, last: int | None = None) -> tuple[
             return domain, lock
         except BlockingIOError:
             lock.close()
-    raise RuntimeError(f"no free ROS_DOMAIN_ID in {domains}")
+    raise RuntimeError(f"no free ROS_DOMAIN_ID among the {len(domains)} in "
+                       f"{min(domains, default=first)}..{max(domains, default=last)}")
 
 
 LOOPBACK_PROFILES = {"fastdds.xml": "fastdds_localhost.xml"}  # profile -> its loopback variant

@@ -66,6 +66,7 @@ def generate_trajectory(profile: MotionProfile, *, axis: str = "x", duration: fl
 @dataclass(frozen=True)
 class SequencePlan:
     """Where the moves of a sequence lie, in whole samples, before any is sampled."""
+    sample_time: float                          # [s]
     n: int                                      # samples of the trajectory
     timings: tuple[PhaseTiming | None, ...]     # per move; None: a hold
     starts: tuple[int, ...]                     # first sample of each move
@@ -74,14 +75,13 @@ class SequencePlan:
     notes: tuple[str, ...]
     rest_positions: tuple[float, ...]           # at the start and after each move [m]
 
-    def check_stroke(self, stroke: tuple[float, float], axis: str, sample_time: float
-                     ) -> None:
+    def check_stroke(self, stroke: tuple[float, float], axis: str) -> None:
         """Raise ProfileError if a rest position lies outside the stroke. A move runs
         monotonically from one rest position to the next (its velocity keeps one sign),
         so this is the sampled check without sampling (used to draw classes)."""
         ends = [0, *(k0 + (t.move_samples if t else 0)
                      for k0, t in zip(self.starts, self.timings, strict=True))]
-        _check_stroke(np.array(self.rest_positions), stroke, axis, sample_time,
+        _check_stroke(np.array(self.rest_positions), stroke, axis, self.sample_time,
                       np.array(ends))
 
 
@@ -182,8 +182,8 @@ def plan_sequence(moves: list[MotionProfile], dwell_times: list[float], *,
                 f"it in {duration} s: no window to measure; give a settling_time or a "
                 "longer duration")
         windows.append((last_end * sample_time, n * sample_time))
-    return SequencePlan(n, tuple(timings), tuple(starts), last_end, tuple(windows),
-                        tuple(notes), tuple(rest))
+    return SequencePlan(sample_time, n, tuple(timings), tuple(starts), last_end,
+                        tuple(windows), tuple(notes), tuple(rest))
 
 
 def generate_sequence(moves: list[MotionProfile], dwell_times: list[float], *,
@@ -206,8 +206,7 @@ def generate_sequence(moves: list[MotionProfile], dwell_times: list[float], *,
                          start_position=start_position, settling_time=settling_time,
                          max_samples=max_samples, min_scan_window=min_scan_window,
                          names=names, scanning=scanning)
-    sample_time = float(defaults()["default_sample_time"] if sample_time is None
-                        else sample_time)
+    sample_time = plan.sample_time
     signals = {name: np.zeros(plan.n) for name in DERIVATIVES}
     signals["position"][:] = float(start_position)
     for t, p, k0 in zip(plan.timings, moves, plan.starts, strict=True):

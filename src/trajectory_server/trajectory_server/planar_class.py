@@ -233,7 +233,7 @@ class PlanarClass:
             plans = [(name, plan_sequence(moves, dwells, **kwargs))
                      for name, moves, dwells, kwargs in self._sequences(member)]
             for name, plan in plans:
-                plan.check_stroke(self.stroke[name], name, self.sample_time)
+                plan.check_stroke(self.stroke[name], name)
         except ProfileError:
             return False
         for name, plan in plans:
