@@ -136,7 +136,8 @@ def test_the_learned_signal_has_no_edge_transients(traj):
     """Padding the learning step with its edge value held one noise sample over the pad
     and Q added it to both ends of f at every trial (f*[0] = -0.31 N on test-0000, 14 mN
     rms in the first 50 ms against 1 mN inside). Now the ends are as quiet as the rest
-    phase inside the trial."""
+    phase inside the trial, about the level they hold (at the end, the cable slab's pull
+    at the new position)."""
     result = Learner(PARAMS, {0: traj}).learn(runner(traj, 77), max_trials=10,
                                               tolerance=1e-10)
     f = result.learned[0]
@@ -144,6 +145,7 @@ def test_the_learned_signal_has_no_edge_transients(traj):
     rest = f[n50:int(round(traj.start_time / PARAMS.sample_time))]  # at rest, inside
     inside = float(np.sqrt(np.mean(rest**2)))
     for end in (f[:n50], f[-n50:]):
+        end = end - np.median(end)
         assert np.sqrt(np.mean(end**2)) < 1.5 * inside, (np.sqrt(np.mean(end**2)), inside)
         assert np.max(np.abs(end)) < 6 * inside
 

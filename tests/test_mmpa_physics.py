@@ -1,4 +1,6 @@
 """mmpa_model: the physics of the plant and loop, the trial simulator (no ROS)."""
+import re
+
 import numpy as np
 import pytest
 from conftest import ROOT
@@ -6,12 +8,15 @@ from conftest import ROOT
 from mmpa_model import frequency_response
 from mmpa_model.closed_loop import ClosedLoopSimulator
 from mmpa_model.controller import design_controller
+from mmpa_model.effects import EFFECTS, only, without
 from mmpa_model.feedforward import mass_feedforward
 from mmpa_model.frequency_response import nominal_frf, plant_margins, true_frf, true_margins
 from mmpa_model.parameters import load_parameters
 from mmpa_model.plant import actuation_coupling, true_plant
 from mmpa_model.stability import UnstableLoopError
-from mmpa_sim.error_budget import MODEL_GAP, peak_cv_error, without_gap
+from mmpa_model.true_wrench import TrueWrench
+from mmpa_model.wrench_error import TermLattice
+from mmpa_sim.error_budget import peak_cv_error
 from tail_ilc_core.metrics import error_metrics
 from trajectory_server.trajectory_class import TrajectoryClass
 
@@ -109,23 +114,29 @@ def test_mass_feedforward_gains_10x_and_leaves_what_ilc_must_learn(traj):
     assert none > 10 * mass
     # Without the gap between the true plant and the nominal one (modes, commutation,
     # mass error, damping, coupling), mass feedforward leaves only the noise.
-    ideal = peak_cv_error(without_gap(PARAMS, MODEL_GAP), traj, feedforward=True)
+    ideal = peak_cv_error(without(PARAMS, EFFECTS), traj, feedforward=True)
     assert mass > 50 * ideal
     assert ideal < 5 * PARAMS.noise_rms[0]
-    # Each part of the gap matters on its own: in x, or (coupling) in ry.
-    for name in ("wrench_error_terms", "mass_error", "damping", "mode_input"):
-        without = peak_cv_error(without_gap(PARAMS, [name]), traj, feedforward=True)
-        assert without != pytest.approx(mass, rel=1e-3), name
+    # Each part of the gap matters on its own: alone on the nominal plant, each leaves
+    # more than the noise floor in x (the lever: in ry).
+    for name in EFFECTS:
+        if name != "force-to-torque lever":
+            alone = peak_cv_error(only(PARAMS, name), traj, feedforward=True)
+            assert alone > 1.05 * ideal, name
     coupled, _ = x_trial(PARAMS, traj)
-    decoupled, _ = x_trial(without_gap(PARAMS, ["force_to_torque_lever"]), traj)
+    decoupled, _ = x_trial(without(PARAMS, ["force-to-torque lever"]), traj)
     ry = 4
     assert np.max(np.abs(coupled.error[ry])) > 10 * np.max(np.abs(decoupled.error[ry]))
 
 
-def test_wrench_error_acts_in_the_loop_at_the_true_position(traj):
-    """The kernel against a plain-Python loop: w = u_{k-d} + E(q_k) (u_{k-d} + m g e_z)
-    with E evaluated at the state's position, from the rest state at an offset start."""
-    from mmpa_model.wrench_error import wrench_error_matrix
+def test_every_effect_acts_in_the_loop_at_the_true_state(traj):
+    """The kernel against a plain-Python loop of the documented equations: w = u_{k-d} +
+    M(q_k) (u_{k-d} + m g e_z) + F_cable(q_k, v_k), x_{k+1} = A x_k + B(q_k) w_k, with
+    M = E + G I + Lambda (true_wrench.py) and the modes' input (plant.py) at the state's
+    true position and velocity, from the rest state at an offset start; each effect
+    changes the trial."""
+    from mmpa_model.plant import input_matrix_at
+    from mmpa_model.true_wrench import TrueWrench
 
     params = PARAMS.replace(commutation_eps=0.01)
     sim = ClosedLoopSimulator(params)
@@ -135,10 +146,12 @@ def test_wrench_error_acts_in_the_loop_at_the_true_position(traj):
     r[1] = 0.07 + 0.5 * r[0]
     f = np.zeros_like(r)
     f[0] = 5.0 * np.sin(np.linspace(0, 20, n))
+    f[1] = 3.0 * np.cos(np.linspace(0, 13, n))
     noise = sim.noise(n, 11)
     got = sim.run(r, f, 11)
     A, B, C = sim.plant.A, sim.plant.B, sim.plant.C
     ctrl = design_controller(params)
+    wrench = TrueWrench(params)
     x, xc, u_prev = sim.rest_state(r[:, 0])
     lev = params.levitation_wrench()
     err = np.zeros((6, n))
@@ -146,15 +159,16 @@ def test_wrench_error_acts_in_the_loop_at_the_true_position(traj):
         e = r[:, k] - (C @ x + noise[:, k])
         u = np.array([ctrl.C[i] @ xc[i] + ctrl.D[i] * e[i] for i in range(6)]) + f[:, k]
         xc = np.array([ctrl.A[i] @ xc[i] + ctrl.B[i] * e[i] for i in range(6)])
-        E = wrench_error_matrix(params.wrench_errors(), params.magnet_pitch, x[0], x[1])
-        x = A @ x + B @ (u_prev + E @ (u_prev + lev))
+        M = wrench.matrix(x[0], x[1])
+        w = u_prev + M @ (u_prev + lev) + wrench.cable(x[0], x[1], x[6], x[7])
+        x = A @ x + input_matrix_at(B, params, x[0], x[1]) @ w
         u_prev = u
         err[:, k] = e
     assert np.allclose(got.error, err, rtol=0, atol=1e-14)
-    flat = ClosedLoopSimulator(params.replace(commutation_eps=0.0,
-                                              wrench_error_terms=(0.0,) * 6)).run(r, f, 11)
-    assert np.max(np.abs(flat.error[0] - got.error[0])) > 1e-9
     assert np.allclose(got.true_error, got.error + noise)
+    for name in EFFECTS:
+        changed = ClosedLoopSimulator(without(params, [name])).run(r, f, 11)
+        assert np.max(np.abs(changed.error - got.error)) > 1e-12, name
 
 
 def test_a_trial_starts_at_rest_anywhere_in_the_stroke():
@@ -170,7 +184,7 @@ def test_a_trial_starts_at_rest_anywhere_in_the_stroke():
 
 def test_wrench_error_terms_are_validated_by_name():
     terms = PARAMS.wrench_error_terms
-    assert len(PARAMS.wrench_errors()) == len(terms) // 6
+    assert len(PARAMS.magnet_terms()) == len(terms) // 6
     with pytest.raises(ValueError, match="6 per term"):
         PARAMS.replace(wrench_error_terms=terms[:-1])
     for bad, field in (((0, 7, 1, 0, 0.001, 0.0), "in_dof"), ((0, 0, 1.5, 0, 0.001, 0), "n_x"),
@@ -251,3 +265,73 @@ def test_controller_is_python_control_and_the_notch_buys_margin_at_the_mode():
     sim = ClosedLoopSimulator(notched)
     assert sim.controller.A.shape == (6, 5, 5)
     assert np.all(np.isfinite(sim.run(np.zeros((6, 2000)), None, 1).error))
+
+
+def test_the_coil_array_shares_the_wrench_and_its_table_is_its_sum():
+    """On a perfect grid the coils' shares add up to 1 wherever the mover is, for any
+    pitch and footprint; the per-cell polynomials the kernel reads equal the sum over the
+    coils; a coil's errors are its own, whatever the stroke; G has no period."""
+    from mmpa_model.coil_array import CoilArray, CoilTable, table_field
+
+    rng = np.random.default_rng(3)
+    x, y = rng.uniform(-0.25, 0.25, 400), rng.uniform(-0.25, 0.25, 400)
+    for pitch, footprint in ((0.03, (0.24, 0.24)), (0.037, (0.24, 0.21)), (0.011, (0.2, 0.3))):
+        grid = CoilArray.of(pitch, footprint, PARAMS.stroke, 0.0, 0.0, 1)
+        ones = CoilArray(grid.pitch, grid.footprint, grid.i0, grid.j0, np.ones_like(grid.gain),
+                         grid.dx, grid.dy)
+        assert np.allclose(ones.field(x, y)[0], 1.0, atol=1e-12), pitch
+        coils = CoilArray.of(pitch, footprint, PARAMS.stroke, 0.004, 1e-4, 5)
+        table = CoilTable.of(coils)
+        exact = np.stack(coils.field(x, y), axis=1)
+        fast = np.array([table_field(a, b, *table.arrays()) for a, b in zip(x, y, strict=True)])
+        assert np.allclose(fast, exact, rtol=0, atol=1e-15), pitch
+    small = CoilArray.of(0.03, (0.24, 0.24), (-0.1, 0.1, -0.1, 0.1), 0.004, 1e-4, 5)
+    big = CoilArray.of(0.03, (0.24, 0.24), (-0.3, 0.2, -0.1, 0.4), 0.004, 1e-4, 5)
+    di, dj = small.i0 - big.i0, small.j0 - big.j0
+    n_i, n_j = small.gain.shape
+    assert np.array_equal(small.gain, big.gain[di:di + n_i, dj:dj + n_j])
+    coils = TrueWrench(PARAMS).coils
+    line = np.linspace(-0.2, 0.2, 4001)
+    g = coils.field(line, 0.05)[0]
+    assert 0.2 * PARAMS.coil_gain_tolerance / 8 < np.std(g) < 5 * PARAMS.coil_gain_tolerance / 8
+    shifted = coils.field(line + PARAMS.coil_pitch, 0.05)[0]
+    assert np.std(shifted - g) > 0.5 * np.std(g)      # not periodic in the coil pitch
+
+
+def test_the_stage_effects_are_validated_by_name():
+    for name, bad, limit in (
+            ("coil_pitch", 0.3, "below the plate"), ("coil_pitch", 0.001, ">= 0.002"),
+            ("coil_gain_tolerance", -0.01, "in [0, 0.05]"),
+            ("coil_position_tolerance", 0.01, "in [0, 0.001]"),
+            ("cable_stiffness", (1.0,), "2 values"), ("cable_drag", (-1.0, 0.0), "2 values"),
+            ("array_offset", (0.5, 0.0), "+-0.1"), ("array_rotation", 0.2, "0.1 rad"),
+            ("mode_input_gradient", (1.0, 2.0), "2 values per mode"),
+            ("coil_seed", -1, "0..2^32")):
+        with pytest.raises(ValueError, match=f"parameter {name} = .*{re.escape(limit)}"):
+            PARAMS.replace(**{name: bad})
+    with pytest.raises(ValueError, match="coil_error_terms, term 0 .*n_y"):
+        PARAMS.replace(coil_error_terms=(0, 0, 1, 0.5, 0.001, 0.0))
+    with pytest.raises(ValueError, match="coil_error_terms: the amplitudes sum"):
+        PARAMS.replace(coil_error_terms=(0, 0, 1, 0, 0.3, 0.0))
+    with pytest.raises(ValueError, match="coil_pitch .*coils under the stroke"):
+        PARAMS.replace(stroke=(-9.0, 9.0, -9.0, 9.0))
+
+
+def test_the_misaligned_array_turns_its_lattice_and_its_force():
+    """The magnet terms at q_a = R(-theta) (q - o); the force turned by theta."""
+    from mmpa_model.wrench_error import wrench_error_matrix
+
+    theta, offset = 0.02, (0.003, -0.001)
+    params = PARAMS.replace(array_rotation=theta, array_offset=offset)
+    wrench = TrueWrench(params.replace(coil_gain_tolerance=0.0, coil_position_tolerance=0.0))
+    x, y = np.array([0.1, -0.2, 0.03]), np.array([0.05, 0.2, -0.17])
+    xa = np.cos(theta) * (x - offset[0]) + np.sin(theta) * (y - offset[1])
+    ya = -np.sin(theta) * (x - offset[0]) + np.cos(theta) * (y - offset[1])
+    aligned = TermLattice(params.magnet_terms(), params.magnet_pitch)
+    coil = TermLattice(params.coil_terms(), params.coil_pitch)
+    expected = wrench_error_matrix([aligned], xa, ya) + wrench_error_matrix([coil], x, y)
+    expected[0, 0] += np.cos(theta) - 1
+    expected[1, 1] += np.cos(theta) - 1
+    expected[0, 1] -= np.sin(theta)
+    expected[1, 0] += np.sin(theta)
+    assert np.allclose(wrench.matrix(x, y), expected, atol=1e-15)

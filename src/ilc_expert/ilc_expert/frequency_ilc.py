@@ -16,9 +16,12 @@ error e and the learning step alpha L e with zeros (the stage rests before and a
 trial: its error there is zero-mean noise). Padding them with their edge values would
 hold one noise sample over the whole pad, and Q (a lowpass: it keeps a constant) would
 add it to both ends of f at every trial, a random walk of noise transients at the edges.
-And L e (noise of ~0.2 N per sample above Q's cutoff) is tapered to zero over its first
-and last ``edge_taper_samples``: cut off abruptly, its high-frequency noise would leak
-through Q into a transient at both ends.
+And L e (noise of ~0.2 N per sample above Q's cutoff) is tapered over its first and last
+``edge_taper_samples`` to its own mean there and held at that level over the pad: cut
+off abruptly, its high-frequency noise would leak through Q into a transient at both
+ends, and tapered to zero it would keep the stage from learning a force it holds at an
+end (the cable slab pulls at the end of a move with a force it did not pull at the
+start).
 """
 from __future__ import annotations
 
@@ -121,9 +124,15 @@ class FrequencyILC:
         return self.P_inv(e, edges=False) + lfilter(self.k_num, self.k_den, e)
 
     def update(self, feedforward: np.ndarray, error: np.ndarray) -> np.ndarray:
-        """f_{k+1} = Q (f_k + alpha w L e_k); f_k padded with its edge values, w L e_k
-        (tapered to zero at both ends) with zeros."""
+        """f_{k+1} = Q (f_k + alpha (w L e_k + (1 - w) l_k)); f_k and the step padded
+        with their edge values; l_k: L e_k's mean over the first and the last
+        ``edge_taper_samples`` there (w, the taper, is 1 in between)."""
         f = np.asarray(feedforward, dtype=float)
-        step = self.Q.padded(f) + self.settings.learning_gain * self.Q.padded(
-            self.taper * self.learning_step(error), edges=False)
-        return self.Q.apply_padded(step, self.n)
+        step = self.learning_step(error)
+        m = min(int(self.settings.edge_taper_samples), self.n // 2)
+        if m:
+            level = np.zeros(self.n)
+            level[:m], level[self.n - m:] = step[:m].mean(), step[self.n - m:].mean()
+            step = self.taper * step + (1.0 - self.taper) * level
+        padded = self.Q.padded(f) + self.settings.learning_gain * self.Q.padded(step)
+        return self.Q.apply_padded(padded, self.n)

@@ -41,6 +41,12 @@
     mode_output: [
       -0.6, -0.4, -0.8, -0.8, -0.8, -0.1,
       -0.3, -0.6, -0.1, -0.1, -0.1, -0.8]
+    # mode_input_gradient: change of each mode's modal input over the stroke: mode j's
+    #   input is mode_input_j (1 + g_jx x + g_jy y) (the force acts where the active
+    #   coils are); g_x, g_y per mode [1/m]; 2 values per mode, |g| <= 10 1/m
+    mode_input_gradient: [
+      0.8, 0.3,
+      -0.5, 0.9]
     # --- position-dependent wrench error: w_true = (I + E(x, y)) w_cmd, w_cmd
     # including the levitation force m g in z (wrench_error.py) ---
     # magnet_pitch: magnet pitch tau of the wrench error [m]; > 0 m
@@ -67,6 +73,52 @@
       0.0, 2.0, 1.0, 1.0, 0.002, 0.7,
       1.0, 2.0, 1.0, -1.0, 0.002, 2.1,
       2.0, 2.0, 1.0, 1.0, 0.003, 0.0]
+    # array_offset: offset of the magnet array from the frame the commutation assumes:
+    #   its terms are evaluated at R(-theta) (q - offset) [m]; x, y within +-0.1 m
+    array_offset: [0.0003, -0.0002]
+    # array_rotation: rotation theta of the magnet array against that frame: its
+    #   terms' wavevectors turn by theta, and so does the force it exerts (F =
+    #   R(theta) F_cmd) [rad]; |.| <= 0.1 rad
+    array_rotation: 0.001
+    # --- the stator's coils (coil_array.py): their grid's commutation error, their
+    # own gains and placements ---
+    # coil_pitch: pitch of the stator's coil grid (not a multiple of the magnet
+    #   pitch); the coils under the plate carry the wrench, each fading in over one
+    #   pitch (coil_array.py) [m]; >= 0.002 m, below the plate's sides, at most 40000
+    #   coils under the stroke
+    coil_pitch: 0.03
+    # coil_error_terms: the commutation error of the coil grid: terms of E in the form
+    #   of wrench_error_terms (out_dof, in_dof, n_x, n_y, amplitude, phase), with the
+    #   coil pitch for tau, in the stator's frame; 6 numbers per term, |E| small
+    #   (parse_terms names a bad term)
+    coil_error_terms: [
+      0.0, 0.0, 1.0, 0.0, 0.0015, 0.4,
+      0.0, 0.0, 2.0, 0.0, 0.0006, -1.1,
+      1.0, 1.0, 0.0, 1.0, 0.0015, 2.0,
+      1.0, 1.0, 1.0, 1.0, 0.0004, 0.3,
+      0.0, 2.0, 1.0, 0.0, 0.0008, 1.3,
+      1.0, 2.0, 0.0, 1.0, 0.0008, -0.5,
+      2.0, 2.0, 1.0, 1.0, 0.001, 0.8]
+    # coil_gain_tolerance: standard deviation of each coil's gain error g_ij; in [0,
+    #   0.05]
+    coil_gain_tolerance: 0.005
+    # coil_position_tolerance: standard deviation of each coil's placement error (x
+    #   and y) [m]; in [0, 0.001] m
+    coil_position_tolerance: 0.0001
+    # coil_seed: the coils' errors: coil (i, j) draws from (coil_seed, i, j); in
+    #   0..2^32-1
+    coil_seed: 7
+    # --- the cable slab (cable_slab.py): F = -k (q - n) - d tanh(v / v_d) ---
+    # cable_stiffness: the cable slab's stiffness toward its neutral point, x y [N/m];
+    #   2 values in [0, 1000] N/m
+    cable_stiffness: [1.0, 1.5]
+    # cable_neutral: where the slab pulls no force, x y [m]; x, y within +-10 m
+    cable_neutral: [-0.35, 0.05]
+    # cable_drag: the slab's drag against the motion, x y [N]; 2 values in [0, 100] N
+    cable_drag: [0.05, 0.04]
+    # cable_drag_velocity: speed over which the drag turns round (tanh) [m/s]; in
+    #   [1e-5, 1] m/s
+    cable_drag_velocity: 0.005
     # stroke: x_min, x_max, y_min, y_max: references outside are refused; the
     #   trajectory server reads it too [m]; [x_min, x_max, y_min, y_max] with min <
     #   max, within +-10 m

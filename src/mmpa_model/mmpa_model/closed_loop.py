@@ -6,17 +6,21 @@ At every sample k (Ts = 120 us by default):
     y_k  = C x_k + n_k                              measured position (sensor noise n)
     e_k  = r_k - y_k                                tracking error
     u_k  = K(e)_k + f_k                             feedback + feedforward command
-    w_k  = u_{k-d} + E(q_k) (u_{k-d} + w_lev)       d samples of computation delay; the
-                                                    wrench error at the *true* position
-                                                    q_k of the mover, on the commanded
-                                                    wrench with the levitation force
-    x_{k+1} = A x_k + B w_k                         ZOH-exact true plant
+    w_k  = u_{k-d} + M(q_k) (u_{k-d} + w_lev)       d samples of computation delay; the
+           + F_cable(q_k, v_k)                      wrench of the true stage at the mover's
+                                                    *true* position q_k and velocity v_k
+                                                    (true_wrench.py: the magnet and coil
+                                                    lattices, the coils' own errors, the
+                                                    cable slab), on the commanded wrench
+                                                    with the levitation force
+    x_{k+1} = A x_k + B(q_k) w_k                    ZOH-exact true plant, the modes' input
+                                                    scaled where the mover is (plant.py)
 
-(the levitation force w_lev = m g in z balances gravity, so only E's share of it acts;
-see wrench_error.py). A trial starts with the mover at rest at the references' first
-samples: plant and controller in the equilibrium of the loop that holds r_0 with no
-feedforward (the integrators carrying the static force that E(q_0) w_lev leaves), as
-after a long rest there. The loop runs in a numba kernel (one 6-DOF 2.5 s trial in
+(the levitation force w_lev = m g in z balances gravity, so only M's share of it acts).
+A trial starts with the mover at rest at the references' first samples: plant and
+controller in the equilibrium of the loop that holds r_0 with no feedforward (the
+integrators carrying the static force that M(q_0) w_lev and the cable leave), as after
+a long rest there. The loop runs in a numba kernel (one 6-DOF 2.5 s trial in
 milliseconds); batches run in parallel threads. A trial whose |e| exceeds the
 divergence limit stops there.
 """
@@ -27,19 +31,27 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from mmpa_model.cable_slab import cable_force
+from mmpa_model.coil_array import CoilTable, table_field
 from mmpa_model.controller import DiscreteController, design_controller
 from mmpa_model.parameters import N_DOF, MMPAParameters
-from mmpa_model.plant import true_plant_discrete
+from mmpa_model.plant import input_matrix_at, mode_input_rows, true_plant_discrete
 from mmpa_model.stability import check_closed_loop_stable
-from mmpa_model.wrench_error import KernelTerms, wrench_error_matrix
+from mmpa_model.true_wrench import TrueWrench
 from tail_ilc_core.metrics import ErrorMetrics, error_metrics
 
 
 @numba.njit(cache=True, fastmath=False, nogil=True)  # the node serves while a trial runs
-def _trial_kernel(A, B, C, cA, cB, cC, cD, delay, kx, ky, wave, out_dof, in_dof, a_cos,
-                  a_sin, w_lev, limit, x0, xc0, u0, r, f, noise, e_out, y_out, fb_out, u_out):
+def _trial_kernel(A, B, C, cA, cB, cC, cD, delay, fundamentals, max_harmonic, wave_lattice,
+                  wave_nx, wave_ny, wave, out_dof, in_dof, a_cos, a_sin, w_lev, limit,
+                  coil_pitch, coil_tx, coil_ty, coil_i0, coil_j0, coil_coef, coils_on,
+                  cable_k, cable_n, cable_d, cable_v, row_mode, mode_gx, mode_gy,
+                  x0, xc0, u0, r, f, noise, e_out, y_out, fb_out,
+                  u_out):
     """One trial from the rest state (x0, xc0, u0); returns the sample at which
-    |e| > limit, or -1. Outputs are written."""
+    |e| > limit, or -1. Outputs are written. Every effect of true_wrench.py and the
+    modes' position-dependent input at the mover's true state (x[0], x[1]; velocity
+    x[6], x[7]) of each sample."""
     n_x, n_dof = B.shape
     n_c = cA.shape[1]
     n = r.shape[1]
@@ -53,9 +65,14 @@ def _trial_kernel(A, B, C, cA, cB, cC, cD, delay, kx, ky, wave, out_dof, in_dof,
             pending[slot, i] = u0[i]
     w = np.zeros(n_dof)
     w_cmd = np.zeros(n_dof)
-    n_w = kx.shape[0]
+    n_w = wave_nx.shape[0]
     cos_w = np.zeros(n_w)
     sin_w = np.zeros(n_w)
+    n_lat = fundamentals.shape[0]
+    top = 1
+    for lat in range(n_lat):
+        top = max(top, max_harmonic[lat, 0], max_harmonic[lat, 1])
+    harm = np.zeros((n_lat, 2, 2, top + 1))   # lattice, fundamental, (cos, sin), n
     for k in range(n):
         slot = k % (delay + 1)
         for i in range(n_dof):
@@ -81,37 +98,71 @@ def _trial_kernel(A, B, C, cA, cB, cC, cD, delay, kx, ky, wave, out_dof, in_dof,
             u_out[i, k] = fb + f[i, k]
             pending[slot, i] = fb + f[i, k]
         applied = pending[(k + 1) % (delay + 1)]   # u_{k-d}
+        qx, qy = x[0], x[1]
         for i in range(n_dof):
             w[i] = applied[i]
             w_cmd[i] = applied[i] + w_lev[i]
+        for lat in range(n_lat):
+            for d in range(2):
+                phase = (fundamentals[lat, d, 0] * qx + fundamentals[lat, d, 1] * qy
+                         + fundamentals[lat, d, 2])
+                c1, s1 = np.cos(phase), np.sin(phase)
+                harm[lat, d, 0, 0], harm[lat, d, 1, 0] = 1.0, 0.0
+                for m in range(1, max_harmonic[lat, d] + 1):
+                    cm, sm = harm[lat, d, 0, m - 1], harm[lat, d, 1, m - 1]
+                    harm[lat, d, 0, m] = cm * c1 - sm * s1
+                    harm[lat, d, 1, m] = sm * c1 + cm * s1
         for v in range(n_w):
-            phase = kx[v] * x[0] + ky[v] * x[1]
-            cos_w[v] = np.cos(phase)
-            sin_w[v] = np.sin(phase)
+            lat, nx, ny = wave_lattice[v], wave_nx[v], wave_ny[v]
+            cx, sx = harm[lat, 0, 0, nx], harm[lat, 0, 1, nx]
+            cy, sy = harm[lat, 1, 0, abs(ny)], harm[lat, 1, 1, abs(ny)]
+            if ny < 0:
+                sy = -sy
+            cos_w[v] = cx * cy - sx * sy
+            sin_w[v] = sx * cy + cx * sy
         for t in range(out_dof.shape[0]):
             v = wave[t]
             w[out_dof[t]] += (a_cos[t] * cos_w[v] - a_sin[t] * sin_w[v]) * w_cmd[in_dof[t]]
+        if coils_on:
+            g, lever_x, lever_y = table_field(qx, qy, coil_pitch, coil_tx, coil_ty, coil_i0,
+                                              coil_j0, coil_coef)
+            for i in range(n_dof):
+                w[i] += g * w_cmd[i]
+            w[3] += lever_y * w_cmd[2]
+            w[4] -= lever_x * w_cmd[2]
+            w[5] += lever_x * w_cmd[1] - lever_y * w_cmd[0]
+        w[0] += cable_force(qx, x[n_dof], cable_k[0], cable_n[0], cable_d[0], cable_v)
+        w[1] += cable_force(qy, x[n_dof + 1], cable_k[1], cable_n[1], cable_d[1], cable_v)
         for s in range(n_x):
             acc = 0.0
             for t in range(n_x):
                 acc += A[s, t] * x[t]
+            bw = 0.0
             for i in range(n_dof):
-                acc += B[s, i] * w[i]
-            xn[s] = acc
+                bw += B[s, i] * w[i]
+            j = row_mode[s]
+            if j >= 0:
+                bw *= 1.0 + mode_gx[j] * qx + mode_gy[j] * qy
+            xn[s] = acc + bw
         for s in range(n_x):
             x[s] = xn[s]
     return -1
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
-def _batch_kernel(A, B, C, cA, cB, cC, cD, delay, kx, ky, wave, out_dof, in_dof, a_cos,
-                  a_sin, w_lev, limit, x0, xc0, u0, r, f, noise, e_out, y_out, fb_out, u_out,
-                  diverged):
+def _batch_kernel(A, B, C, cA, cB, cC, cD, delay, fundamentals, max_harmonic, wave_lattice,
+                  wave_nx, wave_ny, wave, out_dof, in_dof, a_cos, a_sin, w_lev, limit,
+                  coil_pitch, coil_tx, coil_ty, coil_i0, coil_j0, coil_coef, coils_on,
+                  cable_k, cable_n, cable_d, cable_v, row_mode, mode_gx, mode_gy,
+                  x0, xc0, u0, r, f, noise, e_out, y_out, fb_out,
+                  u_out, diverged):
     for b in numba.prange(r.shape[0]):
-        diverged[b] = _trial_kernel(A, B, C, cA, cB, cC, cD, delay, kx, ky, wave, out_dof,
-                                    in_dof, a_cos, a_sin, w_lev, limit, x0[b], xc0[b], u0[b],
-                                    r[b], f[b], noise[b], e_out[b], y_out[b], fb_out[b],
-                                    u_out[b])
+        diverged[b] = _trial_kernel(
+            A, B, C, cA, cB, cC, cD, delay, fundamentals, max_harmonic, wave_lattice, wave_nx,
+            wave_ny, wave, out_dof, in_dof, a_cos, a_sin, w_lev, limit, coil_pitch, coil_tx,
+            coil_ty, coil_i0, coil_j0, coil_coef, coils_on, cable_k, cable_n, cable_d, cable_v,
+            row_mode, mode_gx, mode_gy, x0[b], xc0[b], u0[b], r[b], f[b], noise[b], e_out[b], y_out[b],
+            fb_out[b], u_out[b])
 
 
 @dataclass
@@ -137,12 +188,10 @@ class ClosedLoopSimulator:
         self.plant = true_plant_discrete(params)   # python-control StateSpace, dt = Ts
         check_closed_loop_stable(self.plant, self.controller, params.delay_samples)
         self._noise_rms = np.array(params.noise_rms)
-        self.terms = params.wrench_errors()
-        self._kernel_terms = KernelTerms.of(self.terms, params.magnet_pitch)
+        self.wrench = TrueWrench(params)
+        self._kernel_terms = self.wrench.kernel_terms()
+        self._coil_table = CoilTable.of(self.wrench.coils)
         self._w_lev = params.levitation_wrench()
-        A, B, C = (np.asarray(m) for m in (self.plant.A, self.plant.B, self.plant.C))
-        n_x = A.shape[0]
-        self._rest_system = np.block([[np.eye(n_x) - A, -B], [C, np.zeros((N_DOF, N_DOF))]])
         # The controllers' integrator directions: cA v = v (Tustin maps s = 0 to z = 1).
         c = self.controller
         self._integrator = []
@@ -158,22 +207,33 @@ class ClosedLoopSimulator:
 
     def rest_state(self, r0: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(plant state, controller states, command) of the loop at rest at r0 (6,):
-        x = A x + B w and C x = r0 give the generalized force w that holds the mover
+        x = A x + B(r0) w and C x = r0 give the generalized force w that holds the mover
         (against the levitation stiffness, through the modes); the command u with
-        u + E(r0) (u + w_lev) = w is carried by the controllers' integrators (e = 0)."""
-        n_x = self.plant.A.shape[0]
-        sol = np.linalg.solve(self._rest_system, np.concatenate([np.zeros(n_x), r0]))
+        u + M(r0) (u + w_lev) + F_cable(r0, 0) = w (M = E + G I + Lambda, true_wrench.py)
+        is carried by the controllers' integrators (e = 0)."""
+        A, C = np.asarray(self.plant.A), np.asarray(self.plant.C)
+        B = input_matrix_at(np.asarray(self.plant.B), self.params, r0[0], r0[1])
+        n_x = A.shape[0]
+        rest = np.block([[np.eye(n_x) - A, -B], [C, np.zeros((N_DOF, N_DOF))]])
+        sol = np.linalg.solve(rest, np.concatenate([np.zeros(n_x), r0]))
         x, w = sol[:n_x], sol[n_x:]
-        E0 = wrench_error_matrix(self.terms, self.params.magnet_pitch, r0[0], r0[1])
-        u = np.linalg.solve(np.eye(N_DOF) + E0, w - E0 @ self._w_lev)
+        E0 = self.wrench.matrix(r0[0], r0[1])
+        cable = self.wrench.cable(r0[0], r0[1])
+        u = np.linalg.solve(np.eye(N_DOF) + E0, w - E0 @ self._w_lev - cable)
         xc = np.stack([self._integrator[i] * u[i] for i in range(N_DOF)])
         return x, xc, u
 
     def _args(self):
-        p, c = self.plant, self.controller
+        p, c, params = self.plant, self.controller, self.params
+        coils = self.wrench.coils
         return (np.ascontiguousarray(p.A), np.ascontiguousarray(p.B),
-                np.ascontiguousarray(p.C), c.A, c.B, c.C, c.D, int(self.params.delay_samples),
-                *self._kernel_terms.arrays(), self._w_lev, float(self.params.divergence_limit))
+                np.ascontiguousarray(p.C), c.A, c.B, c.C, c.D, int(params.delay_samples),
+                *self._kernel_terms.arrays(), self._w_lev, float(params.divergence_limit),
+                *self._coil_table.arrays(), not coils.perfect,
+                np.array(params.cable_stiffness, dtype=float),
+                np.array(params.cable_neutral, dtype=float),
+                np.array(params.cable_drag, dtype=float), float(params.cable_drag_velocity),
+                *mode_input_rows(params))
 
     def axis_trial(self, dof: int, position: np.ndarray, feedforward: np.ndarray | None,
                    window: np.ndarray, seed=0) -> tuple[TrialSignals, ErrorMetrics]:

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mmpa_model.coil_array import COIL_MARGIN
 from mmpa_model.wrench_error import (
     STANDARD_GRAVITY,
     WrenchErrorTerm,
@@ -45,6 +46,25 @@ them there, not this file."""
 
 def _six(v, p) -> bool:
     return len(v) == N_DOF and finite(v)
+
+
+def _pair(v, p) -> bool:
+    return len(v) == 2 and finite(v)
+
+
+MAX_COILS = 40_000   # coils under every position of the stroke (their errors are drawn)
+
+
+def _coil_pitch(v, p) -> bool:
+    """0.002 m <= p < the plate's sides, and at most MAX_COILS coils over the stroke."""
+    if not (finite(v) and 0.002 <= v < min(p.plate_size[:2])):
+        return False
+    if len(p.stroke) != 4 or not finite(p.stroke):
+        return True   # the stroke's own check names it
+    sx, sy = abs(p.stroke[1] - p.stroke[0]), abs(p.stroke[3] - p.stroke[2])
+    count = ((sx + p.plate_size[0]) / v + 2 * COIL_MARGIN + 3) * (
+        (sy + p.plate_size[1]) / v + 2 * COIL_MARGIN + 3)
+    return count <= MAX_COILS
 
 
 def _below_nyquist(v, p) -> bool:
@@ -93,6 +113,12 @@ class MMPAParameters:
         (-0.60, -0.40, -0.80, -0.80, -0.80, -0.10, -0.30, -0.60, -0.10, -0.10, -0.10, -0.80),
         "modal participation in the sensors, 6 per mode", "", f"{N_DOF} values per mode",
         lambda v, p: len(v) == N_DOF * p.n_modes and finite(v), row=N_DOF)
+    mode_input_gradient: tuple[float, ...] = declare(
+        (0.8, 0.3, -0.5, 0.9), "change of each mode's modal input over the stroke: mode j's "
+        "input is mode_input_j (1 + g_jx x + g_jy y) (the force acts where the active coils "
+        "are); g_x, g_y per mode", "1/m", "2 values per mode, |g| <= 10 1/m",
+        lambda v, p: len(v) == 2 * p.n_modes and finite(v) and max(map(abs, v)) <= 10,
+        row=2)
     magnet_pitch: float = declare(
         0.025, "magnet pitch tau of the wrench error", "m", "> 0 m",
         lambda v, p: finite(v) and v > 0, section="position-dependent wrench error: w_true = "
@@ -118,7 +144,58 @@ class MMPAParameters:
         "The default: a Halbach array rotated 45 degrees (fundamentals in x + y and x - y, a "
         "third harmonic), Fx -> Fy and Fx -> Tz coupling, and the levitation force leaking "
         "into x, y and z", "", "6 numbers per term, |E| small (parse_terms names a bad term)",
-        lambda v, p: check_total_amplitude(p.wrench_errors()) is None, row=6)
+        lambda v, p: check_total_amplitude(p.magnet_terms()) is None, row=6)
+    array_offset: tuple[float, ...] = declare(
+        (3.0e-4, -2.0e-4), "offset of the magnet array from the frame the commutation "
+        "assumes: its terms are evaluated at R(-theta) (q - offset)", "m",
+        "x, y within +-0.1 m", lambda v, p: _pair(v, p) and max(map(abs, v)) <= 0.1)
+    array_rotation: float = declare(
+        1.0e-3, "rotation theta of the magnet array against that frame: its terms' "
+        "wavevectors turn by theta, and so does the force it exerts (F = R(theta) F_cmd)",
+        "rad", "|.| <= 0.1 rad", lambda v, p: finite(v) and abs(v) <= 0.1)
+    coil_pitch: float = declare(
+        0.03, "pitch of the stator's coil grid (not a multiple of the magnet pitch); the "
+        "coils under the plate carry the wrench, each fading in over one pitch "
+        "(coil_array.py)", "m", f">= 0.002 m, below the plate's sides, at most {MAX_COILS} "
+        "coils under the stroke", _coil_pitch,
+        section="the stator's coils (coil_array.py): their grid's commutation error, "
+        "their own gains and placements")
+    coil_error_terms: tuple[float, ...] = declare(
+        (0.0, 0.0, 1.0, 0.0, 0.0015, 0.4,    # Fx -> Fx, the coil columns
+         0.0, 0.0, 2.0, 0.0, 0.0006, -1.1,   # its second harmonic
+         1.0, 1.0, 0.0, 1.0, 0.0015, 2.0,    # Fy -> Fy, the coil rows
+         1.0, 1.0, 1.0, 1.0, 0.0004, 0.3,    # Fy -> Fy, (x + y)
+         0.0, 2.0, 1.0, 0.0, 0.0008, 1.3,    # Fz (levitation) -> Fx
+         1.0, 2.0, 0.0, 1.0, 0.0008, -0.5,   # Fz (levitation) -> Fy
+         2.0, 2.0, 1.0, 1.0, 0.001, 0.8),    # Fz -> Fz
+        "the commutation error of the coil grid: terms of E in the form of "
+        "wrench_error_terms (out_dof, in_dof, n_x, n_y, amplitude, phase), with the coil "
+        "pitch for tau, in the stator's frame", "",
+        "6 numbers per term, |E| small (parse_terms names a bad term)",
+        lambda v, p: check_total_amplitude(p.coil_terms(), "coil_error_terms") is None,
+        row=6)
+    coil_gain_tolerance: float = declare(
+        0.005, "standard deviation of each coil's gain error g_ij", "", "in [0, 0.05]",
+        lambda v, p: finite(v) and 0 <= v <= 0.05)
+    coil_position_tolerance: float = declare(
+        1.0e-4, "standard deviation of each coil's placement error (x and y)", "m",
+        "in [0, 0.001] m", lambda v, p: finite(v) and 0 <= v <= 0.001)
+    coil_seed: int = declare(7, "the coils' errors: coil (i, j) draws from (coil_seed, i, "
+                             "j)", "", "in 0..2^32-1", lambda v, p: 0 <= int(v) < 2**32)
+    cable_stiffness: tuple[float, ...] = declare(
+        (1.0, 1.5), "the cable slab's stiffness toward its neutral point, x y", "N/m",
+        "2 values in [0, 1000] N/m", lambda v, p: _pair(v, p) and 0 <= min(v)
+        and max(v) <= 1000, section="the cable slab (cable_slab.py): F = -k (q - n) - d "
+        "tanh(v / v_d)")
+    cable_neutral: tuple[float, ...] = declare(
+        (-0.35, 0.05), "where the slab pulls no force, x y", "m", "x, y within +-10 m",
+        lambda v, p: _pair(v, p) and max(map(abs, v)) <= 10)
+    cable_drag: tuple[float, ...] = declare(
+        (0.05, 0.04), "the slab's drag against the motion, x y", "N",
+        "2 values in [0, 100] N", lambda v, p: _pair(v, p) and 0 <= min(v) and max(v) <= 100)
+    cable_drag_velocity: float = declare(
+        0.005, "speed over which the drag turns round (tanh)", "m/s", "in [1e-5, 1] m/s",
+        lambda v, p: finite(v) and 1e-5 <= v <= 1)
     stroke: tuple[float, ...] = declare(
         (-0.25, 0.25, -0.25, 0.25), "x_min, x_max, y_min, y_max: references outside are "
         "refused; the trajectory server reads it too", "m",
@@ -202,9 +279,14 @@ class MMPAParameters:
         return np.array([m, m, m, m * (b**2 + h**2) / 12, m * (a**2 + h**2) / 12,
                          m * (a**2 + b**2) / 12])
 
-    def wrench_errors(self) -> tuple[WrenchErrorTerm, ...]:
-        """Every term of E(x, y): ``commutation_eps``' two, then ``wrench_error_terms``."""
+    def magnet_terms(self) -> tuple[WrenchErrorTerm, ...]:
+        """The magnet array's terms of E: ``commutation_eps``' two, then
+        ``wrench_error_terms`` (true_wrench.py adds the coils' and the rest)."""
         return commutation_terms(self.commutation_eps) + parse_terms(self.wrench_error_terms)
+
+    def coil_terms(self) -> tuple[WrenchErrorTerm, ...]:
+        """The coil grid's terms of E (``coil_error_terms``)."""
+        return parse_terms(self.coil_error_terms, "coil_error_terms")
 
     def levitation_wrench(self) -> np.ndarray:
         """The static part of the commanded wrench: the true weight m g in z [N]."""

@@ -4,10 +4,16 @@ Generalized coordinates q = (x, y, z, rx, ry, rz) [m, rad]; actuation w [N, N m]
 (after the commutation gain, which the trial simulator applies). Per DOF i
 
     M_i q_i'' = (Gamma w)_i - c_i q_i' + k_i q_i           (k_i > 0: levitation, unstable)
-    eta_j'' + 2 zeta_j omega_j eta_j' + omega_j^2 eta_j = sum_i in_ji (Gamma w)_i / M_i
+    eta_j'' + 2 zeta_j omega_j eta_j' + omega_j^2 eta_j = b_j(x, y) sum_i in_ji (Gamma w)_i / M_i
     y_i = q_i + sum_j out_ji eta_j                          (non-collocated if out*in < 0)
 
 Gamma = I + force-to-torque cross-coupling (Fx -> Ty, Fy -> -Tx through a lever arm).
+The force acts where the active coils are, so the modes' input depends on where the
+mover is: b_j(x, y) = 1 + g_jx x + g_jy y (``mode_input_gradient``; Rovers and others
+on active deformation control of levitated planar-motor movers: the modal input changes
+by tens of % over the stroke). The linear models here are those at (0, 0); the trial
+simulator scales mode j's input rows at the mover's true position every sample
+(``mode_input_rows``: ZOH keeps each mode's rows proportional to its input).
 The nominal model is the rigid body alone with nominal inertias and no damping, modes
 or coupling: what an engineer would have to design the controller and the ILC filters.
 Discrete-time versions are python-control's zero-order-hold ``sample_system`` (exact
@@ -61,6 +67,27 @@ def true_plant(params: MMPAParameters) -> ct.StateSpace:
     C[:, iq] = np.eye(N_DOF)
     C[:, ie] = phi_out.T
     return ct.ss(A, B, C, np.zeros((N_DOF, N_DOF)))
+
+
+def mode_input_rows(params: MMPAParameters) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(mode of each state row, -1 for the rigid body's; g_x, g_y per mode [1/m]): the
+    rows of B whose input scales by b_j(x, y) (both states of mode j, continuous or
+    ZOH-discretized alike: the modes are decoupled in A)."""
+    nm = params.n_modes
+    rows = np.full(2 * N_DOF + 2 * nm, -1, dtype=np.int64)
+    rows[2 * N_DOF:2 * N_DOF + nm] = np.arange(nm)
+    rows[2 * N_DOF + nm:] = np.arange(nm)
+    g = np.array(params.mode_input_gradient, dtype=float).reshape(nm, 2)
+    return rows, np.ascontiguousarray(g[:, 0]), np.ascontiguousarray(g[:, 1])
+
+
+def input_matrix_at(B: np.ndarray, params: MMPAParameters, x: float, y: float) -> np.ndarray:
+    """B with each mode's rows scaled by b_j(x, y), the mover at (x, y) [m]."""
+    rows, gx, gy = mode_input_rows(params)
+    scale = np.ones(len(rows))
+    modal = rows >= 0
+    scale[modal] = 1.0 + gx[rows[modal]] * x + gy[rows[modal]] * y
+    return B * scale[:, None]
 
 
 @lru_cache(maxsize=16)

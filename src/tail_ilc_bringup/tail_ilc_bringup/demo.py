@@ -100,13 +100,20 @@ def plant_file(user_file: str | None, run_dir: Path) -> tuple[Path, str]:
     params = load_parameters(user_file)
     path = write_parameters(params, run_dir / "plant.yaml")
     digest = hashlib.sha256(path.read_bytes()).hexdigest()[:12]
-    terms = [t for t in params.wrench_errors() if t.amplitude]
+    terms = [t for t in params.magnet_terms() if t.amplitude]
     return path, (f"plant: {user_file or 'mmpa_model config/mmpa.yaml'} ({path}, sha256 "
                   f"{digest}): mass {params.mass} kg, mass_error {params.mass_error}, "
                   f"{len(terms)} wrench-error terms at pitch {params.magnet_pitch} m "
-                  f"({', '.join(t.label() for t in terms)}), modes "
-                  f"{list(params.mode_frequencies)} Hz, damping {params.damping[0]} N s/m in "
-                  f"x, stroke {list(params.stroke)} m")
+                  f"({', '.join(t.label() for t in terms)}), the array offset by "
+                  f"{list(params.array_offset)} m and rotated by {params.array_rotation} rad, "
+                  f"{len([t for t in params.coil_terms() if t.amplitude])} coil-grid terms at "
+                  f"pitch {params.coil_pitch} m, coil gains +-{params.coil_gain_tolerance} and "
+                  f"placements +-{params.coil_position_tolerance} m (seed {params.coil_seed}), "
+                  f"cable slab {list(params.cable_stiffness)} N/m toward "
+                  f"{list(params.cable_neutral)} m with drag {list(params.cable_drag)} N, modes "
+                  f"{list(params.mode_frequencies)} Hz with input gradients "
+                  f"{list(params.mode_input_gradient)} 1/m, damping {params.damping[0]} N s/m "
+                  f"in x, stroke {list(params.stroke)} m")
 
 
 def main(argv: list[str] | None = None) -> int:

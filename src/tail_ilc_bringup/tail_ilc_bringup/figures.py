@@ -146,11 +146,12 @@ def wrench_error_maps(params, basis, n: int = 401) -> dict:
     position dependence over -m (m = m_nominal + its acceleration coefficient, the mass it
     found) and the levitation columns' over -m g. E_xz's constant part cannot be learned
     (the integrator holds any constant force); both maps are shown without their mean."""
-    from mmpa_model.wrench_error import STANDARD_GRAVITY, wrench_error_matrix
+    from mmpa_model.true_wrench import TrueWrench
+    from mmpa_model.wrench_error import STANDARD_GRAVITY
 
     x0, x1, y0, y1 = params.stroke
     X, Y = np.meshgrid(np.linspace(x0, x1, n), np.linspace(y0, y1, n))
-    E = wrench_error_matrix(params.wrench_errors(), params.magnet_pitch, X, Y)
+    E = TrueWrench(params).matrix(X, Y)
     mass = params.nominal_inertia()[0] + basis.base_coefficient("acceleration_x")
     learned = {"E_xx": -basis.modulation("acceleration_x", X, Y) / mass,
                "E_xz": -basis.modulation("levitation", X, Y) / (mass * STANDARD_GRAVITY)}
