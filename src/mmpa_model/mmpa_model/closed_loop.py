@@ -46,8 +46,7 @@ def _trial_kernel(A, B, C, cA, cB, cC, cD, delay, fundamentals, max_harmonic, wa
                   wave_nx, wave_ny, wave, out_dof, in_dof, a_cos, a_sin, w_lev, limit,
                   coil_pitch, coil_tx, coil_ty, coil_i0, coil_j0, coil_coef, coils_on,
                   cable_k, cable_n, cable_d, cable_v, row_mode, mode_gx, mode_gy,
-                  x0, xc0, u0, r, f, noise, e_out, y_out, fb_out,
-                  u_out):
+                  x0, xc0, u0, r, f, noise, e_out, y_out, fb_out, u_out):
     """One trial from the rest state (x0, xc0, u0); returns the sample at which
     |e| > limit, or -1. Outputs are written. Every effect of true_wrench.py and the
     modes' position-dependent input at the mover's true state (x[0], x[1]; velocity
@@ -154,15 +153,14 @@ def _batch_kernel(A, B, C, cA, cB, cC, cD, delay, fundamentals, max_harmonic, wa
                   wave_nx, wave_ny, wave, out_dof, in_dof, a_cos, a_sin, w_lev, limit,
                   coil_pitch, coil_tx, coil_ty, coil_i0, coil_j0, coil_coef, coils_on,
                   cable_k, cable_n, cable_d, cable_v, row_mode, mode_gx, mode_gy,
-                  x0, xc0, u0, r, f, noise, e_out, y_out, fb_out,
-                  u_out, diverged):
+                  x0, xc0, u0, r, f, noise, e_out, y_out, fb_out, u_out, diverged):
     for b in numba.prange(r.shape[0]):
         diverged[b] = _trial_kernel(
             A, B, C, cA, cB, cC, cD, delay, fundamentals, max_harmonic, wave_lattice, wave_nx,
             wave_ny, wave, out_dof, in_dof, a_cos, a_sin, w_lev, limit, coil_pitch, coil_tx,
             coil_ty, coil_i0, coil_j0, coil_coef, coils_on, cable_k, cable_n, cable_d, cable_v,
-            row_mode, mode_gx, mode_gy, x0[b], xc0[b], u0[b], r[b], f[b], noise[b], e_out[b], y_out[b],
-            fb_out[b], u_out[b])
+            row_mode, mode_gx, mode_gy, x0[b], xc0[b], u0[b], r[b], f[b], noise[b], e_out[b],
+            y_out[b], fb_out[b], u_out[b])
 
 
 @dataclass

@@ -17,10 +17,10 @@ magnet array's is offset by o and rotated by theta against the frame the commuta
 assumes (``array_offset``, ``array_rotation``), so its terms are evaluated at
 q_a = R(-theta) (q - o), and their wavevectors run in directions of no integer lattice
 of x and y; the coils' commutation error (coil_array.py) is a second lattice, of the
-coil pitch, in the stator's frame. The commanded wrench w_cmd includes the levitation force m g in z, which acts
-all the time: a z-to-x or z-to-y entry is a position-dependent force on the mover even
-at constant velocity. Amplitudes are dimensionless, in m for a force-to-torque entry
-and in 1/m for a torque-to-force one.
+coil pitch, in the stator's frame. The commanded wrench w_cmd includes the levitation
+force m g in z, which acts all the time: a z-to-x or z-to-y entry is a
+position-dependent force on the mover even at constant velocity. Amplitudes are
+dimensionless, in m for a force-to-torque entry and in 1/m for a torque-to-force one.
 
 The parameter ``wrench_error_terms`` is a flat list of 6 numbers per term:
 ``[out_dof, in_dof, n_x, n_y, amplitude, phase, ...]`` (DOF 0..5 = x y z rx ry rz,
