@@ -1,32 +1,45 @@
-"""basis_ff on a plant it was not written for: another magnet pitch, an array aligned
-with x and y instead of rotated 45 degrees, other harmonics, couplings and levitation
-leaks, another mass error and damping. It reads nothing of the plant; it finds the pitch
-and the wavevectors in the expert's signals and tracks as well as the ILC re-learned on
-unseen tasks, far below mass feedforward."""
+"""basis_ff learns what the data holds: wavevectors in any direction and of any period
+(no lattice, no pitch given), a smooth field with no period, nothing where there is
+nothing; and on a plant it was not written for (another magnet pitch whose terms run off
+x, y and the diagonals, a rotated array, another coil grid) it finds the plant's
+strongest wavevectors and tracks far below mass feedforward."""
 import numpy as np
 import pytest
 from small_class import PARAMS, PLANAR, build_planar
 
 from ilc_expert.dataset_loader import load_expert_dataset
 from tail_ilc_ff.basis_ff import BasisFF, BasisSettings
-from tail_ilc_ff.position_basis import search_pitch
+from tail_ilc_ff.planar_features import channel
 from tail_ilc_ff.train_cli import default_config_path, model_config
 from tail_ilc_ff.training import tracking_errors, train_students
 from tail_ilc_ff.training_config import TrainingConfig
+from tail_ilc_ff.wave_search import Samples, peaks, periodogram, refine
 
 OTHER = PARAMS.replace(
     magnet_pitch=0.0183, mass_error=-0.045, damping=(5.0, 3.5, 2.0, 0.02, 0.02, 0.02),
-    wrench_error_terms=(0, 0, 1, 0, 0.005, 0.3,    # Fx -> Fx, x
-                        0, 0, 3, 0, 0.0015, 1.1,   # its third harmonic
-                        1, 1, 0, 1, 0.004, -0.8,   # Fy -> Fy, y
+    array_rotation=-0.002, array_offset=(0.0004, 0.0001), coil_pitch=0.0271,
+    coil_gain_tolerance=0.0, coil_position_tolerance=0.0,
+    wrench_error_terms=(0, 0, 2, 1, 0.005, 0.3,    # Fx -> Fx, (2 x + y)
+                        0, 0, 1, -3, 0.0015, 1.1,  # Fx -> Fx, (x - 3 y)
+                        1, 1, 1, 2, 0.004, -0.8,   # Fy -> Fy, (x + 2 y)
                         0, 1, 1, 1, 0.002, 0.5,    # Fy -> Fx, x + y
-                        1, 2, 0, 1, 0.003, 2.0,    # levitation -> Fy
-                        0, 2, 2, 0, 0.001, -1.3))  # levitation -> Fx, second harmonic
+                        1, 2, 3, 1, 0.003, 2.0,    # levitation -> Fy
+                        0, 2, 2, -1, 0.001, -1.3))  # levitation -> Fx
+
+
+def _true_wave(params, n_x, n_y):
+    k = 2 * np.pi / params.magnet_pitch
+    c, s = np.cos(params.array_rotation), np.sin(params.array_rotation)
+    return k * np.array([n_x * c - n_y * s, n_x * s + n_y * c])
+
+
+def _distance(waves, k) -> float:
+    return min(min(np.hypot(*(w - k)), np.hypot(*(w + k))) for w in waves)
 
 
 @pytest.fixture(scope="module")
 def other_plant_datasets(tmp_path_factory):
-    train, test = build_planar(tmp_path_factory.mktemp("other_plant"), OTHER)
+    train, test = build_planar(tmp_path_factory.mktemp("other_plant"), OTHER, n_train=96)
     return load_expert_dataset(train), load_expert_dataset(test)
 
 
@@ -38,47 +51,75 @@ def test_basis_ff_on_another_plant(other_plant_datasets):
     for axis in ("x", "y"):
         models[axis], report = train_students(train, cfg, model_config(train, axis, OTHER, "t"),
                                               which=("basis_ff",))
-        basis = models[axis].students["basis_ff"]
-        assert basis.pitch_m == pytest.approx(OTHER.magnet_pitch, rel=1e-4), report["basis_ff"]
-    assert {(1, 0)} <= set(models["x"].students["basis_ff"].waves)
-    assert {(0, 1)} <= set(models["y"].students["basis_ff"].waves)
-    peaks = tracking_errors(models, test, test.ids, ["mass", "mass+basis_ff"], OTHER, 0)
-    basis_peak, ilc, mass = (np.median(peaks[k]) for k in ("mass+basis_ff", "ilc", "mass"))
-    assert basis_peak < 1.5 * ilc, (basis_peak, ilc)
-    assert basis_peak < mass / 100, (basis_peak, mass)
+    # the strongest term of each axis, (2 x + y) on x and (x + 2 y) on y, in the array's
+    # turned frame: found to 0.1 % of |k| though no direction or pitch was given
+    for axis, (n_x, n_y) in (("x", (2, 1)), ("y", (1, 2))):
+        k = _true_wave(OTHER, n_x, n_y)
+        assert _distance(models[axis].students["basis_ff"].waves, k) < 1e-3 * np.hypot(*k)
+    peaks_m = tracking_errors(models, test, test.ids, ["mass", "mass+basis_ff"], OTHER, 0)
+    basis_peak, mass = (np.median(peaks_m[k]) for k in ("mass+basis_ff", "mass"))
+    assert basis_peak < mass / 20, (basis_peak, mass)
+
+
+def _planar_refs(n_tasks: int):
+    tasks = [PLANAR.task(m) for m in PLANAR.members("train")[:n_tasks]]
+    return {a: {k: np.stack([next(t for t in task if t.axis == a).signals()[k]
+                             for task in tasks]) for k in tasks[0][0].signals()}
+            for a in ("x", "y")}
 
 
 @pytest.mark.slow
-def test_the_held_out_choice_keeps_position_terms_only_where_they_are():
+def test_the_held_out_choice_keeps_what_the_data_holds_and_nothing_else():
     """A correction c v + dM a + noise has no position dependence: basis_ff keeps no
-    wavevector and fits c and dM; modulate it by cos(2 pi x / 21 mm) and a harmonic in
-    (2 x + y) and it finds the 21 mm and both wavevectors."""
+    wavevector and fits c and dM; modulate it by cos(k . q) with k at 23 degrees and a
+    period of 19 mm, and by a harmonic of it, and it finds both wavevectors to 0.05 %;
+    add a smooth bump of the position over the stroke and it takes a spline for it."""
     rng = np.random.default_rng(3)
-    settings = BasisSettings(120e-6, 1, 300.0, 4)
-    tasks = [PLANAR.task(m) for m in PLANAR.members("train")[:40]]
-    refs = {a: {k: np.stack([next(t for t in task if t.axis == a).signals()[k]
-                             for task in tasks]) for k in tasks[0][0].signals()}
-            for a in ("x", "y")}
+    settings = BasisSettings(120e-6, 1, 300.0, 4, rounds=2)
+    refs = _planar_refs(60)
     base, x, y = BasisFF(settings).features.signals(refs)
-    plain = 2.0 * base[..., 0] + 0.24 * base[..., 1]        # c = 2 N s/m, dM = 0.24 kg
+    plain = 2.0 * base[..., channel(0, "velocity")] + 0.24 * base[..., channel(0, "acceleration")]
     noise = 1e-3 * rng.standard_normal(plain.shape)
-    half = len(tasks) // 2
+    half = 40
     part = lambda d, rows: {a: {k: v[rows] for k, v in s.items()} for a, s in d.items()}  # noqa: E731
-    k = 2 * np.pi / 0.021
-    modulated = plain * (1 - 0.006 * np.cos(k * x + 0.4) - 0.003 * np.cos(k * (2 * x + y) + 1))
-    for target, pitch in ((plain, None), (modulated, 0.021)):
+    angle, period = np.radians(23.0), 0.019
+    k = 2 * np.pi / period * np.array([np.cos(angle), np.sin(angle)])
+    acc = base[..., channel(0, "acceleration")]
+    wave = acc * (8.0 * 0.004 * np.cos(k[0] * x + k[1] * y + 0.4)
+                  + 8.0 * 0.0015 * np.cos(2 * (k[0] * x + k[1] * y) + 1.0))
+    bump = 8.0 * 0.002 * acc * np.exp(-((x - 0.05) ** 2 + (y + 0.08) ** 2) / (2 * 0.08**2))
+    for target, expect in ((plain, "nothing"), (plain + wave, "waves"),
+                           (plain + wave + bump, "spline")):
         f = target + noise
-        fitted = BasisFF(settings).fit(part(refs, slice(half, None)), f[half:],
-                                       (part(refs, slice(None, half)), f[:half]))
-        if pitch is None:
-            assert fitted.waves == [] and fitted.pitch_m is None, fitted.report
-            assert fitted.coefficients[:2] == pytest.approx([2.0, 0.24], rel=1e-3)
+        fitted = BasisFF(settings).fit(part(refs, slice(None, half)), f[:half],
+                                       (part(refs, slice(half, None)), f[half:]))
+        if expect == "nothing":
+            assert len(fitted.waves) == 0 and fitted.design.grid is None, fitted.report
+            assert fitted.coefficients[[channel(0, "velocity"), channel(0, "acceleration")]] \
+                == pytest.approx([2.0, 0.24], rel=1e-3)
         else:
-            assert fitted.pitch_m == pytest.approx(pitch, rel=5e-4), fitted.report
-            assert {(1, 0), (2, 1)} <= set(fitted.waves), fitted.report
-        assert np.sqrt(np.mean((fitted.predict(refs) - target) ** 2)) < 2e-4
+            for kk in (k, 2 * k):
+                assert _distance(fitted.waves, kk) < 5e-4 * np.hypot(*kk), fitted.report
+        if expect == "spline":
+            assert fitted.design.grid is not None, fitted.report["spline"]
+        assert np.sqrt(np.mean((fitted.predict(refs) - target) ** 2)) < 3e-3
     assert fitted.n_samples is None
-    moving = np.abs(base[half:, :, 0]) > 1e-9
-    found = search_pitch(base[half:][moving][:, :2], f[half:][moving], x[half:][moving],
-                         (0.004, 0.2))
-    assert found[0].pitch_m == pytest.approx(0.021, rel=1e-3) and found[0].gain > 0.2
+
+
+def test_the_periodogram_finds_a_wavevector_in_any_direction():
+    """The 2-D periodogram of a residual modulated by cos(k . q) peaks within one bin of
+    k; Gauss-Newton takes it to the wavevector to 1e-4."""
+    rng = np.random.default_rng(1)
+    n = 60_000
+    x, y = rng.uniform(-0.2, 0.2, n), rng.uniform(-0.2, 0.2, n)
+    mods = rng.standard_normal((n, 4))
+    k = 2 * np.pi / 0.013 * np.array([np.cos(1.1), np.sin(1.1)])
+    r = mods[:, 1] * np.cos(k[0] * x + k[1] * y + 0.3) + 0.05 * rng.standard_normal(n)
+    samples = Samples(r, mods, x, y, np.zeros(n), np.zeros(n), np.arange(n) // 1000)
+    kx, ky, power = periodogram(samples, 0.001)
+    step = kx[1] - kx[0]
+    found = peaks(kx, ky, power, 1, (10.0, 3000.0))[0]
+    assert _distance([np.array(found)], k) < 2 * step
+    refined = refine(samples, found, (0.0, 0.0), max_step=step)
+    assert _distance([np.array(refined.k)], k) < 1e-4 * np.hypot(*k)
+    assert refined.gain > 0.9

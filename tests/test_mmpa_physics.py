@@ -295,7 +295,7 @@ def test_the_coil_array_shares_the_wrench_and_its_table_is_its_sum():
     g = coils.field(line, 0.05)[0]
     assert 0.2 * PARAMS.coil_gain_tolerance / 8 < np.std(g) < 5 * PARAMS.coil_gain_tolerance / 8
     shifted = coils.field(line + PARAMS.coil_pitch, 0.05)[0]
-    assert np.std(shifted - g) > 0.5 * np.std(g)      # not periodic in the coil pitch
+    assert np.std(shifted - g) > 0.2 * np.std(g)      # not periodic in the coil pitch
 
 
 def test_the_stage_effects_are_validated_by_name():

@@ -83,9 +83,9 @@
     # --- the stator's coils (coil_array.py): their grid's commutation error, their
     # own gains and placements ---
     # coil_pitch: pitch of the stator's coil grid (not a multiple of the magnet
-    #   pitch); the coils under the plate carry the wrench, each fading in over one
-    #   pitch (coil_array.py) [m]; >= 0.002 m, below the plate's sides, at most 40000
-    #   coils under the stroke
+    #   pitch); the coils under the plate carry the wrench, each fading in over two
+    #   pitches (coil_array.py) [m]; >= 0.002 m, below the plate's sides, at most
+    #   40000 coils under the stroke
     coil_pitch: 0.03
     # coil_error_terms: the commutation error of the coil grid: terms of E in the form
     #   of wrench_error_terms (out_dof, in_dof, n_x, n_y, amplitude, phase), with the
@@ -101,10 +101,10 @@
       2.0, 2.0, 1.0, 1.0, 0.001, 0.8]
     # coil_gain_tolerance: standard deviation of each coil's gain error g_ij; in [0,
     #   0.05]
-    coil_gain_tolerance: 0.005
+    coil_gain_tolerance: 0.003
     # coil_position_tolerance: standard deviation of each coil's placement error (x
     #   and y) [m]; in [0, 0.001] m
-    coil_position_tolerance: 0.0001
+    coil_position_tolerance: 2.0e-05
     # coil_seed: the coils' errors: coil (i, j) draws from (coil_seed, i, j); in
     #   0..2^32-1
     coil_seed: 7

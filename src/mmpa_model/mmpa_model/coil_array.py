@@ -7,11 +7,13 @@ the coils under the mover's magnet array (footprint L_x x L_y, the plate) are ac
 and the set switches as the mover moves. Coil (i, j) sits at (c_i, c_j) = (i p + dx_ij,
 j p + dy_ij) and carries the share s(c_i - x; L_x) s(c_j - y; L_y) of the wrench, with
 
-    s(u; L) = trap(u) p / L,   trap = 1 for |u| <= (L - p)/2, falling linearly to 0 at
-                               |u| = (L + p)/2      (a coil fades in over one pitch)
+    s(u; L) = w(u) p / L,   w = (box_L * hat_p)(u) / p:  1 for |u| <= L/2 - p, 0 for
+                            |u| >= L/2 + p, between them a smooth (piecewise quadratic)
+                            fade over two pitches
 
-(the convolution of the footprint with one coil's width: on a perfect grid the shares
-add up to 1 wherever the mover is). With a gain 1 + g_ij per coil, the coils exert
+(the footprint convolved with a coil's field, a hat two pitches wide: a coil fades in as
+the array comes over it, and on a perfect grid the shares add up to 1 wherever the mover
+is, the hats being a partition of unity). With a gain 1 + g_ij per coil, the coils exert
 (1 + G(q)) times the commanded wrench on every DOF, and the force imbalance a torque:
 
     G(q)   = sum_ij g_ij s_i s_j + dx_ij s_i' s_j + dy_ij s_i s_j'    (to first order in
@@ -21,10 +23,10 @@ add up to 1 wherever the mover is). With a gain 1 + g_ij per coil, the coils exe
 
 with s_i' = ds/dc, nonzero only while coil i fades in or out: the placement errors act
 at each switch. G has no period: it is a moving average of the coils' errors over the
-footprint, with a kink wherever a coil enters or leaves. Every share is linear in x
-between the points where some coil starts or ends fading (two per pitch: i p +-
-((L - p)/2 mod p)), so on each cell of those lines G is exactly bilinear and L_x, L_y
-are exactly quadratic in their own coordinate and linear in the other: ``CoilTable``
+footprint, with a transient wherever a coil enters or leaves. Every share is quadratic
+in x between the points where some coil's fade changes form (two per pitch: i p +-
+(L/2 mod p)), so on each cell of those lines G is exactly biquadratic and L_x, L_y are
+cubic in their own coordinate: ``CoilTable``
 holds each cell's polynomial, and the trial kernel evaluates the field at the mover's
 position from it in a few dozen operations (``table_field``), the same values as the
 sum over the coils (``coil_field``) to rounding. Each coil's errors are drawn
@@ -62,7 +64,7 @@ class CoilArray:
         """The coils whose share can be nonzero anywhere in ``stroke`` (x_min, x_max,
         y_min, y_max) [m], errors drawn per coil from (seed, i, j): N(0, tolerance)."""
         lx, ly = float(footprint[0]), float(footprint[1])
-        reach_x, reach_y = (lx + pitch) / 2, (ly + pitch) / 2
+        reach_x, reach_y = lx / 2 + pitch, ly / 2 + pitch
         i0 = math.floor((stroke[0] - reach_x) / pitch) - COIL_MARGIN
         i1 = math.ceil((stroke[1] + reach_x) / pitch) + COIL_MARGIN
         j0 = math.floor((stroke[2] - reach_y) / pitch) - COIL_MARGIN
@@ -94,9 +96,9 @@ class CoilArray:
         return out[0], out[1], out[2]
 
 
-# the polynomial of a cell in its local coordinates u, v in [0, 1]: u^a v^b, a, b <= 2
-_NODES = (0.2, 0.5, 0.8)
-_POWERS = tuple((a, b) for b in range(3) for a in range(3))
+# the polynomial of a cell in its local coordinates u, v in [0, 1]: u^a v^b, a, b <= 3
+_NODES = (0.1, 0.4, 0.6, 0.9)
+_POWERS = tuple((a, b) for b in range(4) for a in range(4))
 
 
 @dataclass(frozen=True)
@@ -109,12 +111,12 @@ class CoilTable:
     ty: np.ndarray
     i0: int              # first period of the cells (x = i p ..)
     j0: int
-    coef: np.ndarray     # (n_cells_x, n_cells_y, 3, 9) per cell, per field: u^a v^b
+    coef: np.ndarray     # (n_cells_x, n_cells_y, 3, 16) per cell, per field: u^a v^b
 
     @classmethod
     def of(cls, coils: CoilArray) -> CoilTable:
         p = coils.pitch
-        tx, ty = (np.sort([((L - p) / 2) % p, (-(L - p) / 2) % p]) for L in coils.footprint)
+        tx, ty = (np.sort([(L / 2) % p, (-L / 2) % p]) for L in coils.footprint)
         n_i, n_j = coils.gain.shape
         i0, j0 = coils.i0, coils.j0
         vander = np.array([[u**a * v**b for a, b in _POWERS] for u in _NODES for v in _NODES])
@@ -123,8 +125,8 @@ class CoilTable:
         cells_y = [_cell(j0, b, p, ty) for b in range(3 * n_j)]
         nodes_x = np.array([[lo + u * w for u in _NODES] for lo, w in cells_x])
         nodes_y = np.array([[lo + v * w for v in _NODES] for lo, w in cells_y])
-        values = _node_values(nodes_x, nodes_y, *coils.arrays())   # (a, b, 3 u, 3 v, 3)
-        values = values.reshape(3 * n_i, 3 * n_j, 9, 3)
+        values = _node_values(nodes_x, nodes_y, *coils.arrays())   # (a, b, 4 u, 4 v, 3)
+        values = values.reshape(3 * n_i, 3 * n_j, len(_POWERS), 3)
         coef = np.einsum("pk,abkf->abfp", inverse, values)
         empty_x = np.array([w <= 0 for _, w in cells_x])
         empty_y = np.array([w <= 0 for _, w in cells_y])
@@ -157,13 +159,14 @@ def _field_many(xs, ys, pitch, lx, ly, i0, j0, gain, dx, dy) -> np.ndarray:
 
 @numba.njit(cache=True, nogil=True)
 def _node_values(nodes_x, nodes_y, pitch, lx, ly, i0, j0, gain, dx, dy) -> np.ndarray:
-    """coil_field at every node of every cell: (cells x, cells y, 3, 3, 3 fields)."""
-    out = np.zeros((nodes_x.shape[0], nodes_y.shape[0], 3, 3, 3))
+    """coil_field at every node of every cell: (cells x, cells y, 4, 4, 3 fields)."""
+    n = nodes_x.shape[1]
+    out = np.zeros((nodes_x.shape[0], nodes_y.shape[0], n, n, 3))
     scratch = np.zeros((3, gain_rows(pitch, ly)))
     for a in range(nodes_x.shape[0]):
         for b in range(nodes_y.shape[0]):
-            for k in range(3):
-                for m in range(3):
+            for k in range(n):
+                for m in range(n):
                     g, lev_x, lev_y = coil_field(nodes_x[a, k], nodes_y[b, m], pitch, lx, ly,
                                                  i0, j0, gain, dx, dy, scratch)
                     out[a, b, k, m, 0], out[a, b, k, m, 1], out[a, b, k, m, 2] = g, lev_x, lev_y
@@ -194,13 +197,16 @@ def table_field(x: float, y: float, pitch: float, tx: np.ndarray, ty: np.ndarray
     """(G, L_x, L_y) at (x, y) [m] from a ``CoilTable``'s arrays."""
     a, u = _locate(x, pitch, tx, i0, coef.shape[0])
     b, v = _locate(y, pitch, ty, j0, coef.shape[1])
-    u2, v2 = u * u, v * v
     c = coef[a, b]
     out0 = out1 = out2 = 0.0
     for f in range(3):
         row = c[f]
-        value = (row[0] + row[1] * u + row[2] * u2 + v * (row[3] + row[4] * u + row[5] * u2)
-                 + v2 * (row[6] + row[7] * u + row[8] * u2))
+        value = 0.0
+        vb = 1.0
+        for p in range(4):   # sum_b v^b (sum_a row[a + 4 b] u^a), by Horner in u
+            value += vb * (row[4 * p] + u * (row[4 * p + 1] + u * (row[4 * p + 2]
+                                                                 + u * row[4 * p + 3])))
+            vb *= v
         if f == 0:
             out0 = value
         elif f == 1:
@@ -211,23 +217,31 @@ def table_field(x: float, y: float, pitch: float, tx: np.ndarray, ty: np.ndarray
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _share(u: float, half_width: float, pitch: float) -> tuple[float, float]:
-    """(s, ds/dc) of a coil at offset u = c - q from the footprint's centre."""
-    a = abs(u)
-    inner, outer = half_width - 0.5 * pitch, half_width + 0.5 * pitch
-    scale = pitch / (2.0 * half_width)
-    if a <= inner:
-        return scale, 0.0
-    if a >= outer:
+def _hat_cdf(t: float, pitch: float) -> tuple[float, float]:
+    """(int_{-inf}^t hat, hat(t)) of the hat max(0, 1 - |t| / p), its integral p."""
+    if t <= -pitch:
         return 0.0, 0.0
-    slope = -1.0 / (2.0 * half_width)
-    return scale * (outer - a) / pitch, slope if u > 0 else -slope
+    if t >= pitch:
+        return pitch, 0.0
+    if t <= 0.0:
+        return (t + pitch) ** 2 / (2.0 * pitch), 1.0 + t / pitch
+    return pitch - (pitch - t) ** 2 / (2.0 * pitch), 1.0 - t / pitch
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _share(u: float, half_width: float, pitch: float) -> tuple[float, float]:
+    """(s, ds/dc) of a coil at offset u = c - q from the footprint's centre: s = w p / L,
+    w = (H(u + L/2) - H(u - L/2)) / p with H the hat's integral."""
+    h_hi, d_hi = _hat_cdf(u + half_width, pitch)
+    h_lo, d_lo = _hat_cdf(u - half_width, pitch)
+    length = 2.0 * half_width
+    return (h_hi - h_lo) / length, (d_hi - d_lo) / length
 
 
 @numba.njit(cache=True, nogil=True)
 def gain_rows(pitch: float, ly: float) -> int:
     """How many coil rows can lie under the footprint at once (``coil_field``'s scratch)."""
-    return int(math.ceil((ly + pitch) / pitch)) + 2
+    return int(math.ceil((ly + 2 * pitch) / pitch)) + 2
 
 
 @numba.njit(cache=True, nogil=True)
@@ -237,10 +251,10 @@ def coil_field(x: float, y: float, pitch: float, lx: float, ly: float, i0: int, 
     """(G, L_x, L_y) of the coils under the mover at (x, y) [m] (module docstring);
     ``scratch``: (3, gain_rows(pitch, ly)) of the caller's, written."""
     hx, hy = 0.5 * lx, 0.5 * ly
-    ia = math.ceil((x - hx - 0.5 * pitch) / pitch)
-    ib = math.floor((x + hx + 0.5 * pitch) / pitch)
-    ja = math.ceil((y - hy - 0.5 * pitch) / pitch)
-    jb = math.floor((y + hy + 0.5 * pitch) / pitch)
+    ia = math.ceil((x - hx - pitch) / pitch)
+    ib = math.floor((x + hx + pitch) / pitch)
+    ja = math.ceil((y - hy - pitch) / pitch)
+    jb = math.floor((y + hy + pitch) / pitch)
     n_i, n_j = gain.shape
     ia, ib = max(ia, i0), min(ib, i0 + n_i - 1)
     ja, jb = max(ja, j0), min(jb, j0 + n_j - 1)

@@ -155,7 +155,7 @@ class MMPAParameters:
         "rad", "|.| <= 0.1 rad", lambda v, p: finite(v) and abs(v) <= 0.1)
     coil_pitch: float = declare(
         0.03, "pitch of the stator's coil grid (not a multiple of the magnet pitch); the "
-        "coils under the plate carry the wrench, each fading in over one pitch "
+        "coils under the plate carry the wrench, each fading in over two pitches "
         "(coil_array.py)", "m", f">= 0.002 m, below the plate's sides, at most {MAX_COILS} "
         "coils under the stroke", _coil_pitch,
         section="the stator's coils (coil_array.py): their grid's commutation error, "
@@ -175,10 +175,10 @@ class MMPAParameters:
         lambda v, p: check_total_amplitude(p.coil_terms(), "coil_error_terms") is None,
         row=6)
     coil_gain_tolerance: float = declare(
-        0.005, "standard deviation of each coil's gain error g_ij", "", "in [0, 0.05]",
+        0.003, "standard deviation of each coil's gain error g_ij", "", "in [0, 0.05]",
         lambda v, p: finite(v) and 0 <= v <= 0.05)
     coil_position_tolerance: float = declare(
-        1.0e-4, "standard deviation of each coil's placement error (x and y)", "m",
+        2.0e-5, "standard deviation of each coil's placement error (x and y)", "m",
         "in [0, 0.001] m", lambda v, p: finite(v) and 0 <= v <= 0.001)
     coil_seed: int = declare(7, "the coils' errors: coil (i, j) draws from (coil_seed, i, "
                              "j)", "", "in 0..2^32-1", lambda v, p: 0 <= int(v) < 2**32)

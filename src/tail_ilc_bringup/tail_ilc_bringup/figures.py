@@ -140,27 +140,54 @@ def novelty_plot(path: Path, inside: dict[str, float], outside: dict[str, float]
     plt.close(fig)
 
 
-def wrench_error_maps(params, basis, n: int = 401) -> dict:
-    """The plant's E_xx(x, y) and E_xz(x, y) (the levitation leaking into x) over the
-    stroke, and what a basis_ff student of x learned of them: the acceleration_x columns'
-    position dependence over -m (m = m_nominal + its acceleration coefficient, the mass it
-    found) and the levitation columns' over -m g. E_xz's constant part cannot be learned
-    (the integrator holds any constant force); both maps are shown without their mean."""
+FIELD_ENTRIES = {   # map -> (the model's axis, its learned field, the plant's entry)
+    "E_xx": ("x", "acceleration_x", (0, 0)), "E_xy": ("x", "acceleration_y", (0, 1)),
+    "F_x static": ("x", "static", (0, 2)), "E_yx": ("y", "acceleration_x", (1, 0)),
+    "E_yy": ("y", "acceleration_y", (1, 1)), "F_y static": ("y", "static", (1, 2))}
+
+
+def wrench_error_maps(params, students: dict, n: int = 201) -> dict:
+    """The plant's position-dependent wrench over the stroke, entry by entry, beside what
+    the basis_ff students (``students``: axis -> BasisFF) learned of it: E_ij(x, y) of
+    the commanded acceleration of axis j (the learned field of that acceleration over -m,
+    m the true mass) and the static force on axis i [N] (the levitation force through E
+    and the cable slab: the learned static field with its sign turned), each without its
+    mean (a constant is the mass error's, or held by the integrator), and the plant's
+    field split by effect (mmpa_model.effects: the entry with every other effect off)."""
+    from mmpa_model.effects import only
     from mmpa_model.true_wrench import TrueWrench
-    from mmpa_model.wrench_error import STANDARD_GRAVITY
 
     x0, x1, y0, y1 = params.stroke
     X, Y = np.meshgrid(np.linspace(x0, x1, n), np.linspace(y0, y1, n))
-    E = TrueWrench(params).matrix(X, Y)
-    mass = params.nominal_inertia()[0] + basis.base_coefficient("acceleration_x")
-    learned = {"E_xx": -basis.modulation("acceleration_x", X, Y) / mass,
-               "E_xz": -basis.modulation("levitation", X, Y) / (mass * STANDARD_GRAVITY)}
+    mass = params.true_inertia()[0]
+
+    def entry(p, out: int, inp: int) -> np.ndarray:
+        wrench = TrueWrench(p)
+        M = wrench.matrix(X, Y)
+        if inp == 2:   # a static force [N]: the levitation force through M, the cable
+            return M[out, 2] * p.levitation_wrench()[2] + wrench.cable(X, Y)[out]
+        return M[out, inp]
+
     out = {}
-    for name, true in (("E_xx", E[0, 0]), ("E_xz", E[0, 2])):
-        t, g = true - true.mean(), learned[name] - learned[name].mean()
+    for name, (axis, signal, (i, j)) in FIELD_ENTRIES.items():
+        if axis not in students:
+            continue
+        scale = 1.0 if j == 2 else -1.0 / mass
+        true = entry(params, i, j)
+        learned = students[axis].field(signal, X, Y) * (-1.0 if j == 2 else scale)
+        t, g = true - true.mean(), learned - learned.mean()
+        parts = {}
+        for effect in ("magnet lattice", "array misalignment", "coil grid", "coil tolerances",
+                       "cable slab"):
+            part = entry(only(params, effect), i, j)
+            if effect == "array misalignment":
+                part = part - entry(only(params, "magnet lattice"), i, j)
+            if float(np.std(part)) > 1e-12:
+                parts[effect] = float(np.std(part))
         out[name] = {"true": t, "learned": g, "extent": (x0, x1, y0, y1),
-                     "rms_true": float(np.sqrt(np.mean(t**2))),
-                     "rms_residual": float(np.sqrt(np.mean((g - t) ** 2)))}
+                     "unit": "N" if j == 2 else "", "rms_true": float(np.sqrt(np.mean(t**2))),
+                     "rms_residual": float(np.sqrt(np.mean((g - t) ** 2))),
+                     "rms_by_effect": parts}
     return out
 
 
@@ -200,23 +227,32 @@ def write_figures(run_dir: Path, model_dir: Path, study) -> dict:
     ratios = distribution(run_dir / "test_distribution.png", test.peaks, test.ids)
     convergence(run_dir / "ilc_convergence.png", study.train_histories, study.noise_floor)
     novelty_plot(run_dir / "novelty.png", dict(test.novelty), study.out_of_class_novelty)
-    model = read_model(model_dir / "x")
+    models = {a: read_model(model_dir / a) for a in ("x", "y") if (model_dir / a).exists()}
     out = {"test_ratios": ratios, "wrench_error": {"markdown": ""}}
-    if "basis_ff" in model.students:
-        maps = wrench_error_maps(load_parameters(study.plant), model.students["basis_ff"])
+    students = {a: m.students["basis_ff"] for a, m in models.items()
+                if "basis_ff" in m.students}
+    if students:
+        maps = wrench_error_maps(load_parameters(study.plant), students)
         wrench_error(run_dir / "wrench_error.png", maps)
-        default = model.default_policy
-        text = [f"basis_ff of x (the default is `{default}`) over the stroke: pitch "
-                f"{(model.students['basis_ff'].pitch_m or 0) * 1e3:.4f} mm, wavevectors "
-                f"{model.students['basis_ff'].waves}."]
-        text += [f"{name}: rms {m['rms_true']:.3g} in the plant, rms of learned - true "
-                 f"{m['rms_residual']:.3g}" + (f" ({m['rms_residual'] / m['rms_true']:.1%})"
-                                              if m["rms_true"] > 1e-9 else " (no such term)")
-                 for name, m in maps.items()]
-        text.append("Where the training tasks never went (a class of one-axis moves leaves y "
-                    "at 0), the maps extrapolate what was never measured.")
+        default = next(iter(models.values())).default_policy
+        text = [f"What basis_ff learned (the default is `{default}`), over the stroke: "
+                + "; ".join(f"{a}: {len(st.waves)} wavevectors (periods "
+                            + ", ".join(f"{2 * np.pi / np.hypot(*k) * 1e3:.3f} mm at "
+                                        f"{np.degrees(np.arctan2(k[1], k[0])):.2f} deg"
+                                        for k in st.waves[:8])
+                            + (", ..." if len(st.waves) > 8 else "") + "), spline "
+                            + (f"{st.design.grid.h * 1e3:.1f} mm" if st.design.grid else
+                               "none") for a, st in students.items()) + "."]
+        text += [f"{name}: rms {m['rms_true']:.3g} {m['unit']} in the plant ("
+                 + ", ".join(f"{e} {v:.2g}" for e, v in m["rms_by_effect"].items())
+                 + f"), rms of learned - true {m['rms_residual']:.3g}"
+                 + (f" ({m['rms_residual'] / m['rms_true']:.1%})" if m["rms_true"] > 1e-12
+                    else "") for name, m in maps.items()]
+        text.append("Where the training tasks never went, the maps extrapolate what was "
+                    "never measured (the coverage map shows where they went).")
         out["wrench_error"] = {"markdown": " ".join(text),
                                **{k: {"rms_true": m["rms_true"],
-                                      "rms_residual": m["rms_residual"]}
+                                      "rms_residual": m["rms_residual"],
+                                      "rms_by_effect": m["rms_by_effect"]}
                                   for k, m in maps.items()}}
     return out

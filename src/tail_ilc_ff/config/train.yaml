@@ -35,18 +35,20 @@ lti_taps: 4096
 # lti_ridge: lti_ilc: ridge, relative to the largest bin power; >= 0
 lti_ridge: 1.0e-09
 # --- basis_ff ---
-# basis_pitch_range_m: basis_ff: candidate pitches of the position dependence [m]; [min,
-#   max] with 0 < min < max
-basis_pitch_range_m: [0.004, 0.2]
-# basis_max_harmonic: basis_ff: wavevectors max(|n_x|, |n_y|) <= this tried on held-out
-#   data; an integer > 0
-basis_max_harmonic: 5
-# basis_candidates: basis_ff: periodogram peaks per direction tried on held-out data; an
-#   integer > 0
-basis_candidates: 2
-# basis_min_gain: basis_ff: keep the fewest wavevectors within this share of the best
-#   held-out error; in [0, 1)
-basis_min_gain: 0.0005
+# basis_period_range_m: basis_ff: periods of the position dependence searched, any
+#   direction [m]; [min, max] with 0 < min < max
+basis_period_range_m: [0.003, 0.2]
+# basis_max_waves: basis_ff: wavevectors kept at most; an integer > 0
+basis_max_waves: 48
+# basis_rounds: basis_ff: rounds of periodogram peaks of the residual; an integer > 0
+basis_rounds: 4
+# basis_spline_cells_m: basis_ff: the coarsest and the finest cell of the smooth fields
+#   over the stroke: the grids between them, each half the last, and no spline are tried
+#   on held-out tasks [m]; [coarsest, finest] in [0.005, 10] m, at most 6 halvings
+basis_spline_cells_m: [0.1, 0.025]
+# basis_keep_tolerance: basis_ff: keep the fewest waves (the simplest spline) within this
+#   share of the best held-out error; in [0, 1)
+basis_keep_tolerance: 0.002
 # --- NN-ILC ---
 # nn_hidden: nn_ilc: hidden layers; one or more layer widths > 0
 nn_hidden: [6, 6, 6]
@@ -88,9 +90,15 @@ novelty_margin: 1.25
 # novelty_place_margin: novelty 1 = this share of the training positions' box beyond it;
 #   >= 0
 novelty_place_margin: 0.25
-# validation_fraction: of the training tasks, held out: every choice (the default policy
-#   too) is made on them; in [0, 1)
+# validation_fraction: of the training tasks, held out for the students' own choices
+#   (waves, resolutions, early stopping); in [0, 1)
 validation_fraction: 0.1
+# choice_fraction: of the training tasks, held out from every student: the default policy
+#   is chosen and judged on them; in [0, 1)
+choice_fraction: 0.1
+# warn_factor: train, the report and the server warn when the default's median peak error
+#   on the choice tasks is more than this x the expert's converged error; > 1
+warn_factor: 3.0
 # eval_trajectories: e_train, e_test, peak tracking: averaged over this many; an integer >
 #   0
 eval_trajectories: 10

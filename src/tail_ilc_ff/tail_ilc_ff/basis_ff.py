@@ -1,22 +1,22 @@
 """basis_ff: the feedforward of one axis as a linear combination of the columns of
-planar_features.py, fitted from the expert's signals in closed form.
+planar_features.py (``FieldDesign``), fitted from the expert's signals in closed form.
 
 What is learned from the data, and how (nothing is read from the plant):
 
-1. the magnet pitch tau: the periodogram of the position-modulated fit along the
-   directions (1, 0), (0, 1), (1, 1), (1, -1) of the plane (position_basis.search_pitch
-   on n_x x + n_y y), its best peaks and their multiples (a peak may be a harmonic),
-   each scored on held-out tasks by the fit with every wavevector of the lattice
-   max(|n_x|, |n_y|) <= ``score_harmonic`` (a fundamental fitted without its harmonics
-   can fit worse than none); "no position dependence" is a candidate too; the winner
-   refined, for a phase error grows with the distance travelled;
-2. the wavevectors: the fit with the whole lattice max(|n_x|, |n_y|) <= ``max_harmonic``
-   ranks them by the share of the signal each carries; the held-out error of the best
-   1, 2, 3, ... of that ranking chooses how many are kept (the fewest within
-   ``min_gain`` of the best);
-3. the coefficients: least squares over the training and held-out tasks, from the Gram
-   matrix accumulated a few tasks at a time.
+1. the wavevectors: rounds of the 2-D periodogram of the residual (wave_search.py),
+   each adding its strongest peaks in any direction and at any period in
+   [``period_min_m``, ``period_max_m``], refined by Gauss-Newton, refitted together:
+   several fundamentals and their harmonics come out as they are, no lattice assumed;
+2. how many of them: ranked by the share of the fit each carries, the fewest whose
+   error on the selection tasks is within ``keep_tolerance`` of the best prefix's;
+3. the smooth fields over the stroke (a coil array's tolerances, a cable slab's pull):
+   cubic B-splines at a resolution of ``spline_cells_m`` (or none) and their ridge,
+   chosen on the selection tasks;
+4. the coefficients: least squares over the fit and the selection tasks, from the Gram
+   matrix (design_gram.py).
 
+The selection tasks are held out from every fit that is judged on them; the tasks the
+default policy is chosen on are held out from the student altogether (training.py).
 Sample-wise and built from filters: it serves references of any length.
 """
 from __future__ import annotations
@@ -28,8 +28,15 @@ import numpy as np
 import torch
 
 from tail_ilc_core.declared import declare, finite
-from tail_ilc_ff.planar_features import FeatureSettings, PlanarFeatures, lattice
-from tail_ilc_ff.position_basis import search_pitch
+from tail_ilc_ff.design_gram import Gram, sparse_gram, sparse_times, sparse_transpose_times
+from tail_ilc_ff.planar_features import (
+    MODULATED,
+    FeatureSettings,
+    FieldDesign,
+    PlanarFeatures,
+    channel,
+)
+from tail_ilc_ff.spline_field import SplineGrid, refinement
 from tail_ilc_ff.student_api import (
     FEATURES,
     POSITIVE,
@@ -39,25 +46,30 @@ from tail_ilc_ff.student_api import (
     loader,
     positive,
 )
+from tail_ilc_ff.wave_search import Samples, held_out_gain, peaks, periodogram, refine
 
-DIRECTIONS = ((1, 0), (0, 1), (1, 1), (1, -1))
-RIDGE = 1e-10          # relative to each column's norm
+BASE_RIDGE = 1e-10     # relative to each column's norm: the dense columns' ridge
+SEARCH_RIDGE = 1.0     # the search's field: coarse and stiff, so that it takes no wave's part
+REFINE_SAMPLES = 120_000   # a peak's refinement reads about this many samples
 
 
 @dataclass(frozen=True)
 class BasisSettings(FeatureSettings):
     """The columns' settings (the expert's Q, the delay) and how basis_ff chooses them."""
 
-    pitch_min_m: float = 0.004    # candidate pitches tau [m]
-    pitch_max_m: float = 0.2
-    max_harmonic: int = 5         # wavevector lattice max(|n_x|, |n_y|) <= this
-    score_harmonic: int = 3       # the lattice that scores a candidate pitch
-    candidates: int = 2           # periodogram peaks per direction
-    refined_peaks: int = 4        # the best of them refined, tried (and 2x, 3x) on held-out data
-    max_waves: int = 24           # wavevectors kept at most
-    min_gain: float = 0.0005      # keep the fewest within this share of the best held-out error
-    select_stride: int = 16       # every n-th sample for choosing pitch and wavevectors
-    fit_stride: int = 4           # every n-th for the fit (f is band-limited by Q: no loss)
+    period_min_m: float = 0.003    # wavevectors searched: periods in [min, max] [m]
+    period_max_m: float = 0.2
+    max_waves: int = 48            # wavevectors kept at most
+    rounds: int = 4                # periodogram rounds
+    peaks_per_round: int = 8       # peaks refined per round
+    min_gain: float = 1e-4         # a peak joins when it removes this share of the residual
+    keep_tolerance: float = 0.002  # the fewest waves within this share of the best
+    spline_cells_m: tuple = (0.1, 0.025)  # the coarsest and finest spline cell [m]: the
+    #                                      nested grids between them (halving) and none
+    spline_ridges: tuple = (1e-4, 1e-2, 1.0)   # candidate ridges of the spline columns
+    bin_m: float = 0.001           # the periodogram's position bins [m]
+    stride: int = 16               # every n-th sample (f is band-limited by Q; least
+    #                                squares on fewer samples than Nyquist's is unbiased)
 
     def features(self) -> FeatureSettings:
         """The columns' settings alone (what the nets that use basis_ff's positions keep)."""
@@ -65,281 +77,354 @@ class BasisSettings(FeatureSettings):
                                self.q_order, self.q_pad_samples)
 
 
-class Gram:
-    """X^T X, X^T y and y^T y of the design over a set of tasks, a task at a time."""
-
-    def __init__(self, features: PlanarFeatures, axis_index: int, wavenumber: float, waves,
-                 stride: int):
-        self.features, self.axis_index = features, axis_index
-        self.wavenumber, self.waves, self.stride = wavenumber, list(waves), int(stride)
-        self.G = self.b = self.yy = 0.0
-        self.n = 0
-
-    def add(self, base, x, y, target, group: int = 16) -> Gram:
-        """Tasks (n_t, n, ...) with their target feedforward (n_t, n), ``group`` tasks
-        at a time."""
-        sub = slice(None, None, self.stride)
-        for i in range(0, len(target), group):
-            X = self.features.design(base[i:i + group, sub], x[i:i + group, sub],
-                                     y[i:i + group, sub], self.wavenumber, self.waves)
-            X = X.reshape(X.shape[0], -1)
-            t = target[i:i + group, sub].reshape(-1)
-            self.G = self.G + X @ X.T
-            self.b = self.b + X @ t
-            self.yy = self.yy + float(t @ t)
-            self.n += len(t)
-        return self
-
-    @staticmethod
-    def weighted_sum(grams: list[Gram], weights) -> Gram:
-        """sum_i w_i Gram_i (the Gram of the tasks' weighted least squares)."""
-        first = grams[0]
-        out = Gram(first.features, first.axis_index, first.wavenumber, first.waves,
-                   first.stride)
-        for w, g in zip(weights, grams, strict=True):
-            out.G, out.b = out.G + w * g.G, out.b + w * g.b
-            out.yy, out.n = out.yy + w * g.yy, out.n + g.n
-        return out
-
-    def solve(self, cols: np.ndarray) -> np.ndarray:
-        G = self.G[np.ix_(cols, cols)]
-        d = np.sqrt(np.maximum(np.diag(G), 1e-300))
-        theta = np.linalg.solve(G / np.outer(d, d) + RIDGE * np.eye(len(d)), self.b[cols] / d)
-        return theta / d
-
-    def sse(self, cols: np.ndarray, theta: np.ndarray) -> float:
-        """||X_cols theta - y||^2 over this set."""
-        G = self.G[np.ix_(cols, cols)]
-        return float(self.yy - 2 * theta @ self.b[cols] + theta @ G @ theta)
-
-
 class BasisFF:
     name = "basis_ff"
     n_samples = None  # any length
 
-    def __init__(self, settings: BasisSettings, axis: str = "x"):
+    def __init__(self, settings: BasisSettings, axis: str = "x",
+                 design: FieldDesign | None = None):
         self.settings, self.axis = settings, axis
         self.features = PlanarFeatures(settings.features())
-        self.wavenumber = 0.0       # k = 2 pi / tau [rad/m]; 0: no position dependence
-        self.waves: list[tuple[int, int]] = []
-        self.coefficients = np.zeros(self.features.n_base)
+        self.design = design or FieldDesign(self.features.n_base, len(self.features.axes),
+                                            np.zeros((0, 2)), None, (0.0, 0.0), 1.0)
+        self.coefficients = np.zeros(self.design.n_columns)
+        self.ridge = BASE_RIDGE
         self.report: dict = {}
 
     @property
-    def axis_index(self) -> int:
-        return self.features.axes.index(self.axis)
-
-    @property
-    def pitch_m(self) -> float | None:
-        return 2 * np.pi / self.wavenumber if self.waves else None
+    def waves(self) -> np.ndarray:
+        """The wavevectors (W, 2) [rad/m]."""
+        return self.design.waves
 
     def predict(self, refs: dict[str, dict[str, np.ndarray]], axis: str | None = None
                 ) -> np.ndarray:
         """Feedforward (n_t, n) [N] of this axis for references {axis: {signal: (n_t, n)}}."""
         base, x, y = self.features.signals(refs)
-        return self.features.combine(base, x, y, self.wavenumber, self.waves,
-                                     self.coefficients)
+        return self.design.combine(base, x, y, self.coefficients)
 
     # ---- fitting -------------------------------------------------------------------
+    def _ridges(self, design: FieldDesign, spline_ridge: float) -> np.ndarray:
+        return np.concatenate([np.full(design.n_dense, BASE_RIDGE),
+                               np.full(design.n_sparse, spline_ridge)])
+
+    def _gram(self, design: FieldDesign, sig, F, stride: int) -> Gram:
+        return Gram(design, stride).add(*sig, F)
+
+    def fit(self, refs: dict, feedforward: np.ndarray, val: tuple[dict, np.ndarray] | None
+            ) -> BasisFF:
+        """Wavevectors, spline and ridge chosen on ``val`` (held-out references and
+        signals; the fit tasks themselves when None), then the coefficients by least
+        squares over both."""
+        t0 = time.perf_counter()
+        fit_sig = self.features.signals(refs)
+        F = np.atleast_2d(feedforward)
+        val_sig, Fv = (self.features.signals(val[0]), np.atleast_2d(val[1])) if val else (
+            fit_sig, F)
+        box = _box(fit_sig)
+        design = FieldDesign(self.features.n_base, len(self.features.axes), np.zeros((0, 2)),
+                             None, ((box[0] + box[1]) / 2, (box[2] + box[3]) / 2),
+                             max(box[1] - box[0], box[3] - box[2], 1e-3) / 2)
+        waves, search = self._search_waves(design, fit_sig, F, val_sig, Fv)
+        waves, refined = self._refine_jointly(design.with_waves(waves), fit_sig, F)
+        design, kept, wave_path = self._keep_waves(design.with_waves(waves), fit_sig, F,
+                                                   val_sig, Fv)
+        design, ridge, spline_path, fit_gram, val_gram = self._choose_spline(
+            design, box, fit_sig, F, val_sig, Fv)
+        gram = Gram.weighted_sum([fit_gram, val_gram], [1.0, 1.0]) if val else fit_gram
+        self.design, self.ridge = design, ridge
+        self.coefficients = gram.solve(np.arange(design.n_columns), self._ridges(design, ridge))
+        self.report = {
+            "waves": [{"k_rad_per_m": [float(k[0]), float(k[1])],
+                       "period_m": float(2 * np.pi / np.hypot(*k)),
+                       "direction_deg": float(np.degrees(np.arctan2(k[1], k[0])))}
+                      for k in design.waves],
+            "search": search, "joint_refinement": refined, "selection": wave_path,
+            "spline": spline_path,
+            "spline_cell_m": design.grid.h if design.grid is not None else None,
+            "spline_ridge": ridge, "columns": int(design.n_columns),
+            "fit_samples": int(gram.n), "t_fit_s": time.perf_counter() - t0}
+        return self
+
+    def _rows(self, design: FieldDesign, sig, i: int):
+        """Task i's rows at the stride: (base, x, y, x0, y0)."""
+        base, x, y = sig
+        sub = slice(None, None, self.settings.stride)
+        xs, ys = x[i, sub], y[i, sub]
+        return base[i, sub], xs, ys, np.full(len(xs), x[i, 0]), np.full(len(xs), y[i, 0])
+
+    def _search_waves(self, design: FieldDesign, sig, F, val_sig, Fv) -> tuple[list, list]:
+        """Rounds of periodogram peaks of the fit tasks' residual, refined; a peak joins
+        when its columns, fitted on that residual, remove ``min_gain`` of the held-out
+        tasks' residual too. Each round refits the dense columns with the waves so far and
+        the smooth field (a spline of the coarsest resolution, by backfitting: the dense
+        fit on F less the field, the field on what the dense fit leaves), so that a
+        field with no period is not mistaken for waves."""
+        s = self.settings
+        k_range = (2 * np.pi / s.period_max_m, 2 * np.pi / s.period_min_m)
+        box = _box(sig)
+        h = m = max(s.spline_cells_m)
+        spline = design.with_grid(SplineGrid.covering(
+            (box[0] - m, box[1] + m, box[2] - m, box[3] + m), h))
+        n_s = spline.n_sparse
+        sparse = {}
+        G_ss = np.zeros((n_s, n_s))
+        for part, (sg, FF) in (("fit", (sig, F)), ("val", (val_sig, Fv))):
+            sparse[part] = [spline.sparse(*self._rows(spline, sg, i)) for i in range(len(FF))]
+        for cols, vals in sparse["fit"]:
+            sparse_gram(G_ss, np.zeros(n_s), cols, vals, np.zeros(len(cols)))
+        d_s = np.sqrt(np.maximum(np.diag(G_ss), max(np.max(np.diag(G_ss)), 1e-300) * 1e-14))
+        A_ss = G_ss / np.outer(d_s, d_s) + SEARCH_RIDGE * np.eye(n_s)
+        theta_s = np.zeros(n_s)
+        waves: list[tuple[float, float]] = []
+        path = []
+        for _round in range(s.rounds + 1):
+            d = design.with_waves(waves)
+            parts = {}
+            for part, (sg, FF) in (("fit", (sig, F)), ("val", (val_sig, Fv))):
+                parts[part] = [(self._rows(d, sg, i), FF[i, ::s.stride]) for i in range(len(FF))]
+            for _sweep in range(1 if _round else 2):
+                G, b = np.zeros((d.n_dense, d.n_dense)), np.zeros(d.n_dense)
+                dense = {}
+                for i, (rows, t) in enumerate(parts["fit"]):
+                    D = d.dense(*rows)
+                    dense[i] = D
+                    G += D.T @ D
+                    b += D.T @ (t - sparse_times(*sparse["fit"][i], theta_s))
+                fit_gram = Gram(d, s.stride)
+                fit_gram.G, fit_gram.b = G, b
+                theta = fit_gram.solve(np.arange(d.n_dense))
+                rhs = np.zeros(n_s)
+                for i, (_rows, t) in enumerate(parts["fit"]):
+                    rhs += sparse_transpose_times(*sparse["fit"][i], t - dense[i] @ theta, n_s)
+                theta_s = np.linalg.solve(A_ss, rhs / d_s) / d_s
+            samples = self._samples(d, parts["fit"], sparse["fit"], dense, theta, theta_s)
+            held = self._samples(d, parts["val"], sparse["val"], None, theta, theta_s)
+            path.append({"rms_N": float(np.sqrt(np.mean(samples.r ** 2))),
+                         "val_rms_N": float(np.sqrt(np.mean(held.r ** 2))), "peaks": []})
+            if _round == s.rounds or len(waves) >= s.max_waves:
+                break
+            kx, ky, power = periodogram(samples, s.bin_m)
+            step = float(kx[1] - kx[0])
+            found = []
+            thinned = samples.every(max(len(samples.r) // REFINE_SAMPLES, 1))
+            for k in peaks(kx, ky, power, s.peaks_per_round, k_range, waves, 2 * step):
+                peak = refine(thinned, k, design.center, iterations=4, max_step=step)
+                gain = held_out_gain(samples, held, peak.k, design.center)
+                if gain >= s.min_gain and all(
+                        min(np.hypot(peak.k[0] - q[0], peak.k[1] - q[1]),
+                            np.hypot(peak.k[0] + q[0], peak.k[1] + q[1])) > step
+                        for q in waves + [p.k for p in found]):
+                    found.append(type(peak)(peak.k, gain))
+            found = sorted(found, key=lambda p: -p.gain)[:max(s.max_waves - len(waves), 0)]
+            path[-1]["peaks"] = [{"k": list(p.k), "period_m": p.period_m, "gain": p.gain}
+                                 for p in found]
+            if not found:
+                break
+            waves += [p.k for p in found]
+        return waves, path
+
+    def _samples(self, d: FieldDesign, parts, sparse, dense, theta, theta_s) -> Samples:
+        """The residual after the dense columns and the field, and what the search reads."""
+        out = []
+        for i, (rows, t) in enumerate(parts):
+            D = dense[i] if dense is not None else d.dense(*rows)
+            r = t - D @ theta - sparse_times(*sparse[i], theta_s)
+            base, xs, ys, x0, y0 = rows
+            out.append((r, base[:, [channel(a, k) for a in range(2) for k in MODULATED]], xs,
+                        ys, x0, y0, np.full(len(xs), i)))
+        return Samples(*(np.concatenate([o[j] for o in out]) for j in range(7)))
+
+    def _refine_jointly(self, design: FieldDesign, sig, F, iterations: int = 3
+                        ) -> tuple[np.ndarray, list]:
+        """Every wavevector and every coefficient at once by Gauss-Newton on the fit
+        tasks (a wave found early was refined beside waves not yet in the model): each
+        step solves for the coefficients' and the wavevectors' changes together, at most
+        a quarter of a periodogram bin of a 0.5 m stroke; one pass over the data each."""
+        s = self.settings
+        waves = np.array(design.waves, dtype=float).reshape(-1, 2)
+        path = []
+        if not len(waves):
+            return waves, path
+        step_limit = 2 * np.pi / 0.5 / 4
+        theta, previous = None, waves
+        for iteration in range(iterations + 1):
+            d = design.with_waves(waves)
+            m, n_w = d.n_dense, len(waves)
+            G = np.zeros((m + 2 * n_w, m + 2 * n_w))
+            b = np.zeros(m + 2 * n_w)
+            yy, n = 0.0, 0
+            for i in range(len(F)):
+                rows = self._rows(d, sig, i)
+                t = F[i, ::s.stride]
+                D = d.dense(*rows)
+                J = d.wave_jacobian(*rows, theta) if theta is not None else np.zeros(
+                    (len(t), 2 * n_w))
+                A = np.concatenate([D, J], axis=1)
+                G += A.T @ A
+                b += A.T @ t
+                yy, n = yy + float(t @ t), n + len(t)
+            gram = Gram(d, s.stride)
+            gram.G, gram.b, gram.yy, gram.n = G[:m, :m], b[:m], yy, n
+            cols = np.arange(m)
+            fitted = gram.solve(cols)
+            path.append({"rms_N": gram.rms(cols, fitted)})
+            if theta is not None:
+                # the step from theta: [D J] [d_theta; d_k] ~ t - D theta
+                scale = np.sqrt(np.maximum(np.diag(G), 1e-300))
+                rhs = b - G[:, :m] @ theta
+                delta = np.linalg.lstsq(G / np.outer(scale, scale) + 1e-12 * np.eye(len(b)),
+                                        rhs / scale, rcond=None)[0] / scale
+                dk = delta[m:].reshape(n_w, 2)
+                biggest = float(np.max(np.hypot(dk[:, 0], dk[:, 1])))
+                if biggest > step_limit:
+                    dk *= step_limit / biggest
+                path[-1]["largest_step_rad_per_m"] = min(biggest, step_limit)
+                if len(path) > 1 and path[-1]["rms_N"] > path[-2]["rms_N"]:
+                    waves = previous       # the last step made it worse: keep the one before
+                    break
+                if iteration == iterations or biggest < 1e-4:
+                    break
+                previous = waves
+                waves = waves + dk
+            theta = fitted
+        return waves, path
+
+    def _keep_waves(self, design: FieldDesign, fit_sig, F, val_sig, Fv):
+        """The waves ranked by the energy of their part of the fit, the fewest whose
+        held-out error is within ``keep_tolerance`` of the best prefix's."""
+        s = self.settings
+        fit = self._gram(design, fit_sig, F, s.stride)
+        val = self._gram(design, val_sig, Fv, s.stride)
+        theta = fit.solve(np.arange(design.n_columns))
+        energy = []
+        for w in range(len(design.waves)):
+            c = design.wave_columns(w)
+            energy.append(float(theta[c] @ fit.G[np.ix_(c, c)] @ theta[c]))
+        order = sorted(range(len(design.waves)), key=lambda w: -energy[w])
+        head = np.arange(design.n_base + design.n_dynamic)
+        errors = []
+        for n in range(len(order) + 1):
+            cols = np.concatenate([head] + [design.wave_columns(w) for w in order[:n]])
+            errors.append(val.rms(cols, fit.solve(cols)))
+        best = min(errors)
+        keep = next(n for n, e in enumerate(errors) if e <= best * (1 + s.keep_tolerance))
+        chosen = design.with_waves(design.waves[order[:keep]])
+        path = [{"waves": n, "val_rms_N": e} for n, e in enumerate(errors)]
+        return chosen, keep, path
+
+    def _choose_spline(self, design: FieldDesign, box, fit_sig, F, val_sig, Fv):
+        """No spline, or one of the nested grids of ``spline_cells_m`` (the finest, and
+        twice, four times ... its cell, up to the coarsest) with one of the ridges: the
+        lowest held-out error, a simpler one within ``keep_tolerance`` of it. One Gram
+        per set, on the finest grid: a coarser grid's is R^T G R (spline_field.
+        refinement). Returns (design, ridge, path, the fit and held-out Grams of it)."""
+        s = self.settings
+        coarse_h, fine_h = max(s.spline_cells_m), min(s.spline_cells_m)
+        levels = max(int(round(np.log2(coarse_h / fine_h))), 0) + 1
+        margin = coarse_h / 2
+        grids = [SplineGrid.covering((box[0] - margin, box[1] + margin, box[2] - margin,
+                                      box[3] + margin), coarse_h)]
+        maps = [np.eye(grids[0].n_nodes)]              # coarse level -> finest nodes
+        for _ in range(levels - 1):
+            fine, R = refinement(grids[-1])
+            grids.append(fine)
+            maps = [R @ m for m in maps] + [np.eye(fine.n_nodes)]
+        finest = design.with_grid(grids[-1])
+        fit = self._gram(finest, fit_sig, F, s.stride)
+        val = self._gram(finest, val_sig, Fv, s.stride)
+        nd = design.n_dense
+        path, best = [], None
+        for level in [None, *range(levels)]:
+            if level is None:
+                d, P = design, None
+            else:
+                d = design.with_grid(grids[level])
+                P = np.zeros((finest.n_columns, d.n_columns))
+                P[:nd, :nd] = np.eye(nd)
+                P[nd:, nd:] = np.kron(maps[level], np.eye(d.per_node))
+            f_g, v_g = (_project(g, d, P) for g in (fit, val))
+            for ridge in (s.spline_ridges if level is not None else (BASE_RIDGE,)):
+                cols = np.arange(d.n_columns)
+                error = v_g.rms(cols, f_g.solve(cols, self._ridges(d, ridge)))
+                path.append({"cell_m": d.grid.h if d.grid else None, "ridge": ridge,
+                             "val_rms_N": error})
+                if best is None or error < best[0] * (1 - s.keep_tolerance):
+                    best = (error, d, ridge, f_g, v_g)
+        return best[1], best[2], path, best[3], best[4]
+
+    # ---- refits in service -------------------------------------------------------------
+    def _dense_design(self) -> FieldDesign:
+        return self.design.with_grid(None)
+
     def task_gram(self, refs: dict, feedforward: np.ndarray) -> Gram:
         """The Gram (X^T X, X^T f, f^T f, samples) of the tasks ``refs``, ``feedforward``
-        (n_t, n) [N] with this pitch and these wavevectors: what ``refit`` sums."""
-        gram = Gram(self.features, self.axis_index, self.wavenumber, self.waves,
-                    self.settings.fit_stride)
-        return gram.add(*self.features.signals(refs), np.atleast_2d(feedforward))
+        (n_t, n) [N] with these dense columns, f less this model's smooth field: what
+        ``refit`` sums (a refit keeps the field the training learned over the stroke,
+        and re-solves the rest)."""
+        base, x, y = self.features.signals(refs)
+        field = self.design.combine(base, x, y, self._field_only())
+        return self._gram(self._dense_design(), (base, x, y),
+                          np.atleast_2d(feedforward) - field, self.settings.stride)
+
+    def _field_only(self) -> np.ndarray:
+        theta = np.zeros_like(self.coefficients)
+        theta[self.design.n_dense:] = self.coefficients[self.design.n_dense:]
+        return theta
 
     def refit(self, grams: list[Gram], weights, prior=None) -> BasisFF:
-        """A copy with this pitch and these wavevectors and the coefficients re-solved by
-        weighted least squares from the tasks' ``task_gram``s (closed form: milliseconds
-        once the Grams are known),
+        """A copy with these columns and the dense coefficients re-solved by weighted
+        least squares from the tasks' ``task_gram``s (closed form: milliseconds once the
+        Grams are known),
 
             min sum_i w_i ||X_i theta - f_i||^2 + sum_c p_c (theta_c - theta_now_c)^2,
 
-        ``prior`` (p_c per column, None: 0) holding each coefficient near this model's
-        where the tasks do not tell it."""
+        ``prior`` (p_c per dense column, None: 0) holding each coefficient near this
+        model's where the tasks do not tell it."""
         weights = np.asarray(weights, dtype=float)
         if len(grams) != len(weights) or not len(grams):
             raise ValueError(f"refit: {len(grams)} task Grams and {len(weights)} weights")
-        new = BasisFF(self.settings, self.axis)
-        new.wavenumber, new.waves = self.wavenumber, list(self.waves)
+        new = BasisFF(self.settings, self.axis, self.design)
+        new.ridge = self.ridge
+        nd = self.design.n_dense
         total = Gram.weighted_sum(grams, weights)
         if prior is not None:
             total.G = total.G + np.diag(prior)
-            total.b = total.b + prior * self.coefficients
-        new.coefficients = total.solve(np.arange(total.G.shape[0]))
+            total.b = total.b + prior * self.coefficients[:nd]
+        new.coefficients = self.coefficients.copy()
+        new.coefficients[:nd] = total.solve(np.arange(nd), BASE_RIDGE)
         new.report = {**self.report, "refit_tasks": int(len(weights)),
                       "refit_weight": float(weights.sum())}
         return new
 
     def task_sse(self, gram: Gram) -> float:
         """||X theta - f||^2 [N^2] of this model over the tasks of ``gram``."""
-        return gram.sse(np.arange(gram.G.shape[0]), self.coefficients)
-
-    def fit(self, refs: dict, feedforward: np.ndarray, val: tuple[dict, np.ndarray] | None
-            ) -> BasisFF:
-        """Pitch, wavevectors (on ``val``: held-out references and signals; the training
-        set itself when None) and coefficients (least squares over both)."""
-        t0 = time.perf_counter()
-        s = self.settings
-        fit_sig = self.features.signals(refs)
-        val_sig = self.features.signals(val[0]) if val is not None else fit_sig
-        F = np.atleast_2d(feedforward)
-        Fv = np.atleast_2d(val[1]) if val is not None else F
-        found = self._pitch_candidates(fit_sig, F)
-        scoring = lattice(self._supported_harmonic(fit_sig))
-        scores = {0.0: self._score(fit_sig, F, val_sig, Fv, 0.0, [])[0]}
-        ranked = {}
-        for pitch in found:
-            k = 2 * np.pi / pitch
-            scores[k], ranked[k] = self._score(fit_sig, F, val_sig, Fv, k, scoring)
-        self.wavenumber = min(scores, key=scores.get)
-        path: list = []
-        if self.wavenumber:
-            self.wavenumber = self._refine(fit_sig, F, self.wavenumber,
-                                           ranked[self.wavenumber][:6])
-            self.waves, path = self._select_waves(fit_sig, F, val_sig, Fv)
-            if self.waves:
-                self.wavenumber = self._refine(fit_sig, F, self.wavenumber, self.waves)
-        gram = Gram(self.features, self.axis_index, self.wavenumber, self.waves, s.fit_stride)
-        gram.add(*fit_sig, F)
-        if val is not None:
-            gram.add(*val_sig, Fv)
-        self.coefficients = gram.solve(np.arange(gram.G.shape[0]))
-        self.report = {
-            "pitch_m": self.pitch_m, "waves": [list(w) for w in self.waves],
-            "pitch_candidates_m": [float(p) for p in found],
-            "val_rms_N_by_pitch": {f"{2 * np.pi / k if k else 0:.6g}": float(v)
-                                   for k, v in scores.items()},
-            "selection": path, "fit_samples": int(gram.n), "t_fit_s": time.perf_counter() - t0}
-        return self
-
-    def _pitch_candidates(self, sig, F) -> list[float]:
-        """The best periodogram peak along each direction, refined on the exact fit with
-        that direction's wavevector (the binned periodogram is a little biased), and
-        its 2x and 3x (the peak may be a harmonic)."""
-        s = self.settings
-        base, x, y = sig
-        sub = slice(None, None, s.select_stride)
-        b, xs, ys, f = base[:, sub], x[:, sub], y[:, sub], F[:, sub]
-        moving = np.any(np.abs(b) > 1e-12 * max(np.abs(b).max(), 1e-300), axis=-1)
-        if moving.sum() < 16:
-            return []
-        n_axes = len(self.features.axes)
-        idx = [a * 4 + i for a in range(n_axes) for i in (0, 1)]   # v, a of every axis
-        B = np.concatenate([b[moving][:, idx], np.ones((int(moving.sum()), 1))], axis=1)
-        peaks = []
-        for nx, ny in DIRECTIONS:
-            position = (nx * xs + ny * ys)[moving]
-            peaks += [(c.gain, c.pitch_m, (nx, ny)) for c in search_pitch(
-                B, f[moving], position, (s.pitch_min_m, s.pitch_max_m), s.candidates)]
-        out: list[float] = []
-        for _, pitch, direction in sorted(peaks, reverse=True)[:s.refined_peaks]:
-            k = self._refine(sig, F, 2 * np.pi / pitch, [direction], span=0.005)
-            out += [2 * np.pi / k * m for m in (1, 2, 3) if 2 * np.pi / k * m <= s.pitch_max_m]
-        unique: list[float] = []
-        for p in sorted(out):
-            if not unique or p > unique[-1] * 1.0005:
-                unique.append(p)
-        return unique
-
-    def _supported_harmonic(self, sig, samples_per_column: int = 50) -> int:
-        """The richest scoring lattice, up to ``score_harmonic``, that the data supports:
-        at least ``samples_per_column`` moving samples (at the scoring stride) per
-        column (a small dataset fitted with every wavevector would fit its noise)."""
-        base = sig[0][:, ::2 * self.settings.select_stride]
-        moving = int(np.any(np.abs(base) > 1e-12 * max(np.abs(base).max(), 1e-300),
-                            axis=-1).sum())
-        for h in range(self.settings.score_harmonic, 0, -1):
-            columns = self.features.n_base + self.features.per_wave() * len(lattice(h))
-            if moving >= samples_per_column * columns:
-                return h
-        return 1
-
-    def _score(self, fit_sig, F, val_sig, Fv, k: float, waves) -> tuple[float, list]:
-        """Held-out rms [N] of the fit with these wavevectors at wavenumber k, and the
-        wavevectors ranked by the share of the fit each carries."""
-        s = self.settings
-        stride = 2 * s.select_stride
-        fit = Gram(self.features, self.axis_index, k, waves, stride).add(*fit_sig, F)
-        val = Gram(self.features, self.axis_index, k, waves, stride).add(*val_sig, Fv)
-        cols = np.arange(fit.G.shape[0])
-        theta = fit.solve(cols)
-        rms = float(np.sqrt(max(val.sse(cols, theta), 0.0) / max(val.n, 1)))
-        return rms, [waves[w] for w in self._ranking(fit, theta, len(waves))]
-
-    def _ranking(self, gram: Gram, theta: np.ndarray, n_waves: int) -> list[int]:
-        """Wavevector indices by the energy of their columns' part of the fit,
-        theta_w^T G_ww theta_w, largest first."""
-        n_base, per = self.features.n_base, self.features.per_wave()
-        energy = []
-        for w in range(n_waves):
-            c = n_base + per * w + np.arange(per)
-            energy.append(float(theta[c] @ gram.G[np.ix_(c, c)] @ theta[c]))
-        return sorted(range(n_waves), key=lambda w: -energy[w])
-
-    def _refine(self, fit_sig, F, k: float, waves, span: float = 0.01) -> float:
-        """The wavenumber within +-``span`` of k that minimizes the training error of the
-        fit with ``waves``: a phase error grows with the distance travelled, so the pitch
-        must be right to far better than a periodogram bin."""
-        from scipy.optimize import minimize_scalar
-
-        s = self.settings
-
-        def sse(kk: float) -> float:
-            g = Gram(self.features, self.axis_index, kk, waves, 2 * s.select_stride)
-            g.add(*fit_sig, F)
-            cols = np.arange(g.G.shape[0])
-            return g.sse(cols, g.solve(cols))
-
-        res = minimize_scalar(sse, bounds=(k * (1 - span), k * (1 + span)), method="bounded",
-                              options={"xatol": k * 1e-7})
-        return float(res.x) if res.fun <= sse(k) else k
-
-    def _select_waves(self, fit_sig, F, val_sig, Fv) -> tuple[list, list]:
-        """The lattice at the chosen pitch, ranked by the whole lattice's fit; the
-        fewest of that ranking whose held-out error is within ``min_gain`` of the best
-        prefix's."""
-        s = self.settings
-        candidates = lattice(s.max_harmonic)
-        fit = Gram(self.features, self.axis_index, self.wavenumber, candidates,
-                   s.select_stride).add(*fit_sig, F)
-        val = Gram(self.features, self.axis_index, self.wavenumber, candidates,
-                   s.select_stride).add(*val_sig, Fv)
-        n_base, per = self.features.n_base, self.features.per_wave()
-        order = self._ranking(fit, fit.solve(np.arange(fit.G.shape[0])), len(candidates))
-
-        def cols(chosen: list[int]) -> np.ndarray:
-            return np.concatenate([np.arange(n_base)] + [
-                n_base + per * w + np.arange(per) for w in chosen])
-
-        sse = []
-        for n in range(min(s.max_waves, len(order)) + 1):
-            c = cols(order[:n])
-            sse.append(val.sse(c, fit.solve(c)))
-        best = min(sse)
-        keep = next(n for n, v in enumerate(sse) if v <= best * (1 + s.min_gain))
-        path = [{"waves": n, "val_rms_N": float(np.sqrt(max(v, 0) / val.n))}
-                for n, v in enumerate(sse)]
-        return [candidates[w] for w in order[:keep]], path
+        return gram.sse(np.arange(gram.G.shape[0]), self.coefficients[:gram.G.shape[0]])
 
     # ---- what it learned ---------------------------------------------------------------
-    def modulation(self, column: str, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """The learned position dependence of one modulated regressor (``acceleration_x``,
-        ``velocity_y``, ... or ``levitation``) at positions x, y [m]: sum over the
-        wavevectors of its cos and sin coefficients times cos, sin of k (n_x x + n_y y)."""
-        n_base, per = self.features.n_base, self.features.per_wave()
-        names = [f"{k}_{a}" for a in self.features.axes for k in ("velocity", "acceleration")]
-        n_mod = len(names)
-        out = np.zeros(np.broadcast(x, y).shape)
-        for w, (nx, ny) in enumerate(self.waves):
-            start = n_base + per * w
-            phase = self.wavenumber * (nx * np.asarray(x) + ny * np.asarray(y))
-            if column == "levitation":
-                c, s_ = self.coefficients[start + 2 * n_mod:start + 2 * n_mod + 2]
-            else:
-                i = names.index(column)
-                c, s_ = self.coefficients[start + i], self.coefficients[start + n_mod + i]
-            out = out + c * np.cos(phase) + s_ * np.sin(phase)
+    def field(self, signal: str, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """The learned position dependence of one modulated signal (``acceleration_x``,
+        ``velocity_y``, ...) or of the static force (``static``) at positions x, y [m]:
+        its coefficients' sum over the waves' cos and sin and the spline's nodes [N per
+        unit of the signal, or N]."""
+        d, theta = self.design, self.coefficients
+        x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+        n_mod = len(MODULATED) * d.n_axes
+        names = [f"{k}_{a}" for a in self.features.axes for k in MODULATED]
+        out = np.zeros(x.shape)
+        for w, (kx, ky) in enumerate(d.waves):
+            c = theta[d.wave_columns(w)]
+            phase = kx * x + ky * y
+            i = 2 * n_mod if signal == "static" else names.index(signal)
+            j = 2 * n_mod + 1 if signal == "static" else n_mod + names.index(signal)
+            out = out + c[i] * np.cos(phase) + c[j] * np.sin(phase)
+        if d.grid is not None:
+            per = d.per_node
+            nodes = theta[d.n_dense:].reshape(-1, per)
+            spline = [f"acceleration_{a}" for a in self.features.axes]
+            if signal == "static":
+                out = out + d.grid.evaluate(nodes[:, per - 1], x, y)
+            elif signal in spline:
+                out = out + d.grid.evaluate(nodes[:, spline.index(signal)], x, y)
         return out
 
     def base_coefficient(self, name: str) -> float:
@@ -348,15 +433,21 @@ class BasisFF:
 
     # ---- files ---------------------------------------------------------------------
     def spec(self) -> dict:
-        return {**asdict(self.settings), "axis": self.axis, "wavenumber": self.wavenumber,
-                "waves": [list(w) for w in self.waves]}
+        return {**asdict(self.settings), "axis": self.axis, "ridge": self.ridge,
+                **self.design.spec()}
 
     @classmethod
     def from_spec(cls, spec: dict) -> BasisFF:
-        fields = {k: v for k, v in spec.items() if k in BasisSettings.__dataclass_fields__}
-        student = cls(BasisSettings(**fields), str(spec["axis"]))
-        student.wavenumber = float(spec["wavenumber"])
-        student.waves = [(int(w[0]), int(w[1])) for w in spec["waves"]]
+        fields = {k: (tuple(v) if isinstance(v, list) else v) for k, v in spec.items()
+                  if k in BasisSettings.__dataclass_fields__}
+        settings = BasisSettings(**fields)
+        features = PlanarFeatures(settings.features())
+        grid = SplineGrid.from_spec(spec["grid"]) if spec.get("grid") is not None else None
+        design = FieldDesign(features.n_base, len(features.axes),
+                             np.asarray(spec["waves"], dtype=float).reshape(-1, 2), grid,
+                             tuple(float(c) for c in spec["center"]), float(spec["scale"]))
+        student = cls(settings, str(spec["axis"]), design)
+        student.ridge = float(spec["ridge"])
         return student
 
     def tensors(self, prefix: str) -> dict[str, torch.Tensor]:
@@ -364,26 +455,51 @@ class BasisFF:
 
     def load_tensors(self, tensors: dict[str, torch.Tensor], prefix: str) -> None:
         self.coefficients = tensors[f"{prefix}.coefficients"].numpy()
-        expected = self.features.n_base + self.features.per_wave() * len(self.waves)
+        expected = self.design.n_columns
         if self.coefficients.shape != (expected,):
             raise ValueError(f"{prefix}.coefficients: shape {tuple(self.coefficients.shape)}, "
                              f"expected ({expected},)")
 
 
+def _project(gram: Gram, design: FieldDesign, P: np.ndarray | None) -> Gram:
+    """The Gram of ``design`` whose columns are ``gram``'s times P (None: its first
+    design.n_columns columns)."""
+    out = Gram(design, gram.stride)
+    if P is None:
+        cols = np.arange(design.n_columns)
+        out.G, out.b = gram.G[np.ix_(cols, cols)].copy(), gram.b[cols].copy()
+    else:
+        out.G, out.b = P.T @ gram.G @ P, P.T @ gram.b
+    out.yy, out.n = gram.yy, gram.n
+    return out
+
+
+def _box(sig) -> tuple[float, float, float, float]:
+    """The box of the positions of signals (base, x, y)."""
+    _, x, y = sig
+    return float(x.min()), float(x.max()), float(y.min()), float(y.max())
+
+
 # ---- training (registered in students.py) -------------------------------------------
 @dataclass(frozen=True)
 class BasisTraining:
-    basis_pitch_range_m: tuple = declare(
-        (0.004, 0.2), "basis_ff: candidate pitches of the position dependence", "m",
-        "[min, max] with 0 < min < max", lambda v, p: len(v) == 2 and finite(v)
-        and 0 < v[0] < v[1], section="basis_ff")
-    basis_max_harmonic: int = declare(5, "basis_ff: wavevectors max(|n_x|, |n_y|) <= this "
-                                      "tried on held-out data", "", POSITIVE, positive)
-    basis_candidates: int = declare(2, "basis_ff: periodogram peaks per direction tried on "
-                                    "held-out data", "", POSITIVE, positive)
-    basis_min_gain: float = declare(0.0005, "basis_ff: keep the fewest wavevectors within "
-                                    "this share of the best held-out error", "", "in [0, 1)",
-                                    fraction)
+    basis_period_range_m: tuple = declare(
+        (0.003, 0.2), "basis_ff: periods of the position dependence searched, any "
+        "direction", "m", "[min, max] with 0 < min < max", lambda v, p: len(v) == 2
+        and finite(v) and 0 < v[0] < v[1], section="basis_ff")
+    basis_max_waves: int = declare(48, "basis_ff: wavevectors kept at most", "", POSITIVE,
+                                   positive)
+    basis_rounds: int = declare(4, "basis_ff: rounds of periodogram peaks of the residual",
+                                "", POSITIVE, positive)
+    basis_spline_cells_m: tuple = declare(
+        (0.1, 0.025), "basis_ff: the coarsest and the finest cell of the smooth fields over "
+        "the stroke: the grids between them, each half the last, and no spline are tried "
+        "on held-out tasks", "m", "[coarsest, finest] in [0.005, 10] m, at most 6 halvings",
+        lambda v, p: len(v) == 2 and finite(v) and 0.005 <= v[1] <= v[0] <= 10
+        and v[0] / v[1] <= 64)
+    basis_keep_tolerance: float = declare(
+        0.002, "basis_ff: keep the fewest waves (the simplest spline) within this share of "
+        "the best held-out error", "", "in [0, 1)", fraction)
 
 
 def basis_settings(ctx: FitContext) -> BasisSettings:
@@ -395,11 +511,11 @@ def basis_settings(ctx: FitContext) -> BasisSettings:
                          "(the expert's Q, which the basis signals pass as its signal did)")
     return BasisSettings(float(s.sample_time), int(s.delay_samples),
                          float(s.q_cutoff_hz), int(s.q_order),
-                         pitch_min_m=float(cfg.basis_pitch_range_m[0]),
-                         pitch_max_m=float(cfg.basis_pitch_range_m[1]),
-                         max_harmonic=int(cfg.basis_max_harmonic),
-                         candidates=int(cfg.basis_candidates),
-                         min_gain=float(cfg.basis_min_gain))
+                         period_min_m=float(cfg.basis_period_range_m[0]),
+                         period_max_m=float(cfg.basis_period_range_m[1]),
+                         max_waves=int(cfg.basis_max_waves), rounds=int(cfg.basis_rounds),
+                         spline_cells_m=tuple(float(h) for h in cfg.basis_spline_cells_m),
+                         keep_tolerance=float(cfg.basis_keep_tolerance))
 
 
 def fit_basis(ctx: FitContext) -> BasisFF:
@@ -409,12 +525,15 @@ def fit_basis(ctx: FitContext) -> BasisFF:
     return basis
 
 
-SPEC = {**FEATURES, "pitch_min_m": ("float", 1e-6, 1e3), "pitch_max_m": ("float", 1e-6, 1e3),
-        "max_harmonic": ("int", 0, 50), "score_harmonic": ("int", 0, 50),
-        "refined_peaks": ("int", 0, 100), "candidates": ("int", 0, 100),
-        "max_waves": ("int", 0, 10**4), "min_gain": ("float", 0.0, 1.0),
-        "select_stride": ("int", 1, 10**6), "fit_stride": ("int", 1, 10**6),
-        "axis": ("axis",)}
-KIND = StudentKind("basis_ff", "basis functions of every axis, modulated by a 2-D Fourier "
-                   "basis of the position (pitch and wavevectors found from the data)",
-                   fit_basis, loader("basis_ff", BasisFF, SPEC), BasisTraining)
+SPEC = {**FEATURES, "period_min_m": ("float", 1e-6, 1e3), "period_max_m": ("float", 1e-6, 1e3),
+        "max_waves": ("int", 0, 10**4), "rounds": ("int", 0, 100),
+        "spline_cells_m": ("pair",), "spline_ridges": ("numbers",),
+        "peaks_per_round": ("int", 0, 1000), "min_gain": ("float", 0.0, 1.0),
+        "keep_tolerance": ("float", 0.0, 1.0), "bin_m": ("float", 1e-6, 1.0),
+        "stride": ("int", 1, 10**6),
+        "ridge": ("float", 0.0, 1e6), "axis": ("axis",), "waves": ("wavevectors",),
+        "grid": ("grid",), "center": ("pair",), "scale": ("float", 1e-9, 1e3)}
+KIND = StudentKind("basis_ff", "basis functions of every axis, modulated by fields of the "
+                   "position: wavevectors of any direction and period found in the data, "
+                   "and splines over the stroke", fit_basis,
+                   loader("basis_ff", BasisFF, SPEC), BasisTraining)

@@ -33,6 +33,16 @@ class ModelSet:
     def axes(self) -> list[str]:
         return list(self.models)
 
+    @property
+    def quality_warning(self) -> str:
+        """The training's warning that the default tracks far worse than the expert on
+        held-out tasks (train: ``quality``), or ""."""
+        for model in self.models.values():
+            warning = (model.metrics.get("quality") or {}).get("warning")
+            if isinstance(warning, str) and warning:
+                return warning
+        return ""
+
     def for_axis(self, axis: str) -> FeedforwardModel:
         if axis not in self.models:
             raise ModelError(f"axis {axis!r} has no model; this model serves axis "

@@ -1,23 +1,29 @@
 """What the feedforward of a planar stage is made of, as signals of the references.
 
-With the position-dependent wrench error w_true = (I + E(x, y)) w_cmd (a sum of
-cos(k (n_x x + n_y y) + phi) terms, k = 2 pi / tau, tau the magnet pitch), the ILC's
-correction of axis i on top of mass feedforward is, to first order in E,
+Whatever position- and velocity-dependent wrench the stage adds to the commanded one,
+the ILC's correction of axis i on top of mass feedforward is, to first order in it,
 
-    f_i = sum_a B_a(t) c_ia                          (mass error, damping, compliance,
-                                                      and the other axis through the modes)
-        - sum_{a, w} (m a_a + c v_a)(t) E_ia,w(q(t))  (the commanded force, position-modulated)
-        - m g (E_iz,w(q(t)) - E_iz,w(q(0)))           (the levitation force: acts at rest and
-                                                      at constant velocity; the feedback's
-                                                      integrator holds what it was at the start)
+    f_i = sum_b B_b(t) c_ib                (LTI: mass error, damping, compliance, the
+                                            other axis through the modes; drag)
+        + sum_b m_b(t) g_ib(q(t))          (the commanded force, modulated where the
+                                            mover is)
+        + h_i(q(t)) - h_i(q(0))            (a static force field: the levitation force
+                                            leaking into x, y, a cable slab's pull; the
+                                            integrator holds what it was at the start)
+        + sum_b d_b(t) (l_ib . q~(t))      (dynamics that change over the stroke)
 
-with B_a = (velocity, acceleration, jerk, snap) of every planar axis a, all advanced by
-the (d + 1/2) samples of delay and hold and passed through the expert's robustness
-filter Q, and q = (x, y) the reference positions d samples ahead: the command of sample
-t acts from sample t + d on, at the mover's position there. Every wavevector w = (n_x,
-n_y) contributes the columns v_a cos, v_a sin, a_a cos, a_a sin for each planar axis a,
-and cos - cos(start), sin - sin(start). Nothing here knows the plant: the pitch and the
-wavevectors are chosen from data (basis_ff.py).
+and, beside the fields' bases, their low-order part: the monomials p of q~ of degree 1
+and 2 times the accelerations, and p(q~) - p(q~(0)) for the static field (a cable slab
+pulls linearly with the position).
+
+with B_b the velocity, acceleration, jerk, snap and smooth signs tanh(v / v_s) of the
+velocity (a drag that turns with the motion) of every planar axis, m_b the velocity and
+acceleration, d_b the jerk and snap, all advanced by the (d + 1/2) samples of delay and
+hold and passed through the expert's robustness filter Q, q the reference positions d
+samples ahead and q~ the same, centred and scaled on the training positions. The fields
+g and h are sums over a basis of the position (``FieldDesign``): cos and sin of k . q
+for wavevectors k found in the data (wave_search.py) and cubic B-splines over the
+stroke (spline_field.py). Nothing here knows the plant.
 """
 from __future__ import annotations
 
@@ -26,12 +32,19 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
+from scipy import fft as sp_fft
 
 from tail_ilc_core.signals import advance, q_filter, shift_ahead
 from tail_ilc_core.trajectory import PLANAR_AXES
+from tail_ilc_ff.spline_field import SplineGrid
 
-BASE = ("velocity", "acceleration", "jerk", "snap")
-MODULATED = ("velocity", "acceleration")   # the commanded force's parts E multiplies
+DERIVATIVES = ("velocity", "acceleration", "jerk", "snap")
+DRAG_SPEEDS = (0.002, 0.02)           # [m/s] v_s of the smooth signs tanh(v / v_s)
+PER_AXIS = len(DERIVATIVES) + len(DRAG_SPEEDS)
+MODULATED = ("velocity", "acceleration")   # what the wave fields multiply
+SPLINE_MODULATED = ("acceleration",)        # what the smooth fields multiply
+DYNAMIC = ("jerk", "snap")                  # what the position (linearly) multiplies
+MONOMIALS = ((1, 0), (0, 1), (2, 0), (1, 1), (0, 2))   # p(q~) = x~^a y~^b
 
 
 @dataclass(frozen=True)
@@ -43,46 +56,21 @@ class FeatureSettings:
     q_pad_samples: int = 1024     # FFT padding of Q (its impulse response: ~100 samples)
 
 
-def lattice(max_harmonic: int) -> list[tuple[int, int]]:
-    """Every wavevector (n_x, n_y) with max(|n_x|, |n_y|) <= H, one of each +-pair."""
-    h = int(max_harmonic)
-    return [(nx, ny) for nx in range(0, h + 1) for ny in range(-h, h + 1) if (nx, ny) > (0, 0)]
+def cos_sin(phase: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """cos and sin of a phase [rad] in float32 of the phase reduced to [-pi, pi) (0.1
+    ppm of a period: numpy's float32 cos and sin are vectorized, its float64 ones on large
+    arguments some 30x slower)."""
+    reduced = (phase - 2 * np.pi * np.round(phase / (2 * np.pi))).astype(np.float32)
+    return np.cos(reduced), np.sin(reduced)
 
 
-def phasors(x: np.ndarray, y: np.ndarray, wavenumber: float, waves) -> np.ndarray:
-    """cos and sin of k (n_x x + n_y y) for each wavevector, (2W,) + x.shape: the W
-    cosines, then the W sines. From cos and sin of k x and of k y alone (four trigonometric calls,
-    not two per wavevector): the harmonics by the Chebyshev recurrences, the sums by the
-    angle-addition formulas."""
-    waves = list(waves)
-    out = np.empty((2 * len(waves),) + np.shape(x))
-    if not waves:
-        return out
-    cx, sx = _harmonics(wavenumber * x, max(abs(w[0]) for w in waves))
-    cy, sy = _harmonics(wavenumber * y, max(abs(w[1]) for w in waves))
-    n_w = len(waves)
-    for i, (nx, ny) in enumerate(waves):
-        sign_x, sign_y = (1.0 if nx >= 0 else -1.0), (1.0 if ny >= 0 else -1.0)
-        ax, ay = abs(nx), abs(ny)
-        sxy = sign_x * sign_y
-        out[i] = cx[ax] * cy[ay] - sxy * sx[ax] * sy[ay]
-        out[n_w + i] = sign_x * sx[ax] * cy[ay] + sign_y * cx[ax] * sy[ay]
-    return out
-
-
-def _harmonics(phase: np.ndarray, n: int) -> tuple[list, list]:
-    """[cos(m phase)], [sin(m phase)] for m = 0..n (Chebyshev: cos((m+1) p) = 2 cos p
-    cos(m p) - cos((m-1) p), the same for sin)."""
-    c1, s1 = np.cos(phase), np.sin(phase)
-    cos, sin = [np.ones_like(phase), c1], [np.zeros_like(phase), s1]
-    for m in range(1, n):
-        cos.append(2 * c1 * cos[m] - cos[m - 1])
-        sin.append(2 * c1 * sin[m] - sin[m - 1])
-    return cos[:n + 1], sin[:n + 1]
+def channel(axis_index: int, name: str) -> int:
+    """The base channel of a derivative of a planar axis."""
+    return axis_index * PER_AXIS + DERIVATIVES.index(name)
 
 
 class PlanarFeatures:
-    """The columns of the feedforward of one axis, for references of every planar axis.
+    """The filtered signals of references of every planar axis.
 
     The signals of the last references are kept (``_last``) while those references live:
     the models of x and y of one request filter the same references once, and a server
@@ -97,36 +85,56 @@ class PlanarFeatures:
 
     @property
     def n_base(self) -> int:
-        return len(BASE) * len(self.axes)
-
-    def per_wave(self) -> int:
-        return 2 * len(MODULATED) * len(self.axes) + 2
+        return PER_AXIS * len(self.axes)
 
     def base_names(self) -> list[str]:
-        return [f"{k}_{a}" for a in self.axes for k in BASE]
+        return [name for a in self.axes for name in
+                [f"{k}_{a}" for k in DERIVATIVES] + [f"drag{s * 1e3:g}mm/s_{a}"
+                                                     for s in DRAG_SPEEDS]]
 
     def signals(self, refs: dict[str, dict[str, np.ndarray]], chunk: int = 32
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(base (n_t, n, n_base) Q-filtered and advanced, x and y (n_t, n) d samples
         ahead) of references {axis: {position..snap: (n_t, n)}}, ``chunk`` tasks at a
-        time (the padded spectra of all would be GBs)."""
+        time (the padded spectra of all would be GBs). The filter runs in float32 (its
+        rounding, 1e-7 of a channel, is far below what the coefficients it meets make of
+        it: they are corrections, mass feedforward is exact); ``base`` is a view on
+        channel-major memory (each channel of a task contiguous)."""
         s = self.settings
-        arrays = tuple(refs[a][k] for a in self.axes for k in ("position", *BASE))
+        arrays = tuple(refs[a][k] for a in self.axes for k in ("position", *DERIVATIVES))
         key, cached = PlanarFeatures._last
         if cached is not None and key[0] == (s, self.axes, chunk) and len(key[1]) == len(
                 arrays) and all(a() is b for a, b in zip(key[1], arrays, strict=True)):
             return cached
-        sig = {a: {k: np.atleast_2d(refs[a][k]) for k in ("position", *BASE)}
+        sig = {a: {k: np.atleast_2d(refs[a][k]) for k in ("position", *DERIVATIVES)}
                for a in self.axes}
         n_t, n = sig[self.axes[0]]["position"].shape
-        base = np.empty((n_t, n, self.n_base))
+        n_fft, H = self.Q.grid(n)
+        H = H.astype(np.float32)
+        pad = self.Q.pad
+        base = np.zeros((n_t, self.n_base, n), dtype=np.float32)
         for i in range(0, n_t, chunk):
             rows = []
             for axis in self.axes:
-                adv = advance({k: sig[axis][k][i:i + chunk] for k in BASE}, s.sample_time,
-                              s.delay_samples)
-                rows += [adv[k] for k in BASE]
-            base[i:i + chunk] = np.moveaxis(self.Q(np.stack(rows, axis=1)), 1, -1)
+                adv = advance({k: sig[axis][k][i:i + chunk] for k in DERIVATIVES},
+                              s.sample_time, s.delay_samples)
+                rows += [adv[k] for k in DERIVATIVES]
+                v32 = adv["velocity"].astype(np.float32)   # (float32: vectorized tanh)
+                rows += [np.tanh(v32 / np.float32(v)) for v in DRAG_SPEEDS]
+            moving = [c for c, row in enumerate(rows) if np.any(row)]
+            if not moving:
+                continue
+            m = rows[0].shape[0]
+            buf = np.empty((m, len(moving), n_fft), dtype=np.float32)
+            for j, c in enumerate(moving):   # each row held at its edge values over the pad
+                buf[:, j, pad:pad + n] = rows[c]
+                buf[:, j, :pad] = rows[c][:, :1]
+                buf[:, j, pad + n:] = rows[c][:, -1:]
+            spectrum = sp_fft.rfft(buf, axis=-1)
+            spectrum *= H
+            filtered = sp_fft.irfft(spectrum, n=n_fft, axis=-1)
+            base[i:i + m, moving] = filtered[..., pad:pad + n]
+        base = np.moveaxis(base, 1, -1)
         x, y = (shift_ahead(sig[a]["position"], int(s.delay_samples)) for a in self.axes)
         if n_t == 1:  # a request: worth keeping for the other axis' model
             entry = (((s, self.axes, chunk), tuple(weakref.ref(a) for a in arrays)),
@@ -141,96 +149,224 @@ class PlanarFeatures:
         if PlanarFeatures._last is entry:
             PlanarFeatures._last = ((), None)
 
-    def design(self, base: np.ndarray, x: np.ndarray, y: np.ndarray, wavenumber: float,
-               waves) -> np.ndarray:
-        """Columns (n_base + per_wave * len(waves), ..., n), column first, for base
-        (..., n, n_base) and positions x, y (..., n); the start values are those of the
-        first sample."""
-        waves = list(waves)
-        n_mod = len(MODULATED) * len(self.axes)
-        base = np.moveaxis(base, -1, 0)                          # (n_base, ..., n)
-        out = np.empty((self.n_base + self.per_wave() * len(waves),) + base.shape[1:])
-        out[:self.n_base] = base
-        idx = [a * len(BASE) + BASE.index(k) for a in range(len(self.axes)) for k in MODULATED]
-        modulated = base[idx]
+
+@dataclass(frozen=True)
+class FieldDesign:
+    """The columns of the feedforward of one axis: the base channels; the jerk and snap
+    of every axis times q~ (x and y); the monomials p(q~) times the acceleration of every
+    axis, and p(q~) - p(q~(0)); per wavevector k_w, m_b cos, m_b sin for every
+    modulated signal and cos - cos(start), sin - sin(start); per spline node, phi_k
+    times the acceleration of every axis and phi_k - phi_k(start). Dense columns first
+    (base, dynamics, waves), the spline's last (sparse: 16 nodes a sample)."""
+
+    n_base: int
+    n_axes: int
+    waves: np.ndarray          # (W, 2) wavevectors k_x, k_y [rad/m]
+    grid: SplineGrid | None
+    center: tuple[float, float]   # q~ = (q - center) / scale
+    scale: float                  # [m]
+
+    @property
+    def n_dynamic(self) -> int:
+        """The dynamics' and the monomials' columns."""
+        return (2 * len(DYNAMIC) + len(MONOMIALS) * len(SPLINE_MODULATED)) * self.n_axes + len(
+            MONOMIALS)
+
+    @property
+    def per_wave(self) -> int:
+        return 2 * len(MODULATED) * self.n_axes + 2
+
+    @property
+    def per_node(self) -> int:
+        return len(SPLINE_MODULATED) * self.n_axes + 1
+
+    @property
+    def n_dense(self) -> int:
+        return self.n_base + self.n_dynamic + self.per_wave * len(self.waves)
+
+    @property
+    def n_sparse(self) -> int:
+        return self.per_node * self.grid.n_nodes if self.grid is not None else 0
+
+    @property
+    def n_columns(self) -> int:
+        return self.n_dense + self.n_sparse
+
+    def with_waves(self, waves) -> FieldDesign:
+        return FieldDesign(self.n_base, self.n_axes, np.asarray(waves, dtype=float).reshape(
+            -1, 2), self.grid, self.center, self.scale)
+
+    def with_grid(self, grid: SplineGrid | None) -> FieldDesign:
+        return FieldDesign(self.n_base, self.n_axes, self.waves, grid, self.center,
+                           self.scale)
+
+    def wave_columns(self, w: int) -> np.ndarray:
+        start = self.n_base + self.n_dynamic + self.per_wave * w
+        return np.arange(start, start + self.per_wave)
+
+    def _index(self, names) -> np.ndarray:
+        return np.array([a * PER_AXIS + DERIVATIVES.index(k) for a in range(self.n_axes)
+                         for k in names], dtype=np.int64)
+
+    def _low_order(self, base, x, y, x0, y0) -> list[np.ndarray]:
+        """The dynamics' and the monomials' columns (rows, n_dynamic), in blocks."""
+        dyn = base[:, self._index(DYNAMIC)]
+        acc = base[:, self._index(SPLINE_MODULATED)]
+        qx, qy = (x - self.center[0]) / self.scale, (y - self.center[1]) / self.scale
+        q0x, q0y = (x0 - self.center[0]) / self.scale, (y0 - self.center[1]) / self.scale
+        mono = np.stack([qx**a * qy**b for a, b in MONOMIALS], axis=1)
+        mono0 = np.stack([q0x**a * q0y**b for a, b in MONOMIALS], axis=1)
+        return [dyn * qx[:, None], dyn * qy[:, None],
+                (acc[:, :, None] * mono[:, None, :]).reshape(len(x), -1), mono - mono0]
+
+    def dense(self, base: np.ndarray, x: np.ndarray, y: np.ndarray, x0: np.ndarray,
+              y0: np.ndarray) -> np.ndarray:
+        """The dense columns (rows, n_dense) of rows: base (rows, n_base), positions and
+        the task's start positions (rows,) each."""
+        rows = base.shape[0]
+        out = np.empty((rows, self.n_dense))
+        out[:, :self.n_base] = base
         col = self.n_base
-        trig = phasors(x, y, wavenumber, waves)
-        for w in range(len(waves)):
-            c, s = trig[w], trig[len(waves) + w]
-            np.multiply(modulated, c, out=out[col:col + n_mod])
-            np.multiply(modulated, s, out=out[col + n_mod:col + 2 * n_mod])
-            out[col + 2 * n_mod] = c - c[..., :1]
-            out[col + 2 * n_mod + 1] = s - s[..., :1]
-            col += self.per_wave()
+        for block in self._low_order(base, x, y, x0, y0):
+            out[:, col:col + block.shape[1]] = block
+            col += block.shape[1]
+        if len(self.waves):
+            mod = base[:, self._index(MODULATED)]
+            n_mod = mod.shape[1]
+            phase = x[:, None] * self.waves[:, 0] + y[:, None] * self.waves[:, 1]
+            phase0 = x0[:, None] * self.waves[:, 0] + y0[:, None] * self.waves[:, 1]
+            c, s = cos_sin(phase)
+            c0, s0 = cos_sin(phase0)
+            block = out[:, col:].reshape(rows, len(self.waves), self.per_wave)
+            block[:, :, :n_mod] = mod[:, None, :] * c[:, :, None]
+            block[:, :, n_mod:2 * n_mod] = mod[:, None, :] * s[:, :, None]
+            block[:, :, 2 * n_mod] = c - c0
+            block[:, :, 2 * n_mod + 1] = s - s0
         return out
 
-    def combine(self, base: np.ndarray, x: np.ndarray, y: np.ndarray, wavenumber: float,
-                waves, coefficients: np.ndarray) -> np.ndarray:
-        """design(...) contracted with ``coefficients`` (..., n), without building the
-        columns (``_combine_kernel``: sample by sample, a few microseconds a thousand)."""
-        waves = np.asarray(list(waves), dtype=np.int64).reshape(-1, 2)
-        idx = np.array([a * len(BASE) + BASE.index(k) for a in range(len(self.axes))
-                        for k in MODULATED], dtype=np.int64)
-        shape = np.shape(x)
-        n_b = self.n_base
-        flat = np.ascontiguousarray(np.reshape(base, (-1, shape[-1], n_b)), dtype=np.float64)
-        xs = np.ascontiguousarray(np.reshape(x, (-1, shape[-1])), dtype=np.float64)
-        ys = np.ascontiguousarray(np.reshape(y, (-1, shape[-1])), dtype=np.float64)
-        out = np.empty(xs.shape)
-        kx, ky = wavenumber * xs, wavenumber * ys   # the fundamentals, vectorized here
-        _combine_kernel(flat, np.cos(kx), np.sin(kx), np.cos(ky), np.sin(ky), waves, idx,
-                        np.ascontiguousarray(coefficients, dtype=np.float64), out)
-        return out.reshape(shape)
+    def wave_jacobian(self, base: np.ndarray, x: np.ndarray, y: np.ndarray, x0: np.ndarray,
+                      y0: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        """d(X theta)/d(k_x, k_y) of every wave, (rows, 2 W): what Gauss-Newton on the
+        wavevectors needs (d cos(k.q) / dk = -sin(k.q) q, d sin(k.q) / dk = cos(k.q) q)."""
+        n_w = len(self.waves)
+        out = np.empty((len(x), 2 * n_w))
+        if not n_w:
+            return out
+        mod = base[:, self._index(MODULATED)]
+        n_mod = mod.shape[1]
+        c, s = cos_sin(x[:, None] * self.waves[:, 0] + y[:, None] * self.waves[:, 1])
+        c0, s0 = cos_sin(x0[:, None] * self.waves[:, 0] + y0[:, None] * self.waves[:, 1])
+        th = theta[self.n_base + self.n_dynamic:self.n_dense].reshape(n_w, self.per_wave)
+        a_c = mod @ th[:, :n_mod].T + th[:, 2 * n_mod]          # (rows, W)
+        a_s = mod @ th[:, n_mod:2 * n_mod].T + th[:, 2 * n_mod + 1]
+        d = a_s * c - a_c * s                                   # d/dphase at q
+        d0 = th[:, 2 * n_mod] * s0 - th[:, 2 * n_mod + 1] * c0  # the start's part
+        out[:, 0::2] = d * x[:, None] + d0 * x0[:, None]
+        out[:, 1::2] = d * y[:, None] + d0 * y0[:, None]
+        return out
+
+    def sparse(self, base: np.ndarray, x: np.ndarray, y: np.ndarray, x0: np.ndarray,
+               y0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The spline columns of rows as (column (rows, E), value (rows, E)), indices
+        counted from the first spline column (n_dense); E = 16 per signal + 32 static."""
+        idx, val = self.grid.sparse(x, y)
+        idx0, val0 = self.grid.sparse(x0, y0)
+        mod = base[:, self._index(SPLINE_MODULATED)]
+        per = self.per_node
+        cols = [idx * per + m for m in range(mod.shape[1])]
+        vals = [val * mod[:, m:m + 1] for m in range(mod.shape[1])]
+        cols += [idx * per + per - 1, idx0 * per + per - 1]
+        vals += [val, -val0]
+        return np.concatenate(cols, axis=1), np.concatenate(vals, axis=1)
+
+    def combine(self, base: np.ndarray, x: np.ndarray, y: np.ndarray,
+                theta: np.ndarray) -> np.ndarray:
+        """The columns of every sample of tasks (n_t, n) contracted with ``theta``, the
+        start being each task's first sample, without building the columns: per sample
+        the coefficient of every base channel, theta_c + g_c(q) with g_c the channel's
+        fields (the waves' [cos, sin] (n, 2W) times their coefficients, in float32: 0.1
+        ppm; the monomials'; the spline's; q~ for the jerk and snap), then f = sum_c B_c
+        coef_c + h(q) - h(q(0)): a few passes over (n_base, n)."""
+        n_t, n = x.shape
+        out = np.empty((n_t, n))
+        wave0 = self.n_base + self.n_dynamic
+        n_mod, n_dyn, n_acc = 2 * self.n_axes, len(DYNAMIC) * self.n_axes, self.n_axes
+        th_dyn = theta[self.n_base:wave0]
+        lin = th_dyn[:2 * n_dyn].reshape(2, n_dyn)
+        th_acc = th_dyn[2 * n_dyn:2 * n_dyn + n_acc * len(MONOMIALS)].reshape(n_acc, -1)
+        th_static = th_dyn[2 * n_dyn + n_acc * len(MONOMIALS):]
+        i_dyn, i_mod = self._index(DYNAMIC), self._index(MODULATED)
+        i_acc = self._index(SPLINE_MODULATED)
+        n_w = len(self.waves)
+        if n_w:   # rows: the modulated channels' and the static field's coefficients
+            th = theta[wave0:self.n_dense].reshape(n_w, self.per_wave)
+            W = np.zeros((n_mod + 1, 2 * n_w), dtype=np.float32)
+            W[:n_mod, :n_w], W[:n_mod, n_w:] = th[:, :n_mod].T, th[:, n_mod:2 * n_mod].T
+            W[n_mod, :n_w], W[n_mod, n_w:] = th[:, 2 * n_mod], th[:, 2 * n_mod + 1]
+            K = self.waves.astype(np.float32)                           # (W, 2)
+        for t in range(n_t):
+            bt = base[t].T                     # (n_base, n), rows contiguous (Q's output)
+            qx, qy = (x[t] - self.center[0]) / self.scale, (y[t] - self.center[1]) / self.scale
+            coef = np.repeat(theta[:self.n_base, None], n, axis=1)
+            coef[i_dyn] += lin[0][:, None] * qx + lin[1][:, None] * qy
+            mono = np.stack([qx**p * qy**q for p, q in MONOMIALS])        # (5, n)
+            coef[i_acc] += th_acc @ mono
+            static = th_static @ mono
+            if n_w:
+                phase = K @ np.stack([x[t], y[t]]).astype(np.float32)      # (W, n)
+                g = W @ np.concatenate([np.cos(phase), np.sin(phase)])    # (mod + 1, n)
+                coef[i_mod] += g[:n_mod]
+                static += g[n_mod]
+            if self.grid is not None:
+                gr = self.grid
+                fields = _spline_fields(np.ascontiguousarray(x[t]), np.ascontiguousarray(y[t]),
+                                        gr.x0, gr.y0, gr.h, gr.n_x, gr.n_y,
+                                        np.ascontiguousarray(theta[self.n_dense:]),
+                                        self.per_node)                      # (per, n)
+                coef[i_acc] += fields[:n_acc]
+                static += fields[n_acc]
+            out[t] = np.einsum("cn,cn->n", coef, bt) + static - static[0]
+        return out
+
+    def spec(self) -> dict:
+        return {"waves": self.waves.tolist(),
+                "grid": self.grid.spec() if self.grid is not None else None,
+                "center": list(self.center), "scale": self.scale}
 
 
-@numba.njit(cache=True, nogil=True)  # the server's other threads run meanwhile
-def _combine_kernel(base, cos_x, sin_x, cos_y, sin_y, waves, idx, theta, out):
-    """out[t, j] = the design's columns of sample j of task t times theta: the base
-    columns, then per wavevector (v, a of every axis) x (cos, sin) and the levitation's
-    cos - cos(start), sin - sin(start); the harmonics of k x and k y by recurrence from
-    cos, sin of k x and k y."""
-    n_t, n, n_b = base.shape
-    n_w = waves.shape[0]
-    n_mod = idx.shape[0]
-    per = 2 * n_mod + 2
-    hx, hy = 0, 0
-    for w in range(n_w):
-        hx = max(hx, abs(waves[w, 0]))
-        hy = max(hy, abs(waves[w, 1]))
-    ax, ay = np.abs(waves[:, 0]), np.abs(waves[:, 1])
-    gx = np.where(waves[:, 0] >= 0, 1.0, -1.0)
-    gy = np.where(waves[:, 1] >= 0, 1.0, -1.0)
-    cx, sx = np.empty(hx + 1), np.empty(hx + 1)
-    cy, sy = np.empty(hy + 1), np.empty(hy + 1)
-    trig = np.empty((n_w, 2))
-    for t in range(n_t):
-        offset = 0.0   # the levitation columns' start values, subtracted from every sample
-        for j in range(n):
-            total = 0.0
-            for b in range(n_b):
-                total += base[t, j, b] * theta[b]
-            cx[0], sx[0], cy[0], sy[0] = 1.0, 0.0, 1.0, 0.0
-            for m in range(1, hx + 1):
-                cx[m] = cos_x[t, j] * cx[m - 1] - sin_x[t, j] * sx[m - 1]
-                sx[m] = sin_x[t, j] * cx[m - 1] + cos_x[t, j] * sx[m - 1]
-            for m in range(1, hy + 1):
-                cy[m] = cos_y[t, j] * cy[m - 1] - sin_y[t, j] * sy[m - 1]
-                sy[m] = sin_y[t, j] * cy[m - 1] + cos_y[t, j] * sy[m - 1]
-            for w in range(n_w):
-                c = cx[ax[w]] * cy[ay[w]] - gx[w] * gy[w] * sx[ax[w]] * sy[ay[w]]
-                s = gx[w] * sx[ax[w]] * cy[ay[w]] + gy[w] * cx[ax[w]] * sy[ay[w]]
-                trig[w, 0], trig[w, 1] = c, s
-                col = n_b + per * w
-                a_cos = theta[col + 2 * n_mod]
-                a_sin = theta[col + 2 * n_mod + 1]
-                for i in range(n_mod):
-                    value = base[t, j, idx[i]]
-                    a_cos += value * theta[col + i]
-                    a_sin += value * theta[col + n_mod + i]
-                total += a_cos * c + a_sin * s
-            if j == 0:
-                for w in range(n_w):
-                    col = n_b + per * w
-                    offset += theta[col + 2 * n_mod] * trig[w, 0] + \
-                        theta[col + 2 * n_mod + 1] * trig[w, 1]
-            out[t, j] = total - offset
+@numba.njit(cache=True, nogil=True, inline="always")
+def _cubic(t: float, n: int) -> tuple[int, float, float, float, float]:
+    """(first cell, the 4 cubic B-spline values) at grid coordinate t."""
+    c = min(max(int(np.floor(t)), 0), n - 1)
+    u = t - c
+    v = 1.0 - u
+    u2 = u * u
+    u3 = u2 * u
+    return (c, v * v * v / 6.0, (3.0 * u3 - 6.0 * u2 + 4.0) / 6.0,
+            (-3.0 * u3 + 3.0 * u2 + 3.0 * u + 1.0) / 6.0, u3 / 6.0)
+
+
+@numba.njit(cache=True, nogil=True)
+def _spline_fields(x, y, x0, y0, h, n_x, n_y, theta, per):
+    """Every field of the spline at each sample: (per, n), field m = sum over the 16
+    nodes of phi_k theta_km."""
+    n = x.shape[0]
+    out = np.empty((per, n))
+    acc = np.zeros(per)
+    stride = n_y + 3
+    for k in range(n):
+        cx, a0, a1, a2, a3 = _cubic((x[k] - x0) / h, n_x)
+        cy, b0, b1, b2, b3 = _cubic((y[k] - y0) / h, n_y)
+        wx = (a0, a1, a2, a3)
+        wy = (b0, b1, b2, b3)
+        acc[:] = 0.0
+        for i in range(4):
+            row = ((cx + i) * stride + cy) * per
+            for j in range(4):
+                w = wx[i] * wy[j]
+                node = row + j * per
+                for m in range(per):
+                    acc[m] += w * theta[node + m]
+        for m in range(per):
+            out[m, k] = acc[m]
+    return out

@@ -2,9 +2,9 @@
 and the 2-D position features, to a network.
 
 Inputs per sample (``PlanarInputs``): the delay-advanced, Q-filtered velocity,
-acceleration, jerk and snap of every planar axis, and for each wavevector basis_ff chose
-at its pitch, cos and sin of k (n_x x + n_y y) and their change since the start (the
-levitation part). Both nets learn the expert's signal of one axis from them.
+acceleration, jerk, snap and smooth signs of the velocity of every planar axis, and for
+each wavevector basis_ff found, cos and sin of k . q and their change since the start
+(the static part). Both nets learn the expert's signal of one axis from them.
 
 * ``nn_planar``: a sample-wise MLP (NN-ILC given everything a sample can know).
 * ``seq_ilc``: a sequence model over the whole reference, as the paper suggests at the
@@ -29,7 +29,7 @@ from tail_ilc_ff.basis_ff import basis_settings, fit_basis
 from tail_ilc_ff.mlp import StandardizedNet, Standardizer, TrainConfig, TrainLog, mlp
 from tail_ilc_ff.mlp import predict as mlp_predict
 from tail_ilc_ff.mlp import train as mlp_train
-from tail_ilc_ff.planar_features import FeatureSettings, PlanarFeatures
+from tail_ilc_ff.planar_features import FeatureSettings, PlanarFeatures, cos_sin
 from tail_ilc_ff.student_api import (
     FEATURES,
     LAYERS,
@@ -45,9 +45,9 @@ from tail_ilc_ff.student_api import (
 class PlanarInputs:
     """Per-sample inputs (n_t, n, n_in) of references {axis: {signal: (n_t, n)}}."""
 
-    def __init__(self, settings: FeatureSettings, wavenumber: float, waves):
+    def __init__(self, settings: FeatureSettings, waves):
         self.features = PlanarFeatures(settings)
-        self.wavenumber, self.waves = float(wavenumber), [tuple(w) for w in waves]
+        self.waves = np.asarray(waves, dtype=float).reshape(-1, 2)   # (W, 2) [rad/m]
 
     @property
     def n_inputs(self) -> int:
@@ -59,9 +59,8 @@ class PlanarInputs:
         base, x, y = self.features.signals(refs)
         base, x, y = base[:, ::stride], x[:, ::stride], y[:, ::stride]
         cols = [base]
-        for nx, ny in self.waves:
-            phase = self.wavenumber * (nx * x + ny * y)
-            c, s = np.cos(phase), np.sin(phase)
+        for kx, ky in self.waves:
+            c, s = (a.astype(float) for a in cos_sin(kx * x + ky * y))
             cols += [c[..., None], s[..., None], (c - c[:, :1])[..., None],
                      (s - s[:, :1])[..., None]]
         return np.concatenate(cols, axis=-1)
@@ -72,10 +71,10 @@ class NnPlanar(StandardizedNet):
 
     n_samples = None  # any length
 
-    def __init__(self, settings: FeatureSettings, wavenumber: float, waves,
+    def __init__(self, settings: FeatureSettings, waves,
                  hidden: tuple[int, ...] = (32, 32, 32), stride: int = 4):
         self.settings, self.hidden, self.stride = settings, tuple(int(h) for h in hidden), stride
-        self.inputs = PlanarInputs(settings, wavenumber, waves)
+        self.inputs = PlanarInputs(settings, waves)
         self.net = mlp(self.inputs.n_inputs, self.hidden, 1)
         self.norm_x = self.norm_y = None
 
@@ -98,12 +97,12 @@ class NnPlanar(StandardizedNet):
 
     def spec(self) -> dict:
         return {"hidden": list(self.hidden), "stride": self.stride,
-                "wavenumber": self.inputs.wavenumber, "waves": [list(w) for w in self.inputs.waves],
+                "waves": self.inputs.waves.tolist(),
                 **self.settings.__dict__}
 
     @classmethod
     def from_spec(cls, spec: dict) -> NnPlanar:
-        return cls(_settings(spec), float(spec["wavenumber"]), spec["waves"],
+        return cls(_settings(spec), spec["waves"],
                    tuple(spec["hidden"]), int(spec["stride"]))
 
 
@@ -171,13 +170,13 @@ class SeqIlc(StandardizedNet):
 
     n_samples = None  # any length
 
-    def __init__(self, settings: FeatureSettings, wavenumber: float, waves,
+    def __init__(self, settings: FeatureSettings, waves,
                  channels: int = 16, kernel: int = 5, levels: int = 6, decimation: int = 4,
                  window: int = 1024):
         self.settings = settings
         self.channels, self.kernel, self.levels = int(channels), int(kernel), int(levels)
         self.decimation, self.window = int(decimation), int(window)
-        self.inputs = PlanarInputs(settings, wavenumber, waves)
+        self.inputs = PlanarInputs(settings, waves)
         self.net = tcn(self.inputs.n_inputs, self.channels, self.kernel, self.levels)
         self.norm_x = self.norm_y = None
 
@@ -217,12 +216,12 @@ class SeqIlc(StandardizedNet):
     def spec(self) -> dict:
         return {"channels": self.channels, "kernel": self.kernel, "levels": self.levels,
                 "decimation": self.decimation, "window": self.window,
-                "wavenumber": self.inputs.wavenumber, "waves": [list(w) for w in self.inputs.waves],
+                "waves": self.inputs.waves.tolist(),
                 **self.settings.__dict__}
 
     @classmethod
     def from_spec(cls, spec: dict) -> SeqIlc:
-        return cls(_settings(spec), float(spec["wavenumber"]), spec["waves"],
+        return cls(_settings(spec), spec["waves"],
                    int(spec["channels"]), int(spec["kernel"]), int(spec["levels"]),
                    int(spec["decimation"]), int(spec["window"]))
 
@@ -302,16 +301,15 @@ class SeqSettings:
     seq_batch: int = declare(16, "seq_ilc: minibatch", "", POSITIVE, positive)
 
 
-def _positions(ctx: FitContext) -> tuple[float, list]:
-    """The pitch and wavevectors basis_ff found (trained first if it was not)."""
+def _positions(ctx: FitContext) -> np.ndarray:
+    """The wavevectors basis_ff found (trained first if it was not), (W, 2) [rad/m]."""
     basis = ctx.trained.get("basis_ff") or fit_basis(ctx)
-    return basis.wavenumber, list(basis.waves)
+    return basis.waves
 
 
 def fit_nn_planar(ctx: FitContext) -> NnPlanar:
     cfg = ctx.cfg
-    k, waves = _positions(ctx)
-    nn = NnPlanar(basis_settings(ctx).features(), k, waves, cfg.planar_hidden,
+    nn = NnPlanar(basis_settings(ctx).features(), _positions(ctx), cfg.planar_hidden,
                   cfg.planar_stride)
     t0 = time.perf_counter()
     log = nn.fit(*ctx.part(ctx.fit), ctx.train_config(cfg.planar_epochs, cfg.planar_batch),
@@ -322,9 +320,8 @@ def fit_nn_planar(ctx: FitContext) -> NnPlanar:
 
 def fit_seq(ctx: FitContext) -> SeqIlc:
     cfg = ctx.cfg
-    k, waves = _positions(ctx)
-    seq = SeqIlc(basis_settings(ctx).features(), k, waves, cfg.seq_channels, cfg.seq_kernel,
-                 cfg.seq_levels, cfg.seq_decimation, cfg.seq_window)
+    seq = SeqIlc(basis_settings(ctx).features(), _positions(ctx), cfg.seq_channels,
+                 cfg.seq_kernel, cfg.seq_levels, cfg.seq_decimation, cfg.seq_window)
     t0 = time.perf_counter()
     log = seq.fit(*ctx.part(ctx.fit), ctx.train_config(cfg.seq_epochs, cfg.seq_batch),
                   ctx.held_out(), ctx.progress("seq_ilc", cfg.seq_epochs))
@@ -332,8 +329,10 @@ def fit_seq(ctx: FitContext) -> SeqIlc:
     return seq
 
 
-NN_PLANAR_SPEC = {**FEATURES, "hidden": ("layers",), "stride": ("int", 1, 10**6)}
-SEQ_SPEC = {**FEATURES, "channels": ("int", 1, 4096), "kernel": ("int", 1, 1025),
+NN_PLANAR_SPEC = {**FEATURES, "hidden": ("layers",), "stride": ("int", 1, 10**6),
+                  "waves": ("wavevectors",)}
+SEQ_SPEC = {**FEATURES, "waves": ("wavevectors",), "channels": ("int", 1, 4096),
+            "kernel": ("int", 1, 1025),
             "levels": ("int", 1, 24), "decimation": ("int", 1, 1024),
             "window": ("int", 1, 10**7)}
 NN_PLANAR = StudentKind("nn_planar", "sample-wise MLP of every axis' derivatives and the 2-D "

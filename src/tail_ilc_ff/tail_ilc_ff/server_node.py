@@ -273,6 +273,8 @@ class FeedforwardServer(Node):
             return Health(WARN, f"plant changed? served feedforward tracks "
                           f"{self.monitor.median_ratio:.3g}x worse than expected: relearn "
                           "(ros2 run tail_ilc_ff adapt)", values)
+        if current.models.quality_warning:
+            return Health(WARN, current.models.quality_warning, values)
         level = WARN if served and values["out_of_distribution"] else OK
         return Health(level, f"serving {current.version}: {len(served)} of the last "
                       f"{len(self.recent)} requests answered", values)
@@ -353,6 +355,8 @@ class FeedforwardServer(Node):
                                   watched_expectation(first, policy, novelty))
         response.message = "ok" if novelty <= 1.0 else (
             f"served, but the task is unlike the training class (novelty {novelty:.3g} > 1)")
+        if models.quality_warning:
+            response.message += f"; {models.quality_warning}"
         if self.get_parameter("publish_feedforward").value:
             for ff in signals:
                 self.signals.publish(ff)

@@ -123,11 +123,18 @@ def _valid(value, rule: tuple) -> bool:
     if kind == "axis":
         from tail_ilc_core.trajectory import AXES
         return value in AXES
-    if kind == "waves":
+    if kind == "wavevectors":     # [[k_x, k_y], ...] [rad/m]
         return isinstance(value, list) and len(value) <= 10**4 and all(
-            isinstance(w, list) and len(w) == 2 and all(
-                isinstance(n, int) and not isinstance(n, bool) and abs(n) <= 1000 for n in w)
-            for w in value)
+            isinstance(w, list) and len(w) == 2 and _numbers(w, 1e7) for w in value)
+    if kind == "numbers":
+        return isinstance(value, list) and 1 <= len(value) <= 100 and _numbers(value, 1e9)
+    if kind == "pair":
+        return isinstance(value, list) and len(value) == 2 and _numbers(value, 1e3)
+    if kind == "grid":            # None or [x0, y0, h, n_x, n_y] of a SplineGrid
+        return value is None or (
+            isinstance(value, list) and len(value) == 5 and _numbers(value[:3], 1e3)
+            and value[2] > 0 and all(isinstance(n, int) and not isinstance(n, bool)
+                                     and 1 <= n <= 2000 for n in value[3:]))
     if kind == "layers":
         return isinstance(value, list) and 1 <= len(value) <= 16 and all(
             isinstance(h, int) and not isinstance(h, bool) and 1 <= h <= 100_000
@@ -139,9 +146,15 @@ def _valid(value, rule: tuple) -> bool:
             and math.isfinite(value) and rule[1] <= value <= rule[2])
 
 
+def _numbers(values, bound: float) -> bool:
+    return all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+               and abs(v) <= bound for v in values)
+
+
 def checked(name: str, spec, schema: dict) -> dict:
     """``spec`` if every field of ``schema`` is there with its kind and range: "int" or
-    "float" (lo, hi; "float?" may be None), "bool", "layers" (hidden layer sizes);
+    "float" (lo, hi; "float?" may be None), "bool", "layers" (hidden layer sizes),
+    "wavevectors", "pair", "grid";
     ValueError naming the field otherwise (a model.json edited by hand or by someone else
     is refused at load, not half-used at the first request)."""
     if not isinstance(spec, dict):
@@ -162,8 +175,7 @@ def loader(name: str, cls, schema: dict):
 # the planar features' settings in a spec (basis_ff, nn_planar, seq_ilc)
 FEATURES = {"sample_time": ("float", 1e-7, 1.0), "delay_samples": ("int", 0, 10),
             "q_cutoff_hz": ("float", 1e-3, 1e6), "q_order": ("int", 1, 12),
-            "q_pad_samples": ("int", 0, 10**6), "wavenumber": ("float", 0.0, 1e9),
-            "waves": ("waves",)}
+            "q_pad_samples": ("int", 0, 10**6)}
 
 
 # ---- checks of declared training settings -------------------------------------------

@@ -132,6 +132,7 @@ def train_axis(axis, data, test, cfg, plant, source, which, progress
                      "n_l_f": report["n_l_f"], "eval_trajectories": cfg.eval_trajectories,
                      **axis_metrics(model, data, test, cfg),
                      "students": {k: report[k] for k in STUDENTS if k in report},
+                     "val_ids": report["val_ids"], "choice_ids": report["choice_ids"],
                      "wall_s": time.perf_counter() - t0}
     return model, report
 
@@ -169,9 +170,10 @@ def main(argv: list[str] | None = None) -> int:
                     print(f"train: axis {axis}: {name} stopped early after "
                           f"{stop['epochs_run']} epochs, keeping epoch {stop['best_epoch']} "
                           "(its lowest held-out loss)", flush=True)
-        held_out = {r for rep in reports.values() for r in rep["val_ids"]}
+        held_out = {r for rep in reports.values() for r in rep["choice_ids"]}
         print("train: tracking of every applied policy through the simulator, default "
-              "chosen on the held-out training tasks", flush=True)
+              "chosen on the held-out training tasks no student fitted or chose on",
+              flush=True)
         tracking = choose_default(models, {
             "train": [(d, d.ids) for d in datasets],
             "held_out": [(d, [i for i in d.ids if i in held_out]) for d in datasets],
@@ -182,6 +184,8 @@ def main(argv: list[str] | None = None) -> int:
             if bad:
                 raise ValueError(f"axis {model.config.axis}: non-finite metrics {bad[:5]}; "
                                  "no model written")
+        if tracking["quality"]["warning"]:
+            print(f"train: {tracking['quality']['warning']}", flush=True)
         out = Path(args.output or f"models/{time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())}")
 
         def figures(directory: Path, axis: str) -> None:

@@ -5,8 +5,9 @@ mean_i ||f_i - f_hat_i||_2 over ``eval_trajectories`` random tasks of each set, 
 beside the per-sample rms and the mean square of the same error), and the peak tracking
 error (m) of the applied policies run through the simulator core, every axis of a task
 at once with the policy's feedforward of each. The default policy of the models is the
-applied policy with the lowest median peak tracking error on the validation split of
-the training set (held-out training tasks): never on a set the report evaluates.
+applied policy with the lowest median peak tracking error on the choice split of the
+training set: tasks no student fitted on or chose anything on (the students' own choices
+are made on the selection split), and never a set the report evaluates.
 """
 from __future__ import annotations
 
@@ -32,13 +33,23 @@ __all__ = ["eta", "split", "train_students", "prediction_errors",
            "prediction_times", "tracking_errors", "axis_metrics", "choose_default"]
 
 
-def split(n_t: int, cfg: TrainingConfig) -> tuple[np.ndarray, np.ndarray]:
-    """(fit, held-out) indices: ``validation_fraction`` of the tasks, seeded."""
+def split(n_t: int, cfg: TrainingConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(fit, selection, choice) indices, disjoint and seeded: ``validation_fraction``
+    of the tasks for the students' choices (pitch, basis, resolution, early stopping),
+    ``choice_fraction`` for choosing the default policy and judging it; each at least
+    one task when its fraction is > 0, the fit at least two."""
     order = np.random.default_rng(cfg.seed).permutation(n_t)
-    n_val = int(round(cfg.validation_fraction * n_t))
-    if cfg.validation_fraction > 0:
-        n_val = max(1, n_val)
-    return np.sort(order[n_val:]), np.sort(order[:n_val])
+    counts = []
+    for fraction in (cfg.validation_fraction, cfg.choice_fraction):
+        n = int(round(fraction * n_t))
+        counts.append(max(1, n) if fraction > 0 else 0)
+    n_val, n_choice = counts
+    if n_t - n_val - n_choice < 2:
+        raise ValueError(f"{n_t} tasks leave {n_t - n_val - n_choice} to fit on after "
+                         f"validation_fraction {cfg.validation_fraction} and choice_fraction "
+                         f"{cfg.choice_fraction}; at least 2 are needed")
+    return (np.sort(order[n_val + n_choice:]), np.sort(order[:n_val]),
+            np.sort(order[n_val:n_val + n_choice]))
 
 
 def train_students(data: ExpertDataset, cfg: TrainingConfig, model_config: ModelConfig,
@@ -53,7 +64,7 @@ def train_students(data: ExpertDataset, cfg: TrainingConfig, model_config: Model
     unknown = sorted(set(which) - set(STUDENTS))
     if unknown or not which:
         raise ValueError(f"policy: unknown students {unknown}; choose from {', '.join(STUDENTS)}")
-    fit, val = split(n_t, cfg)
+    fit, val, choice = split(n_t, cfg)
     refs, F = data.task_signals(), data.stack("learned", axis)
     R = refs[axis]["position"]
     dpca_r = DPCA(R[fit].T, max_components=cfg.max_n_l)
@@ -63,6 +74,7 @@ def train_students(data: ExpertDataset, cfg: TrainingConfig, model_config: Model
     n_l_r, n_l_f = min(n_l_r, dpca_r.n_components), min(n_l_f, dpca_f.n_components)
     report = {"n_l_r": n_l_r, "n_l_f": n_l_f, "n_fit": len(fit), "n_val": len(val),
               "val_ids": [data.records[i].id for i in val],
+              "choice_ids": [data.records[i].id for i in choice],
               "reconstruction_r": dpca_r.reconstruction_curve(R[fit]).tolist(),
               "reconstruction_f": dpca_f.reconstruction_curve(F[fit]).tolist(),
               "reconstruction_f_val": (dpca_f.reconstruction_curve(F[val]).tolist()
@@ -195,4 +207,21 @@ def choose_default(models: dict[str, FeedforwardModel], sets: dict[str, tuple],
         model.config = replace(model.config, default_policy=best)
     out["default_policy"] = {"policy": best, "chosen_on": chosen_on,
                              "median_peak_m": medians[best]}
+    out["quality"] = quality(best, medians[best], medians["ilc"], chosen_on,
+                             cfg.warn_factor)
     return out
+
+
+def quality(policy: str, median_m: float, expert_m: float, chosen_on: str,
+            factor: float) -> dict:
+    """How the default tracks against the expert's converged error on the tasks it was
+    chosen on: the ratio, and a warning (one line) when it is more than ``factor`` x."""
+    ratio = median_m / expert_m if expert_m > 0 else None
+    where = "held-out training tasks" if chosen_on == "held_out" else "training tasks"
+    warning = ""
+    if ratio is not None and ratio > factor:
+        warning = (f"WARNING: the default {policy} tracks {ratio:.3g}x the expert's "
+                   f"converged error on the {where} (median peak {median_m * 1e9:.3g} nm "
+                   f"against {expert_m * 1e9:.3g} nm; more than {factor:g}x): the students "
+                   "do not hold what the stage does")
+    return {"policy": policy, "to_expert": ratio, "factor": factor, "warning": warning}

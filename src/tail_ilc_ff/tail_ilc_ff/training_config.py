@@ -48,8 +48,15 @@ class EvaluationSettings:
         0.25, "novelty 1 = this share of the training positions' box beyond it", "", ">= 0",
         lambda v, p: finite(v) and v >= 0)
     validation_fraction: float = declare(
-        0.1, "of the training tasks, held out: every choice (the default policy too) is "
-        "made on them", "", "in [0, 1)", fraction)
+        0.1, "of the training tasks, held out for the students' own choices (waves, "
+        "resolutions, early stopping)", "", "in [0, 1)", fraction)
+    choice_fraction: float = declare(
+        0.1, "of the training tasks, held out from every student: the default policy is "
+        "chosen and judged on them", "", "in [0, 1)", fraction)
+    warn_factor: float = declare(
+        3.0, "train, the report and the server warn when the default's median peak error "
+        "on the choice tasks is more than this x the expert's converged error", "", "> 1",
+        lambda v, p: finite(v) and v > 1)
     eval_trajectories: int = declare(10, "e_train, e_test, peak tracking: averaged over "
                                      "this many", "", POSITIVE, positive)
     tracking_seed: int = declare(0, "which trajectories the metrics draw (seed + 1..4 per "
