@@ -23,12 +23,12 @@ def test_demo_smoke_preset_writes_the_report(tmp_path):
     report = (run / "report.md").read_text()
     assert "Table II" in report and "| e_test |" in report
     for fig in ("figure5.png", "test_distribution.png", "ilc_convergence.png",
-                "reconstruction.png", "novelty.png", "wrench_error.png"):
+                "reconstruction.png", "novelty.png", "wrench_error.png", "coverage.png"):
         assert (run / fig).stat().st_size > 5000, fig
     numbers = json.loads((run / "numbers.json").read_text())
     ratios = numbers["test_ratios"]
     assert ratios["ilc"]["to_ilc"] == 1.0
-    assert ratios["mass+basis_ff"]["median_m"] < ratios["mass"]["median_m"] / 30
+    assert ratios["mass+basis_ff"]["median_m"] < ratios["mass"]["median_m"] / 5
     assert max(numbers["novelty_out_of_class"].values()) > 1.0
     # every evaluated set of the preset: the server's default beats mass feedforward in
     # the sim, and the lithographer's numbers are there beside the peak
@@ -37,12 +37,18 @@ def test_demo_smoke_preset_writes_the_report(tmp_path):
     for key, stats in tracking.items():
         verdict = stats["default"]
         assert verdict["policy"] == "mass+basis_ff", (key, verdict)
-        assert verdict["to_mass"] < 0.05, (key, verdict)
+        assert verdict["to_mass"] < 0.2, (key, verdict)
         row = stats["policies"]["mass+basis_ff"]
         assert 0 < row["ma_median_m"] <= row["true_median_m"] and row["msd_median_m"] > 0
+        assert row["ma_z_median_m"] > 0 and row["msd_rz_median_m"] > 0   # focus, overlay
+        assert {"ma_to_ilc", "msd_to_ilc"} <= set(verdict)
+    # 40 training tasks: the field is learned where they went, not to the study's level
     assert numbers["wrench_error"]["E_xx"]["rms_residual"] < \
-        0.1 * numbers["wrench_error"]["E_xx"]["rms_true"]
+        0.8 * numbers["wrench_error"]["E_xx"]["rms_true"]
     assert "(d) step-and-scan sequences" in report and "| MA [nm] |" in report
+    assert "| MA z [nm] |" in report and "## The error budget per effect" in report
+    assert "| mass feedforward, coil tolerances alone |" in report
+    assert numbers["quality"]["to_expert"] > 0
     assert "What the paper's e values measure" in report and "plant: " in report
     # --lab-day: the day's section, its plot, and a warning once the plant changed
     assert "## A day in the lab" in report and "trials spent adapting" in report

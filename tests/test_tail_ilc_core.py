@@ -304,3 +304,22 @@ def test_seq_ilc_network_channels_last_is_its_1d_convolutions():
     (g_fast,) = torch.autograd.grad(fast.square().sum(), x)
     (g_ref,) = torch.autograd.grad(ref.square().sum(), x)
     torch.testing.assert_close(g_fast, g_ref, rtol=1e-4, atol=1e-6)
+
+
+def test_novelty_flags_a_scan_where_no_training_task_went(small_datasets):
+    """The coverage view: training tasks that scanned only in x < 0 leave a scan in
+    x > 0.1 outside every covered cell (novelty > 1), and their own scans inside."""
+    from tail_ilc_ff.novelty import NoveltyModel
+
+    train = load_expert_dataset(small_datasets[0])
+    refs = train.task_signals()
+    left = [i for i in range(len(train.records))
+            if np.max(refs["x"]["position"][i]) < 0.0]
+    assert len(left) >= 3
+    model = NoveltyModel.fit({a: {k: v[left] for k, v in s.items()} for a, s in refs.items()})
+    own = model.views({a: {k: v[left] for k, v in s.items()} for a, s in refs.items()})
+    assert np.all(own["coverage"] == 0.0)
+    far = task_refs({"x": (0.12, MotionProfile(0.1, 0.3, 8.0, 300.0, 3e4)),
+                     "y": (0.2, MotionProfile(0.0, 0, 0, 0, 0))})
+    assert model.views(far)["coverage"][0] > 1.0
+    assert model.score(far)[0] > 1.0

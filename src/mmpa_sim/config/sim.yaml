@@ -4,5 +4,5 @@
   ros__parameters:
     publish_pose_wrench: false      # every trial's pose (PoseStamped) and wrench (WrenchStamped) on ~/pose, ~/wrench
     pose_wrench_rate: 1000.0        # [Hz] their rate within a trial (decimated from 8.33 kHz)
-    exposure_time: 0.01             # [s] window of the moving average / standard deviation of the true error (a scan's exposure)
+    exposure_slit: 0.008            # [m] the exposure slit's width in the scan direction: MA / MSD of the true error over slit / scan speed
     cpu_nice: 0                     # nice value of its threads (0..19); 10 when it learns beside a serving feedforward server: trials yield the cores to its answers

@@ -32,7 +32,7 @@ from tail_ilc_common.guards import guarded_service
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import ParamSpec, declare_parameters, specs_from
 from tail_ilc_common.threads import limit_compute_threads
-from tail_ilc_core.metrics import error_metrics, exposure_metrics
+from tail_ilc_core.metrics import error_metrics, exposure_metrics, exposure_samples
 from tail_ilc_core.seeds import derived_seed
 from tail_ilc_core.trajectory import AXES, windows_mask
 from tail_ilc_msgs.msg import AxisResult, TrialMetrics, TrialResult
@@ -44,8 +44,10 @@ NODE_PARAMS = {  # mmpa_sim's config/sim.yaml
                                      "~/wrench (standard geometry_msgs)"),
     "pose_wrench_rate": ParamSpec("rate of ~/pose and ~/wrench within a trial [Hz]", 1.0,
                                   1e5),
-    "exposure_time": ParamSpec("window of the moving average and moving standard deviation "
-                               "of the true error [s]", 1e-6, 10.0),
+    "exposure_slit": ParamSpec("width of the exposure slit in the scan direction [m]: the "
+                               "moving average and moving standard deviation of the true "
+                               "error are over slit / scan speed in each scanning window",
+                               1e-5, 1.0),
     "cpu_nice": ParamSpec("nice value of the node's threads (0..19); 10 beside a serving "
                           "feedforward server: trials yield the cores to its answers", 0, 19,
                           read_only=True),
@@ -53,9 +55,11 @@ NODE_PARAMS = {  # mmpa_sim's config/sim.yaml
 
 
 def axis_result(dof: int, signals: TrialSignals, window: np.ndarray,
-                exposure_samples: int) -> AxisResult:
+                exposure: tuple[list, np.ndarray]) -> AxisResult:
+    """A DOF's metrics in the scanning windows; ``exposure``: (one mask per window, its
+    exposure in samples)."""
     m = error_metrics(signals.error[dof], window)
-    x = exposure_metrics(signals.true_error[dof], window, exposure_samples)
+    x = exposure_metrics(signals.true_error[dof], window, exposure[1], exposure[0])
     return AxisResult(
         axis=AXES[dof], error=to_float64_array(signals.error[dof]),
         feedforward=to_float64_array(signals.feedforward[dof]),
@@ -66,6 +70,19 @@ def axis_result(dof: int, signals: TrialSignals, window: np.ndarray,
         total_force=to_float64_array(signals.total[dof]),
         peak_true_error_constant_velocity=x.peak_true_error,
         moving_average_peak=x.moving_average_peak, moving_std_peak=x.moving_std_peak)
+
+
+def scan_exposure(inputs: TrialInputs, sample_time: float, slit_m: float
+                  ) -> tuple[list, np.ndarray]:
+    """(a mask per scanning window, its exposure in samples: slit / the speed of the
+    planar axes there)."""
+    n = inputs.reference.shape[1]
+    planar = inputs.reference[:2]
+    speed = np.hypot(*np.gradient(planar, sample_time, axis=1))
+    masks = [windows_mask(n, sample_time, w[None]) for w in inputs.windows]
+    if not any(m.any() for m in masks):
+        masks = [np.ones(n, dtype=bool)]
+    return masks, exposure_samples(inputs.windows, speed, sample_time, slit_m)
 
 
 class SimNode(Node):
@@ -142,17 +159,18 @@ class SimNode(Node):
         window = windows_mask(n, self.params.sample_time, inputs.windows)
         if not window.any():
             window[:] = True  # windows of no whole sample: the whole trial
-        exposure = self.get_parameter("exposure_time").value
-        samples = max(1, int(round(exposure / self.params.sample_time)))
+        exposure = scan_exposure(inputs, self.params.sample_time,
+                                 self.get_parameter("exposure_slit").value)
         dofs = range(6) if request.all_axes else inputs.moving
         result = TrialResult(
             trajectory_id=inputs.trajectory_id, trial=request.trial, policy=request.policy,
-            axes=[axis_result(d, signals, window, samples) for d in dofs],
+            axes=[axis_result(d, signals, window, exposure) for d in dofs],
             sample_time=self.params.sample_time,
             constant_velocity_start=float(inputs.windows[0, 0]),
             constant_velocity_end=float(inputs.windows[0, 1]), noise_seed=seed,
             compute_time=elapsed, constant_velocity_windows=to_float64_array(
-                inputs.windows.ravel()), exposure_time=float(exposure),
+                inputs.windows.ravel()),
+            exposure_time=float(np.median(exposure[1]) * self.params.sample_time),
             plant_id=self.params.fingerprint)
         result.header.stamp = self.get_clock().now().to_msg()
         response.result = result

@@ -23,6 +23,7 @@ default:
     planar: {set: planar}
     sequence: {set: sequence}
     durations: {set: durations}
+    stroke: {set: stroke}
   train: [train]
   test: [test]
   evaluate:
@@ -31,10 +32,11 @@ default:
     planar: "(c) planar moves: x and y at once, different profiles"
     sequence: "(d) step-and-scan: 3 to 5 scans back and forth with dwells, steps between them"
     durations: "(e) other durations: 1.5 s and 4 s"
+    stroke: "(f) the whole stroke: moves of 0.3 to 0.46 m, to the edges and corners"
   tail_epochs: 1000
   tail_patience: 300       # stop 300 epochs after the best loss on held-out training tasks
   nn_epochs: 10
-  net_epochs: 10           # nn_planar and seq_ilc
+  net_epochs: 10           # nn_planar, seq_ilc and field_net
   sims: 2
   evaluate_train: 10       # training tasks evaluated through the sim per policy (Figure 5)
 paper:

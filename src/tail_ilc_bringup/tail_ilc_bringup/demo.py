@@ -273,7 +273,8 @@ class Study:
                "--epochs", str(self.preset.tail_epochs), "--set",
                f"tail_patience={self.preset.tail_patience}", "--nn-epochs",
                str(self.preset.nn_epochs), "--set", f"planar_epochs={epochs}", "--set",
-               f"seq_epochs={epochs}", "--sim-params", str(self.plant), "--no-progress"]
+               f"seq_epochs={epochs}", "--set", f"field_epochs={epochs}", "--sim-params",
+               str(self.plant), "--no-progress"]
         for flag, keys in (("--dataset", self.preset.train),
                            ("--test-dataset", self.preset.test)):
             for key in keys:

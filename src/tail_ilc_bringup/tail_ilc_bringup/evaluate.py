@@ -27,9 +27,9 @@ from tail_ilc_core.trajectory import task_windows
 from tail_ilc_msgs.msg import FeedforwardSignal
 from tail_ilc_msgs.srv import GetFeedforward, GetTrajectorySet, RunTrial
 
-MEASURES = ("peak", "true", "ma", "msd")
-"""Per task, over its axes and scanning windows: the peak of the measured error, of the
-true position error, of its moving average and of its moving standard deviation [m]."""
+FOCUS = {"z": ("z",), "rxy": ("rx", "ry"), "rz": ("rz",)}
+"""The DOFs beside x and y a lithographer reads: focus (z and the tilts rx, ry) and the
+overlay's rotation rz; their MA and MSD are measured as those of x and y (m | rad)."""
 
 
 @dataclass
@@ -41,6 +41,8 @@ class Evaluation:
     ma: dict[str, dict[str, float]] = field(default_factory=dict)      # moving average
     msd: dict[str, dict[str, float]] = field(default_factory=dict)     # moving std
     errors: dict[str, dict[str, dict]] = field(default_factory=dict)   # kept ids: axis -> e
+    other: dict[str, dict[str, dict[str, float]]] = field(default_factory=dict)
+    #   "ma_z", "msd_rxy", ...: measure -> policy -> id -> the peak over those DOFs
     novelty: dict[str, float] = field(default_factory=dict)             # id -> novelty
     windows: dict[str, np.ndarray] = field(default_factory=dict)       # id -> (k, 2) [s]
     lengths: dict[str, int] = field(default_factory=dict)                # id -> samples
@@ -52,7 +54,8 @@ class Evaluation:
         return list(self.windows)
 
     def measure(self, name: str) -> dict[str, dict[str, float]]:
-        return {"peak": self.peaks, "true": self.true, "ma": self.ma, "msd": self.msd}[name]
+        table = {"peak": self.peaks, "true": self.true, "ma": self.ma, "msd": self.msd}
+        return table[name] if name in table else self.other.setdefault(name, {})
 
     def add(self, part: Evaluation) -> None:
         """The results of ``part`` (other tasks) added to these."""
@@ -62,6 +65,10 @@ class Evaluation:
                 self.default = theirs or mine
             elif f.name in ("novelty", "windows", "lengths"):
                 mine.update(theirs)
+            elif f.name == "other":
+                for measure, by_policy in theirs.items():
+                    for policy, values in by_policy.items():
+                        mine.setdefault(measure, {}).setdefault(policy, {}).update(values)
             else:
                 for key, values in theirs.items():
                     mine.setdefault(key, {}).update(values)
@@ -107,18 +114,27 @@ class GraphEvaluator:
         return trial_noise_seed(self.noise_seed, *parts)
 
     def trial(self, refs: list, forces: dict[str, np.ndarray], policy: str, seed: int = -1):
-        """One trial of the task with ``forces`` per axis; (measures, errors by axis)."""
-        req = RunTrial.Request(references=refs, policy=policy, noise_seed=seed, feedforward=[
+        """One trial of the task with ``forces`` per axis, every DOF measured; (measures:
+        the peaks over the task's axes and, for FOCUS, over those DOFs; errors of the
+        task's axes)."""
+        req = RunTrial.Request(references=refs, policy=policy, noise_seed=seed, all_axes=True,
+                               feedforward=[
             FeedforwardSignal(axis=r.axis, sample_time=r.sample_time, policy=policy,
                               force=to_float64_array(forces[r.axis])) for r in refs])
         res = call_service(self.node, self.sim, req, self.timeout)
         if not res.success:
             raise RuntimeError(f"{policy} on {refs[0].id}: {res.message}")
-        axes = res.result.axes
+        names = {r.axis for r in refs}
+        axes = [a for a in res.result.axes if a.axis in names]
         measures = {"peak": max(a.peak_error_constant_velocity for a in axes),
                     "true": max(a.peak_true_error_constant_velocity for a in axes),
                     "ma": max(a.moving_average_peak for a in axes),
                     "msd": max(a.moving_std_peak for a in axes)}
+        for group, dofs in FOCUS.items():
+            inside = [a for a in res.result.axes if a.axis in dofs]
+            if inside:
+                measures[f"ma_{group}"] = max(a.moving_average_peak for a in inside)
+                measures[f"msd_{group}"] = max(a.moving_std_peak for a in inside)
         return measures, {a.axis: from_float64_field(a.error) for a in axes}
 
     def feedforward(self, refs: list, policy: str, may_refuse: bool = False):

@@ -214,6 +214,28 @@ def wrench_error(path: Path, maps: dict) -> None:
     plt.close(fig)
 
 
+def coverage_map(path: Path, coverage, stroke) -> None:
+    """The cells the training tasks scanned over (novelty.Coverage) on the stroke."""
+    plt = _plt()
+    grid = np.zeros(coverage.n_x * coverage.n_y)
+    grid[np.asarray(coverage.cells, dtype=np.int64)] = 1.0
+    grid = grid.reshape(coverage.n_x, coverage.n_y)
+    extent = (coverage.x0, coverage.x0 + coverage.n_x * coverage.cell, coverage.y0,
+              coverage.y0 + coverage.n_y * coverage.cell)
+    fig, ax = plt.subplots(figsize=(5.5, 5), layout="constrained")
+    ax.imshow(grid.T, origin="lower", extent=extent, cmap="Greens", vmin=0, vmax=1.5,
+              interpolation="nearest")
+    x0, x1, y0, y1 = stroke
+    ax.plot([x0, x1, x1, x0, x0], [y0, y0, y1, y1, y0], "k--", lw=1, label="stroke")
+    ax.set_title(f"cells of {coverage.cell * 1e3:g} mm the training tasks scanned over "
+                 f"({len(coverage.cells)} of {coverage.n_x * coverage.n_y})", fontsize=9)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.legend(loc="upper right", fontsize=8)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
 def write_figures(run_dir: Path, model_dir: Path, study) -> dict:
     """The report's PNGs; the test set's ratios and the wrench-error maps' numbers."""
     from mmpa_model.parameters import load_parameters
@@ -231,6 +253,10 @@ def write_figures(run_dir: Path, model_dir: Path, study) -> dict:
     out = {"test_ratios": ratios, "wrench_error": {"markdown": ""}}
     students = {a: m.students["basis_ff"] for a, m in models.items()
                 if "basis_ff" in m.students}
+    first = next(iter(models.values()), None)
+    if first is not None and first.novelty.coverage is not None:
+        coverage_map(run_dir / "coverage.png", first.novelty.coverage,
+                     load_parameters(study.plant).stroke)
     if students:
         maps = wrench_error_maps(load_parameters(study.plant), students)
         wrench_error(run_dir / "wrench_error.png", maps)

@@ -49,7 +49,7 @@ class DemoPreset:
     tail_epochs: int
     tail_patience: int              # TAIL-ILC's early stopping on held-out tasks; 0 = off
     nn_epochs: int
-    net_epochs: int                 # nn_planar and seq_ilc
+    net_epochs: int                 # nn_planar, seq_ilc and field_net
     sims: int
     evaluate_train: int             # training tasks evaluated through the sim per policy
     lab_day: dict | None = None     # --lab-day: changes to config/lab_day.yaml
@@ -69,8 +69,8 @@ class DemoPreset:
                 f"{self.tail_patience} after its best held-out loss" if self.tail_patience
                 else f"{self.tail_epochs} epochs (paper 5000)")
         return (f"class {self.class_file}; datasets {sets}; TAIL-ILC {tail}, "
-                f"NN-ILC {self.nn_epochs} epochs, nn_planar and "
-                f"seq_ilc {self.net_epochs} epochs, {self.sims} sims")
+                f"NN-ILC {self.nn_epochs} epochs, nn_planar, "
+                f"seq_ilc and field_net {self.net_epochs} epochs, {self.sims} sims")
 
 
 def _typed(where: str, values: dict, cls, skip=()) -> dict:

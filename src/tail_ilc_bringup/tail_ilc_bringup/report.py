@@ -70,12 +70,35 @@ def error_measures(metrics: dict) -> tuple[str, dict]:
     return "\n".join(lines) + "\n\n" + text, {"decades": decades, "paper_match": match}
 
 
+def budget_markdown(plant: str, tasks: int = 8) -> tuple[str, list]:
+    """``ros2 run mmpa_sim budget``'s table for the study's plant: where mass
+    feedforward's error comes from, effect by effect (median over test tasks)."""
+    from mmpa_model.parameters import load_parameters
+    from mmpa_sim.error_budget import budget
+    from trajectory_server.trajectory_class import class_file, load_class
+
+    params = load_parameters(plant)
+    planar = load_class(class_file("planar_class.yaml"), params.stroke)
+    rows = budget(params, [planar.task(f"test-{i:04d}") for i in range(tasks)])
+    mass = rows[1][1]
+    lines = [f"Median over the planar class's first {tasks} test tasks of the peak error of x "
+             "and y, one trial each (`ros2 run mmpa_sim budget --config <the plant>`):", "",
+             "| case | scanning [nm] | / mass feedforward | whole trial [nm] |",
+             "|---|---|---|---|"]
+    lines += [f"| {name} | {scan * 1e9:.2f} | {scan / mass[0]:.3g} | {whole * 1e9:.1f} |"
+              for name, (scan, whole) in rows]
+    return "\n".join(lines), [[name, scan, whole] for name, (scan, whole) in rows]
+
+
 def report_markdown(study: StudyResults, stats: dict, metrics: dict, measures_md: str,
-                    wrench_md: str) -> str:
-    """report.md: the notes, the tracking tables, Table II and the figures."""
+                    wrench_md: str, budget_md: str) -> str:
+    """report.md: the warning if the model is far off, the notes, the tracking tables,
+    the wrench error, the budget, Table II and the figures."""
     from tail_ilc_bringup.tracking import markdown
 
-    lines = ["# TAIL-ILC study report", "", *[f"- {n}" for n in study.notes], "",
+    warning = (metrics.get("quality") or {}).get("warning", "")
+    lines = ["# TAIL-ILC study report", "", *([f"**{warning}**", ""] if warning else []),
+             *[f"- {n}" for n in study.notes], "",
              "## Tracking: every policy through the sim, against the ILC re-learned on each "
              "task", "", "Peak error over the scanning windows of every axis of a task, every "
              "policy on a task with the same sensor noise; beside it the median of the true "
@@ -85,6 +108,11 @@ def report_markdown(study: StudyResults, stats: dict, metrics: dict, measures_md
              markdown(stats, study.titles),
              "## What the default learned: the wrench error over the stroke", "", wrench_md,
              "", "![wrench error](wrench_error.png)", "",
+             "## Where the training tasks scanned", "", "The cells of the stroke (20 mm) the "
+             "training tasks' scanning windows passed over; a task that scans outside them "
+             "and their neighbours raises its novelty (the coverage view).", "",
+             "![coverage](coverage.png)", "",
+             "## The error budget per effect", "", budget_md, "",
              "## Table II (x axis)", "", "Paper values beside this project's. e_train and "
              "e_test are eta (eq. 16) over "
              f"{metrics.get('eval_trajectories', 10)} random tasks of each set; "
@@ -116,7 +144,9 @@ def write_report(run_dir: Path, model_dir: Path, study: StudyResults) -> Path:
     stats = {key: set_stats(evaluations[key], evaluations[key].default)
              for key in study.titles if key in evaluations}
     measures_md, measures = error_measures(metrics)
-    numbers = {"table_ii": metrics, "tracking": stats, **figures,
+    budget_md, budget_rows = budget_markdown(study.plant)
+    numbers = {"table_ii": metrics, "tracking": stats, **figures, "budget_m": budget_rows,
+               "quality": metrics.get("quality"),
                "train_median_peak_m": set_stats(train, train.default)["policies"],
                "error_measures": measures, "novelty_test": dict(test.novelty),
                "novelty_out_of_class": study.out_of_class_novelty,
@@ -125,5 +155,5 @@ def write_report(run_dir: Path, model_dir: Path, study: StudyResults) -> Path:
     (run_dir / "numbers.json").write_text(json.dumps(numbers, indent=2))
     path = run_dir / "report.md"
     path.write_text(report_markdown(study, stats, metrics, measures_md,
-                                    figures["wrench_error"]["markdown"]))
+                                    figures["wrench_error"]["markdown"], budget_md))
     return path

@@ -2,16 +2,20 @@
 90th percentile of the peak error over the scanning windows of every axis of a task,
 against the ILC re-learned on each task and against mass feedforward, whether the
 default policy meets the targets (median within ``to_ilc`` x the re-learned ILC's and
-below ``to_mass`` x mass feedforward's), and the lithographer's view beside it: the
-medians of the true position error (no sensor noise) and of its moving average (MA) and
-moving standard deviation (MSD) over the exposure time. ROS-free: it works on what an
-evaluation measured."""
+below ``to_mass`` x mass feedforward's; the medians of its MA and MSD within
+``litho_to_ilc`` x the ILC's), and the lithographer's view beside it: the medians of the
+true position error (no sensor noise) and of its moving average (MA) and moving standard
+deviation (MSD) over the exposure (slit / scan speed), of x and y, and of focus (z; rx,
+ry) and the overlay's rotation rz. ROS-free: it works on what an evaluation measured."""
 from __future__ import annotations
 
 import numpy as np
 
-TARGETS = {"to_ilc": 1.5, "to_mass": 0.01}
-LITHO = (("true", "true error"), ("ma", "MA"), ("msd", "MSD"))
+TARGETS = {"to_ilc": 1.5, "to_mass": 0.01, "litho_to_ilc": 2.0}
+LITHO = (("true", "true error [nm]"), ("ma", "MA [nm]"), ("msd", "MSD [nm]"),
+         ("ma_z", "MA z [nm]"), ("msd_z", "MSD z [nm]"), ("ma_rxy", "MA rx, ry [nrad]"),
+         ("msd_rxy", "MSD rx, ry [nrad]"), ("ma_rz", "MA rz [nrad]"),
+         ("msd_rz", "MSD rz [nrad]"))
 
 
 def set_stats(evaluation, default: str) -> dict:
@@ -41,11 +45,15 @@ def set_stats(evaluation, default: str) -> dict:
                 rows[policy][f"{key}_median_m"] = float(np.median(list(table.values())))
     verdict = None
     if default in rows and rows[default]["to_ilc"] is not None:
-        d = rows[default]
+        d, ilc = rows[default], rows.get("ilc", {})
+        litho = {k: d[f"{k}_median_m"] / ilc[f"{k}_median_m"] for k in ("ma", "msd")
+                 if ilc.get(f"{k}_median_m") and d.get(f"{k}_median_m") is not None}
         verdict = {"policy": default, "to_ilc": d["to_ilc"], "to_mass": d["to_mass"],
+                   **{f"{k}_to_ilc": v for k, v in litho.items()},
                    "met": bool(d["to_ilc"] <= TARGETS["to_ilc"]
                                and d["to_mass"] is not None
-                               and d["to_mass"] < TARGETS["to_mass"])}
+                               and d["to_mass"] < TARGETS["to_mass"]
+                               and all(v <= TARGETS["litho_to_ilc"] for v in litho.values()))}
     return {"policies": rows, "default": verdict}
 
 
@@ -56,14 +64,18 @@ def markdown(stats_by_set: dict[str, dict], titles: dict[str, str]) -> str:
         title = titles.get(key, key)
         verdict = stats["default"]
         n = max((r["n"] for r in stats["policies"].values()), default=0)
+        litho = ", ".join(f"{k.upper()} {verdict[f'{k}_to_ilc']:.2f}x" for k in ("ma", "msd")
+                          if verdict and f"{k}_to_ilc" in verdict)
         lines += [f"**{title}**, {n} tasks." + (
             f" Default `{verdict['policy']}`: {verdict['to_ilc']:.2f}x the re-learned ILC, "
-            f"{verdict['to_mass']:.4f}x mass feedforward: target "
+            f"{verdict['to_mass']:.4f}x mass feedforward" + (f", {litho} the ILC's" if litho
+                                                               else "") + ": target "
             f"{'met' if verdict['met'] else 'MISSED'} (<= {TARGETS['to_ilc']}x ILC, "
-            f"< {TARGETS['to_mass']}x mass)" if verdict else ""), "",
+            f"< {TARGETS['to_mass']}x mass, MA and MSD <= {TARGETS['litho_to_ilc']}x ILC)"
+            if verdict else ""), "",
             "| policy | median [nm] | p90 [nm] | / re-learned ILC | / mass feedforward | "
-            "true error [nm] | MA [nm] | MSD [nm] | n |",
-            "|---|---|---|---|---|---|---|---|---|"]
+            + " | ".join(label for _, label in LITHO) + " | n |",
+            "|---|---|---|---|---|" + "---|" * len(LITHO) + "---|"]
         rows = sorted(stats["policies"].items(), key=lambda kv: kv[1]["median_m"])
         for policy, r in rows:
             label = f"{policy} (default)" if verdict and policy == verdict["policy"] else policy

@@ -28,34 +28,57 @@ def error_metrics(error: np.ndarray, window: np.ndarray) -> ErrorMetrics:
 class ExposureMetrics:
     """The lithographer's view of a scan: the true position error (the mover itself, no
     sensor noise) during exposure, as its moving average (MA, the overlay part) and
-    moving standard deviation (MSD, the fading part) over the exposure time."""
+    moving standard deviation (MSD, the fading part) over the exposure time (slit width /
+    scan speed: a point of the wafer is exposed while the slit passes it)."""
 
     peak_true_error: float    # max |e_true| in the scanning windows [m | rad]
     moving_average_peak: float  # max |MA| [m | rad]
     moving_std_peak: float    # max MSD [m | rad]
 
 
+def exposure_samples(windows: np.ndarray, speed: np.ndarray, sample_time: float,
+                     slit_m: float) -> np.ndarray:
+    """The exposure of each scanning window (k, 2) [s] in samples: the time the slit
+    (``slit_m`` wide in the scan direction [m]) takes to pass a point, slit / scan speed,
+    the speed (n,) [m/s] the median of the window's; at least one sample."""
+    n = len(speed)
+    out = []
+    for start, end in np.asarray(windows, dtype=float).reshape(-1, 2):
+        lo, hi = int(np.ceil(start / sample_time)), int(np.floor(end / sample_time)) + 1
+        v = float(np.median(np.abs(speed[max(lo, 0):min(hi, n)]))) if hi > lo else 0.0
+        out.append(max(1, int(round(slit_m / v / sample_time))) if v > 0 else 1)
+    return np.array(out, dtype=np.int64)
+
+
 def exposure_metrics(true_error: np.ndarray, window: np.ndarray,
-                     exposure_samples: int) -> ExposureMetrics:
-    """MA(k) = mean and MSD(k) = standard deviation of e_true over the N =
-    ``exposure_samples`` samples k..k+N-1, at every k whose whole exposure lies inside
-    the scanning ``window`` (a boolean mask); N shrinks to the longest stretch of the
-    window when no exposure fits."""
+                     exposure_samples: int | np.ndarray,
+                     windows: list[np.ndarray] | None = None) -> ExposureMetrics:
+    """MA(k) = mean and MSD(k) = standard deviation of e_true over the N samples
+    k..k+N-1 of an exposure, at every k whose whole exposure lies inside one scanning
+    window; the peaks over every window. ``window``: the boolean mask of all of them;
+    ``windows``: one mask per window with ``exposure_samples`` one N per window (None:
+    the whole mask is one window of N = ``exposure_samples``); N shrinks to the
+    window's longest stretch when no exposure fits."""
     e = np.asarray(true_error, dtype=float)
     window = np.asarray(window, dtype=bool)
     if not window.any():
         raise ValueError("the constant-velocity window holds no sample")
-    longest = _longest_run(window)
-    n_exp = int(max(1, min(int(exposure_samples), longest)))
+    masks = [window] if windows is None else [np.asarray(w, dtype=bool) for w in windows]
+    counts = np.broadcast_to(np.asarray(exposure_samples, dtype=np.int64), (len(masks),))
     c1 = np.concatenate(([0.0], np.cumsum(e)))
     c2 = np.concatenate(([0.0], np.cumsum(e * e)))
-    inside = np.concatenate(([0], np.cumsum(window)))
-    k = np.arange(len(e) - n_exp + 1)
-    full = (inside[k + n_exp] - inside[k]) == n_exp
-    mean = (c1[k + n_exp] - c1[k])[full] / n_exp
-    var = np.maximum((c2[k + n_exp] - c2[k])[full] / n_exp - mean**2, 0.0)
-    return ExposureMetrics(float(np.max(np.abs(e[window]))), float(np.max(np.abs(mean))),
-                           float(np.sqrt(np.max(var))))
+    ma = msd = 0.0
+    for mask, count in zip(masks, counts, strict=True):
+        if not mask.any():
+            continue
+        n_exp = int(max(1, min(int(count), _longest_run(mask))))
+        inside = np.concatenate(([0], np.cumsum(mask)))
+        k = np.arange(len(e) - n_exp + 1)
+        full = (inside[k + n_exp] - inside[k]) == n_exp
+        mean = (c1[k + n_exp] - c1[k])[full] / n_exp
+        var = np.maximum((c2[k + n_exp] - c2[k])[full] / n_exp - mean**2, 0.0)
+        ma, msd = max(ma, float(np.max(np.abs(mean)))), max(msd, float(np.sqrt(np.max(var))))
+    return ExposureMetrics(float(np.max(np.abs(e[window]))), ma, msd)
 
 
 def _longest_run(mask: np.ndarray) -> int:

@@ -83,6 +83,20 @@ seq_window: 1024
 seq_epochs: 20
 # seq_batch: seq_ilc: minibatch; an integer > 0
 seq_batch: 16
+# --- field_net ---
+# field_hidden: field_net: hidden layers of the neural field; one or more layer widths > 0
+field_hidden: [64, 64]
+# field_features: field_net: random Fourier wavevectors beside basis_ff's; an integer >= 0
+field_features: 32
+# field_scale_m: field_net: the random wavevectors' scale 2 pi / scale [m]; > 0 m
+field_scale_m: 0.05
+# field_stride: field_net: every n-th sample of every task is a training sample; an
+#   integer > 0
+field_stride: 16
+# field_epochs: field_net: epochs (stopped early on the held-out loss); an integer > 0
+field_epochs: 10
+# field_batch: field_net: minibatch; an integer > 0
+field_batch: 4096
 # --- novelty, validation, metrics ---
 # novelty_margin: novelty 1 = this x the training class's top speed per direction, largest
 #   size; > 0
@@ -90,6 +104,12 @@ novelty_margin: 1.25
 # novelty_place_margin: novelty 1 = this share of the training positions' box beyond it;
 #   >= 0
 novelty_place_margin: 0.25
+# novelty_coverage_cell: novelty: the cells of the stroke the training tasks' scans cover
+#   [m]; in [0.001, 1] m
+novelty_coverage_cell: 0.02
+# novelty_coverage_tolerance: novelty 1 = this share of a task's scan outside the covered
+#   cells (and their neighbours); in (0, 1]
+novelty_coverage_tolerance: 0.5
 # validation_fraction: of the training tasks, held out for the students' own choices
 #   (waves, resolutions, early stopping); in [0, 1)
 validation_fraction: 0.1

@@ -15,6 +15,9 @@ The largest of four views of the training class's envelope, each 1 at its margin
 * range: max |position| and peak |velocity| .. |snap| over the planar axes against the
   class's largest (1 = ``margin`` x it): a move larger, faster or harsher than anything
   trained. The server refuses a task beyond ``max_novelty`` of this view as absurd.
+* coverage: the share of the task's scanning samples (moving at constant velocity) over
+  cells of the stroke (``Coverage``: ``cell`` m squares) where no training task scanned
+  nor passed its neighbours, over ``tolerance``: a scan where no training task went.
 """
 from __future__ import annotations
 
@@ -60,6 +63,78 @@ def range_features(refs: dict) -> np.ndarray:
                              for a in PLANAR_AXES], axis=0) for k in RANGE_FEATURES], axis=1)
 
 
+def scan_positions(refs: dict) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Per task, (x, y) of its samples where a planar axis moves at constant velocity."""
+    out = []
+    x, y = (_signals(refs, a, "position") for a in PLANAR_AXES)
+    v = [_signals(refs, a, "velocity") for a in PLANAR_AXES]
+    acc = [_signals(refs, a, "acceleration") for a in PLANAR_AXES]
+    for t in range(x.shape[0]):
+        scanning = np.zeros(x.shape[1], dtype=bool)
+        for vi, ai in zip(v, acc, strict=True):
+            scanning |= (np.abs(vi[t]) > 1e-6) & (np.abs(ai[t]) < 1e-9)
+        out.append((x[t, scanning], y[t, scanning]))
+    return out
+
+
+@dataclass
+class Coverage:
+    """The cells of the stroke the training tasks scanned over: a grid of ``cell`` [m]
+    from (x0, y0), n_x x n_y, and the flat indices of the cells with a scan."""
+
+    cell: float
+    x0: float
+    y0: float
+    n_x: int
+    n_y: int
+    cells: list
+
+    @classmethod
+    def fit(cls, refs: dict, cell: float) -> Coverage:
+        scans = scan_positions(refs)
+        xs = np.concatenate([s[0] for s in scans] + [np.zeros(0)])
+        ys = np.concatenate([s[1] for s in scans] + [np.zeros(0)])
+        if not len(xs):
+            return cls(cell, 0.0, 0.0, 1, 1, [])
+        x0, y0 = float(xs.min()) - cell, float(ys.min()) - cell
+        n_x = int(np.ceil((xs.max() - x0) / cell)) + 2
+        n_y = int(np.ceil((ys.max() - y0) / cell)) + 2
+        out = cls(cell, x0, y0, n_x, n_y, [])
+        out.cells = sorted({int(i) for i in out.index(xs, ys)})
+        return out
+
+    def index(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Flat cell index of positions (-1 outside the grid)."""
+        ix = np.floor((np.asarray(x) - self.x0) / self.cell).astype(np.int64)
+        iy = np.floor((np.asarray(y) - self.y0) / self.cell).astype(np.int64)
+        inside = (ix >= 0) & (ix < self.n_x) & (iy >= 0) & (iy < self.n_y)
+        return np.where(inside, ix * self.n_y + iy, -1)
+
+    def covered(self) -> np.ndarray:
+        """(n_x, n_y) bool: a cell scanned over, or next to one."""
+        grid = np.zeros(self.n_x * self.n_y, dtype=bool)
+        grid[np.asarray(self.cells, dtype=np.int64)] = True
+        grid = grid.reshape(self.n_x, self.n_y)
+        near = grid.copy()
+        near[1:] |= grid[:-1]
+        near[:-1] |= grid[1:]
+        near[:, 1:] |= near[:, :-1].copy()
+        near[:, :-1] |= near[:, 1:].copy()
+        return near
+
+    def uncovered_share(self, refs: dict) -> np.ndarray:
+        """(n_t,): the share of each task's scanning samples outside the covered cells."""
+        near = self.covered().ravel()
+        out = []
+        for x, y in scan_positions(refs):
+            if not len(x):
+                out.append(0.0)
+                continue
+            i = self.index(x, y)
+            out.append(float(np.mean((i < 0) | ~near[np.maximum(i, 0)])))
+        return np.array(out)
+
+
 @dataclass
 class NoveltyModel:
     speeds: list            # per axis and sign (x+, x-, y+, y-): the class's top speed [m/s]
@@ -69,16 +144,20 @@ class NoveltyModel:
     margin: float = 1.25
     place_margin: float = 0.25
     place_floor: float = 0.01
+    coverage: Coverage | None = None
+    coverage_tolerance: float = 0.5
 
     @classmethod
     def fit(cls, refs: dict, margin: float = 1.25, place_margin: float = 0.25,
-            place_floor: float = 0.01) -> NoveltyModel:
+            place_floor: float = 0.01, coverage_cell: float = 0.02,
+            coverage_tolerance: float = 0.5) -> NoveltyModel:
         """The envelope of the training tasks ``refs``."""
         box = position_box(refs)
         return cls(directional_speeds(refs).max(axis=0).tolist(),
                    float(planar_speed(refs).max()),
                    np.stack([box[:, :, 0].min(axis=0), box[:, :, 1].max(axis=0)], axis=1).tolist(),
-                   range_features(refs).max(axis=0).tolist(), margin, place_margin, place_floor)
+                   range_features(refs).max(axis=0).tolist(), margin, place_margin, place_floor,
+                   Coverage.fit(refs, coverage_cell), coverage_tolerance)
 
     def _against(self, values: np.ndarray, limit: float, top: float) -> np.ndarray:
         """values / (margin x limit); where the class never moved so (limit 0), 1 +
@@ -98,8 +177,11 @@ class NoveltyModel:
         size = np.maximum(box[:, 1] - box[:, 0], self.place_floor)
         beyond = np.maximum(box[:, 0] - own[:, :, 0], own[:, :, 1] - box[:, 1])
         place = np.max(np.maximum(beyond, 0) / (self.place_margin * size), axis=1)
-        return {"direction": direction, "axes together": together, "place": place,
-                "range": self.range_score(refs)}
+        out = {"direction": direction, "axes together": together, "place": place,
+               "range": self.range_score(refs)}
+        if self.coverage is not None:
+            out["coverage"] = self.coverage.uncovered_share(refs) / self.coverage_tolerance
+        return out
 
     def range_score(self, refs: dict) -> np.ndarray:
         high = np.maximum(self.margin * np.asarray(self.range_high), 1e-300)
@@ -126,5 +208,15 @@ class NoveltyModel:
                 or len(high) != len(RANGE_FEATURES):
             raise ValueError(f"novelty: {len(speeds)} speeds, {len(box)} boxes, {len(high)} "
                              "ranges: not this model's novelty")
+        coverage = spec.get("coverage")
+        if coverage is not None:
+            c = Coverage(float(coverage["cell"]), float(coverage["x0"]), float(coverage["y0"]),
+                         int(coverage["n_x"]), int(coverage["n_y"]),
+                         [int(i) for i in coverage["cells"]])
+            if not (0 < c.cell < 10 and 0 < c.n_x <= 10**4 and 0 < c.n_y <= 10**4
+                    and all(0 <= i < c.n_x * c.n_y for i in c.cells)):
+                raise ValueError("novelty.coverage: not a grid of cells over the stroke")
+            coverage = c
         return cls(speeds, float(spec["planar"]), box, high, float(spec["margin"]),
-                   float(spec["place_margin"]), float(spec["place_floor"]))
+                   float(spec["place_margin"]), float(spec["place_floor"]), coverage,
+                   float(spec.get("coverage_tolerance", 0.5)))

@@ -92,7 +92,9 @@ def train_students(data: ExpertDataset, cfg: TrainingConfig, model_config: Model
     for name in STUDENTS:
         if name in which:
             ctx.trained[name] = REGISTRY[name].fit(ctx)
-    novelty = NoveltyModel.fit(take(refs, fit), cfg.novelty_margin, cfg.novelty_place_margin)
+    novelty = NoveltyModel.fit(take(refs, fit), cfg.novelty_margin, cfg.novelty_place_margin,
+                               coverage_cell=cfg.novelty_coverage_cell,
+                               coverage_tolerance=cfg.novelty_coverage_tolerance)
     config = replace(model_config, n_l_r=int(n_l_r), n_l_f=int(n_l_f), training=cfg.as_dict())
     return FeedforwardModel(config, dpca_r, dpca_f, dict(ctx.trained), novelty), report
 

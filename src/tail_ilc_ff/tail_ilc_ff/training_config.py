@@ -47,6 +47,12 @@ class EvaluationSettings:
     novelty_place_margin: float = declare(
         0.25, "novelty 1 = this share of the training positions' box beyond it", "", ">= 0",
         lambda v, p: finite(v) and v >= 0)
+    novelty_coverage_cell: float = declare(
+        0.02, "novelty: the cells of the stroke the training tasks' scans cover", "m",
+        "in [0.001, 1] m", lambda v, p: finite(v) and 0.001 <= v <= 1)
+    novelty_coverage_tolerance: float = declare(
+        0.5, "novelty 1 = this share of a task's scan outside the covered cells (and "
+        "their neighbours)", "", "in (0, 1]", lambda v, p: finite(v) and 0 < v <= 1)
     validation_fraction: float = declare(
         0.1, "of the training tasks, held out for the students' own choices (waves, "
         "resolutions, early stopping)", "", "in [0, 1)", fraction)

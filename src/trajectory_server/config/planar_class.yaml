@@ -29,3 +29,5 @@ evaluation_sets:             # beyond the test set: one kind each, longer sequen
   sequence: {count: 30, seed: 1813, kinds: {sequence: 1.0}, sequence_moves: {min: 3, max: 5},
              durations: [3.5]}
   durations: {count: 20, seed: 1814, durations: [1.5, 4.0]}
+  stroke: {count: 30, seed: 1815, kinds: {single: 0.3, planar: 0.5, sequence: 0.2},
+           displacement: {min: 0.3, max: 0.46}}     # long moves: to the edges and corners

@@ -13,7 +13,8 @@ Every move's profile is drawn inside the class's bounds (uniform, or log-uniform
 the stroke (less ``stroke_margin``); a draw that does not fit is drawn again. The sets
 (``sets``: train and test, ``evaluation_sets``: other kinds, move counts and
 durations) are drawn with seeds of their own: the test set is unseen, the evaluation
-sets go beyond it. Ids are ``<set>-0000``.. in the order drawn; the same file and
+sets go beyond it (one of them, with a ``displacement`` of its own, across the whole
+stroke). Ids are ``<set>-0000``.. in the order drawn; the same file and
 stroke give the same tasks (read back from class_cache.py after the first draw).
 """
 from __future__ import annotations
@@ -69,6 +70,7 @@ class SetSpec:
     kinds: dict[str, float]
     durations: tuple[float, ...]
     sequence_moves: tuple[int, int]
+    displacement: tuple[float, float] | None = None   # the set's own |displacement| [m]
 
 
 class Draw:
@@ -148,9 +150,14 @@ class PlanarClass:
         lo, hi = int(moves["min"]), int(moves["max"])
         if not 2 <= lo <= hi <= 20:
             raise ValueError(f"sequence_moves {lo}..{hi} must lie in 2..20")
+        size = spec.get("displacement")
+        if size is not None:
+            size = (float(size["min"]), float(size["max"]))
+            if not 0 < size[0] <= size[1]:
+                raise ValueError(f"displacement {size}: 0 < min <= max expected")
         return SetSpec(int(spec["count"]), int(spec["seed"]), kinds,
                        tuple(float(d) for d in spec.get("durations", [config["duration"]])),
-                       (lo, hi))
+                       (lo, hi), size)
 
     @classmethod
     def from_yaml(cls, path: str | Path, stroke=DEFAULT_STROKE) -> PlanarClass:
@@ -161,6 +168,8 @@ class PlanarClass:
     def _draw(self, name: str, spec: SetSpec) -> list[TaskMember]:
         rng = np.random.default_rng(spec.seed)
         draw = Draw(self.config, rng)
+        if spec.displacement is not None:
+            draw.bounds["displacement"] = (*spec.displacement, False)
         kinds, shares = list(spec.kinds), np.array(list(spec.kinds.values()))
         members: list[TaskMember] = []
         for _ in range(200 * max(spec.count, 1)):

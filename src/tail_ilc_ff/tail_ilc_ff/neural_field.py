@@ -1,0 +1,177 @@
+"""field_net: the deep side in its fair form on a planar stage, a neural field of the
+position that multiplies the commanded signals of every axis.
+
+    f(t) = sum_c B_c(t) g_c(q(t)) + h(q(t)) - h(q(0)),   (g, h) = MLP(phi(q))
+
+with B_c the Q-filtered, advanced base channels of every planar axis (velocity ..
+snap, the drag signs: planar_features.py), phi(q) Fourier features of the position,
+cos and sin of k . q for the wavevectors basis_ff found and for ``features`` random
+wavevectors (Gaussian, of scale 2 pi / ``scale_m``, seeded) beside q~ itself, and the
+MLP's last layer one output per channel and one for the static field. The same form
+as basis_ff's, its fields a network instead of a linear basis: what a neural field
+learns that a basis cannot, and what it costs, beside nn_planar (which sees the same
+inputs but not this structure) and seq_ilc.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch import nn
+
+from tail_ilc_core.declared import declare, finite
+from tail_ilc_ff.basis_ff import basis_settings
+from tail_ilc_ff.mlp import Standardizer, TrainConfig, TrainLog, load_net, mlp, net_tensors
+from tail_ilc_ff.mlp import train as mlp_train
+from tail_ilc_ff.planar_features import FeatureSettings, PlanarFeatures
+from tail_ilc_ff.student_api import (
+    FEATURES,
+    LAYERS,
+    POSITIVE,
+    FitContext,
+    StudentKind,
+    layers,
+    loader,
+    positive,
+)
+
+
+class FieldModule(nn.Module):
+    """Rows [x, y, x0, y0, B_1 .. B_C] (standardized B) -> the standardized force."""
+
+    def __init__(self, waves: np.ndarray, center, scale: float, n_base: int,
+                 hidden: tuple[int, ...]):
+        super().__init__()
+        self.register_buffer("waves", torch.as_tensor(np.asarray(waves, dtype=np.float32)))
+        self.center = tuple(float(c) for c in center)
+        self.scale = float(scale)
+        self.n_base = n_base
+        self.body = mlp(2 * len(waves) + 2, hidden, n_base + 1)
+
+    def features(self, q: torch.Tensor) -> torch.Tensor:
+        phase = q @ self.waves.T
+        local = (q - torch.tensor(self.center, dtype=q.dtype)) / self.scale
+        return torch.cat([torch.cos(phase), torch.sin(phase), local], dim=1)
+
+    def forward(self, rows: torch.Tensor) -> torch.Tensor:
+        out = self.body(self.features(rows[:, :2]))
+        start = self.body(self.features(rows[:, 2:4]))[:, -1:]
+        return (rows[:, 4:] * out[:, :-1]).sum(dim=1, keepdim=True) + out[:, -1:] - start
+
+
+class NeuralField:
+    """The neural field of one axis (module docstring)."""
+
+    name = "field_net"
+    n_samples = None  # any length
+
+    def __init__(self, settings: FeatureSettings, waves, center, scale: float,
+                 hidden: tuple[int, ...] = (64, 64), stride: int = 16):
+        self.settings, self.hidden, self.stride = settings, tuple(int(h) for h in hidden), stride
+        self.features = PlanarFeatures(settings)
+        self.waves = np.asarray(waves, dtype=float).reshape(-1, 2)
+        self.center, self.scale = tuple(float(c) for c in center), float(scale)
+        self.net = FieldModule(self.waves, self.center, self.scale, self.features.n_base,
+                               self.hidden)
+        self.norm_b = self.norm_y = None
+
+    def rows(self, refs, stride: int = 1) -> np.ndarray:
+        """(n_t, n / stride, 4 + C) float32: x, y, the task's start, the channels scaled."""
+        base, x, y = self.features.signals(refs)
+        n_t, n = x.shape
+        sub = slice(None, None, stride)
+        m = x[:, sub].shape[1]
+        out = np.empty((n_t, m, 4 + base.shape[-1]), dtype=np.float32)
+        out[..., 0], out[..., 1] = x[:, sub], y[:, sub]
+        out[..., 2], out[..., 3] = x[:, :1], y[:, :1]
+        out[..., 4:] = base[:, sub] / (self.norm_b.std if self.norm_b is not None else 1.0)
+        return out
+
+    def fit(self, refs, feedforward, config: TrainConfig, val=None, on_epoch=None) -> TrainLog:
+        base = self.features.signals(refs)[0][:, ::self.stride]
+        self.norm_b = Standardizer(np.zeros(base.shape[-1]),
+                                   Standardizer.fit(base.reshape(-1, base.shape[-1])).std)
+        X = self.rows(refs, self.stride).reshape(-1, 4 + base.shape[-1])
+        Y = np.atleast_2d(feedforward)[:, ::self.stride].reshape(-1, 1)
+        self.norm_y = Standardizer(np.zeros(1), Standardizer.fit(Y).std)
+        Xv = Yv = None
+        if val is not None:
+            Xv = self.rows(val[0], self.stride).reshape(-1, X.shape[1])
+            Yv = np.atleast_2d(val[1])[:, ::self.stride].reshape(-1, 1) / self.norm_y.std
+        return mlp_train(self.net, X, (Y / self.norm_y.std).astype(np.float32), config, Xv, Yv,
+                         on_epoch)
+
+    def predict(self, refs, axis: str | None = None) -> np.ndarray:
+        X = self.rows(refs)
+        self.net.eval()
+        with torch.no_grad():
+            out = self.net(torch.as_tensor(X.reshape(-1, X.shape[-1]))).double().numpy()
+        return (out[:, 0] * self.norm_y.std[0]).reshape(X.shape[:2])
+
+    def spec(self) -> dict:
+        return {"hidden": list(self.hidden), "stride": self.stride, "waves": self.waves.tolist(),
+                "center": list(self.center), "scale": self.scale, **self.settings.__dict__}
+
+    @classmethod
+    def from_spec(cls, spec: dict) -> NeuralField:
+        settings = FeatureSettings(float(spec["sample_time"]), int(spec["delay_samples"]),
+                                   float(spec["q_cutoff_hz"]), int(spec["q_order"]),
+                                   int(spec["q_pad_samples"]))
+        return cls(settings, spec["waves"], spec["center"], float(spec["scale"]),
+                   tuple(spec["hidden"]), int(spec["stride"]))
+
+    def tensors(self, prefix: str) -> dict[str, torch.Tensor]:
+        return {**net_tensors(self.net, f"{prefix}.net"),
+                f"{prefix}.b_std": torch.as_tensor(self.norm_b.std),
+                f"{prefix}.y_std": torch.as_tensor(self.norm_y.std)}
+
+    def load_tensors(self, tensors: dict[str, torch.Tensor], prefix: str) -> None:
+        load_net(self.net, tensors, f"{prefix}.net")
+        b_std, y_std = tensors[f"{prefix}.b_std"].numpy(), tensors[f"{prefix}.y_std"].numpy()
+        self.norm_b = Standardizer(np.zeros_like(b_std), b_std)
+        self.norm_y = Standardizer(np.zeros_like(y_std), y_std)
+
+
+@dataclass(frozen=True)
+class FieldSettings:
+    field_hidden: tuple = declare((64, 64), "field_net: hidden layers of the neural field",
+                                  "", LAYERS, layers, section="field_net")
+    field_features: int = declare(32, "field_net: random Fourier wavevectors beside "
+                                  "basis_ff's", "", "an integer >= 0",
+                                  lambda v, p: int(v) == v and v >= 0)
+    field_scale_m: float = declare(0.05, "field_net: the random wavevectors' scale 2 pi / "
+                                   "scale", "m", "> 0 m", lambda v, p: finite(v) and v > 0)
+    field_stride: int = declare(16, "field_net: every n-th sample of every task is a "
+                                "training sample", "", POSITIVE, positive)
+    field_epochs: int = declare(10, "field_net: epochs (stopped early on the held-out "
+                                "loss)", "", POSITIVE, positive)
+    field_batch: int = declare(4096, "field_net: minibatch", "", POSITIVE, positive)
+
+
+def fit_field(ctx: FitContext) -> NeuralField:
+    from tail_ilc_ff.planar_nets import _positions
+
+    cfg = ctx.cfg
+    basis = ctx.trained.get("basis_ff")
+    center, scale = (basis.design.center, basis.design.scale) if basis is not None else (
+        (0.0, 0.0), 0.25)
+    rng = np.random.default_rng(cfg.seed)
+    random = rng.standard_normal((int(cfg.field_features), 2)) * (2 * np.pi / cfg.field_scale_m)
+    waves = np.concatenate([_positions(ctx), random])
+    field = NeuralField(basis_settings(ctx).features(), waves, center, scale,
+                        cfg.field_hidden, cfg.field_stride)
+    t0 = time.perf_counter()
+    log = field.fit(*ctx.part(ctx.fit), ctx.train_config(cfg.field_epochs, cfg.field_batch,
+                                                         patience=3),
+                    ctx.held_out(), ctx.progress("field_net", cfg.field_epochs))
+    ctx.log("field_net", time.perf_counter() - t0, log)
+    return field
+
+
+SPEC = {**FEATURES, "hidden": ("layers",), "stride": ("int", 1, 10**6),
+        "waves": ("wavevectors",), "center": ("pair",), "scale": ("float", 1e-9, 1e3)}
+KIND = StudentKind("field_net", "a neural field of the position (Fourier features) that "
+                   "multiplies every axis' signals, the form basis_ff fits, learned by a net",
+                   fit_field, loader("field_net", NeuralField, SPEC), FieldSettings)
