@@ -2,15 +2,17 @@
 ILC re-learned on each task, on every evaluated set of the study: (a) the class's test
 set, (b) single-axis moves of both signs from random starts with the other axis at a
 random offset, (c) planar moves, (d) step-and-scan sequences of 3 to 5 scans, (e) other
-durations. Median and 90th percentile of the peak error over the scanning windows of
-every axis per policy; target: the default's median within 1.5x of the re-learned
-ILC's on each, and below 1/100 of mass feedforward's; on the default plant and on a
-plant of other terms. Beside it: T_train of the default's student per axis, and
+durations, (f) the whole stroke. Median and 90th percentile of the peak error over the
+scanning windows of every axis per policy, and the medians of the true error's MA and
+MSD; targets: the default's median within 1.5x of the re-learned ILC's on each and
+below 1/100 of mass feedforward's, its MA and MSD within 2x the ILC's; on the default
+plant and on a plant of other values (bench/plants/skewed_lattice.yaml: terms off x, y
+and the diagonals above the 3rd harmonic, another coil grid, tolerances, cable). Beside it: T_train of the default's student per axis, and
 T_predict of the default for every axis of a 20833-sample task (one thread, both axes'
 models, as the server runs them).
 
     python bench/tracking.py                              (two studies: the default plant
-                                                           and bench/plants/aligned_array.yaml)
+                                                           and bench/plants/skewed_lattice.yaml)
     python bench/tracking.py --sim-params FILE [...]      (the study on each plant named)
     python bench/tracking.py --run-dir reports/<run> ...  (reads finished runs)
 
@@ -33,7 +35,7 @@ from benchlib import report
 from tail_ilc_bringup.tracking import TARGETS
 
 ROOT = Path(__file__).resolve().parents[1]
-OTHER_PLANT = ROOT / "bench" / "plants" / "aligned_array.yaml"
+OTHER_PLANT = ROOT / "bench" / "plants" / "skewed_lattice.yaml"
 
 
 def run_study(preset: str, plant: str | None) -> Path | None:
@@ -90,6 +92,12 @@ def study_rows(run_dir: Path, label: str) -> tuple[list, dict]:
                          f"{r['median_m'] * 1e9:.3g} / {r['p90_m'] * 1e9:.3g} nm "
                          f"({r['to_ilc']:.2f}x ILC, {r['to_mass']:.4f}x mass, n {r['n']})",
                          target, ok))
+            if is_default:
+                litho = ", ".join(f"{k.upper()} {r.get(f'{k}_median_m', 0) * 1e9:.3g} nm "
+                                  f"({verdict.get(f'{k}_to_ilc', float('nan')):.2f}x ILC)"
+                                  for k in ("ma", "msd"))
+                rows.append(("    its true error's MA, MSD (medians)", litho,
+                             f"<= {TARGETS['litho_to_ilc']}x ILC", ""))
     student = numbers["tracking"][next(iter(numbers["tracking"]))]["default"]["policy"]
     student = student.split("+")[-1]
     for axis in ("x", "y"):
@@ -131,6 +139,9 @@ def policy_table(numbers: dict) -> str:
     lines.append("| default / ILC, default / mass | " + " | ".join(
         f"{s['default']['to_ilc']:.2f}, {s['default']['to_mass']:.4f}" for s in sets.values())
         + " |")
+    lines.append("| default's MA / ILC's, MSD / ILC's | " + " | ".join(
+        f"{s['default'].get('ma_to_ilc', float('nan')):.2f}, "
+        f"{s['default'].get('msd_to_ilc', float('nan')):.2f}" for s in sets.values()) + " |")
     return "\n".join(lines)
 
 

@@ -52,18 +52,18 @@ from tail_ilc_core.declared import yaml_reference
 from tail_ilc_common.params import specs_from
 config = Path({str(copy)!r}) / "config" / "mmpa.yaml"
 config.write_text(yaml_reference(parameters.MMPAParameters, parameters.HEADER))
-assert "    cable_stiffness: 0.0" in config.read_text()
+assert "    sensor_scale_error: 0.0" in config.read_text()
 assert parameters.default_config_path() == config, parameters.default_config_path()
 p = parameters.load_parameters()
-assert p.cable_stiffness == 0.0 and p.mass == 8.0
+assert p.sensor_scale_error == 0.0 and p.mass == 8.0
 plant = Path({str(tmp_path)!r}) / "plant.yaml"
-plant.write_text("/**:\\n  ros__parameters:\\n    cable_stiffness: 50.0\\n")
-assert parameters.load_parameters(plant).cable_stiffness == 50.0
+plant.write_text("/**:\\n  ros__parameters:\\n    sensor_scale_error: 0.002\\n")
+assert parameters.load_parameters(plant).sensor_scale_error == 0.002
 try:
-    p.replace(cable_stiffness=-1.0)
+    p.replace(sensor_scale_error=0.5)
 except ValueError as exc:
     print(exc)
-spec = specs_from(parameters.MMPAParameters, read_only=True)["cable_stiffness"]
+spec = specs_from(parameters.MMPAParameters, read_only=True)["sensor_scale_error"]
 print(spec.description, spec.read_only)
 """
     env = {k: v for k, v in os.environ.items() if k != "AMENT_PREFIX_PATH"}
@@ -73,9 +73,9 @@ print(spec.description, spec.read_only)
                          text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     lines = out.stdout.splitlines()
-    assert lines[0] == "parameter cable_stiffness = -1.0: must be >= 0 N/m"
-    assert lines[1] == ("stiffness of the cable slab pulling the mover back to x = 0 [N/m]; "
-                        ">= 0 N/m True")
+    assert lines[0] == "parameter sensor_scale_error = 0.5: must be in (-0.01, 0.01)"
+    assert lines[1] == ("scale error of the position sensors (measured / true - 1); "
+                        "in (-0.01, 0.01) True")
 
 
 def entry_points(package: str) -> dict[str, str]:

@@ -76,6 +76,10 @@ def test_full_trial_round_trip_and_published_result(sim, ros_node):
     again = call(ros_node, client, trial_request(trial=4, all_axes=True), timeout=30)
     assert [a.axis for a in again.result.axes] == ["x", "y", "z", "rx", "ry", "rz"]
     assert again.result.axes[0].peak_error == x.peak_error
+    # the exposure: the 8 mm slit (config/sim.yaml) over the scan speed of the window
+    speed = np.median(np.abs(TRAJ.velocity[window]))
+    assert result.exposure_time == pytest.approx(0.008 / speed, rel=0.01)
+    assert all(a.moving_std_peak > 0 for a in again.result.axes)
     assert proc.stop() == 0, proc.output()
 
 

@@ -323,3 +323,47 @@ def test_novelty_flags_a_scan_where_no_training_task_went(small_datasets):
                      "y": (0.2, MotionProfile(0.0, 0, 0, 0, 0))})
     assert model.views(far)["coverage"][0] > 1.0
     assert model.score(far)[0] > 1.0
+
+
+def test_a_default_far_from_the_expert_is_said_in_one_line(small_model):
+    """quality(): more than warn_factor x the expert's converged error on the choice
+    tasks is a warning (train prints it, the report opens with it, the server adds it to
+    its answers and to /diagnostics); within it, none."""
+    from tail_ilc_ff.training import quality
+
+    bad = quality("mass+basis_ff", 40e-9, 1.3e-9, "held_out", 3.0)
+    assert bad["warning"].startswith("WARNING: the default mass+basis_ff tracks 30.8x")
+    assert "held-out training tasks" in bad["warning"] and "more than 3x" in bad["warning"]
+    assert quality("mass+basis_ff", 3.0e-9, 1.3e-9, "held_out", 3.0)["warning"] == ""
+    assert quality("mass", 1e-9, 0.0, "train", 3.0)["to_expert"] is None
+    models = load_models(small_model)
+    recorded = models.for_axis("x").metrics["quality"]
+    assert recorded["policy"] == models.for_axis("x").default_policy
+    assert models.quality_warning == recorded["warning"]
+    models.for_axis("y").metrics["quality"] = bad
+    assert models.quality_warning == (recorded["warning"] or bad["warning"])
+
+
+def test_the_exposure_is_the_slit_over_the_scan_speed_per_window():
+    """MA and MSD of the true error: each scanning window with its own exposure, the
+    slit's width over that window's scan speed; an exposure never straddles two."""
+    from tail_ilc_core.metrics import exposure_metrics, exposure_samples
+
+    ts, n = 1e-3, 2000
+    speed = np.zeros(n)
+    speed[100:600], speed[1000:1800] = 0.5, 0.1
+    windows = np.array([[0.1, 0.6], [1.0, 1.8]])
+    counts = exposure_samples(windows, speed, ts, 0.008)
+    assert list(counts) == [16, 80]                    # 8 mm at 0.5 m/s, at 0.1 m/s
+    masks = [np.zeros(n, bool), np.zeros(n, bool)]
+    masks[0][100:600], masks[1][1000:1800] = True, True
+    e = np.zeros(n)
+    e[300:316] = 1e-9                                   # one exposure of the fast scan
+    both = masks[0] | masks[1]
+    m = exposure_metrics(e, both, counts, masks)
+    assert m.moving_average_peak == pytest.approx(1e-9)   # an exposure on the pulse
+    assert m.moving_std_peak == pytest.approx(0.5e-9)     # one half on it
+    slow = exposure_metrics(e, both, np.array([80, 80]), masks)
+    assert slow.moving_average_peak == pytest.approx(16e-9 / 80)
+    step = np.where(np.arange(n) < 1400, 1e-9, -1e-9)  # a step inside the slow scan
+    assert exposure_metrics(step, both, counts, masks).moving_std_peak == pytest.approx(1e-9)

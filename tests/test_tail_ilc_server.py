@@ -88,6 +88,9 @@ def test_every_policy_and_novelty(server, ros_node, small_model):
     res = call(ros_node, client, request(task))  # no policy: the whole feedforward
     assert res.success and res.in_distribution
     assert res.feedforward.policy == models.for_axis("y").default_policy == "mass+basis_ff"
+    # the training's warning (48 tasks: far from the expert) rides on every answer
+    warning = models.quality_warning
+    assert (warning in res.message) if warning else res.message == "ok"
     # one reference alone (the other axis at rest at 0), any length: the shortest trial of
     # a new move from an offset start, and a long one
     for duration in (0.0, 3.3):
@@ -101,7 +104,7 @@ def test_every_policy_and_novelty(server, ros_node, small_model):
     assert res.success and not res.in_distribution and res.novelty > 1.0
     assert "unlike the training class" in res.message
     # its health on /diagnostics: the model, the latency and novelty of recent requests
-    from diagnostic_msgs.msg import DiagnosticArray
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
     from ros_testing import spin_until
     health = []
     ros_node.create_subscription(DiagnosticArray, "/diagnostics", health.append, 10)
@@ -111,6 +114,8 @@ def test_every_policy_and_novelty(server, ros_node, small_model):
     values = {kv.key: kv.value for kv in status.values}
     assert values["model"] == str(small_model) and values["default_x"] == "mass+basis_ff"
     assert float(values["compute_ms_median"]) > 0 and int(values["out_of_distribution"]) >= 1
+    if warning:
+        assert status.level == DiagnosticStatus.WARN and status.message == warning
     assert proc.stop() == 0, proc.output()
 
 

@@ -46,7 +46,7 @@ from tail_ilc_ff.student_api import (
     loader,
     positive,
 )
-from tail_ilc_ff.wave_search import Samples, held_out_gain, peaks, periodogram, refine
+from tail_ilc_ff.wave_search import Peak, Samples, held_out_gain, peaks, periodogram, refine
 
 BASE_RIDGE = 1e-10     # relative to each column's norm: the dense columns' ridge
 SEARCH_RIDGE = 1.0     # the search's field: coarse and stiff, so that it takes no wave's part
@@ -160,7 +160,6 @@ class BasisFF:
         fit on F less the field, the field on what the dense fit leaves), so that a
         field with no period is not mistaken for waves."""
         s = self.settings
-        k_range = (2 * np.pi / s.period_max_m, 2 * np.pi / s.period_min_m)
         box = _box(sig)
         h = m = max(s.spline_cells_m)
         spline = design.with_grid(SplineGrid.covering(
@@ -203,25 +202,33 @@ class BasisFF:
                          "val_rms_N": float(np.sqrt(np.mean(held.r ** 2))), "peaks": []})
             if _round == s.rounds or len(waves) >= s.max_waves:
                 break
-            kx, ky, power = periodogram(samples, s.bin_m)
-            step = float(kx[1] - kx[0])
-            found = []
-            thinned = samples.every(max(len(samples.r) // REFINE_SAMPLES, 1))
-            for k in peaks(kx, ky, power, s.peaks_per_round, k_range, waves, 2 * step):
-                peak = refine(thinned, k, design.center, iterations=4, max_step=step)
-                gain = held_out_gain(samples, held, peak.k, design.center)
-                if gain >= s.min_gain and all(
-                        min(np.hypot(peak.k[0] - q[0], peak.k[1] - q[1]),
-                            np.hypot(peak.k[0] + q[0], peak.k[1] + q[1])) > step
-                        for q in waves + [p.k for p in found]):
-                    found.append(type(peak)(peak.k, gain))
-            found = sorted(found, key=lambda p: -p.gain)[:max(s.max_waves - len(waves), 0)]
+            found = self._new_peaks(samples, held, waves, design.center)
             path[-1]["peaks"] = [{"k": list(p.k), "period_m": p.period_m, "gain": p.gain}
                                  for p in found]
             if not found:
                 break
             waves += [p.k for p in found]
         return waves, path
+
+    def _new_peaks(self, samples: Samples, held: Samples, waves: list, center) -> list:
+        """The periodogram's largest peaks of the fit residual ``samples`` away from the
+        ``waves`` so far, refined, kept where they lower the held-out residual ``held``
+        by ``min_gain`` and are distinct; the strongest first, up to ``max_waves``."""
+        s = self.settings
+        k_range = (2 * np.pi / s.period_max_m, 2 * np.pi / s.period_min_m)
+        kx, ky, power = periodogram(samples, s.bin_m)
+        step = float(kx[1] - kx[0])
+        thinned = samples.every(max(len(samples.r) // REFINE_SAMPLES, 1))
+        found: list[Peak] = []
+        for k in peaks(kx, ky, power, s.peaks_per_round, k_range, waves, 2 * step):
+            peak = refine(thinned, k, center, iterations=4, max_step=step)
+            gain = held_out_gain(samples, held, peak.k, center)
+            if gain >= s.min_gain and all(
+                    min(np.hypot(peak.k[0] - q[0], peak.k[1] - q[1]),
+                        np.hypot(peak.k[0] + q[0], peak.k[1] + q[1])) > step
+                    for q in waves + [p.k for p in found]):
+                found.append(Peak(peak.k, gain))
+        return sorted(found, key=lambda p: -p.gain)[:max(s.max_waves - len(waves), 0)]
 
     def _samples(self, d: FieldDesign, parts, sparse, dense, theta, theta_s) -> Samples:
         """The residual after the dense columns and the field, and what the search reads."""

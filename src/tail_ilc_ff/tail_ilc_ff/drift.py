@@ -2,8 +2,10 @@
 
 Every answer the server gives with the model's default policy for a task like its
 training class (novelty <= 1) is remembered with what the model expects of it: the
-validation error of that policy, the median peak error in the scanning windows of the
-held-out training tasks (metrics ``peak_tracking_held_out_median_m``). Every trial then
+90th percentile of that policy's peak error in the scanning windows of the held-out
+training tasks (metrics ``peak_tracking_held_out_p90_m``; the median where a model has
+no percentile): a task harder than most on the same plant does not count against it.
+Every trial then
 run with that feedforward (same task id and policy, as the sims report on
 ``trial_metrics``) gives the ratio
 
@@ -22,8 +24,10 @@ import numpy as np
 
 
 def expected_peak(metrics: dict, policy: str) -> float | None:
-    """The held-out median peak error [m] of ``policy`` in a model's metrics, or None."""
-    table = metrics.get("peak_tracking_held_out_median_m") or {}
+    """The held-out 90th percentile (else median) of the peak error [m] of ``policy`` in
+    a model's metrics, or None."""
+    table = (metrics.get("peak_tracking_held_out_p90_m")
+             or metrics.get("peak_tracking_held_out_median_m") or {})
     value = table.get(policy)
     return float(value) if isinstance(value, (int, float)) and value > 0 else None
 

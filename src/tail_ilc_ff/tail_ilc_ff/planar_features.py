@@ -36,7 +36,7 @@ from scipy import fft as sp_fft
 
 from tail_ilc_core.signals import advance, q_filter, shift_ahead
 from tail_ilc_core.trajectory import PLANAR_AXES
-from tail_ilc_ff.spline_field import SplineGrid
+from tail_ilc_ff.spline_field import SplineGrid, cubic_weights
 
 DERIVATIVES = ("velocity", "acceleration", "jerk", "snap")
 DRAG_SPEEDS = (0.002, 0.02)           # [m/s] v_s of the smooth signs tanh(v / v_s)
@@ -334,18 +334,6 @@ class FieldDesign:
                 "center": list(self.center), "scale": self.scale}
 
 
-@numba.njit(cache=True, nogil=True, inline="always")
-def _cubic(t: float, n: int) -> tuple[int, float, float, float, float]:
-    """(first cell, the 4 cubic B-spline values) at grid coordinate t."""
-    c = min(max(int(np.floor(t)), 0), n - 1)
-    u = t - c
-    v = 1.0 - u
-    u2 = u * u
-    u3 = u2 * u
-    return (c, v * v * v / 6.0, (3.0 * u3 - 6.0 * u2 + 4.0) / 6.0,
-            (-3.0 * u3 + 3.0 * u2 + 3.0 * u + 1.0) / 6.0, u3 / 6.0)
-
-
 @numba.njit(cache=True, nogil=True)
 def _spline_fields(x, y, x0, y0, h, n_x, n_y, theta, per):
     """Every field of the spline at each sample: (per, n), field m = sum over the 16
@@ -355,8 +343,8 @@ def _spline_fields(x, y, x0, y0, h, n_x, n_y, theta, per):
     acc = np.zeros(per)
     stride = n_y + 3
     for k in range(n):
-        cx, a0, a1, a2, a3 = _cubic((x[k] - x0) / h, n_x)
-        cy, b0, b1, b2, b3 = _cubic((y[k] - y0) / h, n_y)
+        cx, a0, a1, a2, a3 = cubic_weights((x[k] - x0) / h, n_x)
+        cy, b0, b1, b2, b3 = cubic_weights((y[k] - y0) / h, n_y)
         wx = (a0, a1, a2, a3)
         wy = (b0, b1, b2, b3)
         acc[:] = 0.0

@@ -66,7 +66,7 @@ class SplineGrid:
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _weights(t: float, n: int) -> tuple[int, float, float, float, float]:
+def cubic_weights(t: float, n: int) -> tuple[int, float, float, float, float]:
     """(first basis index, the 4 nonzero cubic B-spline values) at grid coordinate t."""
     c = int(math.floor(t))
     c = min(max(c, 0), n - 1)
@@ -82,8 +82,8 @@ def _weights(t: float, n: int) -> tuple[int, float, float, float, float]:
 def _sparse(x, y, x0, y0, h, n_x, n_y, idx, val):
     stride = n_y + 3
     for k in range(x.shape[0]):
-        cx, a0, a1, a2, a3 = _weights((x[k] - x0) / h, n_x)
-        cy, b0, b1, b2, b3 = _weights((y[k] - y0) / h, n_y)
+        cx, a0, a1, a2, a3 = cubic_weights((x[k] - x0) / h, n_x)
+        cy, b0, b1, b2, b3 = cubic_weights((y[k] - y0) / h, n_y)
         wx = (a0, a1, a2, a3)
         wy = (b0, b1, b2, b3)
         m = 0

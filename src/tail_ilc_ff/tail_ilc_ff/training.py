@@ -202,6 +202,8 @@ def choose_default(models: dict[str, FeedforwardModel], sets: dict[str, tuple],
         out[f"peak_tracking_{name}_m"] = {p: float(np.mean(v)) for p, v in table.items()}
         out[f"peak_tracking_{name}_median_m"] = {p: float(np.median(v))
                                                   for p, v in table.items()}
+        out[f"peak_tracking_{name}_p90_m"] = {p: float(np.percentile(v, 90))
+                                               for p, v in table.items()}
     chosen_on = "held_out" if "peak_tracking_held_out_median_m" in out else "train"
     medians = out[f"peak_tracking_{chosen_on}_median_m"]
     best = min(policies, key=lambda p: medians[p])

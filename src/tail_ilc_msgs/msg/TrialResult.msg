@@ -13,5 +13,5 @@ float64 constant_velocity_end    # [s]
 int64 noise_seed         # the sensor-noise seed the trial used
 float64 compute_time     # wall time of the simulation [s]
 float64[] constant_velocity_windows  # every scanning window the metrics used: start0, end0, ... [s] (the union of the references')
-float64 exposure_time            # window of the moving average / moving standard deviation [s]
+float64 exposure_time            # the exposure of the MA / MSD, slit / scan speed (the median over the scanning windows) [s]
 string plant_id                  # fingerprint of the plant's parameter values (12 hex digits): which plant ran the trial
