@@ -7,7 +7,8 @@ scanning windows of every axis per policy, and the medians of the true error's M
 MSD; targets: the default's median within 1.5x of the re-learned ILC's on each and
 below 1/100 of mass feedforward's, its MA and MSD within 2x the ILC's; on the default
 plant and on a plant of other values (bench/plants/skewed_lattice.yaml: terms off x, y
-and the diagonals above the 3rd harmonic, another coil grid, tolerances, cable). Beside it: T_train of the default's student per axis, and
+and the diagonals above the 3rd harmonic, another coil grid, tolerances, cable).
+Beside it: T_train of the default's student per axis, and
 T_predict of the default for every axis of a 20833-sample task (one thread, both axes'
 models, as the server runs them).
 
