@@ -30,7 +30,9 @@ import torch
 from tail_ilc_core.declared import declare, finite
 from tail_ilc_ff.design_gram import Gram, sparse_gram, sparse_times, sparse_transpose_times
 from tail_ilc_ff.planar_features import (
+    DYNAMIC,
     MODULATED,
+    MONOMIALS,
     FeatureSettings,
     FieldDesign,
     PlanarFeatures,
@@ -411,13 +413,23 @@ class BasisFF:
     def field(self, signal: str, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """The learned position dependence of one modulated signal (``acceleration_x``,
         ``velocity_y``, ...) or of the static force (``static``) at positions x, y [m]:
-        its coefficients' sum over the waves' cos and sin and the spline's nodes [N per
-        unit of the signal, or N]."""
+        its coefficients' sum over the monomials, the waves' cos and sin and the spline's
+        nodes [N per unit of the signal, or N]."""
         d, theta = self.design, self.coefficients
         x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
         n_mod = len(MODULATED) * d.n_axes
         names = [f"{k}_{a}" for a in self.features.axes for k in MODULATED]
+        qx, qy = (x - d.center[0]) / d.scale, (y - d.center[1]) / d.scale
+        mono = np.stack([qx**a * qy**b for a, b in MONOMIALS])
+        low = theta[d.n_base:d.n_base + d.n_dynamic]
+        n_dyn = 2 * len(DYNAMIC) * d.n_axes
+        acc = low[n_dyn:n_dyn + d.n_axes * len(MONOMIALS)].reshape(d.n_axes, -1)
         out = np.zeros(x.shape)
+        if signal == "static":
+            out = out + np.tensordot(low[n_dyn + acc.size:], mono, axes=1)
+        elif signal.startswith("acceleration_"):
+            out = out + np.tensordot(acc[self.features.axes.index(signal.split("_")[1])],
+                                     mono, axes=1)
         for w, (kx, ky) in enumerate(d.waves):
             c = theta[d.wave_columns(w)]
             phase = kx * x + ky * y
