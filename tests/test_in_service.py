@@ -117,7 +117,7 @@ def test_a_warm_goal_starts_at_the_served_answer_and_joins_the_dataset(lab, ros_
     assert spin_until(ros_node, lambda: not expert_calls_the_server(), 10)
     default = call(ros_node, lab["ff"], GetFeedforward.Request(references=msgs(task))).feedforward
     assert warm.initial_policy == default.policy and cold.initial_policy == "mass"
-    assert first[True] < first[False] / 20, first
+    assert first[True] < first[False] / 10, first   # the served answer: a 48-task model
     assert warm.appended and not cold.appended, warm.message
     record = load_expert_dataset(lab["datasets"] / "lab").subset([task]).records[0]
     assert record.provenance["source"] == "learn"

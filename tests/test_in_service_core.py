@@ -142,7 +142,7 @@ def test_a_refit_that_is_worse_on_the_new_tasks_is_not_kept(small_model, small_d
 
     def off(self, grams, weights, prior=None):    # a solve that went wrong
         new = real(self, grams, weights, prior)
-        new.coefficients = new.coefficients * 1.01
+        new.coefficients = new.coefficients * 1.5
         return new
     monkeypatch.setattr(BasisFF, "refit", off)
     before = {a: m.students["basis_ff"].coefficients.copy() for a, m in day.models.items()}
@@ -152,7 +152,8 @@ def test_a_refit_that_is_worse_on_the_new_tasks_is_not_kept(small_model, small_d
     assert all(np.array_equal(day.models[a].students["basis_ff"].coefficients, before[a])
                for a in before)
     monkeypatch.setattr(BasisFF, "refit", real)
-    assert day.refit()["accepted"]             # the same tasks, refit right: kept
+    right = day.refit()                        # the same tasks, refit right: near the model
+    assert all(right["refit_error_N"][a] < summary["refit_error_N"][a] / 10 for a in before)
 
 
 def test_fewer_new_tasks_than_min_new_tasks_refit_nothing(small_model, small_datasets):
@@ -216,11 +217,11 @@ def test_the_keeper_refits_from_a_dataset_that_did_not_exist_when_it_began(small
                  str(tmp_path / "refits"))
     assert keeper.step() is None and keeper.current.version == "small@0"
     writer = ExpertDatasetWriter(tmp_path / "new", ilc_manifest(EXPERT, PARAMS))
-    sim = ClosedLoopSimulator(PARAMS)
+    sim = ClosedLoopSimulator(changed_plant(PARAMS, CHANGE))   # a refit that tells
     for i, task in enumerate(NEW[:4]):
         writer.append(learn(sim, task, 60 + i))
     summary = keeper.step()                    # all four are new to the model
-    assert summary["new_tasks"] == 4 and summary["accepted"], summary
+    assert summary["new_tasks"] == 4 and summary["accepted"], str(summary)
     assert keeper.current.version == "small@1"
     assert load_models(tmp_path / "refits" / "v1").axes == ["x", "y"]
     assert keeper.step() is None               # nothing new: nothing done

@@ -108,7 +108,7 @@ def report_markdown(study: StudyResults, stats: dict, metrics: dict, measures_md
              markdown(stats, study.titles),
              "## What the default learned: the wrench error over the stroke", "", wrench_md,
              "", "![wrench error](wrench_error.png)", "",
-             "## Where the training tasks scanned", "", "The cells of the stroke (20 mm) the "
+             "## Where the training tasks scanned", "", "The cells of the stroke the "
              "training tasks' scanning windows passed over; a task that scans outside them "
              "and their neighbours raises its novelty (the coverage view).", "",
              "![coverage](coverage.png)", "",

@@ -106,7 +106,7 @@ novelty_margin: 1.25
 novelty_place_margin: 0.25
 # novelty_coverage_cell: novelty: the cells of the stroke the training tasks' scans cover
 #   [m]; in [0.001, 1] m
-novelty_coverage_cell: 0.02
+novelty_coverage_cell: 0.04
 # novelty_coverage_tolerance: novelty 1 = this share of a task's scan outside the covered
 #   cells (and their neighbours); in (0, 1]
 novelty_coverage_tolerance: 0.5

@@ -149,7 +149,7 @@ class NoveltyModel:
 
     @classmethod
     def fit(cls, refs: dict, margin: float = 1.25, place_margin: float = 0.25,
-            place_floor: float = 0.01, coverage_cell: float = 0.02,
+            place_floor: float = 0.01, coverage_cell: float = 0.04,
             coverage_tolerance: float = 0.5) -> NoveltyModel:
         """The envelope of the training tasks ``refs``."""
         box = position_box(refs)

@@ -158,6 +158,8 @@ def task(node, clients, args):
         print(f"feedforward {signal.policy} ({traj.axis}): peak {np.max(np.abs(force)):.4g} N")
     print(f"computed in {ff.compute_time * 1e3:.2f} ms; novelty {ff.novelty:.3g} "
           f"({'in' if ff.in_distribution else 'OUT OF'} distribution)")
+    if "WARNING" in ff.message:   # the training's: the model is far from the expert
+        print(ff.message[ff.message.index("WARNING"):])
     return refs, ff
 
 

@@ -48,7 +48,7 @@ class EvaluationSettings:
         0.25, "novelty 1 = this share of the training positions' box beyond it", "", ">= 0",
         lambda v, p: finite(v) and v >= 0)
     novelty_coverage_cell: float = declare(
-        0.02, "novelty: the cells of the stroke the training tasks' scans cover", "m",
+        0.04, "novelty: the cells of the stroke the training tasks' scans cover", "m",
         "in [0.001, 1] m", lambda v, p: finite(v) and 0.001 <= v <= 1)
     novelty_coverage_tolerance: float = declare(
         0.5, "novelty 1 = this share of a task's scan outside the covered cells (and "
