@@ -80,6 +80,11 @@ def test_full_trial_round_trip_and_published_result(sim, ros_node):
     speed = np.median(np.abs(TRAJ.velocity[window]))
     assert result.exposure_time == pytest.approx(0.008 / speed, rel=0.01)
     assert all(a.moving_std_peak > 0 for a in again.result.axes)
+    lean = call(ros_node, client, trial_request(trial=4, all_axes=True,
+                                                held_metrics_only=True), timeout=30)
+    assert [len(a.error) for a in lean.result.axes] == [20833] + [0] * 5
+    assert [a.moving_average_peak for a in lean.result.axes] == \
+        [a.moving_average_peak for a in again.result.axes]
     assert proc.stop() == 0, proc.output()
 
 

@@ -55,21 +55,23 @@ NODE_PARAMS = {  # mmpa_sim's config/sim.yaml
 
 
 def axis_result(dof: int, signals: TrialSignals, window: np.ndarray,
-                exposure: tuple[list, np.ndarray]) -> AxisResult:
-    """A DOF's metrics in the scanning windows; ``exposure``: (one mask per window, its
-    exposure in samples)."""
+                exposure: tuple[list, np.ndarray], with_signals: bool = True) -> AxisResult:
+    """A DOF's metrics in the scanning windows, and its signals unless ``with_signals``
+    is False; ``exposure``: (one mask per window, its exposure in samples)."""
     m = error_metrics(signals.error[dof], window)
     x = exposure_metrics(signals.true_error[dof], window, exposure[1], exposure[0])
-    return AxisResult(
-        axis=AXES[dof], error=to_float64_array(signals.error[dof]),
-        feedforward=to_float64_array(signals.feedforward[dof]),
-        feedback=to_float64_array(signals.feedback[dof]),
-        peak_error_constant_velocity=m.peak_error_constant_velocity,
+    result = AxisResult(
+        axis=AXES[dof], peak_error_constant_velocity=m.peak_error_constant_velocity,
         rms_error_constant_velocity=m.rms_error_constant_velocity, peak_error=m.peak_error,
-        measured_position=to_float64_array(signals.measured[dof]),
-        total_force=to_float64_array(signals.total[dof]),
         peak_true_error_constant_velocity=x.peak_true_error,
         moving_average_peak=x.moving_average_peak, moving_std_peak=x.moving_std_peak)
+    if with_signals:
+        result.error = to_float64_array(signals.error[dof])
+        result.feedforward = to_float64_array(signals.feedforward[dof])
+        result.feedback = to_float64_array(signals.feedback[dof])
+        result.measured_position = to_float64_array(signals.measured[dof])
+        result.total_force = to_float64_array(signals.total[dof])
+    return result
 
 
 def scan_exposure(inputs: TrialInputs, sample_time: float, slit_m: float
@@ -164,7 +166,8 @@ class SimNode(Node):
         dofs = range(6) if request.all_axes else inputs.moving
         result = TrialResult(
             trajectory_id=inputs.trajectory_id, trial=request.trial, policy=request.policy,
-            axes=[axis_result(d, signals, window, exposure) for d in dofs],
+            axes=[axis_result(d, signals, window, exposure, d in inputs.moving
+                              or not request.held_metrics_only) for d in dofs],
             sample_time=self.params.sample_time,
             constant_velocity_start=float(inputs.windows[0, 0]),
             constant_velocity_end=float(inputs.windows[0, 1]), noise_seed=seed,

@@ -118,7 +118,7 @@ class GraphEvaluator:
         the peaks over the task's axes and, for FOCUS, over those DOFs; errors of the
         task's axes)."""
         req = RunTrial.Request(references=refs, policy=policy, noise_seed=seed, all_axes=True,
-                               feedforward=[
+                               held_metrics_only=True, feedforward=[
             FeedforwardSignal(axis=r.axis, sample_time=r.sample_time, policy=policy,
                               force=to_float64_array(forces[r.axis])) for r in refs])
         res = call_service(self.node, self.sim, req, self.timeout)
