@@ -64,6 +64,13 @@
     #   feedforward server: learning yields the cores to its answers
     #   (tail_ilc_common/cpu_priority.py); in [0, 19] (read-only)
     cpu_nice: 0
+    # append_min_trials: a learned task joins a goal's dataset after at least this
+    #   many trials (admission.py); in [2, 1000] (read-only)
+    append_min_trials: 3
+    # append_noise_factor: ... and when its best peak error is within this many times
+    #   the sensor noise rms the sim reports (converged: about 4-5); in [1, 10000]
+    #   (read-only)
+    append_noise_factor: 10.0
     # datasets_dir: a goal's dataset NAME is appended to <datasets_dir>/NAME
     #   (read-only)
     datasets_dir: datasets

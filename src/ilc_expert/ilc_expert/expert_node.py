@@ -13,12 +13,14 @@ import threading
 import traceback
 from pathlib import Path
 
+import numpy as np
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
+from ilc_expert.admission import admission_problem
 from ilc_expert.certificate import convergence_certificate
 from ilc_expert.dataset import ExpertDatasetWriter, expert_record
 from ilc_expert.goal_queue import GoalQueue
@@ -39,7 +41,7 @@ from ilc_expert.warm_start import (
     served_request,
     signal_problem,
 )
-from tail_ilc_common.conversions import to_float64_array, trajectory_from_msg
+from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_from_msg
 from tail_ilc_common.cpu_priority import lower_cpu_priority
 from tail_ilc_common.diagnostics import OK, WARN, Health, NodeDiagnostics
 from tail_ilc_common.guards import safe_id
@@ -51,7 +53,8 @@ from tail_ilc_common.service_call import (
     call_from_thread,
     shared_service_qos,
 )
-from tail_ilc_core.trajectory import AXES, sample_count_problem
+from tail_ilc_core.reference_check import reference_problem
+from tail_ilc_core.trajectory import AXES, DERIVATIVES, sample_count_problem
 from tail_ilc_msgs.action import LearnFeedforward
 from tail_ilc_msgs.msg import FeedforwardSignal
 from tail_ilc_msgs.srv import GetFeedforward
@@ -77,12 +80,32 @@ def validate_goal(goal, max_samples: int) -> str | None:
             return f"references[{i}].axis: {ref.axis!r} is not one of {' '.join(AXES)}"
     if len({r.axis for r in goal.references}) != len(goal.references):
         return "references: an axis appears twice"
+    for i, ref in enumerate(goal.references):
+        if problem := consistency_problem(ref, f"references[{i}]"):
+            return problem
     if goal.dataset:
         try:
             safe_id(goal.dataset, "dataset")
         except ValueError as exc:
             return str(exc)
     return signal_problem(goal.initial_feedforward, goal.references)
+
+
+def consistency_problem(ref, field: str) -> str | None:
+    """A reference whose signals are not the derivatives of its position, or that is not
+    at rest at both ends (tail_ilc_core.reference_check), named; None when it is one
+    motion."""
+    if not (math.isfinite(ref.sample_time) and ref.sample_time > 0):
+        return f"{field}.sample_time: {ref.sample_time!r} must be a period > 0 s"
+    signals = {}
+    for name in DERIVATIVES:
+        values = from_float64_field(getattr(ref, name))
+        if len(values) != len(ref.position):
+            return f"{field}.{name}: {len(values)} samples, position has {len(ref.position)}"
+        if not np.all(np.isfinite(values)):
+            return f"{field}.{name}: a value is not finite"
+        signals[name] = values
+    return reference_problem(signals, ref.sample_time, field)
 
 
 class ExpertNode(Node):
@@ -305,11 +328,22 @@ class ExpertNode(Node):
                sim: str) -> None:
         """The learned task into the goal's dataset, with its provenance; a task the
         dataset holds (or a dataset of other ILC settings) is refused in the message."""
+        best = runner.results.get(learned.best_trial)
+        noise = {AXES.index(a.axis): a.noise_rms for a in best.axes} if best else {}
+        problem = admission_problem(learned, noise, getattr(best, "plant_id", ""),
+                                    int(self.value("append_min_trials")),
+                                    float(self.value("append_noise_factor")))
+        if problem is not None:
+            result.message += f"; not appended to {goal.dataset}: {problem}"
+            self.get_logger().warning(f"goal {goal.references[0].id}: not appended to "
+                                      f"{goal.dataset}: {problem}")
+            return
         record = expert_record(goal.references[0].id, learner.references, learned)
         record.provenance = provenance(
-            "learn", runner.results.get(learned.best_trial), learned.trials,
+            "learn", best, learned.trials,
             {n: self.value(n) for n in PARAMS}, sim=sim,
-            initial_policy=result.initial_policy, max_trials=int(goal.max_trials))
+            initial_policy=result.initial_policy, max_trials=int(goal.max_trials),
+            noise_rms={AXES[d]: float(v) for d, v in noise.items()})
         try:
             writer = self.writer(goal.dataset)
             writer.append(record)

@@ -55,7 +55,8 @@ NODE_PARAMS = {  # mmpa_sim's config/sim.yaml
 
 
 def axis_result(dof: int, signals: TrialSignals, window: np.ndarray,
-                exposure: tuple[list, np.ndarray], with_signals: bool = True) -> AxisResult:
+                exposure: tuple[list, np.ndarray], with_signals: bool = True,
+                noise_rms: float = 0.0) -> AxisResult:
     """A DOF's metrics in the scanning windows, and its signals unless ``with_signals``
     is False; ``exposure``: (one mask per window, its exposure in samples)."""
     m = error_metrics(signals.error[dof], window)
@@ -64,7 +65,8 @@ def axis_result(dof: int, signals: TrialSignals, window: np.ndarray,
         axis=AXES[dof], peak_error_constant_velocity=m.peak_error_constant_velocity,
         rms_error_constant_velocity=m.rms_error_constant_velocity, peak_error=m.peak_error,
         peak_true_error_constant_velocity=x.peak_true_error,
-        moving_average_peak=x.moving_average_peak, moving_std_peak=x.moving_std_peak)
+        moving_average_peak=x.moving_average_peak, moving_std_peak=x.moving_std_peak,
+        noise_rms=float(noise_rms))
     if with_signals:
         result.error = to_float64_array(signals.error[dof])
         result.feedforward = to_float64_array(signals.feedforward[dof])
@@ -167,7 +169,8 @@ class SimNode(Node):
         result = TrialResult(
             trajectory_id=inputs.trajectory_id, trial=request.trial, policy=request.policy,
             axes=[axis_result(d, signals, window, exposure, d in inputs.moving
-                              or not request.held_metrics_only) for d in dofs],
+                              or not request.held_metrics_only, self.params.noise_rms[d])
+                  for d in dofs],
             sample_time=self.params.sample_time,
             constant_velocity_start=float(inputs.windows[0, 0]),
             constant_velocity_end=float(inputs.windows[0, 1]), noise_seed=seed,

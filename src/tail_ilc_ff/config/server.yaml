@@ -4,8 +4,12 @@
 "/**":
   ros__parameters:
     # model: model directory (from `ros2 run tail_ilc_ff train`); '' = none yet
-    #   (requests are refused until it is set)
+    #   (requests are refused until it is set); once serving, it may be set to another
+    #   model under models_root, never to ''
     model: ''
+    # models_root: a model set at run time must lie under this directory (its refits
+    #   too); '' = the directory holding the model the server started with (read-only)
+    models_root: ''
     # default_policy: policy of a request that leaves it empty; '' = per axis, the
     #   whole feedforward training measured best (read-only)
     default_policy: ''
@@ -45,22 +49,32 @@
     #   expert's goals append to it); '' = no refit (read-only)
     dataset: ''
     # refit_period: how often the dataset is looked at for new tasks [s]; in [0.1,
-    #   3600]
+    #   3600] (read-only)
     refit_period: 5.0
-    # adapt_since: tasks learned before this are of an old plant (down-weighted);
-    #   setting it refits at once [s since the epoch]; in [0, 1e+11]
+    # adapt_since: tasks learned before this are of an old plant (down-weighted) when
+    #   the tasks after it show the change (refit_guard.py); setting it refits at once
+    #   [s since the epoch]; in [0, 1e+11]
     adapt_since: 0.0
-    # stale_weights: candidate least-squares weights of such a task
+    # stale_weights: candidate least-squares weights of such a task (read-only)
     stale_weights: [0.1, 0.01, 0.001, 0.0]
     # prior_tasks: candidate pulls of each coefficient towards the current model's, in
-    #   old tasks' worth (leave-one-out on the new tasks chooses both)
+    #   old tasks' worth (leave-one-out on the new tasks chooses both) (read-only)
     prior_tasks: [0.0, 0.3, 1.0, 3.0, 10.0]
     # min_new_tasks: new tasks needed before a refit (they check it, leave-one-out);
-    #   in [2, 100000]
+    #   in [2, 100000] (read-only)
     min_new_tasks: 3
     # refit_tolerance: a refit is kept when its leave-one-out error is at most (1 +
-    #   this) x the current model's; in [0, 1]
+    #   this) x the current model's; in [0, 1] (read-only)
     refit_tolerance: 0.01
+    # refit_old_tolerance: ... and when the tasks the model knew, held out, track
+    #   within (1 + this) x the refit without the new tasks (refit_guard.py); in [0,
+    #   1] (read-only)
+    refit_old_tolerance: 0.1
+    # disagreement_factor: a new task off by more than this x the model's held-out
+    #   level, under the model and under the other new tasks, is quarantined;
+    #   adapt_since is followed when the new tasks are off by it; in [1.5, 100000]
+    #   (read-only)
+    disagreement_factor: 5.0
     # refit_dir: where kept refits are written (<refit_dir>/v<version>); '' =
     #   <model>.refits (read-only)
     refit_dir: ''
@@ -68,7 +82,7 @@
     #   trials are watched (read-only)
     trial_metrics_topics: mmpa_sim/trial_metrics
     # drift_factor: warn when the served tasks' measured / expected peak error exceeds
-    #   this; in [1.01, 1e+06]
+    #   this; in [1.01, 1e+06] (read-only)
     drift_factor: 2.0
-    # drift_trials: in the median of this many trials; in [1, 10000]
+    # drift_trials: in the median of this many trials; in [1, 10000] (read-only)
     drift_trials: 5

@@ -34,7 +34,9 @@ from pathlib import Path
 import numpy as np
 
 from ilc_expert.dataset import ExpertDataset, dataset_ids, read_record
+from tail_ilc_core.reference_check import reference_problem
 from tail_ilc_ff.model import FeedforwardModel
+from tail_ilc_ff.refit_guard import OldTaskCheck, disagreeing, old_task_check
 
 
 @dataclass(frozen=True)
@@ -45,6 +47,10 @@ class RefitSettings:
     #                                        coefficients, in stale tasks' worth of excitation
     min_new: int = 3            # new tasks needed before a refit (its leave-one-out check)
     tolerance: float = 0.0      # kept when its error <= (1 + tolerance) x the current's
+    old_tolerance: float = 0.1  # ... and the old tasks' held-out error <= (1 + this) x
+    #                             the baseline's (refit_guard.py)
+    disagreement_factor: float = 5.0  # a new task off by more than this x the model's own
+    #                                   held-out level disagrees (refit_guard.py)
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.since) and self.since >= 0):
@@ -57,6 +63,11 @@ class RefitSettings:
             raise ValueError(f"min_new_tasks: {self.min_new!r} must be >= 2")
         if not 0 <= self.tolerance <= 1:
             raise ValueError(f"refit_tolerance: {self.tolerance!r} must be in [0, 1]")
+        if not 0 <= self.old_tolerance <= 1:
+            raise ValueError(f"refit_old_tolerance: {self.old_tolerance!r} must be in [0, 1]")
+        if not 1 < self.disagreement_factor < 1e6:
+            raise ValueError(f"disagreement_factor: {self.disagreement_factor!r} must be in "
+                             "(1, 1e6)")
 
     @classmethod
     def from_params(cls, values: dict) -> RefitSettings:
@@ -64,7 +75,8 @@ class RefitSettings:
         return cls(float(values["adapt_since"]),
                    tuple(float(w) for w in values["stale_weights"]),
                    tuple(float(p) for p in values["prior_tasks"]),
-                   int(values["min_new_tasks"]), float(values["refit_tolerance"]))
+                   int(values["min_new_tasks"]), float(values["refit_tolerance"]),
+                   float(values["refit_old_tolerance"]), float(values["disagreement_factor"]))
 
     def weight(self, learned_at: float, stale: float) -> float:
         """w_i of a task learned at ``learned_at`` [s since the epoch]."""
@@ -82,11 +94,15 @@ class RefitOutcome:
     seconds: float = 0.0
     stale_weight: float | None = None            # the candidates leave-one-out chose
     prior_tasks: float | None = None
+    old_ratio: dict[str, float] = field(default_factory=dict)  # axis -> held-out old tasks'
+    #                                    median error, candidate / baseline (refit_guard.py)
+    quarantined: list[str] = field(default_factory=list)  # every task quarantined so far
 
     def summary(self) -> dict:
         return {"accepted": self.accepted, "new_tasks": len(self.new_ids),
                 "stale_weight": self.stale_weight, "prior_tasks": self.prior_tasks,
                 "current_error_N": self.current_error_N, "refit_error_N": self.refit_error_N,
+                "old_ratio": self.old_ratio, "quarantined": list(self.quarantined),
                 "message": self.message, "seconds": self.seconds}
 
 
@@ -122,6 +138,7 @@ class Refitter:
         self.fitted_ids = set(dataset_ids(self.root)) if fitted_ids is None else set(fitted_ids)
         self.tasks: dict[str, TaskGrams] = {}
         self.unreadable: dict[str, str] = {}   # id -> why it was refused
+        self.quarantined: dict[str, str] = {}  # id -> why it is not trained on
 
     def update(self) -> list[str]:
         """Read the tasks not seen yet; their ids (a refused record is named in
@@ -134,6 +151,11 @@ class Refitter:
             except ValueError as exc:
                 self.unreadable[task_id] = str(exc)
                 continue
+            problem = next(filter(None, (reference_problem(t.signals(), t.sample_time,
+                                                           f"{task_id}.{axis}")
+                                         for axis, t in record.references.items())), None)
+            if problem is not None:   # written by something that did not check it
+                self.quarantined[task_id] = problem
             data = ExpertDataset({}, [record])
             refs = data.task_signals()
             grams = {}
@@ -152,47 +174,111 @@ class Refitter:
             ids = [i for i, t in self.tasks.items() if t.learned_at >= settings.since]
         else:
             ids = [i for i in self.tasks if i not in self.fitted_ids]
+        ids = [i for i in ids if i not in self.quarantined]
         return sorted(ids, key=lambda i: (self.tasks[i].learned_at, i))
 
+    def trained(self, key: tuple[str, str]) -> list[str]:
+        """The tasks a refit of (axis, student) learns from: all but the quarantined."""
+        return [i for i, t in self.tasks.items() if key in t.grams and i not in self.quarantined]
+
+    def old(self, key: tuple[str, str], regime: list[str]) -> list[str]:
+        """The tasks the model knew: trained on and not of the regime."""
+        new = set(regime)
+        return [i for i in self.trained(key) if i not in new]
+
     def refit(self, settings: RefitSettings) -> RefitOutcome:
-        """Every axis model refit and checked (see the module); ``models`` of the outcome
-        is None when the refit is not kept or cannot be made."""
+        """Every axis model refit and checked (see the module and refit_guard.py);
+        ``models`` of the outcome is None when the refit is not kept or cannot be made."""
         t0 = time.perf_counter()
         regime = self.regime(settings)
-        outcome = RefitOutcome(None, False, regime)
+        outcome = RefitOutcome(None, False, regime, quarantined=sorted(self.quarantined))
         missing = [a for a, m in self.models.items() if not refittable(m)]
         if missing or len(regime) < settings.min_new:
             outcome.message = (f"axis {', '.join(missing)}: no student refits in closed form"
                                if missing else f"{len(regime)} new tasks: {settings.min_new} "
                                "are needed to check a refit")
             return outcome
+        keys = [(a, n) for a, m in self.models.items() for n in refittable(m)]
+        levels = {k: self._old_check(k, regime, settings, 0.0, with_new=False).level
+                  for k in keys}
+        current = {k: {i: rms(self.models[k[0]].students[k[1]], self.tasks[i].grams[k])
+                       for i in regime if k in self.tasks[i].grams} for k in keys}
+        note = ""
+        if settings.since > 0 and not self._shows_change(current, levels, settings):
+            note = ("; adapt_since not followed: the new tasks track at the model's own "
+                    "level (no plant change in them), old tasks held out")
+            settings = dataclasses.replace(settings, since=0.0)
         stale = settings.stale_weights if settings.since > 0 else (1.0,)
         candidates = [(w, p) for w in stale for p in settings.prior_tasks]
         scores = {c: self._leave_one_out(settings, regime, *c) for c in candidates}
-        best = min(scores, key=lambda c: sum(np.sum(v) for v in scores[c].values()))
+        best = min(scores, key=lambda c: sum(np.sum(list(v.values())) for v in scores[c].values()))
+        if settings.since <= 0:
+            bad = set()
+            for k in keys:
+                bad.update(disagreeing(current[k], scores[best][k], levels[k],
+                                       settings.disagreement_factor))
+            if bad:
+                for i in bad:
+                    self.quarantined[i] = (f"disagrees with the model and with the other new "
+                                           f"tasks (> {settings.disagreement_factor:g} x the "
+                                           "model's held-out level)")
+                again = self.refit(settings)
+                again.message = (f"quarantined {len(bad)} task(s) ({', '.join(sorted(bad))}): "
+                                 f"they disagree with the model and with each other; "
+                                 f"{again.message}")
+                return again
         for (axis, name), errors in scores[best].items():
-            student = self.models[axis].students[name]
-            current = [rms(student, self.tasks[i].grams[(axis, name)]) for i in regime
-                       if (axis, name) in self.tasks[i].grams]
             key = axis if len(refittable(self.models[axis])) == 1 else f"{axis}.{name}"
-            outcome.current_error_N[key] = float(np.median(current))
-            outcome.refit_error_N[key] = float(np.median(errors))
+            outcome.current_error_N[key] = float(np.median(list(current[(axis, name)].values())))
+            outcome.refit_error_N[key] = float(np.median(list(errors.values())))
+            if settings.since <= 0:
+                ratio = self._old_check((axis, name), regime, settings, best[1]).ratio()
+                if ratio is not None:
+                    outcome.old_ratio[key] = ratio
         cur, new = outcome.current_error_N, outcome.refit_error_N
-        outcome.accepted = all(new[k] <= (1 + settings.tolerance) * cur[k] for k in cur)
+        on_new = all(new[k] <= (1 + settings.tolerance) * cur[k] for k in cur)
+        on_old = all(r <= 1 + settings.old_tolerance for r in outcome.old_ratio.values())
+        outcome.accepted = on_new and on_old
         if outcome.accepted:
             outcome.models = {a: self._refit_axis(a, m, settings, *best)
                               for a, m in self.models.items()}
         outcome.prior_tasks = best[1]
         if settings.since > 0:
             outcome.stale_weight = best[0]
-        verdict = "kept" if outcome.accepted else "not kept (worse on the new tasks)"
+        verdict = ("kept" if outcome.accepted else "not kept (worse on the new tasks)"
+                   if not on_new else "not kept (worse on the old tasks, held out)")
         errors = ", ".join(f"{k} {cur[k]:.4g} -> {new[k]:.4g} N" for k in cur)
+        old = ", ".join(f"{k} x{r:.3g}" for k, r in outcome.old_ratio.items())
         weighting = (f", old tasks at weight {best[0]:g}" if settings.since > 0 else "") + \
             (f", pull to the current coefficients {best[1]:g} tasks" if best[1] else "")
-        outcome.message = (f"refit on {len(self.tasks)} tasks ({len(regime)} new{weighting}), "
-                           f"{verdict}: median rms on the new tasks (leave-one-out) {errors}")
+        outcome.message = (f"refit on {len(self.tasks) - len(self.quarantined)} tasks "
+                           f"({len(regime)} new{weighting}), {verdict}: median rms on the new "
+                           f"tasks (leave-one-out) {errors}"
+                           + (f"; old tasks held out {old} (limit x{1 + settings.old_tolerance:g})"
+                              if old else "") + note)
         outcome.seconds = time.perf_counter() - t0
         return outcome
+
+    def _old_check(self, key: tuple[str, str], regime: list[str], settings: RefitSettings,
+                   prior_tasks: float, with_new: bool = True) -> OldTaskCheck:
+        """refit_guard.old_task_check of (axis, student) with the regime's tasks."""
+        old = self.old(key, regime)
+        new = [i for i in regime if key in self.tasks[i].grams] if with_new else []
+        grams = {i: self.tasks[i].grams[key] for i in old + new}
+        return old_task_check(self.models[key[0]].students[key[1]], grams, old, new,
+                              self._weights(new, settings, 1.0),
+                              self._prior(key, settings, prior_tasks), rms)
+
+    def _shows_change(self, current: dict, levels: dict, settings: RefitSettings) -> bool:
+        """The new tasks show a changed plant: for some (axis, student), their median
+        error under the current model exceeds disagreement_factor x its own held-out
+        level on the old tasks (no old tasks: taken as shown)."""
+        for key, errors in current.items():
+            if levels[key] is None or not errors:
+                return True
+            if np.median(list(errors.values())) > settings.disagreement_factor * levels[key]:
+                return True
+        return False
 
     def _weights(self, ids: list[str], settings: RefitSettings, stale: float) -> list[float]:
         return [settings.weight(self.tasks[i].learned_at, stale) for i in ids]
@@ -200,33 +286,34 @@ class Refitter:
     def _prior(self, key: tuple[str, str], settings: RefitSettings, tasks: float):
         """p_c = ``tasks`` x the mean excitation diag(X_i^T X_i) of a stale task (of any
         task when none is stale); None for 0."""
-        grams = [t.grams[key].G for t in self.tasks.values() if key in t.grams]
-        stale = [t.grams[key].G for t in self.tasks.values()
-                 if key in t.grams and settings.weight(t.learned_at, 0.0) == 0.0]
+        known = [self.tasks[i] for i in self.trained(key)]
+        grams = [t.grams[key].G for t in known]
+        stale = [t.grams[key].G for t in known if settings.weight(t.learned_at, 0.0) == 0.0]
         if not tasks or not grams:
             return None
         return tasks * np.mean([np.diag(G) for G in stale or grams], axis=0)
 
     def _leave_one_out(self, settings: RefitSettings, regime: list[str], stale: float,
-                       prior_tasks: float) -> dict[tuple[str, str], list[float]]:
-        """(axis, student) -> the rms [N] of every new task under the refit without it."""
+                       prior_tasks: float) -> dict[tuple[str, str], dict[str, float]]:
+        """(axis, student) -> id -> the rms [N] of every new task under the refit without
+        it."""
         out = {}
         for axis, model in self.models.items():
             for name in refittable(model):
                 key = (axis, name)
-                ids = [i for i, t in self.tasks.items() if key in t.grams]
+                ids = self.trained(key)
                 grams = [self.tasks[i].grams[key] for i in ids]
                 weights = self._weights(ids, settings, stale)
                 total = type(grams[0]).weighted_sum(grams, weights)
                 student = model.students[name]
                 prior = self._prior(key, settings, prior_tasks)
-                errors = []
+                errors = {}
                 for j in regime:
                     if key not in self.tasks[j].grams:
                         continue
                     own = self.tasks[j].grams[key]
                     without = type(own).weighted_sum([total, own], [1.0, -1.0])
-                    errors.append(rms(student.refit([without], [1.0], prior), own))
+                    errors[j] = rms(student.refit([without], [1.0], prior), own)
                 out[key] = errors
         return out
 
@@ -238,7 +325,7 @@ class Refitter:
         names = refittable(model)
         students = {**model.students}
         for name in names:
-            ids = [i for i, t in self.tasks.items() if (axis, name) in t.grams]
+            ids = self.trained((axis, name))
             weights = self._weights(ids, settings, stale)
             students[name] = model.students[name].refit(
                 [self.tasks[i].grams[(axis, name)] for i in ids], weights,

@@ -19,6 +19,7 @@ from __future__ import annotations
 import sys
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
@@ -114,6 +115,8 @@ class FeedforwardServer(Node):
         self.executor_threads = self.gate.max_pending + 2  # see request_gate.py
         self.lock = threading.Lock()  # the drift monitor, the recent requests, the bag
         models = self.load(values["model"]) if values["model"] else None
+        root = values["models_root"] or (values["model"] and Path(values["model"]).parent)
+        self.models_root = Path(root).resolve() if root else None  # None: the first model's
         self.keeper = ModelKeeper(models, values["model"], self.get_logger().info)
         self.monitor = DriftMonitor.from_params(values)
         self.add_on_set_parameters_callback(self.on_parameters)
@@ -159,32 +162,41 @@ class FeedforwardServer(Node):
         return models
 
     def on_parameters(self, parameters) -> SetParametersResult:
+        """``model``: another model directory under ``models_root`` is loaded (a bad one
+        is refused, the old kept); '' is refused. ``adapt_since``: checked. The refit and
+        drift settings are read-only: nobody on the domain can loosen them."""
         for p in parameters:
             if p.name == "model":
+                if problem := self.model_problem(p.value):
+                    self.get_logger().warning(f"model not reloaded: {problem}")
+                    return SetParametersResult(successful=False, reason=problem)
                 try:
-                    models = self.load(p.value) if p.value else None
+                    models = self.load(p.value)
                 except Exception as exc:  # noqa: BLE001 - any bad model is refused, kept old
                     self.get_logger().error(f"model not reloaded, keeping the old one: {exc}")
                     return SetParametersResult(successful=False, reason=str(exc))
+                self.models_root = self.models_root or Path(p.value).resolve().parent
                 self.keeper.replace(models, p.value)
                 with self.lock:
                     self.monitor.reset()
                 self.get_logger().info(f"model reloaded from {p.value!r}")
-            elif p.name in ("stale_weights", "prior_tasks", "min_new_tasks",
-                            "refit_tolerance", "adapt_since"):
+            elif p.name == "adapt_since":
                 try:
                     self.refit_settings({p.name: p.value})
                 except (ValueError, TypeError) as exc:
                     return SetParametersResult(successful=False, reason=str(exc))
-            elif p.name in ("drift_factor", "drift_trials"):
-                values = {n: self.get_parameter(n).value for n in ("drift_factor", "drift_trials")}
-                try:
-                    monitor = DriftMonitor.from_params({**values, p.name: p.value})
-                except (ValueError, TypeError) as exc:
-                    return SetParametersResult(successful=False, reason=str(exc))
-                with self.lock:
-                    self.monitor = monitor
         return SetParametersResult(successful=True)
+
+    def model_problem(self, path: str) -> str | None:
+        """Why ``model`` may not be set to ``path`` at run time, or None."""
+        if not path:
+            return ("model: '' would unload the served model; name another model "
+                    "directory")
+        if self.models_root is not None and not Path(path).resolve().is_relative_to(
+                self.models_root):
+            return (f"model: {path} is outside models_root {self.models_root} (read-only, "
+                    "set when the server starts)")
+        return None
 
     def after_parameters(self, parameters) -> None:
         """A new ``adapt_since`` (now set): refit at once."""
@@ -194,7 +206,7 @@ class FeedforwardServer(Node):
     def refit_settings(self, changes: dict | None = None) -> RefitSettings:
         """The refit's settings from the parameters (``changes`` not yet set)."""
         names = ("adapt_since", "stale_weights", "prior_tasks", "min_new_tasks",
-                 "refit_tolerance")
+                 "refit_tolerance", "refit_old_tolerance", "disagreement_factor")
         return RefitSettings.from_params({**{n: self.get_parameter(n).value for n in names},
                                           **(changes or {})})
 
@@ -273,6 +285,12 @@ class FeedforwardServer(Node):
             return Health(WARN, f"plant changed? served feedforward tracks "
                           f"{self.monitor.median_ratio:.3g}x worse than expected: relearn "
                           "(ros2 run tail_ilc_ff adapt)", values)
+        quarantined = self.keeper.last.get("quarantined") or []
+        values["quarantined_tasks"] = len(quarantined)
+        if quarantined:
+            return Health(WARN, f"{len(quarantined)} dataset task(s) quarantined, not trained "
+                          f"on (they disagree with the model and with each other): "
+                          f"{', '.join(quarantined[:10])}", values)
         if current.models.quality_warning:
             return Health(WARN, current.models.quality_warning, values)
         level = WARN if served and values["out_of_distribution"] else OK

@@ -18,7 +18,11 @@ class ServerSettings:
     """What ``ros2 run tail_ilc_ff server`` reads (server_node.py)."""
 
     model: str = declare("", "model directory (from `ros2 run tail_ilc_ff train`); '' = "
-                         "none yet (requests are refused until it is set)")
+                         "none yet (requests are refused until it is set); once serving, "
+                         "it may be set to another model under models_root, never to ''")
+    models_root: str = declare("", "a model set at run time must lie under this directory "
+                               "(its refits too); '' = the directory holding the model the "
+                               "server started with", read_only=True)
     default_policy: str = declare("", "policy of a request that leaves it empty; '' = per "
                                   "axis, the whole feedforward training measured best",
                                   read_only=True)
@@ -55,27 +59,39 @@ class ServerSettings:
                            "(the expert's goals append to it); '' = no refit",
                            section="Learning in service (refit.py, drift.py)", read_only=True)
     refit_period: float = declare(5.0, "how often the dataset is looked at for new tasks",
-                                  "s", ros_range=(0.1, 3600.0))
+                                  "s", ros_range=(0.1, 3600.0), read_only=True)
     adapt_since: float = declare(0.0, "tasks learned before this are of an old plant "
-                                 "(down-weighted); setting it refits at once",
+                                 "(down-weighted) when the tasks after it show the change "
+                                 "(refit_guard.py); setting it refits at once",
                                  "s since the epoch", ros_range=(0.0, 1e11))
     stale_weights: tuple = declare((0.1, 0.01, 0.001, 0.0), "candidate least-squares "
-                                   "weights of such a task")
+                                   "weights of such a task", read_only=True)
     prior_tasks: tuple = declare((0.0, 0.3, 1.0, 3.0, 10.0), "candidate pulls of each "
                                  "coefficient towards the current model's, in old tasks' "
-                                 "worth (leave-one-out on the new tasks chooses both)")
+                                 "worth (leave-one-out on the new tasks chooses both)",
+                                 read_only=True)
     min_new_tasks: int = declare(3, "new tasks needed before a refit (they check it, "
-                                 "leave-one-out)", ros_range=(2, 100000))
+                                 "leave-one-out)", ros_range=(2, 100000), read_only=True)
     refit_tolerance: float = declare(0.01, "a refit is kept when its leave-one-out error is "
                                      "at most (1 + this) x the current model's",
-                                     ros_range=(0.0, 1.0))
+                                     ros_range=(0.0, 1.0), read_only=True)
+    refit_old_tolerance: float = declare(0.1, "... and when the tasks the model knew, held "
+                                         "out, track within (1 + this) x the refit without "
+                                         "the new tasks (refit_guard.py)",
+                                         ros_range=(0.0, 1.0), read_only=True)
+    disagreement_factor: float = declare(5.0, "a new task off by more than this x the "
+                                         "model's held-out level, under the model and under "
+                                         "the other new tasks, is quarantined; adapt_since "
+                                         "is followed when the new tasks are off by it",
+                                         ros_range=(1.5, 1e5), read_only=True)
     refit_dir: str = declare("", "where kept refits are written (<refit_dir>/v<version>); "
                              "'' = <model>.refits", read_only=True)
     trial_metrics_topics: str = declare("mmpa_sim/trial_metrics", "comma-separated "
                                         "TrialMetrics topics of the sims whose trials are "
                                         "watched", read_only=True)
     drift_factor: float = declare(2.0, "warn when the served tasks' measured / expected "
-                                  "peak error exceeds this", ros_range=(1.01, 1e6))
+                                  "peak error exceeds this", ros_range=(1.01, 1e6),
+                                  read_only=True)
     drift_trials: int = declare(5, "in the median of this many trials",
-                                ros_range=(1, 10000))
+                                ros_range=(1, 10000), read_only=True)
 

@@ -14,3 +14,4 @@ float64[] total_force                # feedforward + feedback [N | N m]
 float64 peak_true_error_constant_velocity  # max |r - y_true| (the mover, no sensor noise) in the scanning windows [m | rad]
 float64 moving_average_peak      # max |MA| of the true error over the exposure time, inside the scanning windows [m | rad]
 float64 moving_std_peak          # max MSD (moving standard deviation) of the true error, likewise [m | rad]
+float64 noise_rms                # rms of the sensor noise this axis ran with [m | rad]: the floor the error converges to
