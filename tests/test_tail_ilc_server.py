@@ -2,6 +2,7 @@
 axes, every bad input, no model, reload with a good and a corrupt model, 8 concurrent
 clients x 100 requests."""
 import math
+import os
 import shutil
 import time
 
@@ -21,8 +22,11 @@ from trajectory_server.generate import generate_trajectory
 
 
 @pytest.fixture
-def server(ros2_run, ros_node, small_model):
-    proc = ros2_run("tail_ilc_ff", "server", "--ros-args", "-p", f"model:={small_model}")
+def server(ros2_run, ros_node, small_model, tmp_path):
+    """The server of the small model; models under the test's tmp_path may be set too."""
+    root = os.path.commonpath([small_model, tmp_path])
+    proc = ros2_run("tail_ilc_ff", "server", "--ros-args", "-p", f"model:={small_model}",
+                    "-p", f"models_root:={root}")
     client = ros_node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
     if not client.wait_for_service(timeout_sec=60):
         pytest.fail("server did not come up:\n" + proc.output())
@@ -158,6 +162,10 @@ def test_bad_inputs_reload_and_no_model(server, ros_node, small_model, tmp_path,
     (corrupt / "x" / "tensors.pt").write_bytes(b"garbage")
     result = set_model(ros_node, corrupt)
     assert not result.successful and "checksum" in result.reason
+    result = set_model(ros_node, "")                      # nobody unloads it from the domain
+    assert not result.successful and "model: '' would unload" in result.reason
+    result = set_model(ros_node, "/")
+    assert not result.successful and "outside models_root" in result.reason
     assert call(ros_node, client, request(good)).success  # the old model still serves
     assert set_model(ros_node, small_model).successful
     assert call(ros_node, client, request(good)).success

@@ -3,9 +3,10 @@
 # ilc_expert/settings.py by `make config`: edit them there, not this file.
 "/**":
   ros__parameters:
-    # sim_nodes: comma-separated sim node names (mmpa_sim,mmpa_sim_2); '' = every
-    #   RunTrial service found in the node's namespace (read-only)
-    sim_nodes: ''
+    # sim_nodes: comma-separated names of the sims the expert uses (those of them that
+    #   run; the default: the testbed's standard names); '' = every RunTrial service
+    #   found in the node's namespace, whoever serves it (read-only)
+    sim_nodes: mmpa_sim,mmpa_sim_2,mmpa_sim_3,mmpa_sim_4
     # mmpa_config: plant/controller params file the ILC designs from; '' =
     #   mmpa_model's config/mmpa.yaml (read-only)
     mmpa_config: ''

@@ -44,6 +44,7 @@ from ilc_expert.warm_start import (
 from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_from_msg
 from tail_ilc_common.cpu_priority import lower_cpu_priority
 from tail_ilc_common.diagnostics import OK, WARN, Health, NodeDiagnostics
+from tail_ilc_common.graph_names import service_servers
 from tail_ilc_common.guards import safe_id
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import declare_parameters
@@ -139,6 +140,7 @@ class ExpertNode(Node):
         self.get_logger().info(f"serving {self.get_fully_qualified_name()}/learn; sims: "
                                f"{', '.join(self.pool.names()) or 'discovered per goal'}")
         self.create_timer(0.2, self.on_timer)
+        self.create_timer(2.0, self.check_sims)
         self.goals = {"running": 0, "succeeded": 0, "aborted": 0, "canceled": 0}
         self.last_goal: dict = {}
         NodeDiagnostics(self, self.health)
@@ -149,9 +151,10 @@ class ExpertNode(Node):
         certs = {f"certificate_{AXES[d]}": convergence_certificate(self.params, d,
                                                                   settings).value
                  for d in (0, 1)}
-        level = OK if all(v < 1 for v in certs.values()) else WARN
+        level = OK if all(v < 1 for v in certs.values()) and not self.pool.suspect else WARN
+        suspect = "".join(f"; not used: {s} ({p})" for s, p in self.pool.suspect.items())
         return Health(level, f"{self.goals['running']} goals running, {len(self.queue)} "
-                      f"waiting; sims: {', '.join(self.pool.names()) or 'none found'}",
+                      f"waiting; sims: {', '.join(self.pool.names()) or 'none found'}{suspect}",
                       {**certs, **self.goals, "waiting": len(self.queue), **self.last_goal})
 
     def on_goal(self, goal) -> GoalResponse:
@@ -185,6 +188,17 @@ class ExpertNode(Node):
         self.queue.dispatch(self.value("sim_wait"))
         for name, ready in self.pool.readiness_changes():
             self.get_logger().info(f"sim {name}: {'ready' if ready else 'not available'}")
+
+    def check_sims(self) -> None:
+        """Sims whose service has another server, or a server of another name, are not
+        used while that lasts (a duplicate node, an impostor); said when it starts and
+        ends."""
+        services = self.pool.fixed or self.pool.names() + list(self.pool.suspect)
+        for service, problem in self.pool.check_servers(service_servers(self, services)):
+            if problem:
+                self.get_logger().warning(f"sim {service} not used: {problem}")
+            else:
+                self.get_logger().info(f"sim {service} used again: one server, its own")
 
     def value(self, name: str):
         return self.get_parameter(name).value

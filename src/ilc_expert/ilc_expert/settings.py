@@ -20,9 +20,11 @@ class ExpertSettings:
     """The expert's parameters, each declared once (``config/expert.yaml`` is generated
     from these declarations; the nodes declare their ROS parameters from it)."""
 
-    sim_nodes: str = declare("", "comma-separated sim node names (mmpa_sim,mmpa_sim_2); '' = "
-                             "every RunTrial service found in the node's namespace",
-                             read_only=True)
+    sim_nodes: str = declare("mmpa_sim,mmpa_sim_2,mmpa_sim_3,mmpa_sim_4",
+                             "comma-separated names of the sims the expert uses (those of "
+                             "them that run; the default: the testbed's standard names); "
+                             "'' = every RunTrial service found in the node's namespace, "
+                             "whoever serves it", read_only=True)
     mmpa_config: str = declare("", "plant/controller params file the ILC designs from; '' = "
                                "mmpa_model's config/mmpa.yaml", read_only=True)
     mode: str = declare("correction", "correction: learn on top of mass feedforward; total: "

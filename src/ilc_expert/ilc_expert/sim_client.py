@@ -98,12 +98,34 @@ class SimPool:
         self.busy: set[str] = set()
         self.retired: set[str] = set()
         self.ready: dict[str, bool] = {}  # named sim -> ready when last looked at
+        self.suspect: dict[str, str] = {}  # sim -> why it is not used now (its servers)
         self.lock = threading.Lock()
         for name in self.fixed:  # match the named sims now, not when the first task comes
             self.client(name)
 
     def names(self) -> list[str]:
-        return [n for n in self.fixed or discover_sims(self.node) if n not in self.retired]
+        return [n for n in self.fixed or discover_sims(self.node)
+                if n not in self.retired and n not in self.suspect]
+
+    def check_servers(self, servers: dict[str, list[str]]) -> list[tuple[str, str | None]]:
+        """``servers``: service -> the nodes serving it (graph_names.service_servers).
+        A sim's service with more than one server, or served by a node not of its name,
+        is not used until that ends; the changes, (service, problem or None)."""
+        changes = []
+        for service, nodes in servers.items():
+            expected = service.rsplit("/", 1)[0]        # /ns/mmpa_sim/run_trial -> /ns/mmpa_sim
+            problem = None
+            if len(nodes) > 1:
+                problem = f"{len(nodes)} nodes serve it ({', '.join(sorted(nodes))})"
+            elif nodes and nodes[0] != expected:
+                problem = f"it is served by node {nodes[0]}, not {expected}"
+            if problem != self.suspect.get(service):
+                changes.append((service, problem))
+                if problem is None:
+                    self.suspect.pop(service, None)
+                else:
+                    self.suspect[service] = problem
+        return changes
 
     def retire(self, name: str) -> None:
         """Use this sim no more (it kept failing)."""

@@ -177,7 +177,9 @@ class SimNode(Node):
             compute_time=elapsed, constant_velocity_windows=to_float64_array(
                 inputs.windows.ravel()),
             exposure_time=float(np.median(exposure[1]) * self.params.sample_time),
-            plant_id=self.params.fingerprint)
+            plant_id=self.params.fingerprint,
+            served_id=next((ff.served_id for ff in request.feedforward if ff.served_id),
+                           "")[:64])  # an id, not a payload
         result.header.stamp = self.get_clock().now().to_msg()
         response.result = result
         response.success, response.message = True, "ok"

@@ -92,4 +92,4 @@ def trial_metrics(result: TrialResult, sim: str = "") -> TrialMetrics:
         peak_error_constant_velocity=[a.peak_error_constant_velocity for a in result.axes],
         rms_error_constant_velocity=[a.rms_error_constant_velocity for a in result.axes],
         peak_error=[a.peak_error for a in result.axes], noise_seed=result.noise_seed,
-        compute_time=result.compute_time)
+        compute_time=result.compute_time, served_id=result.served_id)

@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
+from tail_ilc_common.graph_names import service_servers
+
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 
 
@@ -34,7 +36,8 @@ def _text(value) -> str:
 
 class NodeDiagnostics:
     """Publishes ``report()`` of a node on /diagnostics every ``period`` seconds, an
-    ERROR instead (logged once) while another node answers under the same name."""
+    ERROR instead (logged once) while another node answers under the same name or
+    serves one of this node's services (a request may reach either)."""
 
     def __init__(self, node, report: Callable[[], Health], hardware_id: str = "mmpa",
                  period: float = 1.0):
@@ -48,23 +51,38 @@ class NodeDiagnostics:
         me = (self.node.get_name(), self.node.get_namespace())
         return sum((n, ns) == me for n, ns in self.node.get_node_names_and_namespaces())
 
+    def shared_services(self) -> dict[str, list[str]]:
+        """This node's services that other nodes serve too: service -> those nodes."""
+        me = self.node.get_fully_qualified_name()
+        own = [s for s, _ in self.node.get_service_names_and_types_by_node(
+            self.node.get_name(), self.node.get_namespace())]
+        return {s: [n for n in nodes if n != me]
+                for s, nodes in service_servers(self.node, own).items()
+                if any(n != me for n in nodes)}
+
     def publish(self) -> None:
         try:
             health = self.report()
         except Exception as exc:  # noqa: BLE001 - a failing report is itself the news
             health = Health(ERROR, f"diagnostics report failed: {exc!r}")
         twins = self.namesakes()
+        name = self.node.get_fully_qualified_name()
+        shared = self.shared_services() if twins <= 1 else {}
         if twins > 1:
-            name = self.node.get_fully_qualified_name()
             health = Health(ERROR, f"{twins} nodes answer as {name}: requests may reach "
                             "either (start one under another name, --ros-args -r "
                             "__node:=NAME)", health.values)
-        if (twins > 1) != self.twin_logged:
-            self.twin_logged = twins > 1
-            if twins > 1:   # one call site per severity (rclpy refuses a change)
+        elif shared:
+            service, others = next(iter(shared.items()))
+            health = Health(ERROR, f"{service} is served by {', '.join(others)} too: "
+                            "requests may reach either", health.values)
+        clash = twins > 1 or bool(shared)
+        if clash != self.twin_logged:
+            self.twin_logged = clash
+            if clash:   # one call site per severity (rclpy refuses a change)
                 self.node.get_logger().error(health.message)
             else:
-                self.node.get_logger().info("the node's name is its own again")
+                self.node.get_logger().info("the node's name and services are its own again")
         msg = DiagnosticArray(status=[status_message(self.node.get_fully_qualified_name(),
                                                      self.hardware_id, health)])
         msg.header.stamp = self.node.get_clock().now().to_msg()

@@ -18,3 +18,20 @@ def split_node_name(full: str) -> tuple[str, str]:
     full = full if full.startswith("/") else "/" + full
     ns, _, name = full.rpartition("/")
     return name, ns or "/"
+
+
+def service_servers(node, services: list[str]) -> dict[str, list[str]]:
+    """Fully qualified service name -> the nodes of the graph (this one included) that
+    serve it, by asking every node for its services (rclpy has no per-service query in
+    Jazzy). A service two nodes serve reaches either; a client cannot tell which."""
+    wanted = {s: [] for s in services}
+    for name, ns in node.get_node_names_and_namespaces():
+        try:
+            served = node.get_service_names_and_types_by_node(name, ns)
+        except Exception:  # noqa: BLE001 - a node gone between the two calls
+            continue
+        full = (ns.rstrip("/") + "/" + name) if ns != "/" else "/" + name
+        for service, _types in served:
+            if service in wanted and full not in wanted[service]:
+                wanted[service].append(full)
+    return wanted

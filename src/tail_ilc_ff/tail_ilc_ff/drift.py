@@ -5,9 +5,9 @@ training class (novelty <= 1) is remembered with what the model expects of it: t
 90th percentile of that policy's peak error in the scanning windows of the held-out
 training tasks (metrics ``peak_tracking_held_out_p90_m``; the median where a model has
 no percentile): a task harder than most on the same plant does not count against it.
-Every trial then
-run with that feedforward (same task id and policy, as the sims report on
-``trial_metrics``) gives the ratio
+The first trial
+run with that answer (its ``served_id`` and policy, as the sims report on
+``trial_metrics``; each answer counts once) gives the ratio
 
     rho = measured peak error / expected peak error,
 
@@ -63,20 +63,22 @@ class DriftMonitor:
         """From the server's parameters (config/server.yaml)."""
         return cls(float(values["drift_factor"]), int(values["drift_trials"]))
 
-    def answered(self, task_id: str, policy: str, expected_m: float | None) -> None:
-        """A served answer: trials of ``task_id`` run with ``policy`` are compared with
+    def answered(self, served_id: str, policy: str, expected_m: float | None) -> None:
+        """A served answer: the first trial run with it (``policy``) is compared with
         ``expected_m`` (None: nothing is expected of it, not watched)."""
-        self.served.pop(task_id, None)
+        self.served.pop(served_id, None)
         if expected_m is not None:
-            self.served[task_id] = (policy, float(expected_m))
+            self.served[served_id] = (policy, float(expected_m))
             while len(self.served) > self.remembered:
                 self.served.popitem(last=False)
 
-    def observe(self, task_id: str, policy: str, peak_m: float) -> float | None:
-        """A trial's peak error [m]; its ratio when it ran a served answer, else None."""
-        entry = self.served.get(task_id)
+    def observe(self, served_id: str, policy: str, peak_m: float) -> float | None:
+        """A trial's peak error [m]; its ratio when it ran a served answer not counted
+        yet (the answer is then used up), else None."""
+        entry = self.served.get(served_id)
         if entry is None or entry[0] != policy or not np.isfinite(peak_m):
             return None
+        del self.served[served_id]
         ratio = float(peak_m) / entry[1]
         self.ratios.append(ratio)
         return ratio

@@ -38,6 +38,10 @@ from tail_ilc_core.reference_check import reference_problem
 from tail_ilc_ff.model import FeedforwardModel
 from tail_ilc_ff.refit_guard import OldTaskCheck, disagreeing, old_task_check
 
+AMONG_NEW_PRIOR_TASKS = 1.0
+"""The pull to the current coefficients, in tasks' worth, of the refit on the other new
+tasks that tells whether a new task agrees with them."""
+
 
 @dataclass(frozen=True)
 class RefitSettings:
@@ -138,7 +142,8 @@ class Refitter:
         self.fitted_ids = set(dataset_ids(self.root)) if fitted_ids is None else set(fitted_ids)
         self.tasks: dict[str, TaskGrams] = {}
         self.unreadable: dict[str, str] = {}   # id -> why it was refused
-        self.quarantined: dict[str, str] = {}  # id -> why it is not trained on
+        self.quarantined: dict[str, str] = {}  # id -> why it is never trained on (as read)
+        self.disagreeing: dict[str, str] = {}  # id -> why the last refit left it out
 
     def update(self) -> list[str]:
         """Read the tasks not seen yet; their ids (a refused record is named in
@@ -174,12 +179,13 @@ class Refitter:
             ids = [i for i, t in self.tasks.items() if t.learned_at >= settings.since]
         else:
             ids = [i for i in self.tasks if i not in self.fitted_ids]
-        ids = [i for i in ids if i not in self.quarantined]
+        ids = [i for i in ids if i not in self.quarantined and i not in self.disagreeing]
         return sorted(ids, key=lambda i: (self.tasks[i].learned_at, i))
 
     def trained(self, key: tuple[str, str]) -> list[str]:
         """The tasks a refit of (axis, student) learns from: all but the quarantined."""
-        return [i for i, t in self.tasks.items() if key in t.grams and i not in self.quarantined]
+        return [i for i, t in self.tasks.items() if key in t.grams
+                and i not in self.quarantined and i not in self.disagreeing]
 
     def old(self, key: tuple[str, str], regime: list[str]) -> list[str]:
         """The tasks the model knew: trained on and not of the regime."""
@@ -188,10 +194,17 @@ class Refitter:
 
     def refit(self, settings: RefitSettings) -> RefitOutcome:
         """Every axis model refit and checked (see the module and refit_guard.py);
-        ``models`` of the outcome is None when the refit is not kept or cannot be made."""
+        ``models`` of the outcome is None when the refit is not kept or cannot be made.
+        Which new tasks disagree is judged afresh each time (a plant change declared
+        later makes them the evidence)."""
+        self.disagreeing = {}
+        return self._refit(settings)
+
+    def _refit(self, settings: RefitSettings) -> RefitOutcome:
         t0 = time.perf_counter()
         regime = self.regime(settings)
-        outcome = RefitOutcome(None, False, regime, quarantined=sorted(self.quarantined))
+        outcome = RefitOutcome(None, False, regime,
+                               quarantined=sorted({**self.quarantined, **self.disagreeing}))
         missing = [a for a, m in self.models.items() if not refittable(m)]
         if missing or len(regime) < settings.min_new:
             outcome.message = (f"axis {', '.join(missing)}: no student refits in closed form"
@@ -215,14 +228,14 @@ class Refitter:
         if settings.since <= 0:
             bad = set()
             for k in keys:
-                bad.update(disagreeing(current[k], scores[best][k], levels[k],
-                                       settings.disagreement_factor))
+                bad.update(disagreeing(current[k], self._among_new(k, regime, settings),
+                                       levels[k], settings.disagreement_factor))
             if bad:
                 for i in bad:
-                    self.quarantined[i] = (f"disagrees with the model and with the other new "
+                    self.disagreeing[i] = (f"disagrees with the model and with the other new "
                                            f"tasks (> {settings.disagreement_factor:g} x the "
                                            "model's held-out level)")
-                again = self.refit(settings)
+                again = self._refit(settings)
                 again.message = (f"quarantined {len(bad)} task(s) ({', '.join(sorted(bad))}): "
                                  f"they disagree with the model and with each other; "
                                  f"{again.message}")
@@ -251,7 +264,7 @@ class Refitter:
         old = ", ".join(f"{k} x{r:.3g}" for k, r in outcome.old_ratio.items())
         weighting = (f", old tasks at weight {best[0]:g}" if settings.since > 0 else "") + \
             (f", pull to the current coefficients {best[1]:g} tasks" if best[1] else "")
-        outcome.message = (f"refit on {len(self.tasks) - len(self.quarantined)} tasks "
+        outcome.message = (f"refit on {len(self.trained(keys[0]))} tasks "
                            f"({len(regime)} new{weighting}), {verdict}: median rms on the new "
                            f"tasks (leave-one-out) {errors}"
                            + (f"; old tasks held out {old} (limit x{1 + settings.old_tolerance:g})"
@@ -268,6 +281,21 @@ class Refitter:
         return old_task_check(self.models[key[0]].students[key[1]], grams, old, new,
                               self._weights(new, settings, 1.0),
                               self._prior(key, settings, prior_tasks), rms)
+
+    def _among_new(self, key: tuple[str, str], regime: list[str],
+                   settings: RefitSettings) -> dict[str, float]:
+        """id -> the rms [N] of new task j under the refit on the other new tasks alone,
+        pulled to the current coefficients by one task's worth (refit_guard.py: does j
+        agree with them?)."""
+        ids = [i for i in regime if key in self.tasks[i].grams]
+        if len(ids) < 2:
+            return {}
+        grams = [self.tasks[i].grams[key] for i in ids]
+        total = type(grams[0]).weighted_sum(grams, [1.0] * len(ids))
+        prior = self._prior(key, settings, AMONG_NEW_PRIOR_TASKS)
+        student = self.models[key[0]].students[key[1]]
+        return {j: rms(student.refit([type(g).weighted_sum([total, g], [1.0, -1.0])], [1.0],
+                                     prior), g) for j, g in zip(ids, grams, strict=True)}
 
     def _shows_change(self, current: dict, levels: dict, settings: RefitSettings) -> bool:
         """The new tasks show a changed plant: for some (axis, student), their median

@@ -16,9 +16,11 @@ task i's rms error [N] under coefficients theta, and theta(S) the refit on the t
   task of a motion nobody ran by orders of magnitude).
 * **Quarantine.** The baseline's median held-out error b = median_{i in O}
   E_i(baseline) is the model's own level. A new task j disagrees with the model when
-  E_j(theta_now) > factor b, and with the other new tasks when its error under their
-  refit, E_j(theta(O + N - j)), is too. Such a task is quarantined: not trained on,
-  named in the log and on /diagnostics.
+  E_j(theta_now) > factor b, and with the other new tasks when its error under the
+  refit on them alone (pulled to theta_now by one task's worth), E_j(theta(N - j)),
+  is too. Such a task is quarantined: not trained on, named in the log and on
+  /diagnostics. Honest tasks of a changed plant agree with each other and are kept
+  (they fail the old tasks' check instead, until the change is declared).
 * **Adaptation is for a changed plant.** Down-weighting the old tasks (``since`` > 0)
   is honored only when the new tasks show the change, the median of E_j(theta_now)
   over them above factor b; otherwise the refit is judged as growth, old tasks held
@@ -83,7 +85,7 @@ def old_task_check(student, grams: dict, old: list[str], new: list[str],
 def disagreeing(current: dict[str, float], others: dict[str, float], level: float | None,
                 factor: float) -> list[str]:
     """The new tasks that disagree with the model (``current``: id -> E_j(theta_now))
-    and with the other new tasks (``others``: id -> E_j(theta(O + N - j))), both above
+    and with the other new tasks (``others``: id -> E_j(theta(N - j))), both above
     ``factor`` x ``level`` (none without a level)."""
     if level is None:
         return []

@@ -19,11 +19,13 @@ from __future__ import annotations
 import sys
 import threading
 import time
+import uuid
 from pathlib import Path
 
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
@@ -35,6 +37,7 @@ from tail_ilc_common.diagnostics import OK, WARN, Health, NodeDiagnostics
 from tail_ilc_common.guards import guarded_service
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import declare_parameters, specs_from
+from tail_ilc_common.publisher_trust import PublisherTrust
 from tail_ilc_common.threads import limit_compute_threads
 from tail_ilc_core.trajectory import DERIVATIVES, sample_count_problem
 from tail_ilc_ff.drift import DriftMonitor, watched_expectation
@@ -133,9 +136,17 @@ class FeedforwardServer(Node):
         self.recent: list[tuple[bool, float, float]] = []  # (success, compute s, novelty)
         self.answered = 0  # requests answered since start
         self.warned = False
+        self.trust: dict[str, PublisherTrust] = {}   # metrics topic -> whose messages count
+        self.matched: dict[str, int] = {}
+        self.metrics_ignored = 0
         for topic in filter(None, (t.strip() for t in values["trial_metrics_topics"].split(","))):
-            self.create_subscription(TrialMetrics, topic, self.on_trial, QoSProfile(
-                depth=100, reliability=QoSReliabilityPolicy.RELIABLE))
+            topic = self.resolve_topic_name(topic)   # /<ns>/<sim>/trial_metrics: the sim's
+            self.trust[topic] = PublisherTrust(frozenset({topic.rsplit("/", 1)[0] or "/"}))
+            self.create_subscription(
+                TrialMetrics, topic, lambda msg, t=topic: self.on_trial(msg, t),
+                QoSProfile(depth=100, reliability=QoSReliabilityPolicy.RELIABLE),
+                event_callbacks=SubscriptionEventCallbacks(
+                    matched=lambda info, t=topic: self.on_matched(info, t)))
         if values["dataset"]:
             self.keeper.start(values["dataset"], self.refit_settings, values["refit_period"],
                               values["refit_dir"], on_swap=self.on_swap)
@@ -217,13 +228,33 @@ class FeedforwardServer(Node):
                 self.monitor.reset()
         self.get_logger().info(f"serving {served.version}")
 
-    def on_trial(self, msg: TrialMetrics) -> None:
-        """A sim's trial: compared with what was expected when it ran a served answer."""
+    def on_matched(self, info, topic: str) -> None:
+        """A publisher matched or left a metrics topic: who is there now."""
+        self.matched[topic] = int(info.total_count)
+        self.trusted_source(topic)
+
+    def trusted_source(self, topic: str) -> bool:
+        """Whether the metrics on ``topic`` count now (publisher_trust.py); a new problem
+        is logged by name."""
+        publishers = [(f"{i.node_namespace.rstrip('/')}/{i.node_name}", bytes(i.endpoint_gid))
+                      for i in self.get_publishers_info_by_topic(topic)]
+        trust = self.trust[topic]
+        for problem in trust.observe(publishers, self.matched.get(topic)):
+            self.get_logger().warning(f"trial metrics on {topic} do not count for "
+                                      f"{trust.hold_s:g} s: {problem}")
+        return trust.trusted_now()
+
+    def on_trial(self, msg: TrialMetrics, topic: str) -> None:
+        """A sim's trial: compared with what was expected when it ran a served answer
+        (only from the sim the topic belongs to, once per answer)."""
+        if not self.trusted_source(topic):
+            self.metrics_ignored += 1
+            return
         peaks = [p for p in msg.peak_error_constant_velocity if np.isfinite(p)]
-        if not peaks:
+        if not peaks or not msg.served_id:
             return
         with self.lock:
-            ratio = self.monitor.observe(msg.trajectory_id, msg.policy, max(peaks))
+            ratio = self.monitor.observe(msg.served_id, msg.policy, max(peaks))
         if ratio is not None and self.monitor.warning != self.warned:
             self.warned = self.monitor.warning
             if self.warned:
@@ -285,6 +316,11 @@ class FeedforwardServer(Node):
             return Health(WARN, f"plant changed? served feedforward tracks "
                           f"{self.monitor.median_ratio:.3g}x worse than expected: relearn "
                           "(ros2 run tail_ilc_ff adapt)", values)
+        values["trial_metrics_ignored"] = self.metrics_ignored
+        untrusted = [t for t, trust in self.trust.items() if not trust.trusted_now()]
+        if untrusted:
+            return Health(WARN, f"trial metrics on {', '.join(untrusted)} do not count: a "
+                          "publisher there is not the sim's (see the log)", values)
         quarantined = self.keeper.last.get("quarantined") or []
         values["quarantined_tasks"] = len(quarantined)
         if quarantined:
@@ -358,18 +394,19 @@ class FeedforwardServer(Node):
             response.success, response.message = False, f"prediction of {bad} is not finite"
             return response
         stamp = self.get_clock().now().to_msg()
+        served_id = uuid.uuid4().hex[:16]   # what a sim reports back with the trial it ran
         signals = []
         for ref, force in zip(references, forces, strict=True):
             ff = FeedforwardSignal(trajectory_id=ref.id, axis=ref.axis,
                                    sample_time=ref.sample_time, force=to_float64_array(force),
-                                   policy=policy)
+                                   policy=policy, served_id=served_id)
             ff.header.stamp = stamp
             signals.append(ff)
         response.feedforward, response.feedforwards = signals[0], signals
         response.novelty, response.in_distribution = novelty, novelty <= 1.0
         response.success = True
         with self.lock:
-            self.monitor.answered(references[0].id, policy,
+            self.monitor.answered(served_id, policy,
                                   watched_expectation(first, policy, novelty))
         response.message = "ok" if novelty <= 1.0 else (
             f"served, but the task is unlike the training class (novelty {novelty:.3g} > 1)")

@@ -12,3 +12,4 @@ float64[] rms_error_constant_velocity      # rms of e in the constant-velocity w
 float64[] peak_error                       # max |e| over the whole trial [m | rad]
 int64 noise_seed                           # the sensor-noise seed the trial used
 float64 compute_time                       # wall time of the simulation [s]
+string served_id                           # the served answer its feedforward was, '' for none (what the feedforward server's drift monitor matches)

@@ -15,3 +15,4 @@ float64 compute_time     # wall time of the simulation [s]
 float64[] constant_velocity_windows  # every scanning window the metrics used: start0, end0, ... [s] (the union of the references')
 float64 exposure_time            # the exposure of the MA / MSD, slit / scan speed (the median over the scanning windows) [s]
 string plant_id                  # fingerprint of the plant's parameter values (12 hex digits): which plant ran the trial
+string served_id                 # the served answer its feedforward was (FeedforwardSignal.served_id), '' for none
