@@ -246,3 +246,70 @@ def test_adapt_relearns_a_few_tasks_and_the_served_error_comes_back(lab, ros_nod
         assert answer.model_version == version.group(1) and not answer.plant_warning
         after.append(peak)
     assert np.median(after) < np.median(before) / 20, (before, after)
+
+
+def test_a_participant_on_the_domain_cannot_poison_what_is_served(lab, ros_node):
+    """The attacks of a hostile participant, one graph: a goal whose derivatives are not
+    its positions, a one-trial goal whose "learned" signal is the client's, forged trial
+    metrics from a node that is not the sim, the settings that guard learning set over
+    the domain, a second server of the sim's service."""
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+
+    from tail_ilc_common.conversions import from_float64_field, to_float64_array
+    from tail_ilc_msgs.msg import TrialMetrics
+    client = ActionClient(ros_node, LearnFeedforward, "/ilc_expert/learn")
+    assert client.wait_for_server(timeout_sec=60), lab["expert"].output()
+    task = UNSEEN[5]
+    forged = msgs(task)
+    for ref in forged:
+        for name in ("acceleration", "jerk", "snap"):
+            setattr(ref, name, to_float64_array(10 * from_float64_field(getattr(ref, name))))
+    handle = spin_future(ros_node, client.send_goal_async(LearnFeedforward.Goal(
+        references=forged, max_trials=1, dataset="lab")), 30)
+    assert not handle.accepted
+    assert "references[0].acceleration: its integral leaves velocity" in lab["expert"].output()
+
+    answer = call(ros_node, lab["ff"], GetFeedforward.Request(references=msgs(task)))
+    one = spin_future(ros_node, client.send_goal_async(LearnFeedforward.Goal(
+        references=msgs(task), max_trials=1, dataset="lab",
+        initial_feedforward=answer.feedforwards)), 30)
+    assert one.accepted
+    result = spin_future(ros_node, one.get_result_async(), 120).result
+    assert not result.appended and "1 trial(s) run" in result.message, result.message
+
+    metrics = ros_node.create_publisher(TrialMetrics, "/mmpa_sim/trial_metrics", 10)
+    assert spin_until(ros_node, lambda: metrics.get_subscription_count() > 0, 10)
+    for k in range(5):   # 1 mm, with the served answers' ids (published on ~/feedforward)
+        served = call(ros_node, lab["ff"], GetFeedforward.Request(references=msgs(UNSEEN[k])))
+        metrics.publish(TrialMetrics(trajectory_id=UNSEEN[k], policy=served.feedforward.policy,
+                                     served_id=served.feedforward.served_id, axes=["x", "y"],
+                                     peak_error_constant_velocity=[1e-3, 1e-3]))
+    time.sleep(2.0)
+    after = call(ros_node, lab["ff"], GetFeedforward.Request(references=msgs(task)))
+    assert after.success and not after.plant_warning
+    assert "not a trusted one" in lab["server"].output()
+    status = server_status(ros_node)
+    assert status.level == DiagnosticStatus.WARN and "do not count" in status.message
+    ros_node.destroy_publisher(metrics)
+
+    setter = ros_node.create_client(SetParameters, "/tail_ilc_ff/set_parameters")
+    for name, value in (("drift_factor", 1e6), ("refit_tolerance", 1.0)):
+        res = call(ros_node, setter, SetParameters.Request(parameters=[Parameter(
+            name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
+                                            double_value=value))]))
+        assert not res.results[0].successful, name
+    res = call(ros_node, setter, SetParameters.Request(parameters=[Parameter(
+        name="model", value=ParameterValue(type=ParameterType.PARAMETER_STRING,
+                                           string_value=""))]))
+    assert not res.results[0].successful and "would unload" in res.results[0].reason
+
+    impostor = ros_node.create_service(RunTrial, "/mmpa_sim/run_trial",
+                                       lambda req, res: res)
+    assert spin_until(ros_node, lambda: "sim /mmpa_sim/run_trial not used: 2 nodes serve it"
+                      in lab["expert"].output(), 15), lab["expert"].output()
+    ros_node.destroy_service(impostor)
+    assert spin_until(ros_node, lambda: "used again" in lab["expert"].output(), 15)
+    final = call(ros_node, lab["ff"], GetFeedforward.Request(references=msgs(task)))
+    assert final.model_version == answer.model_version   # nothing refit from any of it
+    np.testing.assert_array_equal(final.feedforward.force, answer.feedforward.force)
