@@ -5,6 +5,8 @@ knew are quarantined or refused by the refit, however they got into the dataset.
 from __future__ import annotations
 
 import dataclasses
+import json
+import os
 import shutil
 import time
 
@@ -135,3 +137,44 @@ def test_forged_tasks_in_the_dataset_change_nothing_and_honest_ones_still_refit(
         assert honest["accepted"], honest["message"]
     else:   # judged on its merits: the guard lets honest tasks of the same plant through
         assert all(r <= 1.1 for r in honest["old_ratio"].values()), honest["message"]
+
+
+def test_a_model_whose_files_are_not_their_size_is_refused_before_it_is_read(small_model,
+                                                                            tmp_path):
+    from tail_ilc_ff.model import ModelError, read_model
+    from tail_ilc_ff.model_set import save_models
+    save_models(tmp_path / "m", load_models(small_model).models)
+    tensors = tmp_path / "m" / "x" / "tensors.pt"
+    os.truncate(tensors, 2**30)           # 1 GiB, sparse: nothing of it is read
+    with pytest.raises(ModelError, match="bytes, model.json names tensors_bytes"):
+        read_model(tmp_path / "m" / "x")
+    big = tmp_path / "m" / "y" / "model.json"
+    os.truncate(big, 2**27)
+    with pytest.raises(ModelError, match="model.json: 134217728 bytes, more than"):
+        read_model(tmp_path / "m" / "y")
+
+
+def test_a_dataset_refuses_links_that_leave_it_and_values_no_stage_has(small_datasets,
+                                                                        tmp_path):
+    from ilc_expert.dataset import check_manifest, dataset_ids, read_dataset_directory, read_record
+    train, test = small_datasets
+    copy = tmp_path / "d"
+    shutil.copytree(train, copy)
+    outside = next((test / "trajectories").glob("*.npz"))
+    (copy / "trajectories" / f"{outside.stem}.npz").symlink_to(outside)
+    with pytest.raises(ValueError, match="a symlink; a record lives in its dataset"):
+        read_dataset_directory(copy)
+    linked = tmp_path / "linked"
+    linked.mkdir()
+    shutil.copy(train / "manifest.json", linked / "manifest.json")
+    (linked / "trajectories").symlink_to(test / "trajectories")
+    with pytest.raises(ValueError, match="trajectories: a symlink"):
+        dataset_ids(linked)
+    manifest = json.loads((train / "manifest.json").read_text())
+    for key, value in (("q_cutoff_hz", 1e308), ("q_order", 1e6), ("max_trials", 1e30)):
+        with pytest.raises(ValueError, match=f"{key} .* must be a number in"):
+            check_manifest({**manifest, key: value}, "manifest.json")
+    record = read_record(next((train / "trajectories").glob("*.npz")))
+    record.learned["x"] = record.learned["x"] + 1e11
+    with pytest.raises(ValueError, match="x learned.* is not a finite value of at most 100000"):
+        record.check()

@@ -32,6 +32,16 @@ from tail_ilc_core.trajectory import task_windows as _task_windows
 FORMAT = "tail_ilc_expert_dataset"
 VERSION = 2       # 2: a record is a task (every axis of a trial); 1 was one axis
 ABSURD = 1e12   # no signal of a stage (m .. m/s^4, N, m) is this large
+LIMITS = {"position": 10.0, "velocity": 100.0, "acceleration": 1e4, "jerk": 1e8,
+          "snap": 1e12, "learned": 1e5, "applied": 1e5, "error": 1.0}
+"""|value| of a record's signals at most [m or rad, /s .. /s^4; N or N m; m or rad]: a
+planar stage moves a few hundred mm at m/s with forces of kN at most; anything beyond
+is not a record of one (an error of 1 m is a diverged trial)."""
+MAX_TRIALS = 10**6   # a record's trials at most
+MANIFEST_RANGES = {"q_cutoff_hz": (1e-3, 1e6), "q_order": (1, 64), "sample_time": (1e-7, 1.0),
+                   "learning_gain": (1e-6, 2.0), "edge_taper_samples": (0, 10**7),
+                   "max_trials": (1, MAX_TRIALS), "tolerance": (0.0, 1.0)}
+"""The numbers a manifest may hold (what an expert can be set to, with room)."""
 RESULTS = ("learned", "applied", "error")
 
 
@@ -125,11 +135,12 @@ class ExpertRecord:
                     raise ValueError(f"{where}{self.id}: {axis} {name} has shape "
                                      f"{values.shape} and dtype {values.dtype}, the task "
                                      f"{n} float64 samples")
-                bad = ~np.isfinite(values) | (np.abs(values) > ABSURD)
+                limit = LIMITS.get(name, ABSURD)
+                bad = ~np.isfinite(values) | (np.abs(values) > limit)
                 if bad.any():
                     k = int(np.argmax(bad))
                     raise ValueError(f"{where}{self.id}: {axis} {name}[{k}] = {values[k]!r} "
-                                     f"is not a finite value of at most {ABSURD:g}")
+                                     f"is not a finite value of at most {limit:g}")
         for name, history in [("peak_history", self.peak_history),
                               *((f"{a} history", h) for a, h in self.axis_histories.items())]:
             history = np.asarray(history)
@@ -138,6 +149,9 @@ class ExpertRecord:
                 raise ValueError(f"{where}{self.id}: {name} must be a 1-D array of finite "
                                  f"floats, one per trial (shape {history.shape}, dtype "
                                  f"{history.dtype})")
+        if not 1 <= self.trials <= MAX_TRIALS or len(self.peak_history) > MAX_TRIALS:
+            raise ValueError(f"{where}{self.id}: trials {self.trials} must be in 1.."
+                             f"{MAX_TRIALS}")
         if not 0 <= self.best_trial < len(self.peak_history):
             raise ValueError(f"{where}{self.id}: best_trial {self.best_trial} of "
                              f"{len(self.peak_history)} trials")
@@ -211,8 +225,12 @@ def _atomic_write(path: Path, write, replace: bool = True) -> None:
 
 
 def dataset_ids(root: str | Path) -> list[str]:
-    """The ids a dataset directory holds, sorted, without reading the records."""
-    return sorted(p.stem for p in (Path(root) / "trajectories").glob("*.npz"))
+    """The ids a dataset directory holds, sorted, without reading the records;
+    ValueError when ``trajectories/`` is a symlink (it would be another dataset's)."""
+    folder = Path(root) / "trajectories"
+    if folder.is_symlink():
+        raise ValueError(f"{folder}: a symlink; a dataset's records live in it")
+    return sorted(p.stem for p in folder.glob("*.npz"))
 
 
 class ExpertDatasetWriter:
@@ -274,7 +292,10 @@ class ExpertDatasetWriter:
 
 
 def read_record(path: str | Path) -> ExpertRecord:
-    """One record file, checked (``ExpertRecord.check``)."""
+    """One record file, checked (``ExpertRecord.check``); a symlink is refused (a record
+    lives in its dataset, not wherever a link points)."""
+    if Path(path).is_symlink() or Path(path).parent.is_symlink():
+        raise ValueError(f"{path}: a symlink; a record lives in its dataset")
     try:
         record = _read_record(path)
     except (KeyError, TypeError, IndexError, json.JSONDecodeError, UnicodeDecodeError,
@@ -352,11 +373,11 @@ def check_manifest(manifest, where: str) -> dict:
                          f"{manifest.get('version')!r}, expected {FORMAT!r} {VERSION}")
     if manifest.get("mode") not in ("correction", "total"):
         raise ValueError(f"{where}: mode {manifest.get('mode')!r} is not correction or total")
-    for key in ("q_cutoff_hz", "q_order", "sample_time", "learning_gain"):
+    for key, (lo, hi) in MANIFEST_RANGES.items():
         value = manifest.get(key)
         if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))
-                                  or not np.isfinite(value) or value <= 0):
-            raise ValueError(f"{where}: {key} {value!r} must be a finite number > 0")
+                                  or not np.isfinite(value) or not lo <= value <= hi):
+            raise ValueError(f"{where}: {key} {value!r} must be a number in [{lo:g}, {hi:g}]")
     return manifest
 
 
@@ -391,5 +412,6 @@ def read_dataset_directory(root: str | Path) -> ExpertDataset:
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ValueError(f"{path}: not JSON ({exc})") from exc
     check_manifest(manifest, str(path))
-    records = [read_record(p) for p in sorted((Path(root) / "trajectories").glob("*.npz"))]
+    folder = Path(root) / "trajectories"
+    records = [read_record(folder / f"{i}.npz") for i in dataset_ids(root)]
     return ExpertDataset(manifest, records)

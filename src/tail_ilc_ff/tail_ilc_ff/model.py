@@ -124,12 +124,13 @@ class FeedforwardModel:
             torch.save(tensors, directory / "tensors.pt")
         except RuntimeError as exc:  # torch's writer on a full disk, a failed write
             raise OSError(f"{directory / 'tensors.pt'}: not written ({exc})") from exc
-        digest = hashlib.sha256((directory / "tensors.pt").read_bytes()).hexdigest()
+        digest = file_sha256(directory / "tensors.pt")
         doc = {"format": FORMAT, "version": VERSION,
                "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
                "config": {**c.as_json(), "students": list(self.students),
                           "student_specs": {n: s.spec() for n, s in self.students.items()}},
                "metrics": self.metrics, "tensors_sha256": digest,
+               "tensors_bytes": (directory / "tensors.pt").stat().st_size,
                "novelty": self.novelty.spec()}
         (directory / "model.json").write_text(json.dumps(doc, indent=2))
         if self.metrics:
@@ -141,13 +142,32 @@ def rest_refs(n: int, n_t: int = 1) -> dict:
     return {a: {k: np.zeros((n_t, n)) for k in DERIVATIVES} for a in PLANAR_AXES}
 
 
+MAX_MODEL_JSON_BYTES = 64 * 2**20
+"""A model.json larger than this is not read (it holds settings and metrics: kB)."""
+
+
+def file_sha256(path: Path, chunk: int = 2**20) -> str:
+    """The SHA-256 of a file, read a chunk at a time (a large file is never held whole)."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as stream:
+        while block := stream.read(chunk):
+            digest.update(block)
+    return digest.hexdigest()
+
+
 def read_model(directory: str | Path) -> FeedforwardModel:
-    """Load a model directory; anything missing, corrupt or foreign is a ModelError."""
+    """Load a model directory; anything missing, corrupt or foreign is a ModelError.
+    Sizes are checked before anything is read: model.json at most
+    MAX_MODEL_JSON_BYTES, tensors.pt exactly the ``tensors_bytes`` model.json names."""
     directory = Path(directory)
     for name in ("model.json", "tensors.pt"):  # a FIFO or device would block the reader
         if not (directory / name).is_file():
             raise ModelError(f"{directory}: no regular file {name} (cannot read model.json "
                              "and its tensors)")
+    size = (directory / "model.json").stat().st_size
+    if size > MAX_MODEL_JSON_BYTES:
+        raise ModelError(f"{directory}/model.json: {size} bytes, more than "
+                         f"{MAX_MODEL_JSON_BYTES} (not a model's)")
     try:
         doc = json.loads((directory / "model.json").read_text())
     except (OSError, ValueError) as exc:
@@ -157,8 +177,12 @@ def read_model(directory: str | Path) -> FeedforwardModel:
         raise ModelError(f"{directory}: format/version {found!r}, expected {FORMAT!r} "
                          f"{VERSION} (retrain with `ros2 run tail_ilc_ff train`)")
     path = directory / "tensors.pt"
+    expected = doc.get("tensors_bytes")
+    if expected is not None and path.stat().st_size != expected:
+        raise ModelError(f"{path}: {path.stat().st_size} bytes, model.json names "
+                         f"tensors_bytes {expected!r} (corrupt or replaced file)")
     try:
-        if hashlib.sha256(path.read_bytes()).hexdigest() != doc.get("tensors_sha256"):
+        if file_sha256(path) != doc.get("tensors_sha256"):
             raise ModelError(f"{path}: checksum mismatch (corrupt or replaced file)")
         tensors = torch.load(path, weights_only=True, map_location="cpu")
     except ModelError:
