@@ -380,3 +380,46 @@ def test_play_cuts_remaps_and_publishes_the_bags_clock(ros2_run, ros_node, tmp_p
     assert got == ["2", "3", "4", "5"]
     assert clocks and all(t0 + 2 * 10**9 <= c <= t0 + 6 * 10**9 for c in clocks)
     assert clocks == sorted(clocks)
+
+
+def test_a_publisher_of_another_type_that_comes_and_goes_cannot_stop_the_recording(
+        ros2_run, ros_node, tmp_path):
+    """A std_msgs/String publisher created and destroyed every 0.4 s on a recorded
+    PoseStamped topic: every PoseStamped is recorded all the same; a topic that only such
+    a publisher ever had is reported at the end and in bag info, never silently empty."""
+    import subprocess
+    import sys
+    import threading
+
+    from tail_ilc_bags.bag_info import info
+    from tail_ilc_bags.bag_reader import read_messages
+    bag = tmp_path / "churn"
+    stop = threading.Event()
+
+    def churn():
+        while not stop.is_set():
+            pubs = [ros_node.create_publisher(String, t, 10) for t in ("/burst", "/churn_only")]
+            time.sleep(0.2)
+            for p in pubs:
+                ros_node.destroy_publisher(p)
+            time.sleep(0.2)
+    thread = threading.Thread(target=churn, daemon=True)
+    thread.start()
+    try:
+        rec = ros2_run("tail_ilc_bags", "record", "-o", str(bag), "--topics", "/burst",
+                       "/churn_only")
+        pub = subprocess.Popen([sys.executable, str(BURST_PUBLISHER), "/burst", "2000",
+                                "--subscribers", "1", "--id", "0"], stdout=subprocess.PIPE,
+                               text=True)
+        out = pub.communicate(timeout=120)[0]
+        assert pub.returncode == 0, out
+        time.sleep(1.0)
+    finally:
+        stop.set()
+        thread.join(5)
+    assert rec.stop() == 0, rec.output()
+    assert sum(1 for m in read_messages(bag) if m.topic == "/burst") == 2000
+    assert "/burst: received 2000, written 2000, lost in transport 0" in rec.output()
+    assert "1 topic(s) seen and not recorded: /churn_only (its types did not settle)" \
+        in rec.output(), rec.output()
+    assert "Not recorded:      1 topic(s) seen: /churn_only" in info(str(bag))

@@ -94,6 +94,11 @@ def info(path: str) -> str:
     for topic, c in counts.items():
         lines.append(f"Recorded:          {topic}: received {c['received']}, written "
                      f"{c['written']}, lost in transport {c['lost']}")
+    unrecorded = json.loads((meta.get("custom_data") or {}).get(
+        "tail_ilc.recorder.unrecorded", "{}"))
+    if unrecorded:
+        lines.append(f"Not recorded:      {len(unrecorded)} topic(s) seen: " + "; ".join(
+            f"{t} ({why})" for t, why in sorted(unrecorded.items())))
     lines.append(f"Compression:       {compression(files[0])}")
     read = verify(path)  # every chunk decompressed and its CRC checked
     lines.append(f"Integrity:         {read} messages read back, chunk CRCs checked")

@@ -58,7 +58,8 @@ class Recorder(Node):
         self.subs = {}
         self.skipped: set[str] = set()
         self.settle = settle
-        self.seen: dict[str, tuple[set[str], float]] = {}  # topic -> (types, since [s])
+        self.seen: dict[str, dict[str, float]] = {}  # topic -> type -> listed since [s]
+        self.unrecorded: dict[str, str] = {}    # topic seen, not (yet) recorded -> why
         self.recorded_types: dict[str, str] = {}
         self.warned: dict[str, set[str]] = {}
         self.received: collections.Counter[str] = collections.Counter()
@@ -77,10 +78,12 @@ class Recorder(Node):
                 self.discover()
 
     def discover(self) -> None:
-        """Subscribe to each selected topic whose publishers' types have stayed the same
-        for ``settle`` seconds (participants are discovered one by one: a type listed
-        late would otherwise let the first one decide which is recorded); a type that
-        appears after is warned about once."""
+        """Subscribe to each selected topic once one of its types has been listed for
+        ``settle`` seconds without a break (participants are discovered one by one: a type
+        listed late would otherwise let the first one decide which is recorded), at once
+        for this project's types (tail_ilc_msgs). A type is timed on its own: a publisher
+        of another type that comes and goes cannot keep the topic from settling. A type
+        that appears after is warned about once."""
         seen_before, self.seen, now = self.seen, {}, time.monotonic()
         for name, types in self.get_topic_names_and_types():
             if name in self.skipped or not self.selection.takes(name):
@@ -91,11 +94,15 @@ class Recorder(Node):
             pubs = self.get_publishers_info_by_topic(name)
             if not pubs:
                 continue
-            before, since = seen_before.get(name, (None, now))
-            self.seen[name] = (set(types), since if before == set(types) else now)
-            if now - self.seen[name][1] < self.settle:
+            since = seen_before.get(name, {})
+            self.seen[name] = {t: since.get(t, now) for t in types}
+            settled = [t for t, first in self.seen[name].items()
+                       if now - first >= self.settle or t.startswith("tail_ilc_msgs/")]
+            if not settled:
+                self.unrecorded.setdefault(name, "its types did not settle")
                 continue
-            type_name = chosen_type(types, [p.topic_type for p in pubs])
+            type_name = chosen_type(settled, [p.topic_type for p in pubs])
+            self.unrecorded.pop(name, None)
             self.recorded_types[name] = type_name
             self.warn_other_types(name, types)
             pubs = [p for p in pubs if p.topic_type == type_name] or pubs
@@ -107,6 +114,7 @@ class Recorder(Node):
             except (UnknownType, ImportError, AttributeError) as exc:
                 self.get_logger().warning(f"not recording {name} ({type_name}): {exc}")
                 self.skipped.add(name)
+                self.unrecorded[name] = f"{type_name}: {exc}"
                 continue
             if self.on_demand:
                 self.available[name] = (msg_type, subscription_qos(pubs))
@@ -360,11 +368,13 @@ def main(argv: list[str] | None = None) -> int:
 def close(node: Recorder | None, writer: BagWriter, out: Path) -> int:
     """Drain the writer thread, keep the counts in custom_data, close the bag; print
     what was received, written and lost (a WARN when anything is missing)."""
-    counts = {}
+    counts, unrecorded = {}, {}
     if node is not None:
         node.queue.close()
-        counts = node.counts()
+        counts, unrecorded = node.counts(), dict(node.unrecorded)
         writer.custom_data["tail_ilc.recorder.counts"] = json.dumps(counts, sort_keys=True)
+        writer.custom_data["tail_ilc.recorder.unrecorded"] = json.dumps(unrecorded,
+                                                                       sort_keys=True)
     try:
         writer.close()
     except OSError as exc:
@@ -373,6 +383,10 @@ def close(node: Recorder | None, writer: BagWriter, out: Path) -> int:
     print(f"closed {out}: {sum(t.count for t in writer.topics.values())} messages",
           flush=True)
     print("\n".join(count_lines(counts)), flush=True)
+    if unrecorded:
+        print(f"[WARN] [recorder]: {len(unrecorded)} topic(s) seen and not recorded: "
+              + "; ".join(f"{t} ({why})" for t, why in sorted(unrecorded.items())),
+              file=sys.stderr, flush=True)
     missing = losses(counts)
     if missing:
         print(f"[WARN] [recorder]: {missing} messages of the recorded topics are not in the "
