@@ -16,6 +16,8 @@ import argparse
 import hashlib
 import json
 import os
+import re
+import signal
 import subprocess
 import sys
 import time
@@ -72,6 +74,27 @@ class Graph:
         node = NodeProcess(package, exe, list(args), self.logs / f"{name}.log")
         self.nodes.append(node)
         return node
+
+    def deaths(self) -> list[str]:
+        """The processes this graph started that are gone, each with how it ended (exit
+        code, or the signal that killed it, as its ``ros2 run`` front end reports it)."""
+        out = []
+        for node in self.nodes:
+            code = node.proc.poll()
+            if code is None:
+                continue
+            said = re.findall(r"Process exited with failure (-?\d+)", node.output())
+            code = int(said[-1]) if said else code
+            sig = -code if code < 0 else code - 128 if code > 128 else 0  # 128 + N: the shell's
+            how = (f"killed by {signal.Signals(sig).name}" if sig in signal.valid_signals()
+                   and sig > 0 else f"exit code {code}")
+            out.append(f"{' '.join(node.cmd[2:])} died ({how}); its log: {node.log_path}")
+        return out
+
+    def check(self) -> None:
+        """RuntimeError naming every process of the graph that died."""
+        if dead := self.deaths():
+            raise RuntimeError("a process of the graph died: " + "; ".join(dead))
 
     def stop(self) -> None:
         for node in reversed(self.nodes):
@@ -156,6 +179,9 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     except (RuntimeError, OSError, ValueError, TimeoutError, KeyError) as exc:
         say(f"failed: {exc}")
+        for death in study.graph.deaths():
+            if death not in str(exc):
+                say(f"  {death}")
         return 1
     finally:
         node.destroy_node()
@@ -188,8 +214,10 @@ class Study:
         self.start_graph()
         say("1/4 expert datasets (frequency-domain ILC on the sims, every axis of a task)")
         data = self.build_datasets()
+        self.graph.check()
         say("2/4 training every student of each axis, from the recorded bags")
         self.train()
+        self.graph.check()
         say("3/4 evaluating every policy through the graph")
         self.graph.start("tail_ilc_ff", "server", "--ros-args", "-p",
                          f"model:={self.model_dir}", "-p",
@@ -258,6 +286,7 @@ class Study:
         data = {}
         for spec in self.preset.datasets:
             axis = ["--axis", spec.axis] if spec.axis else []
+            self.graph.check()
             step(["ros2", "run", "ilc_expert", "build_dataset", "--set", spec.set, *axis,
                   *spec.selection, "--output", str(self.data_dir / spec.key),
                   "--record", str(self.bag_dir / f"expert-{spec.key}"), "--sims",
