@@ -161,7 +161,7 @@ def test_bad_inputs_reload_and_no_model(server, ros_node, small_model, tmp_path,
     shutil.copytree(small_model, corrupt)
     (corrupt / "x" / "tensors.pt").write_bytes(b"garbage")
     result = set_model(ros_node, corrupt)
-    assert not result.successful and "checksum" in result.reason
+    assert not result.successful and "corrupt or replaced file" in result.reason
     result = set_model(ros_node, "")                      # nobody unloads it from the domain
     assert not result.successful and "model: '' would unload" in result.reason
     result = set_model(ros_node, "/")
@@ -207,6 +207,32 @@ def test_eight_concurrent_clients_100_requests_each(server, ros_node):
         executor.shutdown()
     assert done == [100] * 8 and not failed
     assert proc.alive()
+
+
+def test_ctrl_c_under_a_burst_answers_or_finishes_every_request_first(server, ros_node):
+    """SIGINT while 40 requests are in the server: those waiting their turn are answered
+    busy, those computing finish, then the bag is closed and the node destroyed (no
+    callback runs under a destroyed handle)."""
+    proc, client = server
+    ref = task_msgs("test-0004")
+    futures = [client.call_async(request(ref)) for _ in range(40)]
+    executor = SingleThreadedExecutor(context=ros_node.context)
+    executor.add_node(ros_node)
+    try:
+        while not any(f.done() for f in futures):
+            executor.spin_once(timeout_sec=0.5)
+        assert proc.stop() == 0, proc.output()
+        deadline = time.monotonic() + 5
+        while time.monotonic() < deadline and not all(f.done() for f in futures):
+            executor.spin_once(timeout_sec=0.2)
+    finally:
+        executor.remove_node(ros_node)
+        executor.shutdown()
+    out = proc.output()
+    assert "unexpected" not in out and "InvalidHandle" not in out, out[-3000:]
+    answers = [f.result() for f in futures if f.done()]
+    assert all(a.success or a.message.startswith("busy") for a in answers), out[-2000:]
+    assert "closed " in out and "messages" in out
 
 
 def test_the_server_records_every_request(ros2_run, ros_node, small_model, tmp_path):

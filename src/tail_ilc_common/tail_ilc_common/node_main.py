@@ -99,7 +99,9 @@ def run_node(name: str, make_node: Callable[[], object],
              executor: Callable[[object], Executor] = lambda _node: SingleThreadedExecutor(),
              args=None, reuse_heap_pages: bool = False) -> int:
     """Init, build the node, spin it with ``executor(node)`` until SIGINT/SIGTERM (its
-    heap bounded first: ``heap.bound_heap(reuse_heap_pages)``)."""
+    heap bounded first: ``heap.bound_heap(reuse_heap_pages)``). Then ``node.stopping()``
+    when it has one (a server answers what waits and finishes what computes), the
+    callbacks in flight are waited for, and the node is destroyed."""
     bound_heap(reuse_heap_pages)
     init_without_signal_handlers(args)
     node = None
@@ -113,6 +115,8 @@ def run_node(name: str, make_node: Callable[[], object],
         spinner.add_node(node)
         freeze_startup_objects()
         spin_until_signal(spinner)
+        if hasattr(node, "stopping"):   # what its callbacks still wait for, ended first
+            node.stopping()
         finish_callbacks(spinner)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

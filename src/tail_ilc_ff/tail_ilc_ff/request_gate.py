@@ -21,23 +21,46 @@ class RequestGate:
             raise ValueError(f"compute_workers {workers} must be >= 1 and <= "
                              f"max_pending_requests {max_pending}")
         self.workers, self.max_pending = workers, max_pending
-        self.turns = threading.Semaphore(workers)
         self.lock = threading.Lock()
-        self.pending = 0
+        self.changed = threading.Condition(self.lock)
+        self.pending = 0      # admitted: computing or waiting their turn
+        self.computing = 0
+        self.closed = False
         self.refused = 0  # answered busy since start
 
     @contextmanager
     def turn(self):
-        """Admit a request and hold a worker for its computation; Busy when full."""
+        """Admit a request and hold a worker for its computation; Busy when full, or
+        when the server is stopping (``close``: waiting requests are answered at once)."""
         with self.lock:
-            if self.pending >= self.max_pending:
+            if self.closed or self.pending >= self.max_pending:
                 self.refused += 1
-                raise Busy(f"busy: {self.pending} requests in the server (max_pending_requests "
-                           f"{self.max_pending}); try again")
+                raise Busy("busy: the server is stopping" if self.closed else
+                           f"busy: {self.pending} requests in the server "
+                           f"(max_pending_requests {self.max_pending}); try again")
             self.pending += 1
+            try:
+                self.changed.wait_for(lambda: self.closed or self.computing < self.workers)
+                if self.closed:
+                    self.refused += 1
+                    raise Busy("busy: the server is stopping")
+                self.computing += 1
+            except BaseException:
+                self.pending -= 1
+                self.changed.notify_all()
+                raise
         try:
-            with self.turns:
-                yield
+            yield
         finally:
             with self.lock:
                 self.pending -= 1
+                self.computing -= 1
+                self.changed.notify_all()
+
+    def close(self, timeout: float = 5.0) -> bool:
+        """Admit nothing more, answer the waiting requests busy, and wait up to
+        ``timeout`` [s] for those computing; True when none is left."""
+        with self.lock:
+            self.closed = True
+            self.changed.notify_all()
+            return self.changed.wait_for(lambda: self.pending == 0, timeout)

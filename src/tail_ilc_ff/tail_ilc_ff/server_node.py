@@ -417,13 +417,21 @@ class FeedforwardServer(Node):
                 self.signals.publish(ff)
         return response
 
+    def stopping(self) -> None:
+        """SIGINT/SIGTERM: requests waiting their turn are answered busy at once, those
+        computing finish (request_gate.py), before the node is destroyed."""
+        if not self.gate.close(timeout=5.0):
+            self.get_logger().warning("requests still computing after 5 s; stopping anyway")
+
     def destroy_node(self) -> None:
         self.get_logger().info(f"answered {self.answered} requests, {self.gate.refused} of "
                                "them busy")
         self.keeper.stop()
-        if self.bag is not None:
-            path = self.bag.close()
-            self.get_logger().info(f"closed {path}: {self.bag.message_count()} messages")
+        with self.lock:
+            bag, self.bag = self.bag, None   # an answer still on its way records nothing
+        if bag is not None:
+            path = bag.close()
+            self.get_logger().info(f"closed {path}: {bag.message_count()} messages")
         super().destroy_node()
 
 
