@@ -42,6 +42,7 @@ from ilc_expert.dataset_loader import load_expert_dataset
 from tail_ilc_bringup.lab_day import copy_dataset
 from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_to_msg
 from tail_ilc_common.node_process import NodeProcess
+from tail_ilc_common.service_call import shared_service_qos
 from tail_ilc_msgs.action import LearnFeedforward
 from tail_ilc_msgs.msg import TrialMetrics
 from tail_ilc_msgs.srv import GetFeedforward, RunTrial
@@ -80,7 +81,8 @@ class Graph:
             "-p", "refit_period:=0.5", "-p", "record:=false"], logs / "server.log")
         self.expert = NodeProcess("ilc_expert", "expert", [
             "--ros-args", "-p", f"datasets_dir:={datasets}", *config], logs / "expert.log")
-        self.ff = node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward")
+        self.ff = node.create_client(GetFeedforward, "/tail_ilc_ff/get_feedforward",
+                                     qos_profile=shared_service_qos())
         self.trial = node.create_client(RunTrial, "/mmpa_sim/run_trial")
         self.params = node.create_client(SetParameters, "/tail_ilc_ff/set_parameters")
         self.learn = ActionClient(node, LearnFeedforward, "/ilc_expert/learn")
