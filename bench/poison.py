@@ -11,7 +11,7 @@ attack:
   served answer, one trial, appending to the dataset; 4 more with real references, trial
   0 three times the served answer, one trial;
 * forged metrics: 5 TrialMetrics of 1 mm from this process, with real served ids;
-* an impostor sim: a second server of /mmpa_sim/run_trial;
+* an impostor sim: a second server of the sim's service for learners;
 * remote parameters: the served model set to '' and outside its root, the refit's and
   the drift monitor's settings loosened, adapt_since set on an unchanged plant.
 
@@ -189,12 +189,13 @@ def attacks(graph: Graph, tasks, spare) -> list[dict]:
              f"plant_warning {warned}", not warned and "not a trusted one" in
              graph.server.output())
 
-    impostor = node.create_service(RunTrial, "/mmpa_sim/run_trial", lambda req, res: res)
+    impostor = node.create_service(RunTrial, "/mmpa_sim/run_trial_priority",
+                                   lambda req, res: res)
     seen = until(node, lambda: "sim /mmpa_sim/run_trial not used" in graph.expert.output(),
                  15)
     node.destroy_service(impostor)
     until(node, lambda: "used again" in graph.expert.output(), 15)
-    measured("impostor sim: a second server of /mmpa_sim/run_trial",
+    measured("impostor sim: a second server of /mmpa_sim/run_trial_priority",
              "expert stopped using it" if seen else "expert did not notice", seen)
 
     probes = [("model", ""), ("model", "/tmp"), ("drift_factor", 1e6),

@@ -304,7 +304,7 @@ def test_a_participant_on_the_domain_cannot_poison_what_is_served(lab, ros_node)
                                            string_value=""))]))
     assert not res.results[0].successful and "would unload" in res.results[0].reason
 
-    impostor = ros_node.create_service(RunTrial, "/mmpa_sim/run_trial",
+    impostor = ros_node.create_service(RunTrial, "/mmpa_sim/run_trial_priority",
                                        lambda req, res: res)
     assert spin_until(ros_node, lambda: "sim /mmpa_sim/run_trial not used: 2 nodes serve it"
                       in lab["expert"].output(), 15), lab["expert"].output()

@@ -1,6 +1,7 @@
 """``ros2 run mmpa_sim sim`` over DDS: a full 20833-sample trial, every bad input (the
 node keeps serving), a diverging trial, two sim nodes in parallel, a refused design."""
 import math
+import time
 
 import numpy as np
 import pytest
@@ -249,3 +250,40 @@ def test_the_node_declares_the_plant_and_its_own_parameters_from_their_packages(
     path.write_text(yaml.safe_dump(data))
     with pytest.raises(ValueError, match="publish_pose_wrenchh"):
         load_parameters(path)
+
+
+def test_a_flood_of_trials_is_answered_busy_and_the_learners_go_first(sim, ros_node):
+    """16 trials at once on ~/run_trial: at most max_waiting_trials (4) wait beside the
+    one running, the rest are answered busy at once; a ~/run_trial_priority request sent
+    after them runs before the public ones still waiting. A node not among
+    priority_clients holding a client of it takes the priority away (WARN)."""
+    import rclpy
+    proc, client = sim
+    learner = rclpy.create_node("tail_ilc_demo_learner", context=ros_node.context)
+    priority = learner.create_client(RunTrial, "/mmpa_sim/run_trial_priority")
+    assert priority.wait_for_service(timeout_sec=30)
+    order = []
+    public = [client.call_async(trial_request()) for _ in range(16)]
+    for k, f in enumerate(public):
+        f.add_done_callback(lambda _f, k=k: order.append(k))
+    assert spin_until(ros_node, lambda: sum(f.done() for f in public) >= 5, 60)
+    late = priority.call_async(trial_request(trial=7))
+    late.add_done_callback(lambda _f: order.append("priority"))
+    executor = SingleThreadedExecutor(context=ros_node.context)
+    for n in (ros_node, learner):
+        executor.add_node(n)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (late.done() and all(f.done() for f in public)):
+        executor.spin_once(timeout_sec=0.1)
+    for n in (ros_node, learner):
+        executor.remove_node(n)
+    executor.shutdown()
+    learner.destroy_node()
+    busy = [f.result() for f in public if not f.result().success]
+    assert len(busy) >= 16 - 5 - 1 and all("busy:" in r.message for r in busy), \
+        [r.message for r in busy]
+    ran = [k for k in order if k == "priority" or public[k].result().success]
+    assert late.result().success and ran.index("priority") < len(ran) - 1, ran
+    ros_node.create_client(RunTrial, "/mmpa_sim/run_trial_priority")  # not a learner's
+    assert spin_until(ros_node, lambda: "has no priority while" in proc.output(), 10), \
+        proc.output()

@@ -34,7 +34,7 @@ from ilc_expert.settings import (
     provenance,
     sim_names,
 )
-from ilc_expert.sim_client import SimPool, SimTrialRunner
+from ilc_expert.sim_client import SimPool, SimTrialRunner, priority_service
 from ilc_expert.warm_start import (
     initial_from_answer,
     initial_from_signals,
@@ -193,8 +193,10 @@ class ExpertNode(Node):
         """Sims whose service has another server, or a server of another name, are not
         used while that lasts (a duplicate node, an impostor); said when it starts and
         ends."""
-        services = self.pool.fixed or self.pool.names() + list(self.pool.suspect)
-        for service, problem in self.pool.check_servers(service_servers(self, services)):
+        sims = self.pool.fixed or self.pool.names() + list(self.pool.suspect)
+        servers = service_servers(self, [priority_service(s) for s in sims])
+        for service, problem in self.pool.check_servers(
+                {s: servers[priority_service(s)] for s in sims}):
             if problem:
                 self.get_logger().warning(f"sim {service} not used: {problem}")
             else:

@@ -24,6 +24,12 @@ class SimUnavailable(TrialFailed):
     """The sim did not answer (gone, restarting, overloaded)."""
 
 
+def priority_service(name: str) -> str:
+    """The sim's service for its configured learners: '/mmpa_sim/run_trial' ->
+    '/mmpa_sim/run_trial_priority' (mmpa_sim trial_queue.py: first in line)."""
+    return name + "_priority"
+
+
 def discover_sims(node) -> list[str]:
     """Every RunTrial service in the node's own namespace (e.g. /mmpa_sim/run_trial, or
     /stage1/mmpa_sim/run_trial for a node in /stage1): not a sim of another graph that
@@ -31,7 +37,7 @@ def discover_sims(node) -> list[str]:
     ns = node.get_namespace().rstrip("/") + "/"
     return sorted(name for name, types in node.get_service_names_and_types()
                   if RUN_TRIAL_TYPE in types and name.startswith(ns)
-                  and name[len(ns):].count("/") == 1)
+                  and name[len(ns):].count("/") == 1 and name.endswith("/run_trial"))
 
 
 def service_name(node, sim: str) -> str:
@@ -135,8 +141,8 @@ class SimPool:
     def client(self, name: str):
         with self.lock:
             if name not in self.clients:
-                self.clients[name] = self.node.create_client(
-                    RunTrial, name, callback_group=self.callback_group)
+                self.clients[name] = self.node.create_client(   # the learners' line
+                    RunTrial, priority_service(name), callback_group=self.callback_group)
             return self.clients[name]
 
     def try_acquire(self) -> str | None:

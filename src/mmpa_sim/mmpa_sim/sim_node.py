@@ -1,6 +1,9 @@
 """``ros2 run mmpa_sim sim``: the MMPA closed loop, trial by trial, over ROS 2.
 
-Service ``~/run_trial`` (RunTrial); every result is published on ``~/trials``
+Services ``~/run_trial`` (RunTrial, any participant: at most ``max_waiting_trials``
+wait, one more is answered busy) and ``~/run_trial_priority`` (the same, first in line
+for the ``priority_clients``: the expert, build_dataset, the demo; trial_queue.py);
+every result is published on ``~/trials``
 (TrialResult, with the ``plant_id`` of the plant that ran it) and its metrics alone on
 ``~/trial_metrics`` (TrialMetrics: what the feedforward server watches), and, with
 ``publish_pose_wrench``, the measured pose on ``~/pose`` (geometry_msgs/PoseStamped)
@@ -12,11 +15,14 @@ calls of ``ClosedLoopSimulator`` and back.
 """
 from __future__ import annotations
 
+import fnmatch
 import threading
 import time
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped, WrenchStamped
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
@@ -24,10 +30,12 @@ from mmpa_model.closed_loop import ClosedLoopSimulator, TrialSignals
 from mmpa_model.frequency_response import plant_margins
 from mmpa_model.parameters import MMPAParameters
 from mmpa_sim.pose_wrench import pose_wrench_messages
+from mmpa_sim.trial_queue import Busy, TrialQueue
 from mmpa_sim.trial_request import TrialInputError, TrialInputs, parse_trial_request
 from tail_ilc_common.conversions import to_float64_array, trial_metrics
 from tail_ilc_common.cpu_priority import lower_cpu_priority
-from tail_ilc_common.diagnostics import OK, Health, NodeDiagnostics
+from tail_ilc_common.diagnostics import OK, WARN, Health, NodeDiagnostics
+from tail_ilc_common.graph_names import service_clients
 from tail_ilc_common.guards import guarded_service
 from tail_ilc_common.node_main import run_node
 from tail_ilc_common.params import ParamSpec, declare_parameters, specs_from
@@ -51,7 +59,17 @@ NODE_PARAMS = {  # mmpa_sim's config/sim.yaml
     "cpu_nice": ParamSpec("nice value of the node's threads (0..19); 10 beside a serving "
                           "feedforward server: trials yield the cores to its answers", 0, 19,
                           read_only=True),
+    "max_waiting_trials": ParamSpec("requests of ~/run_trial waiting for the simulator at "
+                                    "most; one more is answered busy (trial_queue.py)", 0,
+                                    1000, read_only=True),
+    "priority_clients": ParamSpec("comma-separated node names (patterns: *) whose "
+                                  "~/run_trial_priority "
+                                  "requests go first; while another node holds a client of "
+                                  "it, that service has no priority (WARN)", read_only=True),
 }
+REQUEST_BURST = 100  # trial requests that may arrive at once, kept until taken
+SERVICE_THREADS = 4  # beside the waiting requests: the running trial, the priority one,
+#                      the parameter services and the timers
 
 
 def axis_result(dof: int, signals: TrialSignals, window: np.ndarray,
@@ -110,7 +128,22 @@ class SimNode(Node):
         self.trial_times: list[tuple[float, float]] = []   # (monotonic end, compute [s])
         NodeDiagnostics(self, self.health)
         self.sim.run(np.zeros((6, 64)))  # compile (or load) the kernel before serving
-        self.create_service(RunTrial, "~/run_trial", self.on_run_trial)
+        self.queue = TrialQueue(int(node_values["max_waiting_trials"]))
+        self.priority_names = {n.strip() for n in
+                               str(node_values["priority_clients"]).split(",") if n.strip()}
+        self.priority_trusted, self.untrusted_clients = True, []
+        self.executor_threads = self.queue.max_waiting + SERVICE_THREADS
+        group = ReentrantCallbackGroup()
+        # requests kept until taken (rclpy's depth of 10 loses a burst's oldest unanswered);
+        # those beyond max_waiting_trials are taken and answered busy
+        line = QoSProfile(depth=REQUEST_BURST, reliability=QoSReliabilityPolicy.RELIABLE)
+        self.create_service(RunTrial, "~/run_trial", lambda req, res: self.on_run_trial(
+            req, res, priority=False), qos_profile=line, callback_group=group)
+        self.priority = self.create_service(
+            RunTrial, "~/run_trial_priority", lambda req, res: self.on_run_trial(
+                req, res, priority=self.priority_trusted), qos_profile=line,
+            callback_group=group)
+        self.create_timer(1.0, self.check_priority_clients)
         self.get_logger().info(f"closed loop stable; serving {self.get_fully_qualified_name()}"
                                "/run_trial")
         # the margins only inform (the log, /diagnostics): computed beside the serving
@@ -131,8 +164,31 @@ class SimNode(Node):
                     f"{m.phase_margin_deg:.1f} deg, modulus margin {m.modulus_margin:.2f}")
         self.margins = margins
 
+    def check_priority_clients(self) -> None:
+        """Priority only while every node holding a client of ~/run_trial_priority is
+        one of ``priority_clients``; a change is logged, naming the others."""
+        name = self.resolve_service_name(self.priority.srv_name)
+        others = sorted(n for n in service_clients(self, [name])[name] if not any(
+            fnmatch.fnmatchcase(n.rsplit("/", 1)[-1], p) for p in self.priority_names))
+        if others != self.untrusted_clients:
+            if others:
+                self.get_logger().warning(f"{name} has no priority while "
+                                          f"{', '.join(others)} hold a client of it")
+            else:
+                self.get_logger().info(f"{name}: priority again")
+        self.untrusted_clients, self.priority_trusted = others, not others
+
+    def on_run_trial(self, request, response, priority: bool = False):
+        """One trial in its turn (trial_queue.py)."""
+        try:
+            with self.queue.turn(priority):
+                return self.run_trial(request, response)
+        except Busy as exc:
+            response.success, response.message = False, str(exc)
+            return response
+
     @guarded_service
-    def on_run_trial(self, request, response):
+    def run_trial(self, request, response):
         try:
             inputs: TrialInputs = parse_trial_request(
                 request, self.params.sample_time, self.get_parameter("max_samples").value,
@@ -208,6 +264,11 @@ class SimNode(Node):
             x = self.margins["true"][0]
             values.update(x_crossover_hz=x.crossover_hz, x_phase_margin_deg=x.phase_margin_deg,
                           x_modulus_margin=x.modulus_margin)
+        values.update(answered_busy=self.queue.refused,
+                      priority_clients_untrusted=",".join(self.untrusted_clients))
+        if self.untrusted_clients:
+            return Health(WARN, f"~/run_trial_priority has no priority: "
+                          f"{', '.join(self.untrusted_clients)} hold a client of it", values)
         return Health(OK, f"{self.trials_run} trials; {len(recent) / 10.0:.1f} trials/s{note}",
                       values)
 
@@ -219,7 +280,8 @@ class SimNode(Node):
 
 
 def main(args=None) -> int:
-    return run_node("mmpa_sim", SimNode, args=args)
+    return run_node("mmpa_sim", SimNode, args=args, executor=lambda node: MultiThreadedExecutor(
+        num_threads=node.executor_threads))
 
 
 if __name__ == "__main__":

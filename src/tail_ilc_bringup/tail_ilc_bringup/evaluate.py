@@ -85,7 +85,7 @@ class GraphEvaluator:
         self.sets = node.create_client(GetTrajectorySet, "trajectory_server/get_set")
         self.ff = node.create_client(GetFeedforward, "tail_ilc_ff/get_feedforward",
                                      qos_profile=shared_service_qos())
-        self.sim = node.create_client(RunTrial, f"{sims[0]}/run_trial")
+        self.sim = node.create_client(RunTrial, f"{sims[0]}/run_trial_priority")  # first in line
         self.others = [GraphEvaluator(_helper_node(node, i), timeout, noise_seed, (sim,))
                        for i, sim in enumerate(sims[1:], 1)]
 

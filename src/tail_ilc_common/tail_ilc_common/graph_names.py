@@ -24,10 +24,19 @@ def service_servers(node, services: list[str]) -> dict[str, list[str]]:
     """Fully qualified service name -> the nodes of the graph (this one included) that
     serve it, by asking every node for its services (rclpy has no per-service query in
     Jazzy). A service two nodes serve reaches either; a client cannot tell which."""
+    return _endpoints(node, services, node.get_service_names_and_types_by_node)
+
+
+def service_clients(node, services: list[str]) -> dict[str, list[str]]:
+    """Fully qualified service name -> the nodes of the graph holding a client of it."""
+    return _endpoints(node, services, node.get_client_names_and_types_by_node)
+
+
+def _endpoints(node, services: list[str], by_node) -> dict[str, list[str]]:
     wanted = {s: [] for s in services}
     for name, ns in node.get_node_names_and_namespaces():
         try:
-            served = node.get_service_names_and_types_by_node(name, ns)
+            served = by_node(name, ns)
         except Exception:  # noqa: BLE001 - a node gone between the two calls
             continue
         full = (ns.rstrip("/") + "/" + name) if ns != "/" else "/" + name
