@@ -32,11 +32,11 @@ import time
 from pathlib import Path
 
 import numpy as np
-import rclpy
 from benchlib import report, ros_session
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from rclpy.action import ActionClient
+from rclpy.executors import SingleThreadedExecutor
 
 from ilc_expert.dataset_loader import load_expert_dataset
 from tail_ilc_bringup.lab_day import copy_dataset
@@ -51,8 +51,18 @@ ROOT = Path(__file__).resolve().parents[1]
 TASKS = 10
 
 
+EXECUTORS: dict = {}   # node -> the executor that spins it here
+
+
+def spinner(node) -> SingleThreadedExecutor:
+    if node not in EXECUTORS:
+        EXECUTORS[node] = SingleThreadedExecutor(context=node.context)
+        EXECUTORS[node].add_node(node)
+    return EXECUTORS[node]
+
+
 def wait(node, future, timeout: float):
-    rclpy.spin_until_future_complete(node, future, timeout_sec=timeout)
+    spinner(node).spin_until_future_complete(future, timeout_sec=timeout)
     if not future.done():
         raise TimeoutError(f"no answer within {timeout} s")
     return future.result()
@@ -63,7 +73,7 @@ def until(node, predicate, timeout: float) -> bool:
     while time.monotonic() < deadline:
         if predicate():
             return True
-        rclpy.spin_once(node, timeout_sec=0.1)
+        spinner(node).spin_once(timeout_sec=0.1)
     return predicate()
 
 
@@ -86,6 +96,14 @@ class Graph:
         self.trial = node.create_client(RunTrial, "/mmpa_sim/run_trial")
         self.params = node.create_client(SetParameters, "/tail_ilc_ff/set_parameters")
         self.learn = ActionClient(node, LearnFeedforward, "/ilc_expert/learn")
+        try:
+            self.wait_ready()
+        except BaseException:
+            self.stop()   # nothing left running when the graph did not come up
+            raise
+
+    def wait_ready(self) -> None:
+        node = self.node
         for ok in (self.ff.wait_for_service(timeout_sec=120),
                    self.trial.wait_for_service(timeout_sec=120),
                    self.learn.wait_for_server(timeout_sec=120)):
@@ -169,6 +187,8 @@ def attacks(graph: Graph, tasks, spare) -> list[dict]:
         results.append(graph.goal(refs, max_trials=1, dataset="lab",
                                   initial_feedforward=lie)[1])
     appended = sum(r is not None and r.appended for r in results)
+    for r in results:
+        print(f"[poison]   {'rejected' if r is None else r.message}", flush=True)
     measured("forged goals: trial 0 = 3x the served answer, one trial",
              f"{appended}/4 appended", appended == 0 and all(
                  r is not None and "1 trial(s) run" in r.message for r in results))
@@ -213,6 +233,8 @@ def attacks(graph: Graph, tasks, spare) -> list[dict]:
 def honest(graph: Graph, tasks, spare) -> dict:
     results = [graph.goal(refs, max_trials=4, tolerance=0.0, dataset="lab",
                           warm_start=True)[1] for refs in spare[8:12]]
+    for r in results:
+        print(f"[poison]   honest: {'rejected' if r is None else r.message}", flush=True)
     time.sleep(4.0)
     error, version = graph.served_error(tasks)
     refits = [line for line in graph.server.output().splitlines() if "refit on" in line]
@@ -242,11 +264,14 @@ def main() -> int:
         return 2
     tasks = [[trajectory_to_msg(r.references[a]) for a in r.axes] for r in test]
     held, spare = tasks[:TASKS], tasks[TASKS:TASKS + 12]
+    output = ROOT / "reports" / time.strftime("bench-poison-%Y%m%dT%H%M%SZ", time.gmtime())
+    (output / "logs").mkdir(parents=True)
     with tempfile.TemporaryDirectory(prefix="poison-") as tmp, ros_session("poison") as node:
         tmp = Path(tmp)
         shutil.copytree(run / "model", tmp / "models" / "model")
         copy_dataset(run / "datasets" / "train", tmp / "datasets" / "lab")
-        graph = Graph(node, tmp / "models" / "model", tmp / "datasets", plant, tmp)
+        graph = Graph(node, tmp / "models" / "model", tmp / "datasets", plant,
+                      output / "logs")
         try:
             before, version = graph.served_error(held)
             print(f"[poison] before: served {before * 1e9:.3f} nm ({version})", flush=True)
@@ -254,17 +279,20 @@ def main() -> int:
             good = honest(graph, held, spare)
         finally:
             graph.stop()
-    results = {"run": str(run), "tasks": TASKS, "served_error_before_m": before,
+            spinner(node).remove_node(node)
+    results = {"run": str(run), "logs": str(output / "logs"), "tasks": TASKS,
+               "served_error_before_m": before,
                "attacks": done, "honest": good}
     rows = [("served error before (median of 10 tasks)", f"{before * 1e9:.3f} nm", "-", "-")]
     for a in done:
         ratio = a["served_error_m"] / before
         rows.append((a["attack"], f"{a['happened']}; x{ratio:.3f}", "<= 1.1x, reported",
                      "met" if ratio <= 1.1 and a["reported"] else "NOT met"))
+    kept = ", kept" in good["last_refit"] or "), kept:" in good["last_refit"]
     rows.append(("honest warm goals: appended; served after",
                  f"{good['appended']}/4; x{good['served_error_m'] / before:.3f} "
-                 f"({good['model_version']})", "4/4", "met" if good["appended"] == 4
-                 else "NOT met"))
+                 f"({good['model_version']})", "4/4, refit kept", "met"
+                 if good["appended"] == 4 and kept else "NOT met"))
     rows.append(("  their refit", good["last_refit"][:120], "-", "-"))
     report("poison", results, rows)
     return 0

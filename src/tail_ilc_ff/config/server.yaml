@@ -64,12 +64,13 @@
     #   in [2, 100000] (read-only)
     min_new_tasks: 3
     # refit_tolerance: a refit is kept when its leave-one-out error is at most (1 +
-    #   this) x the current model's; in [0, 1] (read-only)
-    refit_tolerance: 0.01
+    #   this) x the current model's (honest tasks of the plant the model knows move it
+    #   by a few %, either way); in [0, 1] (read-only)
+    refit_tolerance: 0.05
     # refit_old_tolerance: ... and when the tasks the model knew, held out, track
     #   within (1 + this) x the refit without the new tasks (refit_guard.py); in [0,
     #   1] (read-only)
-    refit_old_tolerance: 0.1
+    refit_old_tolerance: 0.05
     # disagreement_factor: a new task off by more than this x the model's held-out
     #   level, under the model and under the other new tasks, is quarantined;
     #   adapt_since is followed when the new tasks are off by it; in [1.5, 100000]

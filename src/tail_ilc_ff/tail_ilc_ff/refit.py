@@ -51,7 +51,7 @@ class RefitSettings:
     #                                        coefficients, in stale tasks' worth of excitation
     min_new: int = 3            # new tasks needed before a refit (its leave-one-out check)
     tolerance: float = 0.0      # kept when its error <= (1 + tolerance) x the current's
-    old_tolerance: float = 0.1  # ... and the old tasks' held-out error <= (1 + this) x
+    old_tolerance: float = 0.05  # ... and the old tasks' held-out error <= (1 + this) x
     #                             the baseline's (refit_guard.py)
     disagreement_factor: float = 5.0  # a new task off by more than this x the model's own
     #                                   held-out level disagrees (refit_guard.py)

@@ -72,10 +72,12 @@ class ServerSettings:
                                  read_only=True)
     min_new_tasks: int = declare(3, "new tasks needed before a refit (they check it, "
                                  "leave-one-out)", ros_range=(2, 100000), read_only=True)
-    refit_tolerance: float = declare(0.01, "a refit is kept when its leave-one-out error is "
-                                     "at most (1 + this) x the current model's",
+    refit_tolerance: float = declare(0.05, "a refit is kept when its leave-one-out error is "
+                                     "at most (1 + this) x the current model's (honest "
+                                     "tasks of the plant the model knows move it by a few "
+                                     "%, either way)",
                                      ros_range=(0.0, 1.0), read_only=True)
-    refit_old_tolerance: float = declare(0.1, "... and when the tasks the model knew, held "
+    refit_old_tolerance: float = declare(0.05, "... and when the tasks the model knew, held "
                                          "out, track within (1 + this) x the refit without "
                                          "the new tasks (refit_guard.py)",
                                          ros_range=(0.0, 1.0), read_only=True)
