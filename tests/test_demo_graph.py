@@ -30,3 +30,30 @@ def test_a_killed_sim_is_named_with_its_signal(tmp_path):
             graph.check()
     finally:
         graph.stop()
+
+
+def test_a_run_resumes_only_with_its_preset_and_plant(tmp_path):
+    from tail_ilc_bringup.demo import resume_problem
+    run = tmp_path / "run"
+    run.mkdir()
+    assert resume_problem(run, "smoke", None, "plant: 1\n") is None        # a new run
+    assert resume_problem(run, "smoke", "plant: 1\n", "plant: 1\n") is None
+    assert "made with --preset smoke, not default" in resume_problem(
+        run, "default", "plant: 1\n", "plant: 1\n")
+    assert "another plant" in resume_problem(run, "smoke", "plant: 1\n", "plant: 2\n")
+
+
+def test_a_rerun_records_into_a_new_part_and_reads_every_part(tmp_path):
+    from tail_ilc_bringup.demo import Study
+    study = Study.__new__(Study)
+    study.bag_dir = tmp_path
+    assert study.new_bag("expert-train") == tmp_path / "expert-train"
+    (tmp_path / "expert-train").mkdir()
+    (tmp_path / "expert-train" / "metadata.yaml").write_text("x")
+    assert study.new_bag("expert-train") == tmp_path / "expert-train.1"
+    (tmp_path / "expert-train.1").mkdir()              # killed: its file, no metadata.yaml
+    (tmp_path / "expert-train.1" / "expert-train.1_0.mcap").write_bytes(b"")
+    (tmp_path / "expert-train.2").mkdir()              # killed before it wrote anything
+    assert study.bags("expert-train") == [tmp_path / "expert-train",
+                                          tmp_path / "expert-train.1"]
+    assert study.new_bag("expert-train") == tmp_path / "expert-train.3"

@@ -28,7 +28,7 @@ import numpy as np
 import rclpy
 import yaml
 
-from ilc_expert.dataset import dataset_ids
+from ilc_expert.dataset import dataset_ids, merge_datasets
 from ilc_expert.dataset_loader import load_expert_dataset
 from mmpa_model.parameters import load_parameters, write_parameters
 from tail_ilc_bags.run_bag import BAGS_VAR
@@ -110,7 +110,9 @@ def parse_args(argv):
                    "(config/demo.yaml)")
     p.add_argument("--sim-params", default=None, help="the plant: a ROS params file for "
                    "mmpa_sim (what it sets overrides mmpa_model's config/mmpa.yaml)")
-    p.add_argument("--run", default=None, help="run name (default demo-<UTC time>)")
+    p.add_argument("--run", default=None, help="run name (default demo-<UTC time>); a run "
+                   "that exists is resumed: its datasets and model are checked and reused "
+                   "where whole, the rest is done again")
     p.add_argument("--lab-day", action="store_true", help="then a day in the lab on the "
                    "trained model (config/lab_day.yaml): learning in service, a plant "
                    "change, the warning, adapting; a section of the report")
@@ -139,6 +141,22 @@ def plant_file(user_file: str | None, run_dir: Path) -> tuple[Path, str]:
                   f"in x, stroke {list(params.stroke)} m")
 
 
+def resume_problem(run_dir: Path, preset: str, plant_before: str | None,
+                   plant_now: str) -> str | None:
+    """Why this run may not be continued with ``preset`` and this plant, or None (a new
+    run, or the same preset and plant: its finished steps are reused). The preset is
+    kept in ``run.json``."""
+    record = run_dir / "run.json"
+    if record.exists():
+        made = json.loads(record.read_text()).get("preset")
+        if made != preset:
+            return f"it was made with --preset {made}, not {preset}"
+    if plant_before is not None and plant_before != plant_now:
+        return "it was made with another plant (its plant.yaml differs)"
+    record.write_text(json.dumps({"preset": preset}) + "\n")
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv if argv is not None else sys.argv[1:])
     try:
@@ -156,10 +174,16 @@ def main(argv: list[str] | None = None) -> int:
     (run_dir / "logs").mkdir(parents=True, exist_ok=True)
     user_plant = args.sim_params or (str(package_config("tail_ilc_bringup", preset.plant))
                                      if preset.plant else None)
+    before = (run_dir / "plant.yaml").read_text() if (run_dir / "plant.yaml").exists() else None
     try:
         plant, plant_note = plant_file(user_plant, run_dir)
     except (OSError, ValueError) as exc:
         print(f"demo: --sim-params: {exc}", file=sys.stderr)
+        return 2
+    if problem := resume_problem(run_dir, args.preset, before, plant.read_text()):
+        if before is not None:
+            plant.write_text(before)   # the run stays what it was
+        print(f"demo: --run {run}: {problem}; name another run", file=sys.stderr)
         return 2
     domain, lock = use_private_domain()
     study = Study(run, run_dir, Path(os.environ.get(BAGS_VAR) or "bags") / run, preset,
@@ -205,10 +229,26 @@ class Study:
     def __post_init__(self) -> None:
         self.t0 = time.monotonic()
         self.data_dir = self.run_dir / "datasets"
+        self.sources: dict[str, list[Path]] = {}   # a dataset read from elsewhere than its bags
         self.model_dir = self.run_dir / "model"
 
     def minutes(self) -> float:
         return (time.monotonic() - self.t0) / 60
+
+    def new_bag(self, name: str) -> Path:
+        """A bag directory for ``name`` in this run: ``<name>``, or ``<name>.<k>`` when an
+        earlier attempt of the run (``--run NAME`` again) left some."""
+        k, path = 0, self.bag_dir / name
+        while path.exists():
+            k += 1
+            path = self.bag_dir / f"{name}.{k}"
+        return path
+
+    def bags(self, name: str) -> list[Path]:
+        """Every part of ``name`` this run recorded, oldest first."""
+        parts = [self.bag_dir / name, *(self.bag_dir / f"{name}.{k}" for k in range(1, 100))]
+        return [p for p in parts if p.is_dir() and ((p / "metadata.yaml").exists()
+                                                    or any(p.glob("*.mcap")))]
 
     def run(self, node) -> Path:
         self.start_graph()
@@ -221,7 +261,7 @@ class Study:
         say("3/4 evaluating every policy through the graph")
         self.graph.start("tail_ilc_ff", "server", "--ros-args", "-p",
                          f"model:={self.model_dir}", "-p",
-                         f"record_dir:={self.bag_dir / 'tail_ilc_ff'}")
+                         f"record_dir:={self.new_bag('tail_ilc_ff')}")
         ff = node.create_client(GetFeedforward, "tail_ilc_ff/get_feedforward",
                                 qos_profile=shared_service_qos())
         if not wait_for_service(ff, self.timeouts.node_start, say):
@@ -269,7 +309,7 @@ class Study:
         return self.preset.dataset(key)
 
     def start_graph(self) -> None:
-        self.graph.start("tail_ilc_bags", "record", "-o", str(self.bag_dir / "graph"),
+        self.graph.start("tail_ilc_bags", "record", "-o", str(self.new_bag("graph")),
                          "/tail_ilc_ff/served", "/rosout")
         self.graph.start("trajectory_server", "server", "--ros-args", "-p",
                          "publish_setpoints:=false", "-p",
@@ -281,22 +321,54 @@ class Study:
                              "--params-file", str(self.plant))
 
     def build_datasets(self) -> dict:
-        """Every dataset of the study, through build_dataset; read back from its bag and
-        checked against the builder's directory."""
+        """Every dataset of the study, through build_dataset; read back from its bags and
+        checked against the builder's directory. A rerun of the run (``--run NAME``)
+        reuses a dataset its bags hold whole, and resumes one that is not (build_dataset
+        skips the tasks done, recording the rest into another part)."""
         data = {}
         for spec in self.preset.datasets:
+            name = f"expert-{spec.key}"
+            try:
+                data[spec.key] = same_dataset(self.data_dir / spec.key, self.bags(name))
+                say(f"  {spec.key}: {len(data[spec.key].records)} tasks, recorded whole in "
+                    f"{', '.join(p.name for p in self.bags(name))}: reused")
+                continue
+            except (RuntimeError, ValueError, OSError, FileNotFoundError):
+                pass   # none yet, or incomplete: build (what is done is skipped)
             axis = ["--axis", spec.axis] if spec.axis else []
             self.graph.check()
             step(["ros2", "run", "ilc_expert", "build_dataset", "--set", spec.set, *axis,
                   *spec.selection, "--output", str(self.data_dir / spec.key),
-                  "--record", str(self.bag_dir / f"expert-{spec.key}"), "--sims",
+                  "--record", str(self.new_bag(name)), "--sims",
                   ",".join(self.sims), "--no-progress", "--ros-args", "-p",
                   f"mmpa_config:={self.plant}"])
-            data[spec.key] = same_dataset(self.data_dir / spec.key,
-                                          self.bag_dir / f"expert-{spec.key}")
+            try:
+                data[spec.key] = same_dataset(self.data_dir / spec.key, self.bags(name))
+            except RuntimeError as exc:   # a killed build's last chunk never reached its bag
+                if not self.bags(name)[:-1]:
+                    raise
+                say(f"  {exc}; an earlier attempt was killed: {spec.key} is read from its "
+                    "directory")
+                self.sources[spec.key] = [self.data_dir / spec.key]
+                data[spec.key] = load_expert_dataset(self.data_dir / spec.key)
         return data
 
+    def trained_model(self) -> bool:
+        """A model this run trained already, whole and loadable (a rerun reuses it)."""
+        from tail_ilc_ff.model_set import load_models
+        if not (self.model_dir / "models.json").exists():
+            return False
+        try:
+            load_models(self.model_dir)
+        except Exception as exc:  # noqa: BLE001 - any fault: train again
+            say(f"  the model in {self.model_dir} does not load ({exc}): training again")
+            return False
+        return True
+
     def train(self) -> None:
+        if self.trained_model():
+            say(f"  {self.model_dir}: trained by an earlier attempt of this run, loads: reused")
+            return
         epochs = self.preset.net_epochs
         cmd = ["ros2", "run", "tail_ilc_ff", "train", "--output", str(self.model_dir),
                "--epochs", str(self.preset.tail_epochs), "--set",
@@ -307,7 +379,8 @@ class Study:
         for flag, keys in (("--dataset", self.preset.train),
                            ("--test-dataset", self.preset.test)):
             for key in keys:
-                cmd += [flag, str(self.bag_dir / f"expert-{key}")]
+                for part in self.sources.get(key) or self.bags(f"expert-{key}"):
+                    cmd += [flag, str(part)]
         step(cmd)
 
     def evaluate(self, ev: GraphEvaluator, data: dict) -> dict[str, Evaluation]:
@@ -352,12 +425,18 @@ def wait_for_subscriber(node, topic: str, timeout: float) -> None:
     time.sleep(0.5)
 
 
-def same_dataset(directory: Path, bag: Path):
-    """The dataset as recorded in the bag, checked against the builder's directory."""
-    recorded, ids = load_expert_dataset(bag), dataset_ids(directory)
+def same_dataset(directory: Path, bags: list[Path]):
+    """The dataset as recorded in its bags (the parts of one build), checked against the
+    builder's directory."""
+    if not bags:
+        raise FileNotFoundError(f"{directory}: no recording")
+    recorded = load_expert_dataset(bags[0])
+    for part in bags[1:]:
+        recorded = merge_datasets(recorded, load_expert_dataset(part), str(directory))
+    ids = dataset_ids(directory)
     if recorded.ids != ids:
-        raise RuntimeError(f"{bag} holds {len(recorded.ids)} trajectories, {directory} "
-                           f"{len(ids)}: the recording is incomplete")
+        raise RuntimeError(f"{', '.join(map(str, bags))} hold {len(recorded.ids)} "
+                           f"trajectories, {directory} {len(ids)}: the recording is incomplete")
     return recorded
 
 
