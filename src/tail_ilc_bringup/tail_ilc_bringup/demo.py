@@ -57,12 +57,22 @@ def say(msg: str) -> None:
     print(f"\n[demo {time.strftime('%H:%M:%S')}] {msg}", flush=True)
 
 
-def step(cmd: list[str]) -> None:
-    """A step as a child process whose output shows on the terminal."""
+def step(cmd: list[str], graph: Graph | None = None) -> None:
+    """A step as a child process whose output shows on the terminal; a process of
+    ``graph`` that dies meanwhile is said at once (the step may wait for it a while)."""
     print("$ " + " ".join(cmd), flush=True)
-    res = subprocess.run(cmd)
-    if res.returncode != 0:
-        raise RuntimeError(f"step failed ({res.returncode}): {' '.join(cmd)}")
+    child, said = subprocess.Popen(cmd), set()
+    while child.poll() is None:
+        try:
+            child.wait(1.0)
+        except subprocess.TimeoutExpired:
+            pass
+        for death in (graph.deaths() if graph is not None else []):
+            if death not in said:
+                said.add(death)
+                say(f"{death}; the step goes on without it")
+    if child.returncode != 0:
+        raise RuntimeError(f"step failed ({child.returncode}): {' '.join(cmd)}")
 
 
 class Graph:
@@ -147,13 +157,12 @@ def resume_problem(run_dir: Path, preset: str, plant_before: str | None,
     run, or the same preset and plant: its finished steps are reused). The preset is
     kept in ``run.json``."""
     record = run_dir / "run.json"
-    if record.exists():
-        made = json.loads(record.read_text()).get("preset")
-        if made != preset:
-            return f"it was made with --preset {made}, not {preset}"
+    doc = json.loads(record.read_text()) if record.exists() else {}
+    if record.exists() and doc.get("preset") != preset:
+        return f"it was made with --preset {doc.get('preset')}, not {preset}"
     if plant_before is not None and plant_before != plant_now:
         return "it was made with another plant (its plant.yaml differs)"
-    record.write_text(json.dumps({"preset": preset}) + "\n")
+    record.write_text(json.dumps({**doc, "preset": preset}) + "\n")
     return None
 
 
@@ -328,20 +337,22 @@ class Study:
         data = {}
         for spec in self.preset.datasets:
             name = f"expert-{spec.key}"
-            try:
-                data[spec.key] = same_dataset(self.data_dir / spec.key, self.bags(name))
-                say(f"  {spec.key}: {len(data[spec.key].records)} tasks, recorded whole in "
-                    f"{', '.join(p.name for p in self.bags(name))}: reused")
-                continue
-            except (RuntimeError, ValueError, OSError, FileNotFoundError):
-                pass   # none yet, or incomplete: build (what is done is skipped)
+            if spec.key in self.finished():
+                try:
+                    data[spec.key] = same_dataset(self.data_dir / spec.key, self.bags(name))
+                    say(f"  {spec.key}: {len(data[spec.key].records)} tasks, built by an "
+                        f"earlier attempt of this run, recorded whole in "
+                        f"{', '.join(p.name for p in self.bags(name))}: reused")
+                    continue
+                except (RuntimeError, ValueError, OSError) as exc:
+                    say(f"  {spec.key}: built before, but {exc}: building again")
             axis = ["--axis", spec.axis] if spec.axis else []
             self.graph.check()
             step(["ros2", "run", "ilc_expert", "build_dataset", "--set", spec.set, *axis,
                   *spec.selection, "--output", str(self.data_dir / spec.key),
                   "--record", str(self.new_bag(name)), "--sims",
                   ",".join(self.sims), "--no-progress", "--ros-args", "-p",
-                  f"mmpa_config:={self.plant}"])
+                  f"mmpa_config:={self.plant}"], self.graph)
             try:
                 data[spec.key] = same_dataset(self.data_dir / spec.key, self.bags(name))
             except RuntimeError as exc:   # a killed build's last chunk never reached its bag
@@ -351,12 +362,24 @@ class Study:
                     "directory")
                 self.sources[spec.key] = [self.data_dir / spec.key]
                 data[spec.key] = load_expert_dataset(self.data_dir / spec.key)
+            self.finish(spec.key)
         return data
+
+    def finished(self) -> set[str]:
+        """The steps of this run done whole (run.json): dataset keys, "model"."""
+        record = self.run_dir / "run.json"
+        return set(json.loads(record.read_text()).get("done", [])) if record.exists() else set()
+
+    def finish(self, what: str) -> None:
+        record = self.run_dir / "run.json"
+        doc = json.loads(record.read_text()) if record.exists() else {}
+        doc["done"] = sorted({*doc.get("done", []), what})
+        record.write_text(json.dumps(doc) + "\n")
 
     def trained_model(self) -> bool:
         """A model this run trained already, whole and loadable (a rerun reuses it)."""
         from tail_ilc_ff.model_set import load_models
-        if not (self.model_dir / "models.json").exists():
+        if "model" not in self.finished() or not (self.model_dir / "models.json").exists():
             return False
         try:
             load_models(self.model_dir)
@@ -382,6 +405,7 @@ class Study:
                 for part in self.sources.get(key) or self.bags(f"expert-{key}"):
                     cmd += [flag, str(part)]
         step(cmd)
+        self.finish("model")
 
     def evaluate(self, ev: GraphEvaluator, data: dict) -> dict[str, Evaluation]:
         """Each evaluated set (and training tasks for Table II's figure) with the applied
