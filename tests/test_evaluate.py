@@ -37,10 +37,10 @@ def test_two_sims_share_the_tasks_and_give_the_results_of_one(ros2_run, ros_node
             ev.close()
 
     one = evaluate(("mmpa_sim",))
-    assert set(served_by) == {"mmpa_sim/run_trial"} and len(served_by) == 12
+    assert set(served_by) == {"mmpa_sim/run_trial_priority"} and len(served_by) == 12
     served_by.clear()
     two = evaluate(("mmpa_sim", "mmpa_sim_2"))
-    assert set(served_by) == {"mmpa_sim/run_trial", "mmpa_sim_2/run_trial"}
+    assert set(served_by) == {"mmpa_sim/run_trial_priority", "mmpa_sim_2/run_trial_priority"}
     assert two.ids == one.ids and two.default == one.default == "mass+basis_ff"
     assert two.peaks == one.peaks and two.true == one.true
     assert two.ma == one.ma and two.msd == one.msd

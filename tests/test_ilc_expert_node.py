@@ -14,7 +14,7 @@ from rclpy.action import ActionClient
 from ros_testing import spin_until
 
 from ilc_expert.dataset_loader import load_expert_dataset
-from tail_ilc_common.conversions import trajectory_to_msg
+from tail_ilc_common.conversions import to_float64_array, trajectory_to_msg
 from tail_ilc_common.service_call import ServiceTimeout
 from tail_ilc_common.service_call import spin_future as wait_future
 from tail_ilc_core.trajectory import MotionProfile
@@ -120,11 +120,16 @@ def test_cancel_bad_goals_and_a_sim_that_dies(graph, ros_node):
         assert not handle.accepted
         assert spin_until(ros_node, lambda needle=needle: f"goal rejected: {needle}"
                           in expert.output(), 10), expert.output()[-2000:]
-    # one the sim refuses is accepted, then aborted with the reason
+    # one of another sample time, or whose derivatives are not its position's
     bad_ts = goal_for("train-0011")
     bad_ts.references[0].sample_time = 1e-4
-    res = spin_future(ros_node, send(ros_node, client, bad_ts).get_result_async(), 60)
-    assert res.status == GoalStatus.STATUS_ABORTED and "sample_time" in res.result.message
+    forged = goal_for("train-0011")
+    forged.references[0].jerk = to_float64_array(3 * np.asarray(forged.references[0].jerk))
+    for goal, needle in [(bad_ts, "references[0].sample_time: 0.0001 s, the plant samples"),
+                         (forged, "references[0].jerk: its integral leaves acceleration")]:
+        assert not spin_future(ros_node, client.send_goal_async(goal), 20).accepted
+        assert spin_until(ros_node, lambda needle=needle: needle in expert.output(), 10), \
+            expert.output()[-2000:]
 
     # Both sims die while a goal runs: the goal aborts with a message, the expert lives.
     seen.clear()

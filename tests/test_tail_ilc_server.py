@@ -290,8 +290,11 @@ def test_restarted_under_load_answers_again(ros2_run, ros_node, small_model):
                     continue
                 future, sent = pending[i]
                 if future.done():
-                    res = future.result()
-                    assert res.success, res.message  # never a wrong or broken answer
+                    res = future.result()   # never a wrong or broken answer: served, or
+                    if res.message == "busy: the server is stopping":   # told at the stop
+                        del pending[i]
+                        continue
+                    assert res.success, res.message
                     ok[phase] += 1
                     if phase == "after" and back_after is None:
                         back_after = time.monotonic() - down_at

@@ -71,7 +71,7 @@
     # append_noise_factor: ... and when its best peak error is within this many times
     #   the sensor noise rms the sim reports (converged: about 4-5); in [1, 10000]
     #   (read-only)
-    append_noise_factor: 10.0
+    append_noise_factor: 20.0
     # datasets_dir: a goal's dataset NAME is appended to <datasets_dir>/NAME
     #   (read-only)
     datasets_dir: datasets

@@ -63,9 +63,10 @@ from tail_ilc_msgs.srv import GetFeedforward
 EXECUTOR_THREADS = 8  # goals running at once: all but two (sims' answers, services, timers)
 
 
-def validate_goal(goal, max_samples: int) -> str | None:
+def validate_goal(goal, max_samples: int, sample_time: float) -> str | None:
     """What is wrong with a goal, or None (references longer than the plant's
-    ``max_samples`` are refused before anything is computed from them)."""
+    ``max_samples`` are refused before anything is computed from them; ``sample_time``
+    [s]: the plant's)."""
     if not goal.references:
         return "references: at least one Trajectory is needed"
     for i, ref in enumerate(goal.references):
@@ -82,6 +83,9 @@ def validate_goal(goal, max_samples: int) -> str | None:
     if len({r.axis for r in goal.references}) != len(goal.references):
         return "references: an axis appears twice"
     for i, ref in enumerate(goal.references):
+        if not abs(ref.sample_time - sample_time) <= 1e-9 * sample_time:
+            return (f"references[{i}].sample_time: {ref.sample_time!r} s, the plant samples "
+                    f"at {sample_time} s")
         if problem := consistency_problem(ref, f"references[{i}]"):
             return problem
     if goal.dataset:
@@ -160,7 +164,7 @@ class ExpertNode(Node):
     def on_goal(self, goal) -> GoalResponse:
         """A malformed goal is rejected here (ROS convention), with the reason logged;
         one that fails later (certificate, a sim that refuses it) ends aborted."""
-        problem = validate_goal(goal, self.params.max_samples)
+        problem = validate_goal(goal, self.params.max_samples, self.params.sample_time)
         if problem is None and not self.queue.reserve():  # taken here: callbacks run at once
             problem = (f"busy: {self.queue.max_waiting} goals wait for a sim "
                        f"(max_waiting_goals {self.queue.max_waiting})")
@@ -243,7 +247,8 @@ class ExpertNode(Node):
 
     def prepare(self, goal) -> Learner:
         """The learner of a goal; ValueError with the reason otherwise."""
-        problem = validate_goal(goal, self.params.max_samples)  # checked when accepted too
+        # checked when accepted too
+        problem = validate_goal(goal, self.params.max_samples, self.params.sample_time)
         if problem is not None:
             raise ValueError(problem)
         return Learner(  # a refused certificate is a CertificateError, a ValueError

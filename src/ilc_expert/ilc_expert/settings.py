@@ -76,7 +76,7 @@ class ExpertSettings:
     append_min_trials: int = declare(3, "a learned task joins a goal's dataset after at "
                                      "least this many trials (admission.py)",
                                      ros_range=(2, 1000), read_only=True)
-    append_noise_factor: float = declare(10.0, "... and when its best peak error is within "
+    append_noise_factor: float = declare(20.0, "... and when its best peak error is within "
                                          "this many times the sensor noise rms the sim "
                                          "reports (converged: about 4-5)",
                                          ros_range=(1.0, 1e4), read_only=True)

@@ -28,7 +28,8 @@ from tail_ilc_core.declared import check_declared, declare, finite
 from tail_ilc_core.trajectory import AXES
 
 N_DOF = len(AXES)
-SIM_NODE_PARAMETERS = ("publish_pose_wrench", "pose_wrench_rate", "exposure_slit", "cpu_nice")
+SIM_NODE_PARAMETERS = ("publish_pose_wrench", "pose_wrench_rate", "exposure_slit", "cpu_nice",
+                       "max_waiting_trials", "priority_clients")
 """The sim node's own parameters (mmpa_sim's config/sim.yaml): a sim's params file may
 carry them beside the plant's; ``load_parameters`` skips them (tests check the list)."""
 

@@ -82,7 +82,8 @@ class NodeDiagnostics:
             if clash:   # one call site per severity (rclpy refuses a change)
                 self.node.get_logger().error(health.message)
             else:
-                self.node.get_logger().info("the node's name and services are its own again")
+                self.node.get_logger().info("the node's name is its own again, and its "
+                                            "services")
         msg = DiagnosticArray(status=[status_message(self.node.get_fully_qualified_name(),
                                                      self.hardware_id, health)])
         msg.header.stamp = self.node.get_clock().now().to_msg()

@@ -418,10 +418,10 @@ class FeedforwardServer(Node):
         return response
 
     def stopping(self) -> None:
-        """SIGINT/SIGTERM: requests waiting their turn are answered busy at once, those
-        computing finish (request_gate.py), before the node is destroyed."""
-        if not self.gate.close(timeout=5.0):
-            self.get_logger().warning("requests still computing after 5 s; stopping anyway")
+        """SIGINT/SIGTERM: requests waiting their turn are answered busy at once; those
+        computing finish while run_node waits for the callbacks in flight, before the
+        node is destroyed (request_gate.py)."""
+        self.gate.close(timeout=0.0)
 
     def destroy_node(self) -> None:
         self.get_logger().info(f"answered {self.answered} requests, {self.gate.refused} of "
