@@ -57,4 +57,4 @@ def test_two_sims_share_the_tasks_and_give_the_results_of_one(ros2_run, ros_node
     finally:
         ev.close()
     # (every task run would make 2 trials on mmpa_sim or 1 attempt on the other each)
-    assert "no_such_sim/run_trial" in served_by and len(served_by) < len(ids)
+    assert "no_such_sim/run_trial_priority" in served_by and len(served_by) < len(ids)

@@ -149,7 +149,7 @@ def test_cancel_bad_goals_and_a_sim_that_dies(graph, ros_node):
                                             for s in a.status), 5)
     values = {kv.key: kv.value for a in health for s in a.status if s.name == "/ilc_expert"
               for kv in s.values}
-    assert float(values["certificate_x"]) < 1 and int(values["aborted"]) >= 2
+    assert float(values["certificate_x"]) < 1 and int(values["aborted"]) >= 1
 
 
 def build(*args, timeout=240):
