@@ -123,3 +123,33 @@ def test_the_periodogram_finds_a_wavevector_in_any_direction():
     refined = refine(samples, found, (0.0, 0.0), max_step=step)
     assert _distance([np.array(refined.k)], k) < 1e-4 * np.hypot(*k)
     assert refined.gain > 0.9
+
+
+def test_the_served_feedforward_is_its_columns_times_their_coefficients():
+    """What predict serves (one fused pass, the waves' cos and sin rotated between exact
+    anchors) equals the design's dense and sparse columns times the coefficients, to
+    float32's rounding, on a planar task with waves of 3 mm to 0.2 m in any direction and
+    the finest spline; a position that jumps (a phase step too large to rotate) too."""
+    from tail_ilc_ff.design_gram import sparse_times
+    from tail_ilc_ff.planar_features import FieldDesign
+    from tail_ilc_ff.spline_field import SplineGrid
+    rng = np.random.default_rng(5)
+    features = BasisFF(BasisSettings(120e-6, 1, 300.0, 4)).features
+    base, x, y = features.signals(_planar_refs(2))
+    x[1, 9000:] += 0.004                   # a jump of 4 mm: phase steps of up to 8 rad
+    periods, angles = rng.uniform(0.003, 0.2, 24), rng.uniform(0, np.pi, 24)
+    waves = 2 * np.pi / periods[:, None] * np.stack([np.cos(angles), np.sin(angles)], 1)
+    grid = SplineGrid.covering((x.min(), x.max(), y.min(), y.max()), 0.025)
+    design = FieldDesign(features.n_base, 2, waves, grid, (0.01, -0.02), 0.15)
+    theta = rng.standard_normal(design.n_columns) * 0.01
+    theta[:features.n_base] = 0.0      # (the base channels' part is exact in both)
+    served = design.combine(base, x, y, theta)
+    w0, n_dense = design.n_base + design.n_dynamic, design.n_dense
+    for t in range(2):
+        rows = (base[t], x[t], y[t], np.full(x.shape[1], x[t, 0]), np.full(x.shape[1], y[t, 0]))
+        dense = design.dense(*rows)
+        cols, vals = design.sparse(*rows)
+        columns = dense @ theta[:n_dense] + sparse_times(cols, vals, theta[n_dense:])
+        waves = np.sqrt(np.mean((dense[:, w0:] @ theta[w0:n_dense]) ** 2))
+        assert waves > 0.01                # (the waves' fields are not nothing)
+        assert np.max(np.abs(served[t] - columns)) < 5e-5 * waves

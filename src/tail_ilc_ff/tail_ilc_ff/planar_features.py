@@ -30,21 +30,23 @@ from __future__ import annotations
 import weakref
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 from scipy import fft as sp_fft
 
 from tail_ilc_core.signals import advance, q_filter, shift_ahead
+from tail_ilc_core.trajectory import DERIVATIVES as ALL_DERIVATIVES
 from tail_ilc_core.trajectory import PLANAR_AXES
-from tail_ilc_ff.spline_field import SplineGrid, cubic_weights
+from tail_ilc_ff.fused_combine import combine_task
+from tail_ilc_ff.spline_field import SplineGrid
 
-DERIVATIVES = ("velocity", "acceleration", "jerk", "snap")
+DERIVATIVES = ALL_DERIVATIVES[1:]   # velocity..snap: what Q filters
 DRAG_SPEEDS = (0.002, 0.02)           # [m/s] v_s of the smooth signs tanh(v / v_s)
 PER_AXIS = len(DERIVATIVES) + len(DRAG_SPEEDS)
 MODULATED = ("velocity", "acceleration")   # what the wave fields multiply
 SPLINE_MODULATED = ("acceleration",)        # what the smooth fields multiply
 DYNAMIC = ("jerk", "snap")                  # what the position (linearly) multiplies
 MONOMIALS = ((1, 0), (0, 1), (2, 0), (1, 1), (0, 2))   # p(q~) = x~^a y~^b
+_MONOMIAL_POWERS = np.array(MONOMIALS, dtype=np.int64)
 
 
 @dataclass(frozen=True)
@@ -281,51 +283,39 @@ class FieldDesign:
 
     def combine(self, base: np.ndarray, x: np.ndarray, y: np.ndarray,
                 theta: np.ndarray) -> np.ndarray:
-        """The columns of every sample of tasks (n_t, n) contracted with ``theta``, the
-        start being each task's first sample, without building the columns: per sample
-        the coefficient of every base channel, theta_c + g_c(q) with g_c the channel's
-        fields (the waves' [cos, sin] (n, 2W) times their coefficients, in float32: 0.1
-        ppm; the monomials'; the spline's; q~ for the jerk and snap), then f = sum_c B_c
-        coef_c + h(q) - h(q(0)): a few passes over (n_base, n)."""
+        """The columns of every sample of tasks (n_t, n) contracted with ``theta`` [N],
+        the start being each task's first sample, without building the columns: one pass
+        over each task's samples (fused_combine.py)."""
         n_t, n = x.shape
         out = np.empty((n_t, n))
         wave0 = self.n_base + self.n_dynamic
         n_mod, n_dyn, n_acc = 2 * self.n_axes, len(DYNAMIC) * self.n_axes, self.n_axes
-        th_dyn = theta[self.n_base:wave0]
-        lin = th_dyn[:2 * n_dyn].reshape(2, n_dyn)
-        th_acc = th_dyn[2 * n_dyn:2 * n_dyn + n_acc * len(MONOMIALS)].reshape(n_acc, -1)
-        th_static = th_dyn[2 * n_dyn + n_acc * len(MONOMIALS):]
-        i_dyn, i_mod = self._index(DYNAMIC), self._index(MODULATED)
-        i_acc = self._index(SPLINE_MODULATED)
+        th_dyn = np.asarray(theta[self.n_base:wave0], dtype=float)
+        lin = np.ascontiguousarray(th_dyn[:2 * n_dyn].reshape(2, n_dyn))
+        th_acc = np.ascontiguousarray(
+            th_dyn[2 * n_dyn:2 * n_dyn + n_acc * len(MONOMIALS)].reshape(n_acc, -1))
+        th_static = np.ascontiguousarray(th_dyn[2 * n_dyn + n_acc * len(MONOMIALS):])
         n_w = len(self.waves)
-        if n_w:   # rows: the modulated channels' and the static field's coefficients
-            th = theta[wave0:self.n_dense].reshape(n_w, self.per_wave)
-            W = np.zeros((n_mod + 1, 2 * n_w), dtype=np.float32)
-            W[:n_mod, :n_w], W[:n_mod, n_w:] = th[:, :n_mod].T, th[:, n_mod:2 * n_mod].T
-            W[n_mod, :n_w], W[n_mod, n_w:] = th[:, 2 * n_mod], th[:, 2 * n_mod + 1]
-            K = self.waves.astype(np.float32)                           # (W, 2)
+        th = np.asarray(theta[wave0:self.n_dense], dtype=float).reshape(n_w, self.per_wave)
+        Wc = np.ascontiguousarray(np.vstack([th[:, :n_mod].T, th[None, :, 2 * n_mod]]),
+                                  dtype=np.float32)            # (mod + 1, W)
+        Ws = np.ascontiguousarray(np.vstack([th[:, n_mod:2 * n_mod].T,
+                                             th[None, :, 2 * n_mod + 1]]), dtype=np.float32)
+        grid = (np.array(self.grid.spec(), dtype=float) if self.grid is not None
+                else np.zeros(0))
+        theta_sp = np.ascontiguousarray(theta[self.n_dense:], dtype=float)
+        args = (float(self.center[0]), float(self.center[1]), float(self.scale),
+                np.ascontiguousarray(theta[:self.n_base], dtype=float),
+                self._index(DYNAMIC), lin, self._index(SPLINE_MODULATED), th_acc, th_static,
+                _MONOMIAL_POWERS, self._index(MODULATED),
+                np.ascontiguousarray(self.waves, dtype=float).reshape(-1, 2), Wc, Ws, grid,
+                theta_sp, self.per_node)
         for t in range(n_t):
             bt = base[t].T                     # (n_base, n), rows contiguous (Q's output)
-            qx, qy = (x[t] - self.center[0]) / self.scale, (y[t] - self.center[1]) / self.scale
-            coef = np.repeat(theta[:self.n_base, None], n, axis=1)
-            coef[i_dyn] += lin[0][:, None] * qx + lin[1][:, None] * qy
-            mono = np.stack([qx**p * qy**q for p, q in MONOMIALS])        # (5, n)
-            coef[i_acc] += th_acc @ mono
-            static = th_static @ mono
-            if n_w:
-                phase = K @ np.stack([x[t], y[t]]).astype(np.float32)      # (W, n)
-                g = W @ np.concatenate([np.cos(phase), np.sin(phase)])    # (mod + 1, n)
-                coef[i_mod] += g[:n_mod]
-                static += g[n_mod]
-            if self.grid is not None:
-                gr = self.grid
-                fields = _spline_fields(np.ascontiguousarray(x[t]), np.ascontiguousarray(y[t]),
-                                        gr.x0, gr.y0, gr.h, gr.n_x, gr.n_y,
-                                        np.ascontiguousarray(theta[self.n_dense:]),
-                                        self.per_node)                      # (per, n)
-                coef[i_acc] += fields[:n_acc]
-                static += fields[n_acc]
-            out[t] = np.einsum("cn,cn->n", coef, bt) + static - static[0]
+            if bt.dtype != np.float32 or not bt.flags.c_contiguous:
+                bt = np.ascontiguousarray(bt, dtype=np.float32)
+            combine_task(bt, np.ascontiguousarray(x[t], dtype=float),
+                         np.ascontiguousarray(y[t], dtype=float), *args, out[t])
         return out
 
     def spec(self) -> dict:
@@ -333,28 +323,3 @@ class FieldDesign:
                 "grid": self.grid.spec() if self.grid is not None else None,
                 "center": list(self.center), "scale": self.scale}
 
-
-@numba.njit(cache=True, nogil=True)
-def _spline_fields(x, y, x0, y0, h, n_x, n_y, theta, per):
-    """Every field of the spline at each sample: (per, n), field m = sum over the 16
-    nodes of phi_k theta_km."""
-    n = x.shape[0]
-    out = np.empty((per, n))
-    acc = np.zeros(per)
-    stride = n_y + 3
-    for k in range(n):
-        cx, a0, a1, a2, a3 = cubic_weights((x[k] - x0) / h, n_x)
-        cy, b0, b1, b2, b3 = cubic_weights((y[k] - y0) / h, n_y)
-        wx = (a0, a1, a2, a3)
-        wy = (b0, b1, b2, b3)
-        acc[:] = 0.0
-        for i in range(4):
-            row = ((cx + i) * stride + cy) * per
-            for j in range(4):
-                w = wx[i] * wy[j]
-                node = row + j * per
-                for m in range(per):
-                    acc[m] += w * theta[node + m]
-        for m in range(per):
-            out[m, k] = acc[m]
-    return out
