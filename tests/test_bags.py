@@ -100,8 +100,8 @@ def test_record_a_live_graph_and_read_it_back_independently(ros2_run, ros_node, 
             "/trials": ros_node.create_publisher(TrialResult, "/trials", QOS),
             "/ff": ros_node.create_publisher(FeedforwardSignal, "/ff", QOS)}
     wait_recording(rec, [*pubs, "/silent"])
-    assert spin_until(ros_node, lambda: all(p.get_subscription_count() for p in pubs.values()))
-    assert silent.get_subscription_count() >= 0
+    assert spin_until(ros_node, lambda: all(p.get_subscription_count() for p in
+                                            [*pubs.values(), silent]))
     for i in range(12):
         pubs["/chatter"].publish(String(data=f"hello {i}"))
         pubs["/trials"].publish(trial(i))

@@ -1,5 +1,5 @@
-"""tail_ilc_msgs: the contract field names of DESIGN.md section 4, and a round trip of
-20833-sample arrays over real DDS between two nodes."""
+"""tail_ilc_msgs: the field names docs/interfaces.md documents and clients, bags and the
+nodes rely on, and a round trip of 20833-sample arrays over real DDS between two nodes."""
 import numpy as np
 import pytest
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy

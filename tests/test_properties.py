@@ -3,7 +3,6 @@ trajectory generation, trial-request parsing, the model loader and the bag reade
 arbitrary finite and non-finite numbers, strings and shapes each gives a valid result or
 its clear error (the one exception type it documents), never another exception."""
 import json
-import math
 import shutil
 
 import numpy as np
@@ -157,6 +156,7 @@ def test_a_flipped_chunk_is_refused_naming_it(tmp_path):
     for i in range(200):
         writer.write("/t", serialize_message(String(data="x" * 500 + str(i))), 10**9 + i)
     path = writer.close() / "flip_0.mcap"
+    assert len(list(read_messages(tmp_path / "flip"))) == 200    # whole before the flip
     data = bytearray(path.read_bytes())
     middle = len(data) // 3
     for k in range(middle, middle + 64):
@@ -167,4 +167,3 @@ def test_a_flipped_chunk_is_refused_naming_it(tmp_path):
     (tmp_path / "x.mcap").write_bytes(b"not a bag at all")
     with pytest.raises(CorruptBag, match="not an MCAP file"):
         list(read_messages(tmp_path / "x.mcap"))
-    assert math.isfinite(middle)

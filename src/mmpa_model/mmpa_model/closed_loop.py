@@ -233,14 +233,6 @@ class ClosedLoopSimulator:
                 np.array(params.cable_drag, dtype=float), float(params.cable_drag_velocity),
                 *mode_input_rows(params))
 
-    def axis_trial(self, dof: int, position: np.ndarray, feedforward: np.ndarray | None,
-                   window: np.ndarray, seed=0) -> tuple[TrialSignals, ErrorMetrics]:
-        """One trial moving DOF ``dof`` alone (the others held at 0): its reference
-        ``position`` and ``feedforward`` (n,) [m | rad], [N | N m], and the error
-        metrics of that DOF in the scanning ``window`` (a boolean mask)."""
-        signals, metrics = self.task_trial({dof: position}, {dof: feedforward}, window, seed)
-        return signals, metrics[dof]
-
     def task_trial(self, positions: dict[int, np.ndarray],
                    feedforwards: dict[int, np.ndarray | None], window: np.ndarray, seed=0
                    ) -> tuple[TrialSignals, dict[int, ErrorMetrics]]:

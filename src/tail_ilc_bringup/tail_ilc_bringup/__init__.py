@@ -1,1 +1,2 @@
-"""The top floor: recording every run to rosbag2-compatible MCAP bags, replay, info."""
+"""The top floor: the study (`demo`: datasets, training, evaluation, its report and
+tracking tables), the lab day, the presets and the launch file of the whole graph."""

@@ -12,8 +12,6 @@ import sys
 
 from tail_ilc_cli.arguments import parser
 
-VERBS = ("topic", "service", "action", "param", "node", "interface")
-
 
 def main(argv: list[str]) -> int:
     # Ctrl-C (or a SIGINT sent by a script) ends a verb with KeyboardInterrupt, also when

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tail_ilc_core.declared import declare
+from tail_ilc_core.trajectory import DERIVATIVES
 from tail_ilc_ff.mlp import (
     StandardizedNet,
     Standardizer,
@@ -31,7 +32,7 @@ from tail_ilc_ff.student_api import (
     positive,
 )
 
-INPUTS = ("position", "velocity", "acceleration", "jerk")
+INPUTS = DERIVATIVES[:4]   # position..jerk
 
 
 class NnIlc(StandardizedNet):

@@ -25,10 +25,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from tail_ilc_core.trajectory import PLANAR_AXES
+from tail_ilc_core.trajectory import DERIVATIVES, PLANAR_AXES
 
-RANGE_FEATURES = ("position", "velocity", "acceleration", "jerk", "snap")
-SIGNS = ("+", "-")
+RANGE_FEATURES = DERIVATIVES
 
 
 def _signals(refs: dict, axis: str, name: str) -> np.ndarray:

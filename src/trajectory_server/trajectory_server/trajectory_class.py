@@ -22,7 +22,6 @@ from trajectory_server.fourth_order import ProfileError, phase_timing
 from trajectory_server.generate import generate_trajectory, sample_count
 
 GRID_FIELDS = ("displacement", "max_velocity", "max_acceleration", "max_jerk", "max_snap")
-SET_NAMES = ("train", "test", "all")
 
 
 @dataclass(frozen=True)
@@ -162,14 +161,3 @@ def class_file(name: str) -> Path:
 
     return config_file("trajectory_server", name, __file__)
 
-
-def class_trajectory(trajectory_id: str) -> Trajectory:
-    """An argparse ``type``: the installed class's member of this id (``train-0100``),
-    sampled; an unknown id is a usage error naming it."""
-    import argparse
-
-    try:
-        return TrajectoryClass.from_yaml(class_file("trajectory_class.yaml")).trajectory(
-            trajectory_id)
-    except KeyError as exc:
-        raise argparse.ArgumentTypeError(exc.args[0]) from None
