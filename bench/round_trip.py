@@ -4,7 +4,8 @@
 
 For a planar task (x and y, 20833 samples each) and the default policy, median and p99
 of: the server's own steps in this process (the request's signals read and checked,
-novelty, prediction of each axis, the answer's messages built), the CDR
+novelty, prediction of each axis and of both, against 3 ms for both, the answer's
+messages built), the CDR
 (de)serialization of request and answer, the round trip to a null server of the same
 interface that answers a ready answer of the same size (DDS transfer and rclpy, no
 compute), and the round trip to the real server, split by the compute time the server
@@ -79,21 +80,29 @@ def steps(model_dir: str, request, calls: int) -> dict:
     refs_msgs, names = task_references(request), field_names(request)
     first = models.for_axis(refs_msgs[0].axis)
     policy = first.resolve("")
-    out = {k: [] for k in ("read_and_check", "novelty", "predict", "build_answer", "compute")}
+    axes = [r.axis for r in refs_msgs]
+    out = {k: [] for k in ("read_and_check", "novelty", "predict", "build_answer", "compute",
+                           *(f"predict_{a}" for a in axes))}
     for _ in range(calls + 2):
         t0 = time.perf_counter()
         refs = task_signals(refs_msgs, models, names, 200_000)
         t1 = time.perf_counter()
         first.novelty_score(refs), first.novelty.range_score(refs)
         t2 = time.perf_counter()
-        forces = [models.for_axis(r.axis).predict(policy, refs)[0] for r in refs_msgs]
+        forces = []
+        for axis in axes:    # (the first axis also filters the signals both use)
+            ta = time.perf_counter()
+            forces.append(models.for_axis(axis).predict(policy, refs)[0])
+            out[f"predict_{axis}"].append(time.perf_counter() - ta)
         t3 = time.perf_counter()
         signals = [FeedforwardSignal(trajectory_id=r.id, axis=r.axis,
                                      sample_time=r.sample_time, force=to_float64_array(f),
                                      policy=policy)
                    for r, f in zip(refs_msgs, forces, strict=True)]
         t4 = time.perf_counter()
-        for key, value in zip(out, (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t4 - t0), strict=True):
+        for key, value in zip(("read_and_check", "novelty", "predict", "build_answer",
+                               "compute"), (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t4 - t0),
+                              strict=True):
             out[key].append(value)
     out = {k: v[2:] for k, v in out.items()}  # the first two warm up
     response = GetFeedforward.Response(success=True, feedforward=signals[0],
@@ -131,6 +140,7 @@ def main() -> None:
     args = parser.parse_args()
     request = GetFeedforward.Request(references=planar_task())
     n, axes = len(request.references[0].position), [r.axis for r in request.references]
+    # predict_<axis>: that axis' model alone (the first also filters the signals both use)
     parts = steps(args.model, request, args.calls)
     with ros_session("bench_round_trip") as node:
         null = subprocess.Popen([sys.executable, "-c", NULL_SERVER, str(n), ",".join(axes)],
@@ -169,7 +179,10 @@ def main() -> None:
     results["p99_over_in_process_bound"] = results["round_trip"]["p99_ms"] / in_process_bound
     rows = [(f"{k}, median / p99", f"{results[k]['median_ms']:.2f} / "
              f"{results[k]['p99_ms']:.2f} ms", "", "")
-            for k in (*compute_keys, "compute", "cdr_request", "cdr_answer")]
+            for k in (*compute_keys[:2], *(f"predict_{a}" for a in axes), *compute_keys[2:],
+                      "compute", "cdr_request", "cdr_answer")]
+    rows[2 + len(axes)] = (*rows[2 + len(axes)][:2], "<= 3 ms",
+                           "yes" if results["predict"]["median_ms"] <= 3 else "NO")
     rows += [("null server round trip (transfer, rclpy), median / p99",
               f"{results['null_round_trip']['median_ms']:.2f} / "
               f"{results['null_round_trip']['p99_ms']:.2f} ms", "", ""),

@@ -238,6 +238,31 @@ def test_the_zero_phase_filter_keeps_the_grids_of_a_few_lengths_only():
     assert list(q._grids)[-1] == 1000 + 3 * q.GRIDS_KEPT - 1
 
 
+def test_the_recursive_q_is_the_fft_q():
+    """Q by forward-backward recursion (what the students' features use) is the FFT's Q
+    (the expert's) to 1e-12 of the signal: random rows and steps, float32 or float64
+    rows, orders 1 to 12, short and long pads, one sample; a cutoff above Nyquist is
+    refused naming it."""
+    from tail_ilc_core.recursive_q import RecursiveQ
+    from tail_ilc_core.signals import q_filter
+    rng = np.random.default_rng(4)
+    for n, pad in ((3000, 1024), (777, 512), (1, 64)):
+        x = np.cumsum(rng.standard_normal((5, n)), axis=1)
+        x[1] = np.where(np.arange(n) > n // 2, 2.0, -1.0)          # a step
+        for rows, order in ((x, 4), (x.astype(np.float32), 4), (x, 1), (x, 3)):
+            fft = q_filter(300.0, order, 1.2e-4, pad=pad)(rows.astype(float))
+            rec = RecursiveQ(300.0, order, 1.2e-4, pad=pad)(rows)
+            assert np.max(np.abs(rec - fft)) < 1e-12 * max(np.max(np.abs(fft)), 1.0), order
+    # high orders' slowest poles take ~34 samples per e-fold (N = 12): both need more pad
+    x = np.cumsum(rng.standard_normal((3, 2000)), axis=1)
+    for order in (8, 12):
+        fft, rec = (f(300.0, order, 1.2e-4, pad=4096)(x) for f in (q_filter, RecursiveQ))
+        assert np.max(np.abs(rec - fft)) < 1e-12 * np.max(np.abs(fft)), order
+    assert RecursiveQ(300.0, 2, 1.2e-4)(np.zeros((0, 10))).shape == (0, 10)
+    with pytest.raises(ValueError, match="cutoff_hz: 5000.0 Hz, outside"):
+        RecursiveQ(5000.0, 4, 1.2e-4)
+
+
 def test_the_zero_phase_filter_leaves_signals_at_rest_zero_and_untransformed(monkeypatch):
     """Rows that are zero throughout (the axes a request leaves at rest) come out exactly
     zero without an FFT; the others exactly as when filtered alone."""

@@ -7,6 +7,7 @@
   <maintainer email="tail-ilc@example.org">TAIL-ILC testbed developers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

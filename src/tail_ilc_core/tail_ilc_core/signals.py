@@ -61,7 +61,8 @@ def q_magnitude(freqs_hz: np.ndarray, cutoff_hz: float, order: int,
     """|B(e^{jw})|^2 = 1 / (1 + (tan(w Ts/2) / tan(w_c Ts/2))^2N): the zero-phase
     robustness filter Q of forward-backward Butterworth filtering."""
     warp = np.tan(np.pi * np.asarray(freqs_hz, dtype=float) * sample_time)
-    return 1.0 / (1.0 + (warp / np.tan(np.pi * cutoff_hz * sample_time)) ** (2 * order))
+    with np.errstate(over="ignore"):    # (far above the cutoff: 1 / inf = 0, exactly)
+        return 1.0 / (1.0 + (warp / np.tan(np.pi * cutoff_hz * sample_time)) ** (2 * order))
 
 
 class ZeroPhaseFilter:

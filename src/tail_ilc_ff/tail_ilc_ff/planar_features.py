@@ -31,9 +31,9 @@ import weakref
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import fft as sp_fft
 
-from tail_ilc_core.signals import advance, q_filter, shift_ahead
+from tail_ilc_core.recursive_q import RecursiveQ
+from tail_ilc_core.signals import advance, shift_ahead
 from tail_ilc_core.trajectory import DERIVATIVES as ALL_DERIVATIVES
 from tail_ilc_core.trajectory import PLANAR_AXES
 from tail_ilc_ff.fused_combine import combine_task
@@ -55,7 +55,7 @@ class FeatureSettings:
     delay_samples: int            # computation delay d [samples]
     q_cutoff_hz: float            # the expert's Q
     q_order: int
-    q_pad_samples: int = 1024     # FFT padding of Q (its impulse response: ~100 samples)
+    q_pad_samples: int = 1024     # samples Q holds a signal's end values (its transient: ~100)
 
 
 def cos_sin(phase: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -82,8 +82,8 @@ class PlanarFeatures:
 
     def __init__(self, settings: FeatureSettings, axes: tuple[str, ...] = PLANAR_AXES):
         self.settings, self.axes = settings, tuple(axes)
-        self.Q = q_filter(settings.q_cutoff_hz, settings.q_order, settings.sample_time,
-                          settings.q_pad_samples)
+        self.Q = RecursiveQ(settings.q_cutoff_hz, settings.q_order, settings.sample_time,
+                            settings.q_pad_samples)
 
     @property
     def n_base(self) -> int:
@@ -98,10 +98,11 @@ class PlanarFeatures:
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(base (n_t, n, n_base) Q-filtered and advanced, x and y (n_t, n) d samples
         ahead) of references {axis: {position..snap: (n_t, n)}}, ``chunk`` tasks at a
-        time (the padded spectra of all would be GBs). The filter runs in float32 (its
-        rounding, 1e-7 of a channel, is far below what the coefficients it meets make of
-        it: they are corrections, mass feedforward is exact); ``base`` is a view on
-        channel-major memory (each channel of a task contiguous)."""
+        time. Q runs by recursion (recursive_q.py: O(n), the same response as the
+        expert's FFT Q to 1e-14); ``base`` holds float32 (its rounding, 1e-7 of a channel,
+        is far below what the coefficients it meets make of it: they are corrections,
+        mass feedforward is exact) and is a view on channel-major memory (each channel
+        of a task contiguous)."""
         s = self.settings
         arrays = tuple(refs[a][k] for a in self.axes for k in ("position", *DERIVATIVES))
         key, cached = PlanarFeatures._last
@@ -111,9 +112,6 @@ class PlanarFeatures:
         sig = {a: {k: np.atleast_2d(refs[a][k]) for k in ("position", *DERIVATIVES)}
                for a in self.axes}
         n_t, n = sig[self.axes[0]]["position"].shape
-        n_fft, H = self.Q.grid(n)
-        H = H.astype(np.float32)
-        pad = self.Q.pad
         base = np.zeros((n_t, self.n_base, n), dtype=np.float32)
         for i in range(0, n_t, chunk):
             rows = []
@@ -127,15 +125,9 @@ class PlanarFeatures:
             if not moving:
                 continue
             m = rows[0].shape[0]
-            buf = np.empty((m, len(moving), n_fft), dtype=np.float32)
-            for j, c in enumerate(moving):   # each row held at its edge values over the pad
-                buf[:, j, pad:pad + n] = rows[c]
-                buf[:, j, :pad] = rows[c][:, :1]
-                buf[:, j, pad + n:] = rows[c][:, -1:]
-            spectrum = sp_fft.rfft(buf, axis=-1)
-            spectrum *= H
-            filtered = sp_fft.irfft(spectrum, n=n_fft, axis=-1)
-            base[i:i + m, moving] = filtered[..., pad:pad + n]
+            stacked = np.stack([rows[c] for c in moving], axis=1)       # (m, moving, n)
+            filtered = self.Q(stacked.reshape(-1, n)).reshape(m, len(moving), n)
+            base[i:i + m, moving] = filtered
         base = np.moveaxis(base, 1, -1)
         x, y = (shift_ahead(sig[a]["position"], int(s.delay_samples)) for a in self.axes)
         if n_t == 1:  # a request: worth keeping for the other axis' model

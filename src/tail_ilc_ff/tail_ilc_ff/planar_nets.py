@@ -20,7 +20,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import torch
-from scipy.signal import resample_poly
 from torch import nn
 from torch.nn import functional as F
 
@@ -206,6 +205,7 @@ class SeqIlc(StandardizedNet):
                          on_epoch)
 
     def predict(self, refs, axis: str | None = None) -> np.ndarray:
+        from scipy.signal import resample_poly  # (1 s of imports a server needs only here)
         n = np.atleast_2d(next(iter(refs.values()))["position"]).shape[1]
         self.net.eval()
         with torch.no_grad():
