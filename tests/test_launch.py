@@ -2,6 +2,7 @@
 conditions, eval, groups, namespaces, includes, params and remaps), anything else refused
 by name; and `ros2 launch tail_ilc_bringup testbed.launch.xml` bringing up the graph,
 Ctrl-C stopping every process cleanly."""
+import os
 import signal
 import subprocess
 import time
@@ -34,7 +35,7 @@ XML = """<launch>
   <include file="$(dirname)/included.launch.xml">
     <arg name="who" value="$(var ns)_child"/>
   </include>
-  <executable cmd="echo $(env TAIL_ILC_NONE absent) $(optenv NOPE dflt)" name="hello"/>
+  <executable cmd="echo $(env TAIL_ILC_NONE absent) $(env NOPE dflt)" name="hello"/>
   <log message="count is $(var count)"/>
 </launch>
 """
@@ -70,7 +71,7 @@ YAML = """launch:
     file: $(dirname)/included.launch.yaml
     arg:
     - {name: who, value: $(var ns)_child}
-- executable: {cmd: "echo $(env TAIL_ILC_NONE absent) $(optenv NOPE dflt)", name: hello}
+- executable: {cmd: "echo $(env TAIL_ILC_NONE absent) $(env NOPE dflt)", name: hello}
 - log: {message: count is $(var count)}
 """
 INCLUDED_YAML = """launch:
@@ -93,31 +94,46 @@ def commands(tmp_path: Path, kind: str, arguments: dict) -> Launch:
 def test_a_launch_file_becomes_the_processes_launch_would_start(tmp_path, kind):
     launch = commands(tmp_path, kind, {"ns": "lab"})
     by_label = {p.label: p for p in launch.processes}
-    assert list(by_label) == ["sim-1", "expert-1", "expert-2", "server-1", "server-2",
-                              "hello-1"]
+    assert list(by_label) == ["sim-1", "expert-2", "expert-3", "server-4", "server-5",
+                              "hello-6"]      # (one count, as launch labels processes)
     sim = by_label["sim-1"].cmd
     assert sim[0].endswith("/lib/mmpa_sim/sim") and sim[1:] == [
         "--ros-args", "-r", "__node:=sim_4", "-p", "mass:=2.5", "-p", "label:=''",
         "--params-file", f"{tmp_path}/plant.yaml", "-r", "~/trials:=/all_trials"]
     assert by_label["sim-1"].env == {"MODE": "x"}
-    assert by_label["expert-1"].cmd[-2:] == ["-r", "__ns:=/lab/inner"]
-    assert by_label["expert-2"].cmd[-2:] == ["-r", "__ns:=/absolute"]
-    assert by_label["server-1"].cmd[1:] == ["--ros-args"]  # the group's namespace ended
-    assert by_label["server-2"].cmd[1:] == ["--ros-args", "-r", "__node:=lab_child"]
-    assert by_label["hello-1"].cmd == ["echo", "absent", "dflt"]
+    assert by_label["expert-2"].cmd[-2:] == ["-r", "__ns:=/lab/inner"]
+    assert by_label["expert-3"].cmd[-2:] == ["-r", "__ns:=/absolute"]
+    assert by_label["server-4"].cmd[1:] == ["--ros-args"]  # the group's namespace ended
+    assert by_label["server-5"].cmd[1:] == ["--ros-args", "-r", "__node:=lab_child"]
+    assert by_label["hello-6"].cmd == ["echo", "absent", "dflt"]
     assert launch.logs == ["count is 2"]
     three = commands(tmp_path, kind, {"count": "3"})
     assert [p.label for p in three.processes][:2] == ["sim-1", "sim-2"]
+    assert three.processes[2].label == "expert-3"
     assert "__node:=sim_6" in three.processes[0].cmd and \
         "__node:=third" in three.processes[1].cmd
 
 
 @pytest.mark.parametrize("text, message", [
-    ("<launch><timer period='1'/></launch>", "<timer> is not supported here"),
-    ("<launch><node pkg='mmpa_sim' exec='sim' exec_name='x'/></launch>",
-     "<node> attribute(s) exec_name not supported here"),
-    ("<launch><log message='$(command ls)'/></launch>", "substitution $(command) is not "
+    ("<launch><node pkg='mmpa_sim' exec='sim' sigterm_timeout='1'/></launch>",
+     "<node> attribute(s) sigterm_timeout not supported here"),
+    ("<launch><executable cmd='ls' shell='true'/></launch>",
+     "<executable> attribute(s) shell not supported here"),
+    ("<launch><log message='$(optenv HOME x)'/></launch>", "launch has no $(optenv)"),
+    ("<launch><set_use_sim_time value='true'/></launch>", "set_use_sim_time> is refused "
+     "here: jazzy's set_use_sim_time sets use_sim_time on launch's own node"),
+    ("<launch><log message='$(not maybe)'/></launch>", "'maybe' is not a boolean"),
+    ("<launch><log message='$(and true)'/></launch>", "$(and) takes 2 argument(s), not 1"),
+    ("<launch><log message='$(command false)'/></launch>", "executed command failed"),
+    ("<launch><log message='$(file-content /no/such/file)'/></launch>", "file not found"),
+    ("<launch><log message='$(find-exec no_such_exe_here)'/></launch>",
+     "executable 'no_such_exe_here' not found on the PATH"),
+    ("<launch><log message='$(log_dir)'/></launch>", "substitution $(log_dir) is not "
      "supported here"),
+    ("<launch><log message='$(any true false)'/></launch>", "jazzy's launch fails on $(any)"),
+    ("<launch><timer period='soon'/></launch>", "<timer period>: 'soon' is not a number"),
+    ("<launch><node pkg='mmpa_sim' exec='sim' respawn='perhaps'/></launch>",
+     "'perhaps' is not a boolean"),
     ("<launch><arg name='needed'/></launch>", "launch argument 'needed' is required"),
     ("<launch><log message='$(var nope)'/></launch>", "no launch argument or let named 'nope'"),
     ("<launch><node pkg='mmpa_sim' exec='sim' if='maybe'/></launch>", "'maybe' is not a "
@@ -176,3 +192,135 @@ def test_the_testbed_launch_file_brings_up_the_graph_and_ctrl_c_stops_it(ros_nod
     for pid in pids:
         assert not Path(f"/proc/{pid}").exists() or \
             "zombie" in Path(f"/proc/{pid}/status").read_text().lower(), pid
+
+
+FEATURES_XML = """<launch>
+  <arg name="flag" default="true"/>
+  <set_env name="TAIL_ILC_LAUNCH_A" value="one"/>
+  <unset_env name="TAIL_ILC_LAUNCH_GONE"/>
+  <set_parameter name="use_sim_time" value="true"/>
+  <set_remap from="/chatter" to="/talk"/>
+  <group>
+    <set_parameter name="inner" value="2"/>
+    <set_env name="TAIL_ILC_LAUNCH_A" value="two"/>
+    <node pkg="mmpa_sim" exec="sim" exec_name="scoped_sim" respawn="true"
+          respawn_delay="1.5" respawn_max_retries="2">
+      <param name="grp">
+        <param name="a" value="1"/>
+        <param name="sub"><param name="b" value="x"/></param>
+      </param>
+      <param name="use_sim_time" value="false"/>
+      <remap from="/own" to="/mine"/>
+    </node>
+  </group>
+  <timer period="2.5">
+    <node pkg="trajectory_server" exec="server"/>
+    <timer period="1"><log message="late"/></timer>
+  </timer>
+  <executable name="subs" cmd="echo $(not $(var flag)) $(and true 0) $(or false yes)
+    $(equals 1.0 1) $(equals true 1) $(not-equals a b) $(if $(var flag) yes no) $(if false a)"/>
+  <executable name="ev" cmd="echo $(eval 'int(2.7)+len([1,2])') $(eval 'math.floor(pi)')"/>
+  <executable name="direct" cmd="$(exec-in-pkg sim mmpa_sim) $(find-exec sh)"/>
+  <log message="$(file-content $(dirname)/note.txt)"/>
+  <log message="$(command 'echo hi')"/>
+</launch>
+"""
+FEATURES_YAML = """launch:
+- set_env: {name: TAIL_ILC_LAUNCH_A, value: one}
+- set_parameter: {name: use_sim_time, value: "true"}
+- timer:
+    period: 2.5
+    children:
+    - node:
+        pkg: mmpa_sim
+        exec: sim
+        exec_name: timed_sim
+        param:
+        - name: grp
+          param:
+          - {name: a, value: 1}
+"""
+
+
+def test_launch_entities_and_substitutions_mean_what_launch_says(tmp_path):
+    """As launch and launch_ros (jazzy) define them: set_env/unset_env and set_parameter/
+    set_remap for every process after them in their scope (a scoped group's end undoes
+    them), set_parameter's before the node's own parameters (which win), the set remaps
+    before the node's own (the first matching rule wins, as launch_ros orders them);
+    nested params joined with '.'; exec_name the process' label; respawn, respawn_delay,
+    respawn_max_retries kept for the runner; a timer's entities after its period (nested:
+    the sum); the boolean substitutions typed as launch types them (1, 0, YAML's
+    booleans), equals as booleans or floats when both are; eval with Python's builtins
+    and math; exec-in-pkg, find-exec, file-content and command."""
+    (tmp_path / "note.txt").write_text("a note\n")
+    (tmp_path / "f.launch.xml").write_text(FEATURES_XML)
+    launch = Launch()
+    launch.load(tmp_path / "f.launch.xml", {})
+    by_label = {p.label: p for p in launch.processes}
+    # labels count in the order processes start: the timer's last
+    assert list(by_label) == ["scoped_sim-1", "server-5", "subs-2", "ev-3", "direct-4"]
+    sim = by_label["scoped_sim-1"]
+    assert sim.cmd[sim.cmd.index("--ros-args") + 1:] == [
+        "-p", "use_sim_time:=true", "-p", "inner:=2", "-p", "grp.a:=1", "-p", "grp.sub.b:=x",
+        "-p", "use_sim_time:=false", "-r", "/chatter:=/talk", "-r", "/own:=/mine"]
+    assert sim.env == {"TAIL_ILC_LAUNCH_A": "two", "TAIL_ILC_LAUNCH_GONE": None}
+    assert (sim.respawn, sim.respawn_delay, sim.respawn_max_retries, sim.delay) == (
+        True, 1.5, 2, 0.0)
+    server = by_label["server-5"]
+    assert server.cmd[1:] == ["--ros-args", "-p", "use_sim_time:=true", "-r",
+                              "/chatter:=/talk"]
+    assert server.env == {"TAIL_ILC_LAUNCH_A": "one", "TAIL_ILC_LAUNCH_GONE": None}
+    assert server.delay == 2.5 and not server.respawn
+    env = server.environment({"TAIL_ILC_LAUNCH_GONE": "x", "KEEP": "y"})
+    assert env == {"KEEP": "y", "TAIL_ILC_LAUNCH_A": "one"}
+    assert launch.later_logs == [(3.5, "late")]
+    assert by_label["subs-2"].cmd == ["echo", "false", "false", "true", "true", "true",
+                                      "true", "yes"]
+    assert by_label["ev-3"].cmd == ["echo", "4", "3"]
+    direct = by_label["direct-4"].cmd
+    assert direct[0].endswith("/lib/mmpa_sim/sim") and direct[1].endswith("/sh")
+    assert launch.logs == ["a note\n", "hi\n"]
+
+    (tmp_path / "f.launch.yaml").write_text(FEATURES_YAML)
+    launch = Launch()
+    launch.load(tmp_path / "f.launch.yaml", {})
+    (timed,) = launch.processes
+    assert timed.label == "timed_sim-1" and timed.delay == 2.5
+    assert timed.cmd[1:] == ["--ros-args", "-p", "use_sim_time:=true", "-p", "grp.a:=1"]
+    assert timed.env == {"TAIL_ILC_LAUNCH_A": "one"}
+
+
+def test_ros2_launch_respawns_and_fires_timers(tmp_path):
+    """A process with respawn is started again respawn_delay after it ends, up to
+    respawn_max_retries times (three starts for 2), as launch's ExecuteProcess does; a
+    timer's process starts after its period; the environment set reaches the process;
+    output as launch routes it (screen: shown; log: stderr shown, both streams logged);
+    the launch ends by itself when nothing is left to run or to start, with 0 (launch
+    reports a process that died, and does not fail for it)."""
+    (tmp_path / "r.launch.xml").write_text("""<launch>
+  <set_env name="TAIL_ILC_LAUNCH_WORD" value="hello"/>
+  <executable name="flaky" cmd="sh -c 'echo run $TAIL_ILC_LAUNCH_WORD; exit 3'"
+              respawn="true" respawn_delay="0.4" respawn_max_retries="2" output="screen"/>
+  <executable name="quiet" cmd="sh -c 'echo out; echo err 1>&amp;2'"/>
+  <timer period="1.5"><executable name="late" cmd="echo timed" output="both"/></timer>
+</launch>
+""")
+    t0 = time.monotonic()
+    out = subprocess.run(["ros2", "launch", str(tmp_path / "r.launch.xml")],
+                         capture_output=True, text=True, timeout=60,
+                         env={**os.environ, "ROS_LOG_DIR": str(tmp_path / "log")})
+    elapsed = time.monotonic() - t0
+    lines = out.stdout.splitlines()
+    assert sum("[flaky-1]: process started" in line for line in lines) == 3, out.stdout
+    assert sum("[flaky-1] run hello" in line for line in lines) == 3, out.stdout
+    assert sum("exit code 3" in line for line in lines) == 3, out.stdout
+    assert any("[late-3] timed" in line for line in lines), out.stdout
+    # output="log" (the default): stderr on the screen, stdout in the launch's log only
+    assert "[quiet-2] err" in lines and "[quiet-2] out" not in lines, out.stdout
+    log_dir = lines[0].split("All log files can be found below ")[1]
+    logged = (Path(log_dir) / "launch.log").read_text().splitlines()
+    assert "[quiet-2] out" in logged and "[late-3] timed" in logged, logged
+    assert lines.index(next(x for x in lines if "[late-3]: process started" in x)) > \
+        lines.index(next(x for x in lines if "[flaky-1]: process started" in x))
+    assert "cmd 'sh -c echo run $TAIL_ILC_LAUNCH_WORD; exit 3'" in out.stdout  # as launch
+    assert 1.5 <= elapsed < 30 and out.returncode == 0, (elapsed, out.stdout)

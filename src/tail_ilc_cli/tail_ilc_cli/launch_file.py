@@ -1,9 +1,14 @@
 """ROS 2 launch files (the XML and YAML front ends of launch/launch_ros, jazzy) read into
 the processes they start, without the launch package: the entities ``arg``, ``let``,
-``node`` (with ``param``, ``remap``, ``env``), ``executable``, ``group`` (``scoped``),
-``push-ros-namespace``, ``include``, ``log``; the conditions ``if``/``unless``; the
-substitutions ``$(var)``, ``$(env)``, ``$(optenv)``, ``$(find-pkg-share)``,
-``$(find-pkg-prefix)``, ``$(dirname)``, ``$(filename)``, ``$(eval)`` and ``$(anon)``.
+``node`` (with ``param``, nested ``param``, ``remap``, ``env``; ``exec_name``,
+``respawn``), ``executable``, ``group`` (``scoped``), ``push-ros-namespace``,
+``include``, ``log``, ``timer``, ``set_env``, ``unset_env``, ``set_parameter``,
+``set_remap``; the conditions ``if``/``unless``; the substitutions ``$(var)``,
+``$(env)``, ``$(find-pkg-share)``, ``$(find-pkg-prefix)``, ``$(exec-in-pkg)``,
+``$(find-exec)``, ``$(dirname)``, ``$(filename)``, ``$(file-content)``, ``$(command)``,
+``$(eval)`` (Python with its builtins and math), ``$(anon)``, ``$(not)``, ``$(and)``,
+``$(or)``, ``$(equals)``, ``$(not-equals)`` and ``$(if)``. Processes are labelled
+``name-N`` with one count over the whole launch in the order they start, as launch's.
 Anything else is refused by name (LaunchError), so a file read here means the same to
 the real ``ros2 launch``."""
 from __future__ import annotations
@@ -11,6 +16,8 @@ from __future__ import annotations
 import math
 import os
 import shlex
+import shutil
+import subprocess
 import uuid
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
@@ -40,8 +47,23 @@ class Process:
 
     label: str
     cmd: list[str]
-    env: dict[str, str] = field(default_factory=dict)
+    env: dict[str, str | None] = field(default_factory=dict)   # None: unset
     cwd: str | None = None
+    delay: float = 0.0               # [s] after launch (the timers around it)
+    output: str = "log"              # launch's: screen, log (stderr shown) or both
+    respawn: bool = False            # started again when it exits, ...
+    respawn_delay: float = 0.0       # [s] ... this long after
+    respawn_max_retries: int = -1    # ... this many times (negative: always)
+
+    def environment(self, base: dict[str, str]) -> dict[str, str]:
+        """``base`` with this process' variables set and unset."""
+        out = dict(base)
+        for name, value in self.env.items():
+            if value is None:
+                out.pop(name, None)
+            else:
+                out[name] = value
+        return out
 
 
 @dataclass
@@ -53,15 +75,28 @@ class Scope:
     variables: dict[str, str]
     namespace: str = ""
     declared: dict[str, Entity] = field(default_factory=dict)
+    env: dict[str, str | None] = field(default_factory=dict)       # set_env / unset_env
+    params: list[tuple[str, str]] = field(default_factory=list)    # set_parameter
+    remaps: list[tuple[str, str]] = field(default_factory=list)    # set_remap
+    delay: float = 0.0                                              # [s] timers around
 
     def child(self, file: Path | None = None) -> Scope:
-        return Scope(file or self.file, dict(self.variables), self.namespace, self.declared)
+        return Scope(file or self.file, dict(self.variables), self.namespace, self.declared,
+                     dict(self.env), list(self.params), list(self.remaps), self.delay)
 
 
 ENTITIES = {"arg", "let", "node", "executable", "group", "push-ros-namespace",
-            "push_ros_namespace", "include", "log"}
+            "push_ros_namespace", "include", "log", "timer", "set_env", "unset_env",
+            "set_parameter", "set_remap"}
+REFUSED = {  # entities launch has whose meaning here would differ: why, and what to use
+    "set_use_sim_time": "jazzy's set_use_sim_time sets use_sim_time on launch's own node, "
+                        "not on the nodes it starts; <set_parameter name=\"use_sim_time\" "
+                        "value=\"true\"/> sets it on every node after it"}
+RESPAWN_ATTRS = {"respawn", "respawn_delay", "respawn_max_retries"}
 NODE_ATTRS = {"pkg", "exec", "name", "namespace", "output", "args", "ros_args", "if",
-              "unless", "launch-prefix", "respawn", "respawn_delay", "emulate_tty"}
+              "unless", "launch-prefix", "emulate_tty", "exec_name", *RESPAWN_ATTRS}
+EXECUTABLE_ATTRS = {"cmd", "cwd", "name", "args", "launch-prefix", "output", "if",
+                    "unless", "emulate_tty", *RESPAWN_ATTRS}
 
 
 # ---- reading files -----------------------------------------------------------------
@@ -157,30 +192,122 @@ def _closing(text: str, i: int) -> int:
 
 def _one(body: str, scope: Scope) -> str:
     name, *args = shlex.split(body)
+    where = f"{scope.file}: $({body})"
+    if name in ARITY and not ARITY[name][0] <= len(args) <= ARITY[name][1]:
+        low, high = ARITY[name]
+        want = str(low) if low == high else f"{low} to {high}" if high < 99 else f"{low}+"
+        raise LaunchError(f"{where}: $({name}) takes {want} argument(s), not {len(args)}")
     if name == "var":
         if args[0] not in scope.variables:
             raise LaunchError(f"{scope.file}: $(var {args[0]}): no launch argument or let "
                               f"named {args[0]!r}")
         return scope.variables[args[0]]
-    if name in ("env", "optenv"):
-        if name == "env" and len(args) == 1 and args[0] not in os.environ:
+    if name == "env":
+        if len(args) == 1 and args[0] not in os.environ:
             raise LaunchError(f"{scope.file}: $(env {args[0]}): environment variable not set")
         return os.environ.get(args[0], args[1] if len(args) > 1 else "")
+    if name == "optenv":
+        raise LaunchError(f"{where}: launch has no $(optenv) (ROS 1's); $(env NAME DEFAULT) "
+                          "gives DEFAULT when NAME is not set")
     if name in ("find-pkg-share", "find-pkg-prefix"):
         prefix = package_prefix(args[0])
         return str(Path(prefix, "share", args[0])) if name == "find-pkg-share" else prefix
+    if name == "exec-in-pkg":
+        return executable(args[1], args[0])
+    if name == "find-exec":
+        found = shutil.which(args[0])
+        if found is None:
+            raise LaunchError(f"{where}: executable {args[0]!r} not found on the PATH")
+        return found
     if name == "dirname":
         return str(scope.file.parent)
     if name == "filename":
         return str(scope.file)
+    if name == "file-content":
+        try:
+            return Path(args[0]).read_text()
+        except OSError as exc:
+            raise LaunchError(f"{where}: file not found: {args[0]} ({exc.strerror})") from exc
+    if name == "command":
+        return _command(args, where)
     if name == "eval":
-        try:  # launch's PythonExpression: the expression with the math module's names
-            return str(eval(args[0], {"__builtins__": {}}, vars(math)))  # noqa: S307
+        names = {**vars(math), "math": math}   # launch's PythonExpression: builtins, math
+        try:
+            return str(eval(args[0], {}, names))  # noqa: S307 - the user's own launch file
         except Exception as exc:  # noqa: BLE001 - any error of the user's expression
             raise LaunchError(f"{scope.file}: $(eval {args[0]!r}): {exc}") from exc
     if name == "anon":
         return f"{args[0]}_{uuid.uuid4().hex[:12]}"
+    if name in ("any", "all"):
+        raise LaunchError(f"{where}: jazzy's launch fails on $({name}) in a launch file "
+                          "(AnySubstitution/AllSubstitution take no 'args'); nest $(and) "
+                          "and $(or)")
+    if name in ("not", "and", "or"):
+        values = [typed_bool(v, where) for v in args]
+        result = {"not": lambda v: not v[0], "and": lambda v: v[0] and v[1],
+                  "or": lambda v: v[0] or v[1]}[name](values)
+        return str(result).lower()
+    if name in ("equals", "not-equals"):
+        return str(_equal(*args) == (name == "equals")).lower()
+    if name == "if":
+        return args[1] if typed_bool(args[0], where) else (args[2] if len(args) > 2 else "")
     raise LaunchError(f"{scope.file}: substitution $({name}) is not supported here")
+
+
+ARITY = {"var": (1, 1), "env": (1, 2), "find-pkg-share": (1, 1), "find-pkg-prefix": (1, 1),
+         "exec-in-pkg": (2, 2), "find-exec": (1, 1), "file-content": (1, 1),
+         "command": (1, 2), "eval": (1, 1), "anon": (1, 1), "not": (1, 1), "and": (2, 2),
+         "or": (2, 2), "equals": (2, 2),
+         "not-equals": (2, 2), "if": (2, 3)}
+
+
+def typed_bool(value: str, where: str) -> bool:
+    """A substitution's boolean as launch types it: 1 and 0, else what YAML reads as one
+    (true, False, yes, off ...)."""
+    value = {"1": "true", "0": "false"}.get(value, value)
+    try:
+        out = yaml.safe_load(value)
+    except yaml.YAMLError:
+        out = None
+    if not isinstance(out, bool):
+        raise LaunchError(f"{where}: {value!r} is not a boolean")
+    return out
+
+
+def _equal(left: str, right: str) -> bool:
+    """launch's equals: as booleans when both are, as floats (isclose) when both are."""
+    flags = ("true", "false", "1", "0")
+    if left.lower() in flags and right.lower() in flags:
+        return (left.lower() in ("true", "1")) == (right.lower() in ("true", "1"))
+    try:
+        return math.isclose(float(left), float(right))
+    except ValueError:
+        return left == right
+
+
+def _command(args: list[str], where: str) -> str:
+    """launch's $(command CMD [on_stderr]): CMD's stdout; failing when it fails, and on
+    stderr output as on_stderr says (fail, the default; ignore; warn; capture)."""
+    on_stderr = args[1] if len(args) > 1 else "fail"
+    if on_stderr not in ("fail", "ignore", "warn", "capture"):
+        raise LaunchError(f"{where}: on_stderr is one of fail, ignore, warn, capture, not "
+                          f"{on_stderr!r}")
+    try:
+        result = subprocess.run(shlex.split(args[0]), stdout=subprocess.PIPE, text=True,
+                                stderr=subprocess.STDOUT if on_stderr == "capture" else
+                                subprocess.PIPE, timeout=60, check=False)
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        raise LaunchError(f"{where}: {exc}") from exc
+    if result.returncode != 0:
+        told = f": {result.stderr.strip()}" if result.stderr else ""
+        raise LaunchError(f"{where}: executed command failed (exit code "
+                          f"{result.returncode}){told}")
+    if result.stderr and on_stderr == "fail":
+        raise LaunchError(f"{where}: executed command showed stderr output: "
+                          f"{result.stderr.strip()}")
+    if result.stderr and on_stderr == "warn":
+        print(f"[WARNING] [launch]: {where}: stderr: {result.stderr.strip()}", flush=True)
+    return result.stdout
 
 
 def package_prefix(package: str) -> str:
@@ -208,10 +335,19 @@ class Launch:
 
     processes: list[Process] = field(default_factory=list)
     logs: list[str] = field(default_factory=list)
-    _counts: dict[str, int] = field(default_factory=dict)
+    later_logs: list[tuple[float, str]] = field(default_factory=list)  # [s] in timers
 
     def load(self, path: Path, arguments: dict[str, str], scope: Scope | None = None) -> None:
         """Evaluate ``path`` with launch arguments ``arguments`` (name -> value)."""
+        top = scope is None
+        self._evaluate(path, arguments, scope)
+        if top:   # launch counts processes as they start: the timers' last, by time
+            order = sorted(range(len(self.processes)), key=lambda i: self.processes[i].delay)
+            for count, i in enumerate(order, start=1):
+                p = self.processes[i]
+                p.label = f"{p.label}-{count}"
+
+    def _evaluate(self, path: Path, arguments: dict[str, str], scope: Scope | None) -> None:
         scope = Scope(path, {}) if scope is None else scope.child(path)
         scope.declared = {}
         entities = read(path)
@@ -245,6 +381,8 @@ class Launch:
             raise LaunchError(f"{scope.file}: {exc}") from exc
 
     def _entity(self, e: Entity, scope: Scope) -> None:
+        if e.tag in REFUSED:
+            raise LaunchError(f"{scope.file}: <{e.tag}> is refused here: {REFUSED[e.tag]}")
         if e.tag not in ENTITIES:
             raise LaunchError(f"{scope.file}: <{e.tag}> is not supported here (supported: "
                               f"{', '.join(sorted(ENTITIES))})")
@@ -267,9 +405,33 @@ class Launch:
                                                                    scope)
                     for a in e.children if a.tag == "arg"}
             file = Path(substitute(e.attrs["file"], scope))
-            self.load(file, args, scope)
+            self._evaluate(file, args, scope)
         elif e.tag == "log":
-            self.logs.append(substitute(e.attrs.get("message", ""), scope))
+            message = substitute(e.attrs.get("message", ""), scope)
+            if scope.delay:
+                self.later_logs.append((scope.delay, message))
+            else:
+                self.logs.append(message)
+        elif e.tag == "timer":   # its entities when it fires (TimerAction: not scoped)
+            period = _number(substitute(_required(e, "period", scope), scope), float,
+                             "<timer period>", scope)
+            outer, scope.delay = scope.delay, scope.delay + max(period, 0.0)
+            try:
+                for child in e.children:
+                    self.entity(child, scope)
+            finally:
+                scope.delay = outer
+        elif e.tag == "set_env":
+            scope.env[substitute(_required(e, "name", scope), scope)] = substitute(
+                _required(e, "value", scope), scope)
+        elif e.tag == "unset_env":
+            scope.env[substitute(_required(e, "name", scope), scope)] = None
+        elif e.tag == "set_parameter":
+            scope.params.append((substitute(_required(e, "name", scope), scope),
+                                 substitute(_required(e, "value", scope), scope)))
+        elif e.tag == "set_remap":
+            scope.remaps.append((substitute(_required(e, "from", scope), scope),
+                                 substitute(_required(e, "to", scope), scope)))
         elif e.tag == "node":
             self.processes.append(self._node(e, scope))
         else:
@@ -280,10 +442,6 @@ class Launch:
             return False
         return not ("unless" in e.attrs and truthy(substitute(e.attrs["unless"], scope),
                                                    f"<{e.tag} unless>"))
-
-    def _label(self, name: str) -> str:
-        self._counts[name] = self._counts.get(name, 0) + 1
-        return f"{name}-{self._counts[name]}"
 
     def _node(self, e: Entity, scope: Scope) -> Process:
         unknown = set(e.attrs) - NODE_ATTRS
@@ -300,35 +458,91 @@ class Launch:
         namespace = join_namespace(scope.namespace, a.get("namespace", ""))
         if namespace:
             cmd += ["-r", f"__ns:={namespace}"]
-        env = {}
+        for name, value in scope.params:   # set_parameter's first: the node's own win
+            cmd += ["-p", f"{name}:={value or chr(39) * 2}"]
+        env, remaps = dict(scope.env), list(scope.remaps)
         for child in e.children:
             c = {k: substitute(v, scope) for k, v in child.attrs.items()}
-            if child.tag == "param" and "from" in c:
-                cmd += ["--params-file", c["from"]]
-            elif child.tag == "param" and "name" in c and "value" in c:
-                # an empty value is the empty string, as launch_ros reads it
-                cmd += ["-p", f"{c['name']}:={c['value'] or chr(39) * 2}"]
+            if child.tag == "param" and ("from" in c or "value" in c or child.children):
+                cmd += self._param(child, scope, "")
             elif child.tag == "remap" and "from" in c and "to" in c:
-                cmd += ["-r", f"{c['from']}:={c['to']}"]
+                remaps.append((c["from"], c["to"]))
             elif child.tag == "env" and "name" in c:
                 env[c["name"]] = c.get("value", "")
             else:
                 raise LaunchError(f"{scope.file}: <node> child <{child.tag} "
                                   f"{' '.join(sorted(c))}> is not supported here (param "
-                                  "name/value or from, remap from/to, env name/value)")
+                                  "name/value or from or nested params, remap from/to, env "
+                                  "name/value)")
+        cmd += [a for src, dst in remaps for a in ("-r", f"{src}:={dst}")]
         cmd += shlex.split(a.get("ros_args", ""))
-        return Process(self._label(a["exec"]), cmd, env)
+        return Process(a.get("exec_name") or Path(cmd[0]).name, cmd, env,
+                       delay=scope.delay, **_respawn(a, scope))
+
+    def _param(self, e: Entity, scope: Scope, prefix: str) -> list[str]:
+        """A node's <param>: a file, a value, or a group of params under its name (the
+        names joined with '.', as launch_ros nests them)."""
+        c = {k: substitute(v, scope) for k, v in e.attrs.items()}
+        if "from" in c:
+            return ["--params-file", c["from"]]
+        if not c.get("name"):
+            raise LaunchError(f"{scope.file}: <param> needs a name (or from)")
+        name = f"{prefix}{c['name']}"
+        if e.children:
+            if "value" in c:
+                raise LaunchError(f"{scope.file}: <param name={name!r}> has both a value "
+                                  "and nested params")
+            return [a for child in e.children for a in self._param(child, scope, f"{name}.")]
+        # an empty value is the empty string, as launch_ros reads it
+        return ["-p", f"{name}:={c['value'] or chr(39) * 2}"]
 
     def _executable(self, e: Entity, scope: Scope) -> Process:
+        unknown = set(e.attrs) - EXECUTABLE_ATTRS
+        if unknown:
+            raise LaunchError(f"{scope.file}: <executable> attribute(s) "
+                              f"{', '.join(sorted(unknown))} not supported here")
         a = {k: substitute(v, scope) for k, v in e.attrs.items()}
         if not a.get("cmd"):
             raise LaunchError(f"{scope.file}: <executable> needs cmd")
         cmd = [*shlex.split(a.get("launch-prefix", "")), *shlex.split(a["cmd"]),
                *shlex.split(a.get("args", ""))]
-        env = {substitute(c.attrs["name"], scope): substitute(c.attrs.get("value", ""), scope)
-               for c in e.children if c.tag == "env"}
-        return Process(self._label(a.get("name") or Path(cmd[0]).name), cmd, env,
-                       a.get("cwd"))
+        env = dict(scope.env)
+        for c in e.children:
+            if c.tag != "env" or "name" not in c.attrs:
+                raise LaunchError(f"{scope.file}: <executable> child <{c.tag}> is not "
+                                  "supported here (env name/value)")
+            env[substitute(c.attrs["name"], scope)] = substitute(c.attrs.get("value", ""),
+                                                                 scope)
+        return Process(a.get("name") or Path(cmd[0]).name, cmd, env,
+                       a.get("cwd"), scope.delay, **_respawn(a, scope))
+
+
+def _required(e: Entity, name: str, scope: Scope) -> str:
+    if name not in e.attrs:
+        raise LaunchError(f"{scope.file}: <{e.tag}> needs {name}")
+    return e.attrs[name]
+
+
+def _number(text: str, kind, what: str, scope: Scope):
+    try:
+        return kind(text)
+    except ValueError:
+        raise LaunchError(f"{scope.file}: {what}: {text!r} is not a number") from None
+
+
+def _respawn(a: dict[str, str], scope: Scope) -> dict:
+    """ExecuteProcess's output, respawn, respawn_delay [s] and respawn_max_retries."""
+    out = {"respawn": typed_bool(a.get("respawn", "false"), f"{scope.file}: respawn"),
+           "output": a.get("output", "log")}
+    if out["output"] not in ("screen", "log", "both"):
+        raise LaunchError(f"{scope.file}: output={out['output']!r}: here screen, log or "
+                          "both (launch's own_log and full write per-process log files)")
+    if "respawn_delay" in a:
+        out["respawn_delay"] = _number(a["respawn_delay"], float, "respawn_delay", scope)
+    if "respawn_max_retries" in a:
+        out["respawn_max_retries"] = _number(a["respawn_max_retries"], int,
+                                             "respawn_max_retries", scope)
+    return out
 
 
 def join_namespace(outer: str, inner: str) -> str:
