@@ -77,7 +77,10 @@ def test_params(graph):
     assert "Set parameter successful" in ros2("param", "set", "/trajectory_server",
                                               "settling_time", "0.3").stdout
     refused = ros2("param", "set", "/mmpa_sim", "mass", "9.0", check=False)
-    assert refused.returncode == 1 and "read-only" in refused.stdout
+    # (as ros2param: the refusal and its reason on stderr, exit 0)
+    assert refused.returncode == 0 and refused.stdout == ""
+    assert refused.stderr.startswith("Setting parameter failed: ") and \
+        "read-only" in refused.stderr
     dump = yaml.safe_load(ros2("param", "dump", "/trajectory_server").stdout)
     assert dump["/trajectory_server"]["ros__parameters"]["settling_time"] == 0.3
 
@@ -92,7 +95,7 @@ def test_param_describe_delete_and_load(graph, tmp_path):
     assert "  Constraints:\n    Read only: true\n" in described
     assert "Parameter name: compute_threads\n  Type: integer\n" in described
     assert "    Min value: 0\n    Max value: 64\n" in described
-    assert refused.returncode == 1 and refused.stderr.startswith("Deleting parameter failed")
+    assert refused.returncode == 0 and refused.stderr.startswith("Deleting parameter failed")
     assert "Node not found" in nobody.stderr
     params = tmp_path / "ts.yaml"
     params.write_text("/trajectory_server:\n  ros__parameters:\n    settling_time: 0.25\n"

@@ -257,12 +257,13 @@ def param_describe(node, executor, args) -> int:
     return 0
 
 
-def _print_result(result, done: str, failed: str) -> bool:
-    """ros2cli's line for one set result: '<done>[: reason]' or, on stderr, '<failed>..'."""
+def _print_result(result, done: str, failed: str) -> int:
+    """ros2cli's line for one set result: '<done>[: reason]' or, on stderr, '<failed>..';
+    0, the exit code ros2param gives either way."""
     text = (done if result.successful else failed) + (f": {result.reason}" if result.reason
                                                       else "")
     print(text, file=sys.stdout if result.successful else sys.stderr)
-    return bool(result.successful)
+    return 0
 
 
 def param_delete(node, executor, args) -> int:
@@ -270,9 +271,8 @@ def param_delete(node, executor, args) -> int:
     statically typed one, and says why)."""
     client = _parameter_client(node, executor, args)
     res = _wait(executor, client.delete_parameters([args.name]), 10.0, args.node)
-    ok = _print_result(res.results[0], "Deleted parameter successfully",
-                       "Deleting parameter failed")
-    return 0 if ok else 1
+    return _print_result(res.results[0], "Deleted parameter successfully",
+                         "Deleting parameter failed")
 
 
 def param_load(node, executor, args) -> int:
@@ -286,9 +286,9 @@ def param_load(node, executor, args) -> int:
     except (OSError, RuntimeError, yaml.YAMLError) as exc:
         raise ValueError(f"{args.parameter_file}: {exc}") from exc
     res = _wait(executor, client.set_parameters(list(values.values())), 10.0, args.node)
-    ok = [_print_result(r, f"Set parameter {name} successful", f"Set parameter {name} failed")
-          for name, r in zip(values, res.results, strict=True)]
-    return 0 if all(ok) else 1
+    for name, r in zip(values, res.results, strict=True):
+        _print_result(r, f"Set parameter {name} successful", f"Set parameter {name} failed")
+    return 0
 
 
 PARAM_VERBS = {"get": param_get, "describe": param_describe, "delete": param_delete,
@@ -313,14 +313,11 @@ def param(node, executor, args) -> int:
         res = _wait(executor, client.call_async(SetParameters.Request(parameters=[
             Parameter(name=args.name, value=parameter_value(args.value))])), args.timeout,
             args.node)
-        result = res.results[0]
-        if result.successful:
-            print("Set parameter successful")
-            return 0
-        print(f"Setting parameter failed: {result.reason}")
-        return 1
+        return _print_result(res.results[0], "Set parameter successful",
+                             "Setting parameter failed")
     # dump: a params file of the node, reusable with --params-file
     names = list_parameters(node, executor, args.node, args.timeout)
     values = get_parameters(node, executor, args.node, names, args.timeout)
-    print(yaml.safe_dump({args.node: {"ros__parameters": values}}, sort_keys=True), end="")
+    print(yaml.safe_dump({args.node: {"ros__parameters": values}}, sort_keys=True))  # (+ a
+    #  blank line: ros2param prints yaml.dump's text)
     return 0

@@ -125,7 +125,7 @@ def topic_info(node, topic: str, verbose: bool = False) -> str:
     text += f"Subscription count: {node.count_subscribers(topic)}{end}"
     if verbose:
         text += "".join(f"{info}{end}" for info in node.get_subscriptions_info_by_topic(topic))
-    return text.rstrip("\n")
+    return text   # (as ros2topic prints it: with -v, a blank line after every entry)
 
 
 def names_of_type(pairs, type_name: str) -> list[str]:

@@ -52,7 +52,7 @@ def dispatch(args) -> int:
         if key == ("topic", "list"):
             _print_names(graph.topics(node, args.include_hidden_topics), args.show_types)
         elif key == ("topic", "info"):
-            print(graph.topic_info(node, args.topic_name, args.verbose))
+            print(graph.topic_info(node, args.topic_name, args.verbose), end="")
         elif key == ("topic", "echo"):
             return topic.echo(node, executor, args)
         elif key == ("topic", "hz"):
