@@ -26,6 +26,36 @@ def test_front_end_is_on_path_and_says_what_it_is():
     assert out.returncode == 1 and "file 'testbed.launch.py' was not found" in out.stderr
 
 
+def test_help_lists_every_verb_and_pkg_is_ros2pkg():
+    """`ros2 --help` names every sub-verb the parsers take (bw, delay, describe, ...);
+    `ros2 pkg` has ros2pkg's verbs, flags, outputs and errors (stderr, exit 1)."""
+    from tail_ilc_cli.arguments import parser
+    from tail_ilc_cli.front_end import _sub_verbs
+    text = ros2("--help").stdout
+    for verb, subs in _sub_verbs(parser()).items():
+        assert f"  ros2 {verb} {'|'.join(subs)} ..." in text, verb
+    assert "  ros2 pkg executables|list|prefix|xml ..." in text
+    assert "service find|info|list|type|call" in text and "|bw|delay|" in text
+    helped = ros2("pkg", "executables", "--help")
+    assert helped.returncode == 0 and helped.stdout.startswith(
+        "usage: ros2 pkg executables [-h] [--full-path] [package_name]")
+    full = ros2("pkg", "executables", "mmpa_sim", "--full-path").stdout.split()
+    short = ros2("pkg", "executables", "mmpa_sim").stdout.splitlines()
+    assert [f"mmpa_sim {os.path.basename(p)}" for p in full] == short and "mmpa_sim sim" in short
+    assert all(p.startswith("/") and os.access(p, os.X_OK) for p in full)
+    prefix, share = ros2("pkg", "prefix", "mmpa_sim"), ros2("pkg", "prefix", "mmpa_sim",
+                                                              "--share")
+    assert share.stdout == os.path.join(prefix.stdout.strip(), "share", "mmpa_sim") + "\n"
+    assert "mmpa_sim" in ros2("pkg", "list").stdout.splitlines()
+    assert ros2("pkg", "xml", "mmpa_sim", "-t", "name").stdout == "mmpa_sim\n"
+    assert ros2("pkg", "xml", "mmpa_sim").stdout.startswith("<package")
+    for args, message in ((("executables", "nope"), "Package 'nope' not found"),
+                          (("prefix", "nope"), "Package not found"),
+                          (("xml", "mmpa_sim", "-t", "nosuchtag"), "XML tag not found")):
+        out = ros2("pkg", *args)
+        assert out.returncode == 1 and out.stderr.strip() == message, (args, out.stderr)
+
+
 def test_interface_proto_prints_a_default_message_as_ros2cli():
     assert ros2("interface", "proto", "geometry_msgs/msg/Point").stdout == \
         '"x: 0.0\ny: 0.0\nz: 0.0\n"\n'

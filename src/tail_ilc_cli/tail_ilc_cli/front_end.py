@@ -10,7 +10,7 @@ after EXE, ``--ros-args ...`` included, reach the node unchanged. From a termina
 node runs in the terminal's foreground process group, as with ros2run: it reads the
 terminal (pdb, ``--prefix 'gdb -ex run --args'``, input()) and gets Ctrl-C from it
 directly; otherwise (scripts, tests) in a group of its own, SIGINT, SIGTERM, SIGHUP and
-SIGQUIT forwarded. If this process dies, the node gets SIGTERM. ``pkg executables`` and
+SIGQUIT forwarded. If this process dies, the node gets SIGTERM. ``pkg`` (pkg_verb.py) and
 ``bag record|play|info`` (the project's recorder, replayer and info) are done here;
 ``topic``, ``service``, ``action``, ``param``, ``node``, ``interface`` and ``launch`` by
 ``tail_ilc_cli.verbs`` and ``tail_ilc_cli.launch``.
@@ -23,6 +23,7 @@ import signal
 import subprocess
 import sys
 
+from tail_ilc_cli.pkg_verb import executable_paths
 from tail_ilc_core.ament_index import package_prefix
 
 HELP = """\
@@ -33,13 +34,8 @@ tail_ilc_cli), built where no ros2cli exists: ROS 2 Jazzy's PyPI wheels have non
 It implements, with ros2cli's arguments and output as far as they apply:
 
   ros2 run [--prefix PREFIX] PKG EXE [args ...]     (resolution as in ros2run)
-  ros2 pkg executables [PKG]
-  ros2 topic list|info|echo|hz|pub|type|find ...
-  ros2 service list|type|call|find ...
-  ros2 action list|info|type|send_goal ...
-  ros2 param list|get|set|dump ...
-  ros2 node list|info ...
-  ros2 interface show|list|packages|package ...
+  ros2 pkg {pkg}
+{verbs}
   ros2 bag record|play|info ...   (the project's recorder, replayer and info)
   ros2 launch PKG FILE [name:=value ...]   (XML and YAML launch files)
 
@@ -53,16 +49,24 @@ FORWARDED_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGQUI
 PR_SET_PDEATHSIG = 1
 
 
-def executable_paths(prefix: str, package: str) -> list[str]:
-    """Every executable file under ``<prefix>/lib/<package>``, dot folders skipped."""
-    paths = []
-    for dirpath, dirnames, filenames in os.walk(os.path.join(prefix, "lib", package)):
-        dirnames[:] = sorted(d for d in dirnames if not d.startswith("."))
-        for filename in sorted(filenames):
-            path = os.path.join(dirpath, filename)
-            if os.access(path, os.X_OK):
-                paths.append(path)
-    return paths
+def _sub_verbs(parser: argparse.ArgumentParser) -> dict[str, list[str]]:
+    """verb -> its sub-verbs, as a parser registers them."""
+    out = {}
+    for action in parser._subparsers._group_actions:           # noqa: SLF001 - argparse's
+        for verb, sub in action.choices.items():                 # one way to list them
+            inner = sub._subparsers._group_actions if sub._subparsers else []  # noqa: SLF001
+            out[verb] = [name for a in inner for name in a.choices]
+    return out
+
+
+def help_text() -> str:
+    """HELP with every verb and sub-verb the front end has (from the parsers that take
+    them, so nothing is left out)."""
+    from tail_ilc_cli.arguments import parser
+    from tail_ilc_cli.pkg_verb import parser as pkg_parser
+    verbs = _sub_verbs(parser())
+    lines = "\n".join(f"  ros2 {verb} {'|'.join(verbs[verb])} ..." for verb in RCLPY_VERBS)
+    return HELP.format(pkg="|".join(_sub_verbs(pkg_parser())) + " ...", verbs=lines)
 
 
 def _die_with_parent() -> None:
@@ -116,36 +120,6 @@ def run(package: str, executable: str, argv: list[str], prefix_cmd: str | None) 
     return returncode
 
 
-def pkg(argv: list[str]) -> int:
-    """ros2 pkg executables [PKG] (and ros2 pkg prefix PKG)."""
-    if argv[:1] == ["prefix"] and len(argv) == 2:
-        prefix = package_prefix(argv[1])
-        print(prefix or f"Package not found: {argv[1]}", file=sys.stdout if prefix else sys.stderr)
-        return 0 if prefix else 1
-    if not argv or argv[0] != "executables" or len(argv) > 2:
-        print("usage: ros2 pkg executables [PKG] | ros2 pkg prefix PKG", file=sys.stderr)
-        return 2
-    packages = [argv[1]] if len(argv) == 2 else sorted({
-        name for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if prefix
-        for name in _listdir(os.path.join(prefix, "share", "ament_index", "resource_index",
-                                          "packages"))})
-    for package in packages:
-        prefix = package_prefix(package)
-        if prefix is None:
-            print(f"Package '{package}' not found", file=sys.stderr)
-            return 1
-        for path in executable_paths(prefix, package):
-            print(f"{package} {os.path.basename(path)}")
-    return 0
-
-
-def _listdir(path: str) -> list[str]:
-    try:
-        return os.listdir(path)
-    except OSError:
-        return []
-
-
 def bag(argv: list[str]) -> int:
     """ros2 bag record|play|info: the project's recorder, replayer and info, which take
     rosbag2's options themselves."""
@@ -160,7 +134,7 @@ def bag(argv: list[str]) -> int:
 def main() -> int:
     args = sys.argv[1:]
     if not args or args[0] in ("-h", "--help"):
-        print(HELP, end="")
+        print(help_text(), end="")
         return 0 if args else 2
     if args[0] in RCLPY_VERBS:
         try:
@@ -179,6 +153,7 @@ def main() -> int:
             return 2
         return launch(args[1:])
     if args[0] == "pkg":
+        from tail_ilc_cli.pkg_verb import main as pkg
         return pkg(args[1:])
     if args[0] == "bag":
         return bag(args[1:])
@@ -186,8 +161,9 @@ def main() -> int:
         print(f"ros2: '{args[0]}' is not available in this front end (see 'ros2 --help'; "
               "for doctor, ... use a full ROS 2 install).", file=sys.stderr)
         return 2
-    parser = argparse.ArgumentParser(prog="ros2 run", usage=HELP.splitlines()[0][7:],
-                                     description=HELP.split("\n", 2)[2])
+    text = help_text()
+    parser = argparse.ArgumentParser(prog="ros2 run", usage=text.splitlines()[0][7:],
+                                     description=text.split("\n", 2)[2])
     parser.add_argument("--prefix", help="prefix command, e.g. 'gdb -ex run --args'")
     parser.add_argument("package_name")
     parser.add_argument("executable_name")
