@@ -80,8 +80,18 @@ def resolve(args) -> tuple[Path, dict[str, str]]:
     return path, arguments
 
 
+_OUTPUT = threading.Lock()   # one line at a time from every thread
+
+
+def emit(line: str) -> None:
+    """A whole line to stdout (print writes the text and the newline apart)."""
+    with _OUTPUT:
+        sys.stdout.write(line + "\n")
+        sys.stdout.flush()
+
+
 def say(label: str, level: str, text: str) -> None:
-    print(f"[{level}] [{label}]: {text}", flush=True)
+    emit(f"[{level}] [{label}]: {text}")
 
 
 def show_arguments(path: Path) -> str:
@@ -147,7 +157,7 @@ class Running:
         for line in stream:
             text = f"[{label}] {line.rstrip()}"
             if shown:
-                print(text, flush=True)
+                emit(text)
             if logged and self.log_file is not None:
                 with self.log_lock:
                     self.log_file.write(text + "\n")
