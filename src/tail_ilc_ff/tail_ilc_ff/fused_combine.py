@@ -1,4 +1,4 @@
-"""A FieldDesign's feedforward at every sample in one pass (what basis_ff serves).
+"""A FieldDesign's feedforward at every sample without its columns (what basis_ff serves).
 
 Per sample k, with q~ = (q - center) / scale,
 
@@ -12,7 +12,9 @@ e^{i phi(k)} = e^{i phi(k-1)} e^{i dphi}, with e^{i dphi} from its Taylor polyno
 (|dphi| <= ``MAX_STEP_RAD``: truncation below 1e-7; a larger step is computed exactly),
 in float32: the fields are corrections of a few % of the force, their rounding (1e-7
 of a field) is far below what the expert's signals hold. A sample costs a few dozen
-fused multiply-adds per wave and no transcendental function.
+fused multiply-adds per wave and no transcendental function. The fields are made sample
+by sample (the waves side by side, the spline's 16 nodes), then each channel's part in a
+pass over the samples (vectorized).
 """
 from __future__ import annotations
 

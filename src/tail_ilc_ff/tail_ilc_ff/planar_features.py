@@ -276,8 +276,8 @@ class FieldDesign:
     def combine(self, base: np.ndarray, x: np.ndarray, y: np.ndarray,
                 theta: np.ndarray) -> np.ndarray:
         """The columns of every sample of tasks (n_t, n) contracted with ``theta`` [N],
-        the start being each task's first sample, without building the columns: one pass
-        over each task's samples (fused_combine.py)."""
+        the start being each task's first sample, without building the columns
+        (fused_combine.py)."""
         n_t, n = x.shape
         out = np.empty((n_t, n))
         wave0 = self.n_base + self.n_dynamic
