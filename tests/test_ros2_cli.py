@@ -110,3 +110,21 @@ def test_sigterm_and_sigint_reach_the_node(ros2_run, ros_domain_id):
         token = os.environ["TAIL_ILC_TEST_TOKEN"]
         assert len(processes_with_token(token)) >= 2  # the front end and the node
         assert proc.stop(sig) == 0, proc.output()
+
+
+def test_flow_style_keeps_messages_in_block_style_as_ros2cli():
+    """rosidl_runtime_py's message_to_yaml with flow_style: a message's mappings stay in
+    block style, the arrays go inline (and what is inside an inline array with them)."""
+    from tail_ilc_cli.message_yaml import message_to_yaml
+    from tail_ilc_common.conversions import to_float64_array
+    from tail_ilc_msgs.msg import AxisResult, FeedforwardSignal, TrialResult
+    signal_yaml = message_to_yaml(FeedforwardSignal(trajectory_id="t", axis="x",
+                                                    force=to_float64_array([1.0, 2.0])),
+                                  flow_style=True)
+    assert signal_yaml.startswith("header:\n  stamp:\n    sec: 0\n    nanosec: 0\n"
+                                  "  frame_id: ''\ntrajectory_id: t\naxis: x\n")
+    assert "\nforce: [1.0, 2.0]\n" in signal_yaml
+    trial = message_to_yaml(TrialResult(axes=[AxisResult(axis="y")]), flow_style=True)
+    assert "\naxes: [{axis: y, error: [], " in trial
+    block = message_to_yaml(FeedforwardSignal(force=to_float64_array([1.0])))
+    assert "\nforce:\n- 1.0\n" in block

@@ -88,12 +88,21 @@ def message_to_ordered(msg, truncate: int | None = None, no_arr: bool = False,
                                strict=True)}
 
 
+class _MessageDumper(yaml.SafeDumper):
+    """rosidl_runtime_py's dumper: a message is a mapping node of no given style, so it
+    stays in block style also with ``flow_style`` (which then reaches the arrays only)."""
+
+
+_MessageDumper.add_representer(dict, lambda dumper, data: yaml.nodes.MappingNode(
+    "tag:yaml.org,2002:map", [(dumper.represent_data(k), dumper.represent_data(v))
+                              for k, v in data.items()]))
+
+
 def message_to_yaml(msg, truncate: int | None = None, no_arr: bool = False,
                     no_str: bool = False, flow_style: bool = False) -> str:
     """A message as ros2cli prints it (rosidl_runtime_py's message_to_yaml)."""
-    return yaml.safe_dump(message_to_ordered(msg, truncate, no_arr, no_str),
-                          sort_keys=False, allow_unicode=True, width=sys.maxsize,
-                          default_flow_style=flow_style)
+    return yaml.dump(message_to_ordered(msg, truncate, no_arr, no_str), Dumper=_MessageDumper,
+                     allow_unicode=True, width=sys.maxsize, default_flow_style=flow_style)
 
 
 def message_to_csv(msg, truncate: int | None = None, no_arr: bool = False,
