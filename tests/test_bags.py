@@ -197,6 +197,26 @@ def test_sigkill_leaves_recoverable_chunks(ros2_run, ros_node, tmp_path):
     from tail_ilc_bags.bag_reader import read_messages
     assert [m.topic for m in read_messages(bag / "killed_0.mcap")] == ["/trials"] * 10
 
+    # `ros2 bag reindex` gives the bag its metadata.yaml again (rosbag2's reindex; the
+    # file stays as the kill left it, which readers that need its summary cannot open)
+    import subprocess
+    out = subprocess.run(["ros2", "bag", "reindex", str(bag)], capture_output=True,
+                         text=True, timeout=60)
+    assert out.returncode == 0 and "1 file(s), 10 messages" in out.stdout, out.stderr
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    check_bag_metadata(meta)
+    assert meta["relative_file_paths"] == ["killed_0.mcap"] and meta["message_count"] == 10
+    (topic,) = meta["topics_with_message_count"]
+    assert topic["message_count"] == 10 and topic["topic_metadata"]["type_description_hash"] \
+        == type_hash("tail_ilc_msgs/msg/TrialResult")
+    assert [m.topic for m in read_messages(bag)] == ["/trials"] * 10   # by metadata.yaml
+    info = subprocess.run(["ros2", "bag", "info", str(bag)], capture_output=True, text=True,
+                          timeout=60).stdout
+    assert "Messages:          10" in info and "killed_0.mcap" in info, info
+    missing = subprocess.run(["ros2", "bag", "reindex", str(tmp_path / "nope")],
+                             capture_output=True, text=True, timeout=60)
+    assert missing.returncode == 1 and "no such bag directory" in missing.stderr
+
 
 def write_timed_bag(path: Path, n=20, period_ns=50_000_000):
     """A bag written by rosbags (not by the project): std_msgs/String every 50 ms."""

@@ -21,6 +21,7 @@ setup(
         "record = tail_ilc_bags.recorder:main",
         "replay = tail_ilc_bags.replayer:main",
         "info = tail_ilc_bags.bag_info:main",
+        "reindex = tail_ilc_bags.bag_reindex:main",
         "foxglove = tail_ilc_bags.foxglove_bridge:main",
     ]},
 )

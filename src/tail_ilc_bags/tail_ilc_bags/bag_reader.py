@@ -31,6 +31,7 @@ class BagTopic:
     type: str
     qos: list[dict]
     count: int
+    hash: str = ""          # the channel's topic_type_hash (RIHS01), when it has one
 
 
 MAGIC = b"\x89MCAP0\r\n"
@@ -178,7 +179,8 @@ def file_summary(file: Path) -> FileSummary:
             schema = summary.schemas.get(channel.schema_id)
             topics[channel.topic] = BagTopic(channel.topic, schema.name if schema else "",
                                              _qos(channel),
-                                             int(stats.channel_message_counts.get(cid, 0)))
+                                             int(stats.channel_message_counts.get(cid, 0)),
+                                             channel.metadata.get("topic_type_hash", ""))
         count = int(stats.message_count)
         return FileSummary(topics, count, int(stats.message_start_time) if count else 0,
                            int(stats.message_end_time) if count else 0, True)
@@ -186,8 +188,9 @@ def file_summary(file: Path) -> FileSummary:
     for schema, channel, message in _records(file):
         topic = topics.get(channel.topic)
         if topic is None:
-            topic = topics[channel.topic] = BagTopic(channel.topic, schema.name if schema
-                                                     else "", _qos(channel), 0)
+            topic = topics[channel.topic] = BagTopic(
+                channel.topic, schema.name if schema else "", _qos(channel), 0,
+                channel.metadata.get("topic_type_hash", ""))
         topic.count += 1
         times.append(int(message.log_time))
     return FileSummary(topics, len(times), min(times, default=0), max(times, default=0),
@@ -208,7 +211,7 @@ def merged_topics(summaries: list[FileSummary]) -> dict[str, BagTopic]:
             if name in out:
                 out[name].count += t.count
             else:
-                out[name] = BagTopic(t.name, t.type, t.qos, t.count)
+                out[name] = BagTopic(t.name, t.type, t.qos, t.count, t.hash)
     return out
 
 

@@ -168,32 +168,43 @@ class BagWriter:
         """Finish the file (summary, rosbag2 record) and write metadata.yaml."""
         if self._writer is not None:
             self._close_file()
-        text = yaml.safe_dump(self.metadata(), sort_keys=False)
-        tmp = self.directory / ".metadata.yaml.tmp"
-        tmp.write_text(text)
-        os.replace(tmp, self.directory / "metadata.yaml")
+        write_metadata(self.directory, self.metadata())
         return self.directory
 
     def metadata(self, files: list[FileInfo] | None = None) -> dict:
-        files = self.files if files is None else files
-        counted = [f for f in files if f.count]
-        start = min((f.start_ns for f in counted), default=0)
-        end = max((f.end_ns for f in counted), default=0)
-        return {"rosbag2_bagfile_information": {
-            "version": 9, "storage_identifier": "mcap",
-            "duration": {"nanoseconds": end - start},
-            "starting_time": {"nanoseconds_since_epoch": start},
-            "message_count": sum(f.count for f in files),
-            "topics_with_message_count": [
-                {"topic_metadata": {"name": t.name, "type": t.type,
-                                    "serialization_format": "cdr",
-                                    "offered_qos_profiles": t.qos,
-                                    "type_description_hash": t.hash},
-                 "message_count": t.count} for t in self.topics.values()],
-            "compression_format": "", "compression_mode": "",
-            "relative_file_paths": [f.path for f in files],
-            "files": [{"path": f.path, "starting_time": {"nanoseconds_since_epoch": f.start_ns},
-                       "duration": {"nanoseconds": f.end_ns - f.start_ns},
-                       "message_count": f.count} for f in files],
-            "custom_data": {str(k): str(v) for k, v in self.custom_data.items()},
-            "ros_distro": "jazzy"}}
+        return bag_metadata(list(self.topics.values()), self.files if files is None
+                            else files, self.custom_data)
+
+
+def write_metadata(directory: Path, document: dict) -> Path:
+    """``directory``/metadata.yaml written whole or not at all (a rename)."""
+    tmp = Path(directory) / ".metadata.yaml.tmp"
+    tmp.write_text(yaml.safe_dump(document, sort_keys=False))
+    os.replace(tmp, Path(directory) / "metadata.yaml")
+    return Path(directory) / "metadata.yaml"
+
+
+def bag_metadata(topics: list[TopicInfo], files: list[FileInfo],
+                 custom_data: dict[str, str]) -> dict:
+    """metadata.yaml's document (rosbag2 version 9) of a bag's topics and files."""
+    counted = [f for f in files if f.count]
+    start = min((f.start_ns for f in counted), default=0)
+    end = max((f.end_ns for f in counted), default=0)
+    return {"rosbag2_bagfile_information": {
+        "version": 9, "storage_identifier": "mcap",
+        "duration": {"nanoseconds": end - start},
+        "starting_time": {"nanoseconds_since_epoch": start},
+        "message_count": sum(f.count for f in files),
+        "topics_with_message_count": [
+            {"topic_metadata": {"name": t.name, "type": t.type,
+                                "serialization_format": "cdr",
+                                "offered_qos_profiles": t.qos,
+                                "type_description_hash": t.hash},
+             "message_count": t.count} for t in topics],
+        "compression_format": "", "compression_mode": "",
+        "relative_file_paths": [f.path for f in files],
+        "files": [{"path": f.path, "starting_time": {"nanoseconds_since_epoch": f.start_ns},
+                   "duration": {"nanoseconds": f.end_ns - f.start_ns},
+                   "message_count": f.count} for f in files],
+        "custom_data": {str(k): str(v) for k, v in custom_data.items()},
+        "ros_distro": "jazzy"}}

@@ -11,7 +11,7 @@ node runs in the terminal's foreground process group, as with ros2run: it reads 
 terminal (pdb, ``--prefix 'gdb -ex run --args'``, input()) and gets Ctrl-C from it
 directly; otherwise (scripts, tests) in a group of its own, SIGINT, SIGTERM, SIGHUP and
 SIGQUIT forwarded. If this process dies, the node gets SIGTERM. ``pkg`` (pkg_verb.py) and
-``bag record|play|info`` (the project's recorder, replayer and info) are done here;
+``bag record|play|info|reindex`` (the project's bag tools) are done here;
 ``topic``, ``service``, ``action``, ``param``, ``node``, ``interface`` and ``launch`` by
 ``tail_ilc_cli.verbs`` and ``tail_ilc_cli.launch``.
 """
@@ -36,7 +36,7 @@ It implements, with ros2cli's arguments and output as far as they apply:
   ros2 run [--prefix PREFIX] PKG EXE [args ...]     (resolution as in ros2run)
   ros2 pkg {pkg}
 {verbs}
-  ros2 bag record|play|info ...   (the project's recorder, replayer and info)
+  ros2 bag record|play|info|reindex ...   (the project's recorder, replayer, info, reindex)
   ros2 launch PKG FILE [name:=value ...]   (XML and YAML launch files)
 
 `ros2 <verb> <sub> -h` lists a verb's options. There is no daemon: a verb discovers the
@@ -121,13 +121,14 @@ def run(package: str, executable: str, argv: list[str], prefix_cmd: str | None) 
 
 
 def bag(argv: list[str]) -> int:
-    """ros2 bag record|play|info: the project's recorder, replayer and info, which take
-    rosbag2's options themselves."""
-    if not argv or argv[0] not in ("record", "play", "info"):
-        print("usage: ros2 bag record|play|info ... (ros2 bag <verb> -h for its options)",
-              file=sys.stderr)
+    """ros2 bag record|play|info|reindex: the project's recorder, replayer, info and
+    reindexer, which take rosbag2's options themselves."""
+    executables = {"record": "record", "play": "replay", "info": "info", "reindex": "reindex"}
+    if not argv or argv[0] not in executables:
+        print(f"usage: ros2 bag {'|'.join(executables)} ... (ros2 bag <verb> -h for its "
+              "options)", file=sys.stderr)
         return 2
-    executable = {"record": "record", "play": "replay", "info": "info"}[argv[0]]
+    executable = executables[argv[0]]
     return run("tail_ilc_bags", executable, argv[1:], None)
 
 
