@@ -290,6 +290,35 @@ def test_bursts_from_three_publishers_are_all_recorded_and_counted(ros2_run, tmp
         in info(str(bag))
 
 
+def test_record_by_topic_type(ros2_run, ros_node, tmp_path):
+    """`--topic-types` records the topics of those types only, `--exclude-topic-types`
+    leaves a type out of `--all-topics`, as rosbag2 selects them."""
+    bag, rest = tmp_path / "typed", tmp_path / "untyped"
+    recs = [ros2_run("tail_ilc_bags", "record", "-o", str(bag), "--topic-types",
+                     "std_msgs/msg/String", "--node-name", "rec_typed"),
+            ros2_run("tail_ilc_bags", "record", "-o", str(rest), "--all-topics",
+                     "--exclude-topic-types", "std_msgs/msg/String", "--node-name",
+                     "rec_untyped")]
+    words = ros_node.create_publisher(String, "/typed_words", QOS)
+    trials = ros_node.create_publisher(TrialResult, "/typed_trials", QOS)
+    wait_recording(recs[0], ["/typed_words"])
+    wait_recording(recs[1], ["/typed_trials"])
+    assert spin_until(ros_node, lambda: words.get_subscription_count() >= 1
+                      and trials.get_subscription_count() >= 1)
+    for i in range(3):
+        words.publish(String(data=f"w{i}"))
+        trials.publish(trial(i))
+        spin_until(ros_node, lambda: False, 0.05)
+    spin_until(ros_node, lambda: False, 1.0)
+    for rec in recs:
+        assert rec.stop() == 0, rec.output()
+    from tail_ilc_bags.bag_reader import read_topics
+    assert {t: v.count for t, v in read_topics(bag).items()} == {"/typed_words": 3}
+    untyped = read_topics(rest)
+    assert untyped["/typed_trials"].count == 3 and "/typed_words" not in untyped
+    assert "recording /typed_words" not in recs[1].output()
+
+
 def test_topic_selection_follows_rosbag2():
     from tail_ilc_bags.topic_selection import TopicSelection, is_hidden
     assert is_hidden("/ilc_expert/learn/_action/feedback") and not is_hidden("/mmpa_sim/pose")
@@ -304,12 +333,34 @@ def test_topic_selection_follows_rosbag2():
     assert not some.takes("/mmpa_sim/pose") and not some.takes("/tail_ilc_ff/served")
     with pytest.raises(ValueError, match=r"--regex '\(' is not a regular expression"):
         TopicSelection(regex="(")
+    # topic types (rosbag2's --topic-types / --exclude-topic-types) and services: a
+    # service's event topic is taken by the service rules, hidden or not, --all-topics
+    # alone does not take it
+    typed = TopicSelection(topic_types=frozenset({"std_msgs/msg/String"}),
+                           exclude_topics=frozenset({"/b"}))
+    assert typed.takes("/a", ["std_msgs/msg/String"]) and not typed.takes("/b", [
+        "std_msgs/msg/String"]) and not typed.takes("/c", ["std_msgs/msg/Int32"])
+    no_strings = TopicSelection(all_topics=True,
+                                exclude_topic_types=frozenset({"std_msgs/msg/String"}))
+    assert not no_strings.takes("/a", ["std_msgs/msg/String"])
+    assert no_strings.takes("/c", ["std_msgs/msg/Int32"])
+    event, event_type = "/mmpa_sim/run_trial/_service_event", ["tail_ilc_msgs/srv/RunTrial_Event"]
+    assert not every.takes(event, event_type)
+    assert TopicSelection(all_services=True).takes(event, event_type)
+    assert TopicSelection(services=frozenset({"/mmpa_sim/run_trial"})).takes(event, event_type)
+    assert TopicSelection(regex="run_trial$").takes(event, event_type)   # the service name
+    assert not TopicSelection(all_services=True, exclude_services=frozenset(
+        {"/mmpa_sim/run_trial"})).takes(event, event_type)
+    assert not TopicSelection(all_services=True, exclude_regex="^/mmpa").takes(event, event_type)
 
 
 @pytest.mark.parametrize("argv, message", [
     ([], "Need to specify at least one option out of --all"),
     (["--topics", "/a", "--exclude-regex", "x"], "--exclude-regex argument requires"),
     (["--topics", "/a", "--exclude-topics", "/b"], "--exclude-topics argument requires"),
+    (["--topics", "/a", "--exclude-topic-types", "x/msg/Y"],
+     "--exclude-topic-types argument requires"),
+    (["--all-topics", "--exclude-services", "/s"], "--exclude-services argument requires"),
     (["-a", "-s", "sqlite3"], "invalid choice: 'sqlite3'"),
     (["-a", "-b", "-1"], "--max-bag-size must be >= 0"),
     (["-a", "--custom-data", "novalue"], "--custom-data 'novalue' is not KEY=VALUE"),

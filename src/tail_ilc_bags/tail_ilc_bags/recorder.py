@@ -86,7 +86,7 @@ class Recorder(Node):
         that appears after is warned about once."""
         seen_before, self.seen, now = self.seen, {}, time.monotonic()
         for name, types in self.get_topic_names_and_types():
-            if name in self.skipped or not self.selection.takes(name):
+            if name in self.skipped or not self.selection.takes(name, types):
                 continue
             if name in self.subs or name in self.available:
                 self.warn_other_types(name, types)
@@ -254,17 +254,31 @@ def parser() -> argparse.ArgumentParser:
                         help="Space-delimited list of topics to record. (deprecated)")
     topics.add_argument("--topics", default=[], metavar="Topic", nargs="+",
                         help="Space-delimited list of topics to record.")
+    p.add_argument("--services", default=[], metavar="ServiceName", nargs="+",
+                   help="Space-delimited list of services to record.")
+    p.add_argument("--topic-types", default=[], metavar="TopicType", nargs="+",
+                   help="Space-delimited list of topic types to record.")
     p.add_argument("-a", "--all", action="store_true",
-                   help="Record all topics (Exclude hidden topic).")
+                   help="Record all topics and services (Exclude hidden topic).")
     p.add_argument("--all-topics", action="store_true",
                    help="Record all topics (Exclude hidden topic).")
-    p.add_argument("-e", "--regex", default="", help="Record only topics containing "
-                   "provided regular expression. Note: --all overrides --regex.")
-    p.add_argument("--exclude-regex", default="", help="Exclude topics containing provided "
-                   "regular expression. Works on top of --all, --topics or --regex.")
+    p.add_argument("--all-services", action="store_true",
+                   help="Record all services via service event topics.")
+    p.add_argument("-e", "--regex", default="", help="Record only topics and services "
+                   "containing provided regular expression. Note:  --all, --all-topics or "
+                   "--all-services will override --regex.")
+    p.add_argument("--exclude-regex", default="", help="Exclude topics and services "
+                   "containing provided regular expression. Works on top of --all, "
+                   "--all-topics, --all-services, --topics, --services or --regex.")
+    p.add_argument("--exclude-topic-types", default=[], metavar="ExcludeTopicTypes",
+                   nargs="+", help="Space-delimited list of topic types not being recorded. "
+                   "Works on top of --all, --all-topics, --topics or --regex.")
     p.add_argument("--exclude-topics", default=[], metavar="Topic", nargs="+",
                    help="Space-delimited list of topics not being recorded. Works on top of "
-                   "--all or --regex.")
+                   "--all, --all-topics, --topics or --regex.")
+    p.add_argument("--exclude-services", default=[], metavar="ServiceName", nargs="+",
+                   help="Space-delimited list of services not being recorded. Works on top "
+                   "of --all, --all-services, --services or --regex.")
     p.add_argument("--include-hidden-topics", action="store_true",
                    help="Discover and record hidden topics as well.")
     p.add_argument("--no-discovery", action="store_true", help="Disables topic auto "
@@ -302,14 +316,26 @@ def parse_args(argv):
     p = parser()
     args = p.parse_args(argv)
     args.topics = args.topics or args.topics_positional
-    args.all = args.all or args.all_topics
-    if not (args.all or args.topics or args.regex):
-        p.error("Need to specify at least one option out of --all, --all-topics, --topics "
-                "or --regex")
-    if args.exclude_regex and not (args.all or args.regex):
-        p.error("--exclude-regex argument requires either --all, --all-topics or --regex")
-    if args.exclude_topics and not (args.all or args.regex):
-        p.error("--exclude-topics argument requires either --all, --all-topics or --regex")
+    # (ros2bag's validate_parsed_arguments, its messages)
+    if not (args.all or args.all_topics or args.all_services or args.services or args.topics
+            or args.topic_types or args.regex):
+        p.error("Need to specify at least one option out of --all, --all-topics, "
+                "--all-services, --services, --topics, --topic-types or --regex")
+    if args.exclude_regex and not (args.all or args.all_topics or args.topic_types
+                                   or args.all_services or args.regex):
+        p.error("--exclude-regex argument requires either --all, --all-topics, "
+                "--topic-types, --all-services or --regex")
+    if args.exclude_topics and not (args.all or args.all_topics or args.topic_types
+                                    or args.regex):
+        p.error("--exclude-topics argument requires either --all, --all-topics, "
+                "--topic-types or --regex")
+    if args.exclude_topic_types and not (args.all or args.all_topics or args.topic_types
+                                         or args.regex):
+        p.error("--exclude-topic-types argument requires either --all, --all-topics or "
+                "--regex")
+    if args.exclude_services and not (args.all or args.all_services or args.regex):
+        p.error("--exclude-services argument requires either --all, --all-services or "
+                "--regex")
     for flag in ("polling_interval", "max_bag_size", "max_bag_duration", "max_cache_size",
                  "chunk_kb"):
         if getattr(args, flag) < (1 if flag in ("polling_interval", "chunk_kb") else 0):
@@ -320,8 +346,11 @@ def parse_args(argv):
             p.error(f"--custom-data {pair!r} is not KEY=VALUE")
     try:
         args.selection = TopicSelection(
-            frozenset(args.topics), args.all, args.regex, frozenset(args.exclude_topics),
-            args.exclude_regex, args.include_hidden_topics)
+            frozenset(args.topics), args.all or args.all_topics, args.regex,
+            frozenset(args.exclude_topics), args.exclude_regex, args.include_hidden_topics,
+            frozenset(args.topic_types), frozenset(args.exclude_topic_types),
+            frozenset(args.services), args.all or args.all_services,
+            frozenset(args.exclude_services))
     except ValueError as exc:
         p.error(str(exc))
     return args
