@@ -232,3 +232,112 @@ def test_foxglove_clients_call_the_graphs_services(ros2_run, ros_node):
         again = deserialize_message(call(ws, service["id"], 3, serialize_message(request)),
                                     GenerateTrajectory.Response)
         assert again.success and len(again.trajectory.position) == n
+
+
+def test_foxglove_clients_publish_see_the_graph_and_the_time(ros2_run, ros_node):
+    """clientPublish: a client's cdr channel becomes a ROS publisher of its topic and type
+    (what the client sends arrives as the message), another encoding is refused with a
+    status; connectionGraph: the topics with their nodes, the services with theirs; time:
+    the wall clock, then the ROS /clock once one is published."""
+    from builtin_interfaces.msg import Time
+    from rclpy.serialization import serialize_message
+    from rosgraph_msgs.msg import Clock
+    from std_msgs.msg import String
+    ns = f"/fx{uuid.uuid4().hex[:8]}"
+    topic = f"{ns}/typed_cmd"
+    bridge = ros2_run("tail_ilc_bags", "foxglove", "--all", "--port", "0")
+    assert spin_until(ros_node, lambda: "serving on ws://" in bridge.output(), 60)
+    port = int(re.search(r"ws://127\.0\.0\.1:(\d+)", bridge.output()).group(1))
+    got = []
+    ros_node.create_subscription(String, topic, lambda m: got.append(m.data), 10)
+
+    def time_frame(frame):
+        if isinstance(frame, bytes) and frame[0] == 2:
+            return struct.unpack_from("<Q", frame, 1)[0]
+        return None
+
+    with websockets.connect(f"ws://127.0.0.1:{port}",
+                            subprotocols=["foxglove.websocket.v1"]) as ws:
+        info = json.loads(ws.recv(timeout=10))
+        assert {"clientPublish", "connectionGraph", "time"} <= set(info["capabilities"])
+        assert abs(first_frame(ws, time_frame, "a time", bridge) - time.time_ns()) < 60e9
+        ws.send(json.dumps({"op": "advertise", "channels": [
+            {"id": 7, "topic": topic, "encoding": "cdr", "schemaName": "std_msgs/msg/String"},
+            {"id": 8, "topic": f"{ns}/as_json", "encoding": "json",
+             "schemaName": "std_msgs/msg/String"}]}))
+        data = serialize_message(String(data="hello from foxglove"))
+
+        def send_and_spin():
+            ws.send(struct.pack("<BI", 1, 7) + data)
+            spin_until(ros_node, lambda: bool(got), 0.2)
+        status = first_frame(ws, lambda f: json.loads(f) if isinstance(f, str) and json.loads(
+            f).get("op") == "status" else None, "a status", bridge, between=send_and_spin)
+        assert "encoding 'json' refused" in status["message"]
+        first_frame(ws, lambda f: True if got else None, "the published message", bridge,
+                    between=send_and_spin)
+        assert got[0] == "hello from foxglove"
+
+        ws.send(json.dumps({"op": "subscribeConnectionGraph"}))
+        def graph(frame):
+            msg = json.loads(frame) if isinstance(frame, str) else {}
+            if msg.get("op") != "connectionGraphUpdate":
+                return None
+            mine = {t["name"]: t for t in msg.get("publishedTopics", [])}
+            return msg if topic in mine else None
+        update = first_frame(ws, graph, "the connection graph", bridge)
+        published = {t["name"]: t["publisherIds"] for t in update["publishedTopics"]}
+        subscribed = {t["name"]: t["subscriberIds"] for t in update["subscribedTopics"]}
+        assert "/tail_ilc_foxglove" in published[topic]
+        assert f"/{ros_node.get_name()}" in subscribed[topic]
+        services = {s["name"]: s["providerIds"] for s in update["advertisedServices"]}
+        assert services["/tail_ilc_foxglove/list_parameters"] == ["/tail_ilc_foxglove"]
+
+        ws.send(json.dumps({"op": "unadvertise", "channelIds": [7]}))
+        clock = ros_node.create_publisher(Clock, "/clock", 10)
+        sim_time = first_frame(
+            ws, lambda f: t if (t := time_frame(f)) == 1234 * 10**9 + 5 else None,
+            "the /clock time", bridge,
+            between=lambda: clock.publish(Clock(clock=Time(sec=1234, nanosec=5))))
+        assert sim_time == 1234 * 10**9 + 5
+    assert bridge.alive()
+
+
+def test_the_shipped_foxglove_layout_names_what_the_graph_publishes():
+    """tail_ilc_bringup's Foxglove layout (config/foxglove_layout.json): every panel of its
+    mosaic configured, every message path a field of the type its topic carries (the
+    sim's trials and metrics, the server's feedforward, /diagnostics)."""
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    from tail_ilc_core.config import config_file
+    from tail_ilc_msgs.msg import FeedforwardSignal, TrialMetrics, TrialResult
+    layout = json.loads(config_file("tail_ilc_bringup", "foxglove_layout.json",
+                                    __file__).read_text())
+    types = {"/mmpa_sim/trial_metrics": TrialMetrics, "/mmpa_sim/trials": TrialResult,
+             "/tail_ilc_ff/feedforward": FeedforwardSignal, "/diagnostics": DiagnosticArray}
+
+    def leaves(node):
+        return [node] if isinstance(node, str) else leaves(node["first"]) + leaves(
+            node["second"])
+    panels = leaves(layout["layout"])
+    assert set(panels) == set(layout["configById"]) and len(panels) >= 5
+
+    def check(path: str) -> None:
+        topic, _, fields = path.partition(".")
+        cls = types[topic]
+        for part in fields.split("."):
+            name = part.split("[")[0]
+            slots = dict(zip(cls.get_fields_and_field_types(), cls.SLOT_TYPES, strict=True))
+            assert name in slots, (path, name)
+            inner = slots[name]
+            while hasattr(inner, "value_type"):
+                inner = inner.value_type
+            if hasattr(inner, "namespaces"):
+                import importlib
+                cls = getattr(importlib.import_module(".".join(inner.namespaces)), inner.name)
+    paths = [p["value"] for c in layout["configById"].values() for p in c.get("paths", [])]
+    paths += [c["topicPath"] for c in layout["configById"].values() if "topicPath" in c]
+    topics = [c["topicToRender"] for c in layout["configById"].values()
+              if "topicToRender" in c]
+    assert len(paths) >= 4 and topics == ["/diagnostics"]
+    for path in paths:
+        check(path) if "." in path else types[path]

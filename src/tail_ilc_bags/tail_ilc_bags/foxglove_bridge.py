@@ -9,7 +9,9 @@ while a client subscribes to its channel; hidden topics only with
 --include-hidden-topics. Clients may speak ``foxglove.sdk.v1`` or the ws-protocol
 spec's ``foxglove.websocket.v1`` (foxglove_relay.py). The parameters capability shows
 and sets the graph's ROS parameters as ``<node>.<name>`` (foxglove_parameters.py); the
-services capability calls the graph's ROS services (foxglove_services.py)."""
+services capability calls the graph's ROS services (foxglove_services.py); clients
+publish to ROS topics, see the connection graph and get the time (the ROS /clock when
+there is one) (foxglove_graph.py)."""
 from __future__ import annotations
 
 import argparse
@@ -23,6 +25,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.utilities import remove_ros_args
 
+from tail_ilc_bags.foxglove_graph import ClientPublishing, GraphAndTime
 from tail_ilc_bags.foxglove_parameters import RosParameters
 from tail_ilc_bags.foxglove_relay import ProtocolRelay
 from tail_ilc_bags.foxglove_services import RosServices
@@ -44,11 +47,16 @@ class FoxgloveSink:
         self._lock = threading.Lock()
         self._subscribers: collections.Counter[str] = collections.Counter()
         self.parameters = None  # RosParameters, once the bridge's node exists
+        self.publishing = None  # ClientPublishing, likewise
+        self.graph_time = None  # GraphAndTime, likewise
         self.server = foxglove.start_server(
             name="tail_ilc_testbed", host="127.0.0.1", port=0, context=self.context,
             server_listener=self, supported_encodings=["cdr"],
             capabilities=[foxglove.websocket.Capability.Parameters,
-                          foxglove.websocket.Capability.Services])
+                          foxglove.websocket.Capability.Services,
+                          foxglove.websocket.Capability.ClientPublish,
+                          foxglove.websocket.Capability.ConnectionGraph,
+                          foxglove.websocket.Capability.Time])
         try:
             self.relay = ProtocolRelay(host, port, self.server.port)
         except OSError:
@@ -76,6 +84,26 @@ class FoxgloveSink:
 
     def on_set_parameters(self, client, parameters, request_id=None):
         return self.parameters.set(list(parameters)) if self.parameters else []
+
+    def on_client_advertise(self, client, channel) -> None:
+        if self.publishing is not None:
+            self.publishing.advertise(client, channel)
+
+    def on_client_unadvertise(self, client, client_channel_id) -> None:
+        if self.publishing is not None:
+            self.publishing.unadvertise(client, client_channel_id)
+
+    def on_message_data(self, client, client_channel_id, data) -> None:
+        if self.publishing is not None:
+            self.publishing.message(client, client_channel_id, data)
+
+    def on_connection_graph_subscribe(self) -> None:
+        if self.graph_time is not None:
+            self.graph_time.graph_wanted = True
+
+    def on_connection_graph_unsubscribe(self) -> None:
+        if self.graph_time is not None:
+            self.graph_time.graph_wanted = False
 
     def wanted(self) -> set[str]:
         """Topics at least one client subscribes to now."""
@@ -135,8 +163,12 @@ def main(argv: list[str] | None = None) -> int:
         node = Recorder(sink, selection, args.discovery_period, name="tail_ilc_foxglove",
                         on_demand=True)
         sink.parameters = RosParameters(node)
+        sink.publishing = ClientPublishing(node, lambda: sink.server)
+        sink.graph_time = GraphAndTime(node, sink.server, args.include_hidden_topics)
         services = RosServices(node, sink.server, args.include_hidden_topics)
         node.create_timer(args.discovery_period, services.refresh)
+        node.create_timer(args.discovery_period, sink.graph_time.tick_graph)
+        node.create_timer(0.1, sink.graph_time.tick_time)
         print(f"serving on ws://{args.host}:{sink.port}", flush=True)
         spinner = SingleThreadedExecutor()
         spinner.add_node(node)
@@ -146,6 +178,8 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         if node is not None:
             node.queue.close()
+        if sink.publishing is not None:
+            sink.publishing.close()
         sink.close()
         if node is not None:
             node.destroy_node()
