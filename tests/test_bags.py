@@ -1,6 +1,7 @@
 """Recording, recovery and replay of rosbag2-compatible MCAP bags over real DDS, read
 back with independent readers (rosbags' AnyReader, the mcap library)."""
 import os
+import re
 import signal
 import time
 from pathlib import Path
@@ -292,10 +293,14 @@ def test_bursts_from_three_publishers_are_all_recorded_and_counted(ros2_run, tmp
 
 def test_record_by_topic_type(ros2_run, ros_node, tmp_path):
     """`--topic-types` records the topics of those types only, `--exclude-topic-types`
-    leaves a type out of `--all-topics`, as rosbag2 selects them."""
+    leaves a type out of `--all-topics`, as rosbag2 selects them; a QoS override file
+    sets the subscription's QoS (best effort here, where the publisher is reliable)."""
     bag, rest = tmp_path / "typed", tmp_path / "untyped"
+    overrides = tmp_path / "qos.yaml"
+    overrides.write_text("/typed_words: {reliability: best_effort, depth: 100}\n")
     recs = [ros2_run("tail_ilc_bags", "record", "-o", str(bag), "--topic-types",
-                     "std_msgs/msg/String", "--node-name", "rec_typed"),
+                     "std_msgs/msg/String", "--node-name", "rec_typed",
+                     "--qos-profile-overrides-path", str(overrides)),
             ros2_run("tail_ilc_bags", "record", "-o", str(rest), "--all-topics",
                      "--exclude-topic-types", "std_msgs/msg/String", "--node-name",
                      "rec_untyped")]
@@ -305,6 +310,9 @@ def test_record_by_topic_type(ros2_run, ros_node, tmp_path):
     wait_recording(recs[1], ["/typed_trials"])
     assert spin_until(ros_node, lambda: words.get_subscription_count() >= 1
                       and trials.get_subscription_count() >= 1)
+    (typed_sub,) = [i for i in ros_node.get_subscriptions_info_by_topic("/typed_words")
+                    if i.node_name == "rec_typed"]
+    assert typed_sub.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT
     for i in range(3):
         words.publish(String(data=f"w{i}"))
         trials.publish(trial(i))
@@ -451,6 +459,56 @@ def test_play_cuts_remaps_and_publishes_the_bags_clock(ros2_run, ros_node, tmp_p
     assert got == ["2", "3", "4", "5"]
     assert clocks and all(t0 + 2 * 10**9 <= c <= t0 + 6 * 10**9 for c in clocks)
     assert clocks == sorted(clocks)
+
+    # --playback-until-nsec (seconds 0..3) with a QoS override of the topic (best effort,
+    # which a reliable subscription does not match: only the best-effort one gets them)
+    overrides = tmp_path / "qos.yaml"
+    overrides.write_text("/count:\n  reliability: best_effort\n  depth: 5\n")
+    reliable, lossy = [], []
+    ros_node.create_subscription(String, "/count_until", lambda m: reliable.append(m.data),
+                                 QOS)
+    ros_node.create_subscription(String, "/count_until", lambda m: lossy.append(m.data),
+                                 QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT))
+    play = ros2_run("tail_ilc_bags", "replay", str(tmp_path / "seconds"), "-r", "5",
+                    "--topics", "/count", "--playback-until-nsec", str(t0 + 3 * 10**9),
+                    "--qos-profile-overrides-path", str(overrides),
+                    "--remap", "/count:=/count_until", "--wait-subscribers", "2")
+    assert spin_until(ros_node, lambda: play.proc.poll() is not None, 60), play.output()
+    spin_until(ros_node, lambda: False, 0.5)
+    assert "replayed 4 messages" in play.output(), play.output()
+    assert lossy == ["0", "1", "2", "3"] and reliable == []
+
+
+def test_play_ends_and_qos_overrides_as_rosbag2_reads_them(tmp_path):
+    """rosbag2's play-until rule (the later of start + duration and the until time; a
+    duration of 0 plays nothing) and its QoS override file: short names, {sec, nsec}
+    durations, anything else refused naming it."""
+    from rclpy.duration import Duration
+    from rclpy.qos import DurabilityPolicy
+
+    from tail_ilc_bags.qos_overrides import qos_profile, read_overrides
+    from tail_ilc_bags.replayer import play_until_ns
+    assert play_until_ns(100, -1.0, None) is None
+    assert play_until_ns(100, 2.0, None) == 100 + 2 * 10**9
+    assert play_until_ns(100, 2.0, 5 * 10**9) == 5 * 10**9
+    assert play_until_ns(100, 9.0, 5 * 10**9) == 100 + 9 * 10**9
+    assert play_until_ns(100, 0.0, None) == 0 and play_until_ns(100, -1.0, 50) == 50
+    profile = qos_profile({"durability": "transient_local", "depth": 3,
+                           "deadline": {"sec": 1, "nsec": 5}})
+    assert profile.durability == DurabilityPolicy.TRANSIENT_LOCAL and profile.depth == 3
+    assert profile.deadline == Duration(seconds=1, nanoseconds=5)
+    for values, message in (({"depht": 3}, "Unexpected key `depht` for QoS profile."),
+                            ({"depth": -1}, "`depth` may not be a negative value."),
+                            ({"lifespan": {"sec": 1}}, "both seconds (sec) and nanoseconds"),
+                            ({"reliability": "sometimes"}, "`reliability`: 'sometimes' is "
+                                                           "not one of")):
+        with pytest.raises(ValueError, match=re.escape(message)):
+            qos_profile(values)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("- just a list\n")
+    with pytest.raises(ValueError, match=f"--qos-profile-overrides-path {bad}: not a mapping"):
+        read_overrides(bad)
+    assert read_overrides(None) == {}
 
 
 def test_a_publisher_of_another_type_that_comes_and_goes_cannot_stop_the_recording(

@@ -32,6 +32,7 @@ from rclpy.qos import (
 from rclpy.utilities import remove_ros_args
 
 from tail_ilc_bags.bag_writer import BagWriter, qos_profile
+from tail_ilc_bags.qos_overrides import read_overrides
 from tail_ilc_bags.ros2msg import UnknownType
 from tail_ilc_bags.run_bag import default_bag_dir
 from tail_ilc_bags.topic_selection import TopicSelection
@@ -46,11 +47,15 @@ class Recorder(Node):
 
     def __init__(self, writer, selection: TopicSelection, discovery_period: float,
                  name: str = "rosbag2_recorder", max_cache_bytes: int = 100 * 2**20,
-                 discover: bool = True, on_demand: bool = False, settle: float = 1.0):
+                 discover: bool = True, on_demand: bool = False, settle: float = 1.0,
+                 qos_overrides: dict[str, QoSProfile] | None = None):
         """``on_demand``: subscribe to a topic only while ``writer.wanted()`` (a set of
         topic names: the Foxglove clients' subscriptions) names it. ``settle`` [s]: how
-        long a topic's types must stay the same before it is subscribed to."""
+        long a topic's types must stay the same before it is subscribed to.
+        ``qos_overrides``: topic -> the QoS to subscribe with (rosbag2's
+        --qos-profile-overrides-path) instead of the one matched to its publishers."""
         super().__init__(name)
+        self.qos_overrides = qos_overrides or {}
         self.on_demand = on_demand
         self.available: dict[str, tuple] = {}   # on demand: topic -> (type, QoS)
         self.writer, self.selection = writer, selection
@@ -116,11 +121,12 @@ class Recorder(Node):
                 self.skipped.add(name)
                 self.unrecorded[name] = f"{type_name}: {exc}"
                 continue
+            qos = self.qos_overrides.get(name) or subscription_qos(pubs)
             if self.on_demand:
-                self.available[name] = (msg_type, subscription_qos(pubs))
+                self.available[name] = (msg_type, qos)
                 self.get_logger().info(f"offering {name} ({type_name})")
                 continue
-            self.subscribe(name, msg_type, subscription_qos(pubs))
+            self.subscribe(name, msg_type, qos)
             self.get_logger().info(f"recording {name} ({type_name})")
 
     def subscribe(self, name: str, msg_type, qos: QoSProfile) -> None:
@@ -281,6 +287,8 @@ def parser() -> argparse.ArgumentParser:
                    "of --all, --all-services, --services or --regex.")
     p.add_argument("--include-hidden-topics", action="store_true",
                    help="Discover and record hidden topics as well.")
+    p.add_argument("--qos-profile-overrides-path", default=None, help="Path to a yaml file "
+                   "defining overrides of the QoS profile for specific topics.")
     p.add_argument("--no-discovery", action="store_true", help="Disables topic auto "
                    "discovery during recording: only topics present at startup will be "
                    "recorded.")
@@ -345,6 +353,10 @@ def parse_args(argv):
         if "=" not in pair:
             p.error(f"--custom-data {pair!r} is not KEY=VALUE")
     try:
+        args.qos_overrides = read_overrides(args.qos_profile_overrides_path)
+    except ValueError as exc:
+        p.error(str(exc))
+    try:
         args.selection = TopicSelection(
             frozenset(args.topics), args.all or args.all_topics, args.regex,
             frozenset(args.exclude_topics), args.exclude_regex, args.include_hidden_topics,
@@ -375,7 +387,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         node = Recorder(writer, args.selection, args.polling_interval / 1000,
                         name=args.node_name, max_cache_bytes=args.max_cache_size,
-                        discover=not args.no_discovery, settle=args.settle_time)
+                        discover=not args.no_discovery, settle=args.settle_time,
+                        qos_overrides=args.qos_overrides)
         print(f"recording into {out}", flush=True)
         spinner = SingleThreadedExecutor()
         spinner.add_node(node)

@@ -2,7 +2,10 @@
 the recorded serialized messages at their recorded timing (scaled by --rate), with the
 recorded QoS, on the recorded topics (--remap old:=new, or --ros-args -r); --topics,
 --regex, --exclude-topics, --exclude-regex choose them; --start-offset and
---playback-duration cut the bag; --clock publishes /clock in the bag's time, so nodes
+--playback-duration and --playback-until-sec|nsec cut the bag (the later end, as
+rosbag2);
+--qos-profile-overrides-path replaces a topic's QoS; --clock publishes /clock in the
+bag's time, so nodes
 with use_sim_time replay in it; -p starts paused (space toggles in a terminal); -l
 loops. Works on bag directories and bare .mcap files from any writer; unknown types
 are skipped with a warning."""
@@ -29,6 +32,7 @@ from tail_ilc_bags.bag_reader import (
     read_messages,
 )
 from tail_ilc_bags.playback_clock import PlaybackClock
+from tail_ilc_bags.qos_overrides import read_overrides
 from tail_ilc_bags.recorder import message_class
 
 
@@ -94,6 +98,17 @@ def parser() -> argparse.ArgumentParser:
                    help="Start the playback player in a paused state.")
     p.add_argument("--start-offset", type=_not_negative, default=0.0,
                    help="Start the playback player this many seconds into the bag file.")
+    until = p.add_mutually_exclusive_group()
+    until.add_argument("--playback-until-sec", type=float, default=-1.0, help="Playback "
+                       "until timestamp, expressed in seconds since epoch. Mutually "
+                       "exclusive argument with `--playback-until-nsec`. A negative value "
+                       "disables this feature. Default is %(default)f.")
+    until.add_argument("--playback-until-nsec", type=int, default=-1, help="Playback "
+                       "until timestamp, expressed in nanoseconds since epoch. Mutually "
+                       "exclusive argument with `--playback-until-sec`. A negative value "
+                       "disables this feature. Default is %(default)s.")
+    p.add_argument("--qos-profile-overrides-path", default=None, help="Path to a yaml file "
+                   "defining overrides of the QoS profile for specific topics.")
     p.add_argument("--wait-subscribers", type=float, default=1.0, help="seconds to let "
                    "subscribers match before the first message (this player's)")
     return p
@@ -113,6 +128,12 @@ def parse_args(argv):
             re.compile(pattern)
         except re.error as exc:
             p.error(f"{flag} {pattern!r} is not a regular expression: {exc}")
+    try:
+        args.qos_overrides = read_overrides(args.qos_profile_overrides_path)
+    except ValueError as exc:
+        p.error(str(exc))
+    args.until_ns = args.playback_until_nsec if args.playback_until_nsec >= 0 else (
+        int(round(args.playback_until_sec * 1e9)) if args.playback_until_sec >= 0 else None)
     return args
 
 
@@ -149,14 +170,23 @@ class Keyboard:
             self.saved = None
 
 
+def play_until_ns(start_ns: int, duration_s: float, until_ns: int | None) -> int | None:
+    """The last bag time [ns] played (None: to the end), as rosbag2's player sets it
+    (configure_play_until_timestamp): with a duration >= 0 or an until time, the later of
+    start + duration and until; a duration of 0 plays nothing (0)."""
+    if duration_s < 0 and until_ns is None:
+        return None
+    from_duration = 0 if duration_s == 0 else start_ns + int(duration_s * 1e9)
+    return max(from_duration, until_ns if until_ns is not None else -1)
+
+
 def play_once(args, node, publishers, clock_pub, start_ns: int) -> int:
     """One pass over the bag from ``start_ns``; the messages published."""
     from builtin_interfaces.msg import Time
     from rosgraph_msgs.msg import Clock
     clock = PlaybackClock(start_ns, args.rate, paused=args.start_paused)
     keyboard = Keyboard(clock, not args.disable_keyboard_controls)
-    end_ns = start_ns + int(args.playback_duration * 1e9) if args.playback_duration >= 0 \
-        else None
+    end_ns = play_until_ns(start_ns, args.playback_duration, args.until_ns)
     period, next_tick, count = 1.0 / args.clock if args.clock else None, 0.0, 0
 
     def wait_until(bag_ns: int) -> None:
@@ -175,7 +205,7 @@ def play_once(args, node, publishers, clock_pub, start_ns: int) -> int:
         for msg in read_messages(args.bag, set(publishers)):
             if msg.log_time_ns < start_ns:
                 continue
-            if end_ns is not None and msg.log_time_ns > end_ns:
+            if end_ns is not None and (end_ns == 0 or msg.log_time_ns > end_ns):
                 break
             wait_until(msg.log_time_ns)
             publishers[msg.topic].publish(msg.data)
@@ -204,9 +234,9 @@ def main(argv: list[str] | None = None) -> int:
         if not plays(name, args):
             continue
         try:
-            publishers[name] = node.create_publisher(message_class(topic.type),
-                                                     args.remaps.get(name, name),
-                                                     recorded_qos(topic.qos))
+            publishers[name] = node.create_publisher(
+                message_class(topic.type), args.remaps.get(name, name),
+                args.qos_overrides.get(name) or recorded_qos(topic.qos))
         except (ImportError, AttributeError, ValueError) as exc:
             node.get_logger().warning(f"skipping {name}: unknown type {topic.type} ({exc})")
     clock_pub = None
