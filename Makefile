@@ -11,8 +11,8 @@ setup:  ## venv + pinned ROS 2 Jazzy wheels + colcon build (idempotent, ~2 s whe
 test: setup  ## ruff + the whole pytest suite (sets up first when needed)
 	@bash scripts/test.sh
 
-test-fast: setup  ## the core tests only (no ROS graph, nothing slow): under a minute
-	@bash scripts/test.sh -n 0 -m "core and not slow"
+test-fast: setup  ## the core tests only (no ROS graph, nothing slow), on every core
+	@bash scripts/test.sh -m "core and not slow"
 
 lint: setup  ## ruff only
 	@source env.sh && ruff check src tests bench scripts

@@ -2,8 +2,9 @@
 # One-command setup of the workspace: a Python 3.11 venv in .venv with the pinned ROS 2
 # Jazzy wheels and everything else (requirements.txt, requirements.lock), the minimal
 # `ros2` front end (src/tail_ilc_cli) where no real ros2cli exists, and a colcon build into
-# install/. Idempotent: a second run with nothing changed skips pip and costs the colcon
-# no-op build only. Touches nothing outside the repository and its venv.
+# install/. Idempotent: a second run with nothing changed skips pip and colcon (a
+# fingerprint of what the build installs). Touches nothing outside the repository and
+# its venv.
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -54,7 +55,22 @@ if "$VENV/bin/python" -c 'import ros2cli' 2>/dev/null || [[ -n "$real_ros2" ]]; 
   rm -rf install/tail_ilc_cli build/tail_ilc_cli
 fi
 
-# --- 4. colcon build ----------------------------------------------------------------
+# --- 4. colcon build (skipped when nothing it installs changed) ---------------------
+# With --symlink-install an edit of a file already installed needs no build; a new or
+# removed file, an edit of any other than a .py (setup.py, package.xml, msg, CMake), the
+# front end's presence and this script do. Their fingerprint is kept beside install/.
+build_stamp="install/.tail_ilc_build.sha256"
+fingerprint="$( { find src -type f ! -path '*/__pycache__/*' ! -name '*.pyc' -printf '%p\n' \
+                  | sort
+                find src -type f ! -name '*.py' ! -name '*.pyc' ! -path '*/__pycache__/*' \
+                  -printf '%p %s %T@\n' | sort
+                printf '%s\n' "${skip[@]}"
+                cat scripts/setup.sh tools/fix_wheel_include_dirs.cmake; } | sha256sum | cut -d' ' -f1)"
+if [[ -f "$build_stamp" && "$(cat "$build_stamp")" == "$fingerprint" ]]; then
+  say "colcon build: nothing changed since the last build (done in $((SECONDS - t0)) s); now: source env.sh"
+  exit 0
+fi
+rm -f "$build_stamp"
 # Pitfall 2: rosidl needs both prefix paths on the venv at build time.
 # Pitfall 1: the wheels' exported include paths are rewritten by an injected CMake file.
 say "colcon build"
@@ -72,4 +88,5 @@ if ! colcon --log-base log build --base-paths src --symlink-install "${skip[@]}"
   tail -n 60 log/setup-colcon.txt >&2
   die "colcon build failed (full output: log/setup-colcon.txt, per package: log/latest_build/)"
 fi
+echo "$fingerprint" > "$build_stamp"
 say "done in $((SECONDS - t0)) s; now: source env.sh"
