@@ -34,7 +34,7 @@ default:
     durations: "(e) other durations: 1.5 s and 4 s"
     stroke: "(f) the whole stroke: moves of 0.3 to 0.46 m, to the edges and corners"
   tail_epochs: 1000
-  tail_patience: 300       # stop 300 epochs after the best loss on held-out training tasks
+  tail_patience: 50        # stop 50 epochs after the best loss on held-out training tasks
   nn_epochs: 10
   net_epochs: 10           # nn_planar, seq_ilc and field_net
   sims: 2
