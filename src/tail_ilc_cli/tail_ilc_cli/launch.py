@@ -260,7 +260,7 @@ def main(argv: list[str]) -> int:
     t0 = time.monotonic()
     for p in launch.processes:
         running.schedule(p, t0 + p.delay)
-    logs = sorted(launch.later_logs)
+    logs = sorted(launch.later_logs, key=lambda item: item[0])   # (stable: file order)
     while not stop.is_set():
         while logs and time.monotonic() >= t0 + logs[0][0]:
             say("launch.user", "INFO", logs.pop(0)[1])
@@ -269,6 +269,7 @@ def main(argv: list[str]) -> int:
         except OSError as exc:
             print(f"[ERROR] [launch]: cannot start: {exc}", file=sys.stderr)
             running.stop()
+            log_file.close()
             return 1
         running.report_exits()
         if not running.alive() and not running.pending and not logs:
