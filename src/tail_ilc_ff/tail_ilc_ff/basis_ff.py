@@ -10,8 +10,8 @@ What is learned from the data, and how (nothing is read from the plant):
 2. how many of them: ranked by the share of the fit each carries, the fewest whose
    error on the selection tasks is within ``keep_tolerance`` of the best prefix's;
 3. the smooth fields over the stroke (a coil array's tolerances, a cable slab's pull):
-   cubic B-splines at a resolution of ``spline_cells_m`` (or none) and their ridge,
-   chosen on the selection tasks;
+   cubic B-splines at a resolution of ``spline_cells_m`` (or none) and their ridge or
+   roughness penalty (spline_field.roughness), chosen on the selection tasks;
 4. the coefficients: least squares over the fit and the selection tasks, from the Gram
    matrix (design_gram.py).
 
@@ -38,7 +38,7 @@ from tail_ilc_ff.planar_features import (
     PlanarFeatures,
     channel,
 )
-from tail_ilc_ff.spline_field import SplineGrid, refinement
+from tail_ilc_ff.spline_field import SplineGrid, refinement, roughness
 from tail_ilc_ff.student_api import (
     FEATURES,
     POSITIVE,
@@ -52,6 +52,7 @@ from tail_ilc_ff.wave_search import Peak, Samples, held_out_gain, peaks, periodo
 
 BASE_RIDGE = 1e-10     # relative to each column's norm: the dense columns' ridge
 SEARCH_RIDGE = 1.0     # the search's field: coarse and stiff, so that it takes no wave's part
+SMOOTH_RIDGE = 1e-6    # beside a roughness penalty: what holds the nodes no data reach
 REFINE_SAMPLES = 120_000   # a peak's refinement reads about this many samples
 
 
@@ -69,6 +70,8 @@ class BasisSettings(FeatureSettings):
     spline_cells_m: tuple = (0.1, 0.025)  # the coarsest and finest spline cell [m]: the
     #                                      nested grids between them (halving) and none
     spline_ridges: tuple = (1e-4, 1e-2, 1.0)   # candidate ridges of the spline columns
+    spline_smoothing: tuple = (1e-3, 1e-2, 1e-1, 1.0)   # candidate roughness penalties,
+    #                                      relative to the spline columns' mean norm
     bin_m: float = 0.001           # the periodogram's position bins [m]
     stride: int = 16               # every n-th sample (f is band-limited by Q; least
     #                                squares on fewer samples than Nyquist's is unbiased)
@@ -130,11 +133,12 @@ class BasisFF:
         waves, refined = self._refine_jointly(design.with_waves(waves), fit_sig, F)
         design, kept, wave_path = self._keep_waves(design.with_waves(waves), fit_sig, F,
                                                    val_sig, Fv)
-        design, ridge, spline_path, fit_gram, val_gram = self._choose_spline(
+        design, (ridge, smoothing), spline_path, fit_gram, val_gram = self._choose_spline(
             design, box, fit_sig, F, val_sig, Fv)
         gram = Gram.weighted_sum([fit_gram, val_gram], [1.0, 1.0]) if val else fit_gram
         self.design, self.ridge = design, ridge
-        self.coefficients = gram.solve(np.arange(design.n_columns), self._ridges(design, ridge))
+        self.coefficients = gram.solve(np.arange(design.n_columns), self._ridges(design, ridge),
+                                       _penalty(design, gram, smoothing))
         self.report = {
             "waves": [{"k_rad_per_m": [float(k[0]), float(k[1])],
                        "period_m": float(2 * np.pi / np.hypot(*k)),
@@ -143,7 +147,8 @@ class BasisFF:
             "search": search, "joint_refinement": refined, "selection": wave_path,
             "spline": spline_path,
             "spline_cell_m": design.grid.h if design.grid is not None else None,
-            "spline_ridge": ridge, "columns": int(design.n_columns),
+            "spline_ridge": ridge, "spline_smoothing": smoothing,
+            "columns": int(design.n_columns),
             "fit_samples": int(gram.n), "t_fit_s": time.perf_counter() - t0}
         return self
 
@@ -323,10 +328,11 @@ class BasisFF:
 
     def _choose_spline(self, design: FieldDesign, box, fit_sig, F, val_sig, Fv):
         """No spline, or one of the nested grids of ``spline_cells_m`` (the finest, and
-        twice, four times ... its cell, up to the coarsest) with one of the ridges: the
-        lowest held-out error, a simpler one within ``keep_tolerance`` of it. One Gram
-        per set, on the finest grid: a coarser grid's is R^T G R (spline_field.
-        refinement). Returns (design, ridge, path, the fit and held-out Grams of it)."""
+        twice, four times ... its cell, up to the coarsest) with one of the ridges or one
+        of the roughness penalties: the lowest held-out error, a simpler one within
+        ``keep_tolerance`` of it. One Gram per set, on the finest grid: a coarser grid's
+        is R^T G R (spline_field.refinement). Returns (design, (ridge, smoothing), path,
+        the fit and held-out Grams of it)."""
         s = self.settings
         coarse_h, fine_h = max(s.spline_cells_m), min(s.spline_cells_m)
         levels = max(int(round(np.log2(coarse_h / fine_h))), 0) + 1
@@ -352,13 +358,17 @@ class BasisFF:
                 P[:nd, :nd] = np.eye(nd)
                 P[nd:, nd:] = np.kron(maps[level], np.eye(d.per_node))
             f_g, v_g = (_project(g, d, P) for g in (fit, val))
-            for ridge in (s.spline_ridges if level is not None else (BASE_RIDGE,)):
+            candidates = ([(r, 0.0) for r in s.spline_ridges]
+                          + [(SMOOTH_RIDGE, lam) for lam in s.spline_smoothing]
+                          if level is not None else [(BASE_RIDGE, 0.0)])
+            for ridge, smoothing in candidates:
                 cols = np.arange(d.n_columns)
-                error = v_g.rms(cols, f_g.solve(cols, self._ridges(d, ridge)))
+                error = v_g.rms(cols, f_g.solve(cols, self._ridges(d, ridge),
+                                                _penalty(d, f_g, smoothing)))
                 path.append({"cell_m": d.grid.h if d.grid else None, "ridge": ridge,
-                             "val_rms_N": error})
+                             "smoothing": smoothing, "val_rms_N": error})
                 if best is None or error < best[0] * (1 - s.keep_tolerance):
-                    best = (error, d, ridge, f_g, v_g)
+                    best = (error, d, (ridge, smoothing), f_g, v_g)
         return best[1], best[2], path, best[3], best[4]
 
     # ---- refits in service -------------------------------------------------------------
@@ -480,6 +490,17 @@ class BasisFF:
                              f"expected ({expected},)")
 
 
+def _penalty(design: FieldDesign, gram: Gram, smoothing: float) -> np.ndarray | None:
+    """The roughness penalty of the spline columns (spline_field.roughness, per node
+    signal), ``smoothing`` times their mean squared norm in ``gram``; None without."""
+    if not smoothing or design.grid is None:
+        return None
+    nd = design.n_dense
+    scale = float(np.mean(np.diag(gram.G)[nd:]))
+    return smoothing * max(scale, 1e-300) * np.kron(roughness(design.grid),
+                                                     np.eye(design.per_node))
+
+
 def _project(gram: Gram, design: FieldDesign, P: np.ndarray | None) -> Gram:
     """The Gram of ``design`` whose columns are ``gram``'s times P (None: its first
     design.n_columns columns)."""
@@ -547,6 +568,7 @@ def fit_basis(ctx: FitContext) -> BasisFF:
 SPEC = {**FEATURES, "period_min_m": ("float", 1e-6, 1e3), "period_max_m": ("float", 1e-6, 1e3),
         "max_waves": ("int", 0, 10**4), "rounds": ("int", 0, 100),
         "spline_cells_m": ("pair",), "spline_ridges": ("numbers",),
+        "spline_smoothing": ("numbers",),
         "peaks_per_round": ("int", 0, 1000), "min_gain": ("float", 0.0, 1.0),
         "keep_tolerance": ("float", 0.0, 1.0), "bin_m": ("float", 1e-6, 1.0),
         "stride": ("int", 1, 10**6),

@@ -7,6 +7,9 @@ field of any resolution costs 16 terms per sample. The grid covers a box (the tr
 positions' with a margin); outside it the edge cells' polynomials continue. What
 resolution h a stage needs is chosen on held-out tasks (basis_ff.py): fields with no
 period (a coil array's tolerances, a cable slab's pull) are learned where the data went.
+Between the lines the tasks scanned, a roughness penalty (``roughness``: the squared
+second differences of the coefficients along x and along y, Eilers and Marx's
+P-splines) carries the field over from its neighbours instead of shrinking it to zero.
 """
 from __future__ import annotations
 
@@ -113,3 +116,20 @@ def refinement(coarse: SplineGrid) -> tuple[SplineGrid, np.ndarray]:
         return R
 
     return fine, np.kron(one_d(coarse.n_x), one_d(coarse.n_y))
+
+
+def _second_differences(n: int) -> np.ndarray:
+    """D (n - 2, n): (D c)_i = c_i - 2 c_{i+1} + c_{i+2}."""
+    D = np.zeros((max(n - 2, 0), n))
+    for i in range(n - 2):
+        D[i, i:i + 3] = (1.0, -2.0, 1.0)
+    return D
+
+
+def roughness(grid: SplineGrid) -> np.ndarray:
+    """R (n_nodes, n_nodes) with c^T R c = sum of the squared second differences of the
+    node coefficients c along x and along y (node index = i_x (n_y + 3) + i_y, as
+    ``sparse``); zero on fields linear in x and in y."""
+    nx, ny = grid.n_x + 3, grid.n_y + 3
+    Dx, Dy = _second_differences(nx), _second_differences(ny)
+    return np.kron(Dx.T @ Dx, np.eye(ny)) + np.kron(np.eye(nx), Dy.T @ Dy)
