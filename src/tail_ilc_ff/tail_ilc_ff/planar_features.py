@@ -40,7 +40,8 @@ from tail_ilc_ff.fused_combine import combine_task
 from tail_ilc_ff.spline_field import SplineGrid
 
 DERIVATIVES = ALL_DERIVATIVES[1:]   # velocity..snap: what Q filters
-DRAG_SPEEDS = (0.002, 0.02)           # [m/s] v_s of the smooth signs tanh(v / v_s)
+DRAG_SPEEDS = (0.001, 0.003, 0.01, 0.03)   # [m/s] v_s of the smooth signs tanh(v / v_s):
+#   log-spaced over the speeds a drag turns round at; least squares mixes them
 PER_AXIS = len(DERIVATIVES) + len(DRAG_SPEEDS)
 MODULATED = ("velocity", "acceleration")   # what the wave fields multiply
 SPLINE_MODULATED = ("acceleration",)        # what the smooth fields multiply
