@@ -70,8 +70,9 @@ class BasisSettings(FeatureSettings):
     spline_cells_m: tuple = (0.1, 0.025)  # the coarsest and finest spline cell [m]: the
     #                                      nested grids between them (halving) and none
     spline_ridges: tuple = (1e-4, 1e-2, 1.0)   # candidate ridges of the spline columns
-    spline_smoothing: tuple = (1e-3, 1e-2, 1e-1, 1.0)   # candidate roughness penalties,
-    #                                      relative to the spline columns' mean norm
+    spline_smoothing: tuple = (1e-3, 1e-2, 1e-1, 1.0, 10.0, 100.0)   # candidate roughness
+    #   penalties of the accelerations' fields and of the static one, each relative to its
+    #   columns' mean norm
     bin_m: float = 0.001           # the periodogram's position bins [m]
     stride: int = 16               # every n-th sample (f is band-limited by Q; least
     #                                squares on fewer samples than Nyquist's is unbiased)
@@ -359,7 +360,8 @@ class BasisFF:
                 P[nd:, nd:] = np.kron(maps[level], np.eye(d.per_node))
             f_g, v_g = (_project(g, d, P) for g in (fit, val))
             candidates = ([(r, 0.0) for r in s.spline_ridges]
-                          + [(SMOOTH_RIDGE, lam) for lam in s.spline_smoothing]
+                          + [(SMOOTH_RIDGE, (la,) * d.n_axes + (ls,))
+                             for la in s.spline_smoothing for ls in s.spline_smoothing]
                           if level is not None else [(BASE_RIDGE, 0.0)])
             for ridge, smoothing in candidates:
                 cols = np.arange(d.n_columns)
@@ -490,15 +492,18 @@ class BasisFF:
                              f"expected ({expected},)")
 
 
-def _penalty(design: FieldDesign, gram: Gram, smoothing: float) -> np.ndarray | None:
-    """The roughness penalty of the spline columns (spline_field.roughness, per node
-    signal), ``smoothing`` times their mean squared norm in ``gram``; None without."""
-    if not smoothing or design.grid is None:
+def _penalty(design: FieldDesign, gram: Gram, smoothing) -> np.ndarray | None:
+    """The roughness penalty of the spline columns (spline_field.roughness), for each of
+    a node's signals (the accelerations it multiplies, the static force) ``smoothing``
+    (one value, or one per signal) times the mean squared norm of that signal's columns
+    in ``gram``; None without."""
+    if design.grid is None or not np.any(smoothing):
         return None
-    nd = design.n_dense
-    scale = float(np.mean(np.diag(gram.G)[nd:]))
-    return smoothing * max(scale, 1e-300) * np.kron(roughness(design.grid),
-                                                     np.eye(design.per_node))
+    nd, per = design.n_dense, design.per_node
+    norms = np.diag(gram.G)[nd:].reshape(-1, per)
+    weights = np.broadcast_to(np.asarray(smoothing, dtype=float), (per,)) * np.maximum(
+        norms.mean(axis=0), 1e-300)
+    return np.kron(roughness(design.grid), np.diag(weights))
 
 
 def _project(gram: Gram, design: FieldDesign, P: np.ndarray | None) -> Gram:
