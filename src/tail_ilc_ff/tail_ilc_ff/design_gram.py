@@ -65,9 +65,8 @@ class Gram:
         """theta of the columns ``cols``; ``ridge``: lambda, one or per column;
         ``penalty``: a matrix (the last columns of ``cols``) added to X^T X as it is,
         argmin ||X theta - f||^2 + theta^T P theta (a roughness penalty)."""
-        G = self.G[np.ix_(cols, cols)]
+        G = self.G[np.ix_(cols, cols)]     # a copy (fancy indexing)
         if penalty is not None and len(penalty):
-            G = G.copy()
             G[-len(penalty):, -len(penalty):] += penalty
         diag = np.diag(G)
         floor = max(float(np.max(diag)) * 1e-14, 1e-300) if len(diag) else 1e-300
