@@ -192,13 +192,14 @@ def wrench_error_maps(params, students: dict, n: int = 201) -> dict:
 
 
 def wrench_error(path: Path, maps: dict) -> None:
-    """Per map: the plant's over the stroke, the learned one on the same colour scale,
-    and their difference on a scale of its own (printed in the title)."""
+    """Per map: the plant's over the stroke, the learned one on the same colour scale
+    (the larger of the two: a field the plant lacks shows what was learned of it), and
+    their difference on a scale of its own (printed in the title)."""
     plt = _plt()
     fig, axes = plt.subplots(len(maps), 3, figsize=(13, 4.0 * len(maps)),
                              layout="constrained")
     for row, (name, m) in zip(np.atleast_2d(axes), maps.items(), strict=True):
-        scale = max(np.abs(m["true"]).max(), 1e-12)
+        scale = max(np.abs(m["true"]).max(), np.abs(m["learned"]).max(), 1e-12)
         diff = m["learned"] - m["true"]
         dscale = max(np.abs(diff).max(), 1e-15)
         for ax, (label, field, lim) in zip(row, (
