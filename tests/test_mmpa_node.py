@@ -258,7 +258,12 @@ def test_a_flood_of_trials_is_answered_busy_and_the_learners_go_first(sim, ros_n
     after them runs before the public ones still waiting. A node not among
     priority_clients holding a client of it takes the priority away (WARN)."""
     import rclpy
-    proc, client = sim
+    proc, _ = sim
+    # the 16 answers come back at once: a client's default response queue (depth 10)
+    # may drop the oldest before they are taken, so this client keeps every one
+    client = ros_node.create_client(RunTrial, "/mmpa_sim/run_trial", qos_profile=QoSProfile(
+        depth=32, reliability=QoSReliabilityPolicy.RELIABLE))
+    assert client.wait_for_service(timeout_sec=30)
     learner = rclpy.create_node("tail_ilc_demo_learner", context=ros_node.context)
     priority = learner.create_client(RunTrial, "/mmpa_sim/run_trial_priority")
     assert priority.wait_for_service(timeout_sec=30)
