@@ -94,9 +94,9 @@ def main() -> None:
     args = parser.parse_args()
     which = tuple(args.students.split(","))
     train = load_expert_dataset(ROOT / "datasets/expert-train")
-    cfg = TrainingConfig.from_yaml(default_config_path(), tail_epochs=args.epochs,
-                                   nn_epochs=args.nn_epochs, n_l=args.n_l,
-                                   validation_fraction=0.0)
+    cfg = TrainingConfig.from_yaml(default_config_path(), {
+        "tail_ilc.epochs": args.epochs, "nn_ilc.epochs": args.nn_epochs}, n_l=args.n_l,
+        validation_fraction=0.0)
     base = model_config(train, "x", load_parameters(), "datasets/expert-train")
     gflops = matmul_gflops()
     model, rep = train_students(train, cfg, base, which=which)
@@ -108,21 +108,21 @@ def main() -> None:
         service = bench_service(Path(tmp) / "m", served)
     predict = prediction_times(model, train)
     results = {"students": list(which), "n_l": n_l, "n_l_f": rep["n_l_f"],
-               "epochs": cfg.tail_epochs, "nn_epochs": cfg.nn_epochs,
+               "epochs": cfg.tail_ilc.epochs, "nn_epochs": cfg.nn_ilc.epochs,
                "train_trajectories": len(train.records), "T_predict": predict,
                "served_policy": served, **service,
                **{f"T_train_{k}_s": v for k, v in t_train.items()}}
     rows = []
     if "tail_ilc" in which:
         t_tail = t_train["tail_ilc"]
-        tail_flops = mlp_train_flops(n_l, cfg.tail_hidden, rep["n_l_f"], len(train.records),
-                                     cfg.tail_epochs)
+        tail_flops = mlp_train_flops(n_l, cfg.tail_ilc.hidden, rep["n_l_f"], len(train.records),
+                                     cfg.tail_ilc.epochs)
         results.update(tail_train_tflop=tail_flops / 1e12,
                        tail_train_gflops_per_s=tail_flops / t_tail / 1e9,
                        matmul_2048_gflops_per_s=gflops,
                        fraction_of_matmul_throughput=tail_flops / t_tail / 1e9 / gflops)
         rows += [
-            (f"T_train TAIL-ILC (n_l {n_l}, {cfg.tail_epochs} epochs, 3x800)",
+            (f"T_train TAIL-ILC (n_l {n_l}, {cfg.tail_ilc.epochs} epochs, 3x800)",
              f"{t_tail:.0f} s", "< 300 s", "yes" if t_tail < 300 else "NO"),
             ("  its throughput / 2048^2 matmul", f"{results['tail_train_gflops_per_s']:.0f} / "
              f"{gflops:.0f} GFLOP/s ({100 * results['fraction_of_matmul_throughput']:.0f} %)",
@@ -130,7 +130,7 @@ def main() -> None:
             ("  its lower bound at 100 % of that matmul throughput",
              f"{tail_flops / 1e9 / gflops:.0f} s ({tail_flops / 1e12:.0f} TFLOP)", "", "")]
     if "nn_ilc" in which:
-        rows.append((f"T_train NN-ILC ({cfg.nn_epochs} epochs, batch {cfg.nn_batch})",
+        rows.append((f"T_train NN-ILC ({cfg.nn_ilc.epochs} epochs, batch {cfg.nn_ilc.batch})",
                      f"{t_train['nn_ilc']:.0f} s", "< 600 s",
                      "yes" if t_train["nn_ilc"] < 600 else "NO"))
     if "basis_ff" in which:

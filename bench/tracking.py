@@ -33,7 +33,8 @@ from pathlib import Path
 import numpy as np
 from benchlib import report
 
-from tail_ilc_bringup.tracking import TARGETS
+from mmpa_model.parameters import load_parameters
+from tail_ilc_bringup.tracking import TARGETS, policy_table
 
 ROOT = Path(__file__).resolve().parents[1]
 OTHER_PLANT = ROOT / "bench" / "plants" / "skewed_lattice.yaml"
@@ -73,7 +74,9 @@ def predict_time(model_dir: Path, repeat: int = 50) -> float:
 
 def study_rows(run_dir: Path, label: str) -> tuple[list, dict]:
     numbers = json.loads((run_dir / "numbers.json").read_text())
-    rows, out = [], {"run": str(run_dir), "sets": numbers["tracking"]}
+    plant = load_parameters(run_dir / "plant.yaml")
+    rows, out = [], {"run": str(run_dir), "plant_fingerprint": plant.fingerprint,
+                     "sets": numbers["tracking"]}
     for key, stats in numbers["tracking"].items():
         verdict = stats["default"]
         ilc = stats["policies"]["ilc"]
@@ -116,36 +119,6 @@ def study_rows(run_dir: Path, label: str) -> tuple[list, dict]:
     return rows, out
 
 
-def policy_table(numbers: dict) -> str:
-    """The README's table: every policy (rows) on every set (columns), median / p90 of
-    the peak error [nm], and the default's ratios to the ILC and to mass feedforward."""
-    sets = numbers["tracking"]
-    policies = sorted({p for s in sets.values() for p in s["policies"]},
-                      key=lambda p: next(iter(sets.values()))["policies"].get(
-                          p, {"median_m": 1.0})["median_m"])
-    default = next(iter(sets.values()))["default"]["policy"]
-    sizes = {k: max(r["n"] for r in s["policies"].values()) for k, s in sets.items()}
-    head = "| policy | " + " | ".join(f"({chr(97 + i)}) {k} ({sizes[k]})"
-                                     for i, k in enumerate(sets)) + " |"
-    lines = [head, "|---|" + "---|" * len(sets)]
-    for policy in ["ilc", *[p for p in policies if p != "ilc"]]:
-        label = {"ilc": "ILC re-learned on each", default: f"**{default} (the default)**"}.get(
-            policy, policy)
-        cells = []
-        for s in sets.values():
-            r = s["policies"].get(policy)
-            cell = f"{r['median_m'] * 1e9:.3g} / {r['p90_m'] * 1e9:.3g}" if r else ""
-            cells.append(f"**{cell}**" if policy == default and cell else cell)
-        lines.append(f"| {label} | " + " | ".join(cells) + " |")
-    lines.append("| default / ILC, default / mass | " + " | ".join(
-        f"{s['default']['to_ilc']:.2f}, {s['default']['to_mass']:.4f}" for s in sets.values())
-        + " |")
-    lines.append("| default's MA / ILC's, MSD / ILC's | " + " | ".join(
-        f"{s['default'].get('ma_to_ilc', float('nan')):.2f}, "
-        f"{s['default'].get('msd_to_ilc', float('nan')):.2f}" for s in sets.values()) + " |")
-    return "\n".join(lines)
-
-
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -174,7 +147,7 @@ def main() -> int:
         results[label] = out
     for label, run_dir in runs:
         print(f"\n{label} ({run_dir}): median / p90 of the peak error [nm]\n")
-        print(policy_table(json.loads((run_dir / "numbers.json").read_text())))
+        print(policy_table(json.loads((run_dir / "numbers.json").read_text())["tracking"]))
     report("tracking", results, rows)
     return 0
 

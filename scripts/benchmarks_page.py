@@ -1,12 +1,16 @@
 """Write docs/benchmarks.md from bench/results/*.json: for each benchmark what it
 measures (its module's docstring), where and when it ran, and its numbers (the table it
-printed, or every scalar of its results). ``make docs``; ``--check`` exits 1 when the
-page on disk differs from what the results give."""
+printed, or every scalar of its results); and the study's tracking tables in README.md
+and docs/study.md, each block between ``<!-- tracking: PLANT -->`` and ``<!-- /tracking
+-->`` from bench/results/tracking.json's run on that plant (``default``, or the stem of a
+file in bench/plants/), matched by the plant's fingerprint. ``make docs``; ``--check``
+exits 1 when a file on disk differs from what the results give."""
 from __future__ import annotations
 
 import argparse
 import ast
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -14,6 +18,8 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "bench" / "results"
 PAGE = ROOT / "docs" / "benchmarks.md"
 MAX_ROWS = 60
+TABLE_PAGES = (ROOT / "README.md", ROOT / "docs" / "study.md")
+BLOCK = re.compile(r"(<!-- tracking: ([\w.-]+) -->\n)(.*?)(<!-- /tracking -->)", re.S)
 
 
 def _number(value) -> str:
@@ -75,18 +81,59 @@ def page() -> str:
     return head + "".join("\n" + section(p) for p in sorted(RESULTS.glob("*.json")))
 
 
+def tracking_table(plant: str) -> str:
+    """The study's table on ``plant`` ("default" or a bench/plants/ stem) from
+    bench/results/tracking.json, or ValueError saying which run is missing."""
+    from mmpa_model.parameters import load_parameters
+    from tail_ilc_bringup.tracking import policy_table
+
+    path = None if plant == "default" else ROOT / "bench" / "plants" / f"{plant}.yaml"
+    if path is not None and not path.exists():
+        raise ValueError(f"tracking block {plant!r}: no bench/plants/{plant}.yaml")
+    wanted = load_parameters(path).fingerprint
+    runs = json.loads((RESULTS / "tracking.json").read_text())["results"]
+    for result in runs.values():
+        if result.get("plant_fingerprint") == wanted:
+            return policy_table(result["sets"])
+    raise ValueError(f"bench/results/tracking.json has no run on the {plant} plant "
+                     f"(fingerprint {wanted}): python bench/tracking.py --run-dir "
+                     "reports/<a make demo run on it>")
+
+
+def with_tables(text: str) -> str:
+    """``text`` with every tracking block filled from the results."""
+    return BLOCK.sub(lambda m: m[1] + tracking_table(m[2]) + m[4], text)
+
+
+def generated() -> dict[Path, str]:
+    """Path -> the text the results give."""
+    out = {PAGE: page()}
+    for path in TABLE_PAGES:
+        out[path] = with_tables(path.read_text())
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--check", action="store_true", help="compare, do not write")
     args = p.parse_args(argv)
-    text = page()
-    if args.check:
-        same = PAGE.exists() and PAGE.read_text() == text
-        print(f"{PAGE}: {'up to date' if same else 'differs from bench/results (make docs)'}")
-        return 0 if same else 1
-    PAGE.write_text(text)
-    print(f"wrote {PAGE}")
-    return 0
+    try:
+        texts = generated()
+    except ValueError as exc:
+        print(f"benchmarks_page: {exc}", file=sys.stderr)
+        return 1
+    stale = [path for path, text in texts.items()
+             if not path.exists() or path.read_text() != text]
+    for path in stale:
+        rel = path.relative_to(ROOT)
+        if args.check:
+            print(f"{rel}: differs from bench/results (make docs)")
+        else:
+            path.write_text(texts[path])
+            print(f"wrote {rel}")
+    if args.check and not stale:
+        print("docs: up to date with bench/results")
+    return 1 if args.check and stale else 0
 
 
 if __name__ == "__main__":

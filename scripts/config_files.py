@@ -14,6 +14,8 @@ ROOT = Path(__file__).resolve().parents[1]
 # (file, module, class, ROS params file section or None for a plain mapping)
 GENERATED = [
     ("src/mmpa_model/config/mmpa.yaml", "mmpa_model.parameters", "MMPAParameters", "/**"),
+    ("src/mmpa_sim/config/sim.yaml", "mmpa_model.sim_node_settings", "SimNodeSettings",
+     "/**"),
     ("src/ilc_expert/config/expert.yaml", "ilc_expert.settings", "ExpertSettings", "/**"),
     ("src/tail_ilc_ff/config/train.yaml", "tail_ilc_ff.training_config", "TrainingConfig",
      None),

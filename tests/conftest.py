@@ -214,8 +214,8 @@ def small_model(small_datasets, tmp_path_factory, worker_id):
     def train(out):
         code = train_main(["--dataset", str(small_datasets[0]), "--test-dataset",
                            str(small_datasets[1]), "--output", str(out / "small"),
-                           "--epochs", "300", "--nn-epochs", "4", "--set", "planar_epochs=4",
-                           "--set", "seq_epochs=3", "--set", "field_epochs=2",
+                           "--epochs", "300", "--nn-epochs", "4", "--set", "nn_planar.epochs=4",
+                           "--set", "seq_ilc.epochs=3", "--set", "field_net.epochs=2",
                            "--no-progress"])
         assert code == 0
     return shared(tmp_path_factory, worker_id, "models", train) / "small"

@@ -9,7 +9,7 @@ from small_class import PARAMS, PLANAR, build_planar
 
 from ilc_expert.dataset_loader import load_expert_dataset
 from tail_ilc_ff.basis_ff import BasisFF, BasisSettings
-from tail_ilc_ff.planar_features import channel
+from tail_ilc_ff.planar_features import FeatureSettings, channel
 from tail_ilc_ff.train_cli import default_config_path, model_config
 from tail_ilc_ff.training import tracking_errors, train_students
 from tail_ilc_ff.training_config import TrainingConfig
@@ -75,9 +75,9 @@ def test_the_held_out_choice_keeps_what_the_data_holds_and_nothing_else():
     period of 19 mm, and by a harmonic of it, and it finds both wavevectors to 0.05 %;
     add a smooth bump of the position over the stroke and it takes a spline for it."""
     rng = np.random.default_rng(3)
-    settings = BasisSettings(120e-6, 1, 300.0, 4, rounds=2)
+    features, settings = FeatureSettings(120e-6, 1, 300.0, 4), BasisSettings(rounds=2)
     refs = _planar_refs(60)
-    base, x, y = BasisFF(settings).features.signals(refs)
+    base, x, y = BasisFF(features, settings).features.signals(refs)
     plain = 2.0 * base[..., channel(0, "velocity")] + 0.24 * base[..., channel(0, "acceleration")]
     noise = 1e-3 * rng.standard_normal(plain.shape)
     half = 40
@@ -91,7 +91,7 @@ def test_the_held_out_choice_keeps_what_the_data_holds_and_nothing_else():
     for target, expect in ((plain, "nothing"), (plain + wave, "waves"),
                            (plain + wave + bump, "spline")):
         f = target + noise
-        fitted = BasisFF(settings).fit(part(refs, slice(None, half)), f[:half],
+        fitted = BasisFF(features, settings).fit(part(refs, slice(None, half)), f[:half],
                                        (part(refs, slice(half, None)), f[half:]))
         if expect == "nothing":
             assert len(fitted.waves) == 0 and fitted.design.grid is None, fitted.report
@@ -134,7 +134,7 @@ def test_the_served_feedforward_is_its_columns_times_their_coefficients():
     from tail_ilc_ff.planar_features import FieldDesign
     from tail_ilc_ff.spline_field import SplineGrid
     rng = np.random.default_rng(5)
-    features = BasisFF(BasisSettings(120e-6, 1, 300.0, 4)).features
+    features = BasisFF(FeatureSettings(120e-6, 1, 300.0, 4)).features
     base, x, y = features.signals(_planar_refs(2))
     x[1, 9000:] += 0.004                   # a jump of 4 mm: phase steps of up to 8 rad
     periods, angles = rng.uniform(0.003, 0.2, 24), rng.uniform(0, np.pi, 24)

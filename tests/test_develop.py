@@ -116,12 +116,13 @@ def test_every_student_lives_in_one_module_with_its_training_and_settings():
     from tail_ilc_ff.training_config import TrainingConfig
     readme = (ROOT / "README.md").read_text()
     row = next(line for line in readme.splitlines() if line.startswith("| `src/tail_ilc_ff`"))
-    settings = set(declared(TrainingConfig))
+    sections = declared(TrainingConfig)
     for name, kind in REGISTRY.items():
         home = inspect.getmodule(kind.fit)
         assert home is inspect.getmodule(kind.settings), name
         assert home.__name__ != "tail_ilc_ff.students", name
         assert f"`{home.__name__.rsplit('.', 1)[1]}.py`" in row, name
-        assert set(declared(kind.settings)) <= settings, name
+        assert kind.settings_section in sections, name
+        assert type(getattr(TrainingConfig(), kind.settings_section)) is kind.settings, name
     students = (ROOT / "src/tail_ilc_ff/tail_ilc_ff/students.py").read_text()
     assert "def " not in students and "declare(" not in students

@@ -230,8 +230,9 @@ def test_standard_messages_pose_wrench_and_diagnostics(ros2_run, ros_node):
 
 def test_the_node_declares_the_plant_and_its_own_parameters_from_their_packages(tmp_path):
     """The plant's parameters are mmpa_model's (one ParamSpec per MMPAParameters field),
-    the node's own are mmpa_sim's config/sim.yaml; a sim's params file with both still
-    loads as a plant (load_parameters skips exactly the node's own)."""
+    the node's own are SimNodeSettings' (generated into mmpa_sim's config/sim.yaml); a
+    sim's params file with both still loads as a plant (load_parameters skips exactly the
+    node's own)."""
     from dataclasses import fields
 
     from mmpa_model.parameters import SIM_NODE_PARAMETERS, MMPAParameters, write_parameters
@@ -240,7 +241,8 @@ def test_the_node_declares_the_plant_and_its_own_parameters_from_their_packages(
 
     assert set(PLANT_PARAMS) == {f.name for f in fields(MMPAParameters)}
     node_file = ROOT / "src/mmpa_sim/config/sim.yaml"
-    assert set(NODE_PARAMS) == set(SIM_NODE_PARAMETERS) == set(load_defaults(node_file))
+    assert set(NODE_PARAMS) == SIM_NODE_PARAMETERS == set(load_defaults(node_file))
+    assert not SIM_NODE_PARAMETERS & set(PLANT_PARAMS)
     path = write_parameters(PARAMS.replace(mass=9.0), tmp_path / "sim.yaml")
     data = yaml.safe_load(path.read_text())
     data["/**"]["ros__parameters"].update(load_defaults(node_file))

@@ -233,9 +233,13 @@ def test_compute_threads_limit_the_kernel_pool_and_are_validated():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.split()
     assert out == ["1", "False"]
-    assert PARAMS.compute_threads == 1
+    from mmpa_model.sim_node_settings import SimNodeSettings
+    from tail_ilc_core.declared import check_declared
+    assert SimNodeSettings().compute_threads == 1
     with pytest.raises(ValueError, match="compute_threads"):
-        PARAMS.replace(compute_threads=-1)
+        check_declared(SimNodeSettings(compute_threads=-1))
+    with pytest.raises(ValueError, match="compute_threads"):   # a node setting, not the plant's
+        PARAMS.replace(compute_threads=1)
 
 
 @pytest.mark.slow

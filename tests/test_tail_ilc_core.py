@@ -217,7 +217,7 @@ def test_training_is_deterministic_for_a_seed(small_datasets):
     import torch
 
     from tail_ilc_ff.mlp import TrainConfig
-    from tail_ilc_ff.tail_ilc import TailIlc
+    from tail_ilc_ff.tail_ilc import TailIlc, TailSettings
 
     data = load_expert_dataset(small_datasets[0])
     R, F = data.stack("position", "x"), data.stack("learned", "x")
@@ -225,7 +225,7 @@ def test_training_is_deterministic_for_a_seed(small_datasets):
 
     def fit(seed):
         torch.rand(int(torch.randint(1, 100, ()).item()))  # move the global RNG on
-        student = TailIlc(dpca_r, 4, dpca_f, 4, (32, 32))
+        student = TailIlc(dpca_r, 4, dpca_f, 4, TailSettings(hidden=(32, 32)))
         student.fit(R, F, TrainConfig(epochs=20, batch_size=4, learning_rate=1e-3, seed=seed))
         return student.predict_signals(R)
 

@@ -1,7 +1,7 @@
 # The moving-magnet planar actuator (MMPA) and its feedback controller: the plant model
 # every package designs and simulates from (mmpa_model.parameters.load_parameters), and
 # the defaults of `ros2 run mmpa_sim sim` (override with --ros-args -p name:=value; the
-# node's own publishing options are in mmpa_sim's config/sim.yaml). No published
+# node's own options are in mmpa_sim's config/sim.yaml). No published
 # parameter set of the TU/e MMPA exists; these are values typical of precision planar
 # stages. DOF order everywhere: x y z rx ry rz (m, rad; N, N m).
 # Generated from the declarations in mmpa_model/parameters.py by `make config`: edit
@@ -154,6 +154,3 @@
     divergence_limit: 0.001
     # max_samples: cap on the samples of one trial; in 2..1e8 (safety limit)
     max_samples: 200000
-    # compute_threads: threads of the trial kernel (numba) and BLAS in the node; 1
-    #   leaves the other cores to the graph (0 = library default); in 0..64
-    compute_threads: 1

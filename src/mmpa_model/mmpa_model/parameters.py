@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from mmpa_model.coil_array import COIL_MARGIN
+from mmpa_model.sim_node_settings import SimNodeSettings
 from mmpa_model.wrench_error import (
     STANDARD_GRAVITY,
     WrenchErrorTerm,
@@ -25,20 +26,20 @@ from mmpa_model.wrench_error import (
 )
 from tail_ilc_core.config import config_file, load_defaults
 from tail_ilc_core.declared import check_declared, declare, finite
+from tail_ilc_core.stroke import Stroke
 from tail_ilc_core.trajectory import AXES
 
 N_DOF = len(AXES)
-SIM_NODE_PARAMETERS = ("publish_pose_wrench", "pose_wrench_rate", "exposure_slit", "cpu_nice",
-                       "max_waiting_trials", "priority_clients")
-"""The sim node's own parameters (mmpa_sim's config/sim.yaml): a sim's params file may
-carry them beside the plant's; ``load_parameters`` skips them (tests check the list)."""
+SIM_NODE_PARAMETERS = frozenset(f.name for f in fields(SimNodeSettings))
+"""The sim node's own parameters (sim_node_settings.py, mmpa_sim's config/sim.yaml): a
+sim's params file may carry them beside the plant's; ``load_parameters`` skips them."""
 
 
 HEADER = """\
 The moving-magnet planar actuator (MMPA) and its feedback controller: the plant model
 every package designs and simulates from (mmpa_model.parameters.load_parameters), and
 the defaults of `ros2 run mmpa_sim sim` (override with --ros-args -p name:=value; the
-node's own publishing options are in mmpa_sim's config/sim.yaml). No published
+node's own options are in mmpa_sim's config/sim.yaml). No published
 parameter set of the TU/e MMPA exists; these are values typical of precision planar
 stages. DOF order everywhere: x y z rx ry rz (m, rad; N, N m).
 Generated from the declarations in mmpa_model/parameters.py by `make config`: edit
@@ -197,8 +198,8 @@ class MMPAParameters:
     cable_drag_velocity: float = declare(
         0.005, "speed over which the drag turns round (tanh)", "m/s", "in [1e-5, 1] m/s",
         lambda v, p: finite(v) and 1e-5 <= v <= 1)
-    stroke: tuple[float, ...] = declare(
-        (-0.25, 0.25, -0.25, 0.25), "x_min, x_max, y_min, y_max: references outside are "
+    stroke: Stroke = declare(
+        Stroke(-0.25, 0.25, -0.25, 0.25), "x_min, x_max, y_min, y_max: references outside are "
         "refused; the trajectory server reads it too", "m",
         "[x_min, x_max, y_min, y_max] with min < max, within +-10 m",
         lambda v, p: len(v) == 4 and finite(v) and v[0] < v[1] and v[2] < v[3]
@@ -238,10 +239,6 @@ class MMPAParameters:
         lambda v, p: finite(v) and v > 0, section="the trial simulator's limits")
     max_samples: int = declare(200000, "cap on the samples of one trial", "",
                                "in 2..1e8 (safety limit)", lambda v, p: 2 <= int(v) <= 10**8)
-    compute_threads: int = declare(
-        1, "threads of the trial kernel (numba) and BLAS in the node; 1 leaves the other "
-        "cores to the graph (0 = library default)", "", "in 0..64",
-        lambda v, p: 0 <= int(v) <= 64, ros_range=(0, 64))
 
     @classmethod
     def from_mapping(cls, values: dict) -> MMPAParameters:
@@ -253,6 +250,8 @@ class MMPAParameters:
             raise ValueError(f"MMPA parameters: unknown {unknown} (known: {sorted(names)})")
         params = cls(**{k: tuple(float(x) for x in v) if isinstance(v, (list, tuple)) else v
                         for k, v in values.items()})
+        if len(params.stroke) == 4:   # the one Stroke type (a wrong length: validate names it)
+            object.__setattr__(params, "stroke", Stroke(*params.stroke))
         params.validate()
         return params
 

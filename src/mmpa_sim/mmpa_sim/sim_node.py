@@ -29,6 +29,7 @@ from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 from mmpa_model.closed_loop import ClosedLoopSimulator, TrialSignals
 from mmpa_model.frequency_response import plant_margins
 from mmpa_model.parameters import MMPAParameters
+from mmpa_model.sim_node_settings import SimNodeSettings
 from mmpa_sim.pose_wrench import pose_wrench_messages
 from mmpa_sim.trial_queue import Busy, TrialQueue
 from mmpa_sim.trial_request import TrialInputError, TrialInputs, parse_trial_request
@@ -38,7 +39,7 @@ from tail_ilc_common.diagnostics import OK, WARN, Health, NodeDiagnostics
 from tail_ilc_common.graph_names import service_clients
 from tail_ilc_common.guards import guarded_service
 from tail_ilc_common.node_main import run_node
-from tail_ilc_common.params import ParamSpec, declare_parameters, specs_from
+from tail_ilc_common.params import declare_parameters, specs_from
 from tail_ilc_common.threads import limit_compute_threads
 from tail_ilc_core.metrics import error_metrics, exposure_metrics, exposure_samples
 from tail_ilc_core.seeds import derived_seed
@@ -47,26 +48,7 @@ from tail_ilc_msgs.msg import AxisResult, TrialMetrics, TrialResult
 from tail_ilc_msgs.srv import RunTrial
 
 PLANT_PARAMS = specs_from(MMPAParameters, read_only=True)  # mmpa_model's config/mmpa.yaml
-NODE_PARAMS = {  # mmpa_sim's config/sim.yaml
-    "publish_pose_wrench": ParamSpec("publish every trial's pose and wrench on ~/pose, "
-                                     "~/wrench (standard geometry_msgs)"),
-    "pose_wrench_rate": ParamSpec("rate of ~/pose and ~/wrench within a trial [Hz]", 1.0,
-                                  1e5),
-    "exposure_slit": ParamSpec("width of the exposure slit in the scan direction [m]: the "
-                               "moving average and moving standard deviation of the true "
-                               "error are over slit / scan speed in each scanning window",
-                               1e-5, 1.0),
-    "cpu_nice": ParamSpec("nice value of the node's threads (0..19); 10 beside a serving "
-                          "feedforward server: trials yield the cores to its answers", 0, 19,
-                          read_only=True),
-    "max_waiting_trials": ParamSpec("requests of ~/run_trial waiting for the simulator at "
-                                    "most; one more is answered busy (trial_queue.py)", 0,
-                                    1000, read_only=True),
-    "priority_clients": ParamSpec("comma-separated node names (patterns: *) whose "
-                                  "~/run_trial_priority "
-                                  "requests go first; while another node holds a client of "
-                                  "it, that service has no priority (WARN)", read_only=True),
-}
+NODE_PARAMS = specs_from(SimNodeSettings)  # mmpa_sim's config/sim.yaml
 REQUEST_BURST = 100  # trial requests that may arrive at once, kept until taken
 SERVICE_THREADS = 4  # beside the waiting requests: the running trial, the priority one,
 #                      the parameter services and the timers
@@ -114,7 +96,7 @@ class SimNode(Node):
             declare_parameters(self, "mmpa_model", "mmpa.yaml", PLANT_PARAMS))
         node_values = declare_parameters(self, "mmpa_sim", "sim.yaml", NODE_PARAMS)
         lower_cpu_priority(int(node_values["cpu_nice"]))
-        limit_compute_threads(self.params.compute_threads)
+        limit_compute_threads(int(node_values["compute_threads"]))
         self.sim = ClosedLoopSimulator(self.params)
         self.margins: dict | None = None   # the loops' margins, once known (log_margins)
         self.trials_run = 0

@@ -395,9 +395,9 @@ class Study:
         epochs = self.preset.net_epochs
         cmd = ["ros2", "run", "tail_ilc_ff", "train", "--output", str(self.model_dir),
                "--epochs", str(self.preset.tail_epochs), "--set",
-               f"tail_patience={self.preset.tail_patience}", "--nn-epochs",
-               str(self.preset.nn_epochs), "--set", f"planar_epochs={epochs}", "--set",
-               f"seq_epochs={epochs}", "--set", f"field_epochs={epochs}", "--sim-params",
+               f"tail_ilc.patience={self.preset.tail_patience}", "--nn-epochs",
+               str(self.preset.nn_epochs), "--set", f"nn_planar.epochs={epochs}", "--set",
+               f"seq_ilc.epochs={epochs}", "--set", f"field_net.epochs={epochs}", "--sim-params",
                str(self.plant), "--no-progress"]
         for flag, keys in (("--dataset", self.preset.train),
                            ("--test-dataset", self.preset.test)):

@@ -94,3 +94,59 @@ def _ratio(x: float | None) -> str:
 
 def _nm(x: float | None) -> str:
     return f"{x * 1e9:.3g}" if x is not None else ""
+
+
+NAMES = {"ilc": "ILC re-learned on each", "mass": "mass feedforward",
+         "mass+nn_ilc": "mass+nn_ilc (paper's NN-ILC)",
+         "mass+tail_ilc": "mass+tail_ilc (paper's TAIL-ILC)"}
+
+
+def policy_table(sets: dict[str, dict]) -> str:
+    """The README's table of a study (``sets``: numbers.json's ``tracking``): every policy
+    (rows, by median) on every set (columns), median / p90 of the peak error [nm], the
+    default's ratios to the ILC and to mass feedforward, its MA and MSD to the ILC's; and
+    below it one line of what that makes of the targets."""
+    first = next(iter(sets.values()))
+    policies = sorted({p for s in sets.values() for p in s["policies"]},
+                      key=lambda p: first["policies"].get(p, {"median_m": 1.0})["median_m"])
+    default = first["default"]["policy"]
+    sizes = {k: max(r["n"] for r in s["policies"].values()) for k, s in sets.items()}
+    head = "| policy | " + " | ".join(f"({chr(97 + i)}) {k} ({sizes[k]})"
+                                     for i, k in enumerate(sets)) + " |"
+    lines = [head, "|---|" + "---|" * len(sets)]
+    for policy in ["ilc", *[p for p in policies if p != "ilc"]]:
+        label = {**NAMES, default: f"**{default} (the default)**"}.get(policy, policy)
+        cells = []
+        for s in sets.values():
+            r = s["policies"].get(policy)
+            cell = f"{r['median_m'] * 1e9:.3g} / {r['p90_m'] * 1e9:.3g}" if r else ""
+            cells.append(f"**{cell}**" if policy == default and cell else cell)
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    verdicts = [s["default"] for s in sets.values()]
+    lines.append("| default / ILC, default / mass | " + " | ".join(
+        f"{v['to_ilc']:.2f}, {v['to_mass']:.4f}" for v in verdicts) + " |")
+    lines.append("| default's MA / ILC's, MSD / ILC's | " + " | ".join(
+        f"{v.get('ma_to_ilc', float('nan')):.2f}, {v.get('msd_to_ilc', float('nan')):.2f}"
+        for v in verdicts) + " |")
+    return "\n".join(lines) + "\n\n" + _verdict_line(verdicts) + "\n"
+
+
+def _verdict_line(verdicts: list[dict]) -> str:
+    """The default against the targets over every set, as ranges."""
+    def span(key: str, digits: str) -> str:
+        values = [v[key] for v in verdicts if v.get(key) is not None]
+        lo, hi = min(values), max(values)
+        return f"{lo:{digits}}" + (f"–{hi:{digits}}" if f"{hi:{digits}}" != f"{lo:{digits}}"
+                                   else "")
+
+    def met(key: str, limit: float, below: bool = False) -> str:
+        ok = all((v[key] < limit) if below else (v[key] <= limit) for v in verdicts)
+        return "met" if ok else "missed"
+    litho = TARGETS["litho_to_ilc"]
+    litho_met = all(v["ma_to_ilc"] <= litho and v["msd_to_ilc"] <= litho for v in verdicts)
+    return (f"The default is {span('to_ilc', '.2g')}x the re-learned ILC (target "
+            f"{TARGETS['to_ilc']}x: {met('to_ilc', TARGETS['to_ilc'])}) and "
+            f"{span('to_mass', '.2g')}x mass feedforward (target below {TARGETS['to_mass']}x: "
+            f"{met('to_mass', TARGETS['to_mass'], True)}); its MA is {span('ma_to_ilc', '.2g')}x "
+            f"and its MSD {span('msd_to_ilc', '.2g')}x the ILC's (target {litho}x: "
+            f"{'met' if litho_met else 'missed'}).")

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import textwrap
 from collections.abc import Callable
-from dataclasses import MISSING, dataclass, field, fields
+from dataclasses import MISSING, dataclass, field, fields, is_dataclass
 from typing import Any
 
 import yaml
@@ -71,14 +71,18 @@ def finite(values) -> bool:
         return False
 
 
-def check_declared(obj) -> None:
+def check_declared(obj, prefix: str = "") -> None:
     """Raise ValueError naming the first field whose value its declaration refuses:
     ``parameter NAME = VALUE: must be LIMIT`` (or the check's own message, when it
-    raises one that starts with ``parameter NAME``)."""
+    raises one that starts with ``parameter NAME``); a field that holds declared settings
+    of its own (a section) is checked field by field, named ``SECTION.NAME``."""
     for name, decl in declared(type(obj)).items():
+        value = getattr(obj, name)
+        if is_dataclass(value):
+            check_declared(value, f"{prefix}{name}.")
+            continue
         if decl.ok is None:
             continue
-        value = getattr(obj, name)
         try:
             allowed = bool(decl.ok(value, obj))
         except ValueError as exc:
@@ -88,7 +92,41 @@ def check_declared(obj) -> None:
         except (TypeError, IndexError, ZeroDivisionError):
             allowed = False
         if not allowed:
-            raise ValueError(f"parameter {name} = {value!r}: must be {decl.limit}")
+            raise ValueError(f"parameter {prefix}{name} = {value!r}: must be {decl.limit}")
+
+
+def same_kind(name: str, default, value):
+    """``value`` if it is of the kind of ``default`` (an int is a float too; a list is a
+    tuple), else ValueError naming the setting."""
+    if isinstance(default, tuple):
+        if isinstance(value, (list, tuple)) and all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+            return tuple(value)
+    elif isinstance(value, bool) == isinstance(default, bool) and (
+            isinstance(value, type(default))
+            or (isinstance(default, float) and isinstance(value, int))):
+        return float(value) if isinstance(default, float) else value
+    raise ValueError(f"{name}={value!r}: must be a {type(default).__name__} like "
+                     f"{default!r}")
+
+
+def settings_from(cls, given, where: str):
+    """An instance of the declared settings ``cls``: its defaults, then ``given`` (name ->
+    value), each of the kind of its default and within its declared range; a ValueError
+    naming ``where``.NAME otherwise (an unknown name, another kind, a value out of range).
+    The one check of a student's settings, whether they come from ``train --set`` or
+    from a model's spec."""
+    if not isinstance(given, dict):
+        raise ValueError(f"{where}: a mapping of settings, got {type(given).__name__}")
+    values = defaults(cls)
+    for name, value in given.items():
+        if name not in values:
+            raise ValueError(f"{where}.{name}: unknown setting; known: "
+                             f"{', '.join(values)}")
+        values[name] = same_kind(f"{where}.{name}", values[name], value)
+    out = cls(**values)
+    check_declared(out, f"{where}.")
+    return out
 
 
 def _scalar(value) -> str:
@@ -114,6 +152,14 @@ def yaml_reference(cls, header: str, section: str | None = "/**") -> str:
     pad = "    " if section else ""
     if section:
         lines += [f'"{section}":', "  ros__parameters:"]
+    lines += _reference_lines(cls, pad)
+    return "\n".join(lines) + "\n"
+
+
+def _reference_lines(cls, pad: str) -> list[str]:
+    """The reference lines of ``cls``'s fields at indent ``pad``; a section (a field of
+    declared settings) as a mapping of its own, its fields one level deeper."""
+    lines = []
     values = defaults(cls)
     for name, decl in declared(cls).items():
         if decl.section:
@@ -127,5 +173,8 @@ def yaml_reference(cls, header: str, section: str | None = "/**") -> str:
             note += " (read-only)"
         lines += textwrap.wrap(f"{name}: {note}", 90 - len(pad), initial_indent=pad + "# ",
                                subsequent_indent=pad + "#   ", break_on_hyphens=False)
-        lines.append(f"{pad}{name}: {_value(values[name], decl.row, len(pad) + 2)}")
-    return "\n".join(lines) + "\n"
+        if is_dataclass(values[name]):
+            lines += [f"{pad}{name}:"] + _reference_lines(type(values[name]), pad + "  ")
+        else:
+            lines.append(f"{pad}{name}: {_value(values[name], decl.row, len(pad) + 2)}")
+    return lines

@@ -5,7 +5,7 @@ What is learned from the data, and how (nothing is read from the plant):
 
 1. the wavevectors: rounds of the 2-D periodogram of the residual (wave_search.py),
    each adding its strongest peaks in any direction and at any period in
-   [``period_min_m``, ``period_max_m``], refined by Gauss-Newton, refitted together:
+   ``period_range_m``, refined by Gauss-Newton, refitted together:
    several fundamentals and their harmonics come out as they are, no lattice assumed;
 2. how many of them: ranked by the share of the fit each carries, the fewest whose
    error on the selection tasks is within ``keep_tolerance`` of the best prefix's;
@@ -56,41 +56,58 @@ SMOOTH_RIDGE = 1e-6    # beside a roughness penalty: what holds the nodes no dat
 REFINE_SAMPLES = 120_000   # a peak's refinement reads about this many samples
 
 
+def _positive_numbers(v, _p) -> bool:
+    return len(v) > 0 and finite(v) and min(v) >= 0
+
+
 @dataclass(frozen=True)
-class BasisSettings(FeatureSettings):
-    """The columns' settings (the expert's Q, the delay) and how basis_ff chooses them."""
+class BasisSettings:
+    """How basis_ff chooses its columns: the one declaration of each of its settings
+    (``train --set basis_ff.NAME=VALUE``, config/train.yaml, the check of a model's
+    spec at load)."""
 
-    period_min_m: float = 0.003    # wavevectors searched: periods in [min, max] [m]
-    period_max_m: float = 0.2
-    max_waves: int = 48            # wavevectors kept at most
-    rounds: int = 4                # periodogram rounds
-    peaks_per_round: int = 8       # peaks refined per round
-    min_gain: float = 1e-4         # a peak joins when it removes this share of the residual
-    keep_tolerance: float = 0.002  # the fewest waves within this share of the best
-    spline_cells_m: tuple = (0.1, 0.025)  # the coarsest and finest spline cell [m]: the
-    #                                      nested grids between them (halving) and none
-    spline_ridges: tuple = (1e-4, 1e-2, 1.0)   # candidate ridges of the spline columns
-    spline_smoothing: tuple = (1e-3, 1e-2, 1e-1, 1.0, 10.0, 100.0)   # candidate roughness
-    #   penalties of the accelerations' fields and of the static one, each relative to its
-    #   columns' mean norm
-    bin_m: float = 0.001           # the periodogram's position bins [m]
-    stride: int = 16               # every n-th sample (f is band-limited by Q; least
-    #                                squares on fewer samples than Nyquist's is unbiased)
-
-    def features(self) -> FeatureSettings:
-        """The columns' settings alone (what the nets that use basis_ff's positions keep)."""
-        return FeatureSettings(self.sample_time, self.delay_samples, self.q_cutoff_hz,
-                               self.q_order, self.q_pad_samples)
+    period_range_m: tuple = declare(
+        (0.003, 0.2), "periods of the position dependence searched, any direction", "m",
+        "[min, max] with 0 < min < max", lambda v, p: len(v) == 2 and finite(v)
+        and 0 < v[0] < v[1])
+    max_waves: int = declare(48, "wavevectors kept at most", "", POSITIVE, positive)
+    rounds: int = declare(4, "rounds of periodogram peaks of the residual", "", POSITIVE,
+                          positive)
+    peaks_per_round: int = declare(8, "periodogram peaks refined per round", "", POSITIVE,
+                                   positive)
+    min_gain: float = declare(1e-4, "a peak joins when it removes this share of the "
+                              "held-out residual", "", "in [0, 1)", fraction)
+    keep_tolerance: float = declare(
+        0.002, "keep the fewest waves (the simplest spline) within this share of the best "
+        "held-out error", "", "in [0, 1)", fraction)
+    spline_cells_m: tuple = declare(
+        (0.1, 0.025), "the coarsest and the finest cell of the smooth fields over the "
+        "stroke: the grids between them, each half the last, and no spline are tried on "
+        "held-out tasks", "m", "[coarsest, finest] in [0.005, 10] m, at most 6 halvings",
+        lambda v, p: len(v) == 2 and finite(v) and 0.005 <= v[1] <= v[0] <= 10
+        and v[0] / v[1] <= 64)
+    spline_ridges: tuple = declare(
+        (1e-4, 1e-2, 1.0), "candidate ridges of the spline columns, relative to their "
+        "norms", "", "one or more values >= 0", _positive_numbers)
+    spline_smoothing: tuple = declare(
+        (1e-3, 1e-2, 1e-1, 1.0, 10.0, 100.0), "candidate roughness penalties of the "
+        "accelerations' fields and of the static one (every pair is tried), each relative "
+        "to its columns' mean norm", "", "one or more values >= 0", _positive_numbers)
+    bin_m: float = declare(0.001, "the periodogram's position bins", "m", "in [1e-6, 1] m",
+                           ros_range=(1e-6, 1.0))
+    stride: int = declare(16, "every n-th sample enters the least squares (f is "
+                          "band-limited by Q; fewer samples than Nyquist's are unbiased)",
+                          "", POSITIVE, positive)
 
 
 class BasisFF:
     name = "basis_ff"
     n_samples = None  # any length
 
-    def __init__(self, settings: BasisSettings, axis: str = "x",
-                 design: FieldDesign | None = None):
-        self.settings, self.axis = settings, axis
-        self.features = PlanarFeatures(settings.features())
+    def __init__(self, features: FeatureSettings, settings: BasisSettings = BasisSettings(),
+                 axis: str = "x", design: FieldDesign | None = None):
+        self.feature_settings, self.settings, self.axis = features, settings, axis
+        self.features = PlanarFeatures(features)
         self.design = design or FieldDesign(self.features.n_base, len(self.features.axes),
                                             np.zeros((0, 2)), None, (0.0, 0.0), 1.0)
         self.coefficients = np.zeros(self.design.n_columns)
@@ -223,7 +240,7 @@ class BasisFF:
         ``waves`` so far, refined, kept where they lower the held-out residual ``held``
         by ``min_gain`` and are distinct; the strongest first, up to ``max_waves``."""
         s = self.settings
-        k_range = (2 * np.pi / s.period_max_m, 2 * np.pi / s.period_min_m)
+        k_range = (2 * np.pi / s.period_range_m[1], 2 * np.pi / s.period_range_m[0])
         kx, ky, power = periodogram(samples, s.bin_m)
         step = float(kx[1] - kx[0])
         thinned = samples.every(max(len(samples.r) // REFINE_SAMPLES, 1))
@@ -404,7 +421,7 @@ class BasisFF:
         weights = np.asarray(weights, dtype=float)
         if len(grams) != len(weights) or not len(grams):
             raise ValueError(f"refit: {len(grams)} task Grams and {len(weights)} weights")
-        new = BasisFF(self.settings, self.axis, self.design)
+        new = BasisFF(self.feature_settings, self.settings, self.axis, self.design)
         new.ridge = self.ridge
         nd = self.design.n_dense
         total = Gram.weighted_sum(grams, weights)
@@ -464,20 +481,19 @@ class BasisFF:
 
     # ---- files ---------------------------------------------------------------------
     def spec(self) -> dict:
-        return {**asdict(self.settings), "axis": self.axis, "ridge": self.ridge,
-                **self.design.spec()}
+        return {**asdict(self.feature_settings), "settings": asdict(self.settings),
+                "axis": self.axis, "ridge": self.ridge, **self.design.spec()}
 
     @classmethod
     def from_spec(cls, spec: dict) -> BasisFF:
-        fields = {k: (tuple(v) if isinstance(v, list) else v) for k, v in spec.items()
-                  if k in BasisSettings.__dataclass_fields__}
-        settings = BasisSettings(**fields)
-        features = PlanarFeatures(settings.features())
+        """From a spec the loader checked (``student_api.loader``)."""
+        features = FeatureSettings.from_spec(spec)
+        columns = PlanarFeatures(features)
         grid = SplineGrid.from_spec(spec["grid"]) if spec.get("grid") is not None else None
-        design = FieldDesign(features.n_base, len(features.axes),
+        design = FieldDesign(columns.n_base, len(columns.axes),
                              np.asarray(spec["waves"], dtype=float).reshape(-1, 2), grid,
                              tuple(float(c) for c in spec["center"]), float(spec["scale"]))
-        student = cls(settings, str(spec["axis"]), design)
+        student = cls(features, spec["settings"], str(spec["axis"]), design)
         student.ridge = float(spec["ridge"])
         return student
 
@@ -526,60 +542,30 @@ def _box(sig) -> tuple[float, float, float, float]:
 
 
 # ---- training (registered in students.py) -------------------------------------------
-@dataclass(frozen=True)
-class BasisTraining:
-    basis_period_range_m: tuple = declare(
-        (0.003, 0.2), "basis_ff: periods of the position dependence searched, any "
-        "direction", "m", "[min, max] with 0 < min < max", lambda v, p: len(v) == 2
-        and finite(v) and 0 < v[0] < v[1], section="basis_ff")
-    basis_max_waves: int = declare(48, "basis_ff: wavevectors kept at most", "", POSITIVE,
-                                   positive)
-    basis_rounds: int = declare(4, "basis_ff: rounds of periodogram peaks of the residual",
-                                "", POSITIVE, positive)
-    basis_spline_cells_m: tuple = declare(
-        (0.1, 0.025), "basis_ff: the coarsest and the finest cell of the smooth fields over "
-        "the stroke: the grids between them, each half the last, and no spline are tried "
-        "on held-out tasks", "m", "[coarsest, finest] in [0.005, 10] m, at most 6 halvings",
-        lambda v, p: len(v) == 2 and finite(v) and 0.005 <= v[1] <= v[0] <= 10
-        and v[0] / v[1] <= 64)
-    basis_keep_tolerance: float = declare(
-        0.002, "basis_ff: keep the fewest waves (the simplest spline) within this share of "
-        "the best held-out error", "", "in [0, 1)", fraction)
-
-
-def basis_settings(ctx: FitContext) -> BasisSettings:
-    """The model's sample time, delay and the expert's Q, with the training's search."""
-    cfg, s = ctx.cfg, ctx.settings
+def dataset_features(ctx: FitContext) -> FeatureSettings:
+    """The model's sample time and delay and the expert's Q, which the columns pass as
+    the expert's signal did (the nets that use basis_ff's positions keep them too)."""
+    s = ctx.settings
     missing = [k for k in ("q_cutoff_hz", "q_order") if getattr(s, k) is None]
     if missing:
         raise ValueError(f"basis_ff: the dataset's manifest has no {', '.join(missing)} "
                          "(the expert's Q, which the basis signals pass as its signal did)")
-    return BasisSettings(float(s.sample_time), int(s.delay_samples),
-                         float(s.q_cutoff_hz), int(s.q_order),
-                         period_min_m=float(cfg.basis_period_range_m[0]),
-                         period_max_m=float(cfg.basis_period_range_m[1]),
-                         max_waves=int(cfg.basis_max_waves), rounds=int(cfg.basis_rounds),
-                         spline_cells_m=tuple(float(h) for h in cfg.basis_spline_cells_m),
-                         keep_tolerance=float(cfg.basis_keep_tolerance))
+    return FeatureSettings(float(s.sample_time), int(s.delay_samples), float(s.q_cutoff_hz),
+                           int(s.q_order))
 
 
 def fit_basis(ctx: FitContext) -> BasisFF:
     t0 = time.perf_counter()
-    basis = BasisFF(basis_settings(ctx), ctx.axis).fit(*ctx.part(ctx.fit), ctx.held_out())
+    basis = BasisFF(dataset_features(ctx), ctx.cfg.basis_ff, ctx.axis)
+    basis.fit(*ctx.part(ctx.fit), ctx.held_out())
     ctx.log("basis_ff", time.perf_counter() - t0, **basis.report)
     return basis
 
 
-SPEC = {**FEATURES, "period_min_m": ("float", 1e-6, 1e3), "period_max_m": ("float", 1e-6, 1e3),
-        "max_waves": ("int", 0, 10**4), "rounds": ("int", 0, 100),
-        "spline_cells_m": ("pair",), "spline_ridges": ("numbers",),
-        "spline_smoothing": ("numbers",),
-        "peaks_per_round": ("int", 0, 1000), "min_gain": ("float", 0.0, 1.0),
-        "keep_tolerance": ("float", 0.0, 1.0), "bin_m": ("float", 1e-6, 1.0),
-        "stride": ("int", 1, 10**6),
-        "ridge": ("float", 0.0, 1e6), "axis": ("axis",), "waves": ("wavevectors",),
-        "grid": ("grid",), "center": ("pair",), "scale": ("float", 1e-9, 1e3)}
+LEARNED = {**FEATURES, "ridge": ("float", 0.0, 1e6), "axis": ("axis",),
+           "waves": ("wavevectors",), "grid": ("grid",), "center": ("pair",),
+           "scale": ("float", 1e-9, 1e3)}
 KIND = StudentKind("basis_ff", "basis functions of every axis, modulated by fields of the "
                    "position: wavevectors of any direction and period found in the data, "
                    "and splines over the stroke", fit_basis,
-                   loader("basis_ff", BasisFF, SPEC), BasisTraining)
+                   loader("basis_ff", BasisFF, LEARNED, BasisSettings), BasisSettings)

@@ -16,7 +16,7 @@ never saw, where the latent maps only span the training references.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 import torch
@@ -26,11 +26,22 @@ from tail_ilc_core.declared import declare, finite
 from tail_ilc_ff.student_api import POSITIVE, FitContext, StudentKind, loader, positive
 
 
+@dataclass(frozen=True)
+class LtiSettings:
+    """The one declaration of each setting (``train --set lti_ilc.NAME=VALUE``)."""
+
+    taps: int = declare(4096, "impulse response kept for lags |m| <= this", "samples",
+                        POSITIVE, positive)
+    ridge: float = declare(1.0e-9, "ridge, relative to the largest bin power", "", ">= 0",
+                           lambda v, p: finite(v) and v >= 0)
+
+
 class LtiIlc:
     n_samples = None  # any length
 
-    def __init__(self, taps: int = 4096, ridge: float = 1e-9):
-        self.taps, self.ridge = int(taps), float(ridge)
+    def __init__(self, settings: LtiSettings = LtiSettings()):
+        self.settings = settings
+        self.taps, self.ridge = int(settings.taps), float(settings.ridge)
         self.g = np.zeros(2 * self.taps + 1)   # impulse response at lags -taps..taps
 
     def fit(self, velocity: np.ndarray, feedforward: np.ndarray) -> LtiIlc:
@@ -57,11 +68,11 @@ class LtiIlc:
         return y[:, :n]
 
     def spec(self) -> dict:
-        return {"taps": self.taps, "ridge": self.ridge}
+        return {"settings": asdict(self.settings)}
 
     @classmethod
     def from_spec(cls, spec: dict) -> LtiIlc:
-        return cls(int(spec["taps"]), float(spec["ridge"]))
+        return cls(spec["settings"])
 
     def tensors(self, prefix: str) -> dict[str, torch.Tensor]:
         return {f"{prefix}.g": torch.as_tensor(self.g)}
@@ -75,22 +86,12 @@ class LtiIlc:
 
 
 # ---- training (registered in students.py) -------------------------------------------
-@dataclass(frozen=True)
-class LtiSettings:
-    lti_taps: int = declare(4096, "lti_ilc: impulse response kept for lags |m| <= this",
-                            "samples", POSITIVE, positive, section="LTI-ILC")
-    lti_ridge: float = declare(1.0e-9, "lti_ilc: ridge, relative to the largest bin power",
-                               "", ">= 0", lambda v, p: finite(v) and v >= 0)
-
-
 def fit_lti(ctx: FitContext) -> LtiIlc:
     t0 = time.perf_counter()
-    lti = LtiIlc(ctx.cfg.lti_taps, ctx.cfg.lti_ridge).fit(ctx.own["velocity"][ctx.fit],
-                                                          ctx.learned[ctx.fit])
+    lti = LtiIlc(ctx.cfg.lti_ilc).fit(ctx.own["velocity"][ctx.fit], ctx.learned[ctx.fit])
     ctx.log("lti_ilc", time.perf_counter() - t0)
     return lti
 
 
-SPEC = {"taps": ("int", 1, 10**6), "ridge": ("float", 0.0, 1.0)}
 KIND = StudentKind("lti_ilc", "one non-causal LTI filter of the velocity setpoint", fit_lti,
-                   loader("lti_ilc", LtiIlc, SPEC), LtiSettings)
+                   loader("lti_ilc", LtiIlc, {}, LtiSettings), LtiSettings)

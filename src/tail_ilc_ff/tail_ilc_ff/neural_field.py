@@ -15,14 +15,14 @@ inputs but not this structure) and seq_ilc.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 import torch
 from torch import nn
 
 from tail_ilc_core.declared import declare, finite
-from tail_ilc_ff.basis_ff import basis_settings
+from tail_ilc_ff.basis_ff import dataset_features
 from tail_ilc_ff.mlp import Standardizer, TrainConfig, TrainLog, load_net, mlp, net_tensors
 from tail_ilc_ff.mlp import train as mlp_train
 from tail_ilc_ff.planar_features import FeatureSettings, PlanarFeatures
@@ -34,6 +34,7 @@ from tail_ilc_ff.student_api import (
     StudentKind,
     layers,
     loader,
+    non_negative,
     positive,
 )
 
@@ -61,16 +62,34 @@ class FieldModule(nn.Module):
         return (rows[:, 4:] * out[:, :-1]).sum(dim=1, keepdim=True) + out[:, -1:] - start
 
 
+@dataclass(frozen=True)
+class FieldSettings:
+    """The one declaration of each setting of field_net (``train --set
+    field_net.NAME=VALUE``)."""
+
+    hidden: tuple = declare((64, 64), "hidden layers of the neural field", "", LAYERS, layers)
+    features: int = declare(32, "random Fourier wavevectors beside basis_ff's", "",
+                            "an integer >= 0", non_negative)
+    scale_m: float = declare(0.05, "the random wavevectors' scale 2 pi / scale", "m",
+                             "> 0 m", lambda v, p: finite(v) and v > 0)
+    stride: int = declare(16, "every n-th sample of every task is a training sample", "",
+                          POSITIVE, positive)
+    epochs: int = declare(10, "epochs (stopped early on the held-out loss)", "", POSITIVE,
+                          positive)
+    batch: int = declare(4096, "minibatch", "", POSITIVE, positive)
+
+
 class NeuralField:
     """The neural field of one axis (module docstring)."""
 
     name = "field_net"
     n_samples = None  # any length
 
-    def __init__(self, settings: FeatureSettings, waves, center, scale: float,
-                 hidden: tuple[int, ...] = (64, 64), stride: int = 16):
-        self.settings, self.hidden, self.stride = settings, tuple(int(h) for h in hidden), stride
-        self.features = PlanarFeatures(settings)
+    def __init__(self, features: FeatureSettings, waves, center, scale: float,
+                 settings: FieldSettings = FieldSettings()):
+        self.feature_settings, self.settings = features, settings
+        self.hidden, self.stride = tuple(int(h) for h in settings.hidden), int(settings.stride)
+        self.features = PlanarFeatures(features)
         self.waves = np.asarray(waves, dtype=float).reshape(-1, 2)
         self.center, self.scale = tuple(float(c) for c in center), float(scale)
         self.net = FieldModule(self.waves, self.center, self.scale, self.features.n_base,
@@ -111,16 +130,14 @@ class NeuralField:
         return (out[:, 0] * self.norm_y.std[0]).reshape(X.shape[:2])
 
     def spec(self) -> dict:
-        return {"hidden": list(self.hidden), "stride": self.stride, "waves": self.waves.tolist(),
-                "center": list(self.center), "scale": self.scale, **self.settings.__dict__}
+        return {"settings": asdict(self.settings), "waves": self.waves.tolist(),
+                "center": list(self.center), "scale": self.scale,
+                **asdict(self.feature_settings)}
 
     @classmethod
     def from_spec(cls, spec: dict) -> NeuralField:
-        settings = FeatureSettings(float(spec["sample_time"]), int(spec["delay_samples"]),
-                                   float(spec["q_cutoff_hz"]), int(spec["q_order"]),
-                                   int(spec["q_pad_samples"]))
-        return cls(settings, spec["waves"], spec["center"], float(spec["scale"]),
-                   tuple(spec["hidden"]), int(spec["stride"]))
+        return cls(FeatureSettings.from_spec(spec), spec["waves"], spec["center"],
+                   float(spec["scale"]), spec["settings"])
 
     def tensors(self, prefix: str) -> dict[str, torch.Tensor]:
         return {**net_tensors(self.net, f"{prefix}.net"),
@@ -134,44 +151,27 @@ class NeuralField:
         self.norm_y = Standardizer(np.zeros_like(y_std), y_std)
 
 
-@dataclass(frozen=True)
-class FieldSettings:
-    field_hidden: tuple = declare((64, 64), "field_net: hidden layers of the neural field",
-                                  "", LAYERS, layers, section="field_net")
-    field_features: int = declare(32, "field_net: random Fourier wavevectors beside "
-                                  "basis_ff's", "", "an integer >= 0",
-                                  lambda v, p: int(v) == v and v >= 0)
-    field_scale_m: float = declare(0.05, "field_net: the random wavevectors' scale 2 pi / "
-                                   "scale", "m", "> 0 m", lambda v, p: finite(v) and v > 0)
-    field_stride: int = declare(16, "field_net: every n-th sample of every task is a "
-                                "training sample", "", POSITIVE, positive)
-    field_epochs: int = declare(10, "field_net: epochs (stopped early on the held-out "
-                                "loss)", "", POSITIVE, positive)
-    field_batch: int = declare(4096, "field_net: minibatch", "", POSITIVE, positive)
-
-
 def fit_field(ctx: FitContext) -> NeuralField:
     from tail_ilc_ff.planar_nets import _positions
 
-    cfg = ctx.cfg
+    s = ctx.cfg.field_net
     basis = ctx.trained.get("basis_ff")
     center, scale = (basis.design.center, basis.design.scale) if basis is not None else (
         (0.0, 0.0), 0.25)
-    rng = np.random.default_rng(cfg.seed)
-    random = rng.standard_normal((int(cfg.field_features), 2)) * (2 * np.pi / cfg.field_scale_m)
+    rng = np.random.default_rng(ctx.cfg.seed)
+    random = rng.standard_normal((int(s.features), 2)) * (2 * np.pi / s.scale_m)
     waves = np.concatenate([_positions(ctx), random])
-    field = NeuralField(basis_settings(ctx).features(), waves, center, scale,
-                        cfg.field_hidden, cfg.field_stride)
+    field = NeuralField(dataset_features(ctx), waves, center, scale, s)
     t0 = time.perf_counter()
-    log = field.fit(*ctx.part(ctx.fit), ctx.train_config(cfg.field_epochs, cfg.field_batch,
-                                                         patience=3),
-                    ctx.held_out(), ctx.progress("field_net", cfg.field_epochs))
+    log = field.fit(*ctx.part(ctx.fit), ctx.train_config(s.epochs, s.batch, patience=3),
+                    ctx.held_out(), ctx.progress("field_net", s.epochs))
     ctx.log("field_net", time.perf_counter() - t0, log)
     return field
 
 
-SPEC = {**FEATURES, "hidden": ("layers",), "stride": ("int", 1, 10**6),
-        "waves": ("wavevectors",), "center": ("pair",), "scale": ("float", 1e-9, 1e3)}
+LEARNED = {**FEATURES, "waves": ("wavevectors",), "center": ("pair",),
+           "scale": ("float", 1e-9, 1e3)}
 KIND = StudentKind("field_net", "a neural field of the position (Fourier features) that "
                    "multiplies every axis' signals, the form basis_ff fits, learned by a net",
-                   fit_field, loader("field_net", NeuralField, SPEC), FieldSettings)
+                   fit_field, loader("field_net", NeuralField, LEARNED, FieldSettings),
+                   FieldSettings)

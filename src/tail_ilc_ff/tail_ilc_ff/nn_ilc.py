@@ -7,7 +7,7 @@ every axis and the 2-D position features, is planar_nets.NnPlanar.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
@@ -35,11 +35,21 @@ from tail_ilc_ff.student_api import (
 INPUTS = DERIVATIVES[:4]   # position..jerk
 
 
+@dataclass(frozen=True)
+class NnSettings:
+    """The one declaration of each setting (``train --set nn_ilc.NAME=VALUE``)."""
+
+    hidden: tuple = declare((6, 6, 6), "hidden layers", "", LAYERS, layers)
+    epochs: int = declare(60, "epochs", "", POSITIVE, positive)
+    batch: int = declare(16384, "minibatch", "", POSITIVE, positive)
+
+
 class NnIlc(StandardizedNet):
     n_samples = None  # any length
 
-    def __init__(self, hidden: tuple[int, ...] = (6, 6, 6)):
-        self.hidden = tuple(int(h) for h in hidden)
+    def __init__(self, settings: NnSettings = NnSettings()):
+        self.settings = settings
+        self.hidden = tuple(int(h) for h in settings.hidden)
         self.net = mlp(len(INPUTS), self.hidden, 1)
         self.norm_x = self.norm_y = None
 
@@ -66,34 +76,26 @@ class NnIlc(StandardizedNet):
         return self.norm_y.invert(predict(self.net, X)).reshape(shape)
 
     def spec(self) -> dict:
-        return {"hidden": list(self.hidden)}
+        return {"settings": asdict(self.settings)}
 
     @classmethod
     def from_spec(cls, spec: dict) -> NnIlc:
-        return cls(tuple(spec["hidden"]))
+        return cls(spec["settings"])
 
 
 # ---- training (registered in students.py) -------------------------------------------
-@dataclass(frozen=True)
-class NnSettings:
-    nn_hidden: tuple = declare((6, 6, 6), "nn_ilc: hidden layers", "", LAYERS, layers,
-                               section="NN-ILC")
-    nn_epochs: int = declare(60, "nn_ilc: epochs", "", POSITIVE, positive)
-    nn_batch: int = declare(16384, "nn_ilc: minibatch", "", POSITIVE, positive)
-
-
 def fit_nn(ctx: FitContext) -> NnIlc:
-    cfg = ctx.cfg
-    nn = NnIlc(cfg.nn_hidden)
+    s = ctx.cfg.nn_ilc
+    nn = NnIlc(s)
     t0 = time.perf_counter()
     held = ctx.held_out()
     own = ctx.axis
     log = nn.fit({k: v[ctx.fit] for k, v in ctx.own.items()}, ctx.learned[ctx.fit],
-                 ctx.train_config(cfg.nn_epochs, cfg.nn_batch),
-                 (held[0][own], held[1]) if held else None, ctx.progress("nn_ilc", cfg.nn_epochs))
+                 ctx.train_config(s.epochs, s.batch),
+                 (held[0][own], held[1]) if held else None, ctx.progress("nn_ilc", s.epochs))
     ctx.log("nn_ilc", time.perf_counter() - t0, log)
     return nn
 
 
 KIND = StudentKind("nn_ilc", "NN-ILC (the paper's baseline): sample-wise MLP of (p, v, a, j)",
-                   fit_nn, loader("nn_ilc", NnIlc, {"hidden": ("layers",)}), NnSettings)
+                   fit_nn, loader("nn_ilc", NnIlc, {}, NnSettings), NnSettings)

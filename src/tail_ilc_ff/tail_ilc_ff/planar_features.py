@@ -58,6 +58,13 @@ class FeatureSettings:
     q_order: int
     q_pad_samples: int = 1024     # samples Q holds a signal's end values (its transient: ~100)
 
+    @classmethod
+    def from_spec(cls, spec: dict) -> FeatureSettings:
+        """From a student's spec (checked by ``student_api.FEATURES``)."""
+        return cls(float(spec["sample_time"]), int(spec["delay_samples"]),
+                   float(spec["q_cutoff_hz"]), int(spec["q_order"]),
+                   int(spec["q_pad_samples"]))
+
 
 def cos_sin(phase: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """cos and sin of a phase [rad] in float32 of the phase reduced to [-pi, pi) (0.1

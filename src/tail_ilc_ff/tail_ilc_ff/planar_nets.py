@@ -16,7 +16,7 @@ each wavevector basis_ff found, cos and sin of k . q and their change since the 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 import torch
@@ -24,7 +24,7 @@ from torch import nn
 from torch.nn import functional as F
 
 from tail_ilc_core.declared import declare
-from tail_ilc_ff.basis_ff import basis_settings, fit_basis
+from tail_ilc_ff.basis_ff import dataset_features, fit_basis
 from tail_ilc_ff.mlp import StandardizedNet, Standardizer, TrainConfig, TrainLog, mlp
 from tail_ilc_ff.mlp import predict as mlp_predict
 from tail_ilc_ff.mlp import train as mlp_train
@@ -39,6 +39,35 @@ from tail_ilc_ff.student_api import (
     loader,
     positive,
 )
+
+
+@dataclass(frozen=True)
+class PlanarSettings:
+    """The one declaration of each setting of nn_planar (``train --set
+    nn_planar.NAME=VALUE``)."""
+
+    hidden: tuple = declare((32, 32, 32), "hidden layers", "", LAYERS, layers)
+    stride: int = declare(4, "every n-th sample of every task is a training sample", "",
+                          POSITIVE, positive)
+    epochs: int = declare(20, "epochs", "", POSITIVE, positive)
+    batch: int = declare(4096, "minibatch", "", POSITIVE, positive)
+
+
+@dataclass(frozen=True)
+class SeqSettings:
+    """The one declaration of each setting of seq_ilc (``train --set seq_ilc.NAME=VALUE``)."""
+
+    channels: int = declare(16, "channels of the temporal convolutional network", "",
+                            POSITIVE, positive)
+    kernel: int = declare(5, "kernel of its dilated convolutions (dilations 1, 2, 4, ...)",
+                          "", POSITIVE, positive)
+    levels: int = declare(6, "residual blocks", "", "an integer in [1, 24]",
+                          lambda v, p: positive(v, p) and v <= 24)
+    decimation: int = declare(4, "it runs at decimation x Ts (f is band-limited by Q)", "",
+                              POSITIVE, positive)
+    window: int = declare(1024, "training windows", "decimated samples", POSITIVE, positive)
+    epochs: int = declare(20, "epochs", "", POSITIVE, positive)
+    batch: int = declare(16, "minibatch", "", POSITIVE, positive)
 
 
 class PlanarInputs:
@@ -70,10 +99,11 @@ class NnPlanar(StandardizedNet):
 
     n_samples = None  # any length
 
-    def __init__(self, settings: FeatureSettings, waves,
-                 hidden: tuple[int, ...] = (32, 32, 32), stride: int = 4):
-        self.settings, self.hidden, self.stride = settings, tuple(int(h) for h in hidden), stride
-        self.inputs = PlanarInputs(settings, waves)
+    def __init__(self, features: FeatureSettings, waves,
+                 settings: PlanarSettings = PlanarSettings()):
+        self.feature_settings, self.settings = features, settings
+        self.hidden, self.stride = tuple(int(h) for h in settings.hidden), int(settings.stride)
+        self.inputs = PlanarInputs(features, waves)
         self.net = mlp(self.inputs.n_inputs, self.hidden, 1)
         self.norm_x = self.norm_y = None
 
@@ -95,14 +125,12 @@ class NnPlanar(StandardizedNet):
         return self.norm_y.invert(mlp_predict(self.net, Z)).reshape(shape)
 
     def spec(self) -> dict:
-        return {"hidden": list(self.hidden), "stride": self.stride,
-                "waves": self.inputs.waves.tolist(),
-                **self.settings.__dict__}
+        return {"settings": asdict(self.settings), "waves": self.inputs.waves.tolist(),
+                **asdict(self.feature_settings)}
 
     @classmethod
     def from_spec(cls, spec: dict) -> NnPlanar:
-        return cls(_settings(spec), spec["waves"],
-                   tuple(spec["hidden"]), int(spec["stride"]))
+        return cls(FeatureSettings.from_spec(spec), spec["waves"], spec["settings"])
 
 
 def conv_channels_last(layer: nn.Conv1d, x: torch.Tensor) -> torch.Tensor:
@@ -169,13 +197,12 @@ class SeqIlc(StandardizedNet):
 
     n_samples = None  # any length
 
-    def __init__(self, settings: FeatureSettings, waves,
-                 channels: int = 16, kernel: int = 5, levels: int = 6, decimation: int = 4,
-                 window: int = 1024):
-        self.settings = settings
-        self.channels, self.kernel, self.levels = int(channels), int(kernel), int(levels)
-        self.decimation, self.window = int(decimation), int(window)
-        self.inputs = PlanarInputs(settings, waves)
+    def __init__(self, features: FeatureSettings, waves, settings: SeqSettings = SeqSettings()):
+        self.feature_settings, self.settings = features, settings
+        s = settings
+        self.channels, self.kernel, self.levels = int(s.channels), int(s.kernel), int(s.levels)
+        self.decimation, self.window = int(s.decimation), int(s.window)
+        self.inputs = PlanarInputs(features, waves)
         self.net = tcn(self.inputs.n_inputs, self.channels, self.kernel, self.levels)
         self.norm_x = self.norm_y = None
 
@@ -214,16 +241,12 @@ class SeqIlc(StandardizedNet):
         return resample_poly(y, self.decimation, 1, axis=1, padtype="line")[:, :n]
 
     def spec(self) -> dict:
-        return {"channels": self.channels, "kernel": self.kernel, "levels": self.levels,
-                "decimation": self.decimation, "window": self.window,
-                "waves": self.inputs.waves.tolist(),
-                **self.settings.__dict__}
+        return {"settings": asdict(self.settings), "waves": self.inputs.waves.tolist(),
+                **asdict(self.feature_settings)}
 
     @classmethod
     def from_spec(cls, spec: dict) -> SeqIlc:
-        return cls(_settings(spec), spec["waves"],
-                   int(spec["channels"]), int(spec["kernel"]), int(spec["levels"]),
-                   int(spec["decimation"]), int(spec["window"]))
+        return cls(FeatureSettings.from_spec(spec), spec["waves"], spec["settings"])
 
 
 def train_tcn(net: nn.Module, X: torch.Tensor, Y: torch.Tensor, config: TrainConfig,
@@ -269,38 +292,7 @@ def train_tcn(net: nn.Module, X: torch.Tensor, Y: torch.Tensor, config: TrainCon
     return log
 
 
-def _settings(spec: dict) -> FeatureSettings:
-    return FeatureSettings(float(spec["sample_time"]), int(spec["delay_samples"]),
-                           float(spec["q_cutoff_hz"]), int(spec["q_order"]),
-                           int(spec["q_pad_samples"]))
-
-
 # ---- training: nn_planar and seq_ilc (registered in students.py) --------------------
-@dataclass(frozen=True)
-class PlanarSettings:
-    planar_hidden: tuple = declare((32, 32, 32), "nn_planar: hidden layers", "", LAYERS,
-                                   layers, section="nn_planar")
-    planar_stride: int = declare(4, "nn_planar: every n-th sample of every task is a "
-                                 "training sample", "", POSITIVE, positive)
-    planar_epochs: int = declare(20, "nn_planar: epochs", "", POSITIVE, positive)
-    planar_batch: int = declare(4096, "nn_planar: minibatch", "", POSITIVE, positive)
-
-
-@dataclass(frozen=True)
-class SeqSettings:
-    seq_channels: int = declare(16, "seq_ilc: channels of the temporal convolutional "
-                                "network", "", POSITIVE, positive, section="seq_ilc")
-    seq_kernel: int = declare(5, "seq_ilc: kernel of its dilated convolutions (dilations "
-                              "1, 2, 4, ...)", "", POSITIVE, positive)
-    seq_levels: int = declare(6, "seq_ilc: residual blocks", "", POSITIVE, positive)
-    seq_decimation: int = declare(4, "seq_ilc: it runs at decimation x Ts (f is "
-                                  "band-limited by Q)", "", POSITIVE, positive)
-    seq_window: int = declare(1024, "seq_ilc: training windows", "decimated samples",
-                              POSITIVE, positive)
-    seq_epochs: int = declare(20, "seq_ilc: epochs", "", POSITIVE, positive)
-    seq_batch: int = declare(16, "seq_ilc: minibatch", "", POSITIVE, positive)
-
-
 def _positions(ctx: FitContext) -> np.ndarray:
     """The wavevectors basis_ff found (trained first if it was not), (W, 2) [rad/m]."""
     basis = ctx.trained.get("basis_ff") or fit_basis(ctx)
@@ -308,36 +300,30 @@ def _positions(ctx: FitContext) -> np.ndarray:
 
 
 def fit_nn_planar(ctx: FitContext) -> NnPlanar:
-    cfg = ctx.cfg
-    nn = NnPlanar(basis_settings(ctx).features(), _positions(ctx), cfg.planar_hidden,
-                  cfg.planar_stride)
+    s = ctx.cfg.nn_planar
+    nn = NnPlanar(dataset_features(ctx), _positions(ctx), s)
     t0 = time.perf_counter()
-    log = nn.fit(*ctx.part(ctx.fit), ctx.train_config(cfg.planar_epochs, cfg.planar_batch),
-                 ctx.held_out(), ctx.progress("nn_planar", cfg.planar_epochs))
+    log = nn.fit(*ctx.part(ctx.fit), ctx.train_config(s.epochs, s.batch), ctx.held_out(),
+                 ctx.progress("nn_planar", s.epochs))
     ctx.log("nn_planar", time.perf_counter() - t0, log)
     return nn
 
 
 def fit_seq(ctx: FitContext) -> SeqIlc:
-    cfg = ctx.cfg
-    seq = SeqIlc(basis_settings(ctx).features(), _positions(ctx), cfg.seq_channels,
-                 cfg.seq_kernel, cfg.seq_levels, cfg.seq_decimation, cfg.seq_window)
+    s = ctx.cfg.seq_ilc
+    seq = SeqIlc(dataset_features(ctx), _positions(ctx), s)
     t0 = time.perf_counter()
-    log = seq.fit(*ctx.part(ctx.fit), ctx.train_config(cfg.seq_epochs, cfg.seq_batch),
-                  ctx.held_out(), ctx.progress("seq_ilc", cfg.seq_epochs))
+    log = seq.fit(*ctx.part(ctx.fit), ctx.train_config(s.epochs, s.batch), ctx.held_out(),
+                  ctx.progress("seq_ilc", s.epochs))
     ctx.log("seq_ilc", time.perf_counter() - t0, log)
     return seq
 
 
-NN_PLANAR_SPEC = {**FEATURES, "hidden": ("layers",), "stride": ("int", 1, 10**6),
-                  "waves": ("wavevectors",)}
-SEQ_SPEC = {**FEATURES, "waves": ("wavevectors",), "channels": ("int", 1, 4096),
-            "kernel": ("int", 1, 1025),
-            "levels": ("int", 1, 24), "decimation": ("int", 1, 1024),
-            "window": ("int", 1, 10**7)}
+LEARNED = {**FEATURES, "waves": ("wavevectors",)}
 NN_PLANAR = StudentKind("nn_planar", "sample-wise MLP of every axis' derivatives and the 2-D "
                         "position features", fit_nn_planar,
-                        loader("nn_planar", NnPlanar, NN_PLANAR_SPEC), PlanarSettings)
+                        loader("nn_planar", NnPlanar, LEARNED, PlanarSettings),
+                        PlanarSettings)
 SEQ_ILC = StudentKind("seq_ilc", "temporal convolutional network over the whole reference, "
                       "every axis and the 2-D position features", fit_seq,
-                      loader("seq_ilc", SeqIlc, SEQ_SPEC), SeqSettings)
+                      loader("seq_ilc", SeqIlc, LEARNED, SeqSettings), SeqSettings)

@@ -11,20 +11,25 @@ model's axis::
 
 A ``StudentKind`` says how to train one from the expert dataset (``fit(ctx)``), how to
 rebuild it from its spec (``load(spec, dpca_r, n_l_r, dpca_f, n_l_f)``) and which
-training settings it has (a dataclass declared with ``tail_ilc_core.declared``: they
-become fields of ``TrainingConfig`` and lines of config/train.yaml).
+settings it has: one dataclass declared with ``tail_ilc_core.declared``, the only
+declaration of each of them. It becomes a section of ``TrainingConfig`` (``cfg.<section>``,
+``train --set <section>.NAME=VALUE``, a mapping in config/train.yaml) and is stored in
+the student's spec (``"settings"``), where the loader checks it by the same declaration
+(``settings_from``): a value ``train`` accepts is a value a model may hold. What a
+student learned (wavevectors, grids, a ridge it chose) is checked by a schema of kinds
+and ranges (``checked``).
 """
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any, Protocol
 
 import numpy as np
 import torch
 
-from tail_ilc_core.declared import finite
+from tail_ilc_core.declared import finite, settings_from
 from tail_ilc_ff.dpca import DPCA
 from tail_ilc_ff.mlp import TrainConfig
 
@@ -113,7 +118,13 @@ class StudentKind:
     summary: str
     fit: Callable[[FitContext], Student]
     load: Callable[..., Student]       # (spec, dpca_r, n_l_r, dpca_f, n_l_f) -> Student
-    settings: type | None = None       # its declared training settings (TrainingConfig's)
+    settings: type | None = None       # its declared settings (a section of TrainingConfig)
+    section: str = ""                  # that section's name, when another student's
+    #                                    (tail_ilc_lin trains with tail_ilc's); else name
+
+    @property
+    def settings_section(self) -> str:
+        return self.section or self.name
 
 
 def _valid(value, rule: tuple) -> bool:
@@ -167,9 +178,24 @@ def checked(name: str, spec, schema: dict) -> dict:
     return spec
 
 
-def loader(name: str, cls, schema: dict):
+def checked_spec(name: str, spec, learned: dict, settings: type | None = None) -> dict:
+    """``spec`` with what the student learned checked by the schema ``learned`` and its
+    ``"settings"`` rebuilt by their declaration (every one of them there), or a
+    ValueError naming the field (``student_specs.NAME.FIELD``)."""
+    spec = checked(name, spec, learned)
+    if settings is None:
+        return spec
+    where = f"student_specs.{name}.settings"
+    given = spec.get("settings")
+    missing = [f.name for f in fields(settings) if f.name not in (given or {})]
+    if isinstance(given, dict) and missing:
+        raise ValueError(f"{where}: missing {', '.join(missing)}")
+    return {**spec, "settings": settings_from(settings, given, where)}
+
+
+def loader(name: str, cls, learned: dict, settings: type | None = None):
     """``load`` of a student that rebuilds itself from its checked spec alone."""
-    return lambda spec, *_: cls.from_spec(checked(name, spec, schema))
+    return lambda spec, *_: cls.from_spec(checked_spec(name, spec, learned, settings))
 
 
 # the planar features' settings in a spec (basis_ff, nn_planar, seq_ilc)

@@ -16,7 +16,7 @@ cutting the prediction back; a longer one is refused (``LengthError``).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 import torch
@@ -38,7 +38,7 @@ from tail_ilc_ff.student_api import (
     POSITIVE,
     FitContext,
     StudentKind,
-    checked,
+    checked_spec,
     eta,
     layers,
     non_negative,
@@ -62,15 +62,34 @@ def apply_ridge(W: np.ndarray, X: np.ndarray) -> np.ndarray:
     return X @ W[:-1] + W[-1]
 
 
+@dataclass(frozen=True)
+class TailSettings:
+    """The one declaration of each setting of tail_ilc and tail_ilc_lin (``train --set
+    tail_ilc.NAME=VALUE``)."""
+
+    hidden: tuple = declare((800, 800, 800), "hidden layers", "", LAYERS, layers)
+    epochs: int = declare(5000, "epochs", "", POSITIVE, positive)
+    patience: int = declare(
+        300, "stop once the held-out loss has not fallen for this many epochs, keeping "
+        "the weights of its best epoch; 0 = train every epoch", "", "an integer >= 0",
+        non_negative)
+    batch: int = declare(128, "minibatch", "", POSITIVE, positive)
+    ridge_alphas: tuple = declare(
+        (1.0e-6, 1.0e-4, 1.0e-2, 1.0), "tail_ilc_lin: ridges tried, chosen on held-out "
+        "trajectories", "", "one or more values > 0", lambda v, p: len(v) > 0 and finite(v)
+        and min(v) > 0)
+
+
 class TailIlc:
     """The student policy in latent space; ``linear`` selects the variant."""
 
     def __init__(self, dpca_r: DPCA, n_l_r: int, dpca_f: DPCA, n_l_f: int,
-                 hidden: tuple[int, ...] = (800, 800, 800), linear: bool = False,
+                 settings: TailSettings = TailSettings(), linear: bool = False,
                  ridge_alpha: float = 1e-6):
         self.dpca_r, self.n_l_r, self.dpca_f, self.n_l_f = dpca_r, n_l_r, dpca_f, n_l_f
-        self.hidden, self.linear, self.ridge_alpha = hidden, linear, ridge_alpha
-        self.net = mlp(n_l_r, hidden, n_l_f)
+        self.settings, self.linear, self.ridge_alpha = settings, linear, ridge_alpha
+        self.hidden = tuple(int(h) for h in settings.hidden)
+        self.net = mlp(n_l_r, self.hidden, n_l_f)
         self.W = np.zeros((n_l_r + 1, n_l_f))
         self.residual_scale = 1.0
         self.norm_r = self.norm_f = None
@@ -135,7 +154,7 @@ class TailIlc:
         return self.predict_signals(refs[axis]["position"])
 
     def spec(self) -> dict:
-        return {"hidden": list(self.hidden), "linear": self.linear,
+        return {"settings": asdict(self.settings), "linear": self.linear,
                 "ridge_alpha": self.ridge_alpha}
 
     def tensors(self, prefix: str) -> dict[str, torch.Tensor]:
@@ -154,31 +173,15 @@ class TailIlc:
 
 
 # ---- training: TAIL-ILC and its latent-linear variant (registered in students.py) ----
-@dataclass(frozen=True)
-class TailSettings:
-    tail_hidden: tuple = declare((800, 800, 800), "tail_ilc: hidden layers", "", LAYERS,
-                                 layers, section="TAIL-ILC (tail_ilc, tail_ilc_lin)")
-    tail_epochs: int = declare(5000, "tail_ilc: epochs", "", POSITIVE, positive)
-    tail_patience: int = declare(
-        300, "tail_ilc: stop once the held-out loss has not fallen for this many "
-        "epochs, keeping the weights of its best epoch; 0 = train every epoch", "",
-        "an integer >= 0", non_negative)
-    tail_batch: int = declare(128, "tail_ilc: minibatch", "", POSITIVE, positive)
-    ridge_alphas: tuple = declare(
-        (1.0e-6, 1.0e-4, 1.0e-2, 1.0), "tail_ilc_lin: ridges tried, chosen on held-out "
-        "trajectories", "", "one or more values > 0", lambda v, p: len(v) > 0 and finite(v)
-        and min(v) > 0)
-
-
 def fit_tail(ctx: FitContext, name: str = "tail_ilc") -> TailIlc:
-    cfg = ctx.cfg
+    s = ctx.cfg.tail_ilc
     R, F = ctx.own["position"], ctx.learned
-    tail = TailIlc(ctx.dpca_r, ctx.n_l_r, ctx.dpca_f, ctx.n_l_f, cfg.tail_hidden)
+    tail = TailIlc(ctx.dpca_r, ctx.n_l_r, ctx.dpca_f, ctx.n_l_f, s)
     t0 = time.perf_counter()
-    config = ctx.train_config(cfg.tail_epochs, cfg.tail_batch, cfg.tail_patience)
+    config = ctx.train_config(s.epochs, s.batch, s.patience)
     log = tail.fit(R[ctx.fit], F[ctx.fit], config,
                    (R[ctx.val], F[ctx.val]) if len(ctx.val) else None,
-                   ctx.progress(name, cfg.tail_epochs))
+                   ctx.progress(name, s.epochs))
     ctx.log(name, time.perf_counter() - t0, log)
     return tail
 
@@ -186,9 +189,9 @@ def fit_tail(ctx: FitContext, name: str = "tail_ilc") -> TailIlc:
 def fit_tail_lin(ctx: FitContext) -> TailIlc:
     """Ridge map between the latent spaces (alpha chosen on held-out data), then the MLP
     on its residual, kept only where it lowers the held-out eta."""
-    cfg, name = ctx.cfg, "tail_ilc_lin"
+    s, name = ctx.cfg.tail_ilc, "tail_ilc_lin"
     R, F, fit, sel = ctx.own["position"], ctx.learned, ctx.fit, ctx.sel
-    lin = TailIlc(ctx.dpca_r, ctx.n_l_r, ctx.dpca_f, ctx.n_l_f, cfg.tail_hidden, linear=True)
+    lin = TailIlc(ctx.dpca_r, ctx.n_l_r, ctx.dpca_f, ctx.n_l_f, s, linear=True)
     t0 = time.perf_counter()
     rl_fit, fl_fit = ctx.dpca_r.encode(R[fit], ctx.n_l_r), ctx.dpca_f.encode(F[fit], ctx.n_l_f)
     mean_r, std_r = rl_fit.mean(0), np.where(rl_fit.std(0) > 0, rl_fit.std(0), 1.0)
@@ -197,12 +200,12 @@ def fit_tail_lin(ctx: FitContext) -> TailIlc:
     Xv = (ctx.dpca_r.encode(R[sel], ctx.n_l_r) - mean_r) / std_r
     scores = {alpha: eta(F[sel], ctx.dpca_f.decode(apply_ridge(ridge(Xf, Yf, alpha), Xv)
                                                     * std_f + mean_f))
-              for alpha in cfg.ridge_alphas}
+              for alpha in s.ridge_alphas}
     lin.ridge_alpha = min(scores, key=scores.get)
-    config = ctx.train_config(cfg.tail_epochs, cfg.tail_batch, cfg.tail_patience)
+    config = ctx.train_config(s.epochs, s.batch, s.patience)
     log = lin.fit(R[fit], F[fit], config,
                   (R[ctx.val], F[ctx.val]) if len(ctx.val) else None,
-                  ctx.progress(name, cfg.tail_epochs))
+                  ctx.progress(name, s.epochs))
     kept = {}
     for scale in (0.0, 1.0):  # keep the residual MLP only if it helps on held-out data
         lin.residual_scale = scale
@@ -216,9 +219,9 @@ def fit_tail_lin(ctx: FitContext) -> TailIlc:
 
 def load_tail(linear: bool):
     def load(spec, dpca_r, n_l_r, dpca_f, n_l_f) -> TailIlc:
-        spec = checked("tail_ilc", spec, {"hidden": ("layers",),
-                                          "ridge_alpha": ("float", 0.0, 1e12)})
-        return TailIlc(dpca_r, n_l_r, dpca_f, n_l_f, tuple(spec["hidden"]), linear=linear,
+        spec = checked_spec("tail_ilc_lin" if linear else "tail_ilc", spec,
+                            {"ridge_alpha": ("float", 0.0, 1e12)}, TailSettings)
+        return TailIlc(dpca_r, n_l_r, dpca_f, n_l_f, spec["settings"], linear=linear,
                        ridge_alpha=float(spec["ridge_alpha"]))
     return load
 
@@ -226,4 +229,5 @@ def load_tail(linear: bool):
 TAIL_ILC = StudentKind("tail_ilc", "TAIL-ILC (paper eq. 10): DPCA encoder, MLP in latent "
                        "space, DPCA decoder", fit_tail, load_tail(False), TailSettings)
 TAIL_ILC_LIN = StudentKind("tail_ilc_lin", "TAIL-ILC with a ridge map between the latent "
-                           "spaces", fit_tail_lin, load_tail(True), TailSettings)
+                           "spaces", fit_tail_lin, load_tail(True), TailSettings,
+                           section="tail_ilc")

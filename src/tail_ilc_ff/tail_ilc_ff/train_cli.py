@@ -51,13 +51,16 @@ def parse_args(argv):
     p.add_argument("--sim-params", default=None, help="the plant: a ROS params file for "
                    "mmpa_sim (default mmpa_model's config/mmpa.yaml)")
     p.add_argument("--config", default=None, help="training settings (default config/train.yaml)")
-    p.add_argument("--epochs", type=int, default=None, help="TAIL-ILC epochs (Table I: 5000)")
-    p.add_argument("--nn-epochs", type=int, default=None, help="NN-ILC epochs")
+    p.add_argument("--epochs", type=int, default=None, help="TAIL-ILC epochs (Table I: 5000; "
+                   "--set tail_ilc.epochs)")
+    p.add_argument("--nn-epochs", type=int, default=None, help="NN-ILC epochs (--set "
+                   "nn_ilc.epochs)")
     p.add_argument("--n-l", type=int, default=None, help="fixed latent size (0 = choose)")
     p.add_argument("--seed", type=int, default=None)
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                   type=setting, help="any setting of config/train.yaml (a YAML value: "
-                   "--set seq_epochs=5 --set planar_hidden=[64,64]); repeatable")
+                   type=setting, help="any setting of config/train.yaml, a student's by "
+                   "STUDENT.NAME (a YAML value: --set seq_ilc.epochs=5 --set "
+                   "nn_planar.hidden=[64,64]); repeatable")
     p.add_argument("--threads", type=int, default=0, help="torch's compute threads "
                    "(default 0: the cores no other process keeps busy, at least 1)")
     p.add_argument("--no-progress", action="store_true")
@@ -140,9 +143,11 @@ def train_axis(axis, data, test, cfg, plant, source, which, progress
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv if argv is not None else sys.argv[1:])
     try:
-        cfg = TrainingConfig.from_yaml(args.config or default_config_path(), dict(args.set),
-                                       tail_epochs=args.epochs, nn_epochs=args.nn_epochs,
-                                       n_l=args.n_l, seed=args.seed)
+        shorthands = {"tail_ilc.epochs": args.epochs, "nn_ilc.epochs": args.nn_epochs}
+        cfg = TrainingConfig.from_yaml(
+            args.config or default_config_path(),
+            {**dict(args.set), **{k: v for k, v in shorthands.items() if v is not None}},
+            n_l=args.n_l, seed=args.seed)
         plant = load_parameters(args.sim_params)
         datasets = [load_expert_dataset(d) for d in args.dataset]
         tests = [load_expert_dataset(d) for d in args.test_dataset]

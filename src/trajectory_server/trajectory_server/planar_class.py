@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from tail_ilc_core.stroke import Stroke
 from tail_ilc_core.trajectory import PLANAR_AXES, MotionProfile, Trajectory
 from trajectory_server.class_cache import class_key, load_sets, save_sets
 from trajectory_server.fourth_order import ProfileError, phase_timing
@@ -33,7 +34,6 @@ from trajectory_server.generate import generate_sequence, plan_sequence
 
 KINDS = ("single", "planar", "sequence")
 PROFILE_FIELDS = ("displacement", "max_velocity", "max_acceleration", "max_jerk", "max_snap")
-DEFAULT_STROKE = (-0.25, 0.25, -0.25, 0.25)
 
 
 @dataclass(frozen=True)
@@ -107,10 +107,18 @@ class Draw:
         return MotionProfile(sign * size, *(self.value(f) for f in PROFILE_FIELDS[1:]))
 
 
+def default_stroke() -> Stroke:
+    """The default plant's stroke (mmpa_model's declaration: the one default there is)."""
+    from mmpa_model.parameters import MMPAParameters
+    from tail_ilc_core.declared import defaults
+    return Stroke.of(defaults(MMPAParameters)["stroke"])
+
+
 class PlanarClass:
     """The sets of planar tasks of a class file, and how to sample them."""
 
-    def __init__(self, config: dict, stroke=DEFAULT_STROKE, source: str = "<dict>"):
+    def __init__(self, config: dict, stroke=None, source: str = "<dict>"):
+        """``stroke``: [x_min, x_max, y_min, y_max] [m] (None: the default plant's)."""
         self.source = source
         try:
             self.sample_time = float(config["sample_time"])
@@ -125,9 +133,10 @@ class PlanarClass:
                           for name, spec in (config.get("evaluation_sets") or {}).items()})
         except (KeyError, TypeError, ValueError, AttributeError) as exc:
             raise ValueError(f"{source}: malformed planar class ({exc!r})") from exc
-        x0, x1, y0, y1 = (float(v) for v in stroke)
-        self.stroke = {"x": (x0, x1), "y": (y0, y1)}
-        self.inner = {a: (lo + margin, hi - margin) for a, (lo, hi) in self.stroke.items()}
+        self.stroke = Stroke.of(stroke) if stroke is not None else default_stroke()
+        stroke = self.stroke
+        self.inner = {a: (lo + margin, hi - margin)
+                      for a in PLANAR_AXES for lo, hi in [stroke.range(a)]}
         if any(lo >= hi for lo, hi in self.inner.values()):
             raise ValueError(f"{source}: stroke_margin {margin} m leaves no stroke of {stroke}")
         if "train" not in specs or "test" not in specs:
@@ -160,7 +169,7 @@ class PlanarClass:
                        (lo, hi), size)
 
     @classmethod
-    def from_yaml(cls, path: str | Path, stroke=DEFAULT_STROKE) -> PlanarClass:
+    def from_yaml(cls, path: str | Path, stroke=None) -> PlanarClass:
         with open(path, encoding="utf-8") as stream:
             return cls(yaml.safe_load(stream), stroke, source=str(path))
 
@@ -242,7 +251,7 @@ class PlanarClass:
             plans = [(name, plan_sequence(moves, dwells, **kwargs))
                      for name, moves, dwells, kwargs in self._sequences(member)]
             for name, plan in plans:
-                plan.check_stroke(self.stroke[name], name)
+                plan.check_stroke(self.stroke.range(name), name)
         except ProfileError:
             return False
         for name, plan in plans:
@@ -270,8 +279,8 @@ class PlanarClass:
             if member not in self._by_id:
                 raise KeyError(f"unknown trajectory id {member!r}")
             member = self._by_id[member]
-        return [generate_sequence(moves, dwells, stroke=self.stroke[name], trajectory_id=member.id,
-                                  **kwargs)
+        return [generate_sequence(moves, dwells, stroke=self.stroke.range(name),
+                                  trajectory_id=member.id, **kwargs)
                 for name, moves, dwells, kwargs in self._sequences(member)]
 
     def _sequences(self, member: TaskMember):

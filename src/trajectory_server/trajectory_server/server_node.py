@@ -33,10 +33,9 @@ class TrajectoryServer(Node):
     def __init__(self) -> None:
         super().__init__("trajectory_server")
         params = declare_parameters(self, "trajectory_server", "server.yaml", PARAMS)
-        stroke = load_parameters(params["mmpa_config"] or None).stroke
-        self.stroke = {"x": stroke[:2], "y": stroke[2:]}
+        self.stroke = load_parameters(params["mmpa_config"] or None).stroke
         self.trajectory_class = load_class(params["class_config"]
-                                           or class_file("planar_class.yaml"), stroke)
+                                           or class_file("planar_class.yaml"), self.stroke)
         qos = QoSProfile(depth=params["setpoints_depth"],
                          reliability=QoSReliabilityPolicy.RELIABLE,
                          durability=QoSDurabilityPolicy.VOLATILE)
@@ -79,7 +78,7 @@ class TrajectoryServer(Node):
                 sample_time=request.sample_time or self.param("default_sample_time"),
                 start_time=request.start_time, start_position=request.start_position,
                 settling_time=self.param("settling_time"), max_samples=self.param("max_samples"),
-                min_scan_window=self.param("min_scan_window"), stroke=self.stroke.get(axis),
+                min_scan_window=self.param("min_scan_window"), stroke=self.stroke.range(axis),
                 trajectory_id=f"gen-{self.get_clock().now().nanoseconds:x}",
                 names=(name,) if name else None)
         except ProfileError as exc:

@@ -144,12 +144,12 @@ def load_class(path: str | Path, stroke=None):
     """The class of a file, every member checked to fit: a planar task class (``kind:
     planar``, drawn over ``stroke`` [x_min, x_max, y_min, y_max] m, each task checked as
     it is drawn) or the paper's grid of one-axis moves (validated here)."""
-    from trajectory_server.planar_class import DEFAULT_STROKE, PlanarClass
+    from trajectory_server.planar_class import PlanarClass
 
     with open(path, encoding="utf-8") as stream:
         config = yaml.safe_load(stream)
     if isinstance(config, dict) and config.get("kind") == "planar":
-        return PlanarClass(config, stroke if stroke is not None else DEFAULT_STROKE, str(path))
+        return PlanarClass(config, stroke, str(path))
     paper_class = TrajectoryClass(config, source=str(path))
     paper_class.validate()
     return paper_class
