@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 from benchlib import report
 
-from ilc_expert.dataset_loader import load_expert_dataset
+from expert_dataset.loader import load_expert_dataset
 from tail_ilc_common.node_process import NodeProcess, use_private_domain
 
 

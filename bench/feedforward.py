@@ -22,7 +22,7 @@ from pathlib import Path
 import torch
 from benchlib import node_memory_mb, report, ros_session, summary_ms, timings
 
-from ilc_expert.dataset_loader import load_expert_dataset
+from expert_dataset.loader import load_expert_dataset
 from mmpa_model.parameters import load_parameters
 from tail_ilc_common.conversions import trajectory_to_msg
 from tail_ilc_common.node_process import NodeProcess

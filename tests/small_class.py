@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ilc_expert.dataset import ExpertDatasetWriter, expert_record
+from expert_dataset.dataset import ExpertDatasetWriter, expert_record
 from ilc_expert.learning import Learner
 from ilc_expert.offline import core_trial_runner
 from ilc_expert.settings import ilc_manifest

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from small_class import PARAMS, PLANAR, build_planar
 
-from ilc_expert.dataset_loader import load_expert_dataset
+from expert_dataset.loader import load_expert_dataset
 from tail_ilc_ff.basis_ff import BasisFF, BasisSettings
 from tail_ilc_ff.planar_features import FeatureSettings, channel
 from tail_ilc_ff.train_cli import default_config_path, model_config

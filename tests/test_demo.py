@@ -6,7 +6,7 @@ import subprocess
 
 import pytest
 
-from ilc_expert.dataset_loader import load_expert_dataset
+from expert_dataset.loader import load_expert_dataset
 from tail_ilc_bags.bag_reader import read_topics
 
 pytestmark = pytest.mark.graph

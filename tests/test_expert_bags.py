@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
 
-from ilc_expert.dataset_loader import load_expert_dataset
+from expert_dataset.loader import load_expert_dataset
 from tail_ilc_bags.bag_reader import read_topics
 from tail_ilc_common.node_process import NodeProcess
 

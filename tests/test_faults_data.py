@@ -13,8 +13,8 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from ros_testing import spin_until
 
-from ilc_expert.dataset_bag import DATASET_TOPIC, expert_dataset_from_bag, record_message
-from ilc_expert.dataset_loader import load_expert_dataset
+from expert_dataset.bag import DATASET_TOPIC, expert_dataset_from_bag, record_message
+from expert_dataset.loader import load_expert_dataset
 from tail_ilc_bags.run_bag import RunBag
 from tail_ilc_common.conversions import to_float64_array, trajectory_to_msg
 from tail_ilc_msgs.msg import AxisResult, TrialResult
@@ -177,7 +177,7 @@ def test_train_takes_the_parts_of_one_dataset_and_refuses_parts_that_differ(
         small_datasets, tmp_path):
     import json
 
-    from ilc_expert.dataset import ExpertDatasetWriter, merge_datasets
+    from expert_dataset.dataset import ExpertDatasetWriter, merge_datasets
     from tail_ilc_ff.train_cli import main as train_main
     data = load_expert_dataset(small_datasets[0])
     parts = []

@@ -13,7 +13,7 @@ from conftest import ROOT
 from rclpy.action import ActionClient
 from ros_testing import spin_until
 
-from ilc_expert.dataset_loader import load_expert_dataset
+from expert_dataset.loader import load_expert_dataset
 from tail_ilc_common.conversions import to_float64_array, trajectory_to_msg
 from tail_ilc_common.service_call import ServiceTimeout
 from tail_ilc_common.service_call import spin_future as wait_future

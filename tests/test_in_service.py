@@ -19,8 +19,8 @@ from ros_testing import call, spin_until
 from small_class import PARAMS, PLANAR, learn
 from test_in_service_core import CHANGE
 
-from ilc_expert.dataset import ExpertDatasetWriter
-from ilc_expert.dataset_loader import load_expert_dataset
+from expert_dataset.dataset import ExpertDatasetWriter
+from expert_dataset.loader import load_expert_dataset
 from mmpa_model.closed_loop import ClosedLoopSimulator
 from mmpa_model.parameters import write_parameters
 from tail_ilc_bringup.lab_day import changed_plant

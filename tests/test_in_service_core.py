@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 from small_class import PARAMS, PLANAR, ROOT, learn
 
-from ilc_expert.dataset import DuplicateTask, ExpertDatasetWriter, read_record
-from ilc_expert.dataset_loader import load_expert_dataset
+from expert_dataset.dataset import DuplicateTask, ExpertDatasetWriter, read_record
+from expert_dataset.loader import load_expert_dataset
 from ilc_expert.learning import Learner
 from ilc_expert.offline import core_trial_runner
 from mmpa_model.closed_loop import ClosedLoopSimulator
@@ -79,7 +79,7 @@ def test_an_append_keeps_provenance_and_refuses_a_task_the_dataset_holds(tmp_pat
 KILLED_APPEND = """
 import sys, time, numpy as np
 sys.path.insert(0, {tests!r})
-from ilc_expert.dataset import ExpertDatasetWriter, read_record
+from expert_dataset.dataset import ExpertDatasetWriter, read_record
 record = read_record({src!r})
 record.id = "killed-task"
 real = np.savez

@@ -84,8 +84,10 @@ def test_the_packages_form_layers_without_cycles():
     assert order.index("tail_ilc_common") < order.index("tail_ilc_bags") < order.index(
         "tail_ilc_cli")
     assert order.index("mmpa_model") < order.index("mmpa_sim")
-    assert order.index("ilc_expert") < order.index("tail_ilc_ff") < order.index(
-        "tail_ilc_bringup")
+    assert order.index("ilc_expert") < order.index("tail_ilc_bringup")
+    assert order.index("expert_dataset") < min(order.index("ilc_expert"),
+                                               order.index("tail_ilc_ff"))
+    assert "ilc_expert" not in deps["tail_ilc_ff"], "the students train from expert_dataset"
 
 
 def module_imports() -> dict[str, set[str]]:

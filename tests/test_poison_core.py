@@ -156,7 +156,12 @@ def test_a_model_whose_files_are_not_their_size_is_refused_before_it_is_read(sma
 
 def test_a_dataset_refuses_links_that_leave_it_and_values_no_stage_has(small_datasets,
                                                                         tmp_path):
-    from ilc_expert.dataset import check_manifest, dataset_ids, read_dataset_directory, read_record
+    from expert_dataset.dataset import (
+        check_manifest,
+        dataset_ids,
+        read_dataset_directory,
+        read_record,
+    )
     train, test = small_datasets
     copy = tmp_path / "d"
     shutil.copytree(train, copy)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from small_class import PARAMS
 
-from ilc_expert.dataset_loader import load_expert_dataset
+from expert_dataset.loader import load_expert_dataset
 from tail_ilc_core.trajectory import MotionProfile
 from tail_ilc_ff.dpca import DPCA
 from tail_ilc_ff.model import ModelError

@@ -18,7 +18,7 @@ setup(
     zip_safe=True,
     maintainer="TAIL-ILC testbed developers",
     maintainer_email="tail-ilc@example.org",
-    description="Frequency-domain ILC expert and the expert dataset",
+    description="Frequency-domain ILC expert and the builder of the expert dataset",
     license="Apache-2.0",
     entry_points={"console_scripts": [
         "expert = ilc_expert.expert_node:main",

@@ -9,6 +9,7 @@
 
   <exec_depend>tail_ilc_bags</exec_depend>
   <exec_depend>tail_ilc_core</exec_depend>
+  <exec_depend>expert_dataset</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>tail_ilc_common</exec_depend>
   <exec_depend>tail_ilc_msgs</exec_depend>

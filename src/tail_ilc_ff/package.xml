@@ -17,7 +17,7 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-torch</exec_depend>
   <exec_depend>mmpa_model</exec_depend>
-  <exec_depend>ilc_expert</exec_depend>  <!-- the expert dataset it trains from -->
+  <exec_depend>expert_dataset</exec_depend>  <!-- what it trains from -->
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>

@@ -7,7 +7,7 @@ interrupted build resumes where it stopped (a rerun skips what is done). A sim t
 disappears is waited for (--sim-wait); its task goes back to the queue and is learned
 from scratch by the next free sim.
 
-The run is recorded into a bag (see dataset_bag.py): the metrics of every
+The run is recorded into a bag (see expert_dataset.bag): the metrics of every
 trial on /ilc_expert/trial_metrics and every learned trajectory on /ilc_expert/dataset,
 published on those topics too. The bag is a dataset of its own
 (``ros2 run tail_ilc_ff train --dataset bags/<run>``).
@@ -28,13 +28,13 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.utilities import remove_ros_args
 from tqdm import tqdm
 
-from ilc_expert.dataset import ExpertDatasetWriter, ExpertRecord, expert_record
-from ilc_expert.dataset_bag import (
+from expert_dataset.bag import (
     DATASET_TOPIC,
     METRICS_TOPIC,
     TRIALS_TOPIC,
     record_message,
 )
+from expert_dataset.dataset import ExpertDatasetWriter, ExpertRecord, expert_record
 from ilc_expert.learning import CertificateError, Learner, policy_label
 from ilc_expert.settings import (
     PARAMS,

@@ -20,9 +20,9 @@ from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
+from expert_dataset.dataset import ExpertDatasetWriter, expert_record
 from ilc_expert.admission import admission_problem
 from ilc_expert.certificate import convergence_certificate
-from ilc_expert.dataset import ExpertDatasetWriter, expert_record
 from ilc_expert.goal_queue import GoalQueue
 from ilc_expert.learning import Learner, policy_label
 from ilc_expert.settings import (

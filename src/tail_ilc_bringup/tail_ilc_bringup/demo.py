@@ -28,8 +28,8 @@ import numpy as np
 import rclpy
 import yaml
 
-from ilc_expert.dataset import dataset_ids, merge_datasets
-from ilc_expert.dataset_loader import load_expert_dataset
+from expert_dataset.dataset import dataset_ids, merge_datasets
+from expert_dataset.loader import load_expert_dataset
 from mmpa_model.parameters import load_parameters, write_parameters
 from tail_ilc_bags.run_bag import BAGS_VAR
 from tail_ilc_bringup.evaluate import Evaluation, GraphEvaluator

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 from rclpy.node import Node
 
-from ilc_expert.dataset import ExpertDataset
+from expert_dataset.dataset import ExpertDataset
 from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_from_msg
 from tail_ilc_common.service_call import call_service, shared_service_qos
 from tail_ilc_core.seeds import trial_noise_seed

@@ -26,8 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
+from expert_dataset.dataset import ExpertDatasetWriter, expert_record
 from ilc_expert.convergence_report import noise_floor
-from ilc_expert.dataset import ExpertDatasetWriter, expert_record
 from ilc_expert.frequency_ilc import ILCSettings
 from ilc_expert.learning import Learner, LearnResult
 from ilc_expert.offline import core_trial_runner

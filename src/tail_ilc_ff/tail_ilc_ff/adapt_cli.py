@@ -27,7 +27,7 @@ from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.utilities import remove_ros_args
 
-from ilc_expert.dataset import ExpertDataset, dataset_ids, read_record
+from expert_dataset.dataset import ExpertDataset, dataset_ids, read_record
 from tail_ilc_common.conversions import trajectory_to_msg
 from tail_ilc_common.service_call import ServiceTimeout, wait_for_service
 from tail_ilc_ff.model_set import load_models

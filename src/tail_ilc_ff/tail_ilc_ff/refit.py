@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ilc_expert.dataset import ExpertDataset, dataset_ids, read_record
+from expert_dataset.dataset import ExpertDataset, dataset_ids, read_record
 from tail_ilc_core.reference_check import reference_problem
 from tail_ilc_ff.model import FeedforwardModel
 from tail_ilc_ff.refit_guard import OldTaskCheck, disagreeing, old_task_check

@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from ilc_expert.dataset import ExpertDataset, merge_datasets
-from ilc_expert.dataset_loader import load_expert_dataset
+from expert_dataset.dataset import ExpertDataset, merge_datasets
+from expert_dataset.loader import load_expert_dataset
 from mmpa_model.parameters import MMPAParameters, load_parameters
 from tail_ilc_common.threads import free_cores, limit_compute_threads
 from tail_ilc_core.config import config_file

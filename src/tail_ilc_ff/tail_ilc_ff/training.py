@@ -16,7 +16,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ilc_expert.dataset import ExpertDataset
+from expert_dataset.dataset import ExpertDataset
 from mmpa_model.closed_loop import ClosedLoopSimulator
 from mmpa_model.parameters import MMPAParameters
 from tail_ilc_common.threads import compute_threads

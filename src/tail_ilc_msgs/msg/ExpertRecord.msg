@@ -1,7 +1,7 @@
 # One task learned by the expert (ilc_expert build_dataset): an entry of the expert
 # dataset, as recorded on /ilc_expert/dataset. A task is every axis of one trial (the
 # moving ones and the held ones), learned at once. A bag of these is a dataset
-# (ilc_expert.dataset_loader.load_expert_dataset reads it).
+# (expert_dataset.loader.load_expert_dataset reads it).
 std_msgs/Header header          # stamp: when the task was learned
 string dataset                  # the set it belongs to: train | test | all | an evaluation set
 string mode                     # correction (learned on top of mass feedforward) | total

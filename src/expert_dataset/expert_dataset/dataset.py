@@ -10,8 +10,7 @@ On disk, one directory per dataset:
 
 A rerun of the builder skips every id that has its .npz: the build resumes. This module
 is the one place that reads and writes the format (tail_ilc_ff trains from it); the
-same dataset recorded as a bag is read by dataset_bag.py, and dataset_loader.py reads
-either.
+same dataset recorded as a bag is read by bag.py, and loader.py reads either.
 """
 from __future__ import annotations
 
@@ -405,7 +404,7 @@ def merge_datasets(a: ExpertDataset, b: ExpertDataset, what: str = "datasets") -
 
 def read_dataset_directory(root: str | Path) -> ExpertDataset:
     """Read a dataset directory (manifest.json and trajectories/); a missing or foreign
-    manifest is a clear error. ``dataset_loader.load_expert_dataset`` also reads bags."""
+    manifest is a clear error. ``loader.load_expert_dataset`` also reads bags."""
     path = Path(root) / "manifest.json"
     try:
         manifest = json.loads(path.read_text())

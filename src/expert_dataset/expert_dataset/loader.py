@@ -1,11 +1,11 @@
 """An expert dataset from either of its two forms: a dataset directory (dataset.py) or the
-bag of an expert run (dataset_bag.py)."""
+bag of an expert run (bag.py)."""
 from __future__ import annotations
 
 from pathlib import Path
 
-from ilc_expert.dataset import ExpertDataset, read_dataset_directory
-from ilc_expert.dataset_bag import expert_dataset_from_bag, is_bag
+from expert_dataset.bag import expert_dataset_from_bag, is_bag
+from expert_dataset.dataset import ExpertDataset, read_dataset_directory
 
 
 def load_expert_dataset(root: str | Path) -> ExpertDataset:

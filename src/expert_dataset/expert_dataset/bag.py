@@ -22,7 +22,7 @@ import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
-from ilc_expert.dataset import FORMAT, VERSION, ExpertDataset, ExpertRecord, check_manifest
+from expert_dataset.dataset import FORMAT, VERSION, ExpertDataset, ExpertRecord, check_manifest
 from tail_ilc_bags.bag_reader import bag_files, read_messages, read_topics
 from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_from_msg
 from tail_ilc_core.trajectory import AXES
