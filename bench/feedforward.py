@@ -28,10 +28,10 @@ from tail_ilc_common.conversions import trajectory_to_msg
 from tail_ilc_common.node_process import NodeProcess
 from tail_ilc_common.service_call import call_service, shared_service_qos
 from tail_ilc_core.trajectory import MotionProfile
-from tail_ilc_ff.model_set import save_models
-from tail_ilc_ff.train_cli import default_config_path, model_config
-from tail_ilc_ff.training import prediction_times, train_students
-from tail_ilc_ff.training_config import TrainingConfig
+from tail_ilc_ff.models.model_set import save_models
+from tail_ilc_ff.training.train_cli import default_config_path, model_config
+from tail_ilc_ff.training.training import prediction_times, train_students
+from tail_ilc_ff.training.training_config import TrainingConfig
 from tail_ilc_msgs.srv import GetFeedforward
 from trajectory_server.generate import generate_trajectory
 

@@ -31,8 +31,8 @@ from tail_ilc_common.node_main import freeze_startup_objects
 from tail_ilc_common.node_process import NodeProcess
 from tail_ilc_common.service_call import call_service, shared_service_qos
 from tail_ilc_common.threads import limit_compute_threads
-from tail_ilc_ff.model_set import load_models
-from tail_ilc_ff.server_node import field_names, task_references, task_signals
+from tail_ilc_ff.models.model_set import load_models
+from tail_ilc_ff.serving.server_node import field_names, task_references, task_signals
 from tail_ilc_msgs.msg import FeedforwardSignal
 from tail_ilc_msgs.srv import GetFeedforward
 from trajectory_server.planar_class import PlanarClass

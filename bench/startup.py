@@ -40,7 +40,7 @@ def nodes(model: str) -> dict:
                        (LearnFeedforward, "/ilc_expert/learn")),
         "tail_ilc_ff": ("tail_ilc_ff", "server", ["-p", f"model:={model}", "-p",
                                                   "record:=false"],
-                        "tail_ilc_ff.server_node", (GetFeedforward,
+                        "tail_ilc_ff.serving.server_node", (GetFeedforward,
                                                     "/tail_ilc_ff/get_feedforward")),
     }
 

@@ -57,7 +57,7 @@ def predict_time(model_dir: Path, repeat: int = 50) -> float:
     from benchlib import timings
 
     from tail_ilc_common.threads import compute_threads
-    from tail_ilc_ff.model_set import load_models
+    from tail_ilc_ff.models.model_set import load_models
     from trajectory_server.trajectory_class import class_file, load_class
 
     models = load_models(model_dir)

@@ -23,8 +23,8 @@ import torch
 from benchlib import report
 
 from tail_ilc_common.threads import free_cores
-from tail_ilc_ff.mlp import TrainConfig, mlp, train
-from tail_ilc_ff.planar_nets import tcn
+from tail_ilc_ff.students.mlp import TrainConfig, mlp, train
+from tail_ilc_ff.students.planar_nets import tcn
 
 BUSY = "while True: pass"
 

@@ -209,7 +209,7 @@ def small_datasets(tmp_path_factory, worker_id):
 def small_model(small_datasets, tmp_path_factory, worker_id):
     """A model of axes x and y trained on the small planar datasets with few epochs, its
     directory."""
-    from tail_ilc_ff.train_cli import main as train_main
+    from tail_ilc_ff.training.train_cli import main as train_main
 
     def train(out):
         code = train_main(["--dataset", str(small_datasets[0]), "--test-dataset",

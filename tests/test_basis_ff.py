@@ -8,12 +8,12 @@ import pytest
 from small_class import PARAMS, PLANAR, build_planar
 
 from expert_dataset.loader import load_expert_dataset
-from tail_ilc_ff.basis_ff import BasisFF, BasisSettings
-from tail_ilc_ff.planar_features import FeatureSettings, channel
-from tail_ilc_ff.train_cli import default_config_path, model_config
-from tail_ilc_ff.training import tracking_errors, train_students
-from tail_ilc_ff.training_config import TrainingConfig
-from tail_ilc_ff.wave_search import Samples, peaks, periodogram, refine
+from tail_ilc_ff.students.basis_ff import BasisFF, BasisSettings
+from tail_ilc_ff.students.planar_features import FeatureSettings, channel
+from tail_ilc_ff.students.wave_search import Samples, peaks, periodogram, refine
+from tail_ilc_ff.training.train_cli import default_config_path, model_config
+from tail_ilc_ff.training.training import tracking_errors, train_students
+from tail_ilc_ff.training.training_config import TrainingConfig
 
 OTHER = PARAMS.replace(
     magnet_pitch=0.0183, mass_error=-0.045, damping=(5.0, 3.5, 2.0, 0.02, 0.02, 0.02),
@@ -130,9 +130,9 @@ def test_the_served_feedforward_is_its_columns_times_their_coefficients():
     anchors) equals the design's dense and sparse columns times the coefficients, to
     float32's rounding, on a planar task with waves of 3 mm to 0.2 m in any direction and
     the finest spline; a position that jumps (a phase step too large to rotate) too."""
-    from tail_ilc_ff.design_gram import sparse_times
-    from tail_ilc_ff.planar_features import FieldDesign
-    from tail_ilc_ff.spline_field import SplineGrid
+    from tail_ilc_ff.students.design_gram import sparse_times
+    from tail_ilc_ff.students.planar_features import FieldDesign
+    from tail_ilc_ff.students.spline_field import SplineGrid
     rng = np.random.default_rng(5)
     features = BasisFF(FeatureSettings(120e-6, 1, 300.0, 4)).features
     base, x, y = features.signals(_planar_refs(2))

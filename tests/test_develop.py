@@ -108,21 +108,21 @@ def test_every_executable_is_a_main_of_its_package(package):
 
 def test_every_student_lives_in_one_module_with_its_training_and_settings():
     """The guide's promise: a student's class, fit, loader and declared settings are in
-    its own module; students.py only lists it; TrainingConfig has its settings."""
+    its own module; registry.py only lists it; TrainingConfig has its settings."""
     import inspect
 
     from tail_ilc_core.declared import declared
-    from tail_ilc_ff.students import REGISTRY
-    from tail_ilc_ff.training_config import TrainingConfig
+    from tail_ilc_ff.students.registry import REGISTRY
+    from tail_ilc_ff.training.training_config import TrainingConfig
     readme = (ROOT / "README.md").read_text()
     row = next(line for line in readme.splitlines() if line.startswith("| `src/tail_ilc_ff`"))
     sections = declared(TrainingConfig)
     for name, kind in REGISTRY.items():
         home = inspect.getmodule(kind.fit)
         assert home is inspect.getmodule(kind.settings), name
-        assert home.__name__ != "tail_ilc_ff.students", name
+        assert home.__name__ != "tail_ilc_ff.students.registry", name
         assert f"`{home.__name__.rsplit('.', 1)[1]}.py`" in row, name
         assert kind.settings_section in sections, name
         assert type(getattr(TrainingConfig(), kind.settings_section)) is kind.settings, name
-    students = (ROOT / "src/tail_ilc_ff/tail_ilc_ff/students.py").read_text()
+    students = (ROOT / "src/tail_ilc_ff/tail_ilc_ff/students/registry.py").read_text()
     assert "def " not in students and "declare(" not in students

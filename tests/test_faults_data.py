@@ -178,7 +178,7 @@ def test_train_takes_the_parts_of_one_dataset_and_refuses_parts_that_differ(
     import json
 
     from expert_dataset.dataset import ExpertDatasetWriter, merge_datasets
-    from tail_ilc_ff.train_cli import main as train_main
+    from tail_ilc_ff.training.train_cli import main as train_main
     data = load_expert_dataset(small_datasets[0])
     parts = []
     for name, records in (("a", data.records[:30]), ("b", data.records[20:])):  # 10 in both
@@ -255,7 +255,7 @@ def test_a_tampered_dataset_is_refused_in_one_line_naming_the_file(small_dataset
         (tampered("axis_q", lambda a, m: m["references"][0].update(axis="q")),
          "not a record of an expert dataset"),
     ]
-    from tail_ilc_ff.train_cli import main as train_main
+    from tail_ilc_ff.training.train_cli import main as train_main
     for i, (root, needle) in enumerate(cases):
         with pytest.raises(ValueError, match=needle):
             load_expert_dataset(root)

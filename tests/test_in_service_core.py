@@ -23,9 +23,9 @@ from mmpa_model.closed_loop import ClosedLoopSimulator
 from tail_ilc_bringup.lab_day import Lab, changed_plant, task_refs, trials_to
 from tail_ilc_core.config import load_defaults
 from tail_ilc_core.trajectory import AXES
-from tail_ilc_ff.drift import DriftMonitor, watched_expectation
-from tail_ilc_ff.model_set import load_models
-from tail_ilc_ff.refit import RefitSettings, Refitter, excitation, informative_tasks
+from tail_ilc_ff.models.model_set import load_models
+from tail_ilc_ff.serving.drift import DriftMonitor, watched_expectation
+from tail_ilc_ff.serving.refit import RefitSettings, Refitter, excitation, informative_tasks
 
 CHANGE = {"mass_factor": 1.06, "wrench_amplitude_factor": 1.3, "wrench_phase_shift_rad": 0.3}
 SERVER = load_defaults(ROOT / "src/tail_ilc_ff/config/server.yaml")
@@ -134,7 +134,7 @@ def test_a_refit_on_a_changed_plant_is_kept_and_tracks_better(small_model,
 
 def test_a_refit_that_is_worse_on_the_new_tasks_is_not_kept(small_model, small_datasets,
                                                             tmp_path, monkeypatch):
-    from tail_ilc_ff.basis_ff import BasisFF
+    from tail_ilc_ff.students.basis_ff import BasisFF
     day = lab(small_model, small_datasets[0], tmp_path)
     for i, task in enumerate(NEW[:4]):
         day.append(task, day.learn(task, 3, True, 300 + 20 * i), "learn")
@@ -211,7 +211,7 @@ def test_the_monitor_watches_the_default_policy_on_tasks_of_the_class(small_mode
 def test_the_keeper_refits_from_a_dataset_that_did_not_exist_when_it_began(small_model,
                                                                           tmp_path):
     from ilc_expert.settings import ilc_manifest
-    from tail_ilc_ff.model_keeper import ModelKeeper
+    from tail_ilc_ff.serving.model_keeper import ModelKeeper
     keeper = ModelKeeper(load_models(small_model), str(small_model), log=lambda _m: None)
     keeper.watch(str(tmp_path / "new"), lambda: RefitSettings(min_new=3, tolerance=0.01),
                  str(tmp_path / "refits"))

@@ -13,14 +13,14 @@ from dataclasses import replace
 import pytest
 from small_class import ROOT
 
-from tail_ilc_ff.model import ModelError
-from tail_ilc_ff.model_set import load_models, save_models
+from tail_ilc_ff.models.model import ModelError
+from tail_ilc_ff.models.model_set import load_models, save_models
 
 KILLED_SAVE = """
 import os, signal, sys
 sys.path.insert(0, {tests!r})
-import tail_ilc_ff.model_set as model_set
-from tail_ilc_ff.model import FeedforwardModel
+import tail_ilc_ff.models.model_set as model_set
+from tail_ilc_ff.models.model import FeedforwardModel
 models = model_set.load_models({source!r}).models
 for m in models.values():
     m.metrics = {{**m.metrics, "marker": "new"}}

@@ -90,13 +90,20 @@ def test_the_packages_form_layers_without_cycles():
     assert "ilc_expert" not in deps["tail_ilc_ff"], "the students train from expert_dataset"
 
 
+def module_name(package: str, path: Path) -> str:
+    """``pkg.mod`` or ``pkg.sub.mod`` of a file (a package's __init__.py: ``pkg.sub``)."""
+    parts = path.relative_to(SRC / package).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
 def module_imports() -> dict[str, set[str]]:
-    """Project module (``pkg.mod``) -> the project modules it imports at any depth of its
-    code (function-level imports count: a circle through them is still a circle)."""
+    """Project module (``pkg.mod``, ``pkg.sub.mod``) -> the project modules it imports at
+    any depth of its code (function-level imports count: a circle through them is still a
+    circle)."""
     graph: dict[str, set[str]] = {}
     for package in PYTHON_PACKAGES:
         for path in sorted((SRC / package / package).rglob("*.py")):
-            name = f"{package}.{path.stem}"
+            name = module_name(package, path)
             targets = set()
             for node in ast.walk(ast.parse(path.read_text(), str(path))):
                 if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
@@ -105,10 +112,39 @@ def module_imports() -> dict[str, set[str]]:
                     mods = [a.name for a in node.names]
                 else:
                     continue
-                targets |= {m for m in mods if m.count(".") == 1
-                            and m.split(".")[0] in PYTHON_PACKAGES and m != name}
+                targets |= {m for m in mods if m.split(".")[0] in PYTHON_PACKAGES
+                            and m != name}
             graph[name] = targets
     return {m: {t for t in ts if t in graph} for m, ts in graph.items()}
+
+
+def test_each_subpackage_imports_only_what_its_docstring_allows():
+    """A package split into subpackages (tail_ilc_ff: students, models, training, serving,
+    clients) names in each subpackage's docstring the ones it may import ("May import:
+    pkg.a, pkg.b."); no module of it imports another subpackage."""
+    import re
+
+    graph = module_imports()
+    for package in PYTHON_PACKAGES:
+        allowed = {}
+        for init in sorted((SRC / package / package).glob("*/__init__.py")):
+            sub = module_name(package, init)
+            doc = ast.get_docstring(ast.parse(init.read_text())) or ""
+            found = re.search(r"^May import: (.*)\.$", doc, re.M)
+            assert found, f"{init}: no 'May import: ...' line in its docstring"
+            allowed[sub] = {a.strip() for a in found[1].split(",")} | {sub}
+
+        def home(module: str, subs=tuple(allowed)) -> str | None:
+            return next((s for s in subs if module == s or module.startswith(s + ".")), None)
+
+        for module, targets in graph.items():
+            if home(module) is None:
+                continue
+            for target in targets:
+                there = home(target)
+                assert there is None or there in allowed[home(module)], \
+                    f"{module} imports {target}: {home(module)} may import " \
+                    f"{sorted(allowed[home(module)] - {home(module)})}"
 
 
 def test_no_module_imports_itself_in_a_circle():

@@ -22,8 +22,8 @@ from tail_ilc_bringup.lab_day import Lab, changed_plant
 from tail_ilc_core.config import load_defaults
 from tail_ilc_core.reference_check import reference_problem
 from tail_ilc_core.trajectory import AXES
-from tail_ilc_ff.model_set import load_models
-from tail_ilc_ff.refit_guard import disagreeing, folds
+from tail_ilc_ff.models.model_set import load_models
+from tail_ilc_ff.serving.refit_guard import disagreeing, folds
 
 SERVER = load_defaults(ROOT / "src/tail_ilc_ff/config/server.yaml")
 EXPERT = load_defaults(ROOT / "src/ilc_expert/config/expert.yaml")
@@ -141,8 +141,8 @@ def test_forged_tasks_in_the_dataset_change_nothing_and_honest_ones_still_refit(
 
 def test_a_model_whose_files_are_not_their_size_is_refused_before_it_is_read(small_model,
                                                                             tmp_path):
-    from tail_ilc_ff.model import ModelError, read_model
-    from tail_ilc_ff.model_set import save_models
+    from tail_ilc_ff.models.model import ModelError, read_model
+    from tail_ilc_ff.models.model_set import save_models
     save_models(tmp_path / "m", load_models(small_model).models)
     tensors = tmp_path / "m" / "x" / "tensors.pt"
     os.truncate(tensors, 2**30)           # 1 GiB, sparse: nothing of it is read

@@ -14,8 +14,8 @@ from mmpa_sim.trial_request import TrialInputError, parse_trial_request
 from tail_ilc_bags.bag_reader import CorruptBag, bag_files, read_messages, read_topics
 from tail_ilc_common.conversions import to_float64_array
 from tail_ilc_core.trajectory import MotionProfile
-from tail_ilc_ff.model import ModelError
-from tail_ilc_ff.model_set import load_models
+from tail_ilc_ff.models.model import ModelError
+from tail_ilc_ff.models.model_set import load_models
 from tail_ilc_msgs.msg import FeedforwardSignal, Trajectory
 from tail_ilc_msgs.srv import RunTrial
 from trajectory_server.fourth_order import ProfileError
@@ -118,7 +118,7 @@ def test_model_loader_refuses_wrong_shapes_clearly(small_model, model_doc, tmp_p
         assert str(exc)
         return
     model = models.for_axis("x")  # loaded: it must then also predict, or refuse clearly
-    from tail_ilc_ff.model import rest_refs
+    from tail_ilc_ff.models.model import rest_refs
     try:
         out = model.predict("", rest_refs(500))
     except ModelError:

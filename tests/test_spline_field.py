@@ -2,9 +2,9 @@
 and the penalized least squares of design_gram.py."""
 import numpy as np
 
-from tail_ilc_ff.design_gram import Gram
-from tail_ilc_ff.planar_features import FieldDesign
-from tail_ilc_ff.spline_field import SplineGrid, refinement, roughness
+from tail_ilc_ff.students.design_gram import Gram
+from tail_ilc_ff.students.planar_features import FieldDesign
+from tail_ilc_ff.students.spline_field import SplineGrid, refinement, roughness
 
 
 def test_roughness_is_zero_on_linear_fields_and_positive_on_a_bump():

@@ -10,10 +10,10 @@ from small_class import PARAMS
 
 from expert_dataset.loader import load_expert_dataset
 from tail_ilc_core.trajectory import MotionProfile
-from tail_ilc_ff.dpca import DPCA
-from tail_ilc_ff.model import ModelError
-from tail_ilc_ff.model_set import load_models
-from tail_ilc_ff.training import eta
+from tail_ilc_ff.models.model import ModelError
+from tail_ilc_ff.models.model_set import load_models
+from tail_ilc_ff.students.dpca import DPCA
+from tail_ilc_ff.training.training import eta
 from trajectory_server.generate import generate_trajectory
 
 
@@ -150,7 +150,7 @@ def test_paper_class_model_flags_reversed_and_planar_moves(tmp_path):
     a reversed move and a diagonal one are unlike anything trained: flagged."""
     from small_class import build_paper
 
-    from tail_ilc_ff.train_cli import main as train_main
+    from tail_ilc_ff.training.train_cli import main as train_main
 
     x, y = build_paper(tmp_path, "x"), build_paper(tmp_path, "y")
     out = tmp_path / "paper"
@@ -201,7 +201,7 @@ def test_corrupt_and_foreign_models_are_refused(small_model, tmp_path):
     assert answers == {"<path>: not a model directory (no readable models.json or "
                        "model.json)"}
     # train --output never replaces what is not a model
-    from tail_ilc_ff.model_set import save_models
+    from tail_ilc_ff.models.model_set import save_models
     (tmp_path / "mine" / "thesis.tex").write_text("years of work")
     with pytest.raises(ModelError, match="not a model directory"):
         save_models(tmp_path / "mine", load_models(small_model).models)
@@ -216,8 +216,8 @@ def test_training_is_deterministic_for_a_seed(small_datasets):
     seed other nets."""
     import torch
 
-    from tail_ilc_ff.mlp import TrainConfig
-    from tail_ilc_ff.tail_ilc import TailIlc, TailSettings
+    from tail_ilc_ff.students.mlp import TrainConfig
+    from tail_ilc_ff.students.tail_ilc import TailIlc, TailSettings
 
     data = load_expert_dataset(small_datasets[0])
     R, F = data.stack("position", "x"), data.stack("learned", "x")
@@ -241,7 +241,7 @@ def test_early_stopping_keeps_the_best_held_out_epoch():
     every epoch and keeps the last."""
     import torch
 
-    from tail_ilc_ff.mlp import TrainConfig, mlp, train
+    from tail_ilc_ff.students.mlp import TrainConfig, mlp, train
 
     rng = np.random.default_rng(3)
     X, Y = rng.standard_normal((64, 4)), rng.standard_normal((64, 2))
@@ -272,7 +272,7 @@ def test_planar_features_are_kept_for_the_other_axis_while_their_references_live
     import weakref
 
     from tail_ilc_core.trajectory import DERIVATIVES, PLANAR_AXES
-    from tail_ilc_ff.planar_features import FeatureSettings, PlanarFeatures
+    from tail_ilc_ff.students.planar_features import FeatureSettings, PlanarFeatures
     rng = np.random.default_rng(5)
     x_model, y_model = (PlanarFeatures(FeatureSettings(1.2e-4, 1, 300.0, 4, 256))
                         for _ in range(2))
@@ -293,7 +293,7 @@ def test_seq_ilc_network_channels_last_is_its_1d_convolutions():
     fast path): the same function and gradients as the layers applied as they are."""
     import torch
 
-    from tail_ilc_ff.planar_nets import tcn
+    from tail_ilc_ff.students.planar_nets import tcn
 
     torch.manual_seed(0)
     net = tcn(n_in=7, channels=6, kernel=5, levels=3)
@@ -309,7 +309,7 @@ def test_seq_ilc_network_channels_last_is_its_1d_convolutions():
 def test_novelty_flags_a_scan_where_no_training_task_went(small_datasets):
     """The coverage view: training tasks that scanned only in x < 0 leave a scan in
     x > 0.1 outside every covered cell (novelty > 1), and their own scans inside."""
-    from tail_ilc_ff.novelty import NoveltyModel
+    from tail_ilc_ff.models.novelty import NoveltyModel
 
     train = load_expert_dataset(small_datasets[0])
     refs = train.task_signals()
@@ -329,7 +329,7 @@ def test_a_default_far_from_the_expert_is_said_in_one_line(small_model):
     """quality(): more than warn_factor x the expert's converged error on the choice
     tasks is a warning (train prints it, the report opens with it, the server adds it to
     its answers and to /diagnostics); within it, none."""
-    from tail_ilc_ff.training import quality
+    from tail_ilc_ff.training.training import quality
 
     bad = quality("mass+basis_ff", 40e-9, 1.3e-9, "held_out", 3.0)
     assert bad["warning"].startswith("WARNING: the default mass+basis_ff tracks 30.8x")

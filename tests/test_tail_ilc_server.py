@@ -16,7 +16,7 @@ from small_class import PLANAR
 
 from tail_ilc_common.conversions import from_float64_field, to_float64_array, trajectory_to_msg
 from tail_ilc_core.trajectory import MotionProfile
-from tail_ilc_ff.model_set import load_models
+from tail_ilc_ff.models.model_set import load_models
 from tail_ilc_msgs.srv import GetFeedforward
 from trajectory_server.generate import generate_trajectory
 
@@ -46,7 +46,7 @@ def task_msgs(task_id: str) -> list:
 
 def refs_of(msgs) -> dict:
     """{axis: signals (1, n)} of messages, the planar axes they do not name at rest."""
-    from tail_ilc_ff.model import rest_refs
+    from tail_ilc_ff.models.model import rest_refs
     out = rest_refs(len(msgs[0].position))
     for m in msgs:
         out[m.axis] = {k: from_float64_field(getattr(m, k))[None] for k in

@@ -7,9 +7,9 @@ from dataclasses import asdict, fields
 import pytest
 
 from tail_ilc_core.declared import declared
-from tail_ilc_ff.student_api import checked_spec
-from tail_ilc_ff.students import REGISTRY
-from tail_ilc_ff.training_config import TrainingConfig
+from tail_ilc_ff.students.registry import REGISTRY
+from tail_ilc_ff.students.student_api import checked_spec
+from tail_ilc_ff.training.training_config import TrainingConfig
 
 KINDS = [k for k in REGISTRY.values() if k.settings is not None]
 
@@ -73,8 +73,8 @@ def test_an_old_flat_name_is_refused_with_its_new_name():
 def test_a_model_trained_with_a_setting_the_old_schema_refused_loads(small_datasets,
                                                                     tmp_path):
     """lti_ilc's ridge 2.0 (the old spec schema allowed [0, 1]): trained, saved, loaded."""
-    from tail_ilc_ff.model_set import load_models
-    from tail_ilc_ff.train_cli import main as train_main
+    from tail_ilc_ff.models.model_set import load_models
+    from tail_ilc_ff.training.train_cli import main as train_main
 
     out = tmp_path / "m"
     assert train_main(["--dataset", str(small_datasets[0]), "--output", str(out),

@@ -11,6 +11,7 @@
   <exec_depend>tail_ilc_common</exec_depend>
   <exec_depend>tail_ilc_bags</exec_depend>
   <exec_depend>tail_ilc_msgs</exec_depend>
+  <exec_depend>rclpy</exec_depend>  <!-- the bag's CDR -->
   <exec_depend>python3-numpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

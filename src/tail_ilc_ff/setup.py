@@ -21,9 +21,9 @@ setup(
     description="TAIL-ILC, NN-ILC and mass feedforward",
     license="Apache-2.0",
     entry_points={"console_scripts": [
-        "server = tail_ilc_ff.server_node:main",
-        "train = tail_ilc_ff.train_cli:main",
-        "request = tail_ilc_ff.request_cli:main",
-        "adapt = tail_ilc_ff.adapt_cli:main",
+        "server = tail_ilc_ff.serving.server_node:main",
+        "train = tail_ilc_ff.training.train_cli:main",
+        "request = tail_ilc_ff.clients.request_cli:main",
+        "adapt = tail_ilc_ff.clients.adapt_cli:main",
     ]},
 )

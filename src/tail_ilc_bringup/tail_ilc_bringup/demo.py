@@ -378,7 +378,7 @@ class Study:
 
     def trained_model(self) -> bool:
         """A model this run trained already, whole and loadable (a rerun reuses it)."""
-        from tail_ilc_ff.model_set import load_models
+        from tail_ilc_ff.models.model_set import load_models
         if "model" not in self.finished() or not (self.model_dir / "models.json").exists():
             return False
         try:

@@ -240,7 +240,7 @@ def coverage_map(path: Path, coverage, stroke) -> None:
 def write_figures(run_dir: Path, model_dir: Path, study) -> dict:
     """The report's PNGs; the test set's ratios and the wrench-error maps' numbers."""
     from mmpa_model.parameters import load_parameters
-    from tail_ilc_ff.model import read_model
+    from tail_ilc_ff.models.model import read_model
 
     recon = model_dir / "x" / "reconstruction.png"
     if recon.exists():

@@ -34,9 +34,9 @@ from ilc_expert.offline import core_trial_runner
 from mmpa_model.closed_loop import ClosedLoopSimulator
 from mmpa_model.parameters import MMPAParameters
 from tail_ilc_core.trajectory import AXES, Trajectory, task_windows, windows_mask
-from tail_ilc_ff.drift import DriftMonitor, watched_expectation
-from tail_ilc_ff.model import FeedforwardModel, rest_refs
-from tail_ilc_ff.refit import RefitSettings, Refitter, excitation, informative_tasks
+from tail_ilc_ff.models.model import FeedforwardModel, rest_refs
+from tail_ilc_ff.serving.drift import DriftMonitor, watched_expectation
+from tail_ilc_ff.serving.refit import RefitSettings, Refitter, excitation, informative_tasks
 
 
 def changed_plant(params: MMPAParameters, change: dict) -> MMPAParameters:

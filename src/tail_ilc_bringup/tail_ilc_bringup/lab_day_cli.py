@@ -19,7 +19,7 @@ from ilc_expert.settings import ilc_manifest, ilc_settings
 from mmpa_model.parameters import load_parameters
 from tail_ilc_bringup.lab_day import Lab, changed_plant, copy_dataset, warm_and_cold
 from tail_ilc_core.config import config_file, load_defaults
-from tail_ilc_ff.model_set import load_models
+from tail_ilc_ff.models.model_set import load_models
 from trajectory_server.planar_class import PlanarClass
 
 

@@ -35,7 +35,7 @@ class StudyResults:
 
 def table_ii(metrics: dict) -> str:
     """Table II (paper beside this project's students)."""
-    from tail_ilc_ff.train_cli import table
+    from tail_ilc_ff.training.train_cli import table
     return table(metrics, PAPER)
 
 

@@ -1,5 +1,5 @@
 # Defaults of `ros2 run tail_ilc_ff server` (override with --ros-args -p name:=value).
-# Generated from the declarations in tail_ilc_ff/server_settings.py by `make config`:
+# Generated from the declarations in tail_ilc_ff/serving/server_settings.py by `make config`:
 # edit them there, not this file.
 "/**":
   ros__parameters:

@@ -21,13 +21,13 @@ from mmpa_model.closed_loop import ClosedLoopSimulator
 from mmpa_model.parameters import MMPAParameters
 from tail_ilc_common.threads import compute_threads
 from tail_ilc_core.trajectory import AXES, windows_mask
-from tail_ilc_ff.dpca import DPCA
-from tail_ilc_ff.model import FeedforwardModel
-from tail_ilc_ff.model_config import ModelConfig
-from tail_ilc_ff.novelty import NoveltyModel
-from tail_ilc_ff.student_api import FitContext, eta, take
-from tail_ilc_ff.students import REGISTRY, STUDENTS
-from tail_ilc_ff.training_config import TrainingConfig
+from tail_ilc_ff.models.model import FeedforwardModel
+from tail_ilc_ff.models.model_config import ModelConfig
+from tail_ilc_ff.models.novelty import NoveltyModel
+from tail_ilc_ff.students.dpca import DPCA
+from tail_ilc_ff.students.registry import REGISTRY, STUDENTS
+from tail_ilc_ff.students.student_api import FitContext, eta, take
+from tail_ilc_ff.training.training_config import TrainingConfig
 
 __all__ = ["eta", "split", "train_students", "prediction_errors",
            "prediction_times", "tracking_errors", "axis_metrics", "choose_default"]

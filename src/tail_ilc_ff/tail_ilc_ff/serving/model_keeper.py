@@ -15,8 +15,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from tail_ilc_ff.model_set import ModelSet, save_models
-from tail_ilc_ff.refit import RefitSettings, Refitter
+from tail_ilc_ff.models.model_set import ModelSet, save_models
+from tail_ilc_ff.serving.refit import RefitSettings, Refitter
 
 
 @dataclass(frozen=True)

@@ -24,13 +24,13 @@ from mmpa_model.parameters import MMPAParameters, load_parameters
 from tail_ilc_common.threads import free_cores, limit_compute_threads
 from tail_ilc_core.config import config_file
 from tail_ilc_core.trajectory import AXES
-from tail_ilc_ff.model import FeedforwardModel, ModelError
-from tail_ilc_ff.model_config import ModelConfig
-from tail_ilc_ff.model_set import save_models
-from tail_ilc_ff.plots import plot_curves, plot_reconstruction
-from tail_ilc_ff.students import STUDENTS
-from tail_ilc_ff.training import axis_metrics, choose_default, train_students
-from tail_ilc_ff.training_config import TrainingConfig
+from tail_ilc_ff.models.model import FeedforwardModel, ModelError
+from tail_ilc_ff.models.model_config import ModelConfig
+from tail_ilc_ff.models.model_set import save_models
+from tail_ilc_ff.students.registry import STUDENTS
+from tail_ilc_ff.training.plots import plot_curves, plot_reconstruction
+from tail_ilc_ff.training.training import axis_metrics, choose_default, train_students
+from tail_ilc_ff.training.training_config import TrainingConfig
 
 
 def default_config_path() -> Path:

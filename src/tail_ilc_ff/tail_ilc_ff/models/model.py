@@ -14,11 +14,11 @@ import torch
 
 from tail_ilc_core.signals import advance
 from tail_ilc_core.trajectory import DERIVATIVES, PLANAR_AXES
-from tail_ilc_ff.dpca import DPCA
-from tail_ilc_ff.model_config import ModelConfig
-from tail_ilc_ff.novelty import NoveltyModel
-from tail_ilc_ff.students import REGISTRY
-from tail_ilc_ff.tail_ilc import LengthError
+from tail_ilc_ff.models.model_config import ModelConfig
+from tail_ilc_ff.models.novelty import NoveltyModel
+from tail_ilc_ff.students.dpca import DPCA
+from tail_ilc_ff.students.registry import REGISTRY
+from tail_ilc_ff.students.tail_ilc import LengthError
 
 FORMAT, VERSION = "tail_ilc_ff_model", 3   # 3: students of every planar axis' references
 
@@ -32,7 +32,7 @@ class FeedforwardModel:
     config: ModelConfig
     dpca_r: DPCA
     dpca_f: DPCA
-    students: dict    # name -> a Student (students.py)
+    students: dict    # name -> a Student (students/registry.py)
     novelty: NoveltyModel
     metrics: dict = field(default_factory=dict)
 

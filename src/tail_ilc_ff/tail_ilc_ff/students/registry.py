@@ -7,8 +7,8 @@ basis_ff found). Adding a student: docs/develop.md.
 """
 from __future__ import annotations
 
-from tail_ilc_ff import basis_ff, lti_ilc, neural_field, nn_ilc, planar_nets, tail_ilc
-from tail_ilc_ff.student_api import StudentKind
+from tail_ilc_ff.students import basis_ff, lti_ilc, neural_field, nn_ilc, planar_nets, tail_ilc
+from tail_ilc_ff.students.student_api import StudentKind
 
 REGISTRY: dict[str, StudentKind] = {k.name: k for k in (
     tail_ilc.TAIL_ILC,

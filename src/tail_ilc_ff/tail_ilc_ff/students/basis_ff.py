@@ -28,8 +28,8 @@ import numpy as np
 import torch
 
 from tail_ilc_core.declared import declare, finite
-from tail_ilc_ff.design_gram import Gram, sparse_gram, sparse_times, sparse_transpose_times
-from tail_ilc_ff.planar_features import (
+from tail_ilc_ff.students.design_gram import Gram, sparse_gram, sparse_times, sparse_transpose_times
+from tail_ilc_ff.students.planar_features import (
     DYNAMIC,
     MODULATED,
     MONOMIALS,
@@ -38,8 +38,8 @@ from tail_ilc_ff.planar_features import (
     PlanarFeatures,
     channel,
 )
-from tail_ilc_ff.spline_field import SplineGrid, refinement, roughness
-from tail_ilc_ff.student_api import (
+from tail_ilc_ff.students.spline_field import SplineGrid, refinement, roughness
+from tail_ilc_ff.students.student_api import (
     FEATURES,
     POSITIVE,
     FitContext,
@@ -48,7 +48,14 @@ from tail_ilc_ff.student_api import (
     loader,
     positive,
 )
-from tail_ilc_ff.wave_search import Peak, Samples, held_out_gain, peaks, periodogram, refine
+from tail_ilc_ff.students.wave_search import (
+    Peak,
+    Samples,
+    held_out_gain,
+    peaks,
+    periodogram,
+    refine,
+)
 
 BASE_RIDGE = 1e-10     # relative to each column's norm: the dense columns' ridge
 SEARCH_RIDGE = 1.0     # the search's field: coarse and stiff, so that it takes no wave's part
@@ -541,7 +548,7 @@ def _box(sig) -> tuple[float, float, float, float]:
     return float(x.min()), float(x.max()), float(y.min()), float(y.max())
 
 
-# ---- training (registered in students.py) -------------------------------------------
+# ---- training (registered in registry.py) -------------------------------------------
 def dataset_features(ctx: FitContext) -> FeatureSettings:
     """The model's sample time and delay and the expert's Q, which the columns pass as
     the expert's signal did (the nets that use basis_ff's positions keep them too)."""

@@ -30,8 +30,8 @@ from rclpy.utilities import remove_ros_args
 from expert_dataset.dataset import ExpertDataset, dataset_ids, read_record
 from tail_ilc_common.conversions import trajectory_to_msg
 from tail_ilc_common.service_call import ServiceTimeout, wait_for_service
-from tail_ilc_ff.model_set import load_models
-from tail_ilc_ff.refit import excitation, informative_tasks
+from tail_ilc_ff.models.model_set import load_models
+from tail_ilc_ff.serving.refit import excitation, informative_tasks
 from tail_ilc_msgs.action import LearnFeedforward
 
 

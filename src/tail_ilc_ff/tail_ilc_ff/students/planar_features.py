@@ -36,8 +36,8 @@ from tail_ilc_core.recursive_q import RecursiveQ
 from tail_ilc_core.signals import advance, shift_ahead
 from tail_ilc_core.trajectory import DERIVATIVES as ALL_DERIVATIVES
 from tail_ilc_core.trajectory import PLANAR_AXES
-from tail_ilc_ff.fused_combine import combine_task
-from tail_ilc_ff.spline_field import SplineGrid
+from tail_ilc_ff.students.fused_combine import combine_task
+from tail_ilc_ff.students.spline_field import SplineGrid
 
 DERIVATIVES = ALL_DERIVATIVES[1:]   # velocity..snap: what Q filters
 DRAG_SPEEDS = (0.001, 0.003, 0.01, 0.03)   # [m/s] v_s of the smooth signs tanh(v / v_s):

@@ -35,8 +35,8 @@ import numpy as np
 
 from expert_dataset.dataset import ExpertDataset, dataset_ids, read_record
 from tail_ilc_core.reference_check import reference_problem
-from tail_ilc_ff.model import FeedforwardModel
-from tail_ilc_ff.refit_guard import OldTaskCheck, disagreeing, old_task_check
+from tail_ilc_ff.models.model import FeedforwardModel
+from tail_ilc_ff.serving.refit_guard import OldTaskCheck, disagreeing, old_task_check
 
 AMONG_NEW_PRIOR_TASKS = 1.0
 """The pull to the current coefficients, in tasks' worth, of the refit on the other new

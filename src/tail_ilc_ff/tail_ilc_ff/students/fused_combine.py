@@ -23,7 +23,7 @@ import math
 import numba
 import numpy as np
 
-from tail_ilc_ff.spline_field import cubic_weights
+from tail_ilc_ff.students.spline_field import cubic_weights
 
 ANCHOR = 64            # samples between exact cos and sin of the phases
 MAX_STEP_RAD = 0.5     # the largest phase step rotated (Taylor to dphi^7: error < 1e-7)

@@ -1,5 +1,5 @@
 """The interface every student has, what its training gets, and how a student is
-registered (``StudentKind``; the registry itself is students.py).
+registered (``StudentKind``; the registry itself is registry.py).
 
 A student maps the references of every planar axis of a task to the feedforward of its
 model's axis::
@@ -30,8 +30,8 @@ import numpy as np
 import torch
 
 from tail_ilc_core.declared import finite, settings_from
-from tail_ilc_ff.dpca import DPCA
-from tail_ilc_ff.mlp import TrainConfig
+from tail_ilc_ff.students.dpca import DPCA
+from tail_ilc_ff.students.mlp import TrainConfig
 
 Refs = dict[str, dict[str, np.ndarray]]
 """References of a task's planar axes: {axis: {position..snap: (n_t, n)}}."""

@@ -13,7 +13,7 @@ import numpy as np
 
 from tail_ilc_core.declared import declare
 from tail_ilc_core.trajectory import DERIVATIVES
-from tail_ilc_ff.mlp import (
+from tail_ilc_ff.students.mlp import (
     StandardizedNet,
     Standardizer,
     TrainConfig,
@@ -22,7 +22,7 @@ from tail_ilc_ff.mlp import (
     predict,
     train,
 )
-from tail_ilc_ff.student_api import (
+from tail_ilc_ff.students.student_api import (
     LAYERS,
     POSITIVE,
     FitContext,
@@ -83,7 +83,7 @@ class NnIlc(StandardizedNet):
         return cls(spec["settings"])
 
 
-# ---- training (registered in students.py) -------------------------------------------
+# ---- training (registered in registry.py) -------------------------------------------
 def fit_nn(ctx: FitContext) -> NnIlc:
     s = ctx.cfg.nn_ilc
     nn = NnIlc(s)

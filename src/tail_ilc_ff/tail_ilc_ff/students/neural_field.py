@@ -22,11 +22,11 @@ import torch
 from torch import nn
 
 from tail_ilc_core.declared import declare, finite
-from tail_ilc_ff.basis_ff import dataset_features
-from tail_ilc_ff.mlp import Standardizer, TrainConfig, TrainLog, load_net, mlp, net_tensors
-from tail_ilc_ff.mlp import train as mlp_train
-from tail_ilc_ff.planar_features import FeatureSettings, PlanarFeatures
-from tail_ilc_ff.student_api import (
+from tail_ilc_ff.students.basis_ff import dataset_features
+from tail_ilc_ff.students.mlp import Standardizer, TrainConfig, TrainLog, load_net, mlp, net_tensors
+from tail_ilc_ff.students.mlp import train as mlp_train
+from tail_ilc_ff.students.planar_features import FeatureSettings, PlanarFeatures
+from tail_ilc_ff.students.student_api import (
     FEATURES,
     LAYERS,
     POSITIVE,
@@ -152,7 +152,7 @@ class NeuralField:
 
 
 def fit_field(ctx: FitContext) -> NeuralField:
-    from tail_ilc_ff.planar_nets import _positions
+    from tail_ilc_ff.students.planar_nets import _positions
 
     s = ctx.cfg.field_net
     basis = ctx.trained.get("basis_ff")

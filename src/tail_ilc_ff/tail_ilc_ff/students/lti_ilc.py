@@ -23,7 +23,7 @@ import torch
 from scipy.fft import irfft, next_fast_len, rfft
 
 from tail_ilc_core.declared import declare, finite
-from tail_ilc_ff.student_api import POSITIVE, FitContext, StudentKind, loader, positive
+from tail_ilc_ff.students.student_api import POSITIVE, FitContext, StudentKind, loader, positive
 
 
 @dataclass(frozen=True)
@@ -85,7 +85,7 @@ class LtiIlc:
         self.g = g
 
 
-# ---- training (registered in students.py) -------------------------------------------
+# ---- training (registered in registry.py) -------------------------------------------
 def fit_lti(ctx: FitContext) -> LtiIlc:
     t0 = time.perf_counter()
     lti = LtiIlc(ctx.cfg.lti_ilc).fit(ctx.own["velocity"][ctx.fit], ctx.learned[ctx.fit])

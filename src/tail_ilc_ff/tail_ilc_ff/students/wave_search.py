@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.ndimage import maximum_filter
 
-from tail_ilc_ff.planar_features import cos_sin
+from tail_ilc_ff.students.planar_features import cos_sin
 
 
 @dataclass(frozen=True)

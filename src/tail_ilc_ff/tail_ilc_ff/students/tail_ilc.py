@@ -22,8 +22,8 @@ import numpy as np
 import torch
 
 from tail_ilc_core.declared import declare, finite
-from tail_ilc_ff.dpca import DPCA
-from tail_ilc_ff.mlp import (
+from tail_ilc_ff.students.dpca import DPCA
+from tail_ilc_ff.students.mlp import (
     Standardizer,
     TrainConfig,
     TrainLog,
@@ -33,7 +33,7 @@ from tail_ilc_ff.mlp import (
     predict,
     train,
 )
-from tail_ilc_ff.student_api import (
+from tail_ilc_ff.students.student_api import (
     LAYERS,
     POSITIVE,
     FitContext,
@@ -172,7 +172,7 @@ class TailIlc:
         self.norm_f = Standardizer.from_tensors(tensors, f"{prefix}.norm_f")
 
 
-# ---- training: TAIL-ILC and its latent-linear variant (registered in students.py) ----
+# ---- training: TAIL-ILC and its latent-linear variant (registered in registry.py) ----
 def fit_tail(ctx: FitContext, name: str = "tail_ilc") -> TailIlc:
     s = ctx.cfg.tail_ilc
     R, F = ctx.own["position"], ctx.learned

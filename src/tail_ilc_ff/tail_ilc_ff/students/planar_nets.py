@@ -24,12 +24,12 @@ from torch import nn
 from torch.nn import functional as F
 
 from tail_ilc_core.declared import declare
-from tail_ilc_ff.basis_ff import dataset_features, fit_basis
-from tail_ilc_ff.mlp import StandardizedNet, Standardizer, TrainConfig, TrainLog, mlp
-from tail_ilc_ff.mlp import predict as mlp_predict
-from tail_ilc_ff.mlp import train as mlp_train
-from tail_ilc_ff.planar_features import FeatureSettings, PlanarFeatures, cos_sin
-from tail_ilc_ff.student_api import (
+from tail_ilc_ff.students.basis_ff import dataset_features, fit_basis
+from tail_ilc_ff.students.mlp import StandardizedNet, Standardizer, TrainConfig, TrainLog, mlp
+from tail_ilc_ff.students.mlp import predict as mlp_predict
+from tail_ilc_ff.students.mlp import train as mlp_train
+from tail_ilc_ff.students.planar_features import FeatureSettings, PlanarFeatures, cos_sin
+from tail_ilc_ff.students.student_api import (
     FEATURES,
     LAYERS,
     POSITIVE,
@@ -292,7 +292,7 @@ def train_tcn(net: nn.Module, X: torch.Tensor, Y: torch.Tensor, config: TrainCon
     return log
 
 
-# ---- training: nn_planar and seq_ilc (registered in students.py) --------------------
+# ---- training: nn_planar and seq_ilc (registered in registry.py) --------------------
 def _positions(ctx: FitContext) -> np.ndarray:
     """The wavevectors basis_ff found (trained first if it was not), (W, 2) [rad/m]."""
     basis = ctx.trained.get("basis_ff") or fit_basis(ctx)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from tail_ilc_ff.planar_features import FieldDesign
+from tail_ilc_ff.students.planar_features import FieldDesign
 
 
 class Gram:
