@@ -29,8 +29,8 @@ def test_front_end_is_on_path_and_says_what_it_is():
 def test_help_lists_every_verb_and_pkg_is_ros2pkg():
     """`ros2 --help` names every sub-verb the parsers take (bw, delay, describe, ...);
     `ros2 pkg` has ros2pkg's verbs, flags, outputs and errors (stderr, exit 1)."""
-    from tail_ilc_cli.arguments import parser
     from tail_ilc_cli.front_end import _sub_verbs
+    from tail_ilc_cli.verbs import parser
     text = ros2("--help").stdout
     for verb, subs in _sub_verbs(parser()).items():
         assert f"  ros2 {verb} {'|'.join(subs)} ..." in text, verb

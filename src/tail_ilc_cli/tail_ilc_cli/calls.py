@@ -291,33 +291,11 @@ def param_load(node, executor, args) -> int:
     return 0
 
 
-PARAM_VERBS = {"get": param_get, "describe": param_describe, "delete": param_delete,
-               "load": param_load}  # list, set and dump: in param()
-
-
-def param(node, executor, args) -> int:
-    if getattr(args, "node", None):
-        args.node = absolute(args.node)
-    targets = [args.node] if getattr(args, "node", None) else node_names(node)
-    if args.param_verb == "list":
-        for target in targets:
-            print(f"{target}:")
-            for name in list_parameters(node, executor, target, args.timeout):
-                print(f"  {name}")
-        return 0
-    if args.param_verb in PARAM_VERBS:
-        return PARAM_VERBS[args.param_verb](node, executor, args)
-    if args.param_verb == "set":
-        client = _param_service(node, executor, args.node, "set_parameters", SetParameters,
-                                args.timeout)
-        res = _wait(executor, client.call_async(SetParameters.Request(parameters=[
-            Parameter(name=args.name, value=parameter_value(args.value))])), args.timeout,
-            args.node)
-        return _print_result(res.results[0], "Set parameter successful",
-                             "Setting parameter failed")
-    # dump: a params file of the node, reusable with --params-file
-    names = list_parameters(node, executor, args.node, args.timeout)
-    values = get_parameters(node, executor, args.node, names, args.timeout)
-    print(yaml.safe_dump({args.node: {"ros__parameters": values}}, sort_keys=True))  # (+ a
-    #  blank line: ros2param prints yaml.dump's text)
-    return 0
+def param_set(node, executor, args) -> int:
+    client = _param_service(node, executor, args.node, "set_parameters", SetParameters,
+                            args.timeout)
+    res = _wait(executor, client.call_async(SetParameters.Request(parameters=[
+        Parameter(name=args.name, value=parameter_value(args.value))])), args.timeout,
+        args.node)
+    return _print_result(res.results[0], "Set parameter successful",
+                         "Setting parameter failed")

@@ -24,6 +24,7 @@ import subprocess
 import sys
 
 from tail_ilc_cli.pkg_verb import executable_paths
+from tail_ilc_cli.verbs import COMMANDS
 from tail_ilc_core.ament_index import package_prefix
 
 HELP = """\
@@ -43,7 +44,6 @@ It implements, with ros2cli's arguments and output as far as they apply:
 graph for --spin-time seconds. Python launch files, doctor and the rest: use a full
 ROS 2 Jazzy install, where this file is not installed.
 """
-RCLPY_VERBS = ("topic", "service", "action", "param", "node", "interface")
 
 FORWARDED_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGQUIT)
 PR_SET_PDEATHSIG = 1
@@ -62,10 +62,10 @@ def _sub_verbs(parser: argparse.ArgumentParser) -> dict[str, list[str]]:
 def help_text() -> str:
     """HELP with every verb and sub-verb the front end has (from the parsers that take
     them, so nothing is left out)."""
-    from tail_ilc_cli.arguments import parser
     from tail_ilc_cli.pkg_verb import parser as pkg_parser
+    from tail_ilc_cli.verbs import parser
     verbs = _sub_verbs(parser())
-    lines = "\n".join(f"  ros2 {verb} {'|'.join(verbs[verb])} ..." for verb in RCLPY_VERBS)
+    lines = "\n".join(f"  ros2 {verb} {'|'.join(verbs[verb])} ..." for verb in COMMANDS)
     return HELP.format(pkg="|".join(_sub_verbs(pkg_parser())) + " ...", verbs=lines)
 
 
@@ -137,14 +137,14 @@ def main() -> int:
     if not args or args[0] in ("-h", "--help"):
         print(help_text(), end="")
         return 0 if args else 2
-    if args[0] in RCLPY_VERBS:
+    if args[0] in COMMANDS:
+        from tail_ilc_cli.verbs import main as verbs
         try:
-            from tail_ilc_cli.verbs import main as verbs
-        except ImportError as exc:
+            return verbs(args)
+        except ImportError as exc:   # rclpy or the messages: imported by the command
             print(f"ros2 {args[0]}: the workspace is not sourced ({exc}); run "
                   "`source env.sh`", file=sys.stderr)
             return 2
-        return verbs(args)
     if args[0] == "launch":
         try:
             from tail_ilc_cli.launch import main as launch

@@ -154,3 +154,17 @@ def action_info(node, action: str, show_types: bool, count_only: bool) -> str:
             lines += [f"    {n} [{', '.join(t)}]" if show_types else f"    {n}"
                       for n, t in sorted(found)]
     return "\n".join(lines)
+
+
+def print_names(pairs, show_types: bool) -> None:
+    """``NAME`` or ``NAME [TYPE, ...]`` per line, as the list verbs print them."""
+    for name, types in pairs:
+        print(f"{name} [{', '.join(types)}]" if show_types else name)
+
+
+def print_found(names: list[str], count_only: bool) -> None:
+    """What the find verbs print: the names, or their count (-c)."""
+    if count_only:
+        print(len(names))
+    elif names:
+        print("\n".join(names))

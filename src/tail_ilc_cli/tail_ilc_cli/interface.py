@@ -6,7 +6,6 @@ YAML)."""
 from __future__ import annotations
 
 import os
-import sys
 from pathlib import Path
 
 from tail_ilc_bags.ros2msg import UnknownType, interface_file, nested_type
@@ -76,34 +75,3 @@ def prototype(type_name: str) -> str:
     instance = cls.Goal() if hasattr(cls, "Goal") else cls.Request() if hasattr(
         cls, "Request") else cls()
     return message_to_yaml(instance)
-
-
-def main(args) -> int:
-    if args.sub == "show":
-        name = sys.stdin.readline().strip() if args.type == "-" else args.type
-        print(show(name, not args.no_comments, args.all_comments))
-        return 0
-    if args.sub == "proto":
-        text = prototype(args.type)
-        print(text if args.no_quotes else f'"{text}"')
-        return 0
-    known = interfaces()
-    if args.sub == "packages":
-        print("\n".join(sorted(known)))
-        return 0
-    if args.sub == "package":
-        if args.package_name not in known:
-            raise LookupError(f"Unknown package '{args.package_name}'")
-        print("\n".join(known[args.package_name]))
-        return 0
-    kinds = [(flag, title, kind) for flag, title, kind in (
-        (args.only_msgs, "Messages:", "msg"), (args.only_srvs, "Services:", "srv"),
-        (args.only_actions, "Actions:", "action"))]
-    chosen = [k for k in kinds if k[0]] or kinds
-    for _flag, title, kind in chosen:
-        print(title)
-        for package in sorted(known):
-            for name in known[package]:
-                if name.split("/")[1] == kind:
-                    print(f"    {name}")
-    return 0
