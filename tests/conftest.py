@@ -3,6 +3,7 @@ started with ``ros2 run`` that are stopped (and checked for leftovers) afterward
 from __future__ import annotations
 
 import fcntl
+import json
 import os
 import shutil
 import signal
@@ -20,6 +21,8 @@ from tail_ilc_common.node_process import NodeProcess, use_private_domain
 ROOT = Path(__file__).resolve().parents[1]
 GRAPH_FIXTURES = {"ros_context", "ros_node", "ros2_run"}
 SLOW_FIXTURES = {"small_datasets", "small_model"}  # an ILC-built dataset, a trained model
+SLOW_SECONDS = 20.0   # a test that took longer (setup + call + teardown) is ``slow``
+DURATIONS = Path(__file__).with_name("durations.json")   # what the last runs measured
 
 
 # Files that take a minute or more (the run's "slowest 10 test files"), longest first:
@@ -34,7 +37,8 @@ LONGEST_FIRST = ("test_ros2_param_verbs.py", "test_in_service_core.py", "test_de
 MARKERS = (
     "core: no ROS graph, no node processes (numpy, torch, files); `make test-fast`",
     "graph: real nodes talking over DDS (given to every test that asks for a ROS fixture)",
-    "slow: over about 20 s on a 2-core machine; `make test-fast` leaves them out",
+    "slow: over 20 s in the last run that measured it (tests/durations.json), or it needs "
+    "the session's datasets or model; `make test-fast` leaves them out",
 )
 
 
@@ -53,8 +57,10 @@ def pytest_collection_modifyitems(items):
     datasets or model, or is marked in place. The longest files go first."""
     rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
     items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: the rest
-    for item in items:                                                # keep their order
-        if SLOW_FIXTURES & set(item.fixturenames):
+    measured = _durations()                                           # keep their order
+    for item in items:
+        if SLOW_FIXTURES & set(item.fixturenames) or measured.get(item.nodeid,
+                                                                   0.0) > SLOW_SECONDS:
             item.add_marker(pytest.mark.slow)
         if item.get_closest_marker("graph") is None and GRAPH_FIXTURES & set(
                 item.fixturenames):
@@ -93,8 +99,19 @@ def pytest_runtest_teardown(item):
     yield from _measure_cpu(item, "teardown")
 
 
+def _durations() -> dict[str, float]:
+    try:
+        return json.loads(DURATIONS.read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+TEST_SECONDS: dict[str, float] = defaultdict(float)  # test id: setup + call + teardown
+
+
 def pytest_runtest_logreport(report):
     path = report.nodeid.split("::")[0] or report.location[0]  # '' outside the rootdir
+    TEST_SECONDS[report.nodeid] += report.duration
     FILE_SECONDS[path] += report.duration
     FILE_CPU[path] += dict(report.user_properties).get(f"cpu_{report.when}", 0.0)
 
@@ -110,6 +127,23 @@ def pytest_terminal_summary(terminalreporter):
         terminalreporter.write_line(f"{seconds:8.1f}s {FILE_CPU[path]:7.1f}s  {path}")
     terminalreporter.write_line(f"{sum(FILE_SECONDS.values()):8.1f}s "
                                 f"{sum(FILE_CPU.values()):7.1f}s  all files")
+    if hasattr(terminalreporter.config, "workerinput") or not TEST_SECONDS:
+        return   # an xdist worker: the controller has every report
+    before = _durations()
+    after = {**before, **{k: round(v, 2) for k, v in TEST_SECONDS.items()}}
+    newly = sorted(k for k, v in after.items() if v > SLOW_SECONDS
+                   and before.get(k, 0.0) <= SLOW_SECONDS)
+    freed = sorted(k for k, v in after.items() if v <= SLOW_SECONDS
+                   and before.get(k, 0.0) > SLOW_SECONDS)
+    try:
+        DURATIONS.write_text(json.dumps(dict(sorted(after.items())), indent=0) + "\n")
+    except OSError:
+        return
+    terminalreporter.write_sep("=", f"slow: over {SLOW_SECONDS:g} s, by this run's "
+                               f"measurement (tests/durations.json)")
+    terminalreporter.write_line(f"{sum(v > SLOW_SECONDS for v in after.values())} tests "
+                                f"slow; newly slow: {', '.join(newly) or 'none'}; no longer: "
+                                f"{', '.join(freed) or 'none'}")
 
 
 @pytest.fixture(scope="session", autouse=True)
