@@ -62,7 +62,8 @@ class DemoPreset:
         def selection(d: DatasetSpec) -> str:
             picks = dict(zip(d.selection[::2], d.selection[1::2], strict=True))
             return ((f", {picks['--count']}" if "--count" in picks else "")
-                    + (f", every {picks['--stride']}th" if "--stride" in picks else ""))
+                    + (f", every {_ordinal(int(picks['--stride']))}" if "--stride" in picks
+                       else ""))
         sets = ", ".join(f"{d.key} ({d.set}{' on ' + d.axis if d.axis else ''}{selection(d)})"
                          for d in self.datasets)
         tail = (f"at most {self.tail_epochs} epochs (paper 5000), stopped "
@@ -115,3 +116,9 @@ def load_presets(path: str | Path) -> tuple[Timeouts, dict[str, DemoPreset]]:
                 values[field_name] = tuple(values[field_name])
         presets[name] = DemoPreset(name=name, **values)
     return timeouts, presets
+
+
+def _ordinal(n: int) -> str:
+    """2nd, 3rd, 4th, 11th, 21st."""
+    suffix = "th" if 10 <= n % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(n % 10, "th")
+    return f"{n}{suffix}"
