@@ -54,12 +54,18 @@ class FeedforwardModel:
 
     @property
     def default_policy(self) -> str:
-        """The whole feedforward that training measured best on held-out trajectories."""
-        return self.config.default_policy or self.applied_policies[-1]
+        """The whole feedforward that training measured best on held-out tasks
+        (training.choose_default: the one place a default is chosen; '' until then)."""
+        return self.config.default_policy
 
     def resolve(self, policy: str) -> str:
-        """The policy a request names, '' = the default; ModelError if unknown."""
+        """The policy a request names, '' = the default; ModelError if unknown or if
+        none is named and the model has no default (the server's ``default_policy``
+        parameter, when set, is what a request that names none names)."""
         policy = policy or self.default_policy
+        if not policy:
+            raise ModelError(f"policy: none named, and this model has no default (train "
+                             f"chooses one); it serves {', '.join(self.policies)}")
         if policy not in self.policies:
             raise ModelError(f"policy: unknown {policy!r}; this model serves "
                              f"{', '.join(self.policies)} (default {self.default_policy})")
@@ -208,6 +214,10 @@ def read_model(directory: str | Path) -> FeedforwardModel:
             students[name] = student
         novelty = NoveltyModel.from_spec(doc["novelty"])
         model = FeedforwardModel(c, dpca_r, dpca_f, students, novelty, doc.get("metrics", {}))
+        if not model.default_policy:
+            raise ValueError("config.default_policy: empty; train chooses a model's "
+                             "default on its held-out tasks (a model without one is not "
+                             "a trained model)")
         model.resolve(model.default_policy)
     except (KeyError, RuntimeError, ValueError, TypeError, AttributeError) as exc:
         raise ModelError(f"{directory}: inconsistent model ({exc!r})") from exc

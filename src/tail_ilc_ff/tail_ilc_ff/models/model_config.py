@@ -48,7 +48,8 @@ class ModelConfig:
                                   "an integer in 1..12 or null",
                                   _optional(_number(1, 12, True)))
     default_policy: str = declare("", "the whole feedforward training measured best on "
-                                  "held-out tasks ('' = the last applied policy)", "",
+                                  "held-out tasks (train sets it; a saved model needs it)",
+                                  "",
                                   "a string", lambda v, p: isinstance(v, str))
     dataset: str = declare("", "the expert dataset(s) it was trained from", "", "a string",
                            lambda v, p: isinstance(v, str))
