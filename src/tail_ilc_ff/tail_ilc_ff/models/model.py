@@ -18,7 +18,7 @@ from tail_ilc_ff.models.model_config import ModelConfig
 from tail_ilc_ff.models.novelty import NoveltyModel
 from tail_ilc_ff.students.dpca import DPCA
 from tail_ilc_ff.students.registry import REGISTRY
-from tail_ilc_ff.students.tail_ilc import LengthError
+from tail_ilc_ff.students.student_api import LengthError
 
 FORMAT, VERSION = "tail_ilc_ff_model", 3   # 3: students of every planar axis' references
 

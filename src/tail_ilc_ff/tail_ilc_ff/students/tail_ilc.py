@@ -37,6 +37,7 @@ from tail_ilc_ff.students.student_api import (
     LAYERS,
     POSITIVE,
     FitContext,
+    LengthError,
     StudentKind,
     checked_spec,
     eta,
@@ -44,10 +45,6 @@ from tail_ilc_ff.students.student_api import (
     non_negative,
     positive,
 )
-
-
-class LengthError(ValueError):
-    """A reference longer than the trained length of a whole-signal student."""
 
 
 def ridge(X: np.ndarray, Y: np.ndarray, alpha: float) -> np.ndarray:
