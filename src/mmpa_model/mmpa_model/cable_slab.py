@@ -6,7 +6,7 @@ point n) and drags against the motion, by an amount that depends on the directio
     F_a = -k_a (q_a - n_a) - d_a tanh(v_a / v_d),     a = x, y
 
 with v_d (``cable_drag_velocity``) the speed over which the drag turns round (a smooth
-Coulomb drag: the slab rolls one way or the other). Sizes (DESIGN: a few hundred mN over
+Coulomb drag: the slab rolls one way or the other). Sizes (typical: a few hundred mN over
 the stroke, k = 0.5-2 N/m, d of tens of mN) after the cable-slab disturbance of
 long-stroke stages; evaluated at the mover's true position and velocity every sample.
 """

@@ -31,7 +31,7 @@ holds each cell's polynomial, and the trial kernel evaluates the field at the mo
 position from it in a few dozen operations (``table_field``), the same values as the
 sum over the coils (``coil_field``) to rounding. Each coil's errors are drawn
 from (``coil_seed``, i, j) alone: the same coil has the same errors on any stroke.
-Sizes (DESIGN: per-coil gain 0.1-0.5 %, placement 10-100 um) after "On improved
+Sizes (typical: per-coil gain 0.1-0.5 %, placement 10-100 um) after "On improved
 commutation for moving-magnet planar actuators" (TU/e), which measures the effect of
 manufacturing tolerances of a real prototype's coils.
 """
