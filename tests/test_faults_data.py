@@ -13,8 +13,8 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from ros_testing import spin_until
 
-from ilc_expert.dataset_bag import DATASET_TOPIC, expert_dataset_from_bag, record_message
-from ilc_expert.dataset_loader import load_expert_dataset
+from expert_dataset.bag import DATASET_TOPIC, expert_dataset_from_bag, record_message
+from expert_dataset.loader import load_expert_dataset
 from tail_ilc_bags.run_bag import RunBag
 from tail_ilc_common.conversions import to_float64_array, trajectory_to_msg
 from tail_ilc_msgs.msg import AxisResult, TrialResult
@@ -177,8 +177,8 @@ def test_train_takes_the_parts_of_one_dataset_and_refuses_parts_that_differ(
         small_datasets, tmp_path):
     import json
 
-    from ilc_expert.dataset import ExpertDatasetWriter, merge_datasets
-    from tail_ilc_ff.train_cli import main as train_main
+    from expert_dataset.dataset import ExpertDatasetWriter, merge_datasets
+    from tail_ilc_ff.training.train_cli import main as train_main
     data = load_expert_dataset(small_datasets[0])
     parts = []
     for name, records in (("a", data.records[:30]), ("b", data.records[20:])):  # 10 in both
@@ -255,7 +255,7 @@ def test_a_tampered_dataset_is_refused_in_one_line_naming_the_file(small_dataset
         (tampered("axis_q", lambda a, m: m["references"][0].update(axis="q")),
          "not a record of an expert dataset"),
     ]
-    from tail_ilc_ff.train_cli import main as train_main
+    from tail_ilc_ff.training.train_cli import main as train_main
     for i, (root, needle) in enumerate(cases):
         with pytest.raises(ValueError, match=needle):
             load_expert_dataset(root)
