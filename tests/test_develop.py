@@ -30,6 +30,16 @@ def test_the_generated_config_files_match_their_declarations():
     assert out.returncode == 0, out.stdout + out.stderr
 
 
+def test_the_tables_and_the_benchmarks_page_are_those_the_results_give():
+    """README's and docs/study.md's tracking tables and docs/benchmarks.md are written by
+    `make docs` from bench/results: nobody types a number of them."""
+    out = subprocess.run([sys.executable, str(ROOT / "scripts/benchmarks_page.py"),
+                          "--check"], capture_output=True, text=True)
+    assert out.returncode == 0, out.stdout + out.stderr
+    for page in ("README.md", "docs/study.md"):
+        assert "<!-- tracking: default -->" in (ROOT / page).read_text(), page
+
+
 def test_a_plant_parameter_is_added_by_its_declaration_alone(tmp_path):
     """The guide's snippet pasted after the last field of a copy of parameters.py, then
     `make config`'s generation: the YAML has it, load_parameters gives its default, a
