@@ -43,7 +43,6 @@ def other_plant_datasets(tmp_path_factory):
     return load_expert_dataset(train), load_expert_dataset(test)
 
 
-@pytest.mark.slow
 def test_basis_ff_on_another_plant(other_plant_datasets):
     train, test = other_plant_datasets
     cfg = TrainingConfig.from_yaml(default_config_path())
@@ -68,7 +67,6 @@ def _planar_refs(n_tasks: int):
             for a in ("x", "y")}
 
 
-@pytest.mark.slow
 def test_the_held_out_choice_keeps_what_the_data_holds_and_nothing_else():
     """A correction c v + dM a + noise has no position dependence: basis_ff keeps no
     wavevector and fits c and dM; modulate it by cos(k . q) with k at 23 degrees and a

@@ -68,7 +68,6 @@ def test_modes_appear_at_their_frequencies_in_the_true_frf(dof, modes):
         assert shaped.max() > 1.5 * np.median(shaped)  # a resonance, not a ripple
 
 
-@pytest.mark.slow
 def test_closed_loop_stable_with_margins_and_bad_designs_refused(tmp_path, monkeypatch):
     monkeypatch.setenv("TAIL_ILC_CACHE", str(tmp_path))
     margins = plant_margins(PARAMS)  # computed, and kept in the disk cache
@@ -220,7 +219,6 @@ def test_batches_match_single_trials_and_divergence_stops(traj):
     assert out.diverged_at is not None and 5000 <= out.diverged_at < traj.n_samples
 
 
-@pytest.mark.slow
 def test_compute_threads_limit_the_kernel_pool_and_are_validated():
     """The sim node's compute_threads reach numba's pool (its OpenMP threads spin after a
     trial and doubled a trial's CPU time); torch is not imported for it."""
@@ -242,7 +240,6 @@ def test_compute_threads_limit_the_kernel_pool_and_are_validated():
         PARAMS.replace(compute_threads=1)
 
 
-@pytest.mark.slow
 def test_controller_is_python_control_and_the_notch_buys_margin_at_the_mode():
     """The controller is the Tustin PID + lowpass of python-control, |L| = 1 at the
     crossover; the 720 Hz mode leaves little gain margin in x (|L| 0.86), a notch there

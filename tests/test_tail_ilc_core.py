@@ -144,7 +144,6 @@ def test_novelty_sees_speed_and_place_and_spares_the_class(small_model, small_da
         pytest.approx(model.novelty_score(fast)[0], rel=0.2)
 
 
-@pytest.mark.slow
 def test_paper_class_model_flags_reversed_and_planar_moves(tmp_path):
     """Trained on the paper's class (moves from 0 in +x, and in +y, one axis at a time),
     a reversed move and a diagonal one are unlike anything trained: flagged."""

@@ -61,7 +61,6 @@ def test_a_class_that_breaks_the_scan_window_is_refused(config):
         TrajectoryClass(broken)
 
 
-@pytest.mark.slow
 def test_the_planar_class_covers_the_stroke_both_signs_and_a_stages_speeds():
     """Tasks of every kind, drawn over the plant's stroke: starts and the other axis'
     offsets spread over it, moves of both signs up to 1 m/s and 20 m/s^2, every scan at
@@ -96,7 +95,6 @@ def test_the_planar_class_covers_the_stroke_both_signs_and_a_stages_speeds():
     assert np.max(np.abs(smaller.task("train-0000")[0].position)) <= 0.09 + 1e-12
 
 
-@pytest.mark.slow
 def test_a_drawn_planar_class_is_read_back_from_the_cache_the_same(tmp_path, monkeypatch):
     """The second load of a class reads the sets the first drew (class_cache.py), equal
     member by member; another stroke is another key; a corrupt cache file is drawn
