@@ -76,7 +76,7 @@ def study_rows(run_dir: Path, label: str) -> tuple[list, dict]:
     numbers = json.loads((run_dir / "numbers.json").read_text())
     plant = load_parameters(run_dir / "plant.yaml")
     rows, out = [], {"run": str(run_dir), "plant_fingerprint": plant.fingerprint,
-                     "sets": numbers["tracking"]}
+                     "sets": numbers["tracking"], "table_ii": numbers["table_ii"]}
     for key, stats in numbers["tracking"].items():
         verdict = stats["default"]
         ilc = stats["policies"]["ilc"]

@@ -2,8 +2,9 @@
 measures (its module's docstring), where and when it ran, and its numbers (the table it
 printed, or every scalar of its results); and the study's tracking tables in README.md
 and docs/study.md, each block between ``<!-- tracking: PLANT -->`` and ``<!-- /tracking
--->`` from bench/results/tracking.json's run on that plant (``default``, or the stem of a
-file in bench/plants/), matched by the plant's fingerprint. ``make docs``; ``--check``
+-->`` (``table_ii``: Table II) from bench/results/tracking.json's run on that plant
+(``default``, or the stem of a file in bench/plants/), matched by the plant's
+fingerprint. ``make docs``; ``--check``
 exits 1 when a file on disk differs from what the results give."""
 from __future__ import annotations
 
@@ -19,7 +20,7 @@ RESULTS = ROOT / "bench" / "results"
 PAGE = ROOT / "docs" / "benchmarks.md"
 MAX_ROWS = 60
 TABLE_PAGES = (ROOT / "README.md", ROOT / "docs" / "study.md")
-BLOCK = re.compile(r"(<!-- tracking: ([\w.-]+) -->\n)(.*?)(<!-- /tracking -->)", re.S)
+BLOCK = re.compile(r"(<!-- (tracking|table_ii): ([\w.-]+) -->\n)(.*?)(<!-- /\2 -->)", re.S)
 
 
 def _number(value) -> str:
@@ -81,10 +82,12 @@ def page() -> str:
     return head + "".join("\n" + section(p) for p in sorted(RESULTS.glob("*.json")))
 
 
-def tracking_table(plant: str) -> str:
-    """The study's table on ``plant`` ("default" or a bench/plants/ stem) from
-    bench/results/tracking.json, or ValueError saying which run is missing."""
+def study_table(kind: str, plant: str) -> str:
+    """The study's ``kind`` of table ("tracking": every policy on every set; "table_ii":
+    Table II of the x axis beside the paper's) on ``plant`` ("default" or a bench/plants/
+    stem) from bench/results/tracking.json, or ValueError saying which run is missing."""
     from mmpa_model.parameters import load_parameters
+    from tail_ilc_bringup.report import table_ii
     from tail_ilc_bringup.tracking import policy_table
 
     path = None if plant == "default" else ROOT / "bench" / "plants" / f"{plant}.yaml"
@@ -93,8 +96,9 @@ def tracking_table(plant: str) -> str:
     wanted = load_parameters(path).fingerprint
     runs = json.loads((RESULTS / "tracking.json").read_text())["results"]
     for result in runs.values():
-        if result.get("plant_fingerprint") == wanted:
-            return policy_table(result["sets"])
+        if result.get("plant_fingerprint") == wanted and kind in ("tracking", "table_ii"):
+            return (policy_table(result["sets"]) if kind == "tracking"
+                    else table_ii(result["table_ii"]) + "\n")
     raise ValueError(f"bench/results/tracking.json has no run on the {plant} plant "
                      f"(fingerprint {wanted}): python bench/tracking.py --run-dir "
                      "reports/<a make demo run on it>")
@@ -102,7 +106,7 @@ def tracking_table(plant: str) -> str:
 
 def with_tables(text: str) -> str:
     """``text`` with every tracking block filled from the results."""
-    return BLOCK.sub(lambda m: m[1] + tracking_table(m[2]) + m[4], text)
+    return BLOCK.sub(lambda m: m[1] + study_table(m[2], m[3]) + m[5], text)
 
 
 def generated() -> dict[Path, str]:
