@@ -40,6 +40,10 @@ ROOT = Path(__file__).resolve().parents[1]
 OTHER_PLANT = ROOT / "bench" / "plants" / "skewed_lattice.yaml"
 
 
+TABLE_II = ("T_train_s", "T_predict", "e_train_N", "e_test_N", "peak_tracking_train_m",
+            "peak_tracking_test_m")   # what Table II shows (train_cli.table)
+
+
 def run_study(preset: str, plant: str | None) -> Path | None:
     run = time.strftime("bench-tracking-%Y%m%dT%H%M%SZ", time.gmtime())
     if plant:
@@ -76,7 +80,9 @@ def study_rows(run_dir: Path, label: str) -> tuple[list, dict]:
     numbers = json.loads((run_dir / "numbers.json").read_text())
     plant = load_parameters(run_dir / "plant.yaml")
     rows, out = [], {"run": str(run_dir), "plant_fingerprint": plant.fingerprint,
-                     "sets": numbers["tracking"], "table_ii": numbers["table_ii"]}
+                     "sets": numbers["tracking"],
+                     "table_ii": {k: numbers["table_ii"][k] for k in TABLE_II
+                                  if k in numbers["table_ii"]}}
     for key, stats in numbers["tracking"].items():
         verdict = stats["default"]
         ilc = stats["policies"]["ilc"]
