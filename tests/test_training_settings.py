@@ -68,6 +68,10 @@ def test_an_old_flat_name_is_refused_with_its_new_name():
         TrainingConfig.from_yaml(settings={"basis_ff.bogus": 3})
     with pytest.raises(ValueError, match=r"tail_ilc\.epochs='many': must be a int"):
         TrainingConfig.from_yaml(settings={"tail_ilc.epochs": "many"})
+    with pytest.raises(ValueError, match=r"basis_ff: the settings of a student, a mapping"):
+        TrainingConfig.from_yaml(settings={"basis_ff": 3})
+    assert TrainingConfig.from_yaml(settings={"basis_ff": {"max_waves": 9}}).basis_ff.max_waves \
+        == 9
 
 
 def test_a_model_trained_with_a_setting_the_old_schema_refused_loads(small_datasets,

@@ -102,7 +102,10 @@ class _TrainingConfigMethods:
             section, dot, key = name.partition(".")
             if section in sections and dot:
                 sections[section][key] = value
-            elif section in sections and isinstance(value, dict):
+            elif section in sections:
+                if not isinstance(value, dict):
+                    raise ValueError(f"{where} {name}: the settings of a student, a mapping "
+                                     f"(or {name}.NAME=VALUE), got {value!r}")
                 sections[section].update(value)
             elif name in values and not dot and name not in sections:
                 values[name] = same_kind(f"{where} {name}", values[name], value)
