@@ -10,7 +10,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from mmpa_sim.trial_request import TrialInputError, parse_trial_request
+from mmpa_sim.errors import TrialInputError
+from mmpa_sim.trial_request import parse_trial_request
 from tail_ilc_bags.bag_reader import CorruptBag, bag_files, read_messages, read_topics
 from tail_ilc_common.conversions import to_float64_array
 from tail_ilc_core.trajectory import MotionProfile

@@ -10,7 +10,7 @@ from small_class import PARAMS
 
 from expert_dataset.loader import load_expert_dataset
 from tail_ilc_core.trajectory import MotionProfile
-from tail_ilc_ff.models.model import ModelError
+from tail_ilc_ff.errors import ModelError
 from tail_ilc_ff.models.model_set import load_models
 from tail_ilc_ff.students.dpca import DPCA
 from tail_ilc_ff.training.training import eta

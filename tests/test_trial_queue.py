@@ -7,7 +7,8 @@ import time
 
 import pytest
 
-from mmpa_sim.trial_queue import Busy, TrialQueue
+from mmpa_sim.errors import Busy
+from mmpa_sim.trial_queue import TrialQueue
 
 
 def test_priority_goes_first_and_the_rest_wait_in_a_bounded_line():

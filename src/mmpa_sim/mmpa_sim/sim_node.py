@@ -30,9 +30,10 @@ from mmpa_model.closed_loop import ClosedLoopSimulator, TrialSignals
 from mmpa_model.frequency_response import plant_margins
 from mmpa_model.parameters import MMPAParameters
 from mmpa_model.sim_node_settings import SimNodeSettings
+from mmpa_sim.errors import Busy, TrialInputError
 from mmpa_sim.pose_wrench import pose_wrench_messages
-from mmpa_sim.trial_queue import Busy, TrialQueue
-from mmpa_sim.trial_request import TrialInputError, TrialInputs, parse_trial_request
+from mmpa_sim.trial_queue import TrialQueue
+from mmpa_sim.trial_request import TrialInputs, parse_trial_request
 from tail_ilc_common.conversions import to_float64_array, trial_metrics
 from tail_ilc_common.cpu_priority import lower_cpu_priority
 from tail_ilc_common.diagnostics import OK, WARN, Health, NodeDiagnostics

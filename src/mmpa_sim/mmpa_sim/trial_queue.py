@@ -12,9 +12,7 @@ from __future__ import annotations
 import threading
 from contextlib import contextmanager
 
-
-class Busy(RuntimeError):
-    """``max_waiting`` trials of other callers already wait."""
+from mmpa_sim.errors import Busy
 
 
 class TrialQueue:

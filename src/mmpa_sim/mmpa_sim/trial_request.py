@@ -7,12 +7,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from mmpa_model.parameters import N_DOF
+from mmpa_sim.errors import TrialInputError
 from tail_ilc_common.conversions import from_float64_field
 from tail_ilc_core.trajectory import AXES, DERIVATIVES, sample_count_problem
-
-
-class TrialInputError(ValueError):
-    """A request the simulator refuses; the message names the field."""
 
 
 @dataclass

@@ -21,6 +21,7 @@ from rclpy.utilities import remove_ros_args
 
 from tail_ilc_common.conversions import from_float64_field
 from tail_ilc_common.service_call import ServiceTimeout, call_service, shared_service_qos
+from tail_ilc_ff.errors import Refused
 from tail_ilc_msgs.msg import MotionProfile
 from tail_ilc_msgs.srv import GenerateSequence, GetFeedforward, RunTrial
 
@@ -105,9 +106,6 @@ def main(argv: list[str] | None = None) -> int:
         node.destroy_node()
         rclpy.try_shutdown()
 
-
-class Refused(Exception):
-    """A service said no: its message, and exit code 2."""
 
 
 def trajectories(node, client, args, duration: float, axes=None) -> list:

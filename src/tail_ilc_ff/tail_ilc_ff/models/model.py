@@ -14,17 +14,14 @@ import torch
 
 from tail_ilc_core.signals import advance
 from tail_ilc_core.trajectory import DERIVATIVES, PLANAR_AXES
+from tail_ilc_ff.errors import LengthError, ModelError
 from tail_ilc_ff.models.model_config import ModelConfig
 from tail_ilc_ff.models.novelty import NoveltyModel
 from tail_ilc_ff.students.dpca import DPCA
 from tail_ilc_ff.students.registry import REGISTRY
-from tail_ilc_ff.students.student_api import LengthError
 
-FORMAT, VERSION = "tail_ilc_ff_model", 3   # 3: students of every planar axis' references
+FORMAT, VERSION = "tail_ilc_ff_model", 4   # 4: each student's settings in its spec
 
-
-class ModelError(ValueError):
-    """A model directory that is missing, corrupt or does not fit the request."""
 
 
 @dataclass

@@ -20,7 +20,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from tail_ilc_core.trajectory import AXES
-from tail_ilc_ff.models.model import FeedforwardModel, ModelError, read_model
+from tail_ilc_ff.errors import ModelError
+from tail_ilc_ff.models.model import FeedforwardModel, read_model
 
 INDEX, FORMAT = "models.json", "tail_ilc_ff_models"
 

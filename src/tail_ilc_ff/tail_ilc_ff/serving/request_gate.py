@@ -10,9 +10,7 @@ from __future__ import annotations
 import threading
 from contextlib import contextmanager
 
-
-class Busy(RuntimeError):
-    """More requests than ``max_pending`` are in the server."""
+from tail_ilc_ff.errors import Busy
 
 
 class RequestGate:

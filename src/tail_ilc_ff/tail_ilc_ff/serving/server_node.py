@@ -40,12 +40,13 @@ from tail_ilc_common.params import declare_parameters, specs_from
 from tail_ilc_common.publisher_trust import PublisherTrust
 from tail_ilc_common.threads import limit_compute_threads
 from tail_ilc_core.trajectory import DERIVATIVES, sample_count_problem
-from tail_ilc_ff.models.model import ModelError, rest_refs
+from tail_ilc_ff.errors import Busy, ModelError
+from tail_ilc_ff.models.model import rest_refs
 from tail_ilc_ff.models.model_set import ModelSet, load_models
 from tail_ilc_ff.serving.drift import DriftMonitor, watched_expectation
 from tail_ilc_ff.serving.model_keeper import ModelKeeper, Served
 from tail_ilc_ff.serving.refit import RefitSettings
-from tail_ilc_ff.serving.request_gate import Busy, RequestGate
+from tail_ilc_ff.serving.request_gate import RequestGate
 from tail_ilc_ff.serving.server_settings import ServerSettings
 from tail_ilc_msgs.msg import FeedforwardServed, FeedforwardSignal, TrialMetrics
 from tail_ilc_msgs.srv import GetFeedforward

@@ -37,10 +37,6 @@ Refs = dict[str, dict[str, np.ndarray]]
 """References of a task's planar axes: {axis: {position..snap: (n_t, n)}}."""
 
 
-class LengthError(ValueError):
-    """A reference longer than a student serves (its ``n_samples``: the trained length of
-    a whole-signal student); the model tells the request so, and no other error."""
-
 
 class Student(Protocol):
     n_samples: int | None

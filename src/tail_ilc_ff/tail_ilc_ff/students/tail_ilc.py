@@ -22,6 +22,7 @@ import numpy as np
 import torch
 
 from tail_ilc_core.declared import declare, finite
+from tail_ilc_ff.errors import LengthError
 from tail_ilc_ff.students.dpca import DPCA
 from tail_ilc_ff.students.mlp import (
     Standardizer,
@@ -37,7 +38,6 @@ from tail_ilc_ff.students.student_api import (
     LAYERS,
     POSITIVE,
     FitContext,
-    LengthError,
     StudentKind,
     checked_spec,
     eta,

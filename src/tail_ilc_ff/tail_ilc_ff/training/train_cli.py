@@ -24,7 +24,8 @@ from mmpa_model.parameters import MMPAParameters, load_parameters
 from tail_ilc_common.threads import free_cores, limit_compute_threads
 from tail_ilc_core.config import config_file
 from tail_ilc_core.trajectory import AXES
-from tail_ilc_ff.models.model import FeedforwardModel, ModelError
+from tail_ilc_ff.errors import ModelError
+from tail_ilc_ff.models.model import FeedforwardModel
 from tail_ilc_ff.models.model_config import ModelConfig
 from tail_ilc_ff.models.model_set import save_models
 from tail_ilc_ff.students.registry import STUDENTS
