@@ -127,10 +127,14 @@ def pytest_terminal_summary(terminalreporter):
         terminalreporter.write_line(f"{seconds:8.1f}s {FILE_CPU[path]:7.1f}s  {path}")
     terminalreporter.write_line(f"{sum(FILE_SECONDS.values()):8.1f}s "
                                 f"{sum(FILE_CPU.values()):7.1f}s  all files")
-    if hasattr(terminalreporter.config, "workerinput") or not TEST_SECONDS:
+    config = terminalreporter.config
+    if hasattr(config, "workerinput") or not TEST_SECONDS:
         return   # an xdist worker: the controller has every report
+    if config.option.markexpr or config.option.keyword or [
+            Path(a).name for a in config.args] != ["tests"]:
+        return   # only the whole suite measures (a part of it: `make test-fast`, a file)
     before = _durations()
-    after = {**before, **{k: round(v, 2) for k, v in TEST_SECONDS.items()}}
+    after = {k: round(v, 2) for k, v in TEST_SECONDS.items()}   # what this run has
     newly = sorted(k for k, v in after.items() if v > SLOW_SECONDS
                    and before.get(k, 0.0) <= SLOW_SECONDS)
     freed = sorted(k for k, v in after.items() if v <= SLOW_SECONDS
