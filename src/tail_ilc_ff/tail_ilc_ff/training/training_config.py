@@ -107,7 +107,7 @@ class _TrainingConfigMethods:
                     raise ValueError(f"{where} {name}: the settings of a student, a mapping "
                                      f"(or {name}.NAME=VALUE), got {value!r}")
                 sections[section].update(value)
-            elif name in values and not dot and name not in sections:
+            elif name in values and not dot:
                 values[name] = same_kind(f"{where} {name}", values[name], value)
             else:
                 raise ValueError(f"{where} {name}: unknown training setting; "
