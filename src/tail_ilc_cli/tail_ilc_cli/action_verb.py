@@ -29,7 +29,7 @@ def add_arguments(verbs) -> None:
     p.add_argument("-t", "--show-types", action="store_true")
     common(p)
     p = action.add_parser("send_goal")
-    p.set_defaults(main=send_goal_verb)
+    p.set_defaults(main=calls.send_goal)
     target(p, ("action_name", "Name of the ROS action (e.g. '/fibonacci')"),
             ("action_type", "Type of the ROS action (e.g. "
              "'example_interfaces/action/Fibonacci')"),
@@ -54,7 +54,3 @@ def info_verb(node, executor, args) -> int:
 def list_verb(node, executor, args) -> int:
     graph.print_names(graph.actions(node), args.show_types)
     return 0
-
-
-def send_goal_verb(node, executor, args) -> int:
-    return calls.send_goal(node, executor, args)

@@ -18,85 +18,61 @@ def add_arguments(verbs) -> None:
     p.add_argument("node", nargs="?", default=None)
     common(p)
     p = param.add_parser("get")
-    p.set_defaults(main=get_verb)
+    p.set_defaults(main=_on_named_node(calls.param_get))
     node_argument(p)
     p.add_argument("name", metavar="parameter_name", help="Name of the parameter")
     p.add_argument("--hide-type", action="store_true", help="Hide the type information")
     node_timeout(p)
     p = param.add_parser("set")
-    p.set_defaults(main=set_verb)
+    p.set_defaults(main=_on_named_node(calls.param_set))
     p.add_argument("node", metavar="node_name", help="Name of the ROS node")
     p.add_argument("name", metavar="parameter_name", help="Name of the parameter")
     p.add_argument("value", help="Value of the parameter")
     common(p)
     p = param.add_parser("describe")
-    p.set_defaults(main=describe_verb)
+    p.set_defaults(main=_on_named_node(calls.param_describe))
     node_argument(p)
     p.add_argument("names", metavar="parameter_names", nargs="+",
                    help="Names of the parameters")
     node_timeout(p)
     p = param.add_parser("delete")
-    p.set_defaults(main=delete_verb)
+    p.set_defaults(main=_on_named_node(calls.param_delete))
     node_argument(p)
     p.add_argument("name", metavar="parameter_name", help="Name of the parameter")
     node_timeout(p)
     p = param.add_parser("load")
-    p.set_defaults(main=load_verb)
+    p.set_defaults(main=_on_named_node(calls.param_load))
     node_argument(p)
     p.add_argument("parameter_file", help="Parameter file")
     p.add_argument("--no-use-wildcard", action="store_true",
                    help="Do not load parameters in the '/**' namespace into the node")
     node_timeout(p)
     p = param.add_parser("dump")
-    p.set_defaults(main=dump_verb)
+    p.set_defaults(main=_on_named_node(dump))
     p.add_argument("node")
     common(p)
 
 
-def _targets(node, args) -> list[str]:
-    """The node the verb names (made absolute), or every node of the graph."""
-    if getattr(args, "node", None):
+def _on_named_node(call):
+    """``call`` with the node the verb names made absolute first, as ros2param does."""
+    def verb(node, executor, args) -> int:
         args.node = calls.absolute(args.node)
-        return [args.node]
-    return node_names(node)
+        return call(node, executor, args)
+    return verb
 
 
 def list_verb(node, executor, args) -> int:
-    for target in _targets(node, args):
+    """The parameters of the node named, or of every node of the graph."""
+    targets = [calls.absolute(args.node)] if args.node else node_names(node)
+    for target in targets:
         print(f"{target}:")
         for name in calls.list_parameters(node, executor, target, args.timeout):
             print(f"  {name}")
     return 0
 
 
-def get_verb(node, executor, args) -> int:
-    _targets(node, args)
-    return calls.param_get(node, executor, args)
-
-
-def set_verb(node, executor, args) -> int:
-    _targets(node, args)
-    return calls.param_set(node, executor, args)
-
-
-def describe_verb(node, executor, args) -> int:
-    _targets(node, args)
-    return calls.param_describe(node, executor, args)
-
-
-def delete_verb(node, executor, args) -> int:
-    _targets(node, args)
-    return calls.param_delete(node, executor, args)
-
-
-def load_verb(node, executor, args) -> int:
-    _targets(node, args)
-    return calls.param_load(node, executor, args)
-
-
-def dump_verb(node, executor, args) -> int:
+def dump(node, executor, args) -> int:
     """A params file of the node, reusable with --params-file."""
-    _targets(node, args)
     names = calls.list_parameters(node, executor, args.node, args.timeout)
     values = calls.get_parameters(node, executor, args.node, names, args.timeout)
     print(yaml.safe_dump({args.node: {"ros__parameters": values}}, sort_keys=True))  # (+ a

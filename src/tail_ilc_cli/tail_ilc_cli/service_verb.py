@@ -35,7 +35,7 @@ def add_arguments(verbs) -> None:
     p.add_argument("service_name")
     common(p)
     p = service.add_parser("call")
-    p.set_defaults(main=call_verb)
+    p.set_defaults(main=calls.service_call)
     target(p, ("service_name", "Name of the ROS service to call to (e.g. '/add_two_ints')"),
             ("service_type", "Type of the ROS service (e.g. 'std_srvs/srv/Empty')"),
             ("values", "Values to fill the service request with in YAML format (e.g. "
@@ -72,7 +72,3 @@ def type_verb(node, executor, args) -> int:
         raise LookupError(f"Unknown service {args.service_name!r}")
     print("\n".join(types))
     return 0
-
-
-def call_verb(node, executor, args) -> int:
-    return calls.service_call(node, executor, args)

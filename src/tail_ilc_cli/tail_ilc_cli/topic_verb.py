@@ -12,19 +12,19 @@ NEEDS_NODE = True
 
 
 def add_arguments(verbs) -> None:
-    topic = verbs.add_parser("topic").add_subparsers(dest="sub", required=True)
-    p = topic.add_parser("list")
+    topics = verbs.add_parser("topic").add_subparsers(dest="sub", required=True)
+    p = topics.add_parser("list")
     p.set_defaults(main=list_verb)
     p.add_argument("-t", "--show-types", action="store_true")
     p.add_argument("--include-hidden-topics", action="store_true")
     common(p)
-    p = topic.add_parser("info")
+    p = topics.add_parser("info")
     p.set_defaults(main=info_verb)
     p.add_argument("topic_name")
     p.add_argument("-v", "--verbose", action="store_true")
     common(p)
-    p = topic.add_parser("echo")
-    p.set_defaults(main=echo_verb)
+    p = topics.add_parser("echo")
+    p.set_defaults(main=topic.echo)
     p.add_argument("topic_name", help="Name of the ROS topic to listen to (e.g. '/chatter')")
     p.add_argument("message_type", nargs="?",
                    help="Type of the ROS message (e.g. 'std_msgs/msg/String')")
@@ -55,8 +55,8 @@ def add_arguments(verbs) -> None:
     p.add_argument("--include-message-info", "-i", action="store_true",
                    help="Shows the associated message info.")
     common(p)
-    p = topic.add_parser("hz")
-    p.set_defaults(main=hz_verb)
+    p = topics.add_parser("hz")
+    p.set_defaults(main=topic.hz)
     p.add_argument("topic_name", help="Name of the ROS topic to listen to (e.g. '/chatter')")
     p.add_argument("--window", "-w", dest="window_size", type=positive_int, default=10000,
                    metavar="WINDOW", help="window size, in # of messages, for calculating "
@@ -68,8 +68,8 @@ def add_arguments(verbs) -> None:
     p.add_argument("--duration", type=float, default=0.0, help=argparse.SUPPRESS)
     common(p)
 
-    p = topic.add_parser("bw")
-    p.set_defaults(main=bw_verb)
+    p = topics.add_parser("bw")
+    p.set_defaults(main=topic.bw)
     p.add_argument("topic_name", metavar="topic",
                    help="Topic name to monitor for bandwidth utilization")
     p.add_argument("--window", "-w", type=positive_int, default=100, metavar="WINDOW",
@@ -77,8 +77,8 @@ def add_arguments(verbs) -> None:
                    "(default: 100)")
     p.add_argument("--duration", type=float, default=0.0, help=argparse.SUPPRESS)
     common(p)
-    p = topic.add_parser("delay")
-    p.set_defaults(main=delay_verb)
+    p = topics.add_parser("delay")
+    p.set_defaults(main=topic.delay)
     p.add_argument("topic_name", metavar="topic",
                    help="Topic name to calculate the delay for")
     p.add_argument("--window", "-w", type=positive_int, default=10000,
@@ -86,13 +86,13 @@ def add_arguments(verbs) -> None:
                    "(default: 10000)")
     p.add_argument("--duration", type=float, default=0.0, help=argparse.SUPPRESS)
     common(p)
-    p = topic.add_parser("type")
+    p = topics.add_parser("type")
     p.set_defaults(main=type_verb)
     p.add_argument("topic_name", help="Name of the ROS topic to get type (e.g. '/chatter')")
     p.add_argument("--include-hidden-topics", action="store_true",
                    help="Consider hidden topics as well")
     common(p)
-    p = topic.add_parser("find")
+    p = topics.add_parser("find")
     p.set_defaults(main=find_verb)
     p.add_argument("topic_type", help="Name of the ROS topic type to filter for (e.g. "
                    "'std_msgs/msg/String')")
@@ -101,8 +101,8 @@ def add_arguments(verbs) -> None:
     p.add_argument("--include-hidden-topics", action="store_true",
                    help="Consider hidden topics as well")
     common(p)
-    p = topic.add_parser("pub")
-    p.set_defaults(main=pub_verb)
+    p = topics.add_parser("pub")
+    p.set_defaults(main=topic.pub)
     target(p, ("topic_name", "Name of the ROS topic to publish to (e.g. '/chatter')"),
             ("message_type", "Type of the ROS message (e.g. 'std_msgs/String')"),
             ("values", "Values to fill the message with in YAML format (e.g. 'data: Hello "
@@ -147,26 +147,6 @@ def list_verb(node, executor, args) -> int:
 def info_verb(node, executor, args) -> int:
     print(graph.topic_info(node, args.topic_name, args.verbose), end="")
     return 0
-
-
-def echo_verb(node, executor, args) -> int:
-    return topic.echo(node, executor, args)
-
-
-def hz_verb(node, executor, args) -> int:
-    return topic.hz(node, executor, args)
-
-
-def bw_verb(node, executor, args) -> int:
-    return topic.bw(node, executor, args)
-
-
-def delay_verb(node, executor, args) -> int:
-    return topic.delay(node, executor, args)
-
-
-def pub_verb(node, executor, args) -> int:
-    return topic.pub(node, executor, args)
 
 
 def type_verb(node, executor, args) -> int:
