@@ -14,7 +14,6 @@ inputs but not this structure) and seq_ilc.
 """
 from __future__ import annotations
 
-import time
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -162,11 +161,7 @@ def fit_field(ctx: FitContext) -> NeuralField:
     random = rng.standard_normal((int(s.features), 2)) * (2 * np.pi / s.scale_m)
     waves = np.concatenate([_positions(ctx), random])
     field = NeuralField(dataset_features(ctx), waves, center, scale, s)
-    t0 = time.perf_counter()
-    log = field.fit(*ctx.part(ctx.fit), ctx.train_config(s.epochs, s.batch, patience=3),
-                    ctx.held_out(), ctx.progress("field_net", s.epochs))
-    ctx.log("field_net", time.perf_counter() - t0, log)
-    return field
+    return ctx.train_net("field_net", field, s, patience=3)
 
 
 LEARNED = {**FEATURES, "waves": ("wavevectors",), "center": ("pair",),

@@ -253,7 +253,6 @@ def train_tcn(net: nn.Module, X: torch.Tensor, Y: torch.Tensor, config: TrainCon
               window: int, val=None, on_epoch=None) -> TrainLog:
     """Minimize the mean squared error on random windows (``config.batch_size`` of them
     per step), deterministic for a given seed."""
-    import time
 
     torch.manual_seed(config.seed)
     for layer in net.modules():
@@ -301,22 +300,12 @@ def _positions(ctx: FitContext) -> np.ndarray:
 
 def fit_nn_planar(ctx: FitContext) -> NnPlanar:
     s = ctx.cfg.nn_planar
-    nn = NnPlanar(dataset_features(ctx), _positions(ctx), s)
-    t0 = time.perf_counter()
-    log = nn.fit(*ctx.part(ctx.fit), ctx.train_config(s.epochs, s.batch), ctx.held_out(),
-                 ctx.progress("nn_planar", s.epochs))
-    ctx.log("nn_planar", time.perf_counter() - t0, log)
-    return nn
+    return ctx.train_net("nn_planar", NnPlanar(dataset_features(ctx), _positions(ctx), s), s)
 
 
 def fit_seq(ctx: FitContext) -> SeqIlc:
     s = ctx.cfg.seq_ilc
-    seq = SeqIlc(dataset_features(ctx), _positions(ctx), s)
-    t0 = time.perf_counter()
-    log = seq.fit(*ctx.part(ctx.fit), ctx.train_config(s.epochs, s.batch), ctx.held_out(),
-                  ctx.progress("seq_ilc", s.epochs))
-    ctx.log("seq_ilc", time.perf_counter() - t0, log)
-    return seq
+    return ctx.train_net("seq_ilc", SeqIlc(dataset_features(ctx), _positions(ctx), s), s)
 
 
 LEARNED = {**FEATURES, "waves": ("wavevectors",)}

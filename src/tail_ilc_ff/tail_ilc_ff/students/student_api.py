@@ -22,6 +22,7 @@ and ranges (``checked``).
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 from typing import Any, Protocol
@@ -99,6 +100,16 @@ class FitContext:
         """Adam at the configured rate and seed; ``patience`` > 0 stops early on the
         held-out loss (mlp.train: only when it is given held-out tasks)."""
         return TrainConfig(epochs, batch, self.cfg.learning_rate, self.cfg.seed, patience)
+
+    def train_net(self, name: str, student, settings, patience: int = 0):
+        """``student.fit`` on the fit tasks with the held-out ones watched, ``settings``'
+        epochs and batch, progress and the log under ``name``; the student."""
+        t0 = time.perf_counter()
+        log = student.fit(*self.part(self.fit), self.train_config(
+            settings.epochs, settings.batch, patience), self.held_out(),
+            self.progress(name, settings.epochs))
+        self.log(name, time.perf_counter() - t0, log)
+        return student
 
     def log(self, name: str, seconds: float, curves=None, **extra) -> None:
         self.report.setdefault("t_train_s", {})[name] = seconds
