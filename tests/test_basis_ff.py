@@ -104,6 +104,39 @@ def test_the_held_out_choice_keeps_what_the_data_holds_and_nothing_else():
     assert fitted.n_samples is None
 
 
+def test_a_product_of_two_waves_and_a_wave_whose_amplitude_changes_over_the_stroke():
+    """A static field of two waves, one of them with an amplitude that changes linearly
+    over the stroke by +-2 % (a lattice's E(q) times a force that changes over it; to
+    first order a slope is a shift of the wavevector, so it is fitted once the
+    wavevectors are), and their product's term at k_1 + k_2, 20x weaker than either:
+    basis_ff finds all three
+    wavevectors (the weak one among the sums of those found first) and serves the field
+    to a few % of the weak term."""
+    rng = np.random.default_rng(11)
+    features, settings = FeatureSettings(120e-6, 1, 300.0, 4), BasisSettings(rounds=2)
+    refs = _planar_refs(60)
+    base, x, y = BasisFF(features, settings).features.signals(refs)
+    k1 = 2 * np.pi / 0.021 * np.array([np.cos(0.3), np.sin(0.3)])
+    k2 = 2 * np.pi / 0.034 * np.array([np.cos(1.9), np.sin(1.9)])
+
+    def field(px, py):
+        a1 = 0.05 * (1 + 0.1 * px)                       # [N], +-2 % over the stroke
+        return (a1 * np.cos(k1[0] * px + k1[1] * py + 0.2)
+                + 0.03 * np.cos(k2[0] * px + k2[1] * py - 0.7)
+                + 0.0015 * np.cos((k1[0] + k2[0]) * px + (k1[1] + k2[1]) * py + 1.3))
+
+    target = (0.24 * base[..., channel(0, "acceleration")]
+              + field(x, y) - field(x[:, :1], y[:, :1]))
+    f = target + 1e-3 * rng.standard_normal(target.shape)
+    part = lambda d, rows: {a: {k: v[rows] for k, v in s.items()} for a, s in d.items()}  # noqa: E731
+    fitted = BasisFF(features, settings).fit(part(refs, slice(None, 40)), f[:40],
+                                             (part(refs, slice(40, None)), f[40:]))
+    assert fitted.design.sloped
+    for kk in (k1, k2, k1 + k2):
+        assert _distance(fitted.waves, kk) < 5e-4 * np.hypot(*kk), fitted.report["waves"]
+    assert np.sqrt(np.mean((fitted.predict(refs) - target) ** 2)) < 0.05 * 0.0015
+
+
 def test_the_periodogram_finds_a_wavevector_in_any_direction():
     """The 2-D periodogram of a residual modulated by cos(k . q) peaks within one bin of
     k; Gauss-Newton takes it to the wavevector to 1e-4."""
@@ -123,11 +156,13 @@ def test_the_periodogram_finds_a_wavevector_in_any_direction():
     assert refined.gain > 0.9
 
 
-def test_the_served_feedforward_is_its_columns_times_their_coefficients():
+@pytest.mark.parametrize("sloped", [False, True])
+def test_the_served_feedforward_is_its_columns_times_their_coefficients(sloped):
     """What predict serves (one fused pass, the waves' cos and sin rotated between exact
     anchors) equals the design's dense and sparse columns times the coefficients, to
     float32's rounding, on a planar task with waves of 3 mm to 0.2 m in any direction and
-    the finest spline; a position that jumps (a phase step too large to rotate) too."""
+    the finest spline, with and without the static waves' slopes; a position that jumps
+    (a phase step too large to rotate) too."""
     from tail_ilc_ff.students.design_gram import sparse_times
     from tail_ilc_ff.students.planar_features import FieldDesign
     from tail_ilc_ff.students.spline_field import SplineGrid
@@ -138,7 +173,7 @@ def test_the_served_feedforward_is_its_columns_times_their_coefficients():
     periods, angles = rng.uniform(0.003, 0.2, 24), rng.uniform(0, np.pi, 24)
     waves = 2 * np.pi / periods[:, None] * np.stack([np.cos(angles), np.sin(angles)], 1)
     grid = SplineGrid.covering((x.min(), x.max(), y.min(), y.max()), 0.025)
-    design = FieldDesign(features.n_base, 2, waves, grid, (0.01, -0.02), 0.15)
+    design = FieldDesign(features.n_base, 2, waves, grid, (0.01, -0.02), 0.15, sloped)
     theta = rng.standard_normal(design.n_columns) * 0.01
     theta[:features.n_base] = 0.0      # (the base channels' part is exact in both)
     served = design.combine(base, x, y, theta)

@@ -50,7 +50,11 @@ basis_ff:
   # max_waves: wavevectors kept at most; an integer > 0
   max_waves: 48
   # rounds: rounds of periodogram peaks of the residual; an integer > 0
-  rounds: 4
+  rounds: 3
+  # polish_rounds: rounds of periodogram peaks of the residual the refined waves leave
+  #   (the weaker waves, such as the lattices' products, that the first rounds' residual
+  #   hides), each refined again; an integer >= 0
+  polish_rounds: 2
   # peaks_per_round: periodogram peaks refined per round; an integer > 0
   peaks_per_round: 8
   # min_gain: a peak joins when it removes this share of the held-out residual; in [0,
@@ -67,8 +71,8 @@ basis_ff:
   #   or more values >= 0
   spline_ridges: [0.0001, 0.01, 1.0]
   # spline_smoothing: candidate roughness penalties of the accelerations' fields and of
-  #   the static one (every pair is tried), each relative to its columns' mean norm; one
-  #   or more values >= 0
+  #   the static one (pairs by coordinate descent), each relative to its columns' mean
+  #   norm; one or more values >= 0
   spline_smoothing: [0.001, 0.01, 0.1, 1.0, 10.0, 100.0]
   # bin_m: the periodogram's position bins [m]; in [1e-6, 1] m
   bin_m: 0.001

@@ -20,7 +20,7 @@ from tail_ilc_ff.models.novelty import NoveltyModel
 from tail_ilc_ff.students.dpca import DPCA
 from tail_ilc_ff.students.registry import REGISTRY
 
-FORMAT, VERSION = "tail_ilc_ff_model", 4   # 4: each student's settings in its spec
+FORMAT, VERSION = "tail_ilc_ff_model", 5   # 5: basis_ff's static waves times 1, x~, y~
 
 
 

@@ -7,8 +7,11 @@ What is learned from the data, and how (nothing is read from the plant):
    each adding its strongest peaks in any direction and at any period in
    ``period_range_m``, refined by Gauss-Newton, refitted together:
    several fundamentals and their harmonics come out as they are, no lattice assumed;
-2. how many of them: ranked by the share of the fit each carries, the fewest whose
-   error on the selection tasks is within ``keep_tolerance`` of the best prefix's;
+2. which of them: forward selection on the selection tasks, the fewest whose error
+   there is within ``keep_tolerance`` of the best, each
+   wave's static part with an amplitude linear over the stroke (a lattice times a
+   force that changes over it, such as a slab's pull: FieldDesign.sloped; not before,
+   where a slope would stand in for a wavevector's error);
 3. the smooth fields over the stroke (a coil array's tolerances, a cable slab's pull):
    cubic B-splines at a resolution of ``spline_cells_m`` (or none) and their ridge or
    roughness penalty (spline_field.roughness), chosen on the selection tasks;
@@ -33,6 +36,7 @@ from tail_ilc_ff.students.planar_features import (
     DYNAMIC,
     MODULATED,
     MONOMIALS,
+    STATIC_SLOPES,
     FeatureSettings,
     FieldDesign,
     PlanarFeatures,
@@ -46,6 +50,7 @@ from tail_ilc_ff.students.student_api import (
     StudentKind,
     fraction,
     loader,
+    non_negative,
     positive,
 )
 from tail_ilc_ff.students.wave_search import (
@@ -55,12 +60,15 @@ from tail_ilc_ff.students.wave_search import (
     peaks,
     periodogram,
     refine,
+    wave_combinations,
 )
 
 BASE_RIDGE = 1e-10     # relative to each column's norm: the dense columns' ridge
 SEARCH_RIDGE = 1.0     # the search's field: coarse and stiff, so that it takes no wave's part
 SMOOTH_RIDGE = 1e-6    # beside a roughness penalty: what holds the nodes no data reach
 REFINE_SAMPLES = 120_000   # a peak's refinement reads about this many samples
+COMBINED_WAVES = 6         # the strongest waves whose sums and differences are tried
+JOINT_SAMPLES = 150_000    # rows a pass of the joint refinement reads, about
 
 
 def _positive_numbers(v, _p) -> bool:
@@ -78,8 +86,12 @@ class BasisSettings:
         "[min, max] with 0 < min < max", lambda v, p: len(v) == 2 and finite(v)
         and 0 < v[0] < v[1])
     max_waves: int = declare(48, "wavevectors kept at most", "", POSITIVE, positive)
-    rounds: int = declare(4, "rounds of periodogram peaks of the residual", "", POSITIVE,
+    rounds: int = declare(3, "rounds of periodogram peaks of the residual", "", POSITIVE,
                           positive)
+    polish_rounds: int = declare(
+        2, "rounds of periodogram peaks of the residual the refined waves leave (the "
+        "weaker waves, such as the lattices' products, that the first rounds' residual "
+        "hides), each refined again", "", "an integer >= 0", non_negative)
     peaks_per_round: int = declare(8, "periodogram peaks refined per round", "", POSITIVE,
                                    positive)
     min_gain: float = declare(1e-4, "a peak joins when it removes this share of the "
@@ -98,7 +110,7 @@ class BasisSettings:
         "norms", "", "one or more values >= 0", _positive_numbers)
     spline_smoothing: tuple = declare(
         (1e-3, 1e-2, 1e-1, 1.0, 10.0, 100.0), "candidate roughness penalties of the "
-        "accelerations' fields and of the static one (every pair is tried), each relative "
+        "accelerations' fields and of the static one (pairs by coordinate descent), each relative "
         "to its columns' mean norm", "", "one or more values >= 0", _positive_numbers)
     bin_m: float = declare(0.001, "the periodogram's position bins", "m", "in [1e-6, 1] m",
                            ros_range=(1e-6, 1.0))
@@ -154,12 +166,30 @@ class BasisFF:
         design = FieldDesign(self.features.n_base, len(self.features.axes), np.zeros((0, 2)),
                              None, ((box[0] + box[1]) / 2, (box[2] + box[3]) / 2),
                              max(box[1] - box[0], box[3] - box[2], 1e-3) / 2)
+        phases = {"signals": time.perf_counter() - t0}
+
+        def done(phase: str) -> None:
+            phases[phase] = time.perf_counter() - t0 - sum(phases.values())
+
         waves, search = self._search_waves(design, fit_sig, F, val_sig, Fv)
+        done("search")
         waves, refined = self._refine_jointly(design.with_waves(waves), fit_sig, F)
-        design, kept, wave_path = self._keep_waves(design.with_waves(waves), fit_sig, F,
-                                                   val_sig, Fv)
+        done("refinement")
+        if self.settings.polish_rounds and len(waves) < self.settings.max_waves:
+            more, polish = self._search_waves(design, fit_sig, F, val_sig, Fv, list(
+                map(tuple, waves)), self.settings.polish_rounds)
+            search += polish
+            if len(more) > len(waves):
+                waves, again = self._refine_jointly(design.with_waves(more), fit_sig, F,
+                                                    iterations=2)
+                refined += again
+        done("polish")
+        design, kept, wave_path = self._keep_waves(
+            design.with_waves(waves).with_slopes(), fit_sig, F, val_sig, Fv)
+        done("selection")
         design, (ridge, smoothing), spline_path, fit_gram, val_gram = self._choose_spline(
             design, box, fit_sig, F, val_sig, Fv)
+        done("spline")
         gram = Gram.weighted_sum([fit_gram, val_gram], [1.0, 1.0]) if val else fit_gram
         self.design, self.ridge = design, ridge
         self.coefficients = gram.solve(np.arange(design.n_columns), self._ridges(design, ridge),
@@ -174,18 +204,22 @@ class BasisFF:
             "spline_cell_m": design.grid.h if design.grid is not None else None,
             "spline_ridge": ridge, "spline_smoothing": smoothing,
             "columns": int(design.n_columns),
-            "fit_samples": int(gram.n), "t_fit_s": time.perf_counter() - t0}
+            "fit_samples": int(gram.n), "t_fit_s": time.perf_counter() - t0,
+            "t_phases_s": phases}
         return self
 
-    def _rows(self, design: FieldDesign, sig, i: int):
-        """Task i's rows at the stride: (base, x, y, x0, y0)."""
+    def _rows(self, design: FieldDesign, sig, i: int, thin: int = 1):
+        """Task i's rows at the stride (times ``thin``): (base, x, y, x0, y0)."""
         base, x, y = sig
-        sub = slice(None, None, self.settings.stride)
+        sub = slice(None, None, self.settings.stride * thin)
         xs, ys = x[i, sub], y[i, sub]
         return base[i, sub], xs, ys, np.full(len(xs), x[i, 0]), np.full(len(xs), y[i, 0])
 
-    def _search_waves(self, design: FieldDesign, sig, F, val_sig, Fv) -> tuple[list, list]:
-        """Rounds of periodogram peaks of the fit tasks' residual, refined; a peak joins
+    def _search_waves(self, design: FieldDesign, sig, F, val_sig, Fv, waves=(),
+                      rounds: int | None = None) -> tuple[list, list]:
+        """Rounds (``rounds``, default the setting's) of periodogram peaks of the fit
+        tasks' residual beside ``waves`` (none, or those a first search found, refined),
+        refined; a peak joins
         when its columns, fitted on that residual, remove ``min_gain`` of the held-out
         tasks' residual too. Each round refits the dense columns with the waves so far and
         the smooth field (a spline of the coarsest resolution, by backfitting: the dense
@@ -206,9 +240,11 @@ class BasisFF:
         d_s = np.sqrt(np.maximum(np.diag(G_ss), max(np.max(np.diag(G_ss)), 1e-300) * 1e-14))
         A_ss = G_ss / np.outer(d_s, d_s) + SEARCH_RIDGE * np.eye(n_s)
         theta_s = np.zeros(n_s)
-        waves: list[tuple[float, float]] = []
+        waves = list(waves)
+        first_waves = len(waves)
+        rounds = s.rounds if rounds is None else rounds
         path = []
-        for _round in range(s.rounds + 1):
+        for _round in range(rounds + 1):
             d = design.with_waves(waves)
             parts = {}
             for part, (sg, FF) in (("fit", (sig, F)), ("val", (val_sig, Fv))):
@@ -232,9 +268,10 @@ class BasisFF:
             held = self._samples(d, parts["val"], sparse["val"], None, theta, theta_s)
             path.append({"rms_N": float(np.sqrt(np.mean(samples.r ** 2))),
                          "val_rms_N": float(np.sqrt(np.mean(held.r ** 2))), "peaks": []})
-            if _round == s.rounds or len(waves) >= s.max_waves:
+            if _round == rounds or len(waves) >= s.max_waves:
                 break
-            found = self._new_peaks(samples, held, waves, design.center)
+            found = self._new_peaks(samples, held, waves, design.center,
+                                    combinations=first_waves > 0)
             path[-1]["peaks"] = [{"k": list(p.k), "period_m": p.period_m, "gain": p.gain}
                                  for p in found]
             if not found:
@@ -242,25 +279,32 @@ class BasisFF:
             waves += [p.k for p in found]
         return waves, path
 
-    def _new_peaks(self, samples: Samples, held: Samples, waves: list, center) -> list:
+    def _new_peaks(self, samples: Samples, held: Samples, waves: list, center,
+                   combinations: bool = False) -> list:
         """The periodogram's largest peaks of the fit residual ``samples`` away from the
-        ``waves`` so far, refined, kept where they lower the held-out residual ``held``
-        by ``min_gain`` and are distinct; the strongest first, up to ``max_waves``."""
+        ``waves`` so far, refined (and with ``combinations`` the waves' sums, differences
+        and doubles, ``wave_search.wave_combinations``: where a product of two periodic
+        terms puts its power, which the periodogram of a residual this close to the noise
+        may not show above it), kept where they lower the held-out residual ``held`` by
+        ``min_gain`` and are distinct; the strongest first, up to ``max_waves``."""
         s = self.settings
         k_range = (2 * np.pi / s.period_range_m[1], 2 * np.pi / s.period_range_m[0])
         kx, ky, power = periodogram(samples, s.bin_m)
         step = float(kx[1] - kx[0])
         thinned = samples.every(max(len(samples.r) // REFINE_SAMPLES, 1))
         found: list[Peak] = []
-        for k in peaks(kx, ky, power, s.peaks_per_round, k_range, waves, 2 * step):
-            peak = refine(thinned, k, center, iterations=4, max_step=step)
-            gain = held_out_gain(samples, held, peak.k, center)
-            if gain >= s.min_gain and all(
+        candidates = [refine(thinned, k, center, iterations=4, max_step=step).k for k in
+                      peaks(kx, ky, power, s.peaks_per_round, k_range, waves, 2 * step)]
+        if combinations:   # (sums of refined wavevectors: the joint refinement's to polish)
+            candidates += wave_combinations(waves[:COMBINED_WAVES], k_range)
+        gains = [Peak(k, held_out_gain(samples, held, k, center)) for k in candidates]
+        for peak in sorted(gains, key=lambda p: -p.gain):   # of two alike, the better
+            if peak.gain >= s.min_gain and all(
                     min(np.hypot(peak.k[0] - q[0], peak.k[1] - q[1]),
-                        np.hypot(peak.k[0] + q[0], peak.k[1] + q[1])) > step
+                        np.hypot(peak.k[0] + q[0], peak.k[1] + q[1])) > 2 * step
                     for q in waves + [p.k for p in found]):
-                found.append(Peak(peak.k, gain))
-        return sorted(found, key=lambda p: -p.gain)[:max(s.max_waves - len(waves), 0)]
+                found.append(peak)
+        return found[:max(s.max_waves - len(waves), 0)]
 
     def _samples(self, d: FieldDesign, parts, sparse, dense, theta, theta_s) -> Samples:
         """The residual after the dense columns and the field, and what the search reads."""
@@ -278,12 +322,14 @@ class BasisFF:
         """Every wavevector and every coefficient at once by Gauss-Newton on the fit
         tasks (a wave found early was refined beside waves not yet in the model): each
         step solves for the coefficients' and the wavevectors' changes together, at most
-        a quarter of a periodogram bin of a 0.5 m stroke; one pass over the data each."""
+        a quarter of a periodogram bin of a 0.5 m stroke; one pass over about
+        ``JOINT_SAMPLES`` of the rows each (a few wavevectors need no more)."""
         s = self.settings
         waves = np.array(design.waves, dtype=float).reshape(-1, 2)
         path = []
         if not len(waves):
             return waves, path
+        thin = max(1, F.size // s.stride // JOINT_SAMPLES)
         step_limit = 2 * np.pi / 0.5 / 4
         theta, previous = None, waves
         for iteration in range(iterations + 1):
@@ -293,8 +339,8 @@ class BasisFF:
             b = np.zeros(m + 2 * n_w)
             yy, n = 0.0, 0
             for i in range(len(F)):
-                rows = self._rows(d, sig, i)
-                t = F[i, ::s.stride]
+                rows = self._rows(d, sig, i, thin)
+                t = F[i, ::s.stride * thin]
                 D = d.dense(*rows)
                 J = d.wave_jacobian(*rows, theta) if theta is not None else np.zeros(
                     (len(t), 2 * n_w))
@@ -329,22 +375,25 @@ class BasisFF:
         return waves, path
 
     def _keep_waves(self, design: FieldDesign, fit_sig, F, val_sig, Fv):
-        """The waves ranked by the energy of their part of the fit, the fewest whose
-        held-out error is within ``keep_tolerance`` of the best prefix's."""
+        """The waves by forward selection on the held-out tasks: each step adds the wave
+        whose columns (fitted on the fit tasks) lower the held-out error most; then the
+        fewest whose held-out error is within ``keep_tolerance`` of the best."""
         s = self.settings
         fit = self._gram(design, fit_sig, F, s.stride)
         val = self._gram(design, val_sig, Fv, s.stride)
-        theta = fit.solve(np.arange(design.n_columns))
-        energy = []
-        for w in range(len(design.waves)):
-            c = design.wave_columns(w)
-            energy.append(float(theta[c] @ fit.G[np.ix_(c, c)] @ theta[c]))
-        order = sorted(range(len(design.waves)), key=lambda w: -energy[w])
         head = np.arange(design.n_base + design.n_dynamic)
-        errors = []
-        for n in range(len(order) + 1):
-            cols = np.concatenate([head] + [design.wave_columns(w) for w in order[:n]])
-            errors.append(val.rms(cols, fit.solve(cols)))
+
+        def error(order: list[int]) -> float:
+            cols = np.concatenate([head] + [design.wave_columns(w) for w in order])
+            return val.rms(cols, fit.solve(cols))
+
+        order: list[int] = []
+        errors = [error(order)]
+        left = list(range(len(design.waves)))
+        while left:
+            trials = [error(order + [w]) for w in left]
+            order.append(left.pop(int(np.argmin(trials))))
+            errors.append(min(trials))
         best = min(errors)
         keep = next(n for n, e in enumerate(errors) if e <= best * (1 + s.keep_tolerance))
         chosen = design.with_waves(design.waves[order[:keep]])
@@ -383,18 +432,39 @@ class BasisFF:
                 P[:nd, :nd] = np.eye(nd)
                 P[nd:, nd:] = np.kron(maps[level], np.eye(d.per_node))
             f_g, v_g = (_project(g, d, P) for g in (fit, val))
-            candidates = ([(r, 0.0) for r in s.spline_ridges]
-                          + [(SMOOTH_RIDGE, (la,) * d.n_axes + (ls,))
-                             for la in s.spline_smoothing for ls in s.spline_smoothing]
-                          if level is not None else [(BASE_RIDGE, 0.0)])
-            for ridge, smoothing in candidates:
-                cols = np.arange(d.n_columns)
-                error = v_g.rms(cols, f_g.solve(cols, self._ridges(d, ridge),
-                                                _penalty(d, f_g, smoothing)))
-                path.append({"cell_m": d.grid.h if d.grid else None, "ridge": ridge,
-                             "smoothing": smoothing, "val_rms_N": error})
-                if best is None or error < best[0] * (1 - s.keep_tolerance):
-                    best = (error, d, (ridge, smoothing), f_g, v_g)
+            tried: dict = {}
+
+            def error_of(ridge, smoothing, d=d, f_g=f_g, v_g=v_g, tried=tried) -> float:
+                nonlocal best
+                if (ridge, smoothing) not in tried:
+                    cols = np.arange(d.n_columns)
+                    error = v_g.rms(cols, f_g.solve(cols, self._ridges(d, ridge),
+                                                    _penalty(d, f_g, smoothing)))
+                    tried[ridge, smoothing] = error
+                    path.append({"cell_m": d.grid.h if d.grid else None, "ridge": ridge,
+                                 "smoothing": smoothing, "val_rms_N": error})
+                    if best is None or error < best[0] * (1 - s.keep_tolerance):
+                        best = (error, d, (ridge, smoothing), f_g, v_g)
+                return tried[ridge, smoothing]
+
+            if level is None:
+                error_of(BASE_RIDGE, 0.0)
+                continue
+            for r in s.spline_ridges:
+                error_of(r, 0.0)
+            # the roughness penalties of the accelerations' fields (a) and of the static
+            # one (s) by coordinate descent over their candidates: a with s at the
+            # middle one, s with the best a, a again with the best s
+            grid = s.spline_smoothing
+            pair = [grid[len(grid) // 2]] * 2
+            for which in (0, 1, 0):
+                scores = []
+                for value in grid:
+                    trial = list(pair)
+                    trial[which] = value
+                    scores.append(error_of(SMOOTH_RIDGE, (trial[0],) * d.n_axes
+                                           + (trial[1],)))
+                pair[which] = grid[int(np.argmin(scores))]
         return best[1], best[2], path, best[3], best[4]
 
     # ---- refits in service -------------------------------------------------------------
@@ -469,9 +539,14 @@ class BasisFF:
         for w, (kx, ky) in enumerate(d.waves):
             c = theta[d.wave_columns(w)]
             phase = kx * x + ky * y
-            i = 2 * n_mod if signal == "static" else names.index(signal)
-            j = 2 * n_mod + 1 if signal == "static" else n_mod + names.index(signal)
-            out = out + c[i] * np.cos(phase) + c[j] * np.sin(phase)
+            if signal == "static":
+                amplitudes = [(qx**a * qy**b, 2 * n_mod + 2 * j)
+                              for j, (a, b) in enumerate(STATIC_SLOPES[:d.n_slopes])]
+            else:
+                amplitudes = [(1.0, names.index(signal))]
+            for a, i in amplitudes:
+                j = i + 1 if signal == "static" else n_mod + i
+                out = out + a * (c[i] * np.cos(phase) + c[j] * np.sin(phase))
         if d.grid is not None:
             per = d.per_node
             nodes = theta[d.n_dense:].reshape(-1, per)
@@ -499,7 +574,8 @@ class BasisFF:
         grid = SplineGrid.from_spec(spec["grid"]) if spec.get("grid") is not None else None
         design = FieldDesign(columns.n_base, len(columns.axes),
                              np.asarray(spec["waves"], dtype=float).reshape(-1, 2), grid,
-                             tuple(float(c) for c in spec["center"]), float(spec["scale"]))
+                             tuple(float(c) for c in spec["center"]), float(spec["scale"]),
+                             bool(spec["sloped"]))
         student = cls(features, spec["settings"], str(spec["axis"]), design)
         student.ridge = float(spec["ridge"])
         return student
@@ -571,7 +647,7 @@ def fit_basis(ctx: FitContext) -> BasisFF:
 
 LEARNED = {**FEATURES, "ridge": ("float", 0.0, 1e6), "axis": ("axis",),
            "waves": ("wavevectors",), "grid": ("grid",), "center": ("pair",),
-           "scale": ("float", 1e-9, 1e3)}
+           "scale": ("float", 1e-9, 1e3), "sloped": ("bool",)}
 KIND = StudentKind("basis_ff", "basis functions of every axis, modulated by fields of the "
                    "position: wavevectors of any direction and period found in the data, "
                    "and splines over the stroke", fit_basis,

@@ -4,6 +4,8 @@ Per sample k, with q~ = (q - center) / scale,
 
     coef_c(k) = theta_c + l_c . q~ + a_c . p(q~) + sum_w (W_cw cos phi_w + V_cw sin phi_w)
                 + sum_nodes phi_node(q) s_c,node
+    h(q)      = a_h . p(q~) + sum_w sum_{a = 1, x~, y~} a (W_aw cos phi_w + V_aw sin phi_w)
+                + sum_nodes phi_node(q) s_h,node
     f(k)      = sum_c coef_c(k) B_c(k) + h(q(k)) - h(q(0)),   phi_w = k_w . q(k)
 
 (planar_features.FieldDesign's columns contracted with their coefficients). The waves'
@@ -38,8 +40,9 @@ def combine_task(bt, x, y, center_x, center_y, scale, theta_base, i_dyn, lin, i_
     """out (n,) [N] of one task: bt (n_base, n) float32 base channels, x, y (n,) [m] the
     positions; lin (2, n_dyn) the jerk and snap channels' q~ coefficients, th_acc
     (n_acc, n_mono) and th_static (n_mono,) the monomials', K (W, 2) [rad/m] the
-    wavevectors, Wc, Ws (n_mod + 1, W) float32 the waves' cos and sin coefficients of the
-    modulated channels i_mod and (last row) of the static field; grid (x0, y0, h, n_x,
+    wavevectors, Wc, Ws (n_mod + 3, W) float32 the waves' cos and sin coefficients of the
+    modulated channels i_mod and (last three rows) of the static field, times 1, x~ and
+    y~ (planar_features.STATIC_SLOPES); grid (x0, y0, h, n_x,
     n_y), empty without a spline, theta_sp its node coefficients, ``per`` a node's.
     The fields first (sample by sample), then passes over the samples per channel."""
     n_base, n = bt.shape
@@ -76,8 +79,9 @@ def combine_task(bt, x, y, center_x, center_y, scale, theta_base, i_dyn, lin, i_
         for j in range(i_mod.shape[0]):
             for k in range(n):
                 out[k] += g[j, k] * bt[i_mod[j], k]
+        h = i_mod.shape[0]
         for k in range(n):
-            static[k] += g[i_mod.shape[0], k]
+            static[k] += g[h, k] + g[h + 1, k] * qx[k] + g[h + 2, k] * qy[k]
     if grid.shape[0] == 5:
         f = spline_fields(x, y, grid, theta_sp, per)
         for j in range(per - 1):

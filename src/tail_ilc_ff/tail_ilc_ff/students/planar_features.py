@@ -10,6 +10,9 @@ the ILC's correction of axis i on top of mass feedforward is, to first order in 
         + h_i(q(t)) - h_i(q(0))            (a static force field: the levitation force
                                             leaking into x, y, a cable slab's pull; the
                                             integrator holds what it was at the start)
+                                            whose waves' amplitudes may change linearly
+                                            over the stroke (E(q) times a force that
+                                            does: the slab's pull through the lattice)
         + sum_b d_b(t) (l_ib . q~(t))      (dynamics that change over the stroke)
 
 and, beside the fields' bases, their low-order part: the monomials p of q~ of degree 1
@@ -28,7 +31,7 @@ stroke (spline_field.py). Nothing here knows the plant.
 from __future__ import annotations
 
 import weakref
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -47,6 +50,7 @@ MODULATED = ("velocity", "acceleration")   # what the wave fields multiply
 SPLINE_MODULATED = ("acceleration",)        # what the smooth fields multiply
 DYNAMIC = ("jerk", "snap")                  # what the position (linearly) multiplies
 MONOMIALS = ((1, 0), (0, 1), (2, 0), (1, 1), (0, 2))   # p(q~) = x~^a y~^b
+STATIC_SLOPES = ((0, 0), (1, 0), (0, 1))   # the static waves' amplitudes: 1, x~, y~
 _MONOMIAL_POWERS = np.array(MONOMIALS, dtype=np.int64)
 
 
@@ -157,7 +161,11 @@ class FieldDesign:
     """The columns of the feedforward of one axis: the base channels; the jerk and snap
     of every axis times q~ (x and y); the monomials p(q~) times the acceleration of every
     axis, and p(q~) - p(q~(0)); per wavevector k_w, m_b cos, m_b sin for every
-    modulated signal and cos - cos(start), sin - sin(start); per spline node, phi_k
+    modulated signal and, for the static field, a cos - a(start) cos(start) and
+    a sin - a(start) sin(start) for a = 1, and with ``sloped`` also for a = x~, y~
+    (``STATIC_SLOPES``: a wave whose amplitude changes over the stroke; the search and
+    refinement of the wavevectors go without, a slope being a wavevector's change to
+    first order); per spline node, phi_k
     times the acceleration of every axis and phi_k - phi_k(start). Dense columns first
     (base, dynamics, waves), the spline's last (sparse: 16 nodes a sample)."""
 
@@ -167,6 +175,7 @@ class FieldDesign:
     grid: SplineGrid | None
     center: tuple[float, float]   # q~ = (q - center) / scale
     scale: float                  # [m]
+    sloped: bool = False          # the static waves' amplitudes change linearly
 
     @property
     def n_dynamic(self) -> int:
@@ -176,7 +185,11 @@ class FieldDesign:
 
     @property
     def per_wave(self) -> int:
-        return 2 * len(MODULATED) * self.n_axes + 2
+        return 2 * len(MODULATED) * self.n_axes + 2 * self.n_slopes
+
+    @property
+    def n_slopes(self) -> int:
+        return len(STATIC_SLOPES) if self.sloped else 1
 
     @property
     def per_node(self) -> int:
@@ -195,12 +208,13 @@ class FieldDesign:
         return self.n_dense + self.n_sparse
 
     def with_waves(self, waves) -> FieldDesign:
-        return FieldDesign(self.n_base, self.n_axes, np.asarray(waves, dtype=float).reshape(
-            -1, 2), self.grid, self.center, self.scale)
+        return replace(self, waves=np.asarray(waves, dtype=float).reshape(-1, 2))
 
     def with_grid(self, grid: SplineGrid | None) -> FieldDesign:
-        return FieldDesign(self.n_base, self.n_axes, self.waves, grid, self.center,
-                           self.scale)
+        return replace(self, grid=grid)
+
+    def with_slopes(self, sloped: bool = True) -> FieldDesign:
+        return replace(self, sloped=sloped)
 
     def wave_columns(self, w: int) -> np.ndarray:
         start = self.n_base + self.n_dynamic + self.per_wave * w
@@ -242,9 +256,16 @@ class FieldDesign:
             block = out[:, col:].reshape(rows, len(self.waves), self.per_wave)
             block[:, :, :n_mod] = mod[:, None, :] * c[:, :, None]
             block[:, :, n_mod:2 * n_mod] = mod[:, None, :] * s[:, :, None]
-            block[:, :, 2 * n_mod] = c - c0
-            block[:, :, 2 * n_mod + 1] = s - s0
+            for j, (a, a0) in enumerate(self._slopes(x, y, x0, y0)):
+                block[:, :, 2 * n_mod + 2 * j] = a[:, None] * c - a0[:, None] * c0
+                block[:, :, 2 * n_mod + 2 * j + 1] = a[:, None] * s - a0[:, None] * s0
         return out
+
+    def _slopes(self, x, y, x0, y0) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The static waves' amplitude functions at q and at the start: 1, x~, y~."""
+        qx, qy = (x - self.center[0]) / self.scale, (y - self.center[1]) / self.scale
+        q0x, q0y = (x0 - self.center[0]) / self.scale, (y0 - self.center[1]) / self.scale
+        return [(qx**a * qy**b, q0x**a * q0y**b) for a, b in STATIC_SLOPES[:self.n_slopes]]
 
     def wave_jacobian(self, base: np.ndarray, x: np.ndarray, y: np.ndarray, x0: np.ndarray,
                       y0: np.ndarray, theta: np.ndarray) -> np.ndarray:
@@ -259,10 +280,16 @@ class FieldDesign:
         c, s = cos_sin(x[:, None] * self.waves[:, 0] + y[:, None] * self.waves[:, 1])
         c0, s0 = cos_sin(x0[:, None] * self.waves[:, 0] + y0[:, None] * self.waves[:, 1])
         th = theta[self.n_base + self.n_dynamic:self.n_dense].reshape(n_w, self.per_wave)
-        a_c = mod @ th[:, :n_mod].T + th[:, 2 * n_mod]          # (rows, W)
-        a_s = mod @ th[:, n_mod:2 * n_mod].T + th[:, 2 * n_mod + 1]
+        a_c = mod @ th[:, :n_mod].T                             # (rows, W)
+        a_s = mod @ th[:, n_mod:2 * n_mod].T
+        a0_c, a0_s = np.zeros_like(a_c), np.zeros_like(a_s)     # the start's part
+        for j, (a, a0) in enumerate(self._slopes(x, y, x0, y0)):
+            a_c += a[:, None] * th[:, 2 * n_mod + 2 * j]
+            a_s += a[:, None] * th[:, 2 * n_mod + 2 * j + 1]
+            a0_c += a0[:, None] * th[:, 2 * n_mod + 2 * j]
+            a0_s += a0[:, None] * th[:, 2 * n_mod + 2 * j + 1]
         d = a_s * c - a_c * s                                   # d/dphase at q
-        d0 = th[:, 2 * n_mod] * s0 - th[:, 2 * n_mod + 1] * c0  # the start's part
+        d0 = a0_c * s0 - a0_s * c0
         out[:, 0::2] = d * x[:, None] + d0 * x0[:, None]
         out[:, 1::2] = d * y[:, None] + d0 * y0[:, None]
         return out
@@ -297,10 +324,12 @@ class FieldDesign:
         th_static = np.ascontiguousarray(th_dyn[2 * n_dyn + n_acc * len(MONOMIALS):])
         n_w = len(self.waves)
         th = np.asarray(theta[wave0:self.n_dense], dtype=float).reshape(n_w, self.per_wave)
-        Wc = np.ascontiguousarray(np.vstack([th[:, :n_mod].T, th[None, :, 2 * n_mod]]),
-                                  dtype=np.float32)            # (mod + 1, W)
-        Ws = np.ascontiguousarray(np.vstack([th[:, n_mod:2 * n_mod].T,
-                                             th[None, :, 2 * n_mod + 1]]), dtype=np.float32)
+        static = np.zeros((len(STATIC_SLOPES), n_w, 2))           # (1, x~, y~; W; cos, sin)
+        static[:self.n_slopes] = th[:, 2 * n_mod:].reshape(n_w, self.n_slopes, 2).swapaxes(0, 1)
+        Wc = np.ascontiguousarray(np.vstack([th[:, :n_mod].T, static[:, :, 0]]),
+                                  dtype=np.float32)            # (mod + 3, W)
+        Ws = np.ascontiguousarray(np.vstack([th[:, n_mod:2 * n_mod].T, static[:, :, 1]]),
+                                  dtype=np.float32)
         grid = (np.array(self.grid.spec(), dtype=float) if self.grid is not None
                 else np.zeros(0))
         theta_sp = np.ascontiguousarray(theta[self.n_dense:], dtype=float)
@@ -321,5 +350,5 @@ class FieldDesign:
     def spec(self) -> dict:
         return {"waves": self.waves.tolist(),
                 "grid": self.grid.spec() if self.grid is not None else None,
-                "center": list(self.center), "scale": self.scale}
+                "center": list(self.center), "scale": self.scale, "sloped": self.sloped}
 

@@ -104,6 +104,20 @@ def peaks(kx: np.ndarray, ky: np.ndarray, power: np.ndarray, count: int,
     return [(float(kx[a]), float(ky[b])) for a, b in zip(i, j, strict=True)]
 
 
+def wave_combinations(waves, k_range: tuple[float, float]) -> list[tuple[float, float]]:
+    """k_i + k_j, k_i - k_j (i < j) and 2 k_i of ``waves`` [rad/m] with k_range[0] <=
+    |k| <= k_range[1]: the wavevectors of the products of two periodic terms (a lattice's
+    E(q) times a force that is itself periodic in q, two lattices' terms multiplied)."""
+    ks = [np.asarray(k, dtype=float) for k in waves]
+    out = []
+    for i, a in enumerate(ks):
+        out.append(2 * a)
+        for b in ks[i + 1:]:
+            out += [a + b, a - b]
+    return [(float(k[0]), float(k[1])) for k in out
+            if k_range[0] <= float(np.hypot(*k)) <= k_range[1]]
+
+
 def wave_columns(s: Samples, k, center) -> tuple[np.ndarray, tuple]:
     """The wave's columns (n, 2B + 2) at wavevector k, and what the derivative needs."""
     px, py = s.x - center[0], s.y - center[1]
