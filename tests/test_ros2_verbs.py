@@ -200,3 +200,43 @@ def test_ros2_run_from_a_terminal_reads_it_and_gets_ctrl_c_once():
         if proc.poll() is None:
             proc.kill()
         os.close(fd)
+
+
+def test_the_list_verbs_count_and_topic_list_is_verbose_as_ros2cli(graph):
+    """topic list -c / service list -c / action list -c print only the count of what
+    the list prints; topic list -v prints ros2topic's two blocks, 'Published topics:'
+    and 'Subscribed topics:', one ' * NAME [TYPE] N publisher(s)' line per topic."""
+    topics, count, verbose, services, service_count, actions, action_count = [
+        r.stdout for r in ros2_all(
+            ("topic", "list"), ("topic", "list", "-c"), ("topic", "list", "-v"),
+            ("service", "list"), ("service", "list", "-c"), ("action", "list"),
+            ("action", "list", "-c"))]
+    assert int(count) == len(topics.split()) > 0   # (the same graph, discovered twice)
+    assert int(service_count) == len(services.split()) > 0
+    assert int(action_count) == len(actions.split()) >= 1
+    assert verbose.endswith("\n\n")       # (each block ends in a newline, then print's)
+    published, subscribed = verbose.split("\n\n")[:2]
+    assert published.splitlines()[0] == "Published topics:"
+    assert " * /mmpa_sim/trials [tail_ilc_msgs/msg/TrialResult] 1 publisher" in \
+        published.splitlines()
+    assert subscribed.splitlines()[0] == "Subscribed topics:"
+    assert all(line.startswith(" * /") and "subscriber" in line
+               for line in subscribed.splitlines()[1:])
+
+
+def test_topic_pub_names_its_node(graph):
+    """topic pub -n NAME: the publishing node is /NAME in the graph (ros2topic's
+    DirectNode(node_name=...)), not the hidden _ros2cli_<pid>."""
+    pub = subprocess.Popen(["ros2", "topic", "pub", "-n", "verbs_talker", "/verbs_named",
+                            "std_msgs/msg/String", "{data: named}", "-r", "5"],
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline:
+            if "/verbs_talker" in ros2("node", "list").stdout.split():
+                break
+        else:
+            pytest.fail("the publishing node /verbs_talker never joined the graph")
+    finally:
+        pub.terminate()
+        pub.wait(timeout=30)

@@ -3,7 +3,7 @@ them) and its main; the goal itself is calls.py's."""
 from __future__ import annotations
 
 from tail_ilc_cli import calls, graph
-from tail_ilc_cli.arguments import common, target
+from tail_ilc_cli.arguments import common, listing, target
 
 NEEDS_NODE = True
 
@@ -26,7 +26,7 @@ def add_arguments(verbs) -> None:
     common(p)
     p = action.add_parser("list")
     p.set_defaults(main=list_verb)
-    p.add_argument("-t", "--show-types", action="store_true")
+    listing(p, "action", hidden=False)
     common(p)
     p = action.add_parser("send_goal")
     p.set_defaults(main=calls.send_goal)
@@ -52,5 +52,5 @@ def info_verb(node, executor, args) -> int:
 
 
 def list_verb(node, executor, args) -> int:
-    graph.print_names(graph.actions(node), args.show_types)
+    graph.print_names(graph.actions(node), args.show_types, args.count_actions)
     return 0

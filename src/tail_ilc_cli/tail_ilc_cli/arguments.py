@@ -22,6 +22,18 @@ def common(p, wait=False):
         p.add_argument("--timeout", type=float, default=10.0, help=argparse.SUPPRESS)
 
 
+def listing(p, noun: str, hidden: bool = True) -> None:
+    """The list verbs' options as ros2cli has them: -t, -c (only the count) and, where
+    the graph can hide them, --include-hidden-<noun>s."""
+    p.add_argument("-t", "--show-types", action="store_true",
+                   help=f"Additionally show the {noun} type")
+    p.add_argument("-c", f"--count-{noun}s", action="store_true",
+                   help=f"Only display the number of {noun}s discovered")
+    if hidden:
+        p.add_argument(f"--include-hidden-{noun}s", action="store_true",
+                       help=f"Consider hidden {noun}s as well")
+
+
 def unsigned(text: str) -> int:
     value = int(text)
     if value < 0:

@@ -10,7 +10,7 @@ import time
 import yaml
 from action_msgs.msg import GoalStatus
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
-from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
+from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters, SetParameters
 from rclpy.action import ActionClient
 from rclpy.parameter import parameter_dict_from_yaml_file
 from rclpy.parameter_client import AsyncParameterClient
@@ -154,10 +154,22 @@ def _param_service(node, executor, target: str, kind: str, srv, timeout: float):
     return client
 
 
-def list_parameters(node, executor, target: str, timeout: float) -> list[str]:
+def list_parameters(node, executor, target: str, timeout: float, prefixes=()) -> list[str]:
+    """The node's parameter names, sorted (only those under ``prefixes``, if any)."""
     client = _param_service(node, executor, target, "list_parameters", ListParameters, timeout)
-    res = _wait(executor, client.call_async(ListParameters.Request()), timeout, target)
+    res = _wait(executor, client.call_async(ListParameters.Request(prefixes=list(prefixes))),
+                timeout, target)
     return sorted(res.result.names)
+
+
+def parameter_types(node, executor, target: str, names: list[str], timeout: float
+                    ) -> dict[str, str]:
+    """name -> its type as ros2param names it ('double', 'string array', ...)."""
+    client = _param_service(node, executor, target, "describe_parameters",
+                            DescribeParameters, timeout)
+    res = _wait(executor, client.call_async(DescribeParameters.Request(names=names)),
+                timeout, target)
+    return {d.name: TYPE_NAMES.get(d.type, str(d.type)) for d in res.descriptors}
 
 
 def get_parameters(node, executor, target: str, names: list[str], timeout: float) -> dict:

@@ -33,12 +33,13 @@ def settle(node, executor, spin_time: float, quiet: float = 0.8) -> None:
 
 
 @contextmanager
-def cli_node(spin_time: float = 1.0):
-    """(node, executor): an rclpy node ``_ros2cli_<pid>`` whose view of the graph has
-    settled (``settle``), and its executor."""
+def cli_node(spin_time: float = 1.0, name: str | None = None):
+    """(node, executor): an rclpy node ``name`` (default ``_ros2cli_<pid>``, as
+    ros2cli's DirectNode) whose view of the graph has settled (``settle``), and its
+    executor."""
     context = rclpy.context.Context()
     rclpy.init(context=context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    node = rclpy.create_node(f"_ros2cli_{os.getpid()}", context=context,
+    node = rclpy.create_node(name or f"_ros2cli_{os.getpid()}", context=context,
                              start_parameter_services=False)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
@@ -156,10 +157,27 @@ def action_info(node, action: str, show_types: bool, count_only: bool) -> str:
     return "\n".join(lines)
 
 
-def print_names(pairs, show_types: bool) -> None:
-    """``NAME`` or ``NAME [TYPE, ...]`` per line, as the list verbs print them."""
+def print_names(pairs, show_types: bool, count_only: bool = False) -> None:
+    """``NAME`` or ``NAME [TYPE, ...]`` per line, as the list verbs print them, or only
+    their count (-c)."""
+    if count_only:
+        print(len(pairs))
+        return
     for name, types in pairs:
         print(f"{name} [{', '.join(types)}]" if show_types else name)
+
+
+def topic_endpoints(node, pairs, publishers: bool) -> str:
+    """``topic list -v``'s block: "Published topics:" (or "Subscribed topics:") and
+    `` * NAME [TYPES] N publisher(s)`` per topic that has any, as ros2topic prints it
+    (the block ends in a newline, and print adds the blank line after it)."""
+    kind = "publisher" if publishers else "subscriber"
+    out = ("Published" if publishers else "Subscribed") + " topics:\n"
+    for name, types in pairs:
+        count = node.count_publishers(name) if publishers else node.count_subscribers(name)
+        if count:
+            out += f" * {name} [{', '.join(types)}] {count} {kind}{'s' if count > 1 else ''}\n"
+    return out
 
 
 def print_found(names: list[str], count_only: bool) -> None:

@@ -2,6 +2,9 @@
 ros2param has them) and its main; the parameter services' calls are calls.py's."""
 from __future__ import annotations
 
+import re
+import sys
+
 import yaml
 
 from tail_ilc_cli import calls
@@ -15,7 +18,16 @@ def add_arguments(verbs) -> None:
     param = verbs.add_parser("param").add_subparsers(dest="param_verb", required=True)
     p = param.add_parser("list")
     p.set_defaults(main=list_verb)
-    p.add_argument("node", nargs="?", default=None)
+    p.add_argument("node", metavar="node_name", nargs="?", default=None,
+                   help="Name of the ROS node")
+    p.add_argument("--filter", nargs=1, help="Only parameters matching the regex "
+                   "expression will be showed. Supports `re` regex syntax.")
+    p.add_argument("--include-hidden-nodes", action="store_true",
+                   help="Consider hidden nodes as well")
+    p.add_argument("--param-prefixes", nargs="+", default=[],
+                   help="Only list parameters with the provided prefixes")
+    p.add_argument("--param-type", action="store_true",
+                   help="Print parameter types with parameter names")
     common(p)
     p = param.add_parser("get")
     p.set_defaults(main=_on_named_node(calls.param_get))
@@ -62,12 +74,28 @@ def _on_named_node(call):
 
 
 def list_verb(node, executor, args) -> int:
-    """The parameters of the node named, or of every node of the graph."""
-    targets = [calls.absolute(args.node)] if args.node else node_names(node)
-    for target in targets:
-        print(f"{target}:")
-        for name in calls.list_parameters(node, executor, target, args.timeout):
-            print(f"  {name}")
+    """The parameters of the node named (no header), or of every node of the graph
+    (each under ``/node:`` when it has any), as ros2param lists them: sorted, those
+    matching --filter (re.match), under --param-prefixes, with --param-type their types."""
+    names = node_names(node, args.include_hidden_nodes)
+    if args.node:
+        target = calls.absolute(args.node)
+        if target not in names:
+            print("Node not found", file=sys.stderr)
+            return 1
+        names = [target]
+    pattern = re.compile(args.filter[0]) if args.filter else None
+    for target in sorted(names):
+        found = calls.list_parameters(node, executor, target, args.timeout,
+                                      args.param_prefixes)
+        if pattern is not None:
+            found = [n for n in found if pattern.match(n)]
+        if not args.node and found:
+            print(f"{target}:")
+        types = (calls.parameter_types(node, executor, target, found, args.timeout)
+                 if args.param_type else {})
+        for name in found:
+            print(f"  {name} (type: {types[name]})" if args.param_type else f"  {name}")
     return 0
 
 

@@ -3,7 +3,7 @@ has them) and its main; the call itself is calls.py's."""
 from __future__ import annotations
 
 from tail_ilc_cli import calls, graph
-from tail_ilc_cli.arguments import common, target
+from tail_ilc_cli.arguments import common, listing, target
 
 NEEDS_NODE = True
 
@@ -27,8 +27,7 @@ def add_arguments(verbs) -> None:
     common(p)
     p = service.add_parser("list")
     p.set_defaults(main=list_verb)
-    p.add_argument("-t", "--show-types", action="store_true")
-    p.add_argument("--include-hidden-services", action="store_true")
+    listing(p, "service")
     common(p)
     p = service.add_parser("type")
     p.set_defaults(main=type_verb)
@@ -62,7 +61,8 @@ def info_verb(node, executor, args) -> int:
 
 
 def list_verb(node, executor, args) -> int:
-    graph.print_names(graph.services(node, args.include_hidden_services), args.show_types)
+    graph.print_names(graph.services(node, args.include_hidden_services), args.show_types,
+                      args.count_services)
     return 0
 
 

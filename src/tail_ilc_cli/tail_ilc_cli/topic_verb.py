@@ -6,7 +6,15 @@ from __future__ import annotations
 import argparse
 
 from tail_ilc_cli import graph, topic
-from tail_ilc_cli.arguments import common, positive, positive_int, qos, target, unsigned
+from tail_ilc_cli.arguments import (
+    common,
+    listing,
+    positive,
+    positive_int,
+    qos,
+    target,
+    unsigned,
+)
 
 NEEDS_NODE = True
 
@@ -15,8 +23,9 @@ def add_arguments(verbs) -> None:
     topics = verbs.add_parser("topic").add_subparsers(dest="sub", required=True)
     p = topics.add_parser("list")
     p.set_defaults(main=list_verb)
-    p.add_argument("-t", "--show-types", action="store_true")
-    p.add_argument("--include-hidden-topics", action="store_true")
+    listing(p, "topic")
+    p.add_argument("-v", "--verbose", action="store_true",
+                   help="List full details about each topic")
     common(p)
     p = topics.add_parser("info")
     p.set_defaults(main=info_verb)
@@ -107,6 +116,8 @@ def add_arguments(verbs) -> None:
             ("message_type", "Type of the ROS message (e.g. 'std_msgs/String')"),
             ("values", "Values to fill the message with in YAML format (e.g. 'data: Hello "
              "World')"), "Read values from standard input")
+    p.add_argument("-n", "--node-name", dest="cli_node_name",
+                   help="Name of the created publishing node")
     p.add_argument("-r", "--rate", metavar="N", type=positive, default=1.0,
                    help="Publishing rate in Hz (default: 1)")
     p.add_argument("-p", "--print", metavar="N", type=int, default=1,
@@ -140,7 +151,12 @@ def add_arguments(verbs) -> None:
 
 
 def list_verb(node, executor, args) -> int:
-    graph.print_names(graph.topics(node, args.include_hidden_topics), args.show_types)
+    pairs = graph.topics(node, args.include_hidden_topics)
+    if args.verbose and not args.count_topics and pairs:
+        print(graph.topic_endpoints(node, pairs, publishers=True))
+        print(graph.topic_endpoints(node, pairs, publishers=False))
+    else:
+        graph.print_names(pairs, args.show_types, args.count_topics)
     return 0
 
 

@@ -39,7 +39,8 @@ def main(argv: list[str]) -> int:
         if not command(args.verb).NEEDS_NODE:
             return args.main(args)
         from tail_ilc_cli import graph
-        with graph.cli_node(args.spin_time) as (node, executor):
+        with graph.cli_node(args.spin_time, getattr(args, "cli_node_name", None)) as (
+                node, executor):
             return args.main(node, executor, args)
     except (LookupError, ValueError, TimeoutError) as exc:
         print(exc.args[0] if exc.args else str(exc), file=sys.stderr)
