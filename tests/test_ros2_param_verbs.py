@@ -89,11 +89,12 @@ def test_param_list_as_ros2param(graph):
     """param list NODE: the node's names, sorted, no header; --filter (re.match),
     --param-prefixes and --param-type as ros2param has them; every node's under its
     '/node:' header; a node the graph does not have: 'Node not found', exit 1."""
-    named, filtered, typed, prefixed, every, nobody = ros2_all(
+    named, filtered, typed, prefixed, every, nobody, garbage = ros2_all(
         ("param", "list", "/mmpa_sim"), ("param", "list", "/mmpa_sim", "--filter", "mass"),
         ("param", "list", "mmpa_sim", "--filter", "^mass$", "--param-type"),
         ("param", "list", "/mmpa_sim", "--param-prefixes", "mass", "seed"),
-        ("param", "list"), ("param", "list", "/nobody", {"check": False}))
+        ("param", "list"), ("param", "list", "/nobody", {"check": False}),
+        ("param", "list", "/mmpa_sim", "--filter", "(", {"check": False}))
     names = named.stdout.splitlines()
     assert names == sorted(names) and "  mass" in names and "/mmpa_sim:" not in names
     assert filtered.stdout.splitlines() == [n for n in names if n.startswith("  mass")]
@@ -101,6 +102,8 @@ def test_param_list_as_ros2param(graph):
     assert prefixed.stdout == "  mass\n  seed\n"
     assert "/mmpa_sim:" in every.stdout.splitlines() and "  mass" in every.stdout.splitlines()
     assert nobody.returncode == 1 and nobody.stderr.strip() == "Node not found"
+    assert garbage.returncode == 1 and garbage.stderr.startswith(
+        "--filter: '(' is not a regular expression") and "Traceback" not in garbage.stderr
 
 
 def test_param_describe_delete_and_load(graph, tmp_path):

@@ -84,7 +84,11 @@ def list_verb(node, executor, args) -> int:
             print("Node not found", file=sys.stderr)
             return 1
         names = [target]
-    pattern = re.compile(args.filter[0]) if args.filter else None
+    try:
+        pattern = re.compile(args.filter[0]) if args.filter else None
+    except re.error as exc:
+        raise ValueError(f"--filter: {args.filter[0]!r} is not a regular expression "
+                         f"({exc})") from None
     for target in sorted(names):
         found = calls.list_parameters(node, executor, target, args.timeout,
                                       args.param_prefixes)

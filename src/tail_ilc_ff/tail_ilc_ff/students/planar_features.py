@@ -224,12 +224,16 @@ class FieldDesign:
         return np.array([a * PER_AXIS + DERIVATIVES.index(k) for a in range(self.n_axes)
                          for k in names], dtype=np.int64)
 
+    def _centred(self, x, y, x0, y0) -> tuple[np.ndarray, ...]:
+        """q~ and q~(start): (x~, y~, x~0, y~0)."""
+        c, h = self.center, self.scale
+        return (x - c[0]) / h, (y - c[1]) / h, (x0 - c[0]) / h, (y0 - c[1]) / h
+
     def _low_order(self, base, x, y, x0, y0) -> list[np.ndarray]:
         """The dynamics' and the monomials' columns (rows, n_dynamic), in blocks."""
         dyn = base[:, self._index(DYNAMIC)]
         acc = base[:, self._index(SPLINE_MODULATED)]
-        qx, qy = (x - self.center[0]) / self.scale, (y - self.center[1]) / self.scale
-        q0x, q0y = (x0 - self.center[0]) / self.scale, (y0 - self.center[1]) / self.scale
+        qx, qy, q0x, q0y = self._centred(x, y, x0, y0)
         mono = np.stack([qx**a * qy**b for a, b in MONOMIALS], axis=1)
         mono0 = np.stack([q0x**a * q0y**b for a, b in MONOMIALS], axis=1)
         return [dyn * qx[:, None], dyn * qy[:, None],
@@ -263,8 +267,7 @@ class FieldDesign:
 
     def _slopes(self, x, y, x0, y0) -> list[tuple[np.ndarray, np.ndarray]]:
         """The static waves' amplitude functions at q and at the start: 1, x~, y~."""
-        qx, qy = (x - self.center[0]) / self.scale, (y - self.center[1]) / self.scale
-        q0x, q0y = (x0 - self.center[0]) / self.scale, (y0 - self.center[1]) / self.scale
+        qx, qy, q0x, q0y = self._centred(x, y, x0, y0)
         return [(qx**a * qy**b, q0x**a * q0y**b) for a, b in STATIC_SLOPES[:self.n_slopes]]
 
     def wave_jacobian(self, base: np.ndarray, x: np.ndarray, y: np.ndarray, x0: np.ndarray,
